@@ -23,9 +23,33 @@ app = typer.Typer(
 )
 
 
+def _version(value: bool) -> None:
+    if value:
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            typer.echo(f"minimill {version('minimill')}")
+        except PackageNotFoundError:  # running from a source tree that was never installed
+            typer.echo("minimill (not installed: version unknown)")
+        raise typer.Exit(0)
+
+
 @app.callback()
-def _root() -> None:
+def _root(
+    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                 help="Print the version and exit."),
+) -> None:
     """minimill: G-code in, servo-level dynamics out."""
+
+
+def require_extra(module: str, extra: str, what: str) -> None:
+    """Exit 2 with the install command when an optional dependency is missing."""
+    import importlib
+
+    try:
+        importlib.import_module(module)
+    except ImportError:
+        _fail(f"error: {what} needs the '{extra}' extra: pip install 'minimill[{extra}]'")
 
 
 def _fail(message: str) -> NoReturn:
@@ -70,26 +94,57 @@ def simulate_cmd(
     plot: bool = typer.Option(False, "--plot", help="Write the PNG plots (into --out, or "
                               "out/<job name>/)."),
     as_json: bool = typer.Option(False, "--json", help="Print only the JSON report on stdout."),
+    fail_on: str | None = typer.Option(
+        None, "--fail-on", help="Exit 1 when any check holds: comma-separated KEY OP NUMBER "
+        "(report keys, dotted; > >= < <= ==) or bare names (chatter, saturation, warnings), "
+        "e.g. \"max_contour_error_um>20,chatter,saturation\"."),
 ) -> None:
-    """Simulate a G-code job on the machine and report how accurately it follows it."""
+    """Simulate a G-code job on the machine and report how accurately it follows it.
+
+    Exit status: 0 when the verdict is ok or warnings, 1 on faults (or a --fail-on check
+    holding), 2 for bad input, 130 when interrupted."""
+    from minimill import fail_on as fo
+    from minimill import report_schema
     from minimill.job import run_job
     from minimill.report import render_text
 
+    checks: list[fo.Check] = []
+    if fail_on is not None:
+        try:
+            checks = fo.parse(fail_on, report_schema.keys())
+        except fo.FailOnError as e:
+            _fail(f"error: {e}")
     m = load_machine(machine, preset)
+    target = out if out is not None else Path("out") / job.stem if plot else None
+    if target is not None:
+        with _user_errors(target):
+            check_out_dir(target)
     with _user_errors(job), _progress_bar(enabled=not as_json) as progress:
         result = run_job(job, m, progress=progress)
     if as_json:
         typer.echo(result.to_json(), nl=False)
     else:
         render_text(result.report)
-    if out is not None or plot:
-        target = out if out is not None else Path("out") / job.stem
-        with _user_errors(target):  # Ctrl-C while saving: 130, each file whole or absent
-            written = result.save(target, plots=plot or out is not None)
+    if target is not None:
+        with _user_errors(target):  # Ctrl-C while saving: 130, the folder whole or absent
+            written = result.save(target, plots=True)
         if not as_json:
-            typer.echo(f"wrote {', '.join(str(w) for w in written)}")
-    if not result.stable:
+            typer.echo(f"wrote {target}/: {', '.join(w.name for w in written)}")
+    failed = fo.evaluate(checks, result.report)
+    for line in failed:
+        typer.echo(f"fail-on: {line}", err=True)
+    if result.report["verdict"] == "faults" or failed:
         raise typer.Exit(1)
+
+
+def check_out_dir(target: Path) -> None:
+    """Refuse an output folder that exists and is not a run folder (it would be replaced)."""
+    from minimill.files import OutDirError, check_replaceable
+
+    try:
+        check_replaceable(target)
+    except OutDirError as e:
+        _fail(f"{target}: error: {e}")
 
 
 @contextlib.contextmanager
@@ -274,6 +329,8 @@ def sweep_cmd(
 
     from minimill.sweep import SweepSpec, run_sweep
 
+    if scheduler is not None:
+        require_extra("distributed", "dask", "--scheduler")
     try:
         s = SweepSpec.from_yaml(spec)
         if workers is not None and workers < 1:
@@ -320,6 +377,7 @@ def tune_cmd(
     from minimill.files import write_text
     from minimill.tuning import Targets, tune
 
+    require_extra("scipy.optimize", "tune", "minimill tune")
     m = load_machine(machine, preset)
     if axis not in ("x", "y", "z"):
         _fail(f"error: --axis: must be x, y or z, got {axis!r}")

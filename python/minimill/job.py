@@ -82,12 +82,20 @@ class JobResult:
         return plots.write_job_plots(self, Path(out_dir))
 
     def save(self, out_dir: str | os.PathLike[str], plots: bool = True) -> list[Path]:
-        """Write ``report.json``, ``signals.npz`` and (optionally) the plots.
+        """Write ``report.json``, ``signals.npz``, ``report.html`` and (optionally) the PNG plots.
 
-        Each file is written to a temporary name and renamed when complete.
+        The folder is written as a unit (:func:`minimill.files.atomic_dir`): into a
+        temporary folder beside ``out_dir``, renamed into place when complete; an
+        existing run folder there is replaced whole. Returns the final paths.
         """
+        from minimill.files import atomic_dir
+
         out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
+        with atomic_dir(out) as tmp:
+            names = [p.name for p in self._write(tmp, plots)]
+        return [out / n for n in names]
+
+    def _write(self, out: Path, plots: bool) -> list[Path]:
         written = [write_text(out / "report.json", self.to_json())]
 
         def _npz(f: io.BufferedWriter | Any) -> None:
@@ -216,6 +224,23 @@ def settling(raw: dict[str, Any], machine: Machine, planned_s: float) -> dict[st
     return {"cycle_time_s": float(t[k + 1]), "settled": True}
 
 
+def has_motion(plan: Any) -> bool:
+    """Whether the planned path moves any axis (an empty program, or one of dwells
+    and moves to where the tool already is, does not)."""
+    path = np.asarray(plan.path, dtype=np.float64)
+    return plan.n_samples > 0 and len(path) > 1 and bool(np.ptp(path, axis=0).max() > 0.0)
+
+
+def _not_simulated(program: Program, plan: Any, machine: Machine, lines: list[str]) -> JobResult:
+    """The result of a program without motion: a warning, no simulation, empty signals."""
+    from minimill.report import no_motion_report
+
+    signals: dict[str, np.ndarray] = {name: np.zeros((0, 3)) for name in (
+        "commanded", "actual", "encoder", "current", "voltage")}
+    signals.update(t=np.zeros(0), contour_error=np.zeros(0), line=np.zeros(0, dtype=np.int32))
+    return JobResult(no_motion_report(program, machine), signals, program, plan, machine, lines)
+
+
 def run_job(
     source: str | os.PathLike[str] | Program,
     machine: Machine | None = None,
@@ -239,6 +264,8 @@ def run_job(
     machine = machine or Machine.default()
     program, lines = load_program(source, machine)
     motion = plan_moves(program, machine)
+    if not has_motion(motion):
+        return _not_simulated(program, motion, machine, lines)
     n = motion.n_samples
     # After the program the setpoint holds still while the axes settle into position.
     tail = max(1, round(machine.to_dict()["servo"]["settle_timeout_s"] * machine.servo_rate_hz))

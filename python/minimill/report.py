@@ -11,12 +11,14 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from rich import box
 from rich.console import Console
 from rich.table import Table
 
 from minimill.config import AXES, Machine
 from minimill.planner.geometry import move_count
 from minimill.program import Program
+from minimill.verdict import assess
 
 #: Per-axis report keys and the core's SI key plus the factor to report units.
 _AXIS_KEYS: dict[str, tuple[str, float]] = {
@@ -54,13 +56,8 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
     for i, a in enumerate(AXES):
         m = raw["axes"][i]
         entry = {key: _finite(m[core_key] * f) for key, (core_key, f) in _AXIS_KEYS.items()}
-        limit = machine.axis_dict(a)["motor"]["demagnetization_current_a"]
-        demag_t = m.get("demagnetization_time_s")
-        entry["demagnetization_exceeded"] = demag_t is not None
-        if demag_t is not None:
-            warnings.append(
-                f"axis {a}: current {entry['peak_current_a']} A passes the motor's "
-                f"demagnetization limit {limit} A at t = {demag_t:.4f} s")
+        # Past the demagnetization limit: the core's `current_limit` fault says when and where.
+        entry["demagnetization_exceeded"] = m.get("demagnetization_time_s") is not None
         if entry["saturation_fraction"]:
             warnings.append(f"axis {a}: voltage saturated {100 * entry['saturation_fraction']:.2f} % "
                             "of the time")
@@ -95,13 +92,14 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
         warnings.append(f"the axes were not within {tol:g} µm of the program's end point "
                         f"{machine.to_dict()['servo']['settle_timeout_s']:g} s after it")
     stable = completed and not any(f["kind"] in ("divergence", "hard_stop") for f in faults)
-    return {
+    return assess({
         "program": program.source,
         "machine": machine.name,
         "servo_rate_hz": machine.servo_rate_hz,
         "cycle_time_s": _finite(raw.get("cycle_time_s", raw.get("simulated_time_s"))),
         "planned_cycle_time_s": _finite(trajectory.cycle_time_s),
         "settled": bool(raw.get("settled", True)),
+        "simulated": True,
         "stable": stable,
         "completed": completed,
         "faults": faults,
@@ -114,7 +112,39 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
         "axes": axes,
         "cutting": cutting,
         "chatter": chatter,
-    }
+    }, machine)
+
+
+def no_motion_report(program: Program, machine: Machine) -> dict[str, Any]:
+    """The report of a program that moves no axis: nothing to simulate, a warning, no fault.
+
+    Its figures are ``None`` (not simulated, so no claim about them) and ``stable``
+    is ``None``: the loop was not exercised.
+    """
+    empty = {key: None for key in _AXIS_KEYS}
+    n = move_count(program)
+    what = "is empty" if n == 0 else f"has {n} move(s) but none moves an axis"
+    return assess({
+        "program": program.source,
+        "machine": machine.name,
+        "servo_rate_hz": machine.servo_rate_hz,
+        "cycle_time_s": 0.0,
+        "planned_cycle_time_s": 0.0,
+        "settled": True,
+        "simulated": False,
+        "stable": None,
+        "completed": True,
+        "faults": [],
+        "warnings": [f"the program {what}: nothing was simulated"],
+        "max_contour_error_um": None,
+        "worst_line": None,
+        "worst_line_source": None,
+        "worst_time_s": None,
+        "moves": n,
+        "axes": {a: {**empty, "demagnetization_exceeded": False} for a in AXES},
+        "cutting": None,
+        "chatter": None,
+    }, machine)
 
 
 def _line_source(lines: list[str], line: int | None) -> str | None:
@@ -162,39 +192,54 @@ def _cutting_sections(c: dict[str, Any] | None, lines: list[str]
 
 
 def _cell(v: Any, fmt: str) -> str:
-    return "—" if v is None else format(v, fmt)
+    """A figure for the text table, 8 characters at most (past that in scientific
+    notation, -1.2e+12) so that the table keeps to 80 columns whatever the figures."""
+    if v is None:
+        return "—"
+    text = format(v, fmt)
+    return text if len(text) <= 8 else format(v, ".1e")
+
+
+#: The per-axis table's columns: two-line header (name, unit), report key, format.
+_TABLE_COLUMNS = (
+    ("max err\nµm", "max_following_error_um", ".2f"),
+    ("rms err\nµm", "rms_following_error_um", ".2f"),
+    ("encoder\nerr µm", "max_encoder_error_um", ".2f"),
+    ("peak\nA", "peak_current_a", ".2f"),
+    ("rms\nA", "rms_current_a", ".2f"),
+    ("peak\nV", "peak_voltage_v", ".1f"),
+    ("satur.\n%", "saturation_pct", ".2f"),
+    ("energy\nJ", "energy_j", ".1f"),
+)
+
+_VERDICT_STYLE = {"ok": "[green]ok[/]", "warnings": "[yellow]warnings[/]",
+                  "faults": "[bold red]FAULTS[/]"}
 
 
 def render_text(report: dict[str, Any], console: Console | None = None) -> None:
-    """Print the report as a summary line and a per-axis table."""
+    """Print the report as a summary line and a per-axis table (80 columns wide at most)."""
     console = console or Console()
-    verdict = "[green]stable[/]" if report["stable"] else "[bold red]NOT stable[/]"
+    verdict = _VERDICT_STYLE.get(report.get("verdict", ""), str(report.get("verdict")))
+    loop = {True: "stable", False: "[bold red]NOT stable[/]", None: "not simulated"}[report["stable"]]
     console.print(
-        f"[bold]{report['program']}[/] on [bold]{report['machine']}[/] machine: {verdict}, "
-        f"cycle time {_cell(report['cycle_time_s'], '.3f')} s "
+        f"[bold]{report['program']}[/] on [bold]{report['machine']}[/] machine: {verdict} "
+        f"({loop}), cycle time {_cell(report['cycle_time_s'], '.3f')} s "
         f"(planned {_cell(report['planned_cycle_time_s'], '.3f')} s), {report['moves']} moves")
     console.print(
         f"max contour error [bold]{_cell(report['max_contour_error_um'], '.2f')} µm[/]"
         + (f" at line {report['worst_line']}: {report['worst_line_source'] or ''}"
            if report["worst_line"] else ""))
-    table = Table(title="per axis", title_justify="left")
-    table.add_column("axis")
-    for head in ("max err µm", "rms err µm", "encoder err µm", "peak A", "rms A", "peak V",
-                 "saturated %", "energy J"):
-        table.add_column(head, justify="right")
+    # No vertical rules, the box's one space between columns, cells of 8 characters at most:
+    # 4 + 8·8 + 8 = 76 columns.
+    table = Table(title="per axis", title_justify="left", box=box.SIMPLE_HEAD, show_edge=False,
+                  pad_edge=False, padding=(0, 0))
+    table.add_column("axis", no_wrap=True)
+    for head, _key, _fmt in _TABLE_COLUMNS:
+        table.add_column(head, justify="right", no_wrap=True, min_width=7)
     for a, m in report["axes"].items():
         sat = m["saturation_fraction"]
-        table.add_row(
-            a.upper(),
-            _cell(m["max_following_error_um"], ".2f"),
-            _cell(m["rms_following_error_um"], ".2f"),
-            _cell(m["max_encoder_error_um"], ".2f"),
-            _cell(m["peak_current_a"], ".2f"),
-            _cell(m["rms_current_a"], ".2f"),
-            _cell(m["peak_voltage_v"], ".1f"),
-            _cell(None if sat is None else 100 * sat, ".2f"),
-            _cell(m["energy_j"], ".1f"),
-        )
+        row = {**m, "saturation_pct": None if sat is None else 100 * sat}
+        table.add_row(a.upper(), *(_cell(row[key], fmt) for _h, key, fmt in _TABLE_COLUMNS))
     console.print(table)
     cut, ch = report.get("cutting"), report.get("chatter")
     if cut and cut["cutting_time_s"]:
@@ -211,7 +256,7 @@ def render_text(report: dict[str, Any], console: Console | None = None) -> None:
             + f", surface error {_cell(ch['surface_error_um'], '.2f')} µm")
     for f in report["faults"]:
         where = f" (line {f['line']})" if f["line"] else ""
-        console.print(f"[bold red]fault[/] {f['kind']} at t = {_cell(f['time_s'], '.4f')} s{where}: "
-                      f"{f['message']}")
+        when = f" at t = {_cell(f['time_s'], '.4f')} s" if f.get("time_s") is not None else ""
+        console.print(f"[bold red]fault[/] {f['kind']}{when}{where}: {f['message']}")
     for w in report["warnings"]:
         console.print(f"[yellow]warning[/] {w}")

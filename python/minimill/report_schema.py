@@ -1,0 +1,140 @@
+"""The job report's keys and their types: what ``--fail-on`` may name, and what a
+``report.json`` read back from a run folder must hold.
+
+The schema lists the keys ``build_report`` writes (``tests/test_report_schema.py``
+holds the two in step). A report may carry more keys than the schema (a newer
+minimill); it may not lack one, nor hold one of the wrong type.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+NUM = "number"
+NUM_OR_NULL = "number|null"
+INT_OR_NULL = "int|null"
+STR = "text"
+STR_OR_NULL = "text|null"
+BOOL = "bool"
+BOOL_OR_NULL = "bool|null"
+
+_FAULT = {"kind": STR, "message": STR}
+
+_AXIS = {
+    "max_following_error_um": NUM_OR_NULL, "rms_following_error_um": NUM_OR_NULL,
+    "max_encoder_error_um": NUM_OR_NULL, "peak_current_a": NUM_OR_NULL,
+    "rms_current_a": NUM_OR_NULL, "peak_voltage_v": NUM_OR_NULL,
+    "saturation_fraction": NUM_OR_NULL, "energy_j": NUM_OR_NULL,
+    "demagnetization_exceeded": BOOL,
+}
+
+_CUTTING = {
+    "cutting_time_s": NUM_OR_NULL, "removed_volume_mm3": NUM_OR_NULL,
+    "peak_force_n": {"x": NUM_OR_NULL, "y": NUM_OR_NULL, "z": NUM_OR_NULL},
+    "substeps_per_tick": NUM,
+}
+
+_CHATTER = {
+    "detected": BOOL, "start_time_s": NUM_OR_NULL, "start_line": INT_OR_NULL,
+    "start_line_source": STR_OR_NULL, "vibration_amplitude_um": NUM_OR_NULL,
+    "nonharmonic_rms_um": NUM_OR_NULL, "dominant_frequency_hz": NUM_OR_NULL,
+    "tooth_passing_hz": NUM_OR_NULL, "frequency_over_tooth_passing": NUM_OR_NULL,
+    "nearest_harmonic": INT_OR_NULL, "offset_from_harmonic_hz": NUM_OR_NULL,
+    "nonharmonic_fraction": NUM_OR_NULL, "surface_error_um": NUM_OR_NULL,
+    "surface_error_line": INT_OR_NULL,
+}
+
+
+class Optional_:
+    """A section that is ``null`` when absent (``cutting``/``chatter`` without cutting)."""
+
+    def __init__(self, inner: dict[str, Any]) -> None:
+        self.inner = inner
+
+
+class ListOf:
+    """A list whose items follow ``item``."""
+
+    def __init__(self, item: Any) -> None:
+        self.item = item
+
+
+class OneOf:
+    """A text key with a fixed set of values."""
+
+    def __init__(self, *values: str) -> None:
+        self.values = values
+
+
+#: The report (``*``: every key of that mapping, e.g. the axes x, y, z).
+SCHEMA: dict[str, Any] = {
+    "program": STR, "machine": STR, "servo_rate_hz": NUM,
+    "verdict": OneOf("ok", "warnings", "faults"),
+    "stable": BOOL_OR_NULL, "simulated": BOOL, "completed": BOOL, "settled": BOOL,
+    "cycle_time_s": NUM_OR_NULL, "planned_cycle_time_s": NUM_OR_NULL,
+    "faults": ListOf(_FAULT), "warnings": ListOf(STR),
+    "max_contour_error_um": NUM_OR_NULL, "worst_line": INT_OR_NULL,
+    "worst_line_source": STR_OR_NULL, "worst_time_s": NUM_OR_NULL, "moves": NUM,
+    "axes": {"x": _AXIS, "y": _AXIS, "z": _AXIS},
+    "cutting": Optional_(_CUTTING), "chatter": Optional_(_CHATTER),
+}
+
+
+def keys(schema: dict[str, Any] = SCHEMA, prefix: str = "") -> list[str]:
+    """Every dotted key path of the schema (per-axis keys as ``axes.*.KEY``)."""
+    out: list[str] = []
+    for k, spec in schema.items():
+        path = f"{prefix}{k}"
+        if isinstance(spec, Optional_):
+            spec = spec.inner
+        if isinstance(spec, dict):
+            if set(spec) == {"x", "y", "z"} and all(isinstance(v, dict) for v in spec.values()):
+                out += keys(spec["x"], f"{path}.*.")
+            else:
+                out += keys(spec, f"{path}.")
+        else:
+            out.append(path)
+    return out
+
+
+def _type_ok(spec: str, v: Any) -> bool:
+    nullable = spec.endswith("|null")
+    if v is None:
+        return nullable
+    base = spec.split("|")[0]
+    if base == "bool":
+        return isinstance(v, bool)
+    if isinstance(v, bool):
+        return False
+    if base == "number":
+        return isinstance(v, (int, float))
+    if base == "int":
+        return isinstance(v, int)
+    return isinstance(v, str)
+
+
+def check(obj: Any, schema: Any = SCHEMA, path: str = "") -> None:
+    """Raise ``ValueError`` naming the first key that is missing or of the wrong type."""
+    where = path or "the report"
+    if isinstance(schema, Optional_):
+        if obj is None:
+            return
+        schema = schema.inner
+    if isinstance(schema, dict):
+        if not isinstance(obj, dict):
+            raise ValueError(f"{where}: expected a mapping, got {type(obj).__name__}")
+        for k, spec in schema.items():
+            sub = f"{path}.{k}" if path else k
+            if k not in obj:
+                raise ValueError(f"{sub}: missing")
+            check(obj[k], spec, sub)
+    elif isinstance(schema, ListOf):
+        if not isinstance(obj, list):
+            raise ValueError(f"{where}: expected a list, got {type(obj).__name__}")
+        for i, item in enumerate(obj):
+            check(item, schema.item, f"{path}[{i}]")
+    elif isinstance(schema, OneOf):
+        if obj not in schema.values:
+            raise ValueError(f"{where}: expected one of {', '.join(schema.values)}, got {obj!r}")
+    elif not _type_ok(schema, obj):
+        raise ValueError(f"{where}: expected {schema}, got {type(obj).__name__} {obj!r:.40}")

@@ -1,0 +1,133 @@
+"""Whether a simulated job is fit to run: the report's ``verdict``.
+
+A verdict is a claim about the machine, so it is only given over figures a
+real machine could produce. :func:`plausibility` checks the report's figures
+against physical ceilings that hold for any machine and tool of the configured
+size, whatever the controller or the cut (each ceiling's reasoning is beside
+it). A figure beyond its ceiling means the model left its valid range (a
+linear mode swinging by metres, a chip law applied to a chip thicker than the
+tool): it becomes a fault of kind ``model_range`` naming the figure, and the
+report no longer calls the job ``stable`` or ``ok``.
+
+``verdict``: ``faults`` if the report holds any fault (hard stop, divergence,
+current past the demagnetization limit, tool overload, model out of range,
+...), else ``warnings`` if it holds any warning, else ``ok``. The CLI exits 1
+on ``faults``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from minimill.config import AXES, Machine
+
+#: Kind of the fault a figure beyond its physical ceiling raises.
+MODEL_RANGE = "model_range"
+
+#: Transverse rupture strength above any cemented carbide's, Pa. The strongest
+#: ultrafine-grain grades are tabulated at 4-4.5 GPa (ISO 3327 test); 5 GPa bounds them.
+CARBIDE_RUPTURE_PA = 5e9
+
+
+def travel_m(machine: Machine, axis: str) -> float:
+    """Length of an axis's travel, m (``sled.travel_m``, or max − min limit)."""
+    d = machine.axis_dict(axis)
+    sled = d.get("sled", {})
+    if "travel_m" in sled:
+        return float(sled["travel_m"])
+    frame = d.get("frame", d.get("limits", {}))
+    return float(frame["max_limit_m"]) - float(frame["min_limit_m"])
+
+
+def lateral_force_ceiling_n(diameter_m: float, flute_length_m: float) -> float:
+    """Largest sideways force any tool of this diameter can carry, N.
+
+    A solid cylinder of the tool's diameter ``D`` (no flutes: stronger than the
+    real tool) bent by a force ``F`` at the flute length ``L`` above the holder
+    breaks when ``σ = M c / I = F L (D/2) / (π D⁴/64) = 32 F L / (π D³)`` reaches
+    the rupture strength, so ``F_max = σ π D³ / (32 L)``: 7.1 kN for a Ø6 mm tool
+    with 15 mm flutes at 5 GPa. A reported force above it cannot have been cut.
+    """
+    return CARBIDE_RUPTURE_PA * math.pi * diameter_m**3 / (32.0 * flute_length_m)
+
+
+def _fault(figure: str, value: float, unit: str, bound: float, why: str) -> dict[str, Any]:
+    return {
+        "kind": MODEL_RANGE,
+        "axis": None,
+        "time_s": None,
+        "line": None,
+        "figure": figure,
+        "message": f"model left its valid range: {figure} = {value:.4g} {unit} is beyond "
+                   f"{bound:.4g} {unit} ({why})",
+    }
+
+
+def plausibility(report: dict[str, Any], machine: Machine) -> list[dict[str, Any]]:
+    """``model_range`` faults for the report's figures that no real machine can produce."""
+    if not report.get("simulated", True):
+        return []
+    out: list[dict[str, Any]] = []
+    sq = 0.0
+    for a in AXES:
+        m = report["axes"][a]
+        for key in ("max_following_error_um", "peak_current_a", "peak_voltage_v"):
+            if m.get(key) is None:
+                out.append({**_fault(f"axes.{a}.{key}", math.nan, "", math.nan, ""),
+                            "message": f"model left its valid range: axes.{a}.{key} is not a "
+                                       "finite number"})
+        fe = m.get("max_following_error_um")
+        if fe is not None:
+            sq += fe * fe
+            # The sled stays inside its travel (the hard stop ends the run otherwise) and so
+            # does the setpoint: they cannot be further apart than the travel.
+            t = travel_m(machine, a) * 1e6
+            if fe > t:
+                out.append(_fault(f"axes.{a}.max_following_error_um", fe, "µm", t,
+                                  "the axis's travel: sled and setpoint both lie inside it"))
+        v, supply = m.get("peak_voltage_v"), machine.axis_dict(a)["motor"]["supply_voltage_v"]
+        if v is not None and v > supply * (1 + 1e-9):
+            out.append(_fault(f"axes.{a}.peak_voltage_v", v, "V", supply,
+                              "the supply: the drive clamps its output to it"))
+    cfg = machine.to_dict()
+    tool = cfg.get("tool")
+    if tool is not None:
+        radius_um = 0.5 * tool["diameter_m"] * 1e6
+        # contour error <= |sled - setpoint| + |tool deflection| and |sled - setpoint| <=
+        # sqrt(sum of the axes' max following errors squared): what is left is deflection.
+        ce = report.get("max_contour_error_um")
+        if ce is not None and ce - math.sqrt(sq) > radius_um:
+            out.append(_fault("max_contour_error_um", ce, "µm", math.sqrt(sq) + radius_um,
+                              "the sleds' largest following error plus the tool radius: the "
+                              "tool point would be deflected further than its own radius"))
+        ch = report.get("chatter") or {}
+        amp = ch.get("vibration_amplitude_um")
+        if amp is not None and amp > radius_um:
+            out.append(_fault("chatter.vibration_amplitude_um", amp, "µm", radius_um,
+                              "the tool radius: a tool swinging further leaves the cut on every "
+                              "swing, outside the chip-thickness law of eq. (13)"))
+        cut = report.get("cutting") or {}
+        ceiling = lateral_force_ceiling_n(tool["diameter_m"], tool["flute_length_m"])
+        for a in ("x", "y"):
+            f = (cut.get("peak_force_n") or {}).get(a)
+            if f is not None and f > ceiling:
+                out.append(_fault(f"cutting.peak_force_n.{a}", f, "N", ceiling,
+                                  f"a solid carbide rod of the tool's {tool['diameter_m'] * 1e3:g} mm "
+                                  "diameter breaks there"))
+    return out
+
+
+def verdict_of(faults: list[Any], warnings: list[Any]) -> str:
+    """``faults``, ``warnings`` or ``ok``."""
+    return "faults" if faults else "warnings" if warnings else "ok"
+
+
+def assess(report: dict[str, Any], machine: Machine) -> dict[str, Any]:
+    """Add the plausibility faults and the ``verdict`` to a report (in place; returned)."""
+    implausible = plausibility(report, machine)
+    report["faults"].extend(implausible)
+    if implausible:
+        report["stable"] = False
+    report["verdict"] = verdict_of(report["faults"], report["warnings"])
+    return report

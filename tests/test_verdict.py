@@ -1,0 +1,342 @@
+"""Verdicts users can act on (issue 11): ``verdict``, exit status, the plausibility
+check, ``--fail-on``, empty programs, ``--version``, missing extras, the output
+folder written as a unit, and the 80-column text table.
+
+References: the bending-rupture closed form of a cylinder (σ = 32 F L / π D³),
+hand-computed thresholds over the report's own figures, the installed package's
+metadata, and the terminal width the user gave.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from importlib.metadata import version
+from pathlib import Path
+from typing import Any
+
+import pytest
+from typer.testing import CliRunner
+
+import minimill
+from minimill import Machine, fail_on, report_schema, verdict
+from minimill.cli import app
+
+ROOT = Path(__file__).resolve().parent.parent
+SLOT = ROOT / "gcode_samples" / "slot.nc"
+runner = CliRunner()
+
+
+def _cli(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "minimill", *args], capture_output=True, text=True,
+                          env={**os.environ, **(env or {})}, cwd=ROOT, timeout=600)
+
+
+@pytest.fixture(scope="module")
+def slot_report() -> dict[str, Any]:
+    return minimill.run_job(SLOT, Machine.default()).report
+
+
+# -- verdict and exit status ------------------------------------------------
+
+
+def test_clean_job_is_ok_and_exits_0(slot_report: dict[str, Any]) -> None:
+    assert slot_report["verdict"] == "ok"
+    assert slot_report["stable"] is True and slot_report["faults"] == []
+    r = _cli("simulate", str(SLOT), "--json")
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["verdict"] == "ok"
+
+
+def test_current_past_the_demagnetization_limit_is_a_fault_and_exit_1(tmp_path: Path) -> None:
+    # Z holds the head against gravity with ~1.6 A (the slot report's rms); a 1 A limit is passed.
+    m = tmp_path / "m.yaml"
+    m.write_text("extends: default\naxes:\n  z:\n    motor: {demagnetization_current_a: 1.0}\n")
+    r = _cli("simulate", str(SLOT), "-m", str(m), "--json")
+    rep = json.loads(r.stdout)
+    assert r.returncode == 1
+    assert rep["verdict"] == "faults"
+    assert [f["kind"] for f in rep["faults"]] == ["current_limit"]
+    assert rep["faults"][0]["axis"] == "z"
+    assert rep["axes"]["z"]["demagnetization_exceeded"] is True
+    assert rep["stable"] is True  # the loop itself stayed stable: the two fields say different things
+
+
+def test_warnings_only_is_exit_0(tmp_path: Path) -> None:
+    m = tmp_path / "m.yaml"
+    # X peaks at 13.9 V on the slot: a 12 V supply saturates it briefly, a warning, no fault.
+    m.write_text("extends: default\naxes:\n  x:\n    motor: {supply_voltage_v: 12.0}\n")
+    r = _cli("simulate", str(SLOT), "-m", str(m), "--json")
+    rep = json.loads(r.stdout)
+    assert rep["warnings"] and not rep["faults"]
+    assert rep["verdict"] == "warnings" and r.returncode == 0
+
+
+@pytest.mark.parametrize("text", ["", "%\n%\n", "G21 G90\nM2\n", "G21\nG4 P0.5\nM2\n"])
+def test_program_without_motion_is_a_warning_not_a_fault(tmp_path: Path, text: str) -> None:
+    job = tmp_path / "j.nc"
+    job.write_text(text)
+    r = _cli("simulate", str(job), "--json", "--out", str(tmp_path / "out"))
+    assert r.returncode == 0, r.stderr
+    rep = json.loads(r.stdout)
+    assert rep["verdict"] == "warnings" and rep["faults"] == []
+    assert rep["simulated"] is False and rep["stable"] is None
+    assert "nothing was simulated" in rep["warnings"][0]
+    report_schema.check(rep)
+    assert (tmp_path / "out" / "signals.npz").exists()
+
+
+# -- plausibility ------------------------------------------------------------
+
+
+def test_force_ceiling_is_the_bending_rupture_of_a_solid_rod() -> None:
+    # σ = M c / I with M = F L, c = D/2, I = π D⁴ / 64: for D = 6 mm, L = 15 mm, σ = 5 GPa
+    d, length, sigma = 6e-3, 15e-3, 5e9
+    i = math.pi * d**4 / 64
+    f = sigma * i / (length * d / 2)
+    assert verdict.lateral_force_ceiling_n(d, length) == pytest.approx(f, rel=1e-12)
+    assert 7000 < f < 7100
+
+
+def _with(report: dict[str, Any], path: str, value: Any) -> dict[str, Any]:
+    rep = json.loads(json.dumps(report))
+    node = rep
+    *head, last = path.split(".")
+    for k in head:
+        node = node[k]
+    node[last] = value
+    rep["faults"], rep["warnings"] = [], []
+    return rep
+
+
+@pytest.mark.parametrize(("figure", "value"), [
+    ("chatter.vibration_amplitude_um", 2.5e6),      # metres of vibration
+    ("cutting.peak_force_n.y", 8000.0),             # 8 kN from a Ø6 mm tool
+    ("max_contour_error_um", 60000.0),              # 60 mm off the path, sleds within 24 µm
+    ("axes.x.max_following_error_um", 3e5),         # further than the 200 mm travel... of X
+    ("axes.y.peak_voltage_v", 30.0),                # above the 24 V supply
+])
+def test_non_physical_figure_is_a_model_range_fault(slot_report: dict[str, Any], figure: str,
+                                                    value: float) -> None:
+    m = Machine.default()
+    if figure.startswith("axes.x.max_following"):
+        value = verdict.travel_m(m, "x") * 1e6 * 1.01
+    rep = verdict.assess(_with(slot_report, figure, value), m)
+    assert rep["verdict"] == "faults" and rep["stable"] is False
+    kinds = {(f["kind"], f.get("figure")) for f in rep["faults"]}
+    assert ("model_range", figure) in kinds
+    assert any("model left its valid range" in f["message"] and figure in f["message"]
+               for f in rep["faults"])
+
+
+def test_figures_just_inside_the_ceilings_pass(slot_report: dict[str, Any]) -> None:
+    m = Machine.default()
+    ceiling = verdict.lateral_force_ceiling_n(0.006, 0.015)
+    rep = _with(slot_report, "cutting.peak_force_n.x", 0.99 * ceiling)
+    rep["chatter"]["vibration_amplitude_um"] = 2999.0  # tool radius 3 mm
+    assert verdict.plausibility(rep, m) == []
+
+
+def test_a_diverging_soft_tool_is_not_called_stable(tmp_path: Path) -> None:
+    """A soft tool mode slotting 5 mm deep: hundreds of kN on a 6 mm tool."""
+    m = tmp_path / "soft.yaml"
+    modal = "{model: modal, stiffness_n_per_m: 2.0e5, damping_n_s_per_m: 1.0, mass_kg: 0.04}"
+    m.write_text(f"extends: default\naxes:\n  x:\n    compliance: {modal}\n  y:\n    compliance: {modal}\n")
+    job = tmp_path / "deep.nc"
+    job.write_text(SLOT.read_text().replace("Z-1", "Z-5"))
+    r = _cli("simulate", str(job), "-m", str(m), "--json")
+    rep = json.loads(r.stdout)
+    assert r.returncode == 1 and rep["verdict"] == "faults" and rep["stable"] is False
+    assert any(f["kind"] == "model_range" and f["figure"].startswith("cutting.peak_force_n")
+               for f in rep["faults"])
+
+
+# -- --fail-on ---------------------------------------------------------------
+
+
+def _checks(expr: str) -> list[fail_on.Check]:
+    return fail_on.parse(expr, report_schema.keys())
+
+
+def test_fail_on_evaluates_against_the_reports_figures(slot_report: dict[str, Any]) -> None:
+    ce = slot_report["max_contour_error_um"]
+    z = slot_report["axes"]["z"]["peak_current_a"]
+    assert fail_on.evaluate(_checks(f"max_contour_error_um>{ce + 1}"), slot_report) == []
+    assert len(fail_on.evaluate(_checks(f"max_contour_error_um>{ce - 1}"), slot_report)) == 1
+    assert len(fail_on.evaluate(_checks(f"max_contour_error_um>={ce}"), slot_report)) == 1
+    assert fail_on.evaluate(_checks(f"max_contour_error_um<{ce}"), slot_report) == []
+    # the wildcard and an explicit axis
+    hits = fail_on.evaluate(_checks(f"axes.*.peak_current_a>={z}"), slot_report)
+    assert hits == [f"axes.*.peak_current_a>={z}: axes.z.peak_current_a = {z}"]
+    assert len(fail_on.evaluate(_checks(f"axes.z.peak_current_a>={z}"), slot_report)) == 1
+    # bare names: no chatter, no saturation, no warnings on the slot
+    assert fail_on.evaluate(_checks("chatter,saturation,warnings,faults,demagnetization"),
+                            slot_report) == []
+    assert len(fail_on.evaluate(_checks("verdict==ok"), slot_report)) == 1
+    assert len(fail_on.evaluate(_checks("chatter.detected==false"), slot_report)) == 1
+
+
+def test_fail_on_bare_names_fire(slot_report: dict[str, Any]) -> None:
+    rep = json.loads(json.dumps(slot_report))
+    rep["chatter"]["detected"] = True
+    rep["axes"]["y"]["saturation_fraction"] = 0.02
+    rep["warnings"] = ["w"]
+    out = fail_on.evaluate(_checks("chatter,saturation,warnings"), rep)
+    assert out == ["chatter: chatter.detected = true", "saturation: axes.y.saturation_fraction = 0.02",
+                   "warnings: warnings = 1 item(s): w"]
+
+
+def test_fail_on_a_missing_figure_fails_closed(slot_report: dict[str, Any]) -> None:
+    rep = dict(slot_report, chatter=None)
+    out = fail_on.evaluate(_checks("chatter.vibration_amplitude_um>5"), rep)
+    assert out and "no numeric value" in out[0]
+    assert fail_on.evaluate(_checks("chatter"), rep) == []
+
+
+@pytest.mark.parametrize(("expr", "message"), [
+    ("max_contur_error_um>20", "did you mean 'max_contour_error_um'"),
+    ("axes.x.peak_curent_a>3", "did you mean 'axes.*.peak_current_a'"),
+    ("chatterr", "did you mean 'chatter'"),
+    ("max_contour_error_um=>20", "'=>' is not an operator"),
+    ("max_contour_error_um=20", "'=' is not an operator"),
+    ("max_contour_error_um>abc", "needs a number"),
+    ("max_contour_error_um>nan", "finite number"),
+    ("max_contour_error_um>20,,chatter", "empty check"),
+    ("__import__('os').system('true')", "cannot read"),
+    ("", "empty expression"),
+])
+def test_bad_fail_on_is_one_line_and_exit_2(expr: str, message: str) -> None:
+    with pytest.raises(fail_on.FailOnError):
+        _checks(expr)
+    r = runner.invoke(app, ["simulate", str(SLOT), "--fail-on", expr])
+    assert r.exit_code == 2
+    err = r.stderr if hasattr(r, "stderr") else r.output
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and message in lines[0], err
+
+
+def test_fail_on_cli_prints_the_failing_checks_and_exits_1(slot_report: dict[str, Any]) -> None:
+    r = _cli("simulate", str(SLOT), "--fail-on", "max_contour_error_um>20,chatter,saturation")
+    assert r.returncode == 1
+    assert r.stderr.strip().splitlines() == [
+        f"fail-on: max_contour_error_um>20: max_contour_error_um = {slot_report['max_contour_error_um']}"]
+    r = _cli("simulate", str(SLOT), "--fail-on", "max_contour_error_um>50,chatter,saturation")
+    assert r.returncode == 0 and r.stderr == ""
+
+
+# -- --version, extras --------------------------------------------------------
+
+
+def test_version() -> None:
+    r = _cli("--version")
+    assert r.returncode == 0 and r.stdout.strip() == f"minimill {version('minimill')}"
+
+
+def test_missing_extras_are_one_line_and_exit_2(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    spec = tmp_path / "s.yaml"
+    spec.write_text("target: {kind: step, axis: x, distance_m: 0.001, duration_s: 0.01}\nmode: grid\n"
+                    "parameters:\n  axes.x.controller.kp: [20000.0]\n")
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
+    r = runner.invoke(app, ["sweep", str(spec), "--scheduler", "tcp://127.0.0.1:1"])
+    assert r.exit_code == 2
+    assert r.output.strip() == "error: --scheduler needs the 'dask' extra: pip install 'minimill[dask]'"
+    monkeypatch.setitem(sys.modules, "scipy.optimize", None)
+    r = runner.invoke(app, ["tune"])
+    assert r.exit_code == 2
+    assert r.output.strip() == "error: minimill tune needs the 'tune' extra: pip install 'minimill[tune]'"
+
+
+# -- the output folder as a unit ---------------------------------------------
+
+
+def test_interrupt_while_writing_leaves_no_folder(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    from minimill import plots
+
+    def interrupted(*_a: Any, **_k: Any) -> None:
+        raise KeyboardInterrupt
+
+    # report.json and signals.npz are written by then; the plots are not.
+    monkeypatch.setattr(plots, "write_job_plots", interrupted)
+    out = tmp_path / "run"
+    r = runner.invoke(app, ["simulate", str(SLOT), "--out", str(out)])
+    assert r.exit_code == 130
+    assert not out.exists()
+    assert list(tmp_path.iterdir()) == []  # no temporary folder left beside it either
+
+
+def test_an_existing_run_folder_is_replaced_whole(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "old.png").write_text("stale")
+    (out / "report.json").write_text("{}")
+    r = runner.invoke(app, ["simulate", str(SLOT), "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    assert not (out / "old.png").exists()
+    assert json.loads((out / "report.json").read_text())["verdict"] == "ok"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+def test_a_folder_that_is_not_a_run_is_refused_untouched(tmp_path: Path) -> None:
+    out = tmp_path / "src"
+    out.mkdir()
+    (out / "main.py").write_text("precious")
+    r = runner.invoke(app, ["simulate", str(SLOT), "--out", str(out)])
+    assert r.exit_code == 2
+    assert "holds 'main.py'" in r.output and len(r.output.strip().splitlines()) == 1
+    assert (out / "main.py").read_text() == "precious"
+
+
+# -- the text table at 80 columns --------------------------------------------
+
+
+@pytest.mark.parametrize("preset", ["default", "paper"])
+def test_text_fits_80_columns_with_whole_headers(preset: str) -> None:
+    r = _cli("simulate", str(SLOT), "--preset", preset, env={"COLUMNS": "80"})
+    lines = r.stdout.splitlines()
+    assert max(len(ln) for ln in lines) <= 80, "\n".join(ln for ln in lines if len(ln) > 80)
+    assert "…" not in r.stdout
+    header = "\n".join(lines)
+    for word in ("max err", "rms err", "encoder", "err µm", "peak", "rms", "satur.", "energy"):
+        assert word in header, word
+
+
+def test_huge_figures_keep_the_table_in_80_columns(slot_report: dict[str, Any]) -> None:
+    from rich.console import Console
+
+    from minimill.report import render_text
+
+    rep = json.loads(json.dumps(slot_report))
+    for a in "xyz":
+        for k in rep["axes"][a]:
+            if k != "demagnetization_exceeded":
+                rep["axes"][a][k] = -1.234567e12
+    console = Console(width=80, record=True, color_system=None)
+    render_text(rep, console)
+    text = console.export_text()
+    assert max(len(ln) for ln in text.splitlines()) <= 80
+    assert "-1.2e+12" in text and "…" not in text
+
+
+# -- the report schema ---------------------------------------------------------
+
+
+def test_schema_keys_are_the_reports_keys(slot_report: dict[str, Any]) -> None:
+    """Every key build_report writes is in the schema (so --fail-on can name it), and
+    every schema key is in a real report. A new report key goes into report_schema.SCHEMA."""
+    def flat(d: Any, prefix: str = "") -> set[str]:
+        out: set[str] = set()
+        for k, v in d.items():
+            p = f"{prefix}{k}"
+            if prefix == "axes.":
+                p = "axes.*"
+            if isinstance(v, dict):
+                out |= flat(v, p + ".")
+            else:
+                out.add(p)
+        return out
+
+    assert flat(slot_report) == set(report_schema.keys())
+    report_schema.check(slot_report)

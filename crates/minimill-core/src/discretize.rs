@@ -29,6 +29,32 @@ use crate::error::{Error, Result};
 use crate::plant::{Input, Plant, State, NU, NX};
 use nalgebra::{DMatrix, SMatrix};
 
+/// `(Φ, Γ0, Γ1)` of `ẋ = A x + B u` over an interval `h` with a first-order
+/// hold on `u` (see the module documentation): the one Van Loan exponential
+/// that every exact discretization in the crate uses — the axis plant
+/// ([`Discrete`]), the tool mode of the cutting process and of the chatter
+/// analysis ([`crate::cutting::mode`]). `a` is `n × n`, `b` is `n × m`.
+pub fn foh_blocks(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    h: f64,
+) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+    let (nx, nu) = (a.nrows(), b.ncols());
+    let n = nx + 2 * nu;
+    let mut m = DMatrix::<f64>::zeros(n, n);
+    m.view_mut((0, 0), (nx, nx)).copy_from(&(a * h));
+    m.view_mut((0, nx), (nx, nu)).copy_from(&(b * h));
+    for k in 0..nu {
+        m[(nx + k, nx + nu + k)] = 1.0;
+    }
+    let e = m.exp();
+    (
+        e.view((0, 0), (nx, nx)).into_owned(),
+        e.view((0, nx), (nx, nu)).into_owned(),
+        e.view((0, nx + nu), (nx, nu)).into_owned(),
+    )
+}
+
 /// The exact one-interval map `x1 = Φ x0 + Γ0 u0 + Γ1 (u1 − u0)`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Discrete {
@@ -51,15 +77,15 @@ impl Discrete {
                 format!("interval must be finite and > 0, got {h}"),
             ));
         }
-        let n = NX + 2 * NU;
-        let mut m = DMatrix::<f64>::zeros(n, n);
-        m.view_mut((0, 0), (NX, NX)).copy_from(&(plant.a * h));
-        m.view_mut((0, NX), (NX, NU)).copy_from(&(plant.b * h));
-        for k in 0..NU {
-            m[(NX + k, NX + NU + k)] = 1.0;
-        }
-        let e = m.exp();
-        if e.iter().any(|v| !v.is_finite()) {
+        let (phi, gamma0, gamma1) = foh_blocks(
+            &DMatrix::from_column_slice(NX, NX, plant.a.as_slice()),
+            &DMatrix::from_column_slice(NX, NU, plant.b.as_slice()),
+            h,
+        );
+        if [&phi, &gamma0, &gamma1]
+            .iter()
+            .any(|m| m.iter().any(|v| !v.is_finite()))
+        {
             return Err(Error::input(
                 "h",
                 format!("matrix exponential is not finite for h = {h}"),
@@ -67,9 +93,9 @@ impl Discrete {
         }
         Ok(Discrete {
             h,
-            phi: e.fixed_view::<NX, NX>(0, 0).into_owned(),
-            gamma0: e.fixed_view::<NX, NU>(0, NX).into_owned(),
-            gamma1: e.fixed_view::<NX, NU>(0, NX + NU).into_owned(),
+            phi: SMatrix::from_column_slice(phi.as_slice()),
+            gamma0: SMatrix::from_column_slice(gamma0.as_slice()),
+            gamma1: SMatrix::from_column_slice(gamma1.as_slice()),
         })
     }
 

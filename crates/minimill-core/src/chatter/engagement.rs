@@ -42,6 +42,22 @@
 use std::f64::consts::PI;
 
 use super::params::CutParams;
+use crate::cutting::force::tooth_force;
+use crate::cutting::regeneration::chip_thickness;
+
+/// One tooth's directional factor `sin φ (K_t cos φ + K_r sin φ)` at the
+/// immersion angle `φ`, N/m², built from the job's own model: the tooth at
+/// `θ = π/2 − φ` (M3, feed +x) with a unit advance along x cuts the chip
+/// `h = sin φ` (eq. 13, [`chip_thickness`]) and feels `F_x` per unit `b h`
+/// from eq. (12) ([`tooth_force`]); `w = −F_x · h`. [`antiderivative`] is its
+/// closed-form integral (a test checks one against the other).
+pub fn directional_factor(cut: &CutParams, phi: f64) -> f64 {
+    let theta = 0.5 * PI - phi;
+    let (s, c) = theta.sin_cos();
+    let h = chip_thickness([1.0, 0.0], c, s);
+    let f = tooth_force(&cut.material(), 1.0, 1.0, c, s, -1.0, false);
+    -f[0] * h
+}
 
 /// Antiderivative `W(φ)` of one tooth's directional factor.
 fn antiderivative(cut: &CutParams, phi: f64) -> f64 {
@@ -152,6 +168,22 @@ pub fn segments(cut: &CutParams) -> Vec<Segment> {
 mod tests {
     use super::*;
     use crate::chatter::params::Milling;
+
+    #[test]
+    fn antiderivative_integrates_the_tooth_force_model() {
+        // W' = w: central differences of the closed form against eq. (12)–(13).
+        let cut = CutParams::benchmark(1.0, Milling::Up);
+        for k in 0..60 {
+            let phi = -1.0 + k as f64 * 0.13;
+            let d = 1e-5;
+            let num = (antiderivative(&cut, phi + d) - antiderivative(&cut, phi - d)) / (2.0 * d);
+            let w = directional_factor(&cut, phi);
+            assert!(
+                (num - w).abs() < 1e-6 * cut.kt_n_per_m2,
+                "{phi}: {num} vs {w}"
+            );
+        }
+    }
 
     #[test]
     fn slotting_with_four_teeth_has_a_constant_factor() {

@@ -5,7 +5,9 @@
 //! * [`params`] — the mode, the cut, their validation.
 //! * [`engagement`] — which teeth cut when; the directional factor `w(t)` of
 //!   the force and its exact interval means.
-//! * [`oscillator`] — exact one-step propagators of the mode.
+//! * the tool mode and its exact steps are the cutting process's
+//!   ([`crate::cutting::mode`]), the tooth force its eq. (12)
+//!   ([`crate::cutting::force::tooth_force`]): one milling model.
 //! * [`semi_discretization`] — Floquet multipliers by first-order
 //!   semi-discretization; the critical depth at a speed.
 //! * [`time_domain`] — simulation of the nonlinear cut (teeth leave the cut)
@@ -14,7 +16,6 @@
 
 pub mod engagement;
 pub mod lobes;
-pub mod oscillator;
 pub mod params;
 pub mod semi_discretization;
 pub mod time_domain;

@@ -8,28 +8,17 @@
 //! Every constructor checks its numbers and names the offending parameter in
 //! the error, so that bad input never turns into NaN further down.
 
+use crate::cutting::force::Material;
+use crate::cutting::tool::Tool;
 use std::f64::consts::PI;
-use std::fmt;
 
-/// A parameter was missing its physical range (names the parameter).
-#[derive(Debug, Clone, PartialEq)]
-pub struct ChatterError {
-    /// Name of the parameter, as the Python API spells it (`radial_immersion`).
-    pub param: &'static str,
-    /// What is wrong with it, including the value received.
-    pub message: String,
-}
-
-impl fmt::Display for ChatterError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}: {}", self.param, self.message)
-    }
-}
-
-impl std::error::Error for ChatterError {}
+/// A parameter outside its physical range: the crate's one error type
+/// ([`crate::error::Error`]), naming the parameter as the Python API spells
+/// it (`radial_immersion: must be in (0, 1], got 2`).
+pub type ChatterError = crate::error::Error;
 
 pub(crate) fn invalid(param: &'static str, message: String) -> ChatterError {
-    ChatterError { param, message }
+    crate::error::Error::param(param, message)
 }
 
 /// `value` must be finite and strictly positive.
@@ -194,9 +183,33 @@ impl CutParams {
         }
     }
 
-    /// Tooth-passing period `τ = 60 / (N · rpm)`, s (rpm already validated).
+    /// Tooth-passing period `τ = 60 / (N · rpm)`, s (rpm already validated):
+    /// the job's cutter's ([`Tool::tooth_period`]).
     pub fn tooth_period(&self, rpm: f64) -> f64 {
-        60.0 / (self.teeth as f64 * rpm)
+        self.tool().tooth_period(rpm)
+    }
+
+    /// The cutter of the job's cutting process with these teeth (the
+    /// diameter and flute length do not enter the 1-DOF model).
+    pub fn tool(&self) -> Tool {
+        Tool {
+            diameter_m: 1.0,
+            teeth: self.teeth,
+            flute_length_m: 1.0,
+        }
+    }
+
+    /// The eq. (12) coefficients as the job's cutting process holds them
+    /// (shearing terms only: the lobes are linear in the chip).
+    pub fn material(&self) -> Material {
+        Material {
+            kt_n_per_m2: self.kt_n_per_m2,
+            kr_n_per_m2: self.kr_n_per_m2,
+            ka_n_per_m2: 0.0,
+            edge_kte_n_per_m: 0.0,
+            edge_kre_n_per_m: 0.0,
+            edge_kae_n_per_m: 0.0,
+        }
     }
 }
 

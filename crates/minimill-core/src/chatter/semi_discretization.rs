@@ -40,7 +40,8 @@
 //! Φ_i = e^{A_i h_i},  γ0 = ∫_0^h e^{A_i(h−s)} e₂ ds,  γ1 = (1/h) ∫_0^h e^{A_i(h−s)} e₂ s ds,
 //! ```
 //!
-//! all three read off one 4×4 matrix exponential ([`oscillator`](super::oscillator)).
+//! all three read off one 4×4 matrix exponential
+//! ([`oscillator_maps`](crate::cutting::mode::oscillator_maps), the tool mode's).
 //!
 //! With the state `z_i = (x_i, ẋ_i, x_{i−1}, …, x_{i−n})` (dimension `n + 2`)
 //! each interval is a linear map `z_{i+1} = G_i z_i`, and the product over a
@@ -63,8 +64,8 @@ use nalgebra::{Complex, DMatrix};
 use std::f64::consts::PI;
 
 use super::engagement::{magnitude_scale, mean_factor, segments};
-use super::oscillator::foh_maps;
 use super::params::{check_depth, check_rpm, invalid, ChatterError, CutParams, ModalParams};
+use crate::cutting::mode::oscillator_maps;
 
 /// Most intervals a period grid may have: below the speed that needs more, the
 /// critical-depth search is refused (an error naming `rpm`) rather than slow.
@@ -186,7 +187,7 @@ impl Monodromy {
             .zip(&grid.w)
             .map(|(&h, &wi)| {
                 let coupling = depth_m * wi / modal.mass_kg; // b w_i / m
-                let (phi, g0, g1) = foh_maps(k_over_m + coupling, c_over_m, h);
+                let (phi, g0, g1) = oscillator_maps(k_over_m + coupling, c_over_m, 1.0, h);
                 IntervalMap {
                     phi: [[phi[(0, 0)], phi[(0, 1)]], [phi[(1, 0)], phi[(1, 1)]]],
                     w0: [coupling * (g0[0] - g1[0]), coupling * (g0[1] - g1[1])],

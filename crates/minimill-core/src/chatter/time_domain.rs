@@ -22,7 +22,8 @@
 //! `x(t − τ)` is exactly the sample `K` steps back (a ring buffer). Over a
 //! sub-step the mode is integrated exactly with a first-order hold on the
 //! force: `y_{n+1} = Φ y_n + γ0 u_n + γ1 (u_{n+1} − u_n)`, `u = F/m`, with
-//! `Φ, γ0, γ1` from one 4×4 matrix exponential (as in the semi-discretization).
+//! `Φ, γ0, γ1` from one 4×4 matrix exponential: the tool mode of the job's
+//! cutting process ([`ToolMode`]).
 //! The force on sub-step `j` of the period is `−b w̄_j c(s)` with `w̄_j` the
 //! exact mean of `w` over the sub-step (so entries and exits inside a sub-step
 //! are weighted correctly) and `c` the clipped chip factor, linear between the
@@ -51,8 +52,9 @@
 use nalgebra::{Matrix2, Vector2};
 
 use super::engagement::{mean_factor, pitch};
-use super::oscillator::foh_maps;
 use super::params::{check_depth, check_rpm, invalid, ChatterError, CutParams, ModalParams};
+use crate::cutting::mode::ToolMode;
+use crate::cutting::regeneration::chip_thickness;
 
 /// Options of the time-domain verdict.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -182,21 +184,23 @@ pub fn simulate(
     }
     let h = tau / k as f64;
     let dpsi = pitch(cut) / k as f64;
-    // −b w̄_j / m for every sub-step of the period.
+    // −b w̄_j for every sub-step of the period: the force per unit advance.
     let gain: Vec<f64> = (0..k)
-        .map(|j| {
-            -depth_m * mean_factor(cut, j as f64 * dpsi, (j + 1) as f64 * dpsi) / modal.mass_kg
-        })
+        .map(|j| -depth_m * mean_factor(cut, j as f64 * dpsi, (j + 1) as f64 * dpsi))
         .collect();
-    let wn = modal.omega_n();
-    let (phi, g0, g1) = foh_maps(wn * wn, 2.0 * modal.damping_ratio * wn, h);
+    // The tool mode (eq. 14), the same exact step as the job's cutting process.
+    let mode = ToolMode::from_modal(modal, h);
+    let phi = mode.phi();
     let fz = opts.feed_per_tooth_m;
+    // The advance over one tooth period along the feed, `f_z + x(t) − x(t − τ)`:
+    // eq. (13)'s chip is it times sin φ, and that factor is in `w`.
+    let advance = |x: f64, x_old: f64| chip_thickness([fz + x - x_old, 0.0], 1.0, 0.0);
 
     // 1. The chatter-free periodic orbit.
     let mut y = Vector2::zeros();
     let mut phi_k = Matrix2::identity();
     for &g in &gain {
-        y = phi * y + g0 * (g * fz);
+        y = mode.advance(&y, g * fz, g * fz);
         phi_k = phi * phi_k;
     }
     let inv = (Matrix2::identity() - phi_k).try_inverse().ok_or_else(|| {
@@ -210,7 +214,7 @@ pub fn simulate(
     let mut y = y_star;
     for (j, &g) in gain.iter().enumerate() {
         hist[j] = y[0];
-        y = phi * y + g0 * (g * fz);
+        y = mode.advance(&y, g * fz, g * fz);
     }
 
     // 2. The kick.
@@ -230,7 +234,7 @@ pub fn simulate(
             if opts.record {
                 x_rec.push(y[0]);
             }
-            let chip = fz + delta;
+            let chip = advance(y[0], hist[j]);
             if g != 0.0 && chip < 0.0 {
                 amplitude.push(a_p);
                 return Ok(TdResult {
@@ -244,11 +248,10 @@ pub fn simulate(
             let u0 = g * chip.max(0.0);
             let x_next_old = hist[(j + 1) % k];
             // Predictor (zero-order hold), then two first-order-hold corrections.
-            let base = phi * y + g0 * u0;
-            let mut y_next = base;
+            let mut y_next = mode.advance(&y, u0, u0);
             for _ in 0..2 {
-                let u1 = g * (fz + y_next[0] - x_next_old).max(0.0);
-                y_next = base + g1 * (u1 - u0);
+                let u1 = g * advance(y_next[0], x_next_old).max(0.0);
+                y_next = mode.advance(&y, u0, u1);
             }
             hist[j] = y[0];
             y = y_next;

@@ -56,7 +56,7 @@ use engagement::Engagement;
 use force::{tooth_force, Material};
 use mode::ToolMode;
 use monitor::{ChatterReport, Monitor, MonitorParams};
-use regeneration::History;
+use regeneration::{chip_thickness, History};
 use std::f64::consts::PI;
 use stock::{Stock, StockParams};
 use tool::Tool;
@@ -576,7 +576,7 @@ impl CuttingProcess {
         let mut f = [0.0; 3];
         let mut cut = false;
         for _ in 0..self.p.tool.teeth {
-            let h = d[0] * c + d[1] * s;
+            let h = chip_thickness(d, c, s);
             if h > 0.0 && h >= self.p.min_chip_m {
                 let b = self
                     .engagement

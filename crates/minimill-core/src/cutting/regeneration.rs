@@ -26,6 +26,16 @@
 //! Before the buffer holds `T/δ` samples the oldest one is used (the first
 //! tooth after the start of the job cuts from the start position).
 
+/// Eq. (13): the uncut chip of a tooth whose radial direction is
+/// `n = (cos θ, sin θ)`, from the tool point's advance `Δp = p(t) − p(t − T)`
+/// (XY, m) since the surface it cuts was left: `h = Δp · n`, m. Negative: the
+/// tooth is out of the cut (no force, DESIGN.md). The chatter analysis's
+/// 1-DOF cut is the case `Δp = (f_z + x(t) − x(t − τ), 0)`.
+#[inline]
+pub fn chip_thickness(dp: [f64; 2], cos_t: f64, sin_t: f64) -> f64 {
+    dp[0] * cos_t + dp[1] * sin_t
+}
+
 /// Ring buffer of past tool-point positions at a fixed sub-step.
 #[derive(Debug, Clone)]
 pub struct History {

@@ -23,6 +23,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from minimill import GCodeError, parse_gcode
 from minimill.gcode.interpreter import Interpreter
+from minimill.gcode.motion import MotionEmitter
 from minimill.gcode.moves import TableProgram, make_move
 from minimill.planner import PlanError, PlannerLimits, plan_moves
 from minimill.program import Move, Program
@@ -155,23 +156,32 @@ def test_fast_path_matches_general_path_on_generated_programs(lines: list[str], 
 
 
 # -------------------------------------------------------------------- the table
+class _ObjectEmitter(MotionEmitter):
+    """The emitter as it was: one `Move` object per emitted move, besides the table."""
+
+    __slots__ = ("objects",)
+
+    def emit(self, kind, end, line, feed, center=None, turns=1, dwell=0.0, exact_stop=None):  # type: ignore[no-untyped-def]
+        s = self.state
+        self.objects.append(
+            make_move(
+                kind, (s.pos[0], s.pos[1], s.pos[2]), (end[0], end[1], end[2]),
+                line, feed, center, {170: "XY", 180: "XZ", 190: "YZ"}[s.plane],
+                turns, dwell, s.speed * s.spindle_dir, s.tool, s.coolant_state,
+                s.exact_stop if exact_stop is None else exact_stop, s.blend_mm,
+            )
+        )
+        super().emit(kind, end, line, feed, center, turns, dwell, exact_stop)
+
+
 class _ObjectInterpreter(Interpreter):
-    """The interpreter as it was: one `Move` object per emitted move."""
+    """The interpreter with `_ObjectEmitter` (general path only)."""
 
     def __init__(self, text: str, **options: object) -> None:
         super().__init__(text, fast_path=False, **options)  # type: ignore[arg-type]
         self.objects: list[Move] = []
-
-    def emit(self, kind, end, feed, center=None, turns=1, dwell=0.0, exact_stop=None):  # type: ignore[no-untyped-def]
-        self.objects.append(
-            make_move(
-                kind, (self.pos[0], self.pos[1], self.pos[2]), (end[0], end[1], end[2]),
-                self.line_no, feed, center, {170: "XY", 180: "XZ", 190: "YZ"}[self.plane],
-                turns, dwell, self.speed * self.spindle_dir, self.tool, self.coolant_state,
-                self.exact_stop if exact_stop is None else exact_stop, self.blend_mm,
-            )
-        )
-        super().emit(kind, end, feed, center, turns, dwell, exact_stop)
+        self.emitter = _ObjectEmitter(self.state, self.table)
+        self.emitter.objects = self.objects
 
 
 @pytest.mark.parametrize("program", PROGRAMS, ids=[p.parent.name + "/" + p.name for p in PROGRAMS])

@@ -116,7 +116,8 @@ def cutting_config(machine: Machine) -> dict[str, Any]:
 
 def _move_rpm(program: Program) -> np.ndarray:
     """Spindle speed of every program move (rpm, signed), [0] for an empty program."""
-    return np.array([m.spindle_rpm for m in program.moves] or [0.0], dtype=np.float64)
+    rpm = program.state_column("spindle_rpm")
+    return np.asarray(rpm if len(rpm) else [0.0], dtype=np.float64)
 
 
 def spindle_rpm(program: Program, trajectory: Any) -> np.ndarray:

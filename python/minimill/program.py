@@ -8,8 +8,14 @@ the planner (`minimill.planner`) consumes them.
 
 from __future__ import annotations
 
+import itertools
+import math
+import operator
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
+
+import numpy as np
 
 MoveKind = Literal["rapid", "feed", "arc_cw", "arc_ccw", "dwell"]
 Plane = Literal["XY", "XZ", "YZ"]
@@ -62,12 +68,135 @@ class Move:
     blend_tolerance_mm: float | None = None
 
 
+#: Move kinds by code: the ``code`` column of `MoveColumns`.
+KIND_CODES: dict[str, int] = {"rapid": 0, "feed": 1, "arc_cw": 2, "arc_ccw": 3, "dwell": 4}
+#: (a, b, n) axis indices of each arc plane (right-handed, n = a × b).
+PLANE_AXES: dict[str, tuple[int, int, int]] = {"XY": (0, 1, 2), "XZ": (2, 0, 1), "YZ": (1, 2, 0)}
+#: Arc rows' plane permutation (k, 3), centre (k, 3) m, turns (k,) and the turns as given.
+ArcData = tuple[np.ndarray, np.ndarray, np.ndarray, list[Any]]
+
+
+class MoveError(ValueError):
+    """A hand-built move the columns cannot hold (unknown kind or plane, no arc centre)."""
+
+    def __init__(self, line: int, message: str) -> None:
+        super().__init__(message)
+        self.line = line
+        self.message = message
+
+
+@dataclass
+class MoveColumns:
+    """A program's moves as columns (SI), before any validation of their values.
+
+    What the planner reads (`Program.columns`): one row per move. Arc and dwell
+    data are read only for the rows that need them: ``dwell_s(rows)``,
+    ``arc_data(rows)`` (plane permutation, centre in m, turns, turns as given;
+    raising `MoveError` for a bad plane or a missing centre) and ``feed_of(row)``
+    (the feed as given, for messages).
+    """
+
+    code: np.ndarray  # (n,) int8: KIND_CODES
+    start: np.ndarray  # (n, 3) m
+    end: np.ndarray  # (n, 3) m
+    line: np.ndarray  # (n,) int32
+    feed: np.ndarray  # (n,) mm/min (nan: none)
+    blend: np.ndarray  # (n,) m (nan: none)
+    exact: np.ndarray  # (n,) bool
+    dwell_s: Callable[[np.ndarray], np.ndarray]
+    arc_data: Callable[[np.ndarray], ArcData]
+    feed_of: Callable[[int], float | None]
+
+    def __len__(self) -> int:
+        return len(self.code)
+
+
 @dataclass(slots=True)
 class Program:
-    """An interpreted program: its moves in execution order, and its messages."""
+    """An interpreted program: its moves in execution order, and its messages.
+
+    Readers that want whole columns (the planner, the job) use `columns`,
+    `move_count` and `state_column`; a program the interpreter returned answers
+    them from its column store without building a `Move` per line.
+    """
 
     moves: list[Move] = field(default_factory=list)
     #: ``(MSG, ...)`` comments in order, with their line numbers.
     messages: list[tuple[int, str]] = field(default_factory=list)
     #: Optional source name (file path) for error messages and reports.
     source: str = "<string>"
+
+    def move_count(self) -> int:
+        """The number of moves."""
+        return len(self.moves)
+
+    def columns(self) -> MoveColumns:
+        """The moves as columns (SI); `MoveError` names the line of a malformed move."""
+        return columns_of_moves(self.moves)
+
+    def state_column(self, name: str) -> np.ndarray:
+        """One modal field of every move, e.g. ``"spindle_rpm"`` or ``"tool"``."""
+        values = [getattr(m, name) for m in self.moves]
+        if values and all(isinstance(v, bool) for v in values):
+            return np.array(values, dtype=bool)
+        if all(isinstance(v, (int, float)) for v in values):
+            return np.array(values, dtype=float)
+        return np.array(values, dtype=object)
+
+
+def _vec3(moves: list[Move], attr: str) -> np.ndarray:
+    """(n, 3) m from a tuple attribute in mm (fromiter: 3x faster than np.array)."""
+    get = operator.attrgetter(attr)
+    flat = np.fromiter(itertools.chain.from_iterable(map(get, moves)), dtype=float,
+                       count=3 * len(moves))
+    flat *= 1e-3
+    return flat.reshape(len(moves), 3)
+
+
+def _floats(moves: list[Move], attr: str) -> np.ndarray:
+    """(n,) float from an optional attribute (None → nan)."""
+    get = operator.attrgetter(attr)
+    return np.fromiter((math.nan if v is None else v for v in map(get, moves)), dtype=float,
+                       count=len(moves))
+
+
+def columns_of_moves(moves: list[Move]) -> MoveColumns:
+    """`MoveColumns` of a list of `Move` objects (which may be built by hand: checked)."""
+    n_all = len(moves)
+    try:
+        code = np.fromiter(map(KIND_CODES.__getitem__, map(operator.attrgetter("kind"), moves)),
+                           dtype=np.int8, count=n_all)
+    except KeyError:
+        bad = next(m for m in moves if m.kind not in KIND_CODES)
+        raise MoveError(bad.line, f"unknown move kind {bad.kind!r}") from None
+    try:
+        start = _vec3(moves, "start")
+        end = _vec3(moves, "end")
+    except (TypeError, ValueError):
+        bad = next(m for m in moves if len(m.start) != 3 or len(m.end) != 3)
+        raise MoveError(bad.line, "a position needs three coordinates") from None
+    line = np.fromiter(map(operator.attrgetter("line"), moves), dtype=np.int32, count=n_all)
+    blend = _floats(moves, "blend_tolerance_mm")
+    blend *= 1e-3
+    exact = np.fromiter(map(operator.attrgetter("exact_stop"), moves), dtype=bool,
+                        count=n_all)
+
+    def arc_data(rows: np.ndarray) -> ArcData:
+        src = [moves[i] for i in rows]
+        k = len(src)
+        try:
+            perm = np.array([PLANE_AXES[m.plane] for m in src], dtype=np.intp).reshape(k, 3)
+        except KeyError:
+            bad = next(m for m in src if m.plane not in PLANE_AXES)
+            raise MoveError(bad.line, f"unknown arc plane {bad.plane!r}") from None
+        if any(m.center is None for m in src):
+            bad = next(m for m in src if m.center is None)
+            raise MoveError(bad.line, "arc without a centre")
+        raw = [m.turns for m in src]
+        return perm, _vec3(src, "center"), np.array(raw, dtype=float), raw
+
+    return MoveColumns(code=code, start=start, end=end, line=line,
+                       feed=_floats(moves, "feed_mm_min"), blend=blend, exact=exact,
+                       dwell_s=lambda rows: np.array([moves[i].dwell_s for i in rows],
+                                                     dtype=float),
+                       arc_data=arc_data, feed_of=lambda i: moves[i].feed_mm_min)

@@ -6,17 +6,24 @@ zero length), and works in program coordinates and units as LinuxCNC does so
 that the peck loop ``depth > bottom`` compares exactly the same numbers.
 Every move of a cycle is an exact-stop move (LinuxCNC switches to exact path
 mode for the cycle).
+
+A cycle receives the `ModalState` (it reads the modes and keeps its memory in
+``state.cycle``) and the `MotionEmitter` that records its moves. Reading the
+block (`_read_words`, `_read_dwell_and_peck`), placing the holes
+(`_hole_plan`) and drilling one hole (`_drill`) are separate steps, run in
+LinuxCNC's order so that a block with several mistakes is refused for the
+same one.
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
 
 from minimill.gcode.blocks import Block
-
-if TYPE_CHECKING:
-    from minimill.gcode.interpreter import Interpreter
+from minimill.gcode.errors import LineError
+from minimill.gcode.motion import MotionEmitter
+from minimill.gcode.state import ModalState
 
 #: Peck retract of G73 and re-approach clearance of G83: 0.010 inch (LinuxCNC's G83_RAPID_DELTA).
 PECK_CLEARANCE_INCH = 0.010
@@ -25,169 +32,236 @@ _CYCLE_AXES = {170: (0, 1, 2), 180: (2, 0, 1), 190: (1, 2, 0)}
 _LETTERS = "XYZ"
 
 
-def run_cycle(interp: Interpreter, block: Block, motion: int) -> None:
-    """Execute one canned-cycle block (the cycle ``motion`` is G73/G81/...)."""
+@dataclass(slots=True)
+class _Cycle:
+    """One cycle block's words and geometry, program units (LinuxCNC's names)."""
+
+    name: str
+    motion: int
+    #: first and second in-plane axis, drilling axis
+    a: int
+    b: int
+    c: int
+    same_cycle: bool
+    r_word: float = 0.0
+    c_word: float = 0.0
+    repeats: int = 1
+    #: R plane and bottom on the drilling axis
+    r: float = 0.0
+    bottom: float = 0.0
+    #: the first hole's in-plane position and the per-repeat increments
+    aa: float = 0.0
+    bb: float = 0.0
+    a_increment: float = 0.0
+    b_increment: float = 0.0
+    radius_increment: float = 0.0
+    theta_increment: float = 0.0
+    #: drilling-axis position before the cycle, and the old Z of G98
+    current_c: float = 0.0
+    old_c: float = 0.0
+    dwell: float = 0.0
+    delta: float = 0.0
+
+
+def run_cycle(
+    state: ModalState, emitter: MotionEmitter, block: Block, motion: int,
+    max_iterations: int,
+) -> None:
+    """Execute one canned-cycle block (the cycle ``motion`` is G73/G81/... times ten)."""
+    cycle = _read_words(state, block, motion, max_iterations)
+    _hole_plan(state, block, cycle)
+    _read_dwell_and_peck(state, block, cycle, max_iterations)
+    _drill(state, emitter, block.line, cycle)
+    memory = state.cycle
+    memory.cc = cycle.c_word
+    memory.r = cycle.r_word
+    if motion in (820, 890):
+        memory.p = cycle.dwell
+    if motion in (730, 830):
+        memory.q = cycle.delta
+
+
+def _read_words(
+    state: ModalState, block: Block, motion: int, max_iterations: int
+) -> _Cycle:
+    """R, L and the drilling-axis word, with the values remembered from the last cycle."""
     words = block.words
-    fail = interp.fail
-    same_cycle = interp.motion == motion
     name = f"G{motion // 10}"
-    if interp.feed <= 0.0:
-        raise fail(f"{name}: cannot feed with zero feed rate (no F word yet?)", 1)
-    a, b, c = _CYCLE_AXES[interp.plane]
+    if state.feed <= 0.0:
+        raise LineError(f"{name}: cannot feed with zero feed rate (no F word yet?)", 1)
+    a, b, c = _CYCLE_AXES[state.plane]
+    cycle = _Cycle(name, motion, a, b, c, same_cycle=state.motion == motion)
     c_letter = _LETTERS[c]
     if "R" in words:
-        r_word = words["R"]
-    elif same_cycle:
-        r_word = interp.cycle_r
+        cycle.r_word = words["R"]
+    elif cycle.same_cycle:
+        cycle.r_word = state.cycle.r
     else:
-        raise fail(
+        raise LineError(
             f"{name}: R clearance plane unspecified in the canned cycle",
             block.code_col(-1, "G", motion),
         )
-    repeats = 1
     if "L" in words:
         l_value = words["L"]
         if l_value != int(l_value) or l_value < 0:
-            raise fail(
+            raise LineError(
                 f"{name}: L (repeats) must be a positive integer, got L{l_value:g}",
                 block.col("L"),
             )
-        repeats = int(l_value)
-        if repeats > interp.max_iterations:
-            raise fail(
-                f"{name}: L{repeats} repeats exceed max_iterations={interp.max_iterations}",
+        cycle.repeats = int(l_value)
+        if cycle.repeats > max_iterations:
+            raise LineError(
+                f"{name}: L{cycle.repeats} repeats exceed max_iterations={max_iterations}",
                 block.col("L"),
             )
-        if repeats == 0:
-            raise fail(
+        if cycle.repeats == 0:
+            raise LineError(
                 f"{name}: cannot do zero repeats of a canned cycle (L0)", block.col("L")
             )
-    if not same_cycle and c_letter not in words:
-        raise fail(
+    if not cycle.same_cycle and c_letter not in words:
+        raise LineError(
             f"{name}: {c_letter} value unspecified in the canned cycle",
             block.code_col(-1, "G", motion),
         )
-    c_word = words.get(c_letter, interp.cycle_cc)
+    cycle.c_word = words.get(c_letter, state.cycle.cc)
+    return cycle
 
-    current_c = interp.program_coord(c)
-    if interp.cycle_il_flag:
-        old_c = interp.cycle_il
+
+def _hole_plan(state: ModalState, block: Block, cycle: _Cycle) -> None:
+    """R plane, bottom and the first hole position (G90) or the increments (G91)."""
+    words = block.words
+    a, b, c = cycle.a, cycle.b, cycle.c
+    memory = state.cycle
+    cycle.current_c = state.program_coord(c)
+    if memory.il_flag:
+        cycle.old_c = memory.il
     else:
-        old_c = interp.cycle_il = current_c
-        interp.cycle_il_flag = True
-
-    a_increment = b_increment = radius_increment = theta_increment = 0.0
+        cycle.old_c = memory.il = cycle.current_c
+        memory.il_flag = True
     polar = "@" in words or "^" in words
-    if polar and interp.plane != 170:
-        raise fail(
+    if polar and state.plane != 170:
+        raise LineError(
             "polar coordinates (@ ^) work only in the XY plane (G17)",
             block.col("@" if "@" in words else "^"),
         )
-    if interp.absolute:
-        r = r_word
-        bottom = c_word
+    if state.absolute:
+        cycle.r = cycle.r_word
+        cycle.bottom = cycle.c_word
         if polar:
             if "X" in words or "Y" in words:
-                raise fail(
+                raise LineError(
                     "cannot use polar words (@ ^) together with X or Y",
                     block.col("@" if "@" in words else "^"),
                 )
-            x, y = interp.program_coord(0), interp.program_coord(1)
+            x, y = state.program_coord(0), state.program_coord(1)
             radius = words["@"] if "@" in words else math.hypot(y, x)
             theta = math.radians(words["^"]) if "^" in words else math.atan2(y, x)
-            aa, bb = radius * math.cos(theta), radius * math.sin(theta)
+            cycle.aa, cycle.bb = radius * math.cos(theta), radius * math.sin(theta)
         else:
-            aa = words[_LETTERS[a]] if _LETTERS[a] in words else interp.program_coord(a)
-            bb = words[_LETTERS[b]] if _LETTERS[b] in words else interp.program_coord(b)
+            la, lb = _LETTERS[a], _LETTERS[b]
+            cycle.aa = words[la] if la in words else state.program_coord(a)
+            cycle.bb = words[lb] if lb in words else state.program_coord(b)
     else:
-        a_increment = words.get(_LETTERS[a], 0.0)
-        b_increment = words.get(_LETTERS[b], 0.0)
-        radius_increment = words.get("@", 0.0)
-        theta_increment = math.radians(words.get("^", 0.0))
-        r = r_word + old_c
-        bottom = r + c_word
-        aa = interp.program_coord(a)
-        bb = interp.program_coord(b)
-    if r < bottom:
-        raise fail(
-            f"{name}: R plane ({r:g}) is below the bottom {c_letter} ({bottom:g})",
+        cycle.a_increment = words.get(_LETTERS[a], 0.0)
+        cycle.b_increment = words.get(_LETTERS[b], 0.0)
+        cycle.radius_increment = words.get("@", 0.0)
+        cycle.theta_increment = math.radians(words.get("^", 0.0))
+        cycle.r = cycle.r_word + cycle.old_c
+        cycle.bottom = cycle.r + cycle.c_word
+        cycle.aa = state.program_coord(a)
+        cycle.bb = state.program_coord(b)
+    if cycle.r < cycle.bottom:
+        raise LineError(
+            f"{cycle.name}: R plane ({cycle.r:g}) is below the bottom {_LETTERS[c]} ({cycle.bottom:g})",
             block.col("R") if "R" in words else 1,
         )
 
-    dwell = 0.0
+
+def _read_dwell_and_peck(
+    state: ModalState, block: Block, cycle: _Cycle, max_iterations: int
+) -> None:
+    """The dwell P of G82/G89 and the peck Q of G73/G83 (remembered from the last cycle)."""
+    words = block.words
+    name, motion = cycle.name, cycle.motion
     if motion in (820, 890):
         if "P" in words:
-            dwell = words["P"]
-        elif same_cycle:
-            dwell = interp.cycle_p
+            cycle.dwell = words["P"]
+        elif cycle.same_cycle:
+            cycle.dwell = state.cycle.p
         else:
-            raise fail(
+            raise LineError(
                 f"{name}: dwell time P word missing", block.code_col(-1, "G", motion)
             )
-        if dwell < 0.0:
-            raise fail(f"{name}: negative dwell time P{dwell:g}", block.col("P"))
-    delta = 0.0
+        if cycle.dwell < 0.0:
+            raise LineError(f"{name}: negative dwell time P{cycle.dwell:g}", block.col("P"))
     if motion in (730, 830):
         if "Q" in words:
-            delta = words["Q"]
-        elif same_cycle:
-            delta = interp.cycle_q
+            cycle.delta = words["Q"]
+        elif cycle.same_cycle:
+            cycle.delta = state.cycle.q
         else:
-            raise fail(
+            raise LineError(
                 f"{name}: Q word (peck depth) missing", block.code_col(-1, "G", motion)
             )
-        if delta <= 0.0:
-            raise fail(
+        if cycle.delta <= 0.0:
+            raise LineError(
                 f"{name}: negative or zero Q (peck depth) value",
                 block.col("Q") if "Q" in words else 1,
             )
-    rapid_delta = PECK_CLEARANCE_INCH * 25.4 / interp.units
-    if delta and (r - bottom) / delta * repeats > interp.max_iterations:
-        raise fail(
-            f"{name}: Q{delta:g} makes more pecks than max_iterations={interp.max_iterations}",
+    delta = cycle.delta
+    if delta and (cycle.r - cycle.bottom) / delta * cycle.repeats > max_iterations:
+        raise LineError(
+            f"{name}: Q{delta:g} makes more pecks than max_iterations={max_iterations}",
             block.col("Q") if "Q" in words else 1,
         )
+
+
+def _drill(state: ModalState, emitter: MotionEmitter, line: int, cycle: _Cycle) -> None:
+    """The moves of every repeat: position over the hole, drill it, retract."""
+    a, b, c = cycle.a, cycle.b, cycle.c
+    r, bottom, delta, motion = cycle.r, cycle.bottom, cycle.delta, cycle.motion
+    rapid_delta = PECK_CLEARANCE_INCH * 25.4 / state.units
 
     def point(p_a: float, p_b: float, p_c: float) -> list[float]:
         values = [0.0, 0.0, 0.0]
         values[a], values[b], values[c] = p_a, p_b, p_c
-        return [interp.to_machine(axis, values[axis]) for axis in range(3)]
+        return [state.to_machine(axis, values[axis]) for axis in range(3)]
 
     def traverse(p_a: float, p_b: float, p_c: float) -> None:
-        interp.emit("rapid", point(p_a, p_b, p_c), None, exact_stop=True)
+        emitter.emit("rapid", point(p_a, p_b, p_c), line, None, exact_stop=True)
 
     def feed(p_a: float, p_b: float, p_c: float) -> None:
-        interp.emit("feed", point(p_a, p_b, p_c), interp.feed, exact_stop=True)
+        emitter.emit("feed", point(p_a, p_b, p_c), line, state.feed, exact_stop=True)
 
+    def dwell() -> None:
+        emitter.emit("dwell", state.pos, line, None, dwell=cycle.dwell, exact_stop=True)
+
+    old_c, current_c = cycle.old_c, cycle.current_c
     # first motion (maybe): below the R plane, go straight up to it
     if old_c < r:
-        first = [
-            interp.program_coord(0),
-            interp.program_coord(1),
-            interp.program_coord(2),
-        ]
+        first = [state.program_coord(0), state.program_coord(1), state.program_coord(2)]
         first[c] = r
-        interp.emit(
-            "rapid",
-            [interp.to_machine(axis, first[axis]) for axis in range(3)],
-            None,
-            exact_stop=True,
+        emitter.emit(
+            "rapid", [state.to_machine(axis, first[axis]) for axis in range(3)], line,
+            None, exact_stop=True,
         )
         old_c = r
         current_c = old_c
-    clear = r if interp.retract_r_plane else old_c
+    clear = r if state.retract_r_plane else old_c
 
+    aa, bb = cycle.aa, cycle.bb
+    repeats = cycle.repeats
     for repeat in range(repeats, 0, -1):
-        aa += a_increment
-        bb += b_increment
-        if radius_increment or theta_increment:
+        aa += cycle.a_increment
+        bb += cycle.b_increment
+        if cycle.radius_increment or cycle.theta_increment:
             if aa == 0.0 and bb == 0.0:
-                raise fail(
+                raise LineError(
                     "incremental motion with polar coordinates is indeterminate at the origin",
                     1,
                 )
-            theta = math.atan2(bb, aa) + theta_increment
-            radius = math.hypot(bb, aa) + radius_increment
+            theta = math.atan2(bb, aa) + cycle.theta_increment
+            radius = math.hypot(bb, aa) + cycle.radius_increment
             aa, bb = radius * math.cos(theta), radius * math.sin(theta)
         if repeat == repeats and current_c > r:
             traverse(aa, bb, current_c)
@@ -201,7 +275,7 @@ def run_cycle(interp: Interpreter, block: Block, motion: int) -> None:
             traverse(aa, bb, clear)
         elif motion == 820:
             feed(aa, bb, bottom)
-            interp.emit("dwell", interp.pos, None, dwell=dwell, exact_stop=True)
+            dwell()
             traverse(aa, bb, clear)
         elif motion in (730, 830):
             depth = r - delta
@@ -219,12 +293,5 @@ def run_cycle(interp: Interpreter, block: Block, motion: int) -> None:
             traverse(aa, bb, clear)
         else:  # G89
             feed(aa, bb, bottom)
-            interp.emit("dwell", interp.pos, None, dwell=dwell, exact_stop=True)
+            dwell()
             feed(aa, bb, clear)
-
-    interp.cycle_cc = c_word
-    interp.cycle_r = r_word
-    if motion in (820, 890):
-        interp.cycle_p = dwell
-    if motion in (730, 830):
-        interp.cycle_q = delta

@@ -11,7 +11,8 @@ A million `Move` objects still cost seconds to build and hundreds of MB, so the
 interpreter does not build them: it appends each move's numbers to a
 `MoveTable` (columns in one ``array('d')``) and returns a `TableProgram`, whose
 ``moves`` list is built from the table the first time it is read. The planner
-reads the table itself and never needs the objects.
+and the job read the table through the `Program` column interface
+(``columns``, ``move_count``, ``state_column``) and never need the objects.
 """
 
 from __future__ import annotations
@@ -25,7 +26,16 @@ from typing import Any
 
 import numpy as np
 
-from minimill.program import Move, MoveKind, Plane, Program, Vec3
+from minimill.program import (
+    PLANE_AXES,
+    ArcData,
+    Move,
+    MoveColumns,
+    MoveKind,
+    Plane,
+    Program,
+    Vec3,
+)
 
 #: The arguments `make_move` takes, in order; every other field gets its default.
 _ARGUMENTS = (
@@ -170,6 +180,38 @@ class MoveTable:
         numeric = all(isinstance(v, (int, float)) for v in values)
         return np.array(values, dtype=float if numeric else object)[run_of]
 
+    def move_columns(self) -> MoveColumns:
+        """The table as the planner's `MoveColumns` (SI), without building a `Move` per row."""
+        rec = self.columns()
+        n = len(rec)
+        end = rec[:, 1:4] * 1e-3
+        start = np.empty((n, 3))
+        if n:
+            start[0] = self.start
+            start[0] *= 1e-3
+            start[1:] = end[:-1]
+        run_of, states = self.states()
+        blend = np.array([math.nan if s.blend_tolerance_mm is None else s.blend_tolerance_mm
+                          for s in states]) * 1e-3
+        exact = np.array([s.exact_stop for s in states], dtype=bool)
+        extras = self.extras
+
+        def arc_data(rows: np.ndarray) -> ArcData:  # every arc has its centre in extras
+            planes = np.array([PLANE_AXES[s.plane] for s in states], dtype=np.intp).reshape(-1, 3)
+            data = [extras[i] for i in rows.tolist()]
+            center = np.array([d[0] for d in data], dtype=float).reshape(len(data), 3) * 1e-3
+            raw = [d[1] for d in data]
+            return planes[run_of[rows]], center, np.array(raw, dtype=float), raw
+
+        def dwell_s(rows: np.ndarray) -> np.ndarray:
+            return np.array([extras.get(i, _NO_EXTRAS)[2] for i in rows.tolist()], dtype=float)
+
+        feed = rec[:, 4].copy()
+        return MoveColumns(code=rec[:, 0].astype(np.int8), start=start, end=end,
+                           line=rec[:, 5].astype(np.int32), feed=feed, blend=blend[run_of],
+                           exact=exact[run_of], dwell_s=dwell_s, arc_data=arc_data,
+                           feed_of=lambda i: None if math.isnan(feed[i]) else float(feed[i]))
+
     def to_moves(self) -> list[Move]:
         """The moves as `Move` objects (the same objects the interpreter once built)."""
         n = len(self)
@@ -250,6 +292,18 @@ class TableProgram(Program):
         )
 
     __hash__ = None  # type: ignore[assignment]
+
+    def move_count(self) -> int:
+        table = getattr(self, "_table", None)
+        return len(table) if table is not None else len(self.moves)
+
+    def columns(self) -> MoveColumns:
+        table = getattr(self, "_table", None)
+        return table.move_columns() if table is not None else Program.columns(self)
+
+    def state_column(self, name: str) -> np.ndarray:
+        table = getattr(self, "_table", None)
+        return table.state_column(name) if table is not None else Program.state_column(self, name)
 
     @property
     def move_table(self) -> MoveTable | None:

@@ -25,26 +25,18 @@ true circle/helix and
 
 from __future__ import annotations
 
-import itertools
 import math
-import operator
-from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
-from minimill.gcode.moves import MoveTable
 from minimill.planner.limits import AXES, PlanError, PlannerLimits
-from minimill.program import Move, Program
+from minimill.program import ArcData, MoveColumns, MoveError, Program
 
 KIND_LINE = 0
 KIND_ARC = 1
 KIND_DWELL = 2
 
-_KIND_CODE = {"rapid": 0, "feed": 1, "arc_cw": 2, "arc_ccw": 3, "dwell": 4}
-#: (a, b, n) axis indices of each plane (right-handed, n = a × b).
-_PERM = {"XY": (0, 1, 2), "XZ": (2, 0, 1), "YZ": (1, 2, 0)}
 #: Consecutive moves whose start and end differ by more than this are refused.
 _CONTINUITY_M = 1.0e-9
 #: Soft-limit slack: a path may touch 0 and travel up to rounding.
@@ -113,139 +105,27 @@ class Geometry:
         return t0, t1
 
 
-_NO_EXTRAS = (None, 1, 0.0)
-#: Arc rows' plane permutation (k, 3), centre (k, 3) m, turns (k,) and the turns as given.
-ArcData = tuple[np.ndarray, np.ndarray, np.ndarray, list[Any]]
-
-
-@dataclass
-class MoveColumns:
-    """A program's moves as columns (SI), before any validation of their values.
-
-    Built from ``program.moves`` (`columns_of_moves`) or, for a program the
-    interpreter returned, straight from its column store (`columns_of_table`)
-    without building a `Move` per line. Arc and dwell data are read only for the
-    rows that need them: ``dwell_s(rows)``, ``arc_data(rows)`` (plane
-    permutation, centre in m, turns, turns as given; raising `PlanError` for a bad plane or a
-    missing centre) and ``feed_of(row)`` (the feed as given, for messages).
-    """
-
-    code: np.ndarray  # (n,) int8: _KIND_CODE
-    start: np.ndarray  # (n, 3) m
-    end: np.ndarray  # (n, 3) m
-    line: np.ndarray  # (n,) int32
-    feed: np.ndarray  # (n,) mm/min (nan: none)
-    blend: np.ndarray  # (n,) m (nan: none)
-    exact: np.ndarray  # (n,) bool
-    dwell_s: Callable[[np.ndarray], np.ndarray]
-    arc_data: Callable[[np.ndarray], ArcData]
-    feed_of: Callable[[int], float | None]
-
-    def __len__(self) -> int:
-        return len(self.code)
-
-
 def move_count(program: Program) -> int:
     """``len(program.moves)``, without building the moves of a table-backed program."""
-    table = getattr(program, "move_table", None)
-    return len(table) if table is not None else len(program.moves)
+    return program.move_count()
 
 
 def move_columns(program: Program) -> MoveColumns:
-    """The program's moves as columns, from its table if it has one."""
-    table = getattr(program, "move_table", None)
-    if table is not None:
-        return columns_of_table(table)
-    return columns_of_moves(program.moves)
-
-
-def _vec3(moves: list[Move], attr: str) -> np.ndarray:
-    """(n, 3) m from a tuple attribute in mm (fromiter: 3x faster than np.array)."""
-    get = operator.attrgetter(attr)
-    flat = np.fromiter(itertools.chain.from_iterable(map(get, moves)), dtype=float,
-                       count=3 * len(moves))
-    flat *= 1e-3
-    return flat.reshape(len(moves), 3)
-
-
-def _floats(moves: list[Move], attr: str) -> np.ndarray:
-    """(n,) float from an optional attribute (None → nan)."""
-    get = operator.attrgetter(attr)
-    return np.fromiter((math.nan if v is None else v for v in map(get, moves)), dtype=float,
-                       count=len(moves))
-
-
-def columns_of_moves(moves: list[Move]) -> MoveColumns:
-    n_all = len(moves)
+    """The program's moves as columns (`Program.columns`), malformed moves as `PlanError`."""
     try:
-        code = np.fromiter(map(_KIND_CODE.__getitem__, map(operator.attrgetter("kind"), moves)),
-                           dtype=np.int8, count=n_all)
-    except KeyError:
-        bad = next(m for m in moves if m.kind not in _KIND_CODE)
-        raise PlanError(bad.line, f"unknown move kind {bad.kind!r}") from None
-    try:
-        start = _vec3(moves, "start")
-        end = _vec3(moves, "end")
-    except (TypeError, ValueError):
-        bad = next(m for m in moves if len(m.start) != 3 or len(m.end) != 3)
-        raise PlanError(bad.line, "a position needs three coordinates") from None
-    line = np.fromiter(map(operator.attrgetter("line"), moves), dtype=np.int32, count=n_all)
-    blend = _floats(moves, "blend_tolerance_mm")
-    blend *= 1e-3
-    exact = np.fromiter(map(operator.attrgetter("exact_stop"), moves), dtype=bool,
-                        count=n_all)
+        cols = program.columns()
+    except MoveError as error:
+        raise PlanError(error.line, error.message) from None
+    arc_data = cols.arc_data
 
-    def arc_data(rows: np.ndarray) -> ArcData:
-        src = [moves[i] for i in rows]
-        k = len(src)
+    def checked_arc_data(rows: np.ndarray) -> ArcData:
         try:
-            perm = np.array([_PERM[m.plane] for m in src], dtype=np.intp).reshape(k, 3)
-        except KeyError:
-            bad = next(m for m in src if m.plane not in _PERM)
-            raise PlanError(bad.line, f"unknown arc plane {bad.plane!r}") from None
-        if any(m.center is None for m in src):
-            bad = next(m for m in src if m.center is None)
-            raise PlanError(bad.line, "arc without a centre")
-        raw = [m.turns for m in src]
-        return perm, _vec3(src, "center"), np.array(raw, dtype=float), raw
+            return arc_data(rows)
+        except MoveError as error:
+            raise PlanError(error.line, error.message) from None
 
-    return MoveColumns(code=code, start=start, end=end, line=line,
-                       feed=_floats(moves, "feed_mm_min"), blend=blend, exact=exact,
-                       dwell_s=lambda rows: np.array([moves[i].dwell_s for i in rows],
-                                                     dtype=float),
-                       arc_data=arc_data, feed_of=lambda i: moves[i].feed_mm_min)
-
-
-def columns_of_table(table: MoveTable) -> MoveColumns:
-    rec = table.columns()
-    n = len(rec)
-    end = rec[:, 1:4] * 1e-3
-    start = np.empty((n, 3))
-    if n:
-        start[0] = table.start
-        start[0] *= 1e-3
-        start[1:] = end[:-1]
-    run_of, states = table.states()
-    blend = np.array([math.nan if s.blend_tolerance_mm is None else s.blend_tolerance_mm
-                      for s in states]) * 1e-3
-    exact = np.array([s.exact_stop for s in states], dtype=bool)
-    extras = table.extras
-
-    def arc_data(rows: np.ndarray) -> ArcData:  # every arc has its centre in extras
-        planes = np.array([_PERM[s.plane] for s in states], dtype=np.intp).reshape(-1, 3)
-        data = [extras[i] for i in rows.tolist()]
-        center = np.array([d[0] for d in data], dtype=float).reshape(len(data), 3) * 1e-3
-        raw = [d[1] for d in data]
-        return planes[run_of[rows]], center, np.array(raw, dtype=float), raw
-
-    feed = rec[:, 4].copy()
-    return MoveColumns(code=rec[:, 0].astype(np.int8), start=start, end=end,
-                       line=rec[:, 5].astype(np.int32), feed=feed, blend=blend[run_of],
-                       exact=exact[run_of],
-                       dwell_s=lambda rows: np.array([extras.get(i, _NO_EXTRAS)[2] for i in rows.tolist()],
-                                                     dtype=float),
-                       arc_data=arc_data,
-                       feed_of=lambda i: None if math.isnan(feed[i]) else float(feed[i]))
+    cols.arc_data = checked_arc_data
+    return cols
 
 
 def build_geometry(program: Program, limits: PlannerLimits) -> Geometry:

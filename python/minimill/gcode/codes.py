@@ -1,0 +1,117 @@
+"""The G and M codes the interpreter knows: modal groups, and the reasons for refusing the rest.
+
+G codes are kept times ten (G61.1 = 611) and grouped as in LinuxCNC's G-code
+reference (``Modal Groups``); group 0 is the non-modal group. A code a
+three-axis mill simulation cannot honour is refused with the reason.
+"""
+
+from __future__ import annotations
+
+# G codes (times ten) by modal group; group 0 is the non-modal group.
+MOTION = {0, 10, 20, 30, 730, 800, 810, 820, 830, 850, 890}
+CYCLES = {730, 810, 820, 830, 850, 890}
+G_GROUP: dict[int, int] = {code: 1 for code in MOTION}
+G_GROUP.update(
+    {
+        40: 0,
+        100: 0,
+        280: 0,
+        281: 0,
+        300: 0,
+        301: 0,
+        530: 0,
+        920: 0,
+        921: 0,
+        922: 0,
+        923: 0,
+    }
+)
+G_GROUP.update(
+    {
+        170: 2,
+        180: 2,
+        190: 2,
+        900: 3,
+        910: 3,
+        901: 4,
+        911: 4,
+        930: 5,
+        940: 5,
+        200: 6,
+        210: 6,
+    }
+)
+G_GROUP.update(
+    {400: 7, 430: 8, 490: 8, 980: 10, 990: 10, 610: 13, 611: 13, 640: 13, 970: 14}
+)
+G_GROUP.update({code: 12 for code in (540, 550, 560, 570, 580, 590, 591, 592, 593)})
+AXIS_USERS = {100, 280, 300, 920}
+REFUSED_G: dict[int, str] = {
+    **{
+        code: "G5.x splines (NURBS, cubic, quadratic) are not supported"
+        for code in (50, 51, 52, 53)
+    },
+    70: "G7 lathe diameter mode is not for a mill",
+    80: "G8 lathe radius mode is not for a mill",
+    330: "G33 spindle-synchronised motion (threading) is not supported",
+    331: "G33.1 rigid tapping is not supported",
+    760: "G76 threading cycle is not supported",
+    **{
+        code: "G38.x probing is not supported: the simulator has no probe"
+        for code in (382, 383, 384, 385)
+    },
+    **{
+        code: "cutter radius compensation (G41/G42) is not supported"
+        for code in (410, 411, 420, 421)
+    },
+    431: "G43.1 dynamic tool length is not supported: use G43 H with the tool table",
+    432: "G43.2 additional tool length is not supported",
+    740: "G74 tapping cycle is not supported",
+    840: "G84 tapping cycle is not supported",
+    860: "G86 boring cycle is not supported (it stops the spindle)",
+    870: "G87 back boring is not supported",
+    880: "G88 boring with manual retract is not supported",
+    950: "G95 feed per revolution is not supported",
+    960: "G96 constant surface speed is not supported",
+    **{
+        code: "U/V/W planes (G17.1, G18.1, G19.1) do not exist on a three-axis mill"
+        for code in (171, 181, 191)
+    },
+    **{
+        code: "lathe finishing cycles (G70-G72) are not for a mill"
+        for code in (700, 710, 711, 720, 721)
+    },
+    520: "G52 local offsets are not supported: use G92 or G10 L2",
+}
+M_GROUP = {
+    0: 4,
+    1: 4,
+    2: 4,
+    30: 4,
+    3: 7,
+    4: 7,
+    5: 7,
+    7: 8,
+    8: 8,
+    9: 8,
+    6: 6,
+    48: 9,
+    49: 9,
+    61: 6,
+}
+#: M codes LinuxCNC knows that this simulator does not run.
+UNSUPPORTED_M = frozenset((60, 62, 63, 64, 65, 66, 67, 68, 70, 71, 72, 73, 19, 50, 51, 52, 53))
+
+
+def format_code(code: int) -> str:
+    """A G code times ten as written: 610 -> ``61``, 611 -> ``61.1``."""
+    return str(code // 10) if code % 10 == 0 else f"{code // 10}.{code % 10}"
+
+
+def m_code_refusal(code: int) -> str:
+    """Why the M code ``code`` (not in `M_GROUP`) is refused."""
+    if 100 <= code <= 199:
+        return f"user-defined M code M{code} is not supported"
+    if code in UNSUPPORTED_M:
+        return f"M{code} is not supported by this simulator"
+    return f"unknown M code M{code}"

@@ -14,6 +14,8 @@ from minimill.gcode.blocks import OWordHeader
 from minimill.gcode.errors import GCodeError
 
 _LOOP_OPENERS = ("while", "do", "repeat")
+#: The keyword each closing keyword closes.
+_CLOSERS = {"endsub": "sub", "endwhile": "while", "endif": "if", "endrepeat": "repeat"}
 
 
 @dataclass(slots=True)
@@ -84,13 +86,8 @@ def analyse(headers: dict[int, OWordHeader], source: str) -> ControlFlow:
             if found is None:
                 raise fail(f"o{label} {keyword} without a matching if", index, header)
             flow.if_chain[found[2]].append(index)
-        elif keyword in ("endsub", "endwhile", "endif", "endrepeat"):
-            opener = {
-                "endsub": "sub",
-                "endwhile": "while",
-                "endif": "if",
-                "endrepeat": "repeat",
-            }[keyword]
+        elif keyword in _CLOSERS:
+            opener = _CLOSERS[keyword]
             if (
                 not open_stack
                 or open_stack[-1][0] != opener
@@ -102,15 +99,7 @@ def analyse(headers: dict[int, OWordHeader], source: str) -> ControlFlow:
                     header,
                 )
             _, _, start = open_stack.pop()
-            if opener == "sub":
-                flow.sub_end[start] = index
-            elif opener == "if":
-                flow.if_chain[start].append(index)
-                for branch in flow.if_chain[start][:-1]:
-                    flow.branch_endif[branch] = index
-            else:
-                flow.loop_end[start] = index
-                flow.loop_start[index] = start
+            _close(flow, opener, start, index)
         elif keyword in ("break", "continue"):
             found = innermost(label, _LOOP_OPENERS)
             if found is None:
@@ -127,3 +116,16 @@ def analyse(headers: dict[int, OWordHeader], source: str) -> ControlFlow:
         keyword, label, index = open_stack[-1]
         raise fail(f"o{label} {keyword} is never closed", index, headers[index])
     return flow
+
+
+def _close(flow: ControlFlow, opener: str, start: int, index: int) -> None:
+    """Record the jumps of the construct opened at ``start`` and closed at ``index``."""
+    if opener == "sub":
+        flow.sub_end[start] = index
+    elif opener == "if":
+        flow.if_chain[start].append(index)
+        for branch in flow.if_chain[start][:-1]:
+            flow.branch_endif[branch] = index
+    else:
+        flow.loop_end[start] = index
+        flow.loop_start[index] = start

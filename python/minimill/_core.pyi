@@ -203,3 +203,19 @@ def chatter_verdicts(
     perturbation: float = 1e-4,
 ) -> dict[str, Any]:
     """{stable: bool array, reason: list[str]}."""
+
+class _Schema:
+    """`_core.schema`: the machine file's keys as the core's parameter types read
+    them (crates/minimill-core/src/{params,machine}.rs) and the core's validator."""
+
+    @staticmethod
+    def keys() -> list[tuple[str, str, list[str]]]:
+        """`(path, kind, choices)` of every key, in file order (`axes.x.motor.kp`
+        …); kind is `float`, `int`, `bool`, `str` or `choice` (then `choices`)."""
+
+    @staticmethod
+    def validate(machine: dict[str, Any]) -> None:
+        """Check a complete machine dict (`Machine.to_dict()`); a `ValueError`
+        names the first bad key path (`axes.y.sled.mass_kg: must be > 0, got -3`)."""
+
+schema: _Schema

@@ -1,11 +1,14 @@
 """Machine configuration: the YAML file that describes a mini mill.
 
-The schema below is the single source of truth: it gives every key its unit,
-its default (per axis where the axes differ), the reasoning or source of that
-default, and the check a value must pass. `minimill config --default` prints
-it as commented YAML; `Machine.from_yaml` validates a file against it and
-names the key path of anything wrong (``axes.y.sled.mass_kg: must be > 0,
-got -3``).
+The keys are the core's: its Rust parameter types (crates/minimill-core/src/
+params.rs, machine.rs) are the schema, listed by ``_core.schema.keys()`` with
+the kind of each value, and ``_core.schema.validate`` is the one check of every
+value. The tables below give every key its unit, its default (per axis where
+the axes differ) and the reasoning or source of that default
+(tests/test_schema.py holds them to the core's keys; docs/adding-a-parameter.md).
+`minimill config --default` prints them as commented YAML; `Machine.from_yaml`
+validates a file and names the key path of anything wrong
+(``axes.y.sled.mass_kg: must be > 0, got -3``).
 
 A file is complete by default: every key must be present, so that a machine
 description never silently depends on our defaults. A file that starts with
@@ -23,6 +26,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import yaml
+
+from minimill import _core
 
 AXES = ("x", "y", "z")
 
@@ -122,43 +127,27 @@ def _cascade_aff(axis: str) -> float:
 # Schema
 # --------------------------------------------------------------------------
 
-Check = Callable[[Any], str | None]
+def _core_keys() -> dict[str, tuple[str, tuple[str, ...]]]:
+    """``{path: (kind, choices)}`` of every key the core reads (``_core.schema``): the
+    Rust parameter types are the schema; this module adds defaults, units and reasons."""
+    return {path: (kind, tuple(choices)) for path, kind, choices in _core.schema.keys()}
 
 
-def _positive(v: Any) -> str | None:
-    return None if v > 0 else f"must be > 0, got {v!r}"
-
-
-def _non_negative(v: Any) -> str | None:
-    return None if v >= 0 else f"must be >= 0, got {v!r}"
-
-
-def _between(lo: float, hi: float, why: str) -> Check:
-    """A range check; ``why`` says what lies outside it (keeps absurd values from the
-    planner and the core, where they would become huge arrays or overflows)."""
-
-    def check(v: Any) -> str | None:
-        return None if lo <= v <= hi else f"must be in [{lo:g}, {hi:g}] ({why}), got {v!r}"
-
-    return check
-
-
-def _choice(*options: str) -> Check:
-    def check(v: Any) -> str | None:
-        return None if v in options else f"must be one of {', '.join(options)}, got {v!r}"
-
-    return check
+#: What the core expects of each key (``axes.x.`` paths stand for every axis).
+CORE_KEYS = _core_keys()
 
 
 @dataclass(frozen=True)
 class Param:
-    """One leaf of the configuration: its default, unit, reason and check."""
+    """One leaf of the configuration: its default, unit and the reason for the default.
+
+    Its type (number, integer, flag, one of some names) and its valid range are the
+    core's (``CORE_KEYS``, checked by ``_core.schema.validate``).
+    """
 
     default: Any  # a value, or a mapping axis -> value for per-axis defaults
     unit: str
     doc: str
-    check: Check | None = None
-    kind: type = float
 
     def default_for(self, axis: str | None) -> Any:
         if isinstance(self.default, Mapping):
@@ -174,42 +163,40 @@ def _per_axis(fn: Callable[[str], float]) -> dict[str, float]:
 #: Schema of one axis, in the order the YAML shows it.
 AXIS_SCHEMA: dict[str, dict[str, Param]] = {
     "motor": {
-        "resistance_ohm": Param(_R, "Ω", "terminal resistance, seed Table 1", _positive),
-        "inductance_h": Param(2.9e-3, "H", "terminal inductance, seed Table 1 (2.9 mH)", _positive),
-        "torque_constant_nm_per_a": Param(_KT, "N·m/A", "seed Table 1", _positive),
+        "resistance_ohm": Param(_R, "Ω", "terminal resistance, seed Table 1"),
+        "inductance_h": Param(2.9e-3, "H", "terminal inductance, seed Table 1 (2.9 mH)"),
+        "torque_constant_nm_per_a": Param(_KT, "N·m/A", "seed Table 1"),
         "back_emf_v_s_per_rad": Param(
             round(_KE, 6), "V·s/rad",
-            "from Table 1's no-load point: (24 V − 1.33 Ω·0.36 A)/3600 rpm", _positive),
-        "rotor_inertia_kg_m2": Param(_JM, "kg·m²", "seed Table 1 (400 g·cm²)", _positive),
+            "from Table 1's no-load point: (24 V − 1.33 Ω·0.36 A)/3600 rpm"),
+        "rotor_inertia_kg_m2": Param(_JM, "kg·m²", "seed Table 1 (400 g·cm²)"),
         "viscous_damping_nm_s_per_rad": Param(
             float(f"{_BM:.4g}"), "N·m·s/rad",
-            "from Table 1's no-load point: 0.06 N·m/A·0.36 A / 3600 rpm", _non_negative),
-        "supply_voltage_v": Param(_V_NOM, "V", "nominal voltage, seed Table 1", _positive),
+            "from Table 1's no-load point: 0.06 N·m/A·0.36 A / 3600 rpm"),
+        "supply_voltage_v": Param(_V_NOM, "V", "nominal voltage, seed Table 1"),
         "demagnetization_current_a": Param(
-            24.0, "A", "seed Table 1 (≥ 24 A): currents above it are reported", _positive),
+            24.0, "A", "seed Table 1 (≥ 24 A): currents above it are reported"),
     },
     "coupling": {
         "stiffness_nm_per_rad": Param(
             300.0, "N·m/rad",
             "elastomer-spider jaw coupling for Ø8–10 mm shafts (catalogue range 100–1000); "
-            "puts the motor–screw mode near 700 Hz", _positive),
+            "puts the motor–screw mode near 700 Hz"),
         "damping_nm_s_per_rad": Param(
-            0.005, "N·m·s/rad", "about 7 % damping of that mode, typical of elastomer inserts",
-            _non_negative),
+            0.005, "N·m·s/rad", "about 7 % damping of that mode, typical of elastomer inserts"),
     },
     "screw": {
-        "lead_m": Param(_LEAD, "m", "ball-screw lead, the seed: 10 mm/rev", _positive),
+        "lead_m": Param(_LEAD, "m", "ball-screw lead, the seed: 10 mm/rev"),
         "inertia_kg_m2": Param(
-            float(f"{_JS:.4g}"), "kg·m²", "Ø12 mm × 250 mm steel screw: ½·ρπr⁴L", _non_negative),
+            float(f"{_JS:.4g}"), "kg·m²", "Ø12 mm × 250 mm steel screw: ½·ρπr⁴L"),
     },
     "sled": {
         "mass_kg": Param(
             _MASS, "kg", "moving mass: X table+vice 8, Y carries X 15, Z spindle head 6 "
-            "(estimates; the seed gives none)", _positive),
+            "(estimates; the seed gives none)"),
         "viscous_damping_n_s_per_m": Param(
-            _BL, "N·s/m", "profile-rail friction as viscous (seed's assumption), ~4 N at 0.1 m/s",
-            _non_negative),
-        "travel_m": Param(0.110, "m", "maximum travel per axis, the seed: 110 mm", _positive),
+            _BL, "N·s/m", "profile-rail friction as viscous (seed's assumption), ~4 N at 0.1 m/s"),
+        "travel_m": Param(0.110, "m", "maximum travel per axis, the seed: 110 mm"),
         "load_force_n": Param(
             {"x": 0.0, "y": 0.0, "z": round(_MASS["z"] * 9.81, 2)}, "N",
             "constant force opposing +motion (eq. 11 sign): the spindle head's weight on Z, "
@@ -218,80 +205,72 @@ AXIS_SCHEMA: dict[str, dict[str, Param]] = {
     "encoder": {
         "counts_per_rev": Param(
             4096, "counts/rev", "1024-line optical encoder read in quadrature (×4): "
-            "2.44 µm per count through the 10 mm lead", _positive, int),
+            "2.44 µm per count through the 10 mm lead"),
         "mount": Param(
-            "motor", "", "motor (semi-closed loop, the seed's abstract) or sled (linear scale)",
-            _choice("motor", "sled"), str),
+            "motor", "", "motor (semi-closed loop, the seed's abstract) or sled (linear scale)"),
         "noise_std_counts": Param(
-            0.0, "counts", "standard deviation of added Gaussian noise (seeded)", _non_negative),
+            0.0, "counts", "standard deviation of added Gaussian noise (seeded)"),
     },
     "controller": {
         "type": Param("pid", "", "pid: the seed's PID law (DESIGN.md, controller semantics), "
                       "gains kp..derivative_filter_hz; cascade: position P → velocity PI → "
-                      "current PI (docs/tuning.md), gains kp_pos..kii",
-                      _choice("pid", "cascade"), str),
+                      "current PI (docs/tuning.md), gains kp_pos..kii"),
         "kp": Param(35000.0, "V/m", "proportional gain, 35 V/mm: with kd, 35–40° phase margin "
-                    "and 16–17 dB gain margin at a 55–70 Hz crossover (docs/tuning.md)", _non_negative),
+                    "and 16–17 dB gain margin at a 55–70 Hz crossover (docs/tuning.md)"),
         "ki": Param(3.0e5, "V/(m·s)", "integral gain: stiffness against the cutting force as it "
-                    "builds up over a tool entry (docs/tuning.md); costs ~1° of phase margin",
-                    _non_negative),
+                    "builds up over a tool entry (docs/tuning.md); costs ~1° of phase margin"),
         "kd": Param(400.0, "V·s/m", "derivative gain: its zero kp/kd ≈ 10 Hz lifts the phase of "
-                    "the integrator + mechanical pole at the crossover", _non_negative),
+                    "the integrator + mechanical pole at the crossover"),
         "kvff": Param(_per_axis(_kvff), "V/(m/s)",
-                      "velocity feed-forward = [ke + R(bm + r²bl)/kt]/r, r = lead/2π",
-                      _non_negative),
+                      "velocity feed-forward = [ke + R(bm + r²bl)/kt]/r, r = lead/2π"),
         "kaff": Param(_per_axis(_kaff), "V/(m/s²)",
-                      "acceleration feed-forward = R·(Jm + Js + m r²)/(kt·r)", _non_negative),
+                      "acceleration feed-forward = R·(Jm + Js + m r²)/(kt·r)"),
         "derivative_filter_hz": Param(
             1000.0, "Hz", "first-order low-pass on the D term (0 = none): costs 2–3° at the "
-            "crossover; one encoder count kicks the voltage by 2.9 V instead of 4 V", _non_negative),
+            "crossover; one encoder count kicks the voltage by 2.9 V instead of 4 V"),
         # cascade only (controller.type: cascade); the PID keys above are then unused
         "kp_pos": Param(round(_W_VELOCITY / 4.0, 3), "1/s", "cascade: position gain (velocity "
-                        "reference per metre of error), a quarter of the 50 Hz velocity loop",
-                        _non_negative),
+                        "reference per metre of error), a quarter of the 50 Hz velocity loop"),
         "vff": Param(1.0, "", "cascade: velocity feed-forward, fraction of the reference speed "
                      "added to the velocity reference (1 = all of it)"),
         "aff": Param(_per_axis(_cascade_aff), "A/(m/s²)", "cascade: acceleration feed-forward "
                      "into the current reference = (Jm + Js + m r²)/(kt·r)"),
         "kv": Param(_per_axis(_cascade_kv), "A/(m/s)", "cascade: velocity P gain = ω_v·J/(kt·r), "
                     "crossover ω_v = 2π·50 Hz (a tenth of the current loop, far below the "
-                    "~700 Hz coupling mode)", _non_negative),
+                    "~700 Hz coupling mode)"),
         "kiv": Param(_per_axis(lambda a: _cascade_kv(a) * _W_VELOCITY / 5.0), "A/m",
                      "cascade: velocity integral gain = kv·ω_v/5 (its zero at 10 Hz): rejects a "
-                     "constant force", _non_negative),
+                     "constant force"),
         "speed_filter_hz": Param(250.0, "Hz", "cascade: first-order low-pass on the encoder "
                                  "difference speed (0 = none): ~11° at 50 Hz; one count kicks "
-                                 "the current reference 0.7 A instead of 2.6 A", _non_negative),
+                                 "the current reference 0.7 A instead of 2.6 A"),
         "current_limit_a": Param(10.0, "A", "cascade: clamp of the current reference, below "
                                  "the 18 A stall and the 24 A demagnetization current "
-                                 "(Table 1)", _positive),
+                                 "(Table 1)"),
         "kpi": Param(round(_cascade_current_gains()[0], 4), "V/A", "cascade: current P gain, "
                      "PI zero on the R–L pole (discrete pole–zero cancellation of L/R) and "
-                     "closed-loop pole at 500 Hz (−3 dB at 517 Hz) for 5 kHz ticks",
-                     _non_negative),
+                     "closed-loop pole at 500 Hz (−3 dB at 517 Hz) for 5 kHz ticks"),
         "kii": Param(round(_cascade_current_gains()[1], 1), "V/(A·s)", "cascade: current "
-                     "integral gain = R(1 − e^(−ω_c·Ts))/Ts, ω_c = 2π·500 Hz", _non_negative),
+                     "integral gain = R(1 − e^(−ω_c·Ts))/Ts, ω_c = 2π·500 Hz"),
     },
     "compliance": {
         "model": Param("none", "", "none | lumped (eq. 14, sled to ground) | modal "
-                       "(tool-side mode driven by the cutting force)",
-                       _choice("none", "lumped", "modal"), str),
+                       "(tool-side mode driven by the cutting force)"),
         "stiffness_n_per_m": Param(
             1.34e6, "N/m", "modal: a small end mill's dominant mode, as in the Insperger–Stépán "
-            "benchmark (m ω² with 0.04 kg, 922 Hz); lumped: the frame stiffness", _positive),
+            "benchmark (m ω² with 0.04 kg, 922 Hz); lumped: the frame stiffness"),
         "damping_n_s_per_m": Param(
-            5.1, "N·s/m", "modal: ζ ≈ 0.011 of the benchmark mode (2ζ√(km))", _non_negative),
-        "mass_kg": Param(0.03993, "kg", "modal mass of the benchmark mode", _positive),
+            5.1, "N·s/m", "modal: ζ ≈ 0.011 of the benchmark mode (2ζ√(km))"),
+        "mass_kg": Param(0.03993, "kg", "modal mass of the benchmark mode"),
     },
     "limits": {
         "max_velocity_m_per_s": Param(
             0.25, "m/s", "15 m/min: 1500 rpm of the motor, leaves ~half the 24 V for the loop "
-            "(back-EMF 9.8 V at this speed)", _positive),
+            "(back-EMF 9.8 V at this speed)"),
         "max_acceleration_m_per_s2": Param(
             1.0, "m/s²", "≈0.1 g, usual for benchtop mills; ~1 A on Y (15 kg) and a following "
-            "error ≤ 16 µm on every sample with the default gains (docs/tuning.md)", _positive),
-        "max_jerk_m_per_s3": Param(0.0, "m/s³", "0 = no jerk limit (the seed's trapezoid)",
-                                   _non_negative),
+            "error ≤ 16 µm on every sample with the default gains (docs/tuning.md)"),
+        "max_jerk_m_per_s3": Param(0.0, "m/s³", "0 = no jerk limit (the seed's trapezoid)"),
     },
 }
 
@@ -299,98 +278,87 @@ AXIS_SCHEMA: dict[str, dict[str, Param]] = {
 MACHINE_SCHEMA: dict[str, dict[str, Param]] = {
     "servo": {
         "rate_hz": Param(5000.0, "Hz", "position-loop rate: 200 µs ticks, as in small servo "
-                         "drives (LinuxCNC's default servo thread runs at 1 kHz)",
-                         _between(10.0, 1e6, "servo loops run at kHz rates")),
+                         "drives (LinuxCNC's default servo thread runs at 1 kHz)"),
         "in_position_tolerance_m": Param(
             1e-5, "m", "an axis is in position within 10 µm of its setpoint (a few encoder "
             "counts; below any drawing tolerance of a mini-mill part): the cycle time ends "
-            "when every axis is", _positive),
+            "when every axis is"),
         "settle_timeout_s": Param(
             1.0, "s", "how long the setpoint holds still after the program while the axes "
-            "settle; still out of position then: a warning", _positive),
+            "settle; still out of position then: a warning"),
     },
     "recording": {
         "rate_hz": Param(1000.0, "Hz", "rate of the recorded signals (metrics are always taken "
-                         "at the full servo rate)", _positive),
+                         "at the full servo rate)"),
         "max_samples": Param(1_000_000, "", "at most this many recorded rows (~160 MB): a longer "
-                             "job records at a lower rate", _positive, int),
+                             "job records at a lower rate"),
     },
     "simulation": {
-        "seed": Param(0, "", "seed of the encoder noise and any other randomness",
-                      _between(0, 2**64 - 1, "a 64-bit seed"), int),
+        "seed": Param(0, "", "seed of the encoder noise and any other randomness"),
     },
     "work_offset_m": {
-        "x": Param(0.030, "m", "G54: program X0 at 30 mm of machine X", None),
-        "y": Param(0.030, "m", "G54: program Y0 at 30 mm of machine Y", None),
-        "z": Param(0.070, "m", "G54: program Z0 (stock top) at 70 mm of machine Z", None),
+        "x": Param(0.030, "m", "G54: program X0 at 30 mm of machine X"),
+        "y": Param(0.030, "m", "G54: program Y0 at 30 mm of machine Y"),
+        "z": Param(0.070, "m", "G54: program Z0 (stock top) at 70 mm of machine Z"),
     },
     "home_m": {
-        "x": Param(0.005, "m", "start of every job: 5 mm inside the X travel", None),
-        "y": Param(0.005, "m", "start of every job: 5 mm inside the Y travel", None),
-        "z": Param(0.105, "m", "start of every job: Z near the top of its travel", None),
+        "x": Param(0.005, "m", "start of every job: 5 mm inside the X travel"),
+        "y": Param(0.005, "m", "start of every job: 5 mm inside the Y travel"),
+        "z": Param(0.105, "m", "start of every job: Z near the top of its travel"),
     },
     "planner": {
-        "arc_tolerance_m": Param(1e-6, "m", "max chord deviation of sampled arcs (1 µm)",
-                                 _between(1e-9, 1e-3, "finer than 1 nm makes millions of chords")),
-        "blend_tolerance_m": Param(1e-5, "m", "G64 path tolerance when P is not given (10 µm)",
-                                   _positive),
+        "arc_tolerance_m": Param(1e-6, "m", "max chord deviation of sampled arcs (1 µm)"),
+        "blend_tolerance_m": Param(1e-5, "m", "G64 path tolerance when P is not given (10 µm)"),
     },
     # Cutting process (issue 5, docs/cutting.md): tool, material, stock block, options.
     "tool": {
-        "diameter_m": Param(0.006, "m", "6 mm end mill, as in gcode_samples/slot.nc", _positive),
-        "teeth": Param(2, "", "number of (straight) teeth N; two flutes for aluminium",
-                       _positive, int),
+        "diameter_m": Param(0.006, "m", "6 mm end mill, as in gcode_samples/slot.nc"),
+        "teeth": Param(2, "", "number of (straight) teeth N; two flutes for aluminium"),
         "flute_length_m": Param(0.015, "m", "cutting length above the tip of a Ø6 mm end mill "
-                                "(catalogue 13-20 mm)", _positive),
+                                "(catalogue 13-20 mm)"),
     },
     "material": {
         "kt_n_per_m2": Param(767e6, "N/m²", "tangential shearing coefficient K_T (eq. 12): "
                              "Al7075-T6, carbide, dry (Altintas' data, tabulated in Chin. J. Mech. "
-                             "Eng. 34:114 (2021) Tab. 5)", _positive),
-        "kr_n_per_m2": Param(168.8e6, "N/m²", "radial shearing coefficient K_R, same source",
-                             _non_negative),
+                             "Eng. 34:114 (2021) Tab. 5)"),
+        "kr_n_per_m2": Param(168.8e6, "N/m²", "radial shearing coefficient K_R, same source"),
         "ka_n_per_m2": Param(222e6, "N/m²", "axial shearing coefficient K_A (only with "
-                             "cutting.axial_force), same source", _non_negative),
+                             "cutting.axial_force), same source"),
         "edge_kte_n_per_m": Param(27.7e3, "N/m", "tangential edge (rubbing) coefficient, same "
-                                  "source; 0 gives eq. 12 exactly", _non_negative),
-        "edge_kre_n_per_m": Param(26.6e3, "N/m", "radial edge coefficient, same source",
-                                  _non_negative),
-        "edge_kae_n_per_m": Param(0.7e3, "N/m", "axial edge coefficient, same source",
-                                  _non_negative),
+                                  "source; 0 gives eq. 12 exactly"),
+        "edge_kre_n_per_m": Param(26.6e3, "N/m", "radial edge coefficient, same source"),
+        "edge_kae_n_per_m": Param(0.7e3, "N/m", "axial edge coefficient, same source"),
     },
     "stock": {
-        "x_min_m": Param(0.030, "m", "stock block, machine X: program X0..X60 (work offset 30 mm)",
-                         None),
-        "x_max_m": Param(0.090, "m", "upper X face of the block (program X60)", None),
-        "y_min_m": Param(0.030, "m", "machine Y: program Y0..Y50", None),
-        "y_max_m": Param(0.080, "m", "upper Y face of the block (program Y50)", None),
+        "x_min_m": Param(0.030, "m", "stock block, machine X: program X0..X60 (work offset 30 mm)"),
+        "x_max_m": Param(0.090, "m", "upper X face of the block (program X60)"),
+        "y_min_m": Param(0.030, "m", "machine Y: program Y0..Y50"),
+        "y_max_m": Param(0.080, "m", "upper Y face of the block (program Y50)"),
         "z_min_m": Param(0.050, "m", "machine Z: 20 mm thick block whose top is program Z0 "
-                         "(70 mm), so only moves below Z0 cut", None),
-        "z_max_m": Param(0.070, "m", "top face of the block (program Z0)", None),
+                         "(70 mm), so only moves below Z0 cut"),
+        "z_max_m": Param(0.070, "m", "top face of the block (program Z0)"),
         "cell_m": Param(5e-5, "m", "height-map cell (0.05 mm: 1.2 M cells, 4.8 MB; entry/exit "
-                        "angles to ~10 mrad on a Ø6 mm tool)", _positive),
+                        "angles to ~10 mrad on a Ø6 mm tool)"),
     },
     "cutting": {
-        "enabled": Param(True, "", "compute cutting forces where the tool meets the stock",
-                         None, bool),
+        "enabled": Param(True, "", "compute cutting forces where the tool meets the stock"),
         "substeps_per_tooth": Param(40, "", "minimum sub-steps per tooth period at the "
-                                    "program's fastest spindle speed", _positive, int),
+                                    "program's fastest spindle speed"),
         "axial_force": Param(False, "", "apply the axial component K_A on Z (straight teeth: "
-                             "eq. 12 has none)", None, bool),
+                             "eq. 12 has none)"),
         "min_chip_thickness_m": Param(
             1e-6, "m", "a tooth with a thinner uncut chip does not cut (ploughing over the edge "
             "radius, ~3–10 µm on carbide end mills; minimum chip ≈ 0.2–0.4 of it); also keeps "
             "µm of vibration against walls already cut (a plunged hole) out of the force. "
-            "0 = eq. (12)–(13) exactly", _non_negative),
+            "0 = eq. (12)–(13) exactly"),
         "chatter_window_s": Param(0.1, "s", "sliding window of the chatter test (spectrum of "
-                                  "the vibration vs the tooth-passing harmonics)", _positive),
+                                  "the vibration vs the tooth-passing harmonics)"),
         "chatter_threshold_m": Param(0.5e-6, "m", "non-harmonic RMS vibration below which "
-                                     "nothing is called chatter (0.5 µm)", _non_negative),
+                                     "nothing is called chatter (0.5 µm)"),
         "chatter_min_frequency_hz": Param(300.0, "Hz", "lowest frequency counted as chatter: "
                                           "keeps the servo's own dynamics out (its crossover "
                                           "is 50–63 Hz and its phase crossover ~117 Hz, where "
-                                          "the cutting force rings it), well below tool modes",
-                                          _non_negative),
+                                          "the cutting force rings it), well below tool modes"),
     },
 }
 
@@ -446,15 +414,29 @@ def _did_you_mean(key: str, options: list[str]) -> str:
     return f" (did you mean '{close[0]}'?)" if close else ""
 
 
-def _coerce(path: str, value: Any, p: Param) -> Any:
-    """Check the type and the value of one leaf; return it normalised."""
-    if p.kind is str:
+def _kind_path(path: str) -> str:
+    """The ``CORE_KEYS`` path of a key path (axis keys are listed under ``axes.x``)."""
+    parts = path.split(".")
+    if len(parts) > 2 and parts[0] == "axes":
+        parts[1] = "x"
+    return ".".join(parts)
+
+
+def _coerce(path: str, value: Any) -> Any:
+    """Check the type of one leaf (as the core reads it) and return it normalised:
+    YAML's numbers-as-strings read as numbers, whole floats as ints where an integer
+    is wanted. Non-finite numbers are refused here (a file never means them); value
+    ranges are the core's, checked by :func:`validate` for the whole file at once."""
+    kind, choices = CORE_KEYS[_kind_path(path)]
+    if kind in ("str", "choice"):
         if not isinstance(value, str):
             raise ConfigError(path, f"must be a string, got {value!r}")
-    elif p.kind is bool:
+        if choices and value not in choices:
+            raise ConfigError(path, f"must be one of {', '.join(choices)}, got {value!r}")
+    elif kind == "bool":
         if not isinstance(value, bool):
             raise ConfigError(path, f"must be true or false, got {value!r}")
-    elif p.kind is int:
+    elif kind == "int":
         if isinstance(value, bool) or not isinstance(value, int):
             if isinstance(value, float) and value.is_integer():
                 value = int(value)
@@ -472,10 +454,6 @@ def _coerce(path: str, value: Any, p: Param) -> Any:
         value = float(value)
         if not math.isfinite(value):
             raise ConfigError(path, f"must be finite, got {value!r}")
-    if p.check is not None:
-        problem = p.check(value)
-        if problem:
-            raise ConfigError(path, problem)
     return value
 
 
@@ -490,7 +468,7 @@ def _merge_section(
     out: dict[str, Any] = {}
     for key, p in schema.items():
         if key in given:
-            out[key] = _coerce(f"{path}.{key}", given[key], p)
+            out[key] = _coerce(f"{path}.{key}", given[key])
         elif base is not None:
             out[key] = base[key]
         else:
@@ -549,8 +527,18 @@ def validate(given: Mapping[str, Any], base: dict[str, Any] | None = None) -> di
             else:
                 raise ConfigError(f"axes.{a}.{s}", "missing section")
         out["axes"][a] = axis_out
+    _check_core(out)
     _check_cross(out)
     return out
+
+
+def _check_core(cfg: dict[str, Any]) -> None:
+    """The core's validator (``MachineParams::validate``): the range of every value."""
+    try:
+        _core.schema.validate(cfg)
+    except ValueError as e:
+        path, _, message = str(e).partition(": ")
+        raise ConfigError(path, message) from None
 
 
 def _check_cross(cfg: dict[str, Any]) -> None:

@@ -296,7 +296,7 @@ mod tests {
         let wv = 2.0 * PI * 50.0;
         let (kpi, kii, _) = current_gains(500.0);
         let kv = wv * j / (kt * r);
-        p.law = ControlLaw::Cascade(CascadeParams {
+        p.set_law(ControlLaw::Cascade(CascadeParams {
             kp_pos: wv / 4.0,
             vff: 1.0,
             aff: j / (kt * r),
@@ -306,7 +306,7 @@ mod tests {
             current_limit_a: 10.0,
             kpi,
             kii,
-        });
+        }));
         p
     }
 
@@ -343,7 +343,7 @@ mod tests {
             );
             let err = x0 - mean(&tr.position_encoder);
             let res = p.screw.lead_m / p.encoder.counts_per_rev;
-            let ControlLaw::Cascade(k) = &p.law else {
+            let ControlLaw::Cascade(k) = &p.law() else {
                 unreachable!()
             };
             if kiv_scale > 0.0 {

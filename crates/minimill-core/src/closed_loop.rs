@@ -130,7 +130,7 @@ impl AxisSim {
         debug_assert!(d.phi.fixed_view::<ND, 2>(0, m0).iter().all(|v| *v == 0.0) && m1 == m0 + 1);
         let (x7, v_hold) = plant.holding_at(x0, p);
         let supply = p.motor.supply_voltage_v;
-        let law = match &p.law {
+        let law = match &p.law() {
             ControlLaw::Pid => {
                 let mut pid = Pid::new(&p.controller, ts, supply);
                 pid.preload(v_hold);
@@ -358,6 +358,7 @@ mod tests {
             kvff: 0.0,
             kaff: 0.0,
             derivative_filter_hz: 0.0,
+            ..crate::params::fixtures::axis().controller
         };
         let n = 10_000;
         let target = 1e-3;
@@ -394,6 +395,7 @@ mod tests {
             kvff: 0.0,
             kaff: 0.0,
             derivative_filter_hz: 0.0,
+            ..crate::params::fixtures::axis().controller
         };
         let n = 50_000;
         let r = simulate_closed_loop(

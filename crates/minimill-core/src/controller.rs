@@ -124,6 +124,7 @@ mod tests {
             kvff: 0.0,
             kaff: 0.0,
             derivative_filter_hz: fc,
+            ..crate::params::fixtures::axis().controller
         }
     }
 

@@ -564,6 +564,7 @@ mod tests {
             kvff: 40.0,
             kaff: 0.0,
             derivative_filter_hz: 300.0,
+            ..crate::params::fixtures::axis().controller
         };
         p
     }

@@ -18,12 +18,15 @@ pub mod encoder;
 pub mod error;
 pub mod job;
 pub mod linear;
+pub mod machine;
 pub mod metrics;
 pub mod open_loop;
 pub mod oscillation;
 pub mod params;
 pub mod plant;
 pub mod rng;
+pub mod schema;
 
 pub use error::{Error, Result};
+pub use machine::MachineParams;
 pub use params::AxisParams;

@@ -189,6 +189,7 @@ mod tests {
             kvff: 0.0,
             kaff: 0.0,
             derivative_filter_hz: 300.0,
+            ..crate::params::fixtures::axis().controller
         };
         let (n, q) = pid_transfer(&c, ts).unwrap();
         let mut pid = Pid::new(&c, ts, 1e12);

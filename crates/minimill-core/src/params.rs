@@ -1,14 +1,24 @@
 //! Parameters of one axis drive, mirroring the YAML keys of `docs/INTERFACES.md`
 //! (`axes.<axis>.<section>.<key>`), all in SI units.
 //!
+//! These types *are* the schema of an axis: the binding reads an axis dict
+//! into them with serde (unknown keys rejected, every key required), and
+//! [`crate::schema::keys`] lists their key paths for the Python side's
+//! defaults and comments to be checked against. To add a parameter, see
+//! `docs/adding-a-parameter.md`.
+//!
 //! [`AxisParams::validate`] checks every value and names the offending key path
-//! relative to the axis section (`sled.mass_kg: must be > 0, got -3`).
+//! relative to the axis section (`sled.mass_kg: must be > 0, got -3`). It is the
+//! one validator of these values: `Machine.from_dict` calls it through the binding.
 
 use crate::error::{Error, Result};
+use crate::machine::{finite, non_negative, positive, shown};
+use serde::Deserialize;
 use std::f64::consts::PI;
 
 /// DC motor, seed eqs. (1)–(2) and Table 1.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct MotorParams {
     /// Terminal resistance `R`, Ω.
     pub resistance_ohm: f64,
@@ -29,7 +39,8 @@ pub struct MotorParams {
 }
 
 /// Elastic coupling between motor and screw, seed eq. (4).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CouplingParams {
     /// Torsional stiffness `kc`, N·m/rad (0 decouples the motor: bare-motor runs).
     pub stiffness_nm_per_rad: f64,
@@ -38,7 +49,8 @@ pub struct CouplingParams {
 }
 
 /// Ball screw, seed eqs. (3), (5).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ScrewParams {
     /// Lead `p` (sled travel per screw revolution), m.
     pub lead_m: f64,
@@ -47,7 +59,8 @@ pub struct ScrewParams {
 }
 
 /// Sled (moving mass), seed eqs. (6), (11).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SledParams {
     /// Moving mass `m`, kg.
     pub mass_kg: f64,
@@ -61,7 +74,8 @@ pub struct SledParams {
 }
 
 /// Where the encoder sits.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum EncoderMount {
     /// On the motor shaft (semi-closed loop; coupling wind-up outside the loop).
     Motor,
@@ -70,9 +84,11 @@ pub enum EncoderMount {
 }
 
 /// Incremental encoder, seed eq. (8).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct EncoderParams {
-    /// Counts per revolution of the shaft it sits on (after quadrature).
+    /// Counts per revolution of the shaft it sits on (after quadrature); a whole number.
+    #[serde(deserialize_with = "crate::schema::whole_number")]
     pub counts_per_rev: f64,
     /// Mount point.
     pub mount: EncoderMount,
@@ -80,9 +96,25 @@ pub struct EncoderParams {
     pub noise_std_counts: f64,
 }
 
-/// The reference discrete PID law of DESIGN.md.
-#[derive(Debug, Clone, PartialEq)]
+/// Which control law drives the axis (`controller.type`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ControllerType {
+    /// The reference PID of DESIGN.md (gains `kp` … `derivative_filter_hz`).
+    #[default]
+    Pid,
+    /// Position P / velocity PI / current PI ([`crate::cascade`], gains `kp_pos` … `kii`).
+    Cascade,
+}
+
+/// The `controller` section: the law's type and the gains of both laws (the
+/// file holds both sets; the law not selected ignores its gains).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ControllerParams {
+    /// `controller.type` (absent: a PID).
+    #[serde(rename = "type", default)]
+    pub kind: ControllerType,
     /// Proportional gain, V/m.
     pub kp: f64,
     /// Integral gain, V/(m·s).
@@ -95,6 +127,16 @@ pub struct ControllerParams {
     pub kaff: f64,
     /// Cut-off of the first-order low-pass on the D term, Hz (0 = no filter).
     pub derivative_filter_hz: f64,
+    /// Cascade: position-loop gain, 1/s (see [`CascadeParams`] for these nine).
+    pub kp_pos: f64,
+    pub vff: f64,
+    pub aff: f64,
+    pub kv: f64,
+    pub kiv: f64,
+    pub speed_filter_hz: f64,
+    pub current_limit_a: f64,
+    pub kpi: f64,
+    pub kii: f64,
 }
 
 /// Gains of the cascade law (`controller.type: cascade`, [`crate::cascade`]):
@@ -121,7 +163,7 @@ pub struct CascadeParams {
     pub kii: f64,
 }
 
-/// Which control law drives the axis (`controller.type`).
+/// Which control law drives the axis, with its gains.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ControlLaw {
     /// The reference PID of DESIGN.md, gains in [`AxisParams::controller`].
@@ -130,8 +172,26 @@ pub enum ControlLaw {
     Cascade(CascadeParams),
 }
 
+impl ControllerParams {
+    /// The cascade's gains (whatever `kind` says).
+    pub fn cascade_gains(&self) -> CascadeParams {
+        CascadeParams {
+            kp_pos: self.kp_pos,
+            vff: self.vff,
+            aff: self.aff,
+            kv: self.kv,
+            kiv: self.kiv,
+            speed_filter_hz: self.speed_filter_hz,
+            current_limit_a: self.current_limit_a,
+            kpi: self.kpi,
+            kii: self.kii,
+        }
+    }
+}
+
 /// Structural compliance model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum ComplianceModel {
     /// Rigid frame.
     None,
@@ -142,7 +202,8 @@ pub enum ComplianceModel {
 }
 
 /// Structural compliance, seed eq. (14) or a separate tool-side mode.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ComplianceParams {
     /// Which model.
     pub model: ComplianceModel,
@@ -155,7 +216,8 @@ pub struct ComplianceParams {
 }
 
 /// Everything the core needs to know about one axis.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct AxisParams {
     pub motor: MotorParams,
     pub coupling: CouplingParams,
@@ -163,36 +225,22 @@ pub struct AxisParams {
     pub sled: SledParams,
     pub encoder: EncoderParams,
     pub controller: ControllerParams,
-    /// Control law; `Pid` uses [`AxisParams::controller`].
-    pub law: ControlLaw,
     pub compliance: ComplianceParams,
+    /// Read by the planner (Python), not by the drive; here so that the axis
+    /// section has one schema.
+    pub limits: LimitsParams,
 }
 
-/// `value` must be finite and `> 0`.
-fn positive(path: &str, value: f64) -> Result<()> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(Error::param(path, format!("must be > 0, got {value}")))
-    }
-}
-
-/// `value` must be finite and `>= 0`.
-fn non_negative(path: &str, value: f64) -> Result<()> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(Error::param(path, format!("must be >= 0, got {value}")))
-    }
-}
-
-/// `value` must be finite.
-fn finite(path: &str, value: f64) -> Result<()> {
-    if value.is_finite() {
-        Ok(())
-    } else {
-        Err(Error::param(path, format!("must be finite, got {value}")))
-    }
+/// Motion limits of the axis (`limits`), used by the trajectory planner.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsParams {
+    /// Largest speed, m/s.
+    pub max_velocity_m_per_s: f64,
+    /// Largest acceleration, m/s².
+    pub max_acceleration_m_per_s2: f64,
+    /// Largest jerk, m/s³ (0 = no jerk limit).
+    pub max_jerk_m_per_s3: f64,
 }
 
 impl AxisParams {
@@ -214,6 +262,8 @@ impl AxisParams {
             m.demagnetization_current_a,
         )?;
 
+        // >= 0, not > 0 as the Python schema had it: 0 decouples the motor, the
+        // bare-motor bench of seed Table 1 that the core's tests run.
         non_negative(
             "coupling.stiffness_nm_per_rad",
             self.coupling.stiffness_nm_per_rad,
@@ -242,7 +292,10 @@ impl AxisParams {
         {
             return Err(Error::param(
                 "encoder.counts_per_rev",
-                format!("must be a positive integer, got {}", e.counts_per_rev),
+                format!(
+                    "must be a positive integer, got {}",
+                    shown(e.counts_per_rev)
+                ),
             ));
         }
         non_negative("encoder.noise_std_counts", e.noise_std_counts)?;
@@ -251,10 +304,19 @@ impl AxisParams {
         non_negative("controller.kp", c.kp)?;
         non_negative("controller.ki", c.ki)?;
         non_negative("controller.kd", c.kd)?;
+        // Feed-forwards may take either sign (the Python schema asked >= 0 of kvff
+        // and kaff but not of the cascade's vff and aff): the law is defined for
+        // any value, and a negative one is a legitimate correction of an
+        // over-estimated model term.
         finite("controller.kvff", c.kvff)?;
         finite("controller.kaff", c.kaff)?;
         non_negative("controller.derivative_filter_hz", c.derivative_filter_hz)?;
-        if let ControlLaw::Cascade(k) = &self.law {
+        // The PID's gains are checked whatever the law: the linear analysis
+        // (`pid_transfer`, tuning) reads them for any axis. The cascade's only for a
+        // cascade, and the compliance values only for their model: values a run
+        // never reads need not be physical (a file switching a model off keeps its
+        // old numbers). The Python schema used to check all of them always.
+        if let ControlLaw::Cascade(k) = &self.law() {
             non_negative("controller.kp_pos", k.kp_pos)?;
             finite("controller.vff", k.vff)?;
             finite("controller.aff", k.aff)?;
@@ -279,7 +341,36 @@ impl AxisParams {
                 positive("compliance.mass_kg", k.mass_kg)?;
             }
         }
+        let l = &self.limits;
+        positive("limits.max_velocity_m_per_s", l.max_velocity_m_per_s)?;
+        positive(
+            "limits.max_acceleration_m_per_s2",
+            l.max_acceleration_m_per_s2,
+        )?;
+        non_negative("limits.max_jerk_m_per_s3", l.max_jerk_m_per_s3)?;
         Ok(())
+    }
+
+    /// The control law `controller.type` selects, with its gains.
+    pub fn law(&self) -> ControlLaw {
+        match self.controller.kind {
+            ControllerType::Pid => ControlLaw::Pid,
+            ControllerType::Cascade => ControlLaw::Cascade(self.controller.cascade_gains()),
+        }
+    }
+
+    /// Select `law` (a cascade's gains are stored in [`AxisParams::controller`]).
+    pub fn set_law(&mut self, law: ControlLaw) {
+        let c = &mut self.controller;
+        match law {
+            ControlLaw::Pid => c.kind = ControllerType::Pid,
+            ControlLaw::Cascade(k) => {
+                c.kind = ControllerType::Cascade;
+                (c.kp_pos, c.vff, c.aff, c.kv, c.kiv) = (k.kp_pos, k.vff, k.aff, k.kv, k.kiv);
+                (c.speed_filter_hz, c.current_limit_a) = (k.speed_filter_hz, k.current_limit_a);
+                (c.kpi, c.kii) = (k.kpi, k.kii);
+            }
+        }
     }
 
     /// Screw transmission ratio `r = p / 2π`, m/rad (eq. 5: `x = r θs`).
@@ -334,19 +425,33 @@ pub(crate) mod fixtures {
                 noise_std_counts: 0.0,
             },
             controller: ControllerParams {
+                kind: ControllerType::Pid,
                 kp: 140.0,
                 ki: 9.0,
                 kd: 10.0,
                 kvff: 0.0,
                 kaff: 0.0,
                 derivative_filter_hz: 0.0,
+                kp_pos: 0.0,
+                vff: 0.0,
+                aff: 0.0,
+                kv: 0.0,
+                kiv: 0.0,
+                speed_filter_hz: 0.0,
+                current_limit_a: 1.0,
+                kpi: 0.0,
+                kii: 0.0,
             },
-            law: ControlLaw::Pid,
             compliance: ComplianceParams {
                 model: ComplianceModel::None,
                 stiffness_n_per_m: 0.0,
                 damping_n_s_per_m: 0.0,
                 mass_kg: 0.0,
+            },
+            limits: LimitsParams {
+                max_velocity_m_per_s: 0.25,
+                max_acceleration_m_per_s2: 1.0,
+                max_jerk_m_per_s3: 0.0,
             },
         }
     }

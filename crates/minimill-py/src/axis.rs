@@ -1,8 +1,8 @@
 //! Binding of one axis: `open_loop` and `closed_loop` (see `_core.pyi`).
 //! Converts arguments, releases the GIL, returns dicts of numpy arrays.
 
-use crate::axis_dict::axis_params;
 use crate::guard::{seed, slice, without_gil, AnyInt};
+use crate::read::axis_params;
 use minimill_core::closed_loop::simulate_closed_loop;
 use minimill_core::open_loop::simulate_open_loop;
 use numpy::{IntoPyArray, PyReadonlyArray1};

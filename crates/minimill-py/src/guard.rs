@@ -2,7 +2,7 @@
 //! core errors mapped to `ValueError`, and numpy inputs read without copies
 //! when they are contiguous.
 
-use crate::axis_dict::to_py_err;
+use crate::read::to_py_err;
 use minimill_core::Result;
 use numpy::PyReadonlyArray1;
 use pyo3::exceptions::{PyOverflowError, PyRuntimeError, PyValueError};

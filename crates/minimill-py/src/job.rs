@@ -22,9 +22,9 @@
 //!   (r, 3), `contour_error` (r,), `line` (r,) int32 — every `record_every` ticks
 //!   (with cutting also `cutting_force` (r, 3)).
 
-use crate::axis_dict::{axis_params, to_py_err};
 use crate::guard::{seed as check_seed, AnyInt};
-use minimill_core::cutting::RpmRange;
+use crate::read::{axis_params, to_py_err};
+use minimill_core::cutting::{CuttingSummary, RpmRange};
 use minimill_core::job::{JobChunk, JobSim, AXES};
 use minimill_core::params::AxisParams;
 use numpy::ndarray::Array2;
@@ -93,9 +93,6 @@ fn axes_params(axes: &Bound<'_, PyAny>) -> PyResult<[AxisParams; 3]> {
     }
     let mut params = Vec::with_capacity(3);
     for (a, d) in list.iter().enumerate() {
-        let d = d
-            .downcast::<PyDict>()
-            .map_err(|_| PyValueError::new_err(format!("axes.{}: must be a mapping", AXES[a])))?;
         params.push(axis_params(d, AXES[a])?);
     }
     params
@@ -147,12 +144,12 @@ fn new_sim(
     .map_err(|(a, e)| to_py_err(e, AXES.get(a).copied().unwrap_or("?")))?;
     // Cutting (machine sections tool/material/stock/cutting, and the spindle's speed range).
     let cut = match cutting {
-        Some(d) => crate::cutting_dict::cutting_params(d)?,
+        Some(d) => crate::read::cutting_params(d)?,
         None => None,
     };
     if let Some(cp) = &cut {
         sim.set_cutting(cp, &params, rpm_range()?)
-            .map_err(crate::cutting_dict::to_py_err)?;
+            .map_err(crate::read::machine_err)?;
     }
     Ok(sim)
 }
@@ -170,8 +167,7 @@ fn feed_sim(
     if sim.finished() && chunk.is_empty() {
         return Ok(0);
     }
-    sim.check_chunk(chunk)
-        .map_err(crate::cutting_dict::to_py_err)?;
+    sim.check_chunk(chunk).map_err(crate::read::machine_err)?;
     // Only the main thread answers Ctrl-C; elsewhere one GIL-free run (taking
     // the GIL back between sub-chunks would wait out the other thread's switch
     // interval, 5 ms, every 0.1 s of simulated time).
@@ -193,7 +189,7 @@ fn feed_sim(
         let out = py.allow_threads(|| catch_unwind(AssertUnwindSafe(|| sim.run_chunk(&part))));
         match out {
             Ok(Ok(n)) => ran += n,
-            Ok(Err(e)) => return Err(crate::cutting_dict::to_py_err(e)),
+            Ok(Err(e)) => return Err(crate::read::machine_err(e)),
             Err(_) => {
                 return Err(PyRuntimeError::new_err(
                     "minimill internal error (panic in the core); please report it",
@@ -238,7 +234,7 @@ impl JobSimulator {
                 min_abs_nonzero: lo,
                 max_abs: hi,
             });
-            r.validate().map_err(crate::cutting_dict::to_py_err)?;
+            r.validate().map_err(crate::read::machine_err)?;
             Ok(r)
         };
         let sim = new_sim(
@@ -362,7 +358,7 @@ fn simulate_job<'py>(
                 rpm.len()
             )));
         }
-        RpmRange::of(rpm).map_err(crate::cutting_dict::to_py_err)
+        RpmRange::of(rpm).map_err(crate::read::machine_err)
     };
     let mut sim = new_sim(
         axes,
@@ -416,7 +412,7 @@ fn result<'py>(py: Python<'py>, sim: &mut JobSim) -> PyResult<Bound<'py, PyDict>
     }
     d.set_item("faults", faults)?;
     match sim.cutting_summary() {
-        Some(c) => d.set_item("cutting", crate::cutting_dict::summary_dict(py, &c)?)?,
+        Some(c) => d.set_item("cutting", summary_dict(py, &c)?)?,
         None => d.set_item("cutting", py.None())?,
     }
     let rec = sim.take_recording();
@@ -439,6 +435,48 @@ fn result<'py>(py: Python<'py>, sim: &mut JobSim) -> PyResult<Bound<'py, PyDict>
         s.set_item("cutting_force", xyz(rec.cutting_force)?)?;
     }
     d.set_item("signals", s)?;
+    Ok(d)
+}
+
+/// The cutting summary as a dict (SI units; `None` where nothing was found).
+pub fn summary_dict<'py>(py: Python<'py>, s: &CuttingSummary) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("peak_force_n", s.peak_force_n.to_vec())?;
+    d.set_item("peak_force_time_s", s.peak_force_time_s.to_vec())?;
+    d.set_item("cutting_time_s", s.cutting_time_s)?;
+    d.set_item("removed_volume_m3", s.removed_volume_m3)?;
+    d.set_item("surface_error_m", s.surface_error_m)?;
+    let cut = s.cutting_time_s > 0.0;
+    d.set_item(
+        "surface_error_time_s",
+        cut.then_some(s.surface_error_time_s),
+    )?;
+    d.set_item("surface_error_line", cut.then_some(s.surface_error_line))?;
+    d.set_item("substep_s", s.substep_s)?;
+    d.set_item("substeps_per_tick", s.substeps_per_tick)?;
+    let c = &s.chatter;
+    let ch = PyDict::new(py);
+    ch.set_item("detected", c.detected)?;
+    ch.set_item("start_time_s", c.start_time_s)?;
+    ch.set_item("start_line", c.start_line)?;
+    ch.set_item("amplitude_m", c.amplitude_m)?;
+    ch.set_item("nonharmonic_rms_m", c.nonharmonic_rms_m)?;
+    ch.set_item("dominant_frequency_hz", c.dominant_frequency_hz)?;
+    ch.set_item("tooth_passing_hz", c.tooth_passing_hz)?;
+    ch.set_item("nonharmonic_fraction", c.nonharmonic_fraction)?;
+    ch.set_item("windows", c.windows)?;
+    d.set_item("chatter", ch)?;
+    let faults = PyList::empty(py);
+    for f in &s.faults {
+        let x = PyDict::new(py);
+        x.set_item("kind", f.kind)?;
+        x.set_item("axis", py.None())?;
+        x.set_item("time_s", f.time_s)?;
+        x.set_item("line", f.line)?;
+        x.set_item("message", &f.message)?;
+        faults.append(x)?;
+    }
+    d.set_item("faults", faults)?;
     Ok(d)
 }
 

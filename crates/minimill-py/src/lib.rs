@@ -4,12 +4,13 @@
 use pyo3::prelude::*;
 
 mod axis;
-mod axis_dict;
 mod chatter;
-mod cutting_dict;
+mod from_py;
 mod guard;
 mod job;
 mod linear;
+mod read;
+mod schema;
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -18,5 +19,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     job::register(m)?;
     chatter::register(m)?;
     linear::register(m)?;
+    schema::register(m)?;
     Ok(())
 }

@@ -2,7 +2,7 @@
 //! matrices, the ZOH map at the servo rate and the PID transfer function,
 //! as numpy arrays. Conversion only; the matrices come from the core.
 
-use crate::axis_dict::{axis_params, to_py_err};
+use crate::read::{axis_params, to_py_err};
 use minimill_core::linear::{self as core, DMatrix, INPUTS, OUTPUTS};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2};

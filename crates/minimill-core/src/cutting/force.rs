@@ -33,7 +33,8 @@
 use crate::error::{Error, Result};
 
 /// Cutting coefficients of the tool–material pair.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Material {
     /// Tangential shearing coefficient `K_T`, N/m².
     pub kt_n_per_m2: f64,

@@ -1,0 +1,366 @@
+//! The machine file as the core reads it: every section of
+//! `minimill config --default`, each a serde type (unknown keys rejected,
+//! every key required), and [`MachineParams::validate`], the one check of
+//! every value (errors name the full key path, `axes.y.sled.mass_kg`).
+//!
+//! Python's `minimill.config` keeps what belongs to the file rather than to
+//! the machine: defaults with their units and reasons, presets, `extends:`,
+//! did-you-mean for unknown keys, and the checks spanning several keys (home
+//! inside the travel, stock faces in order). [`crate::schema::keys`] of
+//! [`MachineParams`] is the list of keys both sides must agree on.
+//!
+//! To add a parameter, see `docs/adding-a-parameter.md`.
+
+use crate::cutting::force::Material;
+use crate::cutting::monitor::MonitorParams;
+use crate::cutting::stock::StockParams;
+use crate::cutting::tool::Tool;
+use crate::cutting::CuttingParams;
+use crate::error::{Error, Result};
+use crate::params::AxisParams;
+use serde::Deserialize;
+
+/// `servo`: the position loop's timing.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ServoParams {
+    /// Servo (position-loop) rate, Hz.
+    pub rate_hz: f64,
+    /// An axis within this distance of its setpoint is in position, m.
+    pub in_position_tolerance_m: f64,
+    /// Time the setpoint holds after the program for the axes to settle, s.
+    pub settle_timeout_s: f64,
+}
+
+/// `recording`: what the job keeps of its signals.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordingParams {
+    /// Rate of the recorded signals, Hz.
+    pub rate_hz: f64,
+    /// At most this many recorded rows.
+    pub max_samples: i64,
+}
+
+/// `simulation`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationParams {
+    /// Seed of the encoder noise and any other randomness.
+    pub seed: u64,
+}
+
+/// A point in machine coordinates (`work_offset_m`, `home_m`), m.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Point {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+}
+
+/// `planner`: tolerances of the trajectory planner.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlannerParams {
+    /// Largest chord deviation of sampled arcs, m.
+    pub arc_tolerance_m: f64,
+    /// G64 path tolerance when P is not given, m.
+    pub blend_tolerance_m: f64,
+}
+
+/// `tool`, as the file spells it (teeth signed so that 0 and −3 are reported,
+/// not wrapped); [`Tool::new`] checks it.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ToolParams {
+    pub diameter_m: f64,
+    pub teeth: i64,
+    pub flute_length_m: f64,
+}
+
+/// `stock`: the block's faces in machine coordinates and the height-map cell, m.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StockBox {
+    pub x_min_m: f64,
+    pub x_max_m: f64,
+    pub y_min_m: f64,
+    pub y_max_m: f64,
+    pub z_min_m: f64,
+    pub z_max_m: f64,
+    pub cell_m: f64,
+}
+
+/// `cutting`: the options of the cutting process (docs/cutting.md).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CuttingOptions {
+    /// Whether cutting forces are computed at all.
+    pub enabled: bool,
+    /// Minimum sub-steps per tooth period at the fastest spindle speed.
+    pub substeps_per_tooth: i64,
+    /// Whether the axial force component acts on Z.
+    pub axial_force: bool,
+    /// Minimum uncut chip thickness, m.
+    pub min_chip_thickness_m: f64,
+    /// Chatter detector: window, s; threshold, m; lowest frequency, Hz.
+    pub chatter_window_s: f64,
+    pub chatter_threshold_m: f64,
+    pub chatter_min_frequency_hz: f64,
+}
+
+/// The four sections the cutting process reads (`tool`, `material`, `stock`,
+/// `cutting`), as the binding receives them for a job.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CuttingSections {
+    pub tool: ToolParams,
+    pub material: Material,
+    pub stock: StockBox,
+    pub cutting: CuttingOptions,
+}
+
+/// `axes`: the three axis drives.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Axes {
+    pub x: AxisParams,
+    pub y: AxisParams,
+    pub z: AxisParams,
+}
+
+/// The whole machine file, sections in the order `minimill config --default` prints them.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MachineParams {
+    pub servo: ServoParams,
+    pub recording: RecordingParams,
+    pub simulation: SimulationParams,
+    pub work_offset_m: Point,
+    pub home_m: Point,
+    pub planner: PlannerParams,
+    pub tool: ToolParams,
+    pub material: Material,
+    pub stock: StockBox,
+    pub cutting: CuttingOptions,
+    pub axes: Axes,
+}
+
+/// A number for a message: plain when it reads well (`-3`, `0.25`), else in
+/// exponent form (`1e300`, `1e-9`) instead of hundreds of digits.
+pub fn shown(v: f64) -> String {
+    let a = v.abs();
+    if !v.is_finite() || v == 0.0 || (1e-4..1e16).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:?}")
+    }
+}
+
+/// `value` must be finite and `> 0`.
+pub(crate) fn positive(path: &str, value: f64) -> Result<()> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::param(
+            path,
+            format!("must be > 0, got {}", shown(value)),
+        ))
+    }
+}
+
+/// `value` must be finite and `>= 0`.
+pub(crate) fn non_negative(path: &str, value: f64) -> Result<()> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::param(
+            path,
+            format!("must be >= 0, got {}", shown(value)),
+        ))
+    }
+}
+
+/// `value` must be finite.
+pub(crate) fn finite(path: &str, value: f64) -> Result<()> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::param(
+            path,
+            format!("must be finite, got {}", shown(value)),
+        ))
+    }
+}
+
+/// `value` must lie in `[lo, hi]`; `why` says what lies outside (`lo`, `hi` as shown).
+fn between(path: &str, value: f64, (lo, hi): (f64, f64), why: &str) -> Result<()> {
+    if (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(Error::param(
+            path,
+            format!(
+                "must be in [{}, {}] ({why}), got {}",
+                shown(lo),
+                shown(hi),
+                shown(value)
+            ),
+        ))
+    }
+}
+
+impl CuttingSections {
+    /// The cutting process's parameters, checked; `None` when `cutting.enabled` is false.
+    pub fn params(&self) -> Result<Option<CuttingParams>> {
+        let p = cutting_params(&self.tool, &self.material, &self.stock, &self.cutting)?;
+        Ok(self.cutting.enabled.then_some(p))
+    }
+}
+
+/// Build and check [`CuttingParams`] from the four sections (whether enabled or not).
+fn cutting_params(
+    tool: &ToolParams,
+    material: &Material,
+    stock: &StockBox,
+    c: &CuttingOptions,
+) -> Result<CuttingParams> {
+    let tool = Tool::new(tool.diameter_m, tool.teeth, tool.flute_length_m)?;
+    for (key, v) in [
+        ("x_min_m", stock.x_min_m),
+        ("x_max_m", stock.x_max_m),
+        ("y_min_m", stock.y_min_m),
+        ("y_max_m", stock.y_max_m),
+        ("z_min_m", stock.z_min_m),
+        ("z_max_m", stock.z_max_m),
+    ] {
+        finite(&format!("stock.{key}"), v)?;
+    }
+    positive("stock.cell_m", stock.cell_m)?;
+    if !(1..=10_000).contains(&c.substeps_per_tooth) {
+        return Err(Error::param(
+            "cutting.substeps_per_tooth",
+            format!("must be in 1..=10000, got {}", c.substeps_per_tooth),
+        ));
+    }
+    let p = CuttingParams {
+        tool,
+        material: *material,
+        stock: StockParams {
+            min_m: [stock.x_min_m, stock.y_min_m, stock.z_min_m],
+            max_m: [stock.x_max_m, stock.y_max_m, stock.z_max_m],
+            cell_m: stock.cell_m,
+        },
+        substeps_per_tooth: c.substeps_per_tooth as u32,
+        axial_force: c.axial_force,
+        min_chip_m: c.min_chip_thickness_m,
+        monitor: MonitorParams {
+            window_s: c.chatter_window_s,
+            threshold_m: c.chatter_threshold_m,
+            min_frequency_hz: c.chatter_min_frequency_hz,
+        },
+    };
+    p.validate()?;
+    Ok(p)
+}
+
+/// An axis error with its path made absolute (`axes.<axis>.`).
+fn in_axis(axis: &str, e: Error) -> Error {
+    match e {
+        Error::Param { path, message } => Error::param(format!("axes.{axis}.{path}"), message),
+        other => other,
+    }
+}
+
+impl MachineParams {
+    /// The three axes in order x, y, z.
+    pub fn axes(&self) -> [&AxisParams; 3] {
+        [&self.axes.x, &self.axes.y, &self.axes.z]
+    }
+
+    /// Check every value; the error names its full key path.
+    ///
+    /// Decided once (the Python schema and the core used to disagree):
+    /// - the tool, material, stock and cutting options are checked whether
+    ///   `cutting.enabled` or not: the stability lobes read the tool and
+    ///   material of any machine; `tool.teeth` is 1..=64 and
+    ///   `cutting.substeps_per_tooth` 1..=10000 (the core's bounds, which
+    ///   size its per-tooth and per-tick arrays) where Python only asked > 0;
+    /// - the per-axis rules are [`AxisParams::validate`]'s (see there).
+    pub fn validate(&self) -> Result<()> {
+        let s = &self.servo;
+        // Outside this range the planner's sample arrays become huge or empty.
+        between(
+            "servo.rate_hz",
+            s.rate_hz,
+            (10.0, 1e6),
+            "servo loops run at kHz rates",
+        )?;
+        positive("servo.in_position_tolerance_m", s.in_position_tolerance_m)?;
+        positive("servo.settle_timeout_s", s.settle_timeout_s)?;
+        positive("recording.rate_hz", self.recording.rate_hz)?;
+        if self.recording.max_samples < 1 {
+            return Err(Error::param(
+                "recording.max_samples",
+                format!("must be > 0, got {}", self.recording.max_samples),
+            ));
+        }
+        for (name, p) in [
+            ("work_offset_m", &self.work_offset_m),
+            ("home_m", &self.home_m),
+        ] {
+            for (axis, v) in [("x", p.x), ("y", p.y), ("z", p.z)] {
+                finite(&format!("{name}.{axis}"), v)?;
+            }
+        }
+        // Finer than 1 nm would sample an arc into millions of chords.
+        between(
+            "planner.arc_tolerance_m",
+            self.planner.arc_tolerance_m,
+            (1e-9, 1e-3),
+            "finer than 1 nm makes millions of chords",
+        )?;
+        positive("planner.blend_tolerance_m", self.planner.blend_tolerance_m)?;
+        // A count below one: "> 0", as the file's schema always said (the job's
+        // binding says ">= 1", as Tool::new does); Tool::new bounds teeth to 64.
+        for (key, n) in [
+            ("tool.teeth", self.tool.teeth),
+            (
+                "cutting.substeps_per_tooth",
+                self.cutting.substeps_per_tooth,
+            ),
+        ] {
+            if n < 1 {
+                return Err(Error::param(key, format!("must be > 0, got {n}")));
+            }
+        }
+        cutting_params(&self.tool, &self.material, &self.stock, &self.cutting)?;
+        for (axis, p) in ["x", "y", "z"].iter().zip(self.axes()) {
+            p.validate().map_err(|e| in_axis(axis, e))?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_in_messages_stay_short() {
+        assert_eq!(shown(-3.0), "-3");
+        assert_eq!(shown(0.25), "0.25");
+        assert_eq!(shown(1e300), "1e300");
+        assert_eq!(shown(1e-300), "1e-300");
+        assert_eq!(shown(f64::NAN), "NaN");
+    }
+
+    #[test]
+    fn machine_keys_start_with_the_servo_and_end_with_the_z_axis() {
+        let k = crate::schema::keys::<MachineParams>();
+        assert_eq!(k[0].path, "servo.rate_hz");
+        assert!(k.last().unwrap().path.starts_with("axes.z."));
+        assert!(k.iter().any(|k| k.path == "axes.y.controller.kp_pos"));
+    }
+}

@@ -16,6 +16,8 @@ from numpy.typing import NDArray
 _F: TypeAlias = NDArray[np.float64]
 
 __version__: str
+#: The axis names in the order of every (n, 3) array.
+AXES: list[str]
 
 class OpenLoopDict(TypedDict):
     t: _F

@@ -275,7 +275,7 @@ def step_cmd(
     except ValueError as e:
         _fail(f"error: {e}")
     if plot is not None:
-        s.plot(str(plot))
+        s.plot().savefig(str(plot), dpi=120)
     info = {k: (v if math.isfinite(v) else None) for k, v in s.info.items()}
     if as_json:
         out = {"axis": axis, "machine": m.name, "distance_m": s.distance, "duration_s": duration_s,

@@ -28,8 +28,7 @@ from typing import Any
 import yaml
 
 from minimill import _core
-
-AXES = ("x", "y", "z")
+from minimill.results import AXES
 
 # --------------------------------------------------------------------------
 # Derived defaults (seed Table 1, Dunkermotoren GR63x25)

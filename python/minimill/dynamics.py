@@ -17,11 +17,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from minimill import _core
+from minimill.results import AXES, Result, panels
 
 if TYPE_CHECKING:
-    from matplotlib.figure import Figure
+    from collections.abc import Sequence
 
-AXES = ("x", "y", "z")
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 FloatArray = NDArray[np.float64]
 
@@ -69,7 +71,7 @@ def _finite_number(name: str, value: float, *, positive: bool = False, nonzero: 
 
 
 @dataclass(frozen=True)
-class OpenLoopResult:
+class OpenLoopResult(Result):
     """Open-loop response (SI): states at every grid point and the inputs applied."""
 
     axis: str
@@ -85,23 +87,24 @@ class OpenLoopResult:
     velocity: FloatArray
     mode_deflection: FloatArray
 
-    def plot(self, path: str | None = None) -> Figure:
-        """Voltage, force, current and position against time (the seed's Fig. 2–4)."""
-        fig, ax = _figure(4)
-        ax[0].plot(self.t, self.voltage, color="tab:orange")
+    def plot(self, ax: Sequence[Axes] | None = None, **kw: Any) -> Figure:
+        """Voltage, force, current and position against time (the seed's Fig. 2–4)
+        into four axes (new figure without ``ax``); ``kw`` goes to the lines."""
+        fig, ax = panels(ax, 4)
+        ax[0].plot(self.t, self.voltage, **{"color": "tab:orange", **kw})
         ax[0].set_ylabel("voltage (V)")
-        ax[1].plot(self.t, self.force, color="tab:red")
+        ax[1].plot(self.t, self.force, **{"color": "tab:red", **kw})
         ax[1].set_ylabel("force Ft (N)")
-        ax[2].plot(self.t, self.current, color="tab:green")
+        ax[2].plot(self.t, self.current, **{"color": "tab:green", **kw})
         ax[2].set_ylabel("current (A)")
-        ax[3].plot(self.t, self.position * 1e3)
+        ax[3].plot(self.t, self.position * 1e3, **kw)
         ax[3].set_ylabel("position (mm)")
         ax[0].set_title(f"open loop, axis {self.axis}")
-        return _finish(fig, ax, path)
+        return _finish(fig, ax)
 
 
 @dataclass(frozen=True)
-class StepResponse:
+class StepResponse(Result):
     """Closed-loop step of one axis. `position` is the sled's displacement from
     where it started (m); `info` holds the step metrics under python-control's
     `step_info` names plus `SteadyStateError` (m, target minus final value)."""
@@ -123,39 +126,30 @@ class StepResponse:
         past = float(np.max(self.position * math.copysign(1.0, self.distance))) - abs(self.distance)
         return max(0.0, 100.0 * past / abs(self.distance))
 
-    def plot(self, path: str | None = None) -> Figure:
-        """Position, voltage and current against time (the seed's Fig. 7, 2 and 4)."""
-        fig, ax = _figure(3)
-        ax[0].plot(self.t, self.position * 1e3, label="sled")
+    def plot(self, ax: Sequence[Axes] | None = None, **kw: Any) -> Figure:
+        """Position, voltage and current against time (the seed's Fig. 7, 2 and 4)
+        into three axes (new figure without ``ax``); ``kw`` goes to the lines."""
+        fig, ax = panels(ax, 3)
+        ax[0].plot(self.t, self.position * 1e3, **{"label": "sled", **kw})
         ax[0].step(self.t, self.position_encoder * 1e3, where="post", lw=0.8, label="encoder")
         ax[0].axhline(self.distance * 1e3, color="k", ls="--", lw=0.8, label="target")
         ax[0].set_ylabel("position (mm)")
         ax[0].legend(loc="lower right")
-        ax[1].step(self.t, self.voltage, where="post", color="tab:orange")
+        ax[1].step(self.t, self.voltage, where="post", **{"color": "tab:orange", **kw})
         ax[1].set_ylabel("voltage (V)")
-        ax[2].plot(self.t, self.current, color="tab:green")
+        ax[2].plot(self.t, self.current, **{"color": "tab:green", **kw})
         ax[2].set_ylabel("current (A)")
         ax[0].set_title(
             f"step {self.distance * 1e3:g} mm, axis {self.axis}: "
             f"overshoot {self.info['Overshoot']:.2f} %, rise {self.info['RiseTime']:.3g} s"
         )
-        return _finish(fig, ax, path)
+        return _finish(fig, ax)
 
 
-def _figure(rows: int) -> tuple[Figure, Any]:
-    # A bare Figure (no pyplot): no GUI backend, nothing global to clean up.
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(8, 2.2 * rows), layout="constrained")
-    return fig, fig.subplots(rows, 1, sharex=True)
-
-
-def _finish(fig: Figure, ax: Any, path: str | None) -> Figure:
+def _finish(fig: Figure, ax: Any) -> Figure:
     for a in ax:
         a.grid(True, alpha=0.3)
     ax[-1].set_xlabel("time (s)")
-    if path is not None:
-        fig.savefig(path, dpi=120)
     return fig
 
 

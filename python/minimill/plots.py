@@ -12,11 +12,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from minimill.files import write_with  # noqa: E402
+from minimill.results import AXES as _AXES  # noqa: E402
 
 if TYPE_CHECKING:
     from minimill.job import JobResult
 
-_AXES = ("x", "y", "z")
 
 
 def _save(fig: Any, path: Path) -> Path:

@@ -15,6 +15,8 @@ mod schema;
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", minimill_core::VERSION)?;
+    // The axis names, in the order of every (n, 3) array (python: minimill.results.AXES).
+    m.add("AXES", minimill_core::job::AXES.to_vec())?;
     axis::register(m)?;
     job::register(m)?;
     chatter::register(m)?;

@@ -9,8 +9,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from minimill.gcode.errors import GCodeError
-
-AXES = ("x", "y", "z")
+from minimill.results import AXES
 
 
 class PlanError(GCodeError):

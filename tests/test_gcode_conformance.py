@@ -47,6 +47,7 @@ def _compare(program: Path, expected: oracle.OracleRun) -> None:
     options = {
         "work_offset_mm": oracle.work_offset_mm(program),
         "tool_table": oracle.tool_table_mm(),
+        "subroutine_path": [oracle.SUBS],
     }
     if expected.error is not None:
         with pytest.raises(GCodeError) as caught:
@@ -58,7 +59,13 @@ def _compare(program: Path, expected: oracle.OracleRun) -> None:
             f"{caught.value.line}: {caught.value.message}"
         )
         return
-    moves = parse_gcode_file(program, **options).moves
+    result = parse_gcode_file(program, **options)
+    for number, length in expected.tool_lengths_mm.items():
+        # rs274 prints the table in inches with four decimals: 0.00005 in = 1.3 µm
+        assert abs(result.tools[number].length_mm - length) <= 0.0000501 * 25.4, (
+            f"tool {number}: length {result.tools[number].length_mm} mm, rs274 {length} mm"
+        )
+    moves = result.moves
     assert len(moves) == len(expected.moves), (
         f"{len(moves)} moves, rs274 made {len(expected.moves)}"
     )

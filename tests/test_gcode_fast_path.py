@@ -66,7 +66,7 @@ def test_fast_path_matches_general_path_on_corpus(program: Path) -> None:
     _same(
         program.read_text(),
         work_offset_mm=oracle.work_offset_mm(program),
-        tool_table=oracle.tool_table_mm(),
+        tool_table=oracle.tool_table_mm(), subroutine_path=[oracle.SUBS],
     )
 
 
@@ -188,7 +188,7 @@ class _ObjectInterpreter(Interpreter):
 def test_table_materialises_the_moves_the_interpreter_emitted(program: Path) -> None:
     interpreter = _ObjectInterpreter(
         program.read_text(), work_offset_mm=oracle.work_offset_mm(program),
-        tool_table=oracle.tool_table_mm(),
+        tool_table=oracle.tool_table_mm(), subroutine_path=[oracle.SUBS],
     )
     try:
         result = interpreter.run()
@@ -207,8 +207,9 @@ def test_table_program_behaves_as_a_program() -> None:
     table = program.move_table
     assert table.state_column("spindle_rpm").tolist() == [0.0, 0.0, 200.0, 200.0]
     assert table.state_column("coolant").tolist() == ["off", "off", "flood", "flood"]
-    plain = Program(list(program.moves), list(program.messages), program.source)
-    assert program.move_table is None  # materialised once, then the list is the program
+    plain = Program(list(program.moves), list(program.messages), program.source,
+                    list(program.warnings), list(program.events), dict(program.tools))
+    assert program.events and program.move_table is None  # materialised once, then the list is the program
     assert program == plain and plain == program
     assert pickle.loads(pickle.dumps(parse_gcode(text))) == plain
     assert dataclasses.replace(parse_gcode(text), source="x").moves == plain.moves
@@ -254,7 +255,7 @@ def test_planner_reads_the_table_as_it_reads_the_moves(program: Path) -> None:
     limits = PlannerLimits.coerce(None)
     big = dataclasses.replace(limits, travel=np.full(3, 1e4))  # the corpus ignores travel
     options = {"work_offset_mm": oracle.work_offset_mm(program),
-               "tool_table": oracle.tool_table_mm(), "initial_position_mm": (5000.0,) * 3}
+               "tool_table": oracle.tool_table_mm(), "subroutine_path": [oracle.SUBS], "initial_position_mm": (5000.0,) * 3}
     _assert_same_plan(program.read_text(), big, **options)
     _assert_same_plan(program.read_text(), limits, **options)  # soft-limit errors alike
 

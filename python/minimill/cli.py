@@ -84,6 +84,12 @@ def config_cmd(
     typer.echo(load_machine(None, preset or "default").to_yaml(), nl=False)
 
 
+_UNITS_HELP = "Units of a program with no G20/G21 before its first move: mm or inch."
+_TOOL_TABLE_HELP = "LinuxCNC tool table (.tbl, values in mm): T, M6, G43 H and G10 L1 use it."
+_SUB_PATH_HELP = ("Folder searched for name.ngc by o<name> call (repeatable; the program's "
+                  "own folder is searched last).")
+
+
 @app.command("simulate")
 def simulate_cmd(
     job: Path = typer.Argument(..., help="G-code program (.nc, .ngc)."),
@@ -98,6 +104,9 @@ def simulate_cmd(
         None, "--fail-on", help="Exit 1 when any check holds: comma-separated KEY OP NUMBER "
         "(report keys, dotted; > >= < <= ==) or bare names (chatter, saturation, warnings), "
         "e.g. \"max_contour_error_um>20,chatter,saturation\"."),
+    units: str | None = typer.Option(None, "--units", help=_UNITS_HELP),
+    tool_table: Path | None = typer.Option(None, "--tool-table", help=_TOOL_TABLE_HELP),
+    subroutine_path: list[Path] = typer.Option([], "--subroutine-path", help=_SUB_PATH_HELP),  # noqa: B006
 ) -> None:
     """Simulate a G-code job on the machine and report how accurately it follows it.
 
@@ -115,12 +124,13 @@ def simulate_cmd(
         except fo.FailOnError as e:
             _fail(f"error: {e}")
     m = load_machine(machine, preset)
+    options = _gcode_options(units, tool_table, subroutine_path)
     target = out if out is not None else Path("out") / job.stem if plot else None
     if target is not None:
         with _user_errors(target):
             check_out_dir(target)
     with _user_errors(job), _progress_bar(enabled=not as_json) as progress:
-        result = run_job(job, m, progress=progress)
+        result = run_job(job, m, progress=progress, gcode_options=options)
     if as_json:
         typer.echo(result.to_json(), nl=False)
     else:
@@ -147,6 +157,27 @@ def check_out_dir(target: Path) -> None:
         _fail(f"{target}: error: {e}")
 
 
+def _gcode_options(units: str | None, tool_table: Path | None,
+                   subroutine_path: list[Path]) -> dict[str, Any]:
+    """The interpreter options of ``--units``, ``--tool-table`` and ``--subroutine-path``."""
+    from minimill.gcode import read_tool_table_file
+
+    options: dict[str, Any] = {}
+    if units is not None:
+        if units not in ("mm", "inch"):
+            _fail(f"error: --units must be mm or inch, got {units!r}")
+        options["default_units"] = units
+    if tool_table is not None:
+        with _user_errors(tool_table):
+            options["tool_table"] = read_tool_table_file(tool_table)
+    if subroutine_path:
+        for folder in subroutine_path:
+            if not folder.is_dir():
+                _fail(f"{folder}: error: --subroutine-path is not a folder")
+        options["subroutine_path"] = [str(p) for p in subroutine_path]
+    return options
+
+
 @contextlib.contextmanager
 def _user_errors(source: Path) -> Iterator[None]:
     """Map the library's input errors to one line and exit status 2; Ctrl-C to 130."""
@@ -155,7 +186,8 @@ def _user_errors(source: Path) -> Iterator[None]:
     try:
         yield
     except GCodeError as e:
-        _fail(f"{source}:{e.line}:{e.col}: error: {e.message}")
+        where = e.source if e.source != "<string>" else source
+        _fail(f"{where}:{e.line}:{e.col}: error: {e.message}")
     except ConfigError as e:
         _fail(f"error: {e}")
     except FileNotFoundError as e:
@@ -428,6 +460,9 @@ def tune_cmd(
 def gcode_cmd(
     program: Path = typer.Argument(..., help="G-code program (.nc, .ngc)."),
     as_json: bool = typer.Option(False, "--json", help="Print the moves as JSON on stdout."),
+    units: str | None = typer.Option(None, "--units", help=_UNITS_HELP),
+    tool_table: Path | None = typer.Option(None, "--tool-table", help=_TOOL_TABLE_HELP),
+    subroutine_path: list[Path] = typer.Option([], "--subroutine-path", help=_SUB_PATH_HELP),  # noqa: B006
 ) -> None:
     """Interpret a G-code program and print its moves (mm, machine coordinates at G54 = 0)."""
     import dataclasses
@@ -435,12 +470,20 @@ def gcode_cmd(
 
     from minimill.gcode import parse_gcode_file
 
+    options = _gcode_options(units, tool_table, subroutine_path)
     with _user_errors(program):
-        result = parse_gcode_file(program)
+        result = parse_gcode_file(program, **options)
     if as_json:
         moves = [dataclasses.asdict(move) for move in result.moves]
-        typer.echo(json.dumps({"source": str(program), "moves": moves, "messages": result.messages}))
+        typer.echo(json.dumps({
+            "source": str(program), "moves": moves, "messages": result.messages,
+            "warnings": result.warnings,
+            "events": [dataclasses.asdict(e) for e in result.events],
+            "tools": {str(k): dataclasses.asdict(t) for k, t in result.tools.items()},
+        }))
         return
+    for warning in result.warnings:
+        typer.echo(f"warning: {warning}", err=True)
     for move in result.moves:
         x, y, z = move.end
         text = f"{move.line:6d} {move.kind:8s} X{x:.4f} Y{y:.4f} Z{z:.4f}"
@@ -452,6 +495,9 @@ def gcode_cmd(
         if move.kind == "dwell":
             text += f" {move.dwell_s:g} s"
         typer.echo(text)
+    for event in result.events:
+        detail = f" ({event.detail})" if event.detail else ""
+        typer.echo(f"{event.line:6d} event    {event.code} {event.kind}{detail}")
 
 
 @app.command("lobes")

@@ -25,6 +25,7 @@ import numpy as np
 from minimill import _core
 from minimill.config import AXES, Machine
 from minimill.files import write_text, write_with
+from minimill.planner.feed_limits import feed_clamp_warning
 from minimill.program import Program
 from minimill.report import build_report
 
@@ -157,8 +158,13 @@ def spindle_rpm_range(program: Program, plan: Any) -> tuple[float, float] | None
     return (float(turning.min()), float(turning.max())) if len(turning) else None
 
 
-def load_program(source: str | os.PathLike[str] | Program, machine: Machine) -> tuple[Program, list[str]]:
-    """Interpret a G-code file (or take an already interpreted program)."""
+def load_program(source: str | os.PathLike[str] | Program, machine: Machine,
+                 **gcode_options: Any) -> tuple[Program, list[str]]:
+    """Interpret a G-code file (or take an already interpreted program).
+
+    ``gcode_options`` go to `parse_gcode` (``default_units``, ``tool_table``,
+    ``subroutine_path``; the CLI's ``--units``, ``--tool-table``, ``--subroutine-path``).
+    """
     if isinstance(source, Program):
         return source, []
     from minimill.gcode import parse_gcode
@@ -168,7 +174,7 @@ def load_program(source: str | os.PathLike[str] | Program, machine: Machine) -> 
         raw = f.read()
     text = raw.decode("utf-8", errors="surrogateescape")
     program = parse_gcode(text, work_offset_mm=machine.work_offset_mm,
-                          initial_position_mm=machine.home_mm, source=path)
+                          initial_position_mm=machine.home_mm, source=path, **gcode_options)
     return program, text.splitlines()
 
 
@@ -248,12 +254,14 @@ def run_job(
     *,
     progress: Callable[[float], None] | None = None,
     chunk_s: float = 2.0,
+    gcode_options: dict[str, Any] | None = None,
 ) -> JobResult:
     """Simulate a G-code job on a machine (the default machine when ``None``).
 
     The setpoints are sampled and simulated ``chunk_s`` seconds of motion at a
     time (the chunking does not change the results); ``progress(fraction)`` is
-    called after every chunk.
+    called after every chunk. ``gcode_options`` go to the interpreter
+    (`load_program`).
 
     Raises :class:`minimill.GCodeError` for a bad program, a planner error for a
     path that leaves the travel, :class:`minimill.ConfigError` for a bad
@@ -263,8 +271,11 @@ def run_job(
     from minimill.planner import plan_moves
 
     machine = machine or Machine.default()
-    program, lines = load_program(source, machine)
+    program, lines = load_program(source, machine, **(gcode_options or {}))
     motion = plan_moves(program, machine)
+    clamped = feed_clamp_warning(motion)
+    if clamped is not None and clamped not in program.warnings:
+        program.warnings.append(clamped)
     if not has_motion(motion):
         return _not_simulated(program, motion, machine, lines)
     n = motion.n_samples

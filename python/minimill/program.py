@@ -68,6 +68,54 @@ class Move:
     blend_tolerance_mm: float | None = None
 
 
+@dataclass(frozen=True, slots=True)
+class Tool:
+    """One entry of the tool table (``--tool-table``, ``tools:`` or G10 L1/L10/L11).
+
+    Attributes:
+        number: the tool number (the T word; 0 is the empty spindle).
+        length_mm: tool length offset along Z, mm (G43 adds it to Z).
+        diameter_mm: cutting diameter, mm (None: not given).
+        teeth: number of teeth (None: not given; only the machine file's ``tools:`` has it).
+        flute_length_mm: cutting length above the tip, mm (None: not given).
+        corner_radius_mm: corner (bull-nose) radius, mm (None: not given).
+        pocket: tool changer pocket (the ``.tbl`` P word), for reference.
+        comment: the ``.tbl`` line's comment.
+    """
+
+    number: int
+    length_mm: float = 0.0
+    diameter_mm: float | None = None
+    teeth: int | None = None
+    flute_length_mm: float | None = None
+    corner_radius_mm: float | None = None
+    pocket: int | None = None
+    comment: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class Event:
+    """A program word the controller acts on that makes no move (M0, M8, M62 ...).
+
+    Attributes:
+        kind: what happens: ``pause`` (M0), ``optional_pause`` (M1),
+            ``coolant_mist``/``coolant_flood``/``coolant_off`` (M7/M8/M9),
+            ``output_on``/``output_off`` (M62/M64, M63/M65; ``detail`` names the
+            output), ``wait_input`` (M66: no inputs are wired, so it returns at
+            once or after its timeout), ``save_state``/``invalidate_state``/
+            ``restore_state``/``save_state_autorestore`` (M70/M71/M72/M73),
+            ``tool_change`` (M6, M61).
+        line: 1-based source line.
+        code: the word as written, e.g. ``"M62"``.
+        detail: what the word says beyond its kind (``"P2, synchronized with motion"``).
+    """
+
+    kind: str
+    line: int
+    code: str
+    detail: str = ""
+
+
 #: Move kinds by code: the ``code`` column of `MoveColumns`.
 KIND_CODES: dict[str, int] = {"rapid": 0, "feed": 1, "arc_cw": 2, "arc_ccw": 3, "dwell": 4}
 #: (a, b, n) axis indices of each arc plane (right-handed, n = a × b).
@@ -125,6 +173,13 @@ class Program:
     messages: list[tuple[int, str]] = field(default_factory=list)
     #: Optional source name (file path) for error messages and reports.
     source: str = "<string>"
+    #: What the interpreter assumed or ignored, one sentence each (the report shows them).
+    warnings: list[str] = field(default_factory=list)
+    #: Words that make no move but that a controller acts on, in order (`Event`).
+    events: list[Event] = field(default_factory=list)
+    #: The tool table as the program left it (G10 L1/L10/L11 included), by tool number;
+    #: empty when no table was given. Each move's ``tool`` is a key of it (or 0).
+    tools: dict[int, Tool] = field(default_factory=dict)
 
     def move_count(self) -> int:
         """The number of moves."""

@@ -52,7 +52,7 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
     """The JSON report of a job from the core's raw result."""
     lines = lines or []
     axes: dict[str, dict[str, Any]] = {}
-    warnings: list[str] = []
+    warnings: list[str] = list(program.warnings)  # what the interpreter assumed or ignored
     for i, a in enumerate(AXES):
         m = raw["axes"][i]
         entry = {key: _finite(m[core_key] * f) for key, (core_key, f) in _AXIS_KEYS.items()}
@@ -109,6 +109,7 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
         "worst_line_source": source,
         "worst_time_s": _finite(raw.get("max_contour_error_time_s")),
         "moves": move_count(program),
+        "events": _events(program),
         "axes": axes,
         "cutting": cutting,
         "chatter": chatter,
@@ -135,16 +136,23 @@ def no_motion_report(program: Program, machine: Machine) -> dict[str, Any]:
         "stable": None,
         "completed": True,
         "faults": [],
-        "warnings": [f"the program {what}: nothing was simulated"],
+        "warnings": [*program.warnings, f"the program {what}: nothing was simulated"],
         "max_contour_error_um": None,
         "worst_line": None,
         "worst_line_source": None,
         "worst_time_s": None,
         "moves": n,
+        "events": _events(program),
         "axes": {a: {**empty, "demagnetization_exceeded": False} for a in AXES},
         "cutting": None,
         "chatter": None,
     }, machine)
+
+
+def _events(program: Program) -> list[dict[str, Any]]:
+    """The program's events (M0, M6, M8, M62 ...) as the report lists them."""
+    return [{"kind": e.kind, "line": e.line, "code": e.code, "detail": e.detail}
+            for e in program.events]
 
 
 def _line_source(lines: list[str], line: int | None) -> str | None:
@@ -260,3 +268,8 @@ def render_text(report: dict[str, Any], console: Console | None = None) -> None:
         console.print(f"[bold red]fault[/] {f['kind']}{when}{where}: {f['message']}")
     for w in report["warnings"]:
         console.print(f"[yellow]warning[/] {w}")
+    events = report.get("events") or []
+    if events:
+        shown = ", ".join(f"{e['code']} (line {e['line']})" for e in events[:8])
+        more = f" and {len(events) - 8} more" if len(events) > 8 else ""
+        console.print(f"events: {shown}{more}")

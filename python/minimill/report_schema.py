@@ -19,6 +19,8 @@ BOOL = "bool"
 BOOL_OR_NULL = "bool|null"
 
 _FAULT = {"kind": STR, "message": STR}
+#: A program event (M0, M6, M8, M62 ...: `minimill.program.Event`).
+_EVENT = {"kind": STR, "line": NUM, "code": STR, "detail": STR}
 
 _AXIS = {
     "max_following_error_um": NUM_OR_NULL, "rms_following_error_um": NUM_OR_NULL,
@@ -75,6 +77,7 @@ SCHEMA: dict[str, Any] = {
     "faults": ListOf(_FAULT), "warnings": ListOf(STR),
     "max_contour_error_um": NUM_OR_NULL, "worst_line": INT_OR_NULL,
     "worst_line_source": STR_OR_NULL, "worst_time_s": NUM_OR_NULL, "moves": NUM,
+    "events": ListOf(_EVENT),
     "axes": {"x": _AXIS, "y": _AXIS, "z": _AXIS},
     "cutting": Optional_(_CUTTING), "chatter": Optional_(_CHATTER),
 }

@@ -24,13 +24,16 @@ import shutil
 import subprocess
 import sys
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 CASES = Path(__file__).resolve().parent
 REPO = CASES.parent.parent
 SAMPLES = REPO / "gcode_samples"
 TOOL_TABLE = CASES / "tools.tbl"
+#: Subroutine files of ``o<name> call`` (rs274's SUBROUTINE_PATH, minimill's subroutine_path).
+SUBS = CASES / "subs"
 MM_PER_INCH = 25.4
 
 _CALL = re.compile(r"^\s*\d+\s+N[.\d]*\s+([A-Z_0-9]+)\((.*)\)\s*$")
@@ -52,6 +55,8 @@ class OracleRun:
     moves: list[OracleMove]
     error: str | None
     error_line: str | None = None
+    #: tool number -> Z length (mm) last written by G10 L1/L10/L11 (SET_TOOL_TABLE_ENTRY)
+    tool_lengths_mm: dict[int, float] = field(default_factory=dict)
 
 
 def fixture_path(program: Path) -> Path:
@@ -65,16 +70,11 @@ def var_file(program: Path) -> Path | None:
     return candidate if candidate.exists() else None
 
 
-def tool_table_mm() -> dict[int, float]:
-    """``tools.tbl`` (inches, rs274's machine units) as minimill's tool table (mm)."""
-    table: dict[int, float] = {}
-    for line in TOOL_TABLE.read_text().splitlines():
-        fields = line.split(";")[0].split()
-        number = next((int(f[1:]) for f in fields if f[0] in "Tt"), None)
-        length = next((float(f[1:]) for f in fields if f[0] in "Zz"), 0.0)
-        if number is not None:
-            table[number] = length * MM_PER_INCH
-    return table
+def tool_table_mm() -> dict[int, Any]:
+    """``tools.tbl`` (inches, rs274's machine units) read by minimill's reader, in mm."""
+    from minimill.gcode.tools import read_tool_table_file
+
+    return read_tool_table_file(TOOL_TABLE, units_mm=MM_PER_INCH)
 
 
 def work_offset_mm(program: Path) -> tuple[float, float, float]:
@@ -93,6 +93,12 @@ def work_offset_mm(program: Path) -> tuple[float, float, float]:
     )
 
 
+def uses_sub_files(program: Path) -> bool:
+    """Whether ``program`` calls a subroutine kept in `SUBS` (rs274 then gets an ini file)."""
+    names = re.findall(r"o\s*<([^>]+)>\s*call", program.read_text(), re.IGNORECASE)
+    return any((SUBS / f"{name.strip().lower()}.ngc").exists() for name in names)
+
+
 def run_rs274(program: Path) -> str:
     """rs274's output for ``program``: stdout, plus ``ERROR: ...`` if it failed."""
     exe = shutil.which("rs274")
@@ -100,6 +106,10 @@ def run_rs274(program: Path) -> str:
         raise RuntimeError("rs274 (Debian package linuxcnc-uspace) is not installed")
     with tempfile.TemporaryDirectory() as tmp:
         args = [exe, "-t", str(TOOL_TABLE)]
+        if uses_sub_files(program):
+            ini = Path(tmp) / "rs274.ini"
+            ini.write_text(f"[RS274NGC]\nSUBROUTINE_PATH = {SUBS}\n")
+            args += ["-i", str(ini)]
         source_var = var_file(program)
         if source_var is not None:
             # rs274 rewrites its parameter file on exit: give it a copy
@@ -143,6 +153,7 @@ def canon_moves(text: str) -> OracleRun:
     moves: list[OracleMove] = []
     error = None
     error_line = None
+    tool_lengths: dict[int, float] = {}
 
     def machine(values: list[float]) -> tuple[float, float, float]:
         return tuple(values[i] * units + g5x[i] + g92[i] + tool[i] for i in range(3))  # type: ignore[return-value]
@@ -167,6 +178,10 @@ def canon_moves(text: str) -> OracleRun:
             g92 = [v * units for v in numbers[0:3]]
         elif name == "USE_TOOL_LENGTH_OFFSET":
             tool = [v * units for v in numbers[0:3]]
+        elif name == "SET_TOOL_TABLE_ENTRY":
+            # (pocket, tool, 9 offsets in rs274's machine units: inches, ...); pocket 0 is the spindle
+            if numbers[0] != 0:
+                tool_lengths[int(numbers[1])] = numbers[4] * MM_PER_INCH
         elif name == "SET_FEED_RATE":
             feed = numbers[0] * units
         elif name == "SELECT_PLANE":
@@ -203,7 +218,7 @@ def canon_moves(text: str) -> OracleRun:
             moves.append(
                 OracleMove("dwell", tuple(position), None, 1, None, numbers[0])
             )  # type: ignore[arg-type]
-    return OracleRun(moves, error, error_line)
+    return OracleRun(moves, error, error_line, tool_lengths)
 
 
 def all_programs() -> list[Path]:

@@ -9,13 +9,21 @@ from __future__ import annotations
 import gc
 import math
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 from minimill.gcode.errors import GCodeError
 from minimill.gcode.interpreter import DEFAULT_MAX_ITERATIONS, Interpreter
-from minimill.program import Program, Vec3
+from minimill.gcode.tools import read_tool_table, read_tool_table_file
+from minimill.program import Program, Tool, Vec3
 
-__all__ = ["DEFAULT_MAX_ITERATIONS", "GCodeError", "parse_gcode", "parse_gcode_file"]
+__all__ = [
+    "DEFAULT_MAX_ITERATIONS",
+    "GCodeError",
+    "parse_gcode",
+    "parse_gcode_file",
+    "read_tool_table",
+    "read_tool_table_file",
+]
 
 
 def parse_gcode(
@@ -23,10 +31,12 @@ def parse_gcode(
     *,
     work_offset_mm: Vec3 = (0.0, 0.0, 0.0),
     initial_position_mm: Vec3 = (0.0, 0.0, 0.0),
-    tool_table: Mapping[int, float] | None = None,
+    tool_table: Mapping[int, float | Tool] | None = None,
     source: str = "<string>",
     max_iterations: int = DEFAULT_MAX_ITERATIONS,
     block_delete: bool = False,
+    default_units: str = "mm",
+    subroutine_path: Sequence[str | os.PathLike[str]] = (),
 ) -> Program:
     """Interpret a G-code program.
 
@@ -36,16 +46,24 @@ def parse_gcode(
         work_offset_mm: the G54 offset at program start (what a controller's
             parameter file holds), mm machine coordinates of the program zero.
         initial_position_mm: machine position of the controlled point at start.
-        tool_table: tool number -> tool length in mm, for G43 (tools not in the
-            table have length 0).
+        tool_table: tool number -> `Tool` (or its length in mm), as LinuxCNC's
+            tool table: T words must name a tool in it, G43 uses its length,
+            G10 L1/L10/L11 write it. None: no table, T words are accepted and
+            named in a warning, every length is 0.
         source: name used in error messages and in `Program.source`.
         max_iterations: bound on loop iterations plus subroutine calls; a
             program that goes beyond it is refused as a runaway loop.
         block_delete: skip lines starting with ``/`` (the controller's block
             delete switch; off by default, as in ``rs274``).
+        default_units: ``"mm"`` or ``"inch"``: the units of a program that
+            moves before any G20/G21 (a warning says so).
+        subroutine_path: folders searched, in order, for ``name.ngc`` when the
+            program calls ``o<name>`` without defining it (LinuxCNC's
+            SUBROUTINE_PATH); the program's own folder is searched last.
 
     Returns:
-        The moves in mm, machine coordinates, whatever the program's units.
+        The moves in mm, machine coordinates, whatever the program's units, with
+        the program's warnings, events (M0, M8, M62 ...) and tool table.
 
     Raises:
         GCodeError: bad or unsupported input, with ``.line`` and ``.col``.
@@ -68,6 +86,8 @@ def parse_gcode(
         source=source,
         max_iterations=max_iterations,
         block_delete=block_delete,
+        default_units=default_units,
+        subroutine_path=subroutine_path,
     )
     # A long program allocates millions of moves and tuples but no reference
     # cycles; the cyclic collector would re-scan them over and over (half the

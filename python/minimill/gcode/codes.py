@@ -98,9 +98,29 @@ M_GROUP = {
     48: 9,
     49: 9,
     61: 6,
+    # digital outputs and the input wait (LinuxCNC's group 5)
+    62: 5,
+    63: 5,
+    64: 5,
+    65: 5,
+    66: 5,
+    # modal state save / invalidate / restore / save with autorestore
+    70: 10,
+    71: 10,
+    72: 10,
+    73: 10,
 }
-#: M codes LinuxCNC knows that this simulator does not run.
-UNSUPPORTED_M = frozenset((60, 62, 63, 64, 65, 66, 67, 68, 70, 71, 72, 73, 19, 50, 51, 52, 53))
+#: M codes LinuxCNC knows that this simulator does not run, with the reason.
+UNSUPPORTED_M: dict[int, str] = {
+    60: "M60 pallet change: this machine has no pallet changer",
+    67: "M67 analog output synchronized with motion is not supported",
+    68: "M68 analog output is not supported",
+    19: "M19 spindle orientation is not supported",
+    50: "M50 feed override control is not supported",
+    51: "M51 spindle speed override control is not supported",
+    52: "M52 adaptive feed control is not supported",
+    53: "M53 feed stop control is not supported",
+}
 
 
 def format_code(code: int) -> str:
@@ -113,5 +133,5 @@ def m_code_refusal(code: int) -> str:
     if 100 <= code <= 199:
         return f"user-defined M code M{code} is not supported"
     if code in UNSUPPORTED_M:
-        return f"M{code} is not supported by this simulator"
+        return UNSUPPORTED_M[code]
     return f"unknown M code M{code}"

@@ -170,11 +170,21 @@ def _hole_plan(state: ModalState, block: Block, cycle: _Cycle) -> None:
         cycle.bottom = cycle.r + cycle.c_word
         cycle.aa = state.program_coord(a)
         cycle.bb = state.program_coord(b)
+    # Positions come back from mm to program units with a rounding error (0.1575 in
+    # reads 0.15750000000000003); LinuxCNC keeps them in program units and compares
+    # them exactly, so a start on the R plane must compare equal to it here too.
+    cycle.current_c = _snap(cycle.current_c, cycle.r)
+    cycle.old_c = _snap(cycle.old_c, cycle.r)
     if cycle.r < cycle.bottom:
         raise LineError(
             f"{cycle.name}: R plane ({cycle.r:g}) is below the bottom {_LETTERS[c]} ({cycle.bottom:g})",
             block.col("R") if "R" in words else 1,
         )
+
+
+def _snap(value: float, target: float) -> float:
+    """``target`` when ``value`` differs from it only by unit-conversion rounding."""
+    return target if abs(value - target) <= 1e-12 * max(1.0, abs(target)) else value
 
 
 def _read_dwell_and_peck(

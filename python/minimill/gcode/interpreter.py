@@ -21,8 +21,10 @@ Positions are millimetres in machine coordinates (see `ModalState`).
 
 from __future__ import annotations
 
+import dataclasses
+import os
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 from minimill.gcode import cycles
 from minimill.gcode.blocks import (
@@ -50,7 +52,8 @@ from minimill.gcode.moves import MoveTable, TableProgram
 from minimill.gcode.owords import MAX_CALL_DEPTH, Frame, OWordRunner
 from minimill.gcode.parameters import Parameters
 from minimill.gcode.state import COORDINATE_SYSTEMS, ModalState, SystemParameters
-from minimill.program import Program, Vec3
+from minimill.gcode.tools import ToolTable
+from minimill.program import Event, Program, Tool, Vec3
 
 __all__ = [
     "DEFAULT_MAX_ITERATIONS",
@@ -63,6 +66,16 @@ __all__ = [
 
 #: Default bound on loop iterations plus subroutine calls of one program.
 DEFAULT_MAX_ITERATIONS = 1_000_000
+#: Program units by name (mm per unit) for ``default_units``.
+UNITS_MM = {"mm": 1.0, "inch": MM_PER_INCH}
+#: The modal settings M70/M73 save and M72 restores (LinuxCNC's ``save_settings``):
+#: units, plane, distance and feed modes, coordinate system, path and retract
+#: modes, F and S, spindle and coolant.
+_CONTEXT_FIELDS = (
+    "units", "plane", "absolute", "arc_absolute", "inverse_time", "feed", "inverse_feed",
+    "speed", "spindle_dir", "mist", "flood", "coolant_state", "cs", "exact_stop", "blend_mm",
+    "retract_r_plane",
+)
 _AXES = "XYZ"
 _DEBUG_PARAM = re.compile(r"#<([^>]+)>|#(\d+)")
 
@@ -76,19 +89,29 @@ class Interpreter:
         *,
         work_offset_mm: Vec3 = (0.0, 0.0, 0.0),
         initial_position_mm: Vec3 = (0.0, 0.0, 0.0),
-        tool_table: Mapping[int, float] | None = None,
+        tool_table: Mapping[int, float | Tool] | None = None,
         source: str = "<string>",
         max_iterations: int = DEFAULT_MAX_ITERATIONS,
         block_delete: bool = False,
         fast_path: bool = True,
+        default_units: str = "mm",
+        subroutine_path: Sequence[str | os.PathLike[str]] = (),
     ) -> None:
         self.source = source
         self.lines = text.splitlines()
-        self.tool_table = {int(k): float(v) for k, v in (tool_table or {}).items()}
+        self.tools = ToolTable(_tool_entries(tool_table))
         self.max_iterations = int(max_iterations)
+        if default_units not in UNITS_MM:
+            raise ValueError(f"default_units must be 'mm' or 'inch', got {default_units!r}")
+        self.default_units = default_units
+        #: folders searched for ``name.ngc`` by ``o<name> call`` (then the program's own)
+        self.subroutine_path = [os.fspath(p) for p in subroutine_path]
+        if source != "<string>":
+            self.subroutine_path.append(os.path.dirname(os.path.abspath(source)))
         self.block_delete = block_delete
         self.fast_path = fast_path
         self.state = ModalState.at(initial_position_mm, work_offset_mm)
+        self.state.units = UNITS_MM[default_units]
         self.table = MoveTable(initial_position_mm)
         self.program = TableProgram(source=source, table=self.table)
         self.emitter = MotionEmitter(self.state, self.table)
@@ -106,6 +129,16 @@ class Interpreter:
         )
         self._first_line = 0
         self._last_line = len(self.lines)
+        #: the program opened with '%' and its closing '%' line is still to come
+        self._needs_closing_percent = False
+        #: line of the first G20/G21 (None: none yet)
+        self._units_line: int | None = None
+        #: M70/M73 contexts by call depth: (saved settings, restore at return)
+        self._contexts: dict[int, tuple[dict[str, object], bool]] = {}
+        #: lines of subroutine files appended after the program: (first index, path)
+        self._files: list[tuple[int, str]] = []
+        self.owords.on_return = self._on_return
+        self.owords.find_sub = self._load_sub_file
 
     def _set_line(self, line: int) -> None:
         self.line_no = line
@@ -121,36 +154,71 @@ class Interpreter:
         plain_fullmatch = PLAIN_LINE.fullmatch
         headers = self.headers
         fast = self.fast_path
-        while index < end and not self.ended:
-            if fast:
+        external = len(lines)  # subroutine files' lines are appended from here
+        while (index < end or external <= index < len(lines)) and not self.ended:
+            if fast and index < end:
                 index = run_cam_lines(lines, index, end, self.emitter)
                 if index >= end:
                     break
             raw = lines[index]
-            self.line_no = index + 1
+            self.line_no = index + 1 if index < external else self._call_line()
             try:
                 if index in headers:
                     index = self._run_oword(index)
                     self._sync_state()
                     continue
                 if plain_fullmatch(raw):
-                    block = read_plain_block(raw, index + 1)
+                    block = read_plain_block(raw, self.line_no)
                 else:
                     norm = self._normalized(index)
                     if norm.block_delete and self.block_delete:
                         index += 1
                         continue
-                    block = read_block(norm, raw, index + 1, self.params)
+                    block = read_block(norm, raw, self.line_no, self.params)
                     for ref, value, col in block.assignments:
                         self.params.set(ref, value, col)
                     if block.comments:
                         self._comments(block)
                 self.execute(block)
             except LineError as error:
-                raise GCodeError(error.message, index + 1, error.col, self.source) from None
+                raise self._located(error, index) from None
             self._sync_state()
             index += 1
+        if self._needs_closing_percent and not self.ended:
+            raise GCodeError(
+                f"the program opens with '%' (line {self._first_line}) but has no closing '%' "
+                "line and no M2/M30", external, 1, self.source,
+            )
+        self._finish()
         return self.program
+
+    def _located(self, error: LineError, index: int) -> GCodeError:
+        """The `GCodeError` of line ``index`` (in the program or in a subroutine file)."""
+        for start, path in reversed(self._files):
+            if index >= start:
+                return GCodeError(error.message, index - start + 1, error.col, path)
+        return GCodeError(error.message, index + 1, error.col, self.source)
+
+    def _call_line(self) -> int:
+        """The program line whose call runs a subroutine file's lines."""
+        frames = self.owords.frames
+        return frames[0].call_index + 1 if frames else 1
+
+    def _finish(self) -> None:
+        """The program's warnings and tool table, once it has run."""
+        program = self.program
+        if len(self.table):
+            first_move_line = int(self.table.records[5])
+            if self._units_line is None or self._units_line > first_move_line:
+                name = "millimetres" if self.default_units == "mm" else "inches"
+                other = "inch" if self.default_units == "mm" else "mm"
+                program.warnings.append(
+                    f"no G20 or G21 before the first move (line {first_move_line}): read in "
+                    f"{name} (gcode.default_units; --units {other} if the program is in "
+                    f"{'inches' if other == 'inch' else 'millimetres'})"
+                )
+        program.warnings.extend(self.tools.warnings())
+        program.tools = dict(self.tools.tools)
 
     def _sync_state(self) -> None:
         """Make the table's current run the modal state (after a general-path line)."""
@@ -185,25 +253,33 @@ class Interpreter:
         self.flow = self.owords.flow = flow
 
     def _find_extent(self) -> None:
-        """The lines between a leading ``%`` and the next ``%`` line (all lines without one)."""
+        """The lines between an opening ``%`` line and the closing one, as rs274 reads them.
+
+        A program whose first non-blank line is ``%`` runs up to the next line that
+        is only ``%`` (blanks around it allowed); what follows is not read. A ``%``
+        line with text after the ``%`` is refused (as any other ``%`` in a line),
+        and a program opened with ``%`` must close it or end with M2/M30.
+        """
         lines = self.lines
         first, last = 0, len(lines)
         for i, raw in enumerate(lines):
-            if raw.strip():
-                if raw.strip().startswith("%"):
-                    first = i + 1
-                    for j in range(first, len(lines)):
-                        if "%" in lines[j] and lines[j].strip().startswith("%"):
-                            last = j
-                            break
-                    else:
-                        raise GCodeError(
-                            "the program starts with '%' but has no closing '%'",
-                            i + 1,
-                            1,
-                            self.source,
-                        )
-                break
+            stripped = raw.strip()
+            if not stripped:
+                continue
+            if stripped.startswith("%"):
+                if stripped != "%":
+                    raise GCodeError(
+                        "text after '%' on the opening line: a '%' line holds only '%'",
+                        i + 1, raw.index("%") + 2, self.source,
+                    )
+                first = i + 1
+                for j in range(first, len(lines)):
+                    if lines[j].strip() == "%":
+                        last = j
+                        break
+                else:
+                    self._needs_closing_percent = True
+            break
         self._first_line, self._last_line = first, last
 
     def _oword_header(self, i: int) -> OWordHeader | None:
@@ -255,10 +331,13 @@ class Interpreter:
         if len(words) > 1 or (words and "F" not in words):
             _check_word_usage(block, motion, non_modal, groups)
         m_codes = [code for code, _ in block.m]
+        if m_codes:
+            _check_m_words(block, m_codes)
         # 3-8: feed mode, F, S, T, M6, spindle, coolant
         self._feed_speed_tool(block, groups)
         if m_codes:
             self._machine_m_codes(block, m_codes)
+            self._m_events(block, m_codes)
         # 14: dwell
         if non_modal == 40:
             self._dwell(block)
@@ -270,6 +349,9 @@ class Interpreter:
         # 25: motion
         self._run_motion(block, motion, motion_code, g53)
         # 26: stops
+        if m_codes and (0 in m_codes or 1 in m_codes):
+            kind = "pause" if 0 in m_codes else "optional_pause"
+            self._event(kind, "M0" if 0 in m_codes else "M1", block)
         if m_codes and (2 in m_codes or 30 in m_codes):
             self.ended = True
 
@@ -282,6 +364,11 @@ class Interpreter:
         motion = motion_code
         if motion < 0 and has_axes and non_modal not in AXIS_USERS:
             motion = self.state.motion
+        if motion < 0 and self.state.motion in (20, 30) and non_modal not in AXIS_USERS:
+            # rs274: I, J or K alone under a modal G2/G3 make the arc (a full circle)
+            words = block.words
+            if "I" in words or "J" in words or "K" in words:
+                motion = self.state.motion
         if has_axes and motion == 800 and non_modal not in AXIS_USERS:
             raise LineError(
                 "cannot use axis values without a G code that uses them (G80 or no motion mode)",
@@ -317,6 +404,8 @@ class Interpreter:
                     f"tool number must be a non-negative integer, got T{value:g}",
                     block.col("T"),
                 )
+            if not self.tools.check_select(int(value), block.line):
+                raise LineError(f"tool T{int(value)} is not in the tool table", block.col("T"))
             s.selected_tool = int(value)
 
     def _machine_m_codes(self, block: Block, m_codes: list[int]) -> None:
@@ -325,10 +414,13 @@ class Interpreter:
         if 6 in m_codes:
             s.tool = s.selected_tool
             s.spindle_dir = 0  # LinuxCNC stops the spindle for a tool change
+            self.tools.load(s.tool)
+            self._event("tool_change", "M6", block, f"T{s.tool}")
         if 61 in m_codes:
             if "Q" not in block.words:
                 raise LineError("M61 needs a Q word (the tool number)", 1)
             s.tool = int(block.words["Q"])
+            self._event("tool_change", "M61", block, f"T{s.tool} (number only)")
         if 3 in m_codes:
             s.spindle_dir = 1
         elif 4 in m_codes:
@@ -358,6 +450,8 @@ class Interpreter:
             s.plane = groups[2]
         if 6 in groups:
             s.units = MM_PER_INCH if groups[6] == 200 else 1.0
+        if 6 in groups and self._units_line is None:
+            self._units_line = block.line
         if 8 in groups:
             self._tool_length(block, groups[8])
         if 12 in groups:
@@ -376,7 +470,7 @@ class Interpreter:
         if code == 490:
             s.tool_z = 0.0
             return
-        number = s.tool
+        number: int | None = None
         if "H" in block.words:
             value = block.words["H"]
             if value < 0 or value != int(value):
@@ -385,8 +479,12 @@ class Interpreter:
                     block.col("H"),
                 )
             number = int(value)
-        # the table is in mm; a tool not in it has length 0
-        s.tool_z = self.tool_table.get(number, 0.0)
+        # G43 alone: the tool loaded by M6; the table is in mm
+        length = self.tools.length(number)
+        if length is None:
+            raise LineError(f"G43 H{number}: tool {number} is not in the tool table",
+                            block.col("H"))
+        s.tool_z = length
 
     def _path_mode(self, block: Block, code: int) -> None:
         s = self.state
@@ -452,9 +550,12 @@ class Interpreter:
         s = self.state
         words = block.words
         level = words["L"]
+        if level in (1.0, 10.0, 11.0):
+            self._g10_tool(block, int(level))
+            return
         if level not in (2.0, 20.0):
             raise LineError(
-                f"G10 L{level:g} is not supported (only L2 and L20 work offsets)",
+                f"G10 L{level:g} is not supported (L1, L10, L11 tool table; L2, L20 work offsets)",
                 block.col("L"),
             )
         if "P" not in words:
@@ -482,6 +583,138 @@ class Interpreter:
                     s.g5x[system][axis] = (
                         s.pos[axis] - tool - s.g92[axis] - words[letter] * s.units
                     )
+
+    def _g10_tool(self, block: Block, level: int) -> None:
+        """G10 L1/L10/L11 P<tool>: write the tool's length (Z) and radius (R) to the table.
+
+        L1 takes Z as the length. L10 sets the length that makes the current point
+        read Z in the current coordinate system (G5x and G92 included): length =
+        position - G5x - G92 - Z; L11 does the same in G59.3 without G92.
+        """
+        s = self.state
+        words = block.words
+        if "P" not in words:
+            raise LineError(f"G10 L{level} needs a P word (the tool number)",
+                            block.code_col(-1, "G", 100))
+        p = words["P"]
+        if p != int(p) or p < 1:
+            raise LineError(f"G10 L{level} P must be a tool number >= 1, got P{p:g}",
+                            block.col("P"))
+        number = int(p)
+        if self.tools.given and number not in self.tools.tools:
+            raise LineError(f"G10 L{level}: tool {number} is not in the tool table",
+                            block.col("P"))
+        for letter in ("X", "Y"):
+            if letter in words:
+                raise LineError(f"G10 L{level} {letter}: tool {letter} offsets are not "
+                                "supported on a mill (only Z, the length)", block.col(letter))
+        length = None
+        if "Z" in words:
+            z = words["Z"] * s.units
+            if level == 1:
+                length = z
+            elif level == 10:
+                length = s.pos[2] - s.g5x[s.cs][2] - s.g92[2] - z
+            else:
+                length = s.pos[2] - s.g5x[8][2] - z
+        diameter = None
+        if "R" in words:
+            diameter = 2.0 * words["R"] * s.units
+        self.tools.write(number, s.tool, length, diameter)
+
+    # ------------------------------------------------------------ M events
+    def _event(self, kind: str, code: str, block: Block, detail: str = "") -> None:
+        self.program.events.append(Event(kind, block.line, code, detail))
+
+    def _m_events(self, block: Block, m_codes: list[int]) -> None:
+        """Coolant, outputs, the input wait and M70-M73, as events (in LinuxCNC's order)."""
+        coolant = {7: ("coolant_mist", "mist on"), 8: ("coolant_flood", "flood on"),
+                   9: ("coolant_off", "mist and flood off")}
+        for code in (7, 8, 9):
+            if code in m_codes:
+                self._event(coolant[code][0], f"M{code}", block, coolant[code][1])
+        words = block.words
+        for code in (62, 63, 64, 65):
+            if code in m_codes:
+                state = "on" if code in (62, 64) else "off"
+                timing = "synchronized with motion" if code in (62, 63) else "immediately"
+                self._event(f"output_{state}", f"M{code}", block,
+                            f"P{words['P']:g}, {timing}")
+        if 66 in m_codes:
+            which = f"P{words['P']:g}" if "P" in words else f"E{words['E']:g}"
+            mode = int(words.get("L", 0.0))
+            detail = f"{which} L{mode}: no inputs are wired, " + (
+                "reads 0" if mode == 0 else f"times out after Q{words['Q']:g} s")
+            self._event("wait_input", "M66", block, detail)
+        for code in (70, 71, 72, 73):
+            if code in m_codes:
+                self._modal_context(block, code)
+
+    def _modal_context(self, block: Block, code: int) -> None:
+        """M70 save, M71 invalidate, M72 restore, M73 save and restore at the sub's return."""
+        depth = len(self.owords.frames)
+        s = self.state
+        if code in (70, 73):
+            saved = {name: getattr(s, name) for name in _CONTEXT_FIELDS}
+            self._contexts[depth] = (saved, code == 73)
+            kind = "save_state" if code == 70 else "save_state_autorestore"
+        elif code == 71:
+            self._contexts.pop(depth, None)
+            kind = "invalidate_state"
+        else:
+            context = self._contexts.get(depth)
+            if context is None:
+                raise LineError("M72 with no state saved by M70 or M73 at this call level",
+                                block.code_col(-1, "M", 72))
+            for name, value in context[0].items():
+                setattr(s, name, value)
+            kind = "restore_state"
+        self._event(kind, f"M{code}", block)
+
+    def _on_return(self, depth: int) -> None:
+        """A subroutine at call depth ``depth`` returns: M73 restores, its context goes."""
+        context = self._contexts.pop(depth, None)
+        if context is not None and context[1]:
+            for name, value in context[0].items():
+                setattr(self.state, name, value)
+
+    # ------------------------------------------------------ subroutine files
+    def _load_sub_file(self, label: str, col: int) -> int | None:
+        """Find ``name.ngc`` for ``o<name> call`` on the subroutine path and load it.
+
+        The file's lines are appended after the program (their O-words analysed
+        on their own); returns the index of its ``sub`` line, None if no file.
+        """
+        if not (label.startswith("<") and label.endswith(">")):
+            return None
+        name = label[1:-1] + ".ngc"
+        for folder in self.subroutine_path:
+            path = os.path.join(folder, name)
+            if os.path.isfile(path):
+                break
+        else:
+            return None
+        with open(path, "rb") as handle:
+            text = handle.read().decode("utf-8", errors="surrogateescape")
+        start = len(self.lines)
+        lines = text.splitlines()
+        self.lines.extend(lines)
+        self._files.append((start, path))
+        headers: dict[int, OWordHeader] = {}
+        for i in range(len(lines)):
+            try:
+                header = self._oword_header(start + i)
+            except LineError as error:
+                raise GCodeError(error.message, i + 1, error.col, path) from None
+            if header is not None:
+                headers[i] = header
+        flow = analyse(headers, path)
+        if label not in flow.subs:
+            raise LineError(f"{path} does not define o{label} sub", col)
+        _merge_flow(self.flow, flow, start)
+        for i, header in headers.items():
+            self.headers[start + i] = header
+        return self.flow.subs[label]
 
     # ----------------------------------------------------------------- motion
     def _run_motion(self, block: Block, motion: int, motion_code: int, g53: bool) -> None:
@@ -530,6 +763,13 @@ def _g_codes(block: Block) -> tuple[dict[int, int], int, int, bool]:
             if message is None:
                 message = f"unknown G code G{format_code(code)}"
             raise LineError(message, block.code_col(col, "G", code))
+        if group == 1 and group in groups and 800 in (code, groups[1]):
+            # rs274 lets G80 share a line with another motion code, which wins
+            # (Vectric's header ``G00G20G17G90G40G49G80``)
+            if code == 800:
+                continue
+            groups[1] = motion_code = code
+            continue
         if group in groups:
             raise LineError(
                 f"two G codes from the same modal group on one line: G{format_code(groups[group])} "
@@ -567,6 +807,47 @@ def _check_m(block: Block) -> None:
         seen[group] = code
 
 
+def _check_m_words(block: Block, m_codes: list[int]) -> None:
+    """The words M62-M66 need (LinuxCNC's checks, in its words' order)."""
+    words = block.words
+    for code in (62, 63, 64, 65):
+        if code in m_codes and "P" not in words:
+            raise LineError(f"M{code} needs a P word (the output number)",
+                            block.code_col(-1, "M", code))
+    if 66 in m_codes:
+        if "P" not in words and "E" not in words:
+            raise LineError("M66 needs a P (digital) or E (analog) input number",
+                            block.code_col(-1, "M", 66))
+        mode = words.get("L", 0.0)
+        if mode not in (0.0, 1.0, 2.0, 3.0, 4.0):
+            raise LineError(f"M66 L must be a wait mode 0-4, got L{mode:g}", block.col("L"))
+        if mode != 0.0 and words.get("Q", 0.0) <= 0.0:
+            raise LineError("M66 with a wait mode (L1-L4) needs a timeout Q > 0 s",
+                            block.col("Q") if "Q" in words else block.col("L"))
+
+
+def _merge_flow(flow: ControlFlow, other: ControlFlow, offset: int) -> None:
+    """Add ``other`` (a subroutine file's jumps, indices from 0) to ``flow`` at ``offset``."""
+    flow.subs.update({label: i + offset for label, i in other.subs.items()})
+    for name in ("sub_end", "loop_end", "loop_start", "branch_endif", "loop_of"):
+        target: dict[int, int] = getattr(flow, name)
+        target.update({k + offset: v + offset for k, v in getattr(other, name).items()})
+    flow.if_chain.update({k + offset: [v + offset for v in chain]
+                          for k, chain in other.if_chain.items()})
+    flow.do_tails.update(i + offset for i in other.do_tails)
+
+
+def _tool_entries(table: Mapping[int, float | Tool] | None) -> dict[int, Tool] | None:
+    """Tool entries from a table of `Tool` or of lengths (mm)."""
+    if table is None:
+        return None
+    return {
+        int(k): (dataclasses.replace(v, number=int(k)) if isinstance(v, Tool)
+                 else Tool(int(k), length_mm=float(v)))
+        for k, v in table.items()
+    }
+
+
 def _check_word_usage(
     block: Block, motion: int, non_modal: int, groups: dict[int, int]
 ) -> None:
@@ -581,18 +862,22 @@ def _check_word_usage(
         raise LineError(
             "R word with no G2, G3, G10 or canned cycle to use it", block.col("R")
         )
+    m_codes = {code for code, _ in block.m}
     if "P" in words and not (
         arc or motion in (820, 890) or non_modal in (40, 100) or groups.get(13) == 640
+        or m_codes & {62, 63, 64, 65, 66}
     ):
         raise LineError(
             "P word with no G4, G10, G64, G82, G89 or arc to use it", block.col("P")
         )
     if "Q" in words and not (
-        motion in (730, 830) or groups.get(13) == 640 or any(code == 61 for code, _ in block.m)
+        motion in (730, 830) or groups.get(13) == 640 or m_codes & {61, 66}
     ):
-        raise LineError("Q word with no G73, G83, G64 or M61 to use it", block.col("Q"))
-    if "L" in words and not (cycle or non_modal == 100):
-        raise LineError("L word with no G10 or canned cycle to use it", block.col("L"))
+        raise LineError("Q word with no G73, G83, G64, M61 or M66 to use it", block.col("Q"))
+    if "L" in words and not (cycle or non_modal == 100 or 66 in m_codes):
+        raise LineError("L word with no G10, M66 or canned cycle to use it", block.col("L"))
+    if "E" in words and 66 not in m_codes:
+        raise LineError("E word with no M66 to use it", block.col("E"))
     if "H" in words and groups.get(8) != 430:
         raise LineError("H word with no G43 to use it", block.col("H"))
     if non_modal == 100 and "L" not in words:

@@ -29,11 +29,13 @@ import numpy as np
 from minimill.program import (
     PLANE_AXES,
     ArcData,
+    Event,
     Move,
     MoveColumns,
     MoveKind,
     Plane,
     Program,
+    Tool,
     Vec3,
 )
 
@@ -260,11 +262,16 @@ class TableProgram(Program):
         moves: list[Move] | None = None,
         messages: list[tuple[int, str]] | None = None,
         source: str = "<string>",
+        warnings: list[str] | None = None,
+        events: list[Event] | None = None,
+        tools: dict[int, Tool] | None = None,
         *,
         table: MoveTable | None = None,
     ) -> None:
         Program.__init__(
-            self, [] if moves is None else moves, [] if messages is None else messages, source
+            self, [] if moves is None else moves, [] if messages is None else messages, source,
+            [] if warnings is None else warnings, [] if events is None else events,
+            {} if tools is None else tools,
         )
         self._table: MoveTable | None = table
 
@@ -285,11 +292,9 @@ class TableProgram(Program):
         # a Program like any other: equal to a plain Program with the same fields
         if not isinstance(other, Program):
             return NotImplemented
-        return (self.moves, self.messages, self.source) == (
-            other.moves,
-            other.messages,
-            other.source,
-        )
+        return (self.moves, self.messages, self.source, self.warnings, self.events,
+                self.tools) == (other.moves, other.messages, other.source, other.warnings,
+                                other.events, other.tools)
 
     __hash__ = None  # type: ignore[assignment]
 

@@ -60,6 +60,11 @@ class OWordRunner:
         self.set_line = set_line
         self.iterations = 0
         self.frames: list[Frame] = []
+        #: called with the call depth of a subroutine that returns (M73's autorestore)
+        self.on_return: Callable[[int], None] = lambda depth: None
+        #: finds a subroutine the program does not define (its file on the subroutine
+        #: path): label, column -> index of its ``sub`` line, or None
+        self.find_sub: Callable[[str, int], int | None] = lambda label, col: None
         self._main_repeats: dict[int, int] = {}
         self._handlers: dict[str, Callable[[int, OWordHeader], int]] = {
             "sub": self._sub,
@@ -117,7 +122,11 @@ class OWordRunner:
         args = self._args(index, header)
         target = self.flow.subs.get(header.label)
         if target is None:
-            raise LineError(f"subroutine o{header.label} is not defined", header.col)
+            target = self.find_sub(header.label, header.col)
+        if target is None:
+            where = (f" (and no {header.label[1:-1]}.ngc on the subroutine path)"
+                     if header.label.startswith("<") else "")
+            raise LineError(f"subroutine o{header.label} is not defined{where}", header.col)
         if len(self.frames) >= MAX_CALL_DEPTH:
             raise LineError(f"subroutine calls nested deeper than {MAX_CALL_DEPTH}", header.col)
         self.count_iteration(header.col)
@@ -130,11 +139,13 @@ class OWordRunner:
         keyword = header.keyword
         if not self.frames:
             raise LineError(f"o{header.label} {keyword} reached without a call", header.col)
-        frame = self.frames.pop()
+        frame = self.frames[-1]
         if frame.label != header.label:
             raise LineError(
                 f"o{header.label} {keyword} inside subroutine o{frame.label}", header.col
             )
+        self.on_return(len(self.frames))
+        self.frames.pop()
         self.params.pop_scope()
         named = self.params.named_global
         if args:

@@ -1,0 +1,167 @@
+"""The tool table: LinuxCNC's ``.tbl`` format in, `Tool` entries by number out.
+
+A LinuxCNC tool table has one tool a line, words in any order, a ``;``
+comment to the end of the line (``docs/src/config/tooltable.adoc`` in
+LinuxCNC)::
+
+    T1 P1 Z12.7 D6.35 ;6.35 mm end mill
+
+``T`` tool number, ``P`` pocket, ``X Y Z A B C U V W`` offsets per axis, ``D``
+diameter, ``I J`` front and back angle, ``Q`` orientation (lathe). The
+values are in the machine's units: millimetres for minimill's machine unless
+``units_mm`` says otherwise (LinuxCNC's standalone ``rs274`` works in inches:
+``units_mm=25.4``). A three-axis mill uses ``Z`` (the tool length, G43) and
+``D``; X and Y offsets are refused (the interpreter applies only Z), lathe
+words are accepted and ignored.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import re
+
+from minimill.gcode.errors import GCodeError
+from minimill.program import Tool
+
+_WORD = re.compile(r"([A-Za-z])\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)")
+#: Words of the format a mill has no use for (lathe angles, orientation, rotary offsets).
+_IGNORED = frozenset("IJQABCUVW")
+
+
+def read_tool_table(
+    text: str, source: str = "<tool table>", units_mm: float = 1.0
+) -> dict[int, Tool]:
+    """Tools by number from the text of a ``.tbl`` file; `GCodeError` names line and column."""
+    tools: dict[int, Tool] = {}
+    for line_no, raw in enumerate(text.splitlines(), start=1):
+        body = raw.split(";", 1)[0]
+        comment = raw.split(";", 1)[1].strip() if ";" in raw else ""
+        if not body.strip():
+            continue
+        values: dict[str, float] = {}
+        pos = 0
+        while pos < len(body):
+            if body[pos].isspace():
+                pos += 1
+                continue
+            match = _WORD.match(body, pos)
+            if match is None:
+                raise GCodeError(
+                    f"tool table: expected a word like T1 or Z12.5, got {body[pos:].split()[0]!r}",
+                    line_no, pos + 1, source,
+                )
+            letter, value = match.group(1).upper(), float(match.group(2))
+            if not math.isfinite(value):
+                raise GCodeError(f"tool table: {letter} is not a finite number", line_no,
+                                 pos + 1, source)
+            if letter in values:
+                raise GCodeError(f"tool table: two {letter} words on one line", line_no,
+                                 pos + 1, source)
+            if letter in ("X", "Y") and value != 0.0:
+                raise GCodeError(
+                    f"tool table: {letter} tool offsets are not supported on a mill (only Z, the length)",
+                    line_no, pos + 1, source,
+                )
+            if letter not in "TPXYZD" and letter not in _IGNORED:
+                raise GCodeError(f"tool table: unknown word {letter}", line_no, pos + 1, source)
+            values[letter] = value
+            pos = match.end()
+        if "T" not in values:
+            raise GCodeError("tool table: a tool line needs a T word (the tool number)",
+                             line_no, 1, source)
+        number = values["T"]
+        if number != int(number) or number < 0:
+            raise GCodeError(f"tool table: tool number must be a non-negative integer, got "
+                             f"T{number:g}", line_no, 1, source)
+        if int(number) in tools:
+            raise GCodeError(f"tool table: tool {int(number)} is listed twice", line_no, 1, source)
+        diameter = values.get("D")
+        if diameter is not None and diameter < 0.0:
+            raise GCodeError(f"tool table: negative diameter D{diameter:g}", line_no, 1, source)
+        pocket = values.get("P")
+        tools[int(number)] = Tool(
+            number=int(number),
+            length_mm=values.get("Z", 0.0) * units_mm,
+            diameter_mm=None if diameter is None else diameter * units_mm,
+            pocket=None if pocket is None else int(pocket),
+            comment=comment,
+        )
+    return tools
+
+
+def read_tool_table_file(path: str | os.PathLike[str], units_mm: float = 1.0) -> dict[int, Tool]:
+    """`read_tool_table` on a file (errors name the file)."""
+    with open(path, encoding="utf-8", errors="surrogateescape") as handle:
+        text = handle.read()
+    return read_tool_table(text, os.fspath(path), units_mm)
+
+
+class ToolTable:
+    """The interpreter's tool table: entries by number and the tool in the spindle.
+
+    As LinuxCNC with a non-random tool changer: ``T`` selects a tool (refused
+    if the table does not list it; T0 is the empty spindle), ``M6`` loads the
+    selected tool's entry into the spindle, ``G43`` without ``H`` uses the
+    spindle's entry and ``G43 Hn`` tool n's, ``G10 L1/L10/L11`` write an
+    entry (and the spindle's, when that tool is loaded). Without a table
+    (``given`` False) every T word is accepted and remembered for a warning
+    when the program names two tools or more, and every length is 0.
+    """
+
+    def __init__(self, tools: dict[int, Tool] | None) -> None:
+        self.given = tools is not None
+        self.tools: dict[int, Tool] = dict(tools or {})
+        #: the entry loaded by the last M6 (LinuxCNC's pocket 0)
+        self.spindle: Tool | None = None
+        #: ``(line, T word)`` of the T words read without a table
+        self.ignored: list[tuple[int, int]] = []
+
+    def check_select(self, number: int, line: int) -> bool:
+        """Whether ``T<number>`` may be selected (remembering it when there is no table)."""
+        if not self.given:
+            self.ignored.append((line, number))
+            return True
+        return number == 0 or number in self.tools
+
+    def load(self, number: int) -> None:
+        """M6 of tool ``number``: its entry goes into the spindle (T0 leaves it as it was)."""
+        entry = self.tools.get(number)
+        if entry is not None:
+            self.spindle = entry
+
+    def length(self, number: int | None) -> float | None:
+        """Tool length (mm) for G43: tool ``number`` (H word) or the spindle's; None if unknown."""
+        if number is None:
+            return self.spindle.length_mm if self.spindle is not None else 0.0
+        entry = self.tools.get(number)
+        if entry is None:
+            return None if self.given and number != 0 else 0.0
+        return entry.length_mm
+
+    def write(self, number: int, current_tool: int, length_mm: float | None,
+              diameter_mm: float | None) -> None:
+        """G10 L1/L10/L11: set tool ``number``'s length and/or diameter."""
+        entry = self.tools.get(number, Tool(number))
+        if length_mm is not None:
+            entry = dataclasses.replace(entry, length_mm=length_mm)
+        if diameter_mm is not None:
+            entry = dataclasses.replace(entry, diameter_mm=diameter_mm)
+        self.tools[number] = entry
+        if number == current_tool:
+            self.spindle = entry
+
+    def warnings(self) -> list[str]:
+        """The warning about T words read without a table.
+
+        None when the program names one tool at most: the machine's ``tool``
+        section is that tool. Two or more are tool changes the simulation cannot
+        make without a table, and the warning names them.
+        """
+        if len({t for _, t in self.ignored if t != 0}) < 2:
+            return []
+        shown = ", ".join(f"T{t} (line {line})" for line, t in self.ignored[:6])
+        more = f" and {len(self.ignored) - 6} more" if len(self.ignored) > 6 else ""
+        return [f"no tool table: {shown}{more} ignored; every cut uses the machine's tool "
+                "(give --tool-table FILE or tools: in the machine file)"]

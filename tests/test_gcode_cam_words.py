@@ -1,0 +1,233 @@
+"""What CAM programs write beyond the core dialect: units, tool tables, events, subroutine files.
+
+The moves of these words are held against rs274 in test_gcode_conformance.py
+(``tests/gcode_cases/``: units_default, percent_*, tools_change, mcodes_events,
+m73_autorestore, oword_file_call, modal_arc_offsets and their ``err_`` cases).
+Here: what rs274 does not print — the warnings, the event list, the tool
+table as a result, the tool table reader's errors and where subroutine files
+are looked for.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+from minimill.gcode import GCodeError, parse_gcode, parse_gcode_file, read_tool_table
+from minimill.program import Tool
+
+CASES = Path(__file__).parent / "gcode_cases"
+
+
+def _ends(program: object) -> list[tuple[float, float, float]]:
+    return [m.end for m in program.moves]  # type: ignore[attr-defined]
+
+
+# ---------------------------------------------------------------------- units
+def test_a_program_without_units_warns_and_runs_in_the_default_units() -> None:
+    text = "G90 F100\nG0 X1 Y2\nG1 X3\n"
+    mm = parse_gcode(text)
+    assert _ends(mm) == [(1.0, 2.0, 0.0), (3.0, 2.0, 0.0)]
+    assert len(mm.warnings) == 1 and "no G20 or G21" in mm.warnings[0]
+    assert "millimetres" in mm.warnings[0] and "line 2" in mm.warnings[0]
+    inch = parse_gcode(text, default_units="inch")
+    # the same as the program with G20 first (G20 itself is checked against rs274)
+    assert _ends(inch) == _ends(parse_gcode("G20\n" + text))
+    assert inch.moves[1].feed_mm_min == pytest.approx(2540.0)
+    assert "inches" in inch.warnings[0]
+
+
+def test_units_given_before_the_first_move_make_no_warning() -> None:
+    assert parse_gcode("G21 G90\nG0 X1\n").warnings == []
+    assert parse_gcode("(only a comment)\nM2\n").warnings == []
+    late = parse_gcode("G0 X1\nG20\nG0 X1\n")
+    assert late.warnings and "line 1" in late.warnings[0]
+
+
+def test_default_units_must_be_mm_or_inch() -> None:
+    with pytest.raises(ValueError, match="default_units"):
+        parse_gcode("G0 X1\n", default_units="cm")
+
+
+# ----------------------------------------------------------------------- tools
+def test_tool_table_file_reads_lengths_and_diameters_in_machine_units() -> None:
+    # tools.tbl is in inches (rs274's units); its comments give the mm values
+    tools = read_tool_table((CASES / "tools.tbl").read_text(), units_mm=25.4)
+    assert tools[1].length_mm == pytest.approx(12.7) and tools[1].diameter_mm == pytest.approx(6.35)
+    assert tools[2].length_mm == pytest.approx(31.75)
+    assert tools[3].length_mm == pytest.approx(-2.54)
+    assert tools[1].pocket == 1 and "end mill" in tools[1].comment
+
+
+@pytest.mark.parametrize(
+    ("text", "line", "col", "words"),
+    [
+        ("T1 Z5\nT2 Z6 Q\n", 2, 7, "expected a word"),
+        ("T1 Z5\nP2 Z6\n", 2, 1, "needs a T word"),
+        ("T1 Z5\nT1 Z6\n", 2, 1, "listed twice"),
+        ("T1 Z5 Z6\n", 1, 7, "two Z words"),
+        ("T1.5 Z5\n", 1, 1, "non-negative integer"),
+        ("T1 X2\n", 1, 4, "X tool offsets"),
+        ("T1 D-3\n", 1, 1, "negative diameter"),
+        ("T1 K3\n", 1, 4, "unknown word K"),
+    ],
+)
+def test_tool_table_errors_name_line_and_column(text: str, line: int, col: int, words: str) -> None:
+    with pytest.raises(GCodeError) as caught:
+        read_tool_table(text, "t.tbl")
+    assert (caught.value.line, caught.value.col, caught.value.source) == (line, col, "t.tbl")
+    assert words in caught.value.message
+
+
+def test_moves_carry_the_tool_and_the_program_keeps_the_table() -> None:
+    table = {1: Tool(1, length_mm=10.0, diameter_mm=6.0, teeth=2), 2: 20.0}
+    program = parse_gcode("G21 F100\nT1 M6 G43\nG1 X1 Z0\nT2 M6\nG43\nG1 X2 Z0\nG10 L1 P2 Z25 R2\n",
+                          tool_table=table)
+    assert [m.tool for m in program.moves] == [1, 2]
+    assert [m.end[2] for m in program.moves] == [10.0, 20.0]
+    assert program.tools[1] == Tool(1, length_mm=10.0, diameter_mm=6.0, teeth=2)
+    assert program.tools[2].length_mm == 25.0 and program.tools[2].diameter_mm == 4.0
+    assert program.state_column("tool").tolist() == [1.0, 2.0]
+    assert program.warnings == []
+    assert [(e.kind, e.line, e.detail) for e in program.events] == [
+        ("tool_change", 2, "T1"), ("tool_change", 4, "T2")]
+
+
+def test_without_a_table_tool_changes_are_named_in_a_warning() -> None:
+    program = parse_gcode("G21 F100\nT3 M6\nG1 X1\nT4\nM6\nG1 X2\n")
+    assert [m.tool for m in program.moves] == [3, 4]
+    assert program.tools == {}
+    (warning,) = program.warnings
+    assert "no tool table" in warning and "T3 (line 2)" in warning and "T4 (line 4)" in warning
+    # one tool only: the machine's tool section is that tool, nothing to warn about
+    assert parse_gcode("G21 F100\nT3 M6\nG1 X1\nT3 M6\nT0\n").warnings == []
+
+
+def test_with_a_table_an_unknown_tool_is_refused_where_it_is_named() -> None:
+    with pytest.raises(GCodeError) as caught:
+        parse_gcode("G21\nG0 X1\nG43 H7\n", tool_table={1: 5.0})
+    assert (caught.value.line, caught.value.col) == (3, 5)
+
+
+# ---------------------------------------------------------------------- events
+def test_m_codes_are_listed_as_events_with_their_lines() -> None:
+    program = parse_gcode_file(CASES / "mcodes_events.ngc")
+    kinds = [(e.line, e.kind, e.code) for e in program.events]
+    assert kinds == [
+        (4, "pause", "M0"), (5, "optional_pause", "M1"), (6, "coolant_mist", "M7"),
+        (7, "coolant_flood", "M8"), (9, "coolant_off", "M9"), (10, "output_on", "M62"),
+        (11, "output_off", "M63"), (12, "output_on", "M64"), (13, "output_off", "M65"),
+        (14, "wait_input", "M66"), (15, "wait_input", "M66"), (16, "wait_input", "M66"),
+        (18, "save_state", "M70"), (20, "restore_state", "M72"), (23, "save_state", "M70"),
+        (25, "invalidate_state", "M71"),
+    ]
+    assert "times out after Q2 s" in program.events[11].detail
+    assert [m.coolant for m in program.moves if m.line == 8] == ["both"]
+
+
+@pytest.mark.parametrize("code", ["M60", "M19", "M50 P1", "M67 E0 Q1", "M100"])
+def test_what_a_three_axis_mill_cannot_do_stays_refused(code: str) -> None:
+    with pytest.raises(GCodeError) as caught:
+        parse_gcode(f"G21\nG0 X1\n{code}\n")
+    assert caught.value.line == 3
+
+
+# ----------------------------------------------------------- subroutine files
+def test_a_subroutine_file_is_found_in_the_programs_own_folder(tmp_path: Path) -> None:
+    shutil.copy(CASES / "subs" / "square.ngc", tmp_path / "square.ngc")
+    main = tmp_path / "main.ngc"
+    main.write_text((CASES / "oword_file_call.ngc").read_text())
+    here = parse_gcode_file(main)
+    there = parse_gcode_file(CASES / "oword_file_call.ngc", subroutine_path=[CASES / "subs"])
+    assert _ends(here) == _ends(there) and len(here.moves) == 10
+    # moves of a subroutine file carry the line of the program's call
+    assert {m.line for m in here.moves[1:5]} == {4}
+
+
+def test_a_missing_subroutine_file_is_refused_at_the_call(tmp_path: Path) -> None:
+    with pytest.raises(GCodeError) as caught:
+        parse_gcode("G21\no<nowhere> call\nM2\n", subroutine_path=[tmp_path])
+    assert caught.value.line == 2 and "nowhere.ngc" in caught.value.message
+
+
+def test_an_error_inside_a_subroutine_file_names_that_file(tmp_path: Path) -> None:
+    (tmp_path / "bad.ngc").write_text("o<bad> sub\nG1 X1 Q3\no<bad> endsub\n")
+    with pytest.raises(GCodeError) as caught:
+        parse_gcode("G21 F100\no<bad> call\nM2\n", subroutine_path=[tmp_path])
+    assert caught.value.source == str(tmp_path / "bad.ngc")
+    assert (caught.value.line, caught.value.col) == (2, 7)
+    (tmp_path / "other.ngc").write_text("o<different> sub\no<different> endsub\n")
+    with pytest.raises(GCodeError, match="does not define o<other> sub") as caught:
+        parse_gcode("G21\no<other> call\nM2\n", subroutine_path=[tmp_path])
+    assert caught.value.line == 2
+
+
+# ------------------------------------------------------------------ feed clamp
+def test_a_feed_above_the_velocity_limit_is_named_with_its_clamp() -> None:
+    from minimill.config import Machine
+    from minimill.planner import plan_moves
+    from minimill.planner.feed_limits import feed_clamp_warning
+
+    machine = Machine.default()
+    vx = machine.axis_dict("x")["limits"]["max_velocity_m_per_s"] * 60000.0  # mm/min
+    fast = 3.0 * vx
+    # line 3 along X: clamped to vx; line 4 at 45° in XY: to vx·√2 (each axis at vx)
+    text = f"G21 G90\nG0 X10 Y10 Z10\nG1 X40 F{fast:.0f}\nG1 X50 Y20\nG1 X55 F{vx / 2:.0f}\n"
+    from minimill.gcode import parse_gcode
+
+    program = parse_gcode(text, work_offset_mm=machine.work_offset_mm,
+                          initial_position_mm=machine.home_mm)
+    warning = feed_clamp_warning(plan_moves(program, machine))
+    assert warning is not None
+    assert f"line 3 F{fast:.0f} -> {vx:.0f}" in warning
+    vy = machine.axis_dict("y")["limits"]["max_velocity_m_per_s"] * 60000.0
+    assert f"line 4 F{fast:.0f} -> {min(vx, vy) * 2 ** 0.5:.0f}" in warning
+    assert "line 5" not in warning
+
+
+# ------------------------------------------------------------------------ CLI
+def test_cli_gcode_takes_units_tool_table_and_subroutine_path(tmp_path: Path) -> None:
+    import json
+
+    from minimill.cli import app
+    from typer.testing import CliRunner
+
+    runner = CliRunner()
+    (tmp_path / "tools.tbl").write_text("T1 P1 Z10 D6 ;6 mm end mill\n")
+    program = tmp_path / "p.ngc"
+    program.write_text("G90 F100\nT1 M6 G43\nG1 X1 Z0\nM8\n")
+    r = runner.invoke(app, ["gcode", str(program), "--json", "--units", "inch",
+                            "--tool-table", str(tmp_path / "tools.tbl")])
+    assert r.exit_code == 0, r.output
+    out = json.loads(r.stdout)
+    assert out["moves"][0]["end"] == [25.4, 0.0, 10.0] and out["moves"][0]["tool"] == 1
+    assert out["tools"]["1"]["diameter_mm"] == 6.0
+    assert [e["kind"] for e in out["events"]] == ["tool_change", "coolant_flood"]
+    assert len(out["warnings"]) == 1 and "inches" in out["warnings"][0]
+    r = runner.invoke(app, ["gcode", str(CASES / "oword_file_call.ngc"),
+                            "--subroutine-path", str(CASES / "subs")])
+    assert r.exit_code == 0 and "event" not in r.stdout and len(r.stdout.splitlines()) == 10
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--units", "cm"], "--units must be mm or inch"),
+        (["--tool-table", "TABLE"], "t.tbl:1:4: error: tool table: unknown word K"),
+        (["--subroutine-path", "NOWHERE"], "--subroutine-path is not a folder"),
+    ],
+)
+def test_cli_bad_gcode_options_are_one_line_and_exit_2(tmp_path: Path, args: list[str],
+                                                       words: str) -> None:
+    from minimill.cli import app
+    from typer.testing import CliRunner
+
+    (tmp_path / "t.tbl").write_text("T1 K3\n")
+    args = [a.replace("TABLE", str(tmp_path / "t.tbl")).replace("NOWHERE", str(tmp_path / "x"))
+            for a in args]
+    program = tmp_path / "p.ngc"
+    program.write_text("G21 G0 X1\n")
+    r = CliRunner().invoke(app, ["gcode", str(program), *args])
+    assert r.exit_code == 2
+    assert words in r.output and len(r.output.strip().splitlines()) == 1

@@ -24,6 +24,7 @@ import numpy as np
 
 from minimill import _core
 from minimill.config import AXES, Machine
+from minimill.cutting_table import LineTable
 from minimill.files import write_text, write_with
 from minimill.program import Program
 from minimill.report import build_report
@@ -51,6 +52,9 @@ class JobResult:
             ``cycle_time_s``, ``path``); the servo-rate setpoints are sampled from it
             on demand (:attr:`trajectory`).
         machine: the machine it ran on.
+        lines: the per-line cutting table (:class:`minimill.cutting_table.LineTable`:
+            feed per tooth, chip, MRR, peak force, spindle torque and power, chatter per
+            source line; ``lines.csv`` in :meth:`save`).
     """
 
     report: dict[str, Any]
@@ -59,6 +63,8 @@ class JobResult:
     plan: Any
     machine: Machine
     source_lines: list[str] = field(default_factory=list)
+    #: The per-line cutting table (empty without cutting; docs/INTERFACES.md).
+    lines: LineTable = field(default_factory=lambda: LineTable([]))
 
     @property
     def trajectory(self) -> Any:
@@ -103,6 +109,8 @@ class JobResult:
             np.savez_compressed(f, allow_pickle=True, **self.signals)
 
         written.append(write_with(out / "signals.npz", _npz))
+        if self.lines.rows:
+            written.append(write_text(out / "lines.csv", self.lines.to_csv()))
         if plots:
             written += self.plot(out)
         return written
@@ -316,4 +324,5 @@ def run_job(
     if "cutting_force" in raw["signals"]:
         signals["cutting_force"] = np.asarray(raw["signals"]["cutting_force"])
     report = build_report(raw, motion, program, machine, lines)
-    return JobResult(report, signals, program, motion, machine, lines)
+    table = LineTable.from_core((raw.get("cutting") or {}).get("lines"), lines)
+    return JobResult(report, signals, program, motion, machine, lines, table)

@@ -85,7 +85,7 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
                        "message": f.get("message", f["kind"])})
     if chatter and chatter["detected"]:
         warnings.append(f"chatter from t = {chatter['start_time_s']} s (line {chatter['start_line']}): "
-                        f"{chatter['vibration_amplitude_um']} µm at {chatter['dominant_frequency_hz']} Hz")
+                        f"{chatter['vibration_amplitude_um']} µm at {chatter['chatter_frequency_hz']} Hz")
     completed = bool(raw.get("completed", True))
     if completed and not raw.get("settled", True):
         tol = machine.to_dict()["servo"]["in_position_tolerance_m"] * 1e6
@@ -158,7 +158,7 @@ def _cutting_sections(c: dict[str, Any] | None, lines: list[str]
     if c is None:
         return None, None
     peaks = c["peak_force_n"]
-    cutting = {
+    cutting: dict[str, Any] = {
         "cutting_time_s": _finite(c["cutting_time_s"]),
         "removed_volume_mm3": _finite(c["removed_volume_m3"] * 1e9),
         "peak_force_n": {a: _finite(peaks[i]) for i, a in enumerate(AXES)},
@@ -187,7 +187,12 @@ def _cutting_sections(c: dict[str, Any] | None, lines: list[str]
         "nonharmonic_fraction": _finite(ch["nonharmonic_fraction"]),
         "surface_error_um": _finite(c["surface_error_m"] * 1e6),
         "surface_error_line": c.get("surface_error_line"),
+        "chatter_frequency_hz": _finite(ch.get("chatter_frequency_hz")),
     }
+    # The ten worst lines of the per-line table (minimill.cutting_table, docs/INTERFACES.md).
+    from minimill.cutting_table import LineTable
+
+    cutting["worst_lines"] = LineTable.from_core(c.get("lines"), lines).worst(10)
     return cutting, chatter
 
 

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from minimill.cutting_table import COLUMNS as LINE_COLUMNS
+
 NUM = "number"
 NUM_OR_NULL = "number|null"
 INT_OR_NULL = "int|null"
@@ -28,7 +30,7 @@ _AXIS = {
     "demagnetization_exceeded": BOOL,
 }
 
-_CUTTING = {
+_CUTTING: dict[str, Any] = {
     "cutting_time_s": NUM_OR_NULL, "removed_volume_mm3": NUM_OR_NULL,
     "peak_force_n": {"x": NUM_OR_NULL, "y": NUM_OR_NULL, "z": NUM_OR_NULL},
     "substeps_per_tick": NUM,
@@ -41,7 +43,7 @@ _CHATTER = {
     "tooth_passing_hz": NUM_OR_NULL, "frequency_over_tooth_passing": NUM_OR_NULL,
     "nearest_harmonic": INT_OR_NULL, "offset_from_harmonic_hz": NUM_OR_NULL,
     "nonharmonic_fraction": NUM_OR_NULL, "surface_error_um": NUM_OR_NULL,
-    "surface_error_line": INT_OR_NULL,
+    "surface_error_line": INT_OR_NULL, "chatter_frequency_hz": NUM_OR_NULL,
 }
 
 
@@ -65,6 +67,11 @@ class OneOf:
     def __init__(self, *values: str) -> None:
         self.values = values
 
+
+# The ten worst rows of the per-line table (minimill.cutting_table).
+_CUTTING["worst_lines"] = ListOf({name: ("int" if name == "line" else STR if name == "source"
+                                         else BOOL if name == "chatter" else NUM)
+                                  for name, _ in LINE_COLUMNS})
 
 #: The report (``*``: every key of that mapping, e.g. the axes x, y, z).
 SCHEMA: dict[str, Any] = {

@@ -465,6 +465,7 @@ pub fn summary_dict<'py>(py: Python<'py>, s: &CuttingSummary) -> PyResult<Bound<
     ch.set_item("tooth_passing_hz", c.tooth_passing_hz)?;
     ch.set_item("nonharmonic_fraction", c.nonharmonic_fraction)?;
     ch.set_item("windows", c.windows)?;
+    ch.set_item("chatter_frequency_hz", c.chatter_frequency_hz)?;
     d.set_item("chatter", ch)?;
     let faults = PyList::empty(py);
     for f in &s.faults {
@@ -477,6 +478,28 @@ pub fn summary_dict<'py>(py: Python<'py>, s: &CuttingSummary) -> PyResult<Bound<
         faults.append(x)?;
     }
     d.set_item("faults", faults)?;
+    // The per-line table as columns (docs/INTERFACES.md, "Per-line cutting table").
+    let rows = &s.lines;
+    let lines = PyDict::new(py);
+    let col = |f: &dyn Fn(&minimill_core::cutting::lines::LineStats) -> f64| -> Vec<f64> {
+        rows.iter().map(f).collect()
+    };
+    lines.set_item("line", rows.iter().map(|r| r.line).collect::<Vec<i32>>())?;
+    lines.set_item("time_s", col(&|r| r.time_s))?;
+    lines.set_item("cutting_time_s", col(&|r| r.cutting_time_s))?;
+    lines.set_item("feed_per_tooth_m", col(&|r| r.feed_per_tooth_m()))?;
+    lines.set_item("max_chip_m", col(&|r| r.max_chip_m))?;
+    lines.set_item("mean_chip_m", col(&|r| r.mean_chip_m()))?;
+    lines.set_item("peak_force_x_n", col(&|r| r.peak_force_n[0]))?;
+    lines.set_item("peak_force_y_n", col(&|r| r.peak_force_n[1]))?;
+    lines.set_item("peak_force_z_n", col(&|r| r.peak_force_n[2]))?;
+    lines.set_item("peak_torque_nm", col(&|r| r.peak_torque_nm))?;
+    lines.set_item("peak_power_w", col(&|r| r.peak_power_w))?;
+    lines.set_item("energy_j", col(&|r| r.energy_j))?;
+    lines.set_item("removed_volume_m3", col(&|r| r.removed_volume_m3))?;
+    lines.set_item("chatter_rms_m", col(&|r| r.chatter_rms_m))?;
+    lines.set_item("chatter", rows.iter().map(|r| r.chatter).collect::<Vec<bool>>())?;
+    d.set_item("lines", lines)?;
     Ok(d)
 }
 

@@ -76,6 +76,13 @@ impl Material {
     }
 }
 
+/// The tangential force `F_T = K_T b h + K_Te b` of eq. (12) (N) of a
+/// cutting tooth (`h > 0`, `b > 0`): it sets the spindle torque `F_T R`.
+#[inline]
+pub fn tangential_force(m: &Material, b: f64, h: f64) -> f64 {
+    b * (m.kt_n_per_m2 * h + m.edge_kte_n_per_m)
+}
+
 /// Force on the tool (N, machine axes) of one tooth at `(cos θ, sin θ)`,
 /// engaged over `b` (m) with chip `h` (m), spindle sense `s` (±1). Zero when
 /// `h ≤ 0` or `b ≤ 0`. `axial` switches the Z component on.
@@ -92,7 +99,7 @@ pub fn tooth_force(
     if h <= 0.0 || b <= 0.0 {
         return [0.0; 3];
     }
-    let ft = b * (m.kt_n_per_m2 * h + m.edge_kte_n_per_m);
+    let ft = tangential_force(m, b, h);
     let fr = b * (m.kr_n_per_m2 * h + m.edge_kre_n_per_m);
     let fz = if axial {
         -b * (m.ka_n_per_m2 * h + m.edge_kae_n_per_m)

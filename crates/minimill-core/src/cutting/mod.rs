@@ -43,6 +43,7 @@
 pub mod engagement;
 pub mod force;
 pub mod in_job;
+pub mod lines;
 pub mod mode;
 pub mod monitor;
 pub mod regeneration;
@@ -53,7 +54,8 @@ pub mod tool;
 use crate::error::{Error, Result};
 use crate::params::{ComplianceModel, ComplianceParams};
 use engagement::Engagement;
-use force::{tooth_force, Material};
+use force::{tangential_force, tooth_force, Material};
+use lines::{LineTable, TickFigures};
 use mode::ToolMode;
 use monitor::{ChatterReport, Monitor, MonitorParams};
 use regeneration::{chip_thickness, History};
@@ -63,6 +65,9 @@ use tool::Tool;
 
 /// Longest delay line, samples (beyond it the oldest sample is used).
 pub const MAX_HISTORY: usize = 1 << 21;
+/// Tooth periods of surface memory (multiple regeneration, [`regeneration`]):
+/// the chip is cut from the surface the last `REGEN_PERIODS` teeth left.
+pub const REGEN_PERIODS: usize = 4;
 /// Most sub-steps per servo tick.
 pub const MAX_SUBSTEPS: usize = 4096;
 
@@ -161,6 +166,8 @@ pub struct CuttingSummary {
     pub surface_error_line: i32,
     pub chatter: ChatterReport,
     pub faults: Vec<CutFault>,
+    /// The per-line table ([`lines`]), rows in order of first appearance.
+    pub lines: Vec<lines::LineStats>,
     /// Sub-step, s, and sub-steps per servo tick.
     pub substep_s: f64,
     pub substeps_per_tick: usize,
@@ -285,6 +292,7 @@ pub struct CuttingProcess {
     last_cut_t: f64,
     force: [f64; 3],
     summary: CuttingSummary,
+    lines: LineTable,
 }
 
 impl CuttingProcess {
@@ -342,7 +350,8 @@ impl CuttingProcess {
         let n_sub = n_sub as usize;
         let delta = ts / n_sub as f64;
         let capacity = if rpm_min.is_finite() {
-            ((p.tool.tooth_period(rpm_min) / delta).ceil() as usize + 8).min(MAX_HISTORY)
+            ((REGEN_PERIODS as f64 * p.tool.tooth_period(rpm_min) / delta).ceil() as usize + 8)
+                .min(MAX_HISTORY)
         } else {
             8
         };
@@ -380,6 +389,7 @@ impl CuttingProcess {
             started: false,
             last_cut_t: f64::NEG_INFINITY,
             force: [0.0; 3],
+            lines: LineTable::default(),
             summary: CuttingSummary {
                 substep_s: delta,
                 substeps_per_tick: n_sub,
@@ -416,6 +426,7 @@ impl CuttingProcess {
         let mut s = self.summary.clone();
         s.removed_volume_m3 = self.stock.removed_volume_m3();
         s.chatter = self.monitor.report().clone();
+        s.lines = self.lines.rows().to_vec();
         s
     }
 
@@ -479,12 +490,15 @@ impl CuttingProcess {
             self.history.push(p);
             self.started = true;
         }
-        let (mut f0, mut cut0) = if near {
-            self.tooth_forces(&p, self.phase, lag, sense)
+        let mut fig = TickFigures::default();
+        let (mut f0, mut cut0, mut m0) = if near {
+            let e = self.tooth_forces(&p, self.phase, lag, sense);
+            (e.f, e.cut, e.torque)
         } else {
-            ([0.0; 3], false)
+            ([0.0; 3], false, 0.0)
         };
         let mut f_sum = [0.0; 3];
+        let mut m_sum = 0.0;
         let mut v_sum = [0.0; 2];
         let mut cut = false;
         for k in 0..self.n_sub {
@@ -497,6 +511,9 @@ impl CuttingProcess {
             v_sum[0] += vib[0];
             v_sum[1] += vib[1];
             if cut0 {
+                for (pk, f) in fig.peak_force_n.iter_mut().zip(&f0) {
+                    *pk = pk.max(f.abs());
+                }
                 let peaks = self
                     .summary
                     .peak_force_n
@@ -525,11 +542,18 @@ impl CuttingProcess {
             let phase1 = (self.phase + dtheta).rem_euclid(2.0 * PI);
             let p1 = point(tau + delta, &qp);
             self.history.push(p1);
-            let (f1, cut1) = if near {
-                self.tooth_forces(&p1, phase1, lag, sense)
+            let (f1, cut1, m1) = if near {
+                let e = self.tooth_forces(&p1, phase1, lag, sense);
+                if e.cut {
+                    fig.max_chip_m = fig.max_chip_m.max(e.h_max);
+                    fig.chip_sum_m += e.h_sum;
+                    fig.chip_count += e.n_cut as u64;
+                }
+                (e.f, e.cut, e.torque)
             } else {
-                ([0.0; 3], false)
+                ([0.0; 3], false, 0.0)
             };
+            m_sum += 0.5 * (m0 + m1);
             for i in 0..3 {
                 if let Some(m) = &mut self.modes[i] {
                     m.z = m.peek_foh(f0[i], f1[i]);
@@ -543,6 +567,7 @@ impl CuttingProcess {
             self.phase = phase1;
             f0 = f1;
             cut0 = cut1;
+            m0 = m1;
         }
         let p_last = p;
         let inv = 1.0 / self.n_sub as f64;
@@ -559,34 +584,72 @@ impl CuttingProcess {
         let in_cut = spinning && t - self.last_cut_t <= 2.0 * tool.tooth_period(rpm);
         self.monitor
             .push(t, line, [v_sum[0] * inv, v_sum[1] * inv], in_cut, f_tp);
+        let lines = &mut self.lines;
+        self.monitor
+            .take_windows(|l, a, flagged| lines.add_window(l, a, flagged));
+        let removed_before = self.stock.removed_volume_m3();
         self.remove_material(t, line, rpm, &p_last);
+        fig.cut = cut;
+        fig.removed_m3 = self.stock.removed_volume_m3() - removed_before;
+        if cut {
+            let v = (ref_vel[0] * ref_vel[0] + ref_vel[1] * ref_vel[1] + ref_vel[2] * ref_vel[2])
+                .sqrt();
+            fig.feed_per_tooth_m = v / f_tp;
+            fig.torque_nm = m_sum * inv;
+            fig.power_w = fig.torque_nm * rpm.abs() * 2.0 * PI / 60.0;
+        }
+        self.lines.add(line, self.ts, &fig);
         self.force
     }
 
+    /// The per-line table so far.
+    pub fn lines(&self) -> &LineTable {
+        &self.lines
+    }
+
     /// Force on the tool (N) of all teeth with the tool point at `p`, tooth 0
-    /// at angle `phase`, the chip over `lag` sub-steps; and whether a tooth cut.
+    /// at angle `phase`, the tooth period `lag` sub-steps; and whether a tooth cut.
+    ///
+    /// Multiple regeneration: the tooth at `n` cuts the surface the earlier
+    /// teeth left, i.e. the outermost of their passes in the direction `n`:
+    /// `h = min_{j=1..J} [p(t) − p(t − jT)] · n` ([`chip_thickness`] with the
+    /// advance since each earlier pass, `J = REGEN_PERIODS`). A tooth that
+    /// vibrated out of the cut removed nothing, so the next one meets the
+    /// surface from before; that is what keeps a chattering tool bounded.
     #[inline]
-    fn tooth_forces(&self, p: &[f64; 3], phase: f64, lag: f64, sense: f64) -> ([f64; 3], bool) {
-        let old = self.history.delayed(lag);
-        let d = [p[0] - old[0], p[1] - old[1]];
+    fn tooth_forces(&self, p: &[f64; 3], phase: f64, lag: f64, sense: f64) -> Teeth {
+        let mut dj = [[0.0; 2]; REGEN_PERIODS];
+        for (j, d) in dj.iter_mut().enumerate() {
+            let old = self.history.delayed(lag * (j + 1) as f64);
+            *d = [p[0] - old[0], p[1] - old[1]];
+        }
+        let d = dj[0];
         let d_norm = (d[0] * d[0] + d[1] * d[1]).sqrt();
         let inv_d = if d_norm > 0.0 { 1.0 / d_norm } else { 0.0 };
         let (cp, sp) = self.pitch;
         let (mut s, mut c) = phase.sin_cos();
-        let mut f = [0.0; 3];
-        let mut cut = false;
+        let mut e = Teeth::default();
+        let radius = self.p.tool.radius();
         for _ in 0..self.p.tool.teeth {
-            let h = chip_thickness(d, c, s);
+            let h1 = chip_thickness(d, c, s);
+            let mut h = h1;
+            for dd in &dj[1..] {
+                h = h.min(chip_thickness(*dd, c, s));
+            }
             if h > 0.0 && h >= self.p.min_chip_m {
                 let b = self
                     .engagement
-                    .depth(&self.stock, p[0], p[1], p[2], c, s, h * inv_d);
+                    .depth(&self.stock, p[0], p[1], p[2], c, s, h1 * inv_d);
                 if b > 0.0 {
                     let ft = tooth_force(&self.p.material, b, h, c, s, sense, self.p.axial_force);
-                    f[0] += ft[0];
-                    f[1] += ft[1];
-                    f[2] += ft[2];
-                    cut = true;
+                    e.f[0] += ft[0];
+                    e.f[1] += ft[1];
+                    e.f[2] += ft[2];
+                    e.torque += tangential_force(&self.p.material, b, h) * radius;
+                    e.h_max = e.h_max.max(h);
+                    e.h_sum += h;
+                    e.n_cut += 1;
+                    e.cut = true;
                 }
             }
             // Next tooth: rotate (c, s) by the pitch.
@@ -594,7 +657,7 @@ impl CuttingProcess {
             s = s * cp + c * sp;
             c = c2;
         }
-        (f, cut)
+        e
     }
 
     /// Queue the tool point once it has moved a quarter cell; lower the map
@@ -640,6 +703,21 @@ impl CuttingProcess {
         // One fault per stop of the spindle.
         self.crashing = rpm == 0.0 && (self.crashing || crash);
     }
+}
+
+/// What the teeth do at one instant.
+#[derive(Debug, Clone, Copy, Default)]
+struct Teeth {
+    /// Force on the tool, N.
+    f: [f64; 3],
+    /// Whether a tooth cut.
+    cut: bool,
+    /// Spindle torque `Σ F_T R`, N·m.
+    torque: f64,
+    /// Largest, and sum of, the cutting teeth's chips, m; their number.
+    h_max: f64,
+    h_sum: f64,
+    n_cut: u32,
 }
 
 /// Queue length for a lag of `LAG_CELLS` cells in quarter-cell steps.

@@ -23,13 +23,21 @@
 //! A    = √(2 E / (W Σ w_n²))          (RMS by Parseval for a Hann window w).
 //! ```
 //!
-//! A window is *flagged* when `E_nh > E_h/4` (the self-excited vibration
-//! is at least half the forced one in amplitude) and `A_nh > threshold`; chatter is
+//! A window is *flagged* when `E_nh > E_h` (the self-excited vibration
+//! dominates the forced one) and `A_nh > threshold`; chatter is
 //! declared at the first window of two consecutive flagged windows whose
 //! non-harmonic amplitude did not decay (`A_nh,2 ≥ 0.7 A_nh,1`) — the entry
 //! transient of a stable cut rings at the mode too, but decays within a
 //! window (`1/(ζω_n) ≈ 16 ms` for the benchmark mode). `min_frequency_hz`
 //! keeps the servo's own slow following error out of the test.
+//!
+//! Why `E_nh > E_h` and not less: where a tooth enters or leaves the cut
+//! with a finite chip (side milling) the force jumps, and the sub-step grid
+//! is not commensurate with the tooth period, so the sampled jump carries a
+//! small non-harmonic component that the lightly damped mode amplifies near
+//! the stability limit (22 % of the energy, 2.9 µm RMS, at 0.8× the critical
+//! depth of a 25 % up-milling cut on the benchmark mode). It does not grow;
+//! real chatter saturates with the non-harmonic vibration dominating.
 
 use super::spectrum::Fft;
 use std::f64::consts::PI;
@@ -60,6 +68,9 @@ pub struct ChatterReport {
     pub nonharmonic_rms_m: f64,
     /// Strongest frequency of the worst window, Hz.
     pub dominant_frequency_hz: Option<f64>,
+    /// Strongest frequency away from the tooth-passing harmonics in that
+    /// window, Hz: the chatter frequency when chatter is detected.
+    pub chatter_frequency_hz: Option<f64>,
     /// Tooth-passing frequency in that window, Hz.
     pub tooth_passing_hz: Option<f64>,
     /// Share of the vibration energy away from the harmonics in that window.
@@ -92,6 +103,8 @@ pub struct Monitor {
     /// Non-harmonic amplitude of the previous window if it was flagged, with its centre (t, line).
     prev_flag: Option<(f64, f64, i32)>,
     report: ChatterReport,
+    /// Windows analysed since the last [`Monitor::take_windows`]: (centre line, non-harmonic RMS, flagged).
+    windows: Vec<(i32, f64, bool)>,
 }
 
 impl Monitor {
@@ -123,12 +136,21 @@ impl Monitor {
             det_y: vec![0.0; n],
             prev_flag: None,
             report: ChatterReport::default(),
+            windows: Vec::with_capacity(4),
         }
     }
 
     /// Window length in samples.
     pub fn window_len(&self) -> usize {
         self.n
+    }
+
+    /// Windows analysed since the last call, for the per-line table (drains them).
+    pub fn take_windows(&mut self, mut f: impl FnMut(i32, f64, bool)) {
+        for &(line, a, flagged) in &self.windows {
+            f(line, a, flagged);
+        }
+        self.windows.clear();
     }
 
     /// What has been found so far.
@@ -209,6 +231,7 @@ impl Monitor {
         let k_lo = ((self.p.min_frequency_hz / df).ceil() as usize).max(1);
         let (mut e_h, mut e_nh) = (0.0, 0.0);
         let (mut k_dom, mut p_dom) = (0usize, -1.0);
+        let (mut k_nh, mut p_nh) = (0usize, -1.0);
         for k in 1..=n / 2 {
             let f = k as f64 * df;
             let m = (f / self.f_tp).round();
@@ -217,6 +240,10 @@ impl Monitor {
                 e_h += self.power[k];
             } else if k >= k_lo {
                 e_nh += self.power[k];
+                if self.power[k] > p_nh {
+                    p_nh = self.power[k];
+                    k_nh = k;
+                }
             }
             if k >= k_lo && self.power[k] > p_dom {
                 p_dom = self.power[k];
@@ -234,10 +261,12 @@ impl Monitor {
             r.nonharmonic_rms_m = a_nh;
             r.amplitude_m = peak2.sqrt();
             r.dominant_frequency_hz = (p_dom > 0.0).then_some(k_dom as f64 * df);
+            r.chatter_frequency_hz = (p_nh > 0.0).then_some(k_nh as f64 * df);
             r.tooth_passing_hz = Some(self.f_tp);
             r.nonharmonic_fraction = fraction;
         }
-        let flagged = 4.0 * e_nh > e_h && a_nh > self.p.threshold_m;
+        let flagged = e_nh > e_h && a_nh > self.p.threshold_m;
+        self.windows.push((centre.3, a_nh, flagged));
         if flagged {
             if let Some((a_prev, t_prev, line_prev)) = self.prev_flag {
                 if !r.detected && a_nh >= 0.7 * a_prev {
@@ -321,11 +350,11 @@ mod tests {
         };
         let r = run(s, 1.5);
         assert!(r.detected);
-        // A window is flagged once the orbit's RMS a exceeds half the forced
-        // RMS, √((5² + 2² + 3²)/2)/2 = 2.18 µm: t = 0.3 + ln(218)/20 = 0.569 s;
+        // A window is flagged once the orbit's RMS a exceeds the forced
+        // RMS, √((5² + 2² + 3²)/2) = 4.36 µm: t = 0.3 + ln(436)/20 = 0.604 s;
         // window centres lie 51 ms apart.
         let t0 = r.start_time_s.unwrap();
-        assert!((t0 - 0.569).abs() < 0.06, "start {t0}");
+        assert!((t0 - 0.604).abs() < 0.06, "start {t0}");
         let f = r.dominant_frequency_hz.unwrap();
         assert!((f - 900.0).abs() < 5000.0 / 512.0, "dominant {f}");
         // Orbit radius 10 µm plus at most the forced amplitudes (5 + 2 + 3 µm).

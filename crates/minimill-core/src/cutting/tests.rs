@@ -375,3 +375,99 @@ fn mean_side_milling_force_matches_altintas() {
         );
     }
 }
+
+/// The job's cutting process and the lobe solver ([`crate::chatter`]) on the
+/// same tool mode (the Insperger–Stépán benchmark on X only, the 1-DOF
+/// model's feed direction), material, immersion and speed: a straight cut
+/// along +X at 0.8× the semi-discretization's critical depth shows no
+/// chatter, at 1.25× it does, at the lobe's chatter frequency (Hopf: the
+/// crossing frequency; flip: f_tp/2 + m f_tp), and the chattering tool stays
+/// bounded (multiple regeneration: teeth that leave the cut remove nothing).
+/// Hopf and flip lobes, up and down milling, a slot and low immersions.
+#[test]
+fn job_cutting_chatter_agrees_with_the_lobes() {
+    use crate::chatter::{critical_depth, CutParams, Milling, ModalParams, SdOptions};
+    let modal = ModalParams::benchmark();
+    let (kt, kr) = (6e8, 2e8);
+    let mode = ComplianceParams {
+        model: ComplianceModel::Modal,
+        stiffness_n_per_m: modal.stiffness(),
+        damping_n_s_per_m: 2.0 * modal.damping_ratio * modal.omega_n() * modal.mass_kg,
+        mass_kg: modal.mass_kg,
+    };
+    let rigid = rigid();
+    let mut p = params(2, shear_only(kt, kr), 40);
+    p.stock.max_m[0] = 0.1;
+    let r = p.tool.radius();
+    let cases = [
+        (1.0, Milling::Down, 10_000.0, "hopf"),
+        (0.25, Milling::Up, 16_000.0, "hopf"),
+        (0.1, Milling::Down, 22_000.0, "hopf"),
+        (0.1, Milling::Down, 10_000.0, "flip"),
+        (0.1, Milling::Up, 19_000.0, "flip"),
+    ];
+    for (a_d, milling, rpm, kind) in cases {
+        let cut = CutParams::new(2, kt, kr, a_d, milling).unwrap();
+        let crit = critical_depth(&modal, &cut, rpm, &SdOptions::default()).unwrap();
+        assert_eq!(crit.crossing.name(), kind, "{a_d} {milling:?} {rpm}");
+        let f_lobe = crit.chatter_freq_hz;
+        // Tool centre: a slot on the block's centre line; M3 feeding +X is up
+        // milling with the material on the +Y side of the tool, down milling
+        // with it on the −Y side.
+        let a_e = a_d * 2.0 * r;
+        let yc = match (a_d, milling) {
+            (1.0, _) => 0.0,
+            (_, Milling::Up) => p.stock.min_m[1] - r + a_e,
+            (_, Milling::Down) => p.stock.max_m[1] + r - a_e,
+        };
+        let fz = 1e-4;
+        let v = fz * 2.0 * rpm / 60.0;
+        let run = |b: f64| {
+            let n = (1.2 * SERVO) as usize;
+            let (x0, z) = (-0.004, 0.01 - b);
+            let mut cp = CuttingProcess::new(
+                &p,
+                [&mode, &rigid, &rigid],
+                SERVO,
+                &vec![rpm; n],
+                [x0, yc, z],
+            )
+            .unwrap();
+            let mut q_max = 0.0f64;
+            for i in 0..n {
+                let t = i as f64 / SERVO;
+                let x = x0 + v * t;
+                let s = [x, yc, z];
+                cp.tick(t, 3, rpm, &s, &[v, 0.0, 0.0], &s, &[v, 0.0, 0.0]);
+                q_max = q_max.max(cp.deflection()[0].abs());
+            }
+            (cp.summary(), q_max)
+        };
+        let (quiet, _) = run(0.8 * crit.depth_m);
+        assert!(
+            !quiet.chatter.detected,
+            "{kind} {a_d} {milling:?} {rpm} rpm at 0.8 b_crit = {:.3} mm: {:?}",
+            0.8e3 * crit.depth_m,
+            quiet.chatter
+        );
+        let (loud, q_max) = run(1.25 * crit.depth_m);
+        let ch = &loud.chatter;
+        assert!(
+            ch.detected,
+            "{kind} {a_d} {milling:?} {rpm} rpm at 1.25 b_crit = {:.3} mm: {ch:?}",
+            1.25e3 * crit.depth_m
+        );
+        let f = ch.chatter_frequency_hz.unwrap();
+        assert!(
+            (f - f_lobe).abs() < 0.05 * f_lobe,
+            "{kind} {a_d} {milling:?} {rpm}: chatter at {f} Hz, lobe {f_lobe} Hz"
+        );
+        // Bounded: the tool's swing stays of the order of the chip, far from
+        // the unbounded growth of single regeneration (a few f_z at most).
+        let q_static = 1.25 * crit.depth_m * kt.max(kr) * fz / modal.stiffness();
+        assert!(
+            q_max < 10.0 * fz + 3.0 * q_static,
+            "{kind} {a_d} {milling:?} {rpm}: |q| up to {q_max} m"
+        );
+    }
+}

@@ -80,9 +80,119 @@ impl Tool {
     }
 }
 
+/// What the cutter survives: the end mill as a cantilever of its fluted
+/// section clamped in the collet, loaded at the tip by the cutting force.
+///
+/// # Derivation
+/// A solid round section of diameter `d` has `I = π d⁴/64`; a cantilever of
+/// length `L` (the stick-out) with the force `F` at its tip bends with the
+/// moment `M = F L` at the clamp, where the outer fibre carries
+/// `σ = M (d/2)/I = 32 F L/(π d³)`, and deflects by `δ = F L³/(3 E I)`
+/// (stiffness `k = 3EI/L³`). The flutes cut into the section: a two-flute
+/// end mill bends like a round bar of about `0.8 D` (the equivalent diameter
+/// of fluted tools, Kops & Vo, CIRP Annals 39, 1990), used here for both.
+/// Carbide breaks in bending at its transverse rupture strength `σ_TRS`
+/// (WC–10 % Co: ≈ 3.5–4 GPa, ISO 3327 test bars; 3.0 GPa for a margin on the
+/// grade); with a safety factor `S` the largest force the tool survives is
+///
+/// ```text
+/// F_max = π d³ σ_TRS / (32 L S),     δ_max = F_max / k.
+/// ```
+///
+/// A Ø6 mm tool at 20 mm stick-out (`d = 4.8 mm`, S = 2): `F_max ≈ 814 N`,
+/// `k ≈ 5.9 N/µm`, `δ_max ≈ 0.14 mm`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ToolStrength {
+    /// Stick-out from the collet face to the tip, m.
+    pub stick_out_m: f64,
+    /// Young's modulus of the tool material, Pa.
+    pub youngs_modulus_pa: f64,
+    /// Transverse rupture strength, Pa.
+    pub rupture_strength_pa: f64,
+    /// Safety factor on the rupture strength (≥ 1).
+    pub safety_factor: f64,
+}
+
+/// Equivalent bending diameter of a fluted end mill over its diameter.
+pub const FLUTED_DIAMETER_RATIO: f64 = 0.8;
+
+impl ToolStrength {
+    /// Every value finite and positive, the safety factor ≥ 1; errors name `tool.<key>`.
+    pub fn validate(&self) -> Result<()> {
+        for (key, v) in [
+            ("tool.stick_out_m", self.stick_out_m),
+            ("tool.youngs_modulus_pa", self.youngs_modulus_pa),
+            ("tool.rupture_strength_pa", self.rupture_strength_pa),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::param(key, format!("must be > 0, got {v}")));
+            }
+        }
+        if !(self.safety_factor.is_finite() && self.safety_factor >= 1.0) {
+            return Err(Error::param(
+                "tool.safety_factor",
+                format!("must be >= 1, got {}", self.safety_factor),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Second moment of area of the equivalent section, m⁴.
+    fn inertia(&self, tool: &Tool) -> f64 {
+        let d = FLUTED_DIAMETER_RATIO * tool.diameter_m;
+        PI * d.powi(4) / 64.0
+    }
+
+    /// Bending stiffness at the tip `k = 3EI/L³`, N/m.
+    pub fn stiffness_n_per_m(&self, tool: &Tool) -> f64 {
+        3.0 * self.youngs_modulus_pa * self.inertia(tool) / self.stick_out_m.powi(3)
+    }
+
+    /// Largest tip force the tool survives, `π d³ σ_TRS/(32 L S)`, N.
+    pub fn force_limit_n(&self, tool: &Tool) -> f64 {
+        let d = FLUTED_DIAMETER_RATIO * tool.diameter_m;
+        PI * d.powi(3) * self.rupture_strength_pa / (32.0 * self.stick_out_m * self.safety_factor)
+    }
+
+    /// Tip deflection at the force limit, m.
+    pub fn deflection_limit_m(&self, tool: &Tool) -> f64 {
+        self.force_limit_n(tool) / self.stiffness_n_per_m(tool)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn strength_of_a_6mm_tool_matches_the_beam_formulas() {
+        // σ = M c / I at the clamp with M = F L, c = d/2, I = π d⁴/64; δ = F L³/(3EI).
+        let t = Tool::new(6e-3, 2, 0.015).unwrap();
+        let s = ToolStrength {
+            stick_out_m: 0.02,
+            youngs_modulus_pa: 600e9,
+            rupture_strength_pa: 3.0e9,
+            safety_factor: 2.0,
+        };
+        let d: f64 = 4.8e-3;
+        let i = PI * d.powi(4) / 64.0;
+        let f = s.force_limit_n(&t);
+        let sigma = f * 0.02 * (d / 2.0) / i;
+        assert!((sigma - 1.5e9).abs() < 1e-6 * 1.5e9, "{sigma}");
+        assert!((f - 814.3).abs() < 0.5, "{f}");
+        let k = s.stiffness_n_per_m(&t);
+        assert!((f / k - f * 0.02f64.powi(3) / (3.0 * 600e9 * i)).abs() < 1e-15);
+        assert!(s.validate().is_ok());
+        let bad = ToolStrength {
+            safety_factor: 0.5,
+            ..s
+        };
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .starts_with("tool.safety_factor: must be >= 1"));
+    }
 
     #[test]
     fn bad_teeth_name_the_key() {

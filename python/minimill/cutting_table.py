@@ -1,0 +1,116 @@
+"""The per-line cutting table a process engineer reads (``lines.csv``).
+
+The core accumulates, for every source line the job ran on, the chip, force,
+spindle torque/power and removal figures at the sub-step rate
+(``crates/minimill-core/src/cutting/lines.rs``); this module turns them into
+report units, derives the material removal rate, picks the worst lines and
+writes the CSV. Column names and units: docs/INTERFACES.md ("Per-line cutting
+table").
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from dataclasses import dataclass
+from typing import Any
+
+#: CSV columns in order: (name, unit).
+COLUMNS: tuple[tuple[str, str], ...] = (
+    ("line", ""),
+    ("source", ""),
+    ("time_s", "s"),
+    ("cutting_time_s", "s"),
+    ("feed_per_tooth_mm", "mm"),
+    ("max_chip_um", "µm"),
+    ("mean_chip_um", "µm"),
+    ("mrr_mm3_per_s", "mm³/s"),
+    ("removed_volume_mm3", "mm³"),
+    ("peak_force_x_n", "N"),
+    ("peak_force_y_n", "N"),
+    ("peak_force_z_n", "N"),
+    ("peak_torque_nm", "N·m"),
+    ("peak_power_w", "W"),
+    ("mean_power_w", "W"),
+    ("energy_j", "J"),
+    ("chatter", ""),
+    ("chatter_rms_um", "µm"),
+)
+
+
+def _r(v: float, digits: int = 6) -> float:
+    """Round to ``digits`` significant digits (deterministic reports); never NaN."""
+    if not math.isfinite(v):
+        return 0.0
+    return float(f"{v:.{digits}g}")
+
+
+@dataclass
+class LineTable:
+    """One row per source line the job ran on (in order of first appearance).
+
+    ``rows`` are dicts keyed by :data:`COLUMNS` (report units: mm, µm, N, W, J, s).
+    """
+
+    rows: list[dict[str, Any]]
+
+    @classmethod
+    def from_core(cls, lines: dict[str, Any] | None, source_lines: list[str]) -> LineTable:
+        """From the core's column dict (``raw["cutting"]["lines"]``, SI)."""
+        if not lines:
+            return cls([])
+        rows = []
+        for i, line in enumerate(lines["line"]):
+            line = int(line)
+            cut_t = float(lines["cutting_time_s"][i])
+            removed = float(lines["removed_volume_m3"][i]) * 1e9
+            energy = float(lines["energy_j"][i])
+            src = source_lines[line - 1].strip() if 0 < line <= len(source_lines) else ""
+            rows.append({
+                "line": line,
+                "source": src,
+                "time_s": _r(float(lines["time_s"][i])),
+                "cutting_time_s": _r(cut_t),
+                "feed_per_tooth_mm": _r(float(lines["feed_per_tooth_m"][i]) * 1e3),
+                "max_chip_um": _r(float(lines["max_chip_m"][i]) * 1e6),
+                "mean_chip_um": _r(float(lines["mean_chip_m"][i]) * 1e6),
+                # MRR over the time the line cut (volume the height map lost / cutting time).
+                "mrr_mm3_per_s": _r(removed / cut_t if cut_t > 0 else 0.0),
+                "removed_volume_mm3": _r(removed),
+                "peak_force_x_n": _r(float(lines["peak_force_x_n"][i])),
+                "peak_force_y_n": _r(float(lines["peak_force_y_n"][i])),
+                "peak_force_z_n": _r(float(lines["peak_force_z_n"][i])),
+                "peak_torque_nm": _r(float(lines["peak_torque_nm"][i])),
+                "peak_power_w": _r(float(lines["peak_power_w"][i])),
+                "mean_power_w": _r(energy / cut_t if cut_t > 0 else 0.0),
+                "energy_j": _r(energy),
+                "chatter": bool(lines["chatter"][i]),
+                "chatter_rms_um": _r(float(lines["chatter_rms_m"][i]) * 1e6),
+            })
+        return cls(rows)
+
+    def cutting_rows(self) -> list[dict[str, Any]]:
+        """The rows of lines on which a tooth cut."""
+        return [r for r in self.rows if r["cutting_time_s"] > 0]
+
+    def worst(self, n: int = 10) -> list[dict[str, Any]]:
+        """The ``n`` worst cutting lines: chattering lines first, then by peak
+        resultant force, then by peak power."""
+        def key(r: dict[str, Any]) -> tuple[bool, float, float]:
+            f = math.sqrt(r["peak_force_x_n"] ** 2 + r["peak_force_y_n"] ** 2
+                          + r["peak_force_z_n"] ** 2)
+            return (r["chatter"], f, r["peak_power_w"])
+        return sorted(self.cutting_rows(), key=key, reverse=True)[:n]
+
+    def to_csv(self) -> str:
+        """The table as CSV text, a header of ``name [unit]`` columns."""
+        out = io.StringIO()
+        w = csv.writer(out, lineterminator="\n")
+        w.writerow([f"{name} [{unit}]" if unit else name for name, unit in COLUMNS])
+        for r in self.rows:
+            w.writerow([r[name] for name, _ in COLUMNS])
+        return out.getvalue()
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"columns": [name for name, _ in COLUMNS], "rows": self.rows}

@@ -498,7 +498,10 @@ pub fn summary_dict<'py>(py: Python<'py>, s: &CuttingSummary) -> PyResult<Bound<
     lines.set_item("energy_j", col(&|r| r.energy_j))?;
     lines.set_item("removed_volume_m3", col(&|r| r.removed_volume_m3))?;
     lines.set_item("chatter_rms_m", col(&|r| r.chatter_rms_m))?;
-    lines.set_item("chatter", rows.iter().map(|r| r.chatter).collect::<Vec<bool>>())?;
+    lines.set_item(
+        "chatter",
+        rows.iter().map(|r| r.chatter).collect::<Vec<bool>>(),
+    )?;
     d.set_item("lines", lines)?;
     Ok(d)
 }

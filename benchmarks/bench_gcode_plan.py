@@ -1,6 +1,6 @@
 """Parse-and-plan speed on a generated CAM-style program (a script, not a test).
 
-    python benchmarks/bench_gcode_plan.py [--lines 1000000] [--sample] [--json]
+    python benchmarks/bench_gcode_plan.py [--lines 1000000] [--sample] [--json] [--jerk J]
 
 The program is a 3-D raster finish: rows of short G1 segments (0.3 mm, X Y Z
 on every line) over a wavy surface, a G2/G3 semicircle at the end of each row
@@ -12,7 +12,8 @@ every 50 lines, under G64 P0.01. Phases measured separately:
   otherwise the same moves are built directly as ``Move`` objects and that
   time is reported, not counted as parsing);
 - plan: ``plan_moves`` = geometry, soft limits, look-ahead and per-move
-  trapezoids: the lines/s figure is lines / (parse + plan);
+  trapezoids (S-curves with ``--jerk J``: every axis's ``max_jerk_m_per_s3``
+  set to J): the lines/s figure is lines / (parse + plan);
 - sample (``--sample``): the whole trajectory at the servo rate, streamed in
   chunks so memory stays bounded (samples/s).
 
@@ -146,10 +147,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", action="store_true", help="print the figures as JSON")
     ap.add_argument("--no-parse", action="store_true",
                     help="build the moves directly (planner alone), even if the parser exists")
+    ap.add_argument("--jerk", type=float, default=None,
+                    help="plan jerk-limited: max_jerk_m_per_s3 = J (m/s³) on every axis")
     args = ap.parse_args(argv)
 
     machine = Machine.default()
-    res: dict[str, Any] = {"lines": args.lines}
+    if args.jerk is not None:
+        cfg = machine.to_dict()
+        for ax in ("x", "y", "z"):
+            cfg["axes"][ax]["limits"]["max_jerk_m_per_s3"] = args.jerk
+        machine = Machine.from_dict(cfg)
+    res: dict[str, Any] = {"lines": args.lines, "jerk_m_per_s3": args.jerk}
     text, res["generate_s"] = _timed(lambda: _text(_ops(args.lines)))
     if args.numbered:
         text = "\n".join(f"N{10 * i} {line}" if line[:1] in "GMF" else line

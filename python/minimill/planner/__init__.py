@@ -5,9 +5,12 @@ Pipeline (one module each):
 - ``geometry``: validate the moves, resolve arcs (planar, helical, multi-turn)
   into an exact parametrisation by path length, check the soft limits on the true
   extent of the path, densify the path polyline for the contour error.
-- ``profile``: per-segment path limits (speed, acceleration) from the axis
-  limits; junction speeds (velocity jump per servo tick, junction deviation
-  within the G64 tolerance); backward/forward look-ahead; trapezoid timing.
+- ``profile``: per-segment path limits (speed, acceleration, jerk) from the
+  axis limits; junction speeds (velocity jump per servo tick, junction
+  deviation within the G64 tolerance, with jerk the curvature step per servo
+  tick); backward/forward look-ahead; trapezoid or S-curve timing.
+- ``scurve``: the jerk-limited ramps in closed form, the segment's peak speed,
+  the look-ahead's jerk-feasible reach.
 - ``sampling``: ``MotionPlan``, the per-segment profiles, evaluated analytically
   at the servo ticks (vectorised; chunked for long programs).
 
@@ -19,13 +22,17 @@ grbl's junction deviation with the G64 P tolerance (or
 ``planner.blend_tolerance_m``). Tangent junctions keep full speed; reversals,
 dwells, G61 moves and the program end stop exactly.
 
-Jerk. ``max_jerk_m_per_s3 > 0`` is not honoured yet: the profiles are the seed's
-trapezoids (a warning says so).
+Jerk. Without a jerk limit (``max_jerk_m_per_s3 = 0`` on every axis) the
+profiles are the seed's trapezoids. With ``max_jerk_m_per_s3 > 0`` on an axis
+every segment is a seven-phase S-curve (``scurve``) starting and ending at
+zero path acceleration, time-optimal under V, A and J for its entry and exit
+speeds; the look-ahead keeps its passes with a jerk-feasible reach per
+segment. What stays instantaneous at a junction: the velocity step of a
+non-tangent corner (≤ a_i·Ts per axis, as above) and the centripetal
+acceleration step where the curvature changes (≤ j_i·Ts per axis).
 """
 
 from __future__ import annotations
-
-import warnings
 
 from minimill.planner.geometry import build_geometry, build_path, move_count
 from minimill.planner.limits import MachineLike, PlanError, PlannerLimits
@@ -46,9 +53,6 @@ def plan_moves(program: Program,
             ``.line`` and ``.col``.
     """
     limits = PlannerLimits.coerce(machine_or_limits)
-    if (limits.max_jerk > 0).any():
-        warnings.warn("max_jerk_m_per_s3 > 0 is not honoured yet: planning trapezoidal "
-                      "(acceleration-limited) profiles", stacklevel=2)
     try:
         geo = build_geometry(program, limits)
     except PlanError as e:

@@ -49,8 +49,8 @@ class PlannerLimits:
     Attributes:
         max_velocity: (3,) m/s per axis (x, y, z).
         max_acceleration: (3,) m/s² per axis.
-        max_jerk: (3,) m/s³ per axis, 0 = no jerk limit. Not honoured yet:
-            the profiles are trapezoids (see ``minimill.planner``).
+        max_jerk: (3,) m/s³ per axis, 0 = no jerk limit (trapezoids); > 0 on
+            any axis plans S-curves (see ``minimill.planner``).
         travel: (3,) m; machine coordinates of each axis run from 0 to travel.
         servo_rate_hz: rate of the sampled trajectory.
         arc_tolerance_m: max chord deviation of the densified arcs in ``path``.

@@ -1,9 +1,12 @@
-"""Speed limits per segment, junction speeds, look-ahead, and trapezoid timing.
+"""Speed limits per segment, junction speeds, look-ahead, and profile timing.
 
-Every segment moves along its path with a 1-D trapezoidal profile in the path
-parameter s: accelerate at +A from the entry speed v_e to the cruise speed v_c,
-cruise, decelerate at −A to the exit speed v_x. The axis limits enter through
-the path limits V (speed) and A (acceleration) of each segment.
+Every segment moves along its path with a 1-D profile in the path parameter s:
+accelerate from the entry speed v_e to the cruise speed v_c, cruise,
+decelerate to the exit speed v_x. Without a jerk limit the ramps are at ±A
+(the seed's trapezoid); with ``max_jerk_m_per_s3 > 0`` they are jerk-limited
+S-curves (``scurve``: seven phases, zero acceleration at every junction). The
+axis limits enter through the path limits V (speed), A (acceleration) and J
+(jerk) of each segment.
 """
 
 from __future__ import annotations
@@ -13,7 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from minimill.planner.geometry import KIND_DWELL, KIND_LINE, Geometry
+from minimill.planner import scurve
+from minimill.planner.geometry import KIND_DWELL, KIND_LINE, Geometry, arc_local
 from minimill.planner.limits import PlannerLimits
 
 #: Share of an axis's acceleration that an arc may spend on centripetal
@@ -39,6 +43,11 @@ class Profiles:
     t_start: np.ndarray  # (n,) s
     t_end: np.ndarray  # (n,) s
     junction_limit: np.ndarray  # (n+1,) m/s: speed allowed at each junction before look-ahead
+    #: (n,) m/s³ path jerk limit J (∞: none); None for trapezoids (no axis has a jerk limit).
+    jerk: np.ndarray | None = None
+    #: (n, 4) s: the S-curve ramps' jerk and constant-acceleration times
+    #: (t_j up, t_a up, t_j down, t_a down); None for trapezoids (``phase_table``).
+    ramps: np.ndarray | None = None
 
 
 def speed_caps(geo: Geometry, lim: PlannerLimits) -> tuple[np.ndarray, np.ndarray]:
@@ -170,7 +179,8 @@ def _backward(cap: np.ndarray, reach: np.ndarray) -> np.ndarray:
     return w
 
 
-def lookahead(junction: np.ndarray, accel: np.ndarray, length: np.ndarray) -> np.ndarray:
+def lookahead(junction: np.ndarray, accel: np.ndarray, length: np.ndarray,
+              reach: np.ndarray | None = None) -> np.ndarray:
     """Planned junction speeds: backward then forward pass over squared speeds.
 
     With constant deceleration A over a segment of length L, a speed v at its
@@ -178,18 +188,22 @@ def lookahead(junction: np.ndarray, accel: np.ndarray, length: np.ndarray) -> np
     v²/2A). The backward pass, from the stop at the program end, caps every
     junction by what the rest allows braking from; the forward pass, from rest
     at the start, by what acceleration can reach: w² ≤ v² + 2·A·L (the same
-    recurrence run on the reversed program).
+    recurrence run on the reversed program). A jerk-limited plan passes its own
+    ``reach`` (``scurve.lookahead_reach``) in place of 2·A·L.
     """
     cap = junction * junction
     cap[0] = cap[-1] = 0.0
-    reach = 2.0 * accel * length
+    if reach is None:
+        reach = 2.0 * accel * length
     w = _backward(cap, reach)
     w = _backward(w[::-1].copy(), reach[::-1].copy())[::-1]
     return np.sqrt(w)
 
 
 def build_profiles(geo: Geometry, lim: PlannerLimits) -> Profiles:
-    """Caps, junctions, look-ahead and the trapezoid of every segment."""
+    """Caps, junctions, look-ahead and the trapezoid (or S-curve) of every segment."""
+    if (lim.max_jerk > 0).any():
+        return build_scurve_profiles(geo, lim)
     v_cap, accel = speed_caps(geo, lim)
     junction = junction_limits(geo, lim, v_cap, accel)
     v_j = lookahead(junction, accel, geo.length)
@@ -221,3 +235,179 @@ def build_profiles(geo: Geometry, lim: PlannerLimits) -> Profiles:
     return Profiles(v_cap=v_cap, accel=accel, v_entry=ve, v_cruise=vc, v_exit=vx,
                     t_acc=t_acc, t_cruise=t_cru, t_dec=t_dec, d_acc=d_acc,
                     duration=duration, t_start=t_start, t_end=t_end, junction_limit=junction)
+
+
+def jerk_caps(geo: Geometry, lim: PlannerLimits, v_cap: np.ndarray,
+              accel: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Path limits (V, A, J) of every segment with the axes' jerk limits.
+
+    An axis with ``max_jerk = 0`` has no jerk limit (j_i = ∞).
+
+    Line with unit direction u: axis i's jerk is u_i·s⃛, so J = min_i j_i/|u_i|.
+
+    Arc (notation of ``speed_caps``; w = k·ṡ the in-plane speed). Differentiating
+    a = p''·ṡ² + p'·s̈ once more, the jerk is p'''·ṡ³ + 3·p''·ṡ·s̈ + p'·s⃛ with
+    p''' = −3r'φ'²·e_r − rφ'³·e_φ. In the plane that is a tangential part
+    k·s⃛ − rφ'³ṡ³ (the centripetal acceleration turning with the tangent,
+    w³/r² at constant speed) and a radial part −3rφ'²·ṡ·s̈ (the centripetal
+    acceleration growing with the speed), at right angles; each in-plane axis
+    sees at most their magnitude. Budget j_p (the smaller in-plane jerk limit):
+    the centripetal jerk c_j = w³/r² ≤ j_p/2 caps the speed,
+    V ≤ (j_p·r²/2)^(1/3)/k; the radial part R = 3rφ'²·V·A ≤ j_p/2 caps the
+    acceleration, A ≤ j_p/(6rφ'²V); the tangential jerk takes the rest,
+    J = (√(j_p² − R²) − c_j)/k ≥ 0.37·j_p/k, so that √((kJ + c_j)² + R²) ≤ j_p
+    at any ṡ ≤ V, |s̈| ≤ A. The spiral terms in r' (the start/end radius
+    mismatch the interpreter tolerates) enter |p''| and |p'''| as bounds:
+    rφ'² + 2|r'φ'| and rφ'³ + 3|r'|φ'². The normal axis adds J ≤ j_n/|h'|.
+    """
+    n = len(geo)
+    jmax = np.where(lim.max_jerk > 0, lim.max_jerk, math.inf)
+    jerk = np.full(n, math.inf)
+    v_cap = v_cap.copy()
+    accel = accel.copy()
+    lines = np.flatnonzero(geo.kind == KIND_LINE)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if len(lines):
+            j_l = np.full(len(lines), math.inf)
+            for i in range(3):
+                np.minimum(j_l, jmax[i] / np.abs(geo.u[lines, i]), out=j_l)
+            jerk[lines] = j_l
+        arcs = geo.arcs
+        if len(arcs):
+            j_loc = jmax[arcs.perm]
+            j_p = np.minimum(j_loc[:, 0], j_loc[:, 1])
+            r = arcs.r_max
+            ph = np.abs(arcs.dphi)
+            k = r * ph
+            hn = np.abs(arcs.dh)
+            dr = np.abs(arcs.dr)
+            p2 = r * ph**2 + 2.0 * dr * ph  # bound of |p''| in the plane
+            p3 = r * ph**3 + 3.0 * dr * ph**2  # bound of |p'''|
+            seg = arcs.seg
+            v = np.minimum(v_cap[seg], np.cbrt(0.5 * j_p / p3))
+            a = np.minimum(accel[seg], 0.5 * j_p / (3.0 * p2 * v))
+            c_j = p3 * v**3
+            rad = 3.0 * p2 * v * a
+            j_in = np.where(np.isfinite(j_p),
+                            (np.sqrt(np.maximum(j_p**2 - rad**2, 0.0)) - c_j) / k, math.inf)
+            v_cap[seg] = v
+            accel[seg] = a
+            jerk[seg] = np.minimum(j_in, j_loc[:, 2] / hn)
+    return v_cap, accel, jerk
+
+
+def curvature_step_limits(geo: Geometry, lim: PlannerLimits) -> np.ndarray:
+    """Largest speed at each junction allowed by the step of curvature (n+1 entries).
+
+    The acceleration along the path is zero at every junction of an S-curve,
+    but the centripetal part p''·v² is not: a line into an arc (or an arc into
+    one of another radius) steps every axis's acceleration by v²·|Δp''_i| from
+    one servo tick to the next. In the spirit of the velocity-jump rule of
+    ``junction_limits`` allow at most what the axis's jerk gives in one servo
+    period: v²·|Δp''_i| ≤ j_i·Ts. Axes without a jerk limit do not limit.
+    """
+    n = len(geo)
+    out = np.full(n + 1, math.inf)
+    if n < 2 or len(geo.arcs) == 0:
+        return out
+    d2_start = np.zeros((n, 3))
+    d2_end = np.zeros((n, 3))
+    arcs = geo.arcs
+    rows = np.arange(len(arcs))
+    ones, zeros = np.ones(len(arcs)), np.zeros(len(arcs))
+    _, _, a0 = arc_local(arcs, rows, zeros, ones, zeros)
+    _, _, a1 = arc_local(arcs, rows, arcs.length, ones, zeros)
+    assert a0 is not None and a1 is not None
+    d2_start[arcs.seg] = a0
+    d2_end[arcs.seg] = a1
+    step = np.abs(d2_start[1:] - d2_end[:-1])
+    ts = lim.servo_period_s
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v2 = np.full(n - 1, math.inf)
+        for i in range(3):
+            if lim.max_jerk[i] > 0:
+                np.minimum(v2, lim.max_jerk[i] * ts / step[:, i], out=v2)
+    out[1:-1] = np.sqrt(v2)
+    return out
+
+
+def build_scurve_profiles(geo: Geometry, lim: PlannerLimits) -> Profiles:
+    """The jerk-limited plan: caps, junctions, look-ahead, seven phases per segment."""
+    v_cap, accel = speed_caps(geo, lim)
+    v_cap, accel, jerk = jerk_caps(geo, lim, v_cap, accel)
+    junction = np.minimum(junction_limits(geo, lim, v_cap, accel),
+                          curvature_step_limits(geo, lim))
+    motion = geo.kind != KIND_DWELL
+    a = np.where(motion, accel, 1.0)  # placeholder on dwells, zeroed below
+    j = np.where(motion, jerk, math.inf)
+    length = geo.length
+    reach = scurve.lookahead_reach(a, j, length, np.minimum(
+        v_cap, np.maximum(junction[:-1], junction[1:])))
+    reach[~motion] = 0.0
+    v_j = lookahead(junction, accel, length, reach)
+    ve, vx = v_j[:-1].copy(), v_j[1:].copy()
+    ve[~motion] = 0.0
+    vx[~motion] = 0.0
+    vc = scurve.solve_peak(ve, vx, np.maximum(v_cap, np.maximum(ve, vx)), a, j, length)
+    vc = np.maximum(vc, np.maximum(ve, vx))
+    tj1, ta1, _ = scurve.ramp_shape(vc - ve, a, j)
+    tj2, ta2, _ = scurve.ramp_shape(vc - vx, a, j)
+    t_acc = 2.0 * tj1 + ta1
+    t_dec = 2.0 * tj2 + ta2
+    d_acc = 0.5 * (ve + vc) * t_acc
+    d_dec = 0.5 * (vc + vx) * t_dec
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_cru = np.where(motion & (vc > 0), np.maximum(length - d_acc - d_dec, 0.0) / vc, 0.0)
+    for arr in (t_acc, t_dec, d_acc, d_dec, vc, tj1, ta1, tj2, ta2):
+        arr[~motion] = 0.0
+    t_cru[~motion] = geo.dwell[~motion]
+    duration = t_acc + t_cru + t_dec
+    t_end = np.cumsum(duration)
+    t_start = np.concatenate([[0.0], t_end[:-1]])
+
+    return Profiles(v_cap=v_cap, accel=np.where(motion, accel, 0.0), v_entry=ve, v_cruise=vc,
+                    v_exit=vx, t_acc=t_acc, t_cruise=t_cru, t_dec=t_dec, d_acc=d_acc,
+                    duration=duration, t_start=t_start, t_end=t_end, junction_limit=junction,
+                    jerk=np.where(motion, jerk, 0.0),
+                    ramps=np.stack([tj1, ta1, tj2, ta2], axis=1))
+
+
+def phase_table(pr: Profiles, length: np.ndarray, lo: int,
+                hi: int) -> tuple[np.ndarray, np.ndarray]:
+    """The seven S-curve phases of segments ``lo ≤ i < hi``: (start times, table).
+
+    Returns ``start`` (7m,) s and ``table`` (7m, 5): duration, s, ṡ, s̈ at the
+    phase's start and its constant jerk s⃛ (segment lo + k: rows 7k … 7k + 6;
+    phases: jerk +J, 0, −J, cruise, −J, 0, +J). The ramp up is integrated from
+    (0, v_e, 0); the cruise starts at (d_acc, v_c, 0) and the ramp down at
+    (L − d_dec, v_c, 0) with d_dec = (v_c + v_x)/2 · t_dec, so the segment ends
+    at s = L up to rounding. A dwell is one "cruise" phase at ṡ = 0.
+    """
+    assert pr.jerk is not None and pr.ramps is not None
+    sl = slice(lo, hi)
+    m = hi - lo
+    tj1, ta1, tj2, ta2 = pr.ramps[sl].T
+    ve, vc, vx = pr.v_entry[sl], pr.v_cruise[sl], pr.v_exit[sl]
+    jj = np.where(np.isfinite(pr.jerk[sl]), pr.jerk[sl], 0.0)
+    table = np.zeros((m, 7, 5))
+    dur = table[:, :, 0]
+    dur[:, 0] = dur[:, 2] = tj1
+    dur[:, 1] = ta1
+    dur[:, 3] = pr.t_cruise[sl]
+    dur[:, 4] = dur[:, 6] = tj2
+    dur[:, 5] = ta2
+    table[:, 0, 4] = table[:, 6, 4] = jj
+    table[:, 2, 4] = table[:, 4, 4] = -jj
+    table[:, 0, 2] = ve
+    table[:, 3, 1] = pr.d_acc[sl]
+    table[:, 3, 2] = table[:, 4, 2] = vc
+    moving = vc > 0
+    table[:, 4, 1] = np.where(moving, length[sl] - 0.5 * (vc + vx) * pr.t_dec[sl], 0.0)
+    for p in (1, 2, 5, 6):
+        s0, v0, a0, jp = (table[:, p - 1, c] for c in (1, 2, 3, 4))
+        dt = dur[:, p - 1]
+        table[:, p, 1] = s0 + dt * (v0 + dt * (0.5 * a0 + dt * jp / 6.0))
+        table[:, p, 2] = v0 + dt * (a0 + 0.5 * dt * jp)
+        table[:, p, 3] = a0 + dt * jp
+    start = (pr.t_start[sl, None] + np.cumsum(dur, axis=1) - dur).reshape(7 * m)
+    return start, table.reshape(7 * m, 5)

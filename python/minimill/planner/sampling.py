@@ -23,7 +23,7 @@ from minimill.planner.geometry import (
     arc_local,
 )
 from minimill.planner.limits import PlannerLimits
-from minimill.planner.profile import Profiles
+from minimill.planner.profile import Profiles, phase_table
 from minimill.planner.trajectory import Trajectory
 
 #: Samples evaluated at once when materialising a whole trajectory.
@@ -131,6 +131,10 @@ class MotionPlan:
             zero = np.zeros((m, 3))
             seg0 = np.zeros(m, dtype=np.int64)
             return pos, zero, zero.copy(), seg0, np.zeros(m), lambda a: a[seg0]
+        if pr.ramps is not None:
+            seg, s, sd, sdd, _ = self._scurve(t)
+            pos, vel, acc = self._map(seg, s, sd, sdd)
+            return pos, vel, acc, seg, s, lambda a: a[seg]
         seg, g, segs = self._spread(t)
         per = self._per_segment
         r = g(pr.duration)
@@ -200,6 +204,106 @@ class MotionPlan:
             vel[di] = 0.0
             acc[di] = 0.0
         return pos, vel, acc, seg, s, g
+
+    def _scurve(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                               np.ndarray]:
+        """Segment, s, ṡ, s̈, s⃛ at times ``t`` on a jerk-limited plan.
+
+        Each sample finds its phase by binary search on the phase start times
+        (``side="right"``: of phases starting at the same instant the last, the
+        one that has a duration) and evaluates the phase's cubic
+        s = s0 + ṡ0·τ + s̈0·τ²/2 + s⃛·τ³/6 at τ = t − start, τ clipped to the
+        phase (so a time after the end gives the end state).
+        """
+        pr = self.profiles
+        n = len(self.geometry)
+        # The phase table of the segments the samples fall on (a chunk's worth).
+        seg_of = np.minimum(np.searchsorted(pr.t_end, t, side="right"), n - 1)
+        lo = int(seg_of.min()) if len(t) else 0
+        hi = int(seg_of.max()) + 1 if len(t) else 0
+        start, table = phase_table(pr, self.geometry.length, lo, hi)
+        k = np.searchsorted(start, t, side="right") - 1
+        np.clip(k, 0, len(start) - 1, out=k)
+        ph = table[k]
+        tau = np.clip(t - start[k], 0.0, ph[:, 0])
+        s0, v0, a0, jk = ph[:, 1], ph[:, 2], ph[:, 3], ph[:, 4].copy()
+        seg = lo + k // 7
+        length = self.geometry.length[seg]
+        s = np.clip(s0 + tau * (v0 + tau * (0.5 * a0 + tau * jk / 6.0)), 0.0, length)
+        sd = v0 + tau * (a0 + 0.5 * tau * jk)
+        sdd = a0 + tau * jk
+        after = t >= self.cycle_time_s  # at rest after the end
+        sdd[after] = 0.0
+        jk[after] = 0.0
+        return seg, s, sd, sdd, jk
+
+    def _map(self, seg: np.ndarray, s: np.ndarray, sd: np.ndarray,
+             sdd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, velocity, acceleration (n, 3) of path states on segments ``seg``."""
+        geo = self.geometry
+        m = len(seg)
+        pos, vel, acc = np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 3))
+        kind = geo.kind[seg]
+        li = np.flatnonzero(kind == KIND_LINE)
+        if len(li):
+            sl = seg[li]
+            p, v, ac = np.empty((len(li), 3)), np.empty((len(li), 3)), np.empty((len(li), 3))
+            self._lines(p, v, ac, lambda x: x[sl], s[li] / geo.length[sl], sd[li], sdd[li])
+            pos[li], vel[li], acc[li] = p, v, ac
+        ai = np.flatnonzero(kind == KIND_ARC)
+        if len(ai):
+            sa = seg[ai]
+            pa, va, aa = arc_local(geo.arcs, geo.arcs.rows(sa), s[ai], sd[ai], sdd[ai])
+            assert va is not None and aa is not None
+            at_end = s[ai] >= geo.length[sa]
+            pa[at_end] = geo.p1[sa[at_end]]
+            pos[ai], vel[ai], acc[ai] = pa, va, aa
+        di = np.flatnonzero(kind == KIND_DWELL)
+        if len(di):
+            pos[di] = geo.p1[seg[di]]
+            vel[di] = 0.0
+            acc[di] = 0.0
+        return pos, vel, acc
+
+    def jerk(self, t: np.ndarray) -> np.ndarray:
+        """Per-axis jerk (n, 3), m/s³, of a jerk-limited plan at times ``t`` (0 at rest).
+
+        Lines: u·s⃛. Arcs: p'''·ṡ³ + 3·p''·ṡ·s̈ + p'·s⃛ (``profile.jerk_caps``), with
+        p''' = −3r'φ'²·e_r − rφ'³·e_φ (geometry's module docstring for p', p'').
+        A trapezoidal plan has no finite jerk at its switching instants: ValueError.
+        """
+        t = np.asarray(t, dtype=float)
+        geo, pr = self.geometry, self.profiles
+        out = np.zeros((len(t), 3))
+        if len(geo) == 0:
+            return out
+        if pr.ramps is None:
+            raise ValueError("a trapezoidal plan (no max_jerk) has no bounded jerk")
+        seg, s, sd, sdd, sddd = self._scurve(t)
+        kind = geo.kind[seg]
+        li = np.flatnonzero(kind == KIND_LINE)
+        out[li] = geo.u[seg[li]] * sddd[li, None]
+        ai = np.flatnonzero(kind == KIND_ARC)
+        if len(ai):
+            arcs = geo.arcs
+            rows = arcs.rows(seg[ai])
+            ss, v1, a1, v3 = s[ai], sd[ai], sdd[ai], sddd[ai]
+            phi = arcs.phi0[rows] + arcs.dphi[rows] * ss
+            rr = arcs.r0[rows] + arcs.dr[rows] * ss
+            dr, dphi = arcs.dr[rows], arcs.dphi[rows]
+            c, sn = np.cos(phi), np.sin(phi)
+            er, ep = np.stack([c, sn], 1), np.stack([-sn, c], 1)
+            d1 = dr[:, None] * er + (rr * dphi)[:, None] * ep
+            d2 = (2 * dr * dphi)[:, None] * ep - (rr * dphi**2)[:, None] * er
+            d3 = -(3 * dr * dphi**2)[:, None] * er - (rr * dphi**3)[:, None] * ep
+            loc = np.empty((len(ai), 3))
+            loc[:, :2] = d3 * (v1**3)[:, None] + 3 * d2 * (v1 * a1)[:, None] + d1 * v3[:, None]
+            loc[:, 2] = arcs.dh[rows] * v3
+            sub = np.empty((len(ai), 3))
+            sub[np.arange(len(ai))[:, None], arcs.perm[rows]] = loc
+            out[ai] = sub
+        out[t >= self.cycle_time_s] = 0.0
+        return out
 
     def _lines(self, pos: np.ndarray, vel: np.ndarray, acc: np.ndarray,
                g: Callable[[np.ndarray], np.ndarray], f: np.ndarray, sd: np.ndarray,

@@ -541,6 +541,46 @@ def lobes_cmd(
         typer.echo(f"wrote {plot}")
 
 
+@app.command("ballbar")
+def ballbar_cmd(
+    radius: float = typer.Option(10.0, "--radius", help="Circle radius, mm."),
+    feed: float = typer.Option(1000.0, "--feed", help="Feed rate, mm/min."),
+    plane: str = typer.Option("xy", "--plane", help="xy, xz or yz."),
+    machine: Path | None = typer.Option(None, "--machine", "-m", help="Machine YAML."),
+    preset: str | None = typer.Option(None, "--preset", help="Machine preset (default, paper)."),
+    plot: Path | None = typer.Option(None, "--plot", help="Write the polar plot as a PNG."),
+    as_json: bool = typer.Option(False, "--json", help="Print only JSON on stdout."),
+) -> None:
+    """The ISO 230-4 circular (ballbar) test: CCW and CW circles with run-in and run-out,
+    circularity, radius deviation, reversal spikes per quadrant, servo mismatch."""
+    from minimill import ballbar
+
+    m = load_machine(machine, preset)
+    try:
+        result = ballbar.ballbar(m, radius_mm=radius, feed_mm_min=feed, plane=plane.lower())
+    except ValueError as e:
+        _fail(f"error: {e}")
+    if plot is not None:
+        ballbar.save_plot(result, plot)
+    if as_json:
+        typer.echo(result.to_json(), nl=False)
+        return
+    p, q = result.axes
+    typer.echo(f"ballbar {plane.upper()} R{radius:g} mm F{feed:g} mm/min on {m.name} "
+               "(ISO 230-4 circular test, CCW then CW)")
+    typer.echo(f"circularity (bidirectional, LSC centre) {result.circularity_um:8.3f} µm")
+    typer.echo(f"radius deviation (mean - R)             {result.radius_deviation_um:+8.3f} µm")
+    typer.echo(f"servo mismatch ({q} lags {p} by)           {result.servo_mismatch_ms:+8.3f} ms")
+    typer.echo(f"largest reversal spike                  {result.reversal_spike_um:8.3f} µm")
+    typer.echo("run  circ µm  quadrant spikes: at axis height µm / width °")
+    for run in result.runs:
+        spikes = "  ".join(f"{s['at_deg']:3.0f}° {s['axis']} {s['height_um']:+.2f}/{s['width_deg']:.1f}"
+                           for s in run.spikes)
+        typer.echo(f"{run.direction:4s} {run.circularity_um:7.3f}  {spikes}")
+    if plot is not None:
+        typer.echo(f"wrote {plot}")
+
+
 def main() -> None:
     """Entry point of the `minimill` console script."""
     app()

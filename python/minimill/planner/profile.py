@@ -310,24 +310,32 @@ def curvature_step_limits(geo: Geometry, lim: PlannerLimits) -> np.ndarray:
     out = np.full(n + 1, math.inf)
     if n < 2 or len(geo.arcs) == 0:
         return out
-    d2_start = np.zeros((n, 3))
-    d2_end = np.zeros((n, 3))
     arcs = geo.arcs
     rows = np.arange(len(arcs))
     ones, zeros = np.ones(len(arcs)), np.zeros(len(arcs))
     _, _, a0 = arc_local(arcs, rows, zeros, ones, zeros)
     _, _, a1 = arc_local(arcs, rows, arcs.length, ones, zeros)
     assert a0 is not None and a1 is not None
-    d2_start[arcs.seg] = a0
-    d2_end[arcs.seg] = a1
-    step = np.abs(d2_start[1:] - d2_end[:-1])
+    # Only the junctions next to an arc see a step: junction j joins segments
+    # j − 1 and j; p'' is 0 on lines and dwells.
+    junc = np.unique(np.concatenate([arcs.seg, arcs.seg + 1]))
+    junc = junc[(junc >= 1) & (junc <= n - 1)]
+    before = np.zeros((len(junc), 3))  # p'' at the end of segment j − 1
+    after = np.zeros((len(junc), 3))  # p'' at the start of segment j
+    pos = np.searchsorted(junc, arcs.seg + 1)
+    hit = (pos < len(junc)) & (junc[np.minimum(pos, len(junc) - 1)] == arcs.seg + 1)
+    before[pos[hit]] = a1[hit]
+    pos = np.searchsorted(junc, arcs.seg)
+    hit = (pos < len(junc)) & (junc[np.minimum(pos, len(junc) - 1)] == arcs.seg)
+    after[pos[hit]] = a0[hit]
+    step = np.abs(after - before)
     ts = lim.servo_period_s
     with np.errstate(divide="ignore", invalid="ignore"):
-        v2 = np.full(n - 1, math.inf)
+        v2 = np.full(len(junc), math.inf)
         for i in range(3):
             if lim.max_jerk[i] > 0:
                 np.minimum(v2, lim.max_jerk[i] * ts / step[:, i], out=v2)
-    out[1:-1] = np.sqrt(v2)
+    out[junc] = np.sqrt(v2)
     return out
 
 

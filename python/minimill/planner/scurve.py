@@ -33,7 +33,7 @@ with the closed-form root
 valid when v_p ≥ max(v_e, v_x) + A²/J. Otherwise (a ramp that never reaches A:
 short moves, the dense segments of CAM code) D mixes square roots of two
 different speed differences and has no convenient closed form; it is solved
-by a bracketed Newton iteration on all those segments at once. Since
+by an iteration on all those segments at once (``solve_peak``). Since
 2√(Δ/J) ≤ Δ/A + A/J (AM–GM), the quadratic's root is a lower bound of the
 true peak and the trapezoid's √(A·L + (v_e² + v_x²)/2) an upper bound: the
 bracket. The iteration keeps the lower end feasible (D ≤ L) and returns it;
@@ -44,8 +44,8 @@ from __future__ import annotations
 
 import numpy as np
 
-#: Newton iterations at most (each halves the bracket at worst).
-_MAX_ITER = 80
+#: Iterations at most of the peak-speed solve (it converges in about six).
+_MAX_ITER = 60
 
 
 def ramp_shape(dv: np.ndarray, accel: np.ndarray,
@@ -106,13 +106,25 @@ def _peak_distance(vp: np.ndarray, ve: np.ndarray, vx: np.ndarray, accel: np.nda
         with np.errstate(divide="ignore", invalid="ignore"):
             dt = np.where(ta > 0, 1.0 / accel, 1.0 / (jerk * tj))
         out_d += 0.5 * (v0 + vp) * t
-        out_g += 0.5 * t + 0.5 * (v0 + vp) * np.where(np.isfinite(dt), dt, 1e300)
+        out_g += 0.5 * t + 0.5 * (v0 + vp) * np.where(np.isfinite(dt), dt, 0.0)
     return out_d, out_g
 
 
 def solve_peak(ve: np.ndarray, vx: np.ndarray, v_cap: np.ndarray, accel: np.ndarray,
                jerk: np.ndarray, length: np.ndarray) -> np.ndarray:
-    """Largest v_p ≤ V with D(v_p) ≤ L (module docstring), one per segment."""
+    """Largest v_p ≤ V with D(v_p) ≤ L (module docstring), one per segment.
+
+    Iteration. In y = √(v_p − v_hi) (v_hi = max(v_e, v_x)) D is convex and
+    increasing: the ramp from v_hi contributes (2·v_hi + y²)·y/√J (or its
+    trapezoid branch, linear in y²), the other ramp a product of positive
+    increasing convex functions of y (T(c + y²) is √(c + y²)-like or linear in
+    y²). So Newton's step from above (D > L) stays above the root, converging
+    quadratically, and the secant between a point below and the point above
+    lands below it (regula falsi from below): the bracket [y_lo, y_hi] shrinks
+    from both sides until one end meets D = L within 1e-13·L (or the bracket
+    is 1e-12 wide), and that end is returned (y_lo, always feasible, unless
+    y_hi is the one within rounding of the root).
+    """
     lo_v = np.maximum(ve, vx)
     d_cap, _ = _peak_distance(v_cap, ve, vx, accel, jerk)
     vp = v_cap.copy()
@@ -125,32 +137,53 @@ def solve_peak(ve: np.ndarray, vx: np.ndarray, v_cap: np.ndarray, accel: np.ndar
     c = (e + x) * 0.5 * aj - (e * e + x * x) / (2.0 * a)
     quad = 0.5 * a * (-aj + np.sqrt(aj * aj + 4.0 * np.maximum(ll - c, 0.0) / a))
     upper = np.minimum(np.sqrt(a * ll + 0.5 * (e * e + x * x)), v_cap[need])
-    lo = np.minimum(np.maximum(lo_v[need], quad), upper)
-    hi = upper.copy()
     # The quadratic is exact when both ramps reach A.
-    exact = (quad >= np.maximum(e, x) + a * aj) | ~np.isfinite(j)
-    res = np.where(exact, np.minimum(quad, upper), lo)
+    base = lo_v[need]
+    exact = (quad >= base + a * aj) | ~np.isfinite(j)
+    res = np.where(exact, np.minimum(quad, upper), base)
     idx = np.flatnonzero(~exact)
     if len(idx):
-        lo, hi = lo[idx], hi[idx]
-        e, x, a, j, ll = e[idx], x[idx], a[idx], j[idx], ll[idx]
-        v = 0.5 * (lo + hi)
-        live = np.arange(len(idx))
+        e, x, a, j, ll, base = e[idx], x[idx], a[idx], j[idx], ll[idx], base[idx]
+        y_hi = np.sqrt(np.maximum(upper[idx] - base, 0.0))
+        y_lo = np.sqrt(np.maximum(np.minimum(quad[idx], upper[idx]) - base, 0.0))
+
+        def f(y: np.ndarray, sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            d, g = _peak_distance(base[sel] + y * y, e[sel], x[sel], a[sel], j[sel])
+            return d - ll[sel], 2.0 * y * g
+
+        f_lo, _ = f(y_lo, np.arange(len(idx)))
+        f_hi, g_hi = f(y_hi, np.arange(len(idx)))
+        live = np.flatnonzero((y_hi - y_lo > 1e-12 * y_hi) & (f_lo < -1e-13 * ll)
+                              & (f_hi > 1e-13 * ll))
         for _ in range(_MAX_ITER):
-            d, g = _peak_distance(v[live], e[live], x[live], a[live], j[live])
-            f = d - ll[live]
-            below = f <= 0
-            lo[live] = np.where(below, v[live], lo[live])
-            hi[live] = np.where(below, hi[live], v[live])
-            with np.errstate(divide="ignore", invalid="ignore"):
-                nv = v[live] - f / g
-            inside = (nv > lo[live]) & (nv < hi[live]) & np.isfinite(nv)
-            v[live] = np.where(inside, nv, 0.5 * (lo[live] + hi[live]))
-            done = (hi[live] - lo[live] <= 1e-13 * hi[live]) | (below & (f >= -1e-14 * ll[live]))
-            live = live[~done]
             if len(live) == 0:
                 break
-        res[idx] = lo
+            yl, yh, fl, fh, gh = y_lo[live], y_hi[live], f_lo[live], f_hi[live], g_hi[live]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                new_hi = np.where(gh > 0, yh - fh / gh, yh)
+                new_lo = yl - fl * (yh - yl) / (fh - fl)
+            new_hi = np.clip(np.where(np.isfinite(new_hi), new_hi, yh), yl, yh)
+            new_lo = np.clip(np.where(np.isfinite(new_lo), new_lo, yl), yl, new_hi)
+            fnl, gnl = f(new_lo, live)
+            fnh, gnh = f(new_hi, live)
+            # Every point with D ≤ L may raise the lower end, every one with D ≥ L
+            # lower the upper end (rounding can put either a hair to the other side).
+            for yn, fn, gn in ((new_lo, fnl, gnl), (new_hi, fnh, gnh)):
+                up = (fn <= 0) & (yn >= y_lo[live])
+                y_lo[live] = np.where(up, yn, y_lo[live])
+                f_lo[live] = np.where(up, fn, f_lo[live])
+                down = (fn >= 0) & (yn <= y_hi[live])
+                y_hi[live] = np.where(down, yn, y_hi[live])
+                f_hi[live] = np.where(down, fn, f_hi[live])
+                g_hi[live] = np.where(down, gn, g_hi[live])
+            gap = y_hi[live] - y_lo[live]
+            tol = 1e-13 * ll[live]
+            live = live[(gap > 1e-12 * y_hi[live]) & (f_lo[live] < -tol) & (f_hi[live] > tol)]
+        # The upper end when it met the root within rounding (D − L ≤ 1e-13·L: the
+        # cruise, clipped at 0, then overlaps by less than that), else the lower.
+        tol = 1e-13 * ll
+        y = np.where((f_lo < -tol) & (f_hi <= tol), y_hi, y_lo)
+        res[idx] = base + y * y
     vp[need] = res
     return vp
 

@@ -101,10 +101,12 @@ def test_diagonal_move_uses_the_direction_cosines():
 
 @settings(max_examples=300, deadline=None)
 @given(v=st.floats(0.005, 0.3), a=st.floats(0.1, 10.0), j=st.floats(1.0, 5000.0),
-       f0=st.floats(0.0, 1.0), f1=st.floats(0.0, 1.0), extra=st.floats(0.0, 50.0))
+       f0=st.floats(0.0, 1.0), f1=st.floats(0.0, 1.0), extra=st.floats(1e-4, 50.0))
 def test_segment_with_junction_speeds_equals_ruckig(v, a, j, f0, f1, extra):
     # A segment entered at v0 and left at v1 (zero acceleration at both, as at
     # every junction of the plan), long enough for the monotone ramp v0 → v1.
+    # (Ruckig 0.19 fails its step 1 within ~1e-5 of the shortest such segment,
+    # where only the ramp itself fits: that case is checked separately below.)
     v0, v1 = f0 * v, f1 * v
     lo, hi = min(v0, v1), max(v0, v1)
     d_min = 0.5 * (lo + hi) * float(scurve.ramp_time(np.array(hi - lo), a, j))
@@ -113,6 +115,19 @@ def test_segment_with_junction_speeds_equals_ruckig(v, a, j, f0, f1, extra):
     vp = scurve.solve_peak(*args)
     t = float(scurve.segment_duration(args[0], args[1], vp, args[3], args[4], args[5])[0])
     assert t == pytest.approx(ruckig_duration(length, v, a, j, v0, v1), rel=1e-9)
+
+
+def test_shortest_segment_is_the_bare_ramp():
+    # L equal to the ramp's own distance: no room to rise above max(v0, v1), so
+    # the duration is the ramp's, Δv/A + A/J here (Δv = 0.125 ≥ A²/J = 0.1).
+    v0, v1, a, j = 0.25, 0.125, 1.0, 10.0
+    t_ramp = (v0 - v1) / a + a / j
+    length = 0.5 * (v0 + v1) * t_ramp
+    args = [np.array([x]) for x in (v0, v1, 0.25, a, j, length)]
+    vp = scurve.solve_peak(*args)
+    assert vp[0] == pytest.approx(v0, rel=1e-12)
+    t = scurve.segment_duration(args[0], args[1], vp, args[3], args[4], args[5])[0]
+    assert t == pytest.approx(t_ramp, rel=1e-12)
 
 
 def test_lookahead_reach_is_feasible():

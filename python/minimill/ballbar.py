@@ -245,6 +245,10 @@ class BallbarResult:
     reversal_spike_um: float
     servo_mismatch_ms: float
     machine_name: str = ""
+    #: The plane axes' encoder resolution (lead / counts per rev), µm: the
+    #: position quantum the loops see; a spike of about one count or less is
+    #: the quantization's, not friction's.
+    resolution_um: float = 0.0
 
     @property
     def axes(self) -> tuple[str, str]:
@@ -261,6 +265,7 @@ class BallbarResult:
                 "reversal_spike_um": self.reversal_spike_um,
                 "servo_mismatch_ms": self.servo_mismatch_ms,
                 "servo_mismatch_note": f"+: {q} lags {p}",
+                "encoder_resolution_um": self.resolution_um,
                 "runs": {r.direction: r.to_dict() for r in self.runs}}
 
     def to_json(self) -> str:
@@ -379,6 +384,18 @@ def run_from_path(direction: str, t: np.ndarray, position: np.ndarray, center_mm
                       radius_m=np.hypot(dp, dq), nominal_radius_m=radius_mm * 1e-3, center_m=c)
 
 
+def _soft_limits_mm(machine: Machine) -> tuple[np.ndarray, np.ndarray]:
+    """Each axis's travel in machine coordinates, mm (``sled.min_limit_m`` /
+    ``max_limit_m`` where the machine frame has them, else 0 … ``travel_m``)."""
+    sleds = [machine.axis_dict(a)["sled"] for a in "xyz"]
+    if all("max_limit_m" in s for s in sleds):
+        lo = np.array([s["min_limit_m"] for s in sleds])
+        hi = np.array([s["max_limit_m"] for s in sleds])
+    else:
+        lo, hi = np.zeros(3), np.array([s["travel_m"] for s in sleds])
+    return lo * 1e3, hi * 1e3
+
+
 def ballbar(machine: Machine | None = None, radius_mm: float = 10.0, feed_mm_min: float = 1000.0,
             plane: str = "xy", center_mm: tuple[float, float, float] | None = None
             ) -> BallbarResult:
@@ -397,13 +414,13 @@ def ballbar(machine: Machine | None = None, radius_mm: float = 10.0, feed_mm_min
     if not (math.isfinite(feed_mm_min) and feed_mm_min > 0):
         raise ValueError(f"feed: must be > 0 mm/min, got {feed_mm_min:g}")
     machine = machine or Machine.default()
-    travel_mm = np.array([machine.axis_dict(a)["sled"]["travel_m"] for a in "xyz"]) * 1e3
-    center = 0.5 * travel_mm if center_mm is None else np.asarray(center_mm, dtype=float)
+    lo_mm, hi_mm = _soft_limits_mm(machine)
+    center = 0.5 * (lo_mm + hi_mm) if center_mm is None else np.asarray(center_mm, dtype=float)
     (p, q, _), _g = PLANES[plane]
     for i in (p, q):
-        if center[i] - radius_mm < 0 or center[i] + radius_mm > travel_mm[i]:
+        if center[i] - radius_mm < lo_mm[i] or center[i] + radius_mm > hi_mm[i]:
             raise ValueError(f"radius: a circle of {radius_mm:g} mm about {center[i]:g} mm does "
-                             f"not fit the {'xyz'[i].upper()} travel [0, {travel_mm[i]:g}] mm")
+                             f"not fit the {'xyz'[i].upper()} travel [{lo_mm[i]:g}, {hi_mm[i]:g}] mm")
     home = np.asarray(machine.home_mm, dtype=float)
     runs = []
     for direction in ("ccw", "cw"):
@@ -416,7 +433,11 @@ def ballbar(machine: Machine | None = None, radius_mm: float = 10.0, feed_mm_min
                              "recording.rate_hz or lower the feed")
         runs.append(run_from_path(direction, sig["t"][on], sig["actual"][on], center, radius_mm,
                                   plane))
-    return evaluate(runs, radius_mm, feed_mm_min, plane, machine_name=machine.name)
+    result = evaluate(runs, radius_mm, feed_mm_min, plane, machine_name=machine.name)
+    result.resolution_um = max(
+        machine.axis_dict(a)["screw"]["lead_m"] / machine.axis_dict(a)["encoder"]["counts_per_rev"]
+        for a in (("xyz"[p]), ("xyz"[q]))) * 1e6
+    return result
 
 
 def save_plot(result: BallbarResult, path: str | os.PathLike[str]) -> None:

@@ -577,6 +577,9 @@ def ballbar_cmd(
         spikes = "  ".join(f"{s['at_deg']:3.0f}° {s['axis']} {s['height_um']:+.2f}/{s['width_deg']:.1f}"
                            for s in run.spikes)
         typer.echo(f"{run.direction:4s} {run.circularity_um:7.3f}  {spikes}")
+    if result.reversal_spike_um <= 1.5 * result.resolution_um:
+        typer.echo(f"the spikes are within about one encoder count ({result.resolution_um:.2f} µm): "
+                   "quantization, not friction")
     if plot is not None:
         typer.echo(f"wrote {plot}")
 

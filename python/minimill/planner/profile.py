@@ -411,11 +411,15 @@ def phase_table(pr: Profiles, length: np.ndarray, lo: int,
     table[:, 3, 2] = table[:, 4, 2] = vc
     moving = vc > 0
     table[:, 4, 1] = np.where(moving, length[sl] - 0.5 * (vc + vx) * pr.t_dec[sl], 0.0)
+    # The acceleration reached by each ramp: A when it has a constant phase, else
+    # J·t_j (set, not integrated, so that J = ∞, t_j = 0 gives the trapezoid's ±A).
+    acc = pr.accel[sl]
+    table[:, 1, 3] = table[:, 2, 3] = np.where(ta1 > 0, acc, jj * tj1)
+    table[:, 5, 3] = table[:, 6, 3] = -np.where(ta2 > 0, acc, jj * tj2)
     for p in (1, 2, 5, 6):
         s0, v0, a0, jp = (table[:, p - 1, c] for c in (1, 2, 3, 4))
         dt = dur[:, p - 1]
         table[:, p, 1] = s0 + dt * (v0 + dt * (0.5 * a0 + dt * jp / 6.0))
         table[:, p, 2] = v0 + dt * (a0 + 0.5 * dt * jp)
-        table[:, p, 3] = a0 + dt * jp
     start = (pr.t_start[sl, None] + np.cumsum(dur, axis=1) - dur).reshape(7 * m)
     return start, table.reshape(7 * m, 5)

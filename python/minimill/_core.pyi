@@ -221,3 +221,36 @@ class _Schema:
         names the first bad key path (`axes.y.sled.mass_kg: must be > 0, got -3`)."""
 
 schema: _Schema
+
+class DerivedDict(TypedDict):
+    screw_ratio_m_per_rad: float
+    reflected_inertia_kg_m2: float
+    count_m: float
+    stall_v_per_n: float
+    kvff: float
+    kaff: float
+    cascade_aff: float
+
+class CascadeDesignDict(TypedDict):
+    kpi: float
+    kii: float
+    kv: float
+    kiv: float
+    kp_pos: float
+
+class _Design:
+    """`_core.design`: quantities derived from an axis's parameters
+    (crates/minimill-core/src/design.rs, each formula derived there)."""
+
+    @staticmethod
+    def derived(axis: dict[str, Any], axis_name: str = "x") -> DerivedDict:
+        """Screw ratio p/2π, reflected inertia Jm + Js + m r², one encoder count,
+        stall volts per newton R r/kt, the PID feed-forwards, the cascade's aff."""
+
+    @staticmethod
+    def cascade(axis: dict[str, Any], servo_rate_hz: float, current_hz: float,
+                velocity_hz: float, axis_name: str = "x") -> CascadeDesignDict:
+        """Cascade gains for a current-loop pole at `current_hz` and a velocity
+        crossover at `velocity_hz`, at the servo rate."""
+
+design: _Design

@@ -18,6 +18,7 @@ description never silently depends on our defaults. A file that starts with
 from __future__ import annotations
 
 import copy
+import dataclasses
 import difflib
 import math
 import os
@@ -63,63 +64,19 @@ _MASS = {"x": 8.0, "y": 15.0, "z": 6.0}
 _BL = 40.0
 
 
-def _reflected_inertia(axis: str) -> float:
-    """Total inertia seen by the motor, kg·m²: Jm + Js + m·r², r = p/2π."""
-    r = _LEAD / (2.0 * math.pi)
-    return _JM + _JS + _MASS[axis] * r * r
-
-
-def _kvff(axis: str) -> float:
-    """Velocity feed-forward, V/(m/s).
-
-    At constant speed v the motor turns at ω = v/r and the drive needs
-    V = ke·ω + R·i with kt·i = (bm + r²·bl)·ω (viscous losses), so
-    V/v = [ke + R·(bm + r²·bl)/kt] / r.
-    """
-    r = _LEAD / (2.0 * math.pi)
-    return (_KE + _R * (_BM + r * r * _BL) / _KT) / r
-
-
-def _kaff(axis: str) -> float:
-    """Acceleration feed-forward, V/(m/s²).
-
-    Accelerating the reflected inertia J at α = a/r takes kt·i = J·α, i.e.
-    V = R·J·a/(kt·r) (the inductive term L·di/dt is left to the loop).
-    """
-    r = _LEAD / (2.0 * math.pi)
-    return _R * _reflected_inertia(axis) / (_KT * r)
-
-
 # Cascade controller defaults (controller.type: cascade; derivations in
 # crates/minimill-core/src/cascade.rs), designed at the default 5 kHz servo rate.
 
 #: Servo period the cascade's current gains are designed for, s (servo.rate_hz default).
 _TS_DESIGN = 1.0 / 5000.0
-#: Current-loop closed-loop pole, rad/s: 500 Hz, a tenth of the servo rate.
-_W_CURRENT = 2.0 * math.pi * 500.0
-#: Velocity-loop crossover, rad/s: 50 Hz, a tenth of the current loop.
-_W_VELOCITY = 2.0 * math.pi * 50.0
+#: Current-loop closed-loop pole, Hz: a tenth of the servo rate.
+_F_CURRENT = 500.0
+#: Velocity-loop crossover, Hz: a tenth of the current loop.
+_F_VELOCITY = 50.0
 
 
-def _cascade_current_gains() -> tuple[float, float]:
-    """(kpi, kii) putting the PI's zero on the R–L circuit's discrete pole
-    a = exp(−R Ts/L) and the closed-loop pole at p = exp(−ω_c Ts):
-    kpi = a R (1 − p)/(1 − a), kii = R (1 − p)/Ts (continuous limit L ω_c, R ω_c)."""
-    a = math.exp(-_R * _TS_DESIGN / 2.9e-3)
-    p = math.exp(-_W_CURRENT * _TS_DESIGN)
-    return a * _R * (1.0 - p) / (1.0 - a), _R * (1.0 - p) / _TS_DESIGN
-
-
-def _cascade_kv(axis: str) -> float:
-    """Velocity P gain, A/(m/s): crossover ω_v = kv·kt·r/J, J = Jm + Js + m r²."""
-    r = _LEAD / (2.0 * math.pi)
-    return _W_VELOCITY * _reflected_inertia(axis) / (_KT * r)
-
-
-def _cascade_aff(axis: str) -> float:
-    """Acceleration feed-forward, A/(m/s²): kt·i = J·r̈/r."""
-    r = _LEAD / (2.0 * math.pi)
-    return _reflected_inertia(axis) / (_KT * r)
+#: Placeholder of a default derived from the plant, filled in by ``_fill_derived``.
+_DERIVED = 0.0
 
 
 # --------------------------------------------------------------------------
@@ -153,10 +110,6 @@ class Param:
             assert axis is not None
             return self.default[axis]
         return self.default
-
-
-def _per_axis(fn: Callable[[str], float]) -> dict[str, float]:
-    return {a: float(f"{fn(a):.6g}") for a in AXES}
 
 
 #: Schema of one axis, in the order the YAML shows it.
@@ -220,24 +173,24 @@ AXIS_SCHEMA: dict[str, dict[str, Param]] = {
                     "builds up over a tool entry (docs/tuning.md); costs ~1° of phase margin"),
         "kd": Param(400.0, "V·s/m", "derivative gain: its zero kp/kd ≈ 10 Hz lifts the phase of "
                     "the integrator + mechanical pole at the crossover"),
-        "kvff": Param(_per_axis(_kvff), "V/(m/s)",
+        "kvff": Param(_DERIVED, "V/(m/s)",
                       "velocity feed-forward = [ke + R(bm + r²bl)/kt]/r, r = lead/2π"),
-        "kaff": Param(_per_axis(_kaff), "V/(m/s²)",
+        "kaff": Param(_DERIVED, "V/(m/s²)",
                       "acceleration feed-forward = R·(Jm + Js + m r²)/(kt·r)"),
         "derivative_filter_hz": Param(
             1000.0, "Hz", "first-order low-pass on the D term (0 = none): costs 2–3° at the "
             "crossover; one encoder count kicks the voltage by 2.9 V instead of 4 V"),
         # cascade only (controller.type: cascade); the PID keys above are then unused
-        "kp_pos": Param(round(_W_VELOCITY / 4.0, 3), "1/s", "cascade: position gain (velocity "
+        "kp_pos": Param(_DERIVED, "1/s", "cascade: position gain (velocity "
                         "reference per metre of error), a quarter of the 50 Hz velocity loop"),
         "vff": Param(1.0, "", "cascade: velocity feed-forward, fraction of the reference speed "
                      "added to the velocity reference (1 = all of it)"),
-        "aff": Param(_per_axis(_cascade_aff), "A/(m/s²)", "cascade: acceleration feed-forward "
+        "aff": Param(_DERIVED, "A/(m/s²)", "cascade: acceleration feed-forward "
                      "into the current reference = (Jm + Js + m r²)/(kt·r)"),
-        "kv": Param(_per_axis(_cascade_kv), "A/(m/s)", "cascade: velocity P gain = ω_v·J/(kt·r), "
+        "kv": Param(_DERIVED, "A/(m/s)", "cascade: velocity P gain = ω_v·J/(kt·r), "
                     "crossover ω_v = 2π·50 Hz (a tenth of the current loop, far below the "
                     "~700 Hz coupling mode)"),
-        "kiv": Param(_per_axis(lambda a: _cascade_kv(a) * _W_VELOCITY / 5.0), "A/m",
+        "kiv": Param(_DERIVED, "A/m",
                      "cascade: velocity integral gain = kv·ω_v/5 (its zero at 10 Hz): rejects a "
                      "constant force"),
         "speed_filter_hz": Param(250.0, "Hz", "cascade: first-order low-pass on the encoder "
@@ -246,10 +199,10 @@ AXIS_SCHEMA: dict[str, dict[str, Param]] = {
         "current_limit_a": Param(10.0, "A", "cascade: clamp of the current reference, below "
                                  "the 18 A stall and the 24 A demagnetization current "
                                  "(Table 1)"),
-        "kpi": Param(round(_cascade_current_gains()[0], 4), "V/A", "cascade: current P gain, "
+        "kpi": Param(_DERIVED, "V/A", "cascade: current P gain, "
                      "PI zero on the R–L pole (discrete pole–zero cancellation of L/R) and "
                      "closed-loop pole at 500 Hz (−3 dB at 517 Hz) for 5 kHz ticks"),
-        "kii": Param(round(_cascade_current_gains()[1], 1), "V/(A·s)", "cascade: current "
+        "kii": Param(_DERIVED, "V/(A·s)", "cascade: current "
                      "integral gain = R(1 − e^(−ω_c·Ts))/Ts, ω_c = 2π·500 Hz"),
     },
     "compliance": {
@@ -272,6 +225,33 @@ AXIS_SCHEMA: dict[str, dict[str, Param]] = {
         "max_jerk_m_per_s3": Param(0.0, "m/s³", "0 = no jerk limit (the seed's trapezoid)"),
     },
 }
+
+def _fill_derived() -> None:
+    """Fill in the controller defaults derived from the plant, computed by the core
+    (``_core.design``, minimill_core::design, where each formula is derived): the
+    PID's feed-forwards and the cascade designed at ``_TS_DESIGN`` for a 500 Hz
+    current pole and a 50 Hz velocity crossover. They are computed at the exact
+    Table 1 values (the schema shows ke, bm and Js rounded)."""
+    ctrl = AXIS_SCHEMA["controller"]
+    derived: dict[str, dict[str, float]] = {}
+    for a in AXES:
+        axis = {s: {k: p.default_for(a) for k, p in ps.items()} for s, ps in AXIS_SCHEMA.items()}
+        axis["motor"].update(back_emf_v_s_per_rad=_KE, viscous_damping_nm_s_per_rad=_BM)
+        axis["screw"]["inertia_kg_m2"] = _JS
+        d = _core.design.derived(axis, axis_name=a)
+        c = _core.design.cascade(axis, 1.0 / _TS_DESIGN, _F_CURRENT, _F_VELOCITY, axis_name=a)
+        for key, value in [("kvff", d["kvff"]), ("kaff", d["kaff"]), ("aff", d["cascade_aff"]),
+                           ("kv", c["kv"]), ("kiv", c["kiv"])]:
+            derived.setdefault(key, {})[a] = float(f"{value:.6g}")
+        # Axis-independent: the current loop sees only R and L, kp_pos only ω_v.
+        single = {"kpi": round(c["kpi"], 4), "kii": round(c["kii"], 1), "kp_pos": round(c["kp_pos"], 3)}
+    for key, per_axis in derived.items():
+        ctrl[key] = dataclasses.replace(ctrl[key], default=per_axis)
+    for key, value in single.items():
+        ctrl[key] = dataclasses.replace(ctrl[key], default=value)
+
+
+_fill_derived()
 
 #: Schema of the machine-level sections.
 MACHINE_SCHEMA: dict[str, dict[str, Param]] = {

@@ -231,7 +231,7 @@ def _classify(names: list[str], v: ComplexArray, params: dict[str, Any]) -> str:
     """Name a mode from its eigenvector: tool mode states, or motor vs screw motion."""
     if "mode_q" in names:
         q = abs(v[names.index("mode_q")])
-        drive = abs(v[names.index("theta_s")]) * params["screw"]["lead_m"] / (2 * math.pi)
+        drive = abs(v[names.index("theta_s")]) * _core.design.derived(params)["screw_ratio_m_per_rad"]
         if q > drive:
             return "structure"
     tm, ts = v[names.index("theta_m")], v[names.index("theta_s")]
@@ -263,10 +263,10 @@ def _bisect(fn: Any, lo: float, hi: float, iters: int = 60) -> float:
 def coupling_resonance_hz(machine: Machine, axis: str) -> float:
     """Closed form of the two-inertia mode, ``ω = √(kc (1/Jm + 1/Jl))``, ``Jl = Js + m r²``, Hz."""
     p = machine.axis_dict(_check_axis(axis))
-    r = p["screw"]["lead_m"] / (2 * math.pi)
-    jl = p["screw"]["inertia_kg_m2"] + p["sled"]["mass_kg"] * r * r
+    jm = p["motor"]["rotor_inertia_kg_m2"]
+    jl = _core.design.derived(p, axis_name=axis)["reflected_inertia_kg_m2"] - jm
     kc = p["coupling"]["stiffness_nm_per_rad"]
-    return math.sqrt(kc * (1 / p["motor"]["rotor_inertia_kg_m2"] + 1 / jl)) / (2 * math.pi)
+    return math.sqrt(kc * (1 / jm + 1 / jl)) / (2 * math.pi)
 
 
 # --------------------------------------------------------------------------

@@ -145,7 +145,7 @@ class Bench:
         k = ad["controller"]
         fc = k["derivative_filter_hz"]
         alpha = 1 - math.exp(-2 * math.pi * fc / self.rate) if fc > 0 else 1.0
-        count = ad["screw"]["lead_m"] / ad["encoder"]["counts_per_rev"]
+        count = _core.design.derived(ad, axis_name=self.axis)["count_m"]
         fe = pos - r["position"]
         fe[: self.settle] = 0.0
         moving = np.arange(len(pos)) >= self.settle
@@ -227,8 +227,7 @@ def relay_autotune(machine: Machine, axis: str, effort_v: float | None = None, d
     p = machine.axis_dict(axis)
     supply = p["motor"]["supply_voltage_v"]
     if effort_v is None:
-        hold = (p["motor"]["resistance_ohm"] * p["screw"]["lead_m"] / (2 * math.pi)
-                * abs(p["sled"]["load_force_n"]) / p["motor"]["torque_constant_nm_per_a"])
+        hold = _core.design.derived(p, axis_name=axis)["stall_v_per_n"] * abs(p["sled"]["load_force_n"])
         effort_v = min(supply, max(2.0, 3.0 * hold))
     if not (math.isfinite(effort_v) and 0 < effort_v <= supply):
         raise ValueError(f"effort_v: must be in (0, {supply}] V, got {effort_v!r}")
@@ -240,7 +239,7 @@ def relay_autotune(machine: Machine, axis: str, effort_v: float | None = None, d
     i = AXES.index(axis)
     x0 = machine.home_mm[i] / 1e3
     ad = machine.axis_dict(axis)
-    count = ad["screw"]["lead_m"] / ad["encoder"]["counts_per_rev"]
+    count = _core.design.derived(ad, axis_name=axis)["count_m"]
     target = (math.floor(x0 / count) + 0.5) * count  # between two counts: the error is never 0
     n = int(duration_s * rate)
     r = _core.closed_loop(relay.axis_dict(axis), rate, np.full(n, target), np.zeros(n), np.zeros(n),

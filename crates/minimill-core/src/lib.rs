@@ -13,6 +13,7 @@ pub mod closed_loop;
 pub mod contour;
 pub mod controller;
 pub mod cutting;
+pub mod design;
 pub mod discretize;
 pub mod encoder;
 pub mod error;

@@ -91,7 +91,9 @@ def simulate_job(
     sections, see :func:`minimill.job.cutting_config`) and ``spindle_rpm`` (one signed
     value per sample), the cutting process runs too: the result gains ``cutting``
     (peaks, removed volume, surface error, chatter report, faults; None when
-    ``cutting.enabled`` is false) and ``signals["cutting_force"]`` (r, 3), N.
+    ``cutting.enabled`` is false), ``stock`` (the final height map: ``origin_m`` [x, y],
+    ``cell_m`` [dx, dy], ``top_m`` (ny, nx) float32 in m; None without cutting) and
+    ``signals["cutting_force"]`` (r, 3), N.
 
     - `completed` (False after a hard stop or divergence), `ticks`, `simulated_time_s`;
     - `axes`: three dicts with `max_following_error_m`, `rms_following_error_m`,

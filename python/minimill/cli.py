@@ -234,6 +234,52 @@ def _progress_bar(enabled: bool) -> Iterator[Callable[[float], None] | None]:
             bar.stop()
 
 
+@app.command("report")
+def report_cmd(
+    run: Path = typer.Argument(..., help="A run folder written by `simulate --out`."),
+    plots: bool = typer.Option(True, "--plots/--no-plots", help="Also rewrite the PNG plots."),
+) -> None:
+    """Rebuild report.html (and the PNG plots) of a saved run, without simulating again."""
+    from minimill import run_folder
+
+    try:
+        written = run_folder.rebuild(run, plots=plots)
+    except run_folder.RunFolderError as e:
+        _fail(f"error: {e}")
+    except KeyboardInterrupt:
+        typer.echo("minimill: interrupted", err=True)
+        raise typer.Exit(130) from None
+    typer.echo(f"wrote {run}/: {', '.join(w.name for w in written)}")
+
+
+@app.command("compare")
+def compare_cmd(
+    run_a: Path = typer.Argument(..., help="Run folder A (`simulate --out`)."),
+    run_b: Path = typer.Argument(..., help="Run folder B."),
+    html_out: Path | None = typer.Option(None, "--html", help="Also write the comparison as a "
+                                         "page (table and overlaid plots) to this file."),
+    as_json: bool = typer.Option(False, "--json", help="Print only the figures as JSON."),
+    differences: bool = typer.Option(False, "--differences", help="Only the figures that differ."),
+) -> None:
+    """Two runs side by side: every report figure, B − A and the relative change."""
+    from minimill import compare as cmp
+    from minimill import run_folder
+    from minimill.files import write_text
+
+    try:
+        c = cmp.compare(run_folder.load(run_a), run_folder.load(run_b))
+    except run_folder.RunFolderError as e:
+        _fail(f"error: {e}")
+    if html_out is not None:
+        write_text(html_out, cmp.render_html(c))
+    if as_json:
+        typer.echo(c.to_json(), nl=False)
+        return
+    cmp.render_text(c, only_differences=differences)
+    if html_out is not None:
+        typer.echo(f"wrote {html_out}")
+
+
 @app.command("bode")
 def bode_cmd(
     axis: str = typer.Option("x", "--axis", "-a", help="Axis: x, y or z."),

@@ -59,7 +59,7 @@ def write_with(target: str | os.PathLike[str], writer: Callable[[IO[bytes]], Non
 
 
 #: What a run folder holds (``--out``): only such entries may be replaced by a new run.
-RUN_FOLDER_FILES = ("*.json", "*.npz", "*.png", "*.html", "*.csv")
+RUN_FOLDER_FILES = ("*.json", "*.npz", "*.png", "*.html", "*.csv", "*.yaml")
 
 
 class OutDirError(ValueError):

@@ -10,7 +10,6 @@ only wires the stages together and shapes the result.
 
 from __future__ import annotations
 
-import io
 import json
 import math
 import os
@@ -25,7 +24,6 @@ import numpy as np
 from minimill import _core
 from minimill.config import AXES, Machine
 from minimill.cutting_table import LineTable
-from minimill.files import write_text, write_with
 from minimill.planner.feed_limits import feed_clamp_warning
 from minimill.program import Program
 from minimill.report import build_report
@@ -66,6 +64,9 @@ class JobResult:
     source_lines: list[str] = field(default_factory=list)
     #: The per-line cutting table (empty without cutting; docs/INTERFACES.md).
     lines: LineTable = field(default_factory=lambda: LineTable([]))
+    #: The stock's final height map (``top_m`` (ny, nx) m, ``origin_m`` [x, y], ``cell_m``
+    #: [dx, dy]); None without cutting.
+    stock: dict[str, Any] | None = None
 
     @property
     def trajectory(self) -> Any:
@@ -89,32 +90,20 @@ class JobResult:
         return plots.write_job_plots(self, Path(out_dir))
 
     def save(self, out_dir: str | os.PathLike[str], plots: bool = True) -> list[Path]:
-        """Write ``report.json``, ``signals.npz``, ``report.html`` and (optionally) the PNG plots.
+        """Write the run folder (:mod:`minimill.run_folder`): ``report.json``, ``signals.npz``,
+        ``scene.npz``, ``machine.yaml``, ``report.html`` and (optionally) the PNG plots.
 
         The folder is written as a unit (:func:`minimill.files.atomic_dir`): into a
         temporary folder beside ``out_dir``, renamed into place when complete; an
         existing run folder there is replaced whole. Returns the final paths.
         """
+        from minimill import run_folder
         from minimill.files import atomic_dir
 
         out = Path(out_dir)
         with atomic_dir(out) as tmp:
-            names = [p.name for p in self._write(tmp, plots)]
+            names = [p.name for p in run_folder.write(self, tmp, plots)]
         return [out / n for n in names]
-
-    def _write(self, out: Path, plots: bool) -> list[Path]:
-        written = [write_text(out / "report.json", self.to_json())]
-
-        def _npz(f: io.BufferedWriter | Any) -> None:
-            # allow_pickle spelled out (its default) so no signal name can bind to it
-            np.savez_compressed(f, allow_pickle=True, **self.signals)
-
-        written.append(write_with(out / "signals.npz", _npz))
-        if self.lines.rows:
-            written.append(write_text(out / "lines.csv", self.lines.to_csv()))
-        if plots:
-            written += self.plot(out)
-        return written
 
 
 def cutting_config(machine: Machine) -> dict[str, Any]:
@@ -336,4 +325,5 @@ def run_job(
         signals["cutting_force"] = np.asarray(raw["signals"]["cutting_force"])
     report = build_report(raw, motion, program, machine, lines)
     table = LineTable.from_core((raw.get("cutting") or {}).get("lines"), lines)
-    return JobResult(report, signals, program, motion, machine, lines, table)
+    return JobResult(report, signals, program, motion, machine, lines, table,
+                     stock=raw.get("stock"))

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import matplotlib
 
@@ -14,8 +14,13 @@ import numpy as np  # noqa: E402
 from minimill.files import write_with  # noqa: E402
 from minimill.results import AXES as _AXES  # noqa: E402
 
-if TYPE_CHECKING:
-    from minimill.job import JobResult
+
+class JobResult(Protocol):
+    """What the plots read: a fresh :class:`minimill.job.JobResult` or a saved
+    :class:`minimill.run_folder.Run`."""
+
+    report: dict[str, Any]
+    signals: dict[str, np.ndarray]
 
 
 

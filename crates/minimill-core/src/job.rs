@@ -293,6 +293,11 @@ impl JobSim {
         Ok(())
     }
 
+    /// The stock's height map as the tool left it (None without cutting).
+    pub fn stock(&self) -> Option<crate::cutting::stock::HeightMapView<'_>> {
+        self.cutting.as_ref().map(|c| c.process.stock().view())
+    }
+
     /// Cutting metrics and chatter report (None without cutting).
     pub fn cutting_summary(&self) -> Option<crate::cutting::CuttingSummary> {
         self.cutting.as_ref().map(|c| c.process.summary())

@@ -18,6 +18,8 @@
 //! - `faults`: list of dicts `kind` (`divergence`, `hard_stop`, `current_limit`),
 //!   `axis` ("x"/"y"/"z"), `time_s`, `line`, `message`;
 //! - `cutting`: the cutting summary (None without cutting);
+//! - `stock`: the stock's final height map (None without cutting): `origin_m`
+//!   [x, y], `cell_m` [dx, dy], `top_m` (ny, nx) float32, m;
 //! - `signals`: `t` (r,), `commanded`, `actual`, `encoder`, `current`, `voltage`
 //!   (r, 3), `contour_error` (r,), `line` (r,) int32 — every `record_every` ticks
 //!   (with cutting also `cutting_force` (r, 3)).
@@ -414,6 +416,18 @@ fn result<'py>(py: Python<'py>, sim: &mut JobSim) -> PyResult<Bound<'py, PyDict>
     match sim.cutting_summary() {
         Some(c) => d.set_item("cutting", summary_dict(py, &c)?)?,
         None => d.set_item("cutting", py.None())?,
+    }
+    match sim.stock() {
+        Some(v) => {
+            let m = PyDict::new(py);
+            m.set_item("origin_m", v.origin_m.to_vec())?;
+            m.set_item("cell_m", v.cell_m.to_vec())?;
+            let top = Array2::from_shape_vec((v.ny, v.nx), v.top_m.to_vec())
+                .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+            m.set_item("top_m", top.into_pyarray(py))?;
+            d.set_item("stock", m)?;
+        }
+        None => d.set_item("stock", py.None())?,
     }
     let rec = sim.take_recording();
     let r = rec.t.len();

@@ -27,6 +27,21 @@ pub struct StockParams {
     pub cell_m: f64,
 }
 
+/// A read-only look at the height map (for reports): cell `(i, j)` covers
+/// `x ∈ origin_x + [i, i+1)·cell_x`, `y ∈ origin_y + [j, j+1)·cell_y`, its top at
+/// `top_m[j·nx + i]`.
+#[derive(Debug, Clone, Copy)]
+pub struct HeightMapView<'a> {
+    pub nx: usize,
+    pub ny: usize,
+    /// Lower-left corner `(x, y)` of the block, m.
+    pub origin_m: [f64; 2],
+    /// Cell size along X and Y, m.
+    pub cell_m: [f64; 2],
+    /// Cell tops, row-major (`ny` rows of `nx`), m.
+    pub top_m: &'a [f32],
+}
+
 /// The height map.
 #[derive(Debug, Clone)]
 pub struct Stock {
@@ -111,6 +126,17 @@ impl Stock {
     #[inline]
     pub fn z_max(&self) -> f64 {
         self.z_max
+    }
+
+    /// The height map as it stands: grid, origin, cell sizes and the cell tops.
+    pub fn view(&self) -> HeightMapView<'_> {
+        HeightMapView {
+            nx: self.nx,
+            ny: self.ny,
+            origin_m: [self.x0, self.y0],
+            cell_m: [self.cx, self.cy],
+            top_m: &self.top,
+        }
     }
 
     /// Total volume removed so far, m³.

@@ -1,0 +1,354 @@
+"""The interactive report (issue 15): report.html, `minimill report DIR`, `minimill compare`,
+reading run folders as data, and the pages in a real browser.
+
+References: the program itself (the slot is S10000, 1 mm deep, as wide as the Ø6 mm tool),
+the core's full-rate metrics (max contour error and its line, removed volume) against what
+the page and the saved height map show, and headless Chromium for "works in a browser".
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import re
+import shutil
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+import minimill
+from minimill import Machine, report_html, run_folder
+from minimill.cli import app
+
+ROOT = Path(__file__).resolve().parent.parent
+SLOT = ROOT / "gcode_samples" / "slot.nc"
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def slot(tmp_path_factory: pytest.TempPathFactory) -> tuple[Any, Path]:
+    out = tmp_path_factory.mktemp("runs") / "slot"
+    r = minimill.run_job(SLOT, Machine.default())
+    r.save(out)
+    return r, out
+
+
+@pytest.fixture(scope="module")
+def slot_paper(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("runs") / "slot_paper"
+    minimill.run_job(SLOT, Machine.preset("paper")).save(out)
+    return out
+
+
+# -- the page ------------------------------------------------------------------
+
+
+def test_the_page_is_one_self_contained_file(slot: tuple[Any, Path]) -> None:
+    _, out = slot
+    page = (out / "report.html").read_text(encoding="utf-8")
+    assert page.count("plotly.js v") >= 1 and len(page) < report_html.MAX_BYTES
+    # nothing fetched: no external script, stylesheet, image or frame
+    assert not re.search(r"<(script|link|img|iframe)[^>]+(src|href)=", page)
+    for div in ("fig-path", "fig-machine", "fig-signals", "fig-lobes"):
+        assert f'id="{div}"' in page or f"id='{div}'" in page, div
+    assert "G1 X60 F450" in page  # the worst line's source, in the table and the line map
+
+
+def test_per_line_table_agrees_with_the_cores_full_rate_metrics(slot: tuple[Any, Path]) -> None:
+    r, out = slot
+    rows = report_html.per_line(run_folder.load(out))
+    worst = rows[0]
+    assert worst["line"] == r.report["worst_line"] == 10
+    # recorded samples are a subset of the servo ticks: never above the full-rate maximum,
+    # and the recording (1 kHz of a 5 kHz loop) catches it within 1 %
+    assert worst["max_contour_error_um"] <= r.report["max_contour_error_um"] * (1 + 1e-6)
+    assert worst["max_contour_error_um"] > 0.99 * r.report["max_contour_error_um"]
+    assert [row["max_contour_error_um"] for row in rows] == sorted(
+        (row["max_contour_error_um"] for row in rows), reverse=True)
+
+
+def test_height_map_is_the_slot_the_program_cuts(slot: tuple[Any, Path]) -> None:
+    r, _ = slot
+    st = r.stock
+    top = np.asarray(st["top_m"], dtype=np.float64)
+    cx, cy = st["cell_m"]
+    z_max = r.machine.to_dict()["stock"]["z_max_m"]
+    # the core accumulates the removed volume separately: the map must hold the same volume
+    removed = float(((z_max - top) * cx * cy).sum()) * 1e9
+    assert removed == pytest.approx(r.report["cutting"]["removed_volume_mm3"], rel=1e-4)
+    # program Y20 (machine Y50), 1 mm deep, as wide as the Ø6 mm tool
+    j = int((0.050 - st["origin_m"][1]) / cy)
+    i = int((0.060 - st["origin_m"][0]) / cx)
+    assert z_max - top[j, i] == pytest.approx(1e-3, abs=3e-5)
+    across = top[:, i] < z_max - 0.5e-3
+    assert across.sum() * cy == pytest.approx(6e-3, abs=3 * cy)
+
+
+def test_the_cuts_sit_where_the_program_puts_them_on_the_lobes(slot: tuple[Any, Path]) -> None:
+    _, out = slot
+    run = run_folder.load(out)
+    n = list(run.scene["line_number"]).index(10)
+    assert run.scene["line_rpm"][n] == 10000.0
+    assert run.scene["line_depth_m"][n] == pytest.approx(1e-3, abs=5e-5)
+    fig = report_html.lobes_figure(run)
+    assert fig is not None
+    marks = fig["data"][1]
+    assert 10000.0 in marks["x"]
+
+
+def test_size_stays_bounded_on_a_long_job(tmp_path: Path) -> None:
+    lines = ["G21 G90", "G0 X10 Y10"] + [f"G1 X{50 if i % 2 == 0 else 10} Y{10 + i % 7} F600"
+                                         for i in range(60)]
+    job = tmp_path / "long.nc"
+    job.write_text("\n".join([*lines, "M2", ""]))
+    r = minimill.run_job(job, Machine.default().with_values({"cutting.enabled": False}))
+    assert len(r.signals["t"]) > 100 * report_html.MAX_POINTS
+    out = tmp_path / "run"
+    r.save(out, plots=False)
+    size = (out / "report.html").stat().st_size
+    print(f"\nreport.html of a {r.report['cycle_time_s']:.0f} s job: {size / 1e6:.2f} MB")
+    assert size < report_html.MAX_BYTES
+
+
+def test_envelope_keeps_every_buckets_extremes() -> None:
+    rng = np.random.default_rng(1)
+    y = rng.normal(size=100_000)
+    y[12345] = 50.0
+    y[76543] = -50.0
+    idx = report_html.envelope(len(y), y, 1000)
+    assert len(idx) <= 1000 and 12345 in idx and 76543 in idx
+    assert np.all(np.diff(idx) > 0)
+
+
+# -- minimill report DIR ---------------------------------------------------------
+
+
+def test_report_rebuilds_the_page_and_plots_without_simulating(
+        slot: tuple[Any, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    _, out = slot
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    for f in ("report.html", "axes.png", "path_xy.png", "path_3d.png"):
+        (copy / f).unlink()
+    import minimill.job
+
+    def no(*_a: Any, **_k: Any) -> None:
+        raise AssertionError("minimill report must not simulate")
+
+    monkeypatch.setattr(minimill.job, "run_job", no)
+    r = runner.invoke(app, ["report", str(copy)])
+    assert r.exit_code == 0, r.output
+    for f in ("report.html", "axes.png", "path_xy.png", "path_3d.png"):
+        assert (copy / f).stat().st_size > 0, f
+    # the same data gives the same page
+    assert (copy / "report.html").read_text() == (out / "report.html").read_text()
+
+
+class _Evil:
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (Path.touch, (Path(os.environ["MINIMILL_EVIL_MARK"]),))
+
+
+def _damage(folder: Path, how: str, tmp_path: Path) -> None:
+    if how == "no report":
+        (folder / "report.json").unlink()
+    elif how == "not json":
+        (folder / "report.json").write_text("{not json")
+    elif how == "wrong schema":
+        rep = json.loads((folder / "report.json").read_text())
+        rep["verdict"] = "great"
+        (folder / "report.json").write_text(json.dumps(rep))
+    elif how == "pickle":
+        with np.load(folder / "signals.npz") as d:
+            arrays = {k: d[k] for k in d.files}
+        arrays["t"] = np.array([_Evil()], dtype=object)
+        np.savez(folder / "signals.npz", **arrays)
+    elif how == "shape":
+        with np.load(folder / "signals.npz") as d:
+            arrays = {k: d[k] for k in d.files}
+        arrays["actual"] = arrays["actual"][:-1]
+        np.savez(folder / "signals.npz", **arrays)
+    elif how == "not npz":
+        (folder / "signals.npz").write_bytes(b"PK\x03\x04 truncated")
+    elif how == "nan":
+        with np.load(folder / "signals.npz") as d:
+            arrays = {k: d[k] for k in d.files}
+        arrays["current"][3, 1] = np.nan
+        np.savez(folder / "signals.npz", **arrays)
+    elif how == "bad machine":
+        (folder / "machine.yaml").write_text("axes: {x: {motor: {resistance_ohm: -1}}}\n")
+
+
+@pytest.mark.parametrize(("how", "message"), [
+    ("no report", "report.json: missing"),
+    ("not json", "report.json:1:2: not JSON"),
+    ("wrong schema", "verdict: expected one of ok, warnings, faults"),
+    ("pickle", "signals.npz: not a readable numpy archive"),
+    ("shape", "actual: has"),
+    ("not npz", "signals.npz: not a readable numpy archive"),
+    ("nan", "current: holds non-finite values"),
+    ("bad machine", "machine.yaml"),
+])
+def test_a_damaged_folder_is_one_clear_error(slot: tuple[Any, Path], tmp_path: Path,
+                                             monkeypatch: pytest.MonkeyPatch, how: str,
+                                             message: str) -> None:
+    _, out = slot
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    mark = tmp_path / "unpickled"
+    monkeypatch.setenv("MINIMILL_EVIL_MARK", str(mark))
+    _damage(copy, how, tmp_path)
+    r = runner.invoke(app, ["report", str(copy)])
+    assert r.exit_code == 2
+    lines = [ln for ln in r.output.splitlines() if ln.strip()]
+    assert len(lines) == 1 and message in lines[0], r.output
+    assert not mark.exists(), "a pickle in the folder was executed"
+
+
+def test_a_foreign_folder_and_a_huge_member_are_refused(slot: tuple[Any, Path], tmp_path: Path,
+                                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    r = runner.invoke(app, ["report", str(ROOT / "tests")])
+    assert r.exit_code == 2 and "report.json: missing" in r.output
+    r = runner.invoke(app, ["report", str(tmp_path / "nowhere")])
+    assert r.exit_code == 2 and "not a folder" in r.output
+    monkeypatch.setattr(run_folder, "MAX_ARRAY_BYTES", 1000)
+    r = runner.invoke(app, ["report", str(slot[1])])
+    assert r.exit_code == 2 and "more than 1000" in r.output
+
+
+# -- minimill compare --------------------------------------------------------------
+
+
+def test_compare_lists_the_figures_with_their_differences(slot: tuple[Any, Path],
+                                                          slot_paper: Path, tmp_path: Path) -> None:
+    _, a = slot
+    r = runner.invoke(app, ["compare", str(a), str(slot_paper), "--json"])
+    assert r.exit_code == 0, r.output
+    figures = {f["key"]: f for f in json.loads(r.output)["figures"]}
+    ra = json.loads((a / "report.json").read_text())
+    rb = json.loads((slot_paper / "report.json").read_text())
+    row = figures["max_contour_error_um"]
+    assert row["a"] == ra["max_contour_error_um"] and row["b"] == rb["max_contour_error_um"]
+    assert row["diff"] == pytest.approx(rb["max_contour_error_um"] - ra["max_contour_error_um"])
+    assert row["relative"] == pytest.approx(row["diff"] / ra["max_contour_error_um"])
+    assert figures["axes.x.peak_current_a"]["b"] == rb["axes"]["x"]["peak_current_a"]
+    assert figures["verdict"]["a"] == "ok" and figures["verdict"]["b"] == "warnings"
+    page = tmp_path / "cmp.html"
+    r = runner.invoke(app, ["compare", str(a), str(slot_paper), "--html", str(page)],
+                      env={"COLUMNS": "80"})
+    assert r.exit_code == 0, r.output
+    assert max(len(ln) for ln in r.output.splitlines()) <= 80
+    assert "max_contour_error_um" in r.output
+    text = page.read_text()
+    assert 'id="fig-overlay"' in text and not re.search(r"<(script|link)[^>]+(src|href)=", text)
+
+
+def test_compare_a_damaged_folder_is_exit_2(slot: tuple[Any, Path], tmp_path: Path) -> None:
+    r = runner.invoke(app, ["compare", str(slot[1]), str(tmp_path)])
+    assert r.exit_code == 2 and len(r.output.strip().splitlines()) == 1
+
+
+# -- in a real browser ---------------------------------------------------------------
+
+
+def _browser() -> Any:
+    """Playwright's Chromium driver on the system's chromium (no browser download)."""
+    need = os.environ.get("MINIMILL_REQUIRE_BROWSER") == "1"
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        if need:
+            raise
+        warnings.warn("playwright is not installed: the browser tests are SKIPPED "
+                      "(pip install '.[test]')", stacklevel=2)
+        pytest.skip("no playwright")
+    if CHROMIUM is None:
+        if need:
+            pytest.fail("MINIMILL_REQUIRE_BROWSER=1 but no chromium on PATH (apt-get install chromium)")
+        warnings.warn("no chromium on PATH: the browser tests are SKIPPED (apt-get install chromium)",
+                      stacklevel=2)
+        pytest.skip("no chromium")
+    return sync_playwright
+
+
+def _open(page_path: Path, screenshot: Path | None = None) -> tuple[list[str], Any]:
+    sync_playwright = _browser()
+    errors: list[str] = []
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=[
+            "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"])
+        try:
+            page = browser.new_page(viewport={"width": 1400, "height": 1000})
+            page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+            page.on("pageerror", lambda e: errors.append(str(e)))
+            page.goto(page_path.as_uri(), timeout=180_000)
+            page.wait_for_function("document.body.dataset.plotsDrawn !== undefined", timeout=180_000)
+            state = page.evaluate("""() => {
+                const out = {};
+                for (const d of document.querySelectorAll('.js-plotly-plot')) {
+                    out[d.id] = {traces: (d.data || []).length,
+                                 svg: d.querySelectorAll('.main-svg').length,
+                                 gl: d.querySelectorAll('canvas').length,
+                                 lines: d.querySelectorAll('.scatterlayer .trace path.js-line').length};
+                }
+                out.drawn = document.body.dataset.plotsDrawn;
+                out.machineLine = (document.getElementById('machine-line') || {}).textContent;
+                return out;
+            }""")
+            if "fig-machine" in state:
+                # move the time slider to its middle: the G-code line beside the machine follows
+                before = state["machineLine"]
+                page.evaluate("""() => { const gd = document.getElementById('fig-machine');
+                    const n = gd._transitionData._frames.length;
+                    return Plotly.animate(gd, [String(Math.floor(n / 2))],
+                        {mode: 'immediate', frame: {duration: 0, redraw: true}, transition: {duration: 0}}); }""")
+                page.wait_for_timeout(500)
+                state["machineLineAfter"] = page.evaluate(
+                    "() => document.getElementById('machine-line').textContent")
+                state["machineLineBefore"] = before
+            if screenshot is not None:
+                page.screenshot(path=str(screenshot), full_page=True)
+        finally:
+            browser.close()
+    return errors, state
+
+
+def test_report_opens_in_chromium_without_errors_and_draws_its_plots(slot: tuple[Any, Path]) -> None:
+    _, out = slot
+    shot = Path(os.environ.get("MINIMILL_SCREENSHOT_DIR", out)) / "report_screenshot.png"
+    errors, state = _open(out / "report.html", shot)
+    assert errors == []
+    assert state["drawn"] == "4"
+    assert state["fig-signals"]["svg"] > 0 and state["fig-signals"]["traces"] == 12
+    assert state["fig-lobes"]["lines"] >= 1
+    for fig in ("fig-path", "fig-machine"):  # WebGL scenes
+        assert state[fig]["gl"] >= 1 and state[fig]["traces"] >= 3, (fig, state[fig])
+    assert state["machineLineBefore"].startswith("t = 0.000 s, line")
+    assert state["machineLineAfter"] != state["machineLineBefore"]
+    assert "line 10: G1 X60 F450" in state["machineLineAfter"]
+
+
+def test_compare_page_opens_in_chromium(slot: tuple[Any, Path], slot_paper: Path, tmp_path: Path) -> None:
+    page = tmp_path / "cmp.html"
+    assert runner.invoke(app, ["compare", str(slot[1]), str(slot_paper), "--html", str(page)]).exit_code == 0
+    errors, state = _open(page)
+    assert errors == [] and state["drawn"] == "2"
+    assert state["fig-overlay"]["traces"] == 6 and state["fig-xy"]["traces"] == 4
+
+
+def test_ci_installs_the_browser() -> None:
+    ci = (ROOT / ".ci" / "run").read_text()
+    assert "chromium" in ci and "MINIMILL_REQUIRE_BROWSER=1" in ci
+    assert "playwright" in (ROOT / "pyproject.toml").read_text()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(subprocess.call([sys.executable, "-m", "pytest", "-q", __file__]))

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import html
 import json
-import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -94,13 +93,9 @@ def compare(a: Run, b: Run) -> Comparison:
 
 
 def _cell(v: Any) -> str:
-    if v is None:
-        return "—"
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        return f"{v:.6g}" if math.isfinite(v) else "—"
-    return str(v)
+    from minimill.report_html import format_value
+
+    return format_value(v, 6, ("false", "true"))
 
 
 def _pct(r: Row) -> str:

@@ -328,14 +328,19 @@ def lobes_figure(run: Run) -> dict[str, Any] | None:
 # -- the page ------------------------------------------------------------------
 
 
-def _fmt(v: Any, digits: int = 4) -> str:
+def format_value(v: Any, digits: int = 4, booleans: tuple[str, str] = ("no", "yes")) -> str:
+    """A report value as text: ``digits`` significant digits, ``—`` for none."""
     if v is None:
         return "—"
     if isinstance(v, bool):
-        return "yes" if v else "no"
+        return booleans[v]
     if isinstance(v, float):
         return f"{v:.{digits}g}" if math.isfinite(v) else "—"
-    return html.escape(str(v))
+    return str(v)
+
+
+def _fmt(v: Any, digits: int = 4) -> str:
+    return html.escape(format_value(v, digits))
 
 
 def _summary_html(report: dict[str, Any]) -> str:

@@ -123,8 +123,9 @@ def scene_of(result: JobResult) -> dict[str, np.ndarray]:
     lines = result.source_lines
     text = [lines[n - 1].strip()[:200] if n <= len(lines) else "" for n in numbers]
     rpm_of: dict[int, float] = {}
-    for m in result.program.moves:
-        rpm_of.setdefault(m.line, abs(m.spindle_rpm))
+    move_lines = result.program.columns().line
+    for n, rpm in zip(move_lines, result.program.state_column("spindle_rpm"), strict=True):
+        rpm_of.setdefault(int(n), abs(float(rpm)))
     scene: dict[str, np.ndarray] = {
         "line_number": numbers.astype(np.int32),
         "line_text": np.array(text, dtype=np.str_) if text else np.zeros(0, dtype="<U1"),

@@ -231,3 +231,23 @@ def test_cli_bad_gcode_options_are_one_line_and_exit_2(tmp_path: Path, args: lis
     r = CliRunner().invoke(app, ["gcode", str(program), *args])
     assert r.exit_code == 2
     assert words in r.output and len(r.output.strip().splitlines()) == 1
+
+
+# ----------------------------------------------------------------- machine key
+def test_the_machine_file_sets_the_default_units(tmp_path: Path) -> None:
+    from minimill.config import ConfigError, Machine
+    from minimill.job import load_program
+
+    program = tmp_path / "p.nc"
+    program.write_text("G90 F10\nG0 X1 Y1 Z1\n")
+    inch = Machine.from_dict({"extends": "default", "gcode": {"default_units": "inch"}})
+    assert inch.default_units == "inch" and Machine.default().default_units == "mm"
+    moved, _ = load_program(program, inch)
+    offset = inch.work_offset_mm
+    assert moved.moves[0].end == pytest.approx(tuple(o + 25.4 for o in offset))
+    assert "inches" in moved.warnings[0]
+    # --units (the CLI's gcode_options) wins over the machine file
+    mm, _ = load_program(program, inch, default_units="mm")
+    assert mm.moves[0].end == pytest.approx(tuple(o + 1.0 for o in offset))
+    with pytest.raises(ConfigError, match="gcode.default_units"):
+        Machine.from_dict({"extends": "default", "gcode": {"default_units": "cm"}})

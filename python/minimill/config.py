@@ -289,6 +289,11 @@ MACHINE_SCHEMA: dict[str, dict[str, Param]] = {
         "arc_tolerance_m": Param(1e-6, "m", "max chord deviation of sampled arcs (1 µm)"),
         "blend_tolerance_m": Param(1e-5, "m", "G64 path tolerance when P is not given (10 µm)"),
     },
+    "gcode": {
+        "default_units": Param("mm", "", "units of a program with no G20/G21 before its "
+                               "first move (mm or inch; a warning names the assumption): "
+                               "LinuxCNC starts in its machine's units, mm here"),
+    },
     # Cutting process (issue 5, docs/cutting.md): tool, material, stock block, options.
     "tool": {
         "diameter_m": Param(0.006, "m", "6 mm end mill, as in gcode_samples/slot.nc"),
@@ -700,6 +705,11 @@ class Machine:
     @property
     def seed(self) -> int:
         return int(self._cfg["simulation"]["seed"])
+
+    @property
+    def default_units(self) -> str:
+        """``gcode.default_units``: ``"mm"`` or ``"inch"``."""
+        return str(self._cfg["gcode"]["default_units"])
 
     @property
     def work_offset_mm(self) -> tuple[float, float, float]:

@@ -170,6 +170,7 @@ def load_program(source: str | os.PathLike[str] | Program, machine: Machine,
     with open(path, "rb") as f:
         raw = f.read()
     text = raw.decode("utf-8", errors="surrogateescape")
+    gcode_options.setdefault("default_units", machine.default_units)
     program = parse_gcode(text, work_offset_mm=machine.work_offset_mm,
                           initial_position_mm=machine.home_mm, source=path, **gcode_options)
     return program, text.splitlines()

@@ -69,6 +69,25 @@ pub struct PlannerParams {
     pub blend_tolerance_m: f64,
 }
 
+/// Units of a G-code program that moves before any G20/G21.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ProgramUnits {
+    /// Millimetres (G21), LinuxCNC's default for a metric machine.
+    Mm,
+    /// Inches (G20).
+    Inch,
+}
+
+/// `gcode`: how the interpreter reads programs (the core does not use it; it
+/// is part of the machine file, so the schema holds it).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GcodeParams {
+    /// Units of a program with no G20/G21 before its first move.
+    pub default_units: ProgramUnits,
+}
+
 /// `tool`, as the file spells it (teeth signed so that 0 and −3 are reported,
 /// not wrapped); [`Tool::new`] checks it.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -140,6 +159,7 @@ pub struct MachineParams {
     pub work_offset_m: Point,
     pub home_m: Point,
     pub planner: PlannerParams,
+    pub gcode: GcodeParams,
     pub tool: ToolParams,
     pub material: Material,
     pub stock: StockBox,

@@ -221,3 +221,16 @@ class _Schema:
         names the first bad key path (`axes.y.sled.mass_kg: must be > 0, got -3`)."""
 
 schema: _Schema
+def fmu_files(
+    axes: list[tuple[str, dict[str, Any], float]],
+    loop_kind: str,
+    servo_rate_hz: float,
+    seed: int = 0,
+    fmi_version: int = 3,
+    generation_tool: str = "minimill",
+) -> dict[str, str]:
+    """{'modelDescription.xml', 'resources/minimill.txt', 'token'} of an FMU of the axes
+    ((name, axis dict, initial position m)); loop_kind 'open' | 'closed'."""
+
+def fmu_binary() -> bytes | None:
+    """The FMU's shared library for this platform (None if built without the fmu-binary feature)."""

@@ -630,6 +630,31 @@ def ballbar_cmd(
         typer.echo(f"wrote {plot}")
 
 
+@app.command("fmu")
+def fmu_cmd(
+    out: Path = typer.Option(..., "--out", "-o", help="FMU file to write (e.g. axis_x.fmu)."),
+    axis: str | None = typer.Option(None, "--axis", "-a", help="One axis: x, y or z (the default: x)."),
+    machine_axes: bool = typer.Option(False, "--machine-axes", help="All three axes with their controllers."),
+    machine: Path | None = typer.Option(None, "--machine", "-m", help="Machine YAML file."),
+    preset: str | None = typer.Option(None, "--preset", help="Machine preset (default, paper)."),
+    loop: str = typer.Option("closed", "--loop", help="closed: the controller inside (position reference in); "
+                             "open: the bare drive (voltage in)."),
+    fmi_version: int = typer.Option(3, "--fmi-version", help="FMI version: 3 or 2."),
+) -> None:
+    """Write an FMI co-simulation FMU of one axis or of the machine (docs/fmu.md)."""
+    from minimill.fmu import FmuError, export_fmu
+
+    if axis is not None and machine_axes:
+        _fail("error: give either --axis or --machine-axes, not both")
+    m = load_machine(machine, preset)
+    axes = ("x", "y", "z") if machine_axes else (axis or "x",)
+    try:
+        r = export_fmu(m, out, axes=axes, loop=loop, fmi_version=fmi_version)
+    except (FmuError, ValueError, OSError) as e:
+        _fail(f"error: {e}")
+    typer.echo(f"wrote {r.path} (FMI {r.fmi_version}.0 co-simulation, axes {', '.join(r.axes)}, loop {r.loop})")
+
+
 def main() -> None:
     """Entry point of the `minimill` console script."""
     app()

@@ -5,6 +5,7 @@ use pyo3::prelude::*;
 
 mod axis;
 mod chatter;
+mod fmu;
 mod from_py;
 mod guard;
 mod job;
@@ -22,5 +23,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     chatter::register(m)?;
     linear::register(m)?;
     schema::register(m)?;
+    fmu::register(m)?;
     Ok(())
 }

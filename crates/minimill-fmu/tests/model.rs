@@ -1,0 +1,236 @@
+//! The FMU's model against the core it wraps, and its resources file.
+
+use minimill_core::closed_loop::simulate_closed_loop;
+use minimill_core::params::*;
+use minimill_fmu::config::{FmuConfig, Loop};
+use minimill_fmu::model::{variables, Kind, Out};
+use minimill_fmu::Model;
+use std::f64::consts::PI;
+
+/// Table 1 motor on a 10 mm screw (the core's test fixture, repeated here:
+/// it is `#[cfg(test)]` in the core).
+fn axis(cascade: bool) -> AxisParams {
+    AxisParams {
+        motor: MotorParams {
+            resistance_ohm: 1.33,
+            inductance_h: 2.9e-3,
+            torque_constant_nm_per_a: 0.06,
+            back_emf_v_s_per_rad: (24.0 - 1.33 * 0.36) / (3600.0 * 2.0 * PI / 60.0),
+            rotor_inertia_kg_m2: 4.0e-5,
+            viscous_damping_nm_s_per_rad: 0.06 * 0.36 / (3600.0 * 2.0 * PI / 60.0),
+            supply_voltage_v: 24.0,
+            demagnetization_current_a: 24.0,
+        },
+        coupling: CouplingParams {
+            stiffness_nm_per_rad: 300.0,
+            damping_nm_s_per_rad: 0.005,
+        },
+        screw: ScrewParams {
+            lead_m: 0.01,
+            inertia_kg_m2: 4.0e-6,
+        },
+        sled: SledParams {
+            mass_kg: 8.0,
+            viscous_damping_n_s_per_m: 40.0,
+            travel_m: 0.11,
+            load_force_n: 12.5,
+        },
+        encoder: EncoderParams {
+            counts_per_rev: 4096.0,
+            mount: EncoderMount::Motor,
+            noise_std_counts: 0.3,
+        },
+        controller: ControllerParams {
+            kind: if cascade {
+                ControllerType::Cascade
+            } else {
+                ControllerType::Pid
+            },
+            kp: 35000.0,
+            ki: 300000.0,
+            kd: 400.0,
+            kvff: 41.0,
+            kaff: 0.9,
+            derivative_filter_hz: 1000.0,
+            kp_pos: 78.54,
+            vff: 1.0,
+            aff: 0.67,
+            kv: 211.0,
+            kiv: 13283.0,
+            speed_filter_hz: 250.0,
+            current_limit_a: 10.0,
+            kpi: 6.46,
+            kii: 3102.3,
+        },
+        compliance: ComplianceParams {
+            model: ComplianceModel::Lumped,
+            stiffness_n_per_m: 1.34e6,
+            damping_n_s_per_m: 5.1,
+            mass_kg: 0.04,
+        },
+        limits: LimitsParams {
+            max_velocity_m_per_s: 0.25,
+            max_acceleration_m_per_s2: 1.0,
+            max_jerk_m_per_s3: 0.0,
+        },
+    }
+}
+
+fn vr(m: &Model, name: &str) -> u32 {
+    m.variables()
+        .iter()
+        .position(|v| v.name == name)
+        .unwrap_or_else(|| panic!("{name}")) as u32
+}
+
+#[test]
+fn resources_round_trip_exactly() {
+    for cascade in [false, true] {
+        let cfg = FmuConfig::new(
+            Loop::Closed,
+            5000.0,
+            7,
+            vec![
+                ("x".into(), axis(cascade), 0.005),
+                ("z".into(), axis(false), 0.105),
+            ],
+        );
+        let back = FmuConfig::from_text(&cfg.to_text()).unwrap();
+        assert_eq!(back, cfg);
+        assert_eq!(back.token(), cfg.token());
+        // The machine's axes get the job simulation's seeds; x and z differ.
+        assert_ne!(cfg.axes[0].seed, cfg.axes[1].seed);
+    }
+}
+
+#[test]
+fn resources_errors_name_the_line() {
+    let text =
+        FmuConfig::new(Loop::Open, 5000.0, 0, vec![("x".into(), axis(false), 0.0)]).to_text();
+    let e = FmuConfig::from_text(
+        &text.replace("x.motor.inductance_h 0.0029", "x.motor.inductance_h abc"),
+    )
+    .unwrap_err();
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("x.motor.inductance_h"))
+        .unwrap()
+        + 1;
+    assert_eq!(e.line, line);
+    assert!(e.message.contains("must be a number"), "{e}");
+    let e = FmuConfig::from_text(&format!("{text}x.motor.colour 3\n")).unwrap_err();
+    assert!(e.message.contains("unknown key `x.motor.colour`"), "{e}");
+    let e = FmuConfig::from_text(&text.replace("x.sled.mass_kg 8.0\n", "")).unwrap_err();
+    assert!(e.message.contains("`x.sled.mass_kg` is missing"), "{e}");
+}
+
+/// With the controller inside, one communication step of n·Ts is n ticks of
+/// the core's closed loop: the outputs are `simulate_closed_loop`'s samples,
+/// bit for bit (same code, same noise stream, same load).
+#[test]
+fn closed_loop_steps_are_the_cores_ticks() {
+    for cascade in [false, true] {
+        let p = axis(cascade);
+        let (x0, target, n, every) = (0.02, 0.021, 600, 3);
+        let cfg = FmuConfig::new(Loop::Closed, 5000.0, 11, vec![("x".into(), p.clone(), x0)]);
+        let mut m = Model::new(cfg);
+        m.initialize(0.0).unwrap();
+        m.exit_initialization().unwrap();
+        m.set_f64(vr(&m, "x.position_ref"), target).unwrap();
+        m.set_f64(vr(&m, "x.force"), -20.0).unwrap();
+        let core = simulate_closed_loop(
+            &p,
+            5000.0,
+            &vec![target; n],
+            &vec![0.0; n],
+            &vec![0.0; n],
+            Some(&vec![-20.0; n]),
+            11,
+            Some(x0),
+        )
+        .unwrap();
+        let (pos, cur) = (vr(&m, "x.position"), vr(&m, "x.current"));
+        for k in (0..n).step_by(every) {
+            assert_eq!(m.get_f64(pos).unwrap(), core.position[k], "tick {k}");
+            assert_eq!(m.get_f64(cur).unwrap(), core.current[k], "tick {k}");
+            m.do_step(every as f64 / 5000.0).unwrap();
+        }
+        assert!(m
+            .do_step(1.5 / 5000.0)
+            .unwrap_err()
+            .0
+            .contains("not a multiple of the servo period"));
+    }
+}
+
+/// Open loop, a locked rotor (coupling off, inertia huge): the current is the
+/// closed form V/R (1 − e^{−Rt/L}) at any step size.
+#[test]
+fn open_loop_locked_rotor_current() {
+    let mut p = axis(false);
+    p.motor.rotor_inertia_kg_m2 = 1e30;
+    p.coupling.stiffness_nm_per_rad = 0.0;
+    p.coupling.damping_nm_s_per_rad = 0.0;
+    let mut m = Model::new(FmuConfig::new(
+        Loop::Open,
+        5000.0,
+        0,
+        vec![("y".into(), p.clone(), 0.0)],
+    ));
+    m.initialize(0.0).unwrap();
+    m.exit_initialization().unwrap();
+    m.set_f64(vr(&m, "y.voltage"), 24.0).unwrap();
+    let tau = p.motor.inductance_h / p.motor.resistance_ohm;
+    let mut t = 0.0;
+    for h in [1e-5, 3.7e-4, 1e-3, 2e-4] {
+        m.do_step(h).unwrap();
+        t += h;
+        let i = m.get_f64(vr(&m, "y.current")).unwrap();
+        let expect = 24.0 / 1.33 * (1.0 - (-t / tau).exp());
+        assert!((i - expect).abs() < 1e-12 * expect, "{i} vs {expect}");
+    }
+}
+
+#[test]
+fn parameters_are_fixed_after_initialization_and_checked() {
+    let mut m = Model::new(FmuConfig::new(
+        Loop::Closed,
+        5000.0,
+        0,
+        vec![("x".into(), axis(false), 0.0)],
+    ));
+    let mass = vr(&m, "x.sled.mass_kg");
+    m.set_f64(mass, -3.0).unwrap();
+    assert_eq!(
+        m.initialize(0.0).unwrap_err().0,
+        "x.sled.mass_kg: must be > 0, got -3"
+    );
+    m.set_f64(mass, 9.0).unwrap();
+    m.initialize(0.0).unwrap();
+    m.exit_initialization().unwrap();
+    assert!(m.set_f64(mass, 10.0).is_err());
+    m.reset();
+    assert_eq!(m.get_f64(mass).unwrap(), 8.0);
+}
+
+#[test]
+fn every_axis_has_the_documented_outputs() {
+    let cfg = FmuConfig::new(Loop::Closed, 5000.0, 0, vec![("x".into(), axis(true), 0.0)]);
+    let outs: Vec<Out> = variables(&cfg)
+        .iter()
+        .filter_map(|v| match v.kind {
+            Kind::Output(0, o) => Some(o),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(
+        outs,
+        [
+            Out::Position,
+            Out::Velocity,
+            Out::Current,
+            Out::EncoderCounts,
+            Out::Voltage
+        ]
+    );
+}

@@ -135,18 +135,7 @@ fn inputs_of(l: Loop) -> &'static [(In, &'static str, &'static str, &'static str
 }
 
 fn outputs_of(l: Loop) -> &'static [(Out, &'static str, &'static str, &'static str)] {
-    const COMMON: &[(Out, &str, &str, &str)] = &[
-        (Out::Position, "position", "m", "sled position"),
-        (Out::Velocity, "velocity", "m/s", "sled velocity"),
-        (Out::Current, "current", "A", "motor current"),
-        (
-            Out::EncoderCounts,
-            "encoder_counts",
-            "1",
-            "encoder reading, whole counts (floor, noiseless)",
-        ),
-    ];
-    const CLOSED: &[(Out, &str, &str, &str)] = &[
+    const ALL: &[(Out, &str, &str, &str)] = &[
         (Out::Position, "position", "m", "sled position"),
         (Out::Velocity, "velocity", "m/s", "sled velocity"),
         (Out::Current, "current", "A", "motor current"),
@@ -164,8 +153,9 @@ fn outputs_of(l: Loop) -> &'static [(Out, &'static str, &'static str, &'static s
         ),
     ];
     match l {
-        Loop::Open => COMMON,
-        Loop::Closed => CLOSED,
+        // The voltage is an input of the bare drive.
+        Loop::Open => &ALL[..4],
+        Loop::Closed => ALL,
     }
 }
 
@@ -424,10 +414,13 @@ impl Model {
 
     /// Set a Float64 variable (parameters only before initialization ends).
     pub fn set_f64(&mut self, vr: u32, value: f64) -> Res<()> {
-        let var = self.var(vr)?;
-        let (name, kind) = (var.name.clone(), var.kind);
+        let kind = self.var(vr)?.kind;
+        // Only an error needs the name (`self.vars[vr]`): no allocation on the way through.
         if !value.is_finite() {
-            return fail(format!("{name}: must be finite, got {value}"));
+            return fail(format!(
+                "{}: must be finite, got {value}",
+                self.vars[vr as usize].name
+            ));
         }
         let param = matches!(
             kind,
@@ -435,7 +428,8 @@ impl Model {
         );
         if param && self.initialized {
             return fail(format!(
-                "{name}: a fixed parameter cannot change after initialization"
+                "{}: a fixed parameter cannot change after initialization",
+                self.vars[vr as usize].name
             ));
         }
         match kind {
@@ -445,7 +439,9 @@ impl Model {
             }
             Kind::InitialPosition(j) => self.cfg.axes[j].initial_position_m = value,
             Kind::Input(j, s) => *self.inputs[j].slot(s) = value,
-            Kind::Time | Kind::Output(..) => return fail(format!("{name}: cannot be set")),
+            Kind::Time | Kind::Output(..) => {
+                return fail(format!("{}: cannot be set", self.vars[vr as usize].name))
+            }
         }
         if param {
             // In initialization mode the outputs follow the new parameters
@@ -457,8 +453,8 @@ impl Model {
 
     /// Get a Float64 variable.
     pub fn get_f64(&mut self, vr: u32) -> Res<f64> {
-        let var = self.var(vr)?;
-        let (name, kind) = (var.name.clone(), var.kind);
+        let kind = self.var(vr)?.kind;
+        // Only an error needs the name (`self.vars[vr]`): no allocation on the way through.
         Ok(match kind {
             Kind::Time => self.time,
             Kind::ServoRate => self.cfg.servo_rate_hz,
@@ -467,7 +463,7 @@ impl Model {
             Kind::Input(j, s) => *self.inputs[j].slot(s),
             Kind::Output(j, s) => {
                 if s == Out::EncoderCounts {
-                    return fail(format!("{name}: is an Int32"));
+                    return fail(format!("{}: is an Int32", self.vars[vr as usize].name));
                 }
                 self.output(j, s)?
             }
@@ -476,18 +472,21 @@ impl Model {
 
     /// Get the Int32 encoder count.
     pub fn get_i32(&mut self, vr: u32) -> Res<i32> {
-        let var = self.var(vr)?;
-        let (name, kind) = (var.name.clone(), var.kind);
+        let kind = self.var(vr)?.kind;
+        // Only an error needs the name (`self.vars[vr]`): no allocation on the way through.
         match kind {
             Kind::Output(j, Out::EncoderCounts) => {
                 let c = self.output(j, Out::EncoderCounts)?;
                 if c.abs() < 2_147_483_647.0 {
                     Ok(c as i32)
                 } else {
-                    fail(format!("{name}: {c} counts overflow an Int32"))
+                    fail(format!(
+                        "{}: {c} counts overflow an Int32",
+                        self.vars[vr as usize].name
+                    ))
                 }
             }
-            _ => fail(format!("{name}: is not an Int32")),
+            _ => fail(format!("{}: is not an Int32", self.vars[vr as usize].name)),
         }
     }
 

@@ -103,14 +103,6 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: *mut c_void) {
     let _ = catch_unwind(|| unsafe { free_handle(c) });
 }
 
-/// Run `f` on the instance behind `c` (`ERROR` for a null handle).
-fn with(c: *mut c_void, f: impl FnOnce(&mut Instance) -> c_int) -> c_int {
-    guard(|| match unsafe { super::instance(c) } {
-        Some(i) => f(i),
-        None => ERROR,
-    })
-}
-
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetDebugLogging(
     c: *mut c_void,

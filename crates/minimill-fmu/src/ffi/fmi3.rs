@@ -89,14 +89,6 @@ pub unsafe extern "C" fn fmi3FreeInstance(instance: *mut c_void) {
     let _ = catch_unwind(|| unsafe { free_handle(instance) });
 }
 
-/// Run `f` on the instance behind `instance` (`ERROR` for a null handle).
-fn with(instance: *mut c_void, f: impl FnOnce(&mut Instance) -> c_int) -> c_int {
-    guard(|| match unsafe { super::instance(instance) } {
-        Some(i) => f(i),
-        None => ERROR,
-    })
-}
-
 #[no_mangle]
 pub unsafe extern "C" fn fmi3EnterInitializationMode(
     instance: *mut c_void,
@@ -147,11 +139,7 @@ pub unsafe extern "C" fn fmi3GetFloat64(
     n_values: usize,
 ) -> c_int {
     with(instance, |i| {
-        if n_vrs != n_values {
-            i.log(
-                ERROR,
-                "fmi3GetFloat64: nValues must equal nValueReferences (scalars only)",
-            );
+        if !scalars(i, "fmi3GetFloat64", n_vrs, n_values) {
             return ERROR;
         }
         unsafe { get_many(i, vrs, n_vrs, values, Model::get_f64) }
@@ -167,11 +155,7 @@ pub unsafe extern "C" fn fmi3SetFloat64(
     n_values: usize,
 ) -> c_int {
     with(instance, |i| {
-        if n_vrs != n_values {
-            i.log(
-                ERROR,
-                "fmi3SetFloat64: nValues must equal nValueReferences (scalars only)",
-            );
+        if !scalars(i, "fmi3SetFloat64", n_vrs, n_values) {
             return ERROR;
         }
         unsafe { set_many(i, vrs, n_vrs, values, Model::set_f64) }
@@ -187,11 +171,7 @@ pub unsafe extern "C" fn fmi3GetInt32(
     n_values: usize,
 ) -> c_int {
     with(instance, |i| {
-        if n_vrs != n_values {
-            i.log(
-                ERROR,
-                "fmi3GetInt32: nValues must equal nValueReferences (scalars only)",
-            );
+        if !scalars(i, "fmi3GetInt32", n_vrs, n_values) {
             return ERROR;
         }
         unsafe { get_many(i, vrs, n_vrs, values, Model::get_i32) }

@@ -98,6 +98,17 @@ pub fn guard(f: impl FnOnce() -> c_int) -> c_int {
     catch_unwind(AssertUnwindSafe(f)).unwrap_or(FATAL)
 }
 
+/// Run `f` on the instance behind the FMI handle `ptr` (`ERROR` for a null
+/// handle), panics caught. The handle is the importer's, live by the FMI
+/// contract of every entry point that calls this.
+fn with(ptr: *mut c_void, f: impl FnOnce(&mut Instance) -> c_int) -> c_int {
+    // SAFETY: null or a live handle of `into_handle` (the FMI contract).
+    guard(|| match unsafe { instance(ptr) } {
+        Some(i) => f(i),
+        None => ERROR,
+    })
+}
+
 /// The instance behind an FMI handle, or `None` for a null handle.
 ///
 /// # Safety
@@ -136,6 +147,37 @@ pub fn load(dir: &Path, token: &str) -> Result<FmuConfig, String> {
     Ok(cfg)
 }
 
+/// `f(model, i, vrs[i])` for each of the `n` references; the first failure
+/// is logged and stops.
+///
+/// # Safety
+/// `vrs` must point to `n` elements (or `n == 0`); `values_null` says whether
+/// the caller's value array is null.
+unsafe fn each(
+    inst: &mut Instance,
+    vrs: *const u32,
+    n: usize,
+    values_null: bool,
+    mut f: impl FnMut(&mut Model, usize, u32) -> Result<(), crate::model::ModelError>,
+) -> c_int {
+    if n == 0 {
+        return OK;
+    }
+    if vrs.is_null() || values_null {
+        inst.log(ERROR, "null value-reference or value array");
+        return ERROR;
+    }
+    // SAFETY: `vrs` holds `n` elements by the caller's contract.
+    let vrs = unsafe { std::slice::from_raw_parts(vrs, n) };
+    for (k, vr) in vrs.iter().enumerate() {
+        if let Err(e) = f(&mut inst.model, k, *vr) {
+            inst.log(ERROR, &e.0);
+            return ERROR;
+        }
+    }
+    OK
+}
+
 /// `values[i] = get(vrs[i])` for each reference; the first failure stops.
 ///
 /// # Safety
@@ -147,30 +189,13 @@ pub unsafe fn get_many<T: Copy>(
     values: *mut T,
     get: impl Fn(&mut Model, u32) -> Result<T, crate::model::ModelError>,
 ) -> c_int {
-    if n == 0 {
-        return OK;
+    // SAFETY: `values` holds `n` elements by the caller's contract.
+    unsafe {
+        each(inst, vrs, n, values.is_null(), |m, k, vr| {
+            *values.add(k) = get(m, vr)?;
+            Ok(())
+        })
     }
-    if vrs.is_null() || values.is_null() {
-        inst.log(ERROR, "null value-reference or value array");
-        return ERROR;
-    }
-    // SAFETY: both arrays hold `n` elements by the caller's contract.
-    let (vrs, values) = unsafe {
-        (
-            std::slice::from_raw_parts(vrs, n),
-            std::slice::from_raw_parts_mut(values, n),
-        )
-    };
-    for (vr, out) in vrs.iter().zip(values.iter_mut()) {
-        match get(&mut inst.model, *vr) {
-            Ok(v) => *out = v,
-            Err(e) => {
-                inst.log(ERROR, &e.0);
-                return ERROR;
-            }
-        }
-    }
-    OK
 }
 
 /// `set(vrs[i], values[i])` for each reference; the first failure stops.
@@ -184,27 +209,24 @@ pub unsafe fn set_many<T: Copy>(
     values: *const T,
     set: impl Fn(&mut Model, u32, T) -> Result<(), crate::model::ModelError>,
 ) -> c_int {
-    if n == 0 {
-        return OK;
+    // SAFETY: `values` holds `n` elements by the caller's contract.
+    unsafe {
+        each(inst, vrs, n, values.is_null(), |m, k, vr| {
+            set(m, vr, *values.add(k))
+        })
     }
-    if vrs.is_null() || values.is_null() {
-        inst.log(ERROR, "null value-reference or value array");
-        return ERROR;
+}
+
+/// FMI 3 array functions take `nValues` beside `nValueReferences`; every
+/// variable here is a scalar, so the two must agree.
+pub fn scalars(inst: &Instance, function: &str, n_vrs: usize, n_values: usize) -> bool {
+    if n_vrs != n_values {
+        inst.log(
+            ERROR,
+            &format!("{function}: nValues ({n_values}) must equal nValueReferences ({n_vrs}): scalars only"),
+        );
     }
-    // SAFETY: both arrays hold `n` elements by the caller's contract.
-    let (vrs, values) = unsafe {
-        (
-            std::slice::from_raw_parts(vrs, n),
-            std::slice::from_raw_parts(values, n),
-        )
-    };
-    for (vr, v) in vrs.iter().zip(values) {
-        if let Err(e) = set(&mut inst.model, *vr, *v) {
-            inst.log(ERROR, &e.0);
-            return ERROR;
-        }
-    }
-    OK
+    n_vrs == n_values
 }
 
 /// Box the instance and hand out its handle.

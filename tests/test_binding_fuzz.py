@@ -189,6 +189,16 @@ _count = _scalar(ints)
 _name = _scalar(st.sampled_from(["x", "y", "z", "q", "", "axes"]))
 _seed = _scalar(ints)
 
+def _fmu_axes(data: st.DataObject) -> Any:
+    """The FMU's axes list: junk, or (name, axis dict, initial position) entries, one mutated."""
+    if data.draw(st.integers(0, 3)) == 0:
+        return data.draw(junk_scalar)
+    n = data.draw(st.integers(0, 3))
+    return [(data.draw(st.sampled_from(["x", "y", "z", "q", ""])),
+             mutate_dict(data, AXIS) if data.draw(st.booleans()) else AXIS,
+             data.draw(floats)) for _ in range(n)]
+
+
 CALLS: dict[str, tuple[Callable[[], dict[str, Any]], dict[str, Fuzzer]]] = {
     "open_loop": (
         lambda: {"axis": AXIS, "t": np.linspace(0.0, 1e-3, N), "voltage": np.ones(N),
@@ -212,6 +222,13 @@ CALLS: dict[str, tuple[Callable[[], dict[str, Any]], dict[str, Fuzzer]]] = {
              "progress": _scalar(st.just(lambda fraction: None)),
              "initial_position": _scalar(st.lists(floats, min_size=0, max_size=4)),
              "cutting": _dict(CUTTING), "spindle_rpm": _arr((N,))},
+    ),
+    "fmu_files": (
+        lambda: {"axes": [("x", AXIS, 0.005)], "loop_kind": "closed", "servo_rate_hz": 5000.0,
+                     "seed": 0, "fmi_version": 3, "generation_tool": "minimill"},
+        {"axes": _fmu_axes, "loop_kind": _scalar(st.sampled_from(["open", "closed", "half", ""])),
+             "servo_rate_hz": _rate, "seed": _seed, "fmi_version": _scalar(st.sampled_from([2, 3, 1, 4])),
+             "generation_tool": _scalar(st.text(max_size=8))},
     ),
     "linear_model": (
         lambda: {"axis": AXIS, "axis_name": "x"},

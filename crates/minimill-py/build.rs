@@ -6,7 +6,7 @@
 //! (a second build of minimill-core; the outer build holds the lock of the
 //! main one), offline-capable: its dependencies are the workspace's own.
 //! Without the feature (`cargo test`, `cargo clippy`) nothing is built and
-//! `_core.fmu_binary()` is `None`.
+//! `_core.fmu_files(...)["binary"]` is `None`.
 
 use std::env;
 use std::path::PathBuf;

@@ -228,9 +228,8 @@ def fmu_files(
     seed: int = 0,
     fmi_version: int = 3,
     generation_tool: str = "minimill",
-) -> dict[str, str]:
-    """{'modelDescription.xml', 'resources/minimill.txt', 'token'} of an FMU of the axes
-    ((name, axis dict, initial position m)); loop_kind 'open' | 'closed'."""
-
-def fmu_binary() -> bytes | None:
-    """The FMU's shared library for this platform (None if built without the fmu-binary feature)."""
+) -> dict[str, Any]:
+    """{'modelDescription.xml': str, 'resources/minimill.txt': str, 'token': str, 'binary': bytes | None}
+    of an FMU of the axes ((name, axis dict, initial position m)); loop_kind 'open' | 'closed'.
+    'binary' is the FMU's shared library for this platform (None if built without the
+    fmu-binary feature)."""

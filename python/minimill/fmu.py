@@ -46,10 +46,9 @@ class FmuExport:
     token: str
 
 
-def _binary() -> bytes:
+def _binary(data: bytes | None) -> bytes:
     if not (sys.platform.startswith("linux") and platform.machine() in ("x86_64", "AMD64")):
         raise FmuError(f"fmu: the FMU binary is built for Linux x86_64 only, not {sys.platform}/{platform.machine()}")
-    data = _core.fmu_binary()
     if data is None:
         raise FmuError("fmu: this build of minimill has no FMU binary (built without the fmu-binary feature; "
                        "reinstall with `pip install .`)")
@@ -88,7 +87,7 @@ def export_fmu(
         fmi_version=fmi_version,
         generation_tool=f"minimill {_core.__version__}",
     )
-    binary = _binary()
+    binary = _binary(files["binary"])
     target = Path(out)
     parent = target.parent if str(target.parent) else Path(".")
     if not parent.is_dir():

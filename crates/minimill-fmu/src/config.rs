@@ -590,20 +590,33 @@ fn blank(mount: EncoderMount, model: ComplianceModel, cascade: bool) -> AxisPara
 
 impl FmuConfig {
     /// The configuration of an FMU of `axes` (`(name, parameters, initial
-    /// position m)`, names `x`/`y`/`z`). One axis uses `seed` itself (as
-    /// `step_response` does); a machine gives each axis the job simulation's
-    /// seed ([`machine_axis_seed`]) so its noise is `run_job`'s.
+    /// position m)`, names distinct among `x`/`y`/`z`, at least one). One axis
+    /// uses `seed` itself (as `step_response` does); a machine gives each axis
+    /// the job simulation's seed ([`machine_axis_seed`]) so its noise is `run_job`'s.
     pub fn new(
         loop_kind: Loop,
         servo_rate_hz: f64,
         seed: u64,
         axes: Vec<(String, AxisParams, f64)>,
-    ) -> Self {
+    ) -> Result<Self, String> {
+        if axes.is_empty() {
+            return Err("axes: must hold at least one axis".into());
+        }
+        for (k, (name, _, _)) in axes.iter().enumerate() {
+            if !["x", "y", "z"].contains(&name.as_str()) || axes[..k].iter().any(|a| &a.0 == name) {
+                return Err(format!(
+                    "axes: names must be distinct among x, y, z, got '{name}'"
+                ));
+            }
+        }
         let single = axes.len() == 1;
         let axes = axes
             .into_iter()
             .map(|(name, params, initial_position_m)| {
-                let a = ["x", "y", "z"].iter().position(|n| *n == name).unwrap_or(0);
+                let a = ["x", "y", "z"]
+                    .iter()
+                    .position(|n| *n == name)
+                    .expect("checked above");
                 AxisConfig {
                     seed: if single {
                         seed
@@ -616,10 +629,10 @@ impl FmuConfig {
                 }
             })
             .collect();
-        FmuConfig {
+        Ok(FmuConfig {
             loop_kind,
             servo_rate_hz,
             axes,
-        }
+        })
     }
 }

@@ -94,7 +94,8 @@ fn resources_round_trip_exactly() {
                 ("x".into(), axis(cascade), 0.005),
                 ("z".into(), axis(false), 0.105),
             ],
-        );
+        )
+        .unwrap();
         let back = FmuConfig::from_text(&cfg.to_text()).unwrap();
         assert_eq!(back, cfg);
         assert_eq!(back.token(), cfg.token());
@@ -105,8 +106,9 @@ fn resources_round_trip_exactly() {
 
 #[test]
 fn resources_errors_name_the_line() {
-    let text =
-        FmuConfig::new(Loop::Open, 5000.0, 0, vec![("x".into(), axis(false), 0.0)]).to_text();
+    let text = FmuConfig::new(Loop::Open, 5000.0, 0, vec![("x".into(), axis(false), 0.0)])
+        .unwrap()
+        .to_text();
     let e = FmuConfig::from_text(
         &text.replace("x.motor.inductance_h 0.0029", "x.motor.inductance_h abc"),
     )
@@ -132,7 +134,8 @@ fn closed_loop_steps_are_the_cores_ticks() {
     for cascade in [false, true] {
         let p = axis(cascade);
         let (x0, target, n, every) = (0.02, 0.021, 600, 3);
-        let cfg = FmuConfig::new(Loop::Closed, 5000.0, 11, vec![("x".into(), p.clone(), x0)]);
+        let cfg =
+            FmuConfig::new(Loop::Closed, 5000.0, 11, vec![("x".into(), p.clone(), x0)]).unwrap();
         let mut m = Model::new(cfg);
         m.initialize(0.0).unwrap();
         m.exit_initialization().unwrap();
@@ -171,12 +174,9 @@ fn open_loop_locked_rotor_current() {
     p.motor.rotor_inertia_kg_m2 = 1e30;
     p.coupling.stiffness_nm_per_rad = 0.0;
     p.coupling.damping_nm_s_per_rad = 0.0;
-    let mut m = Model::new(FmuConfig::new(
-        Loop::Open,
-        5000.0,
-        0,
-        vec![("y".into(), p.clone(), 0.0)],
-    ));
+    let mut m = Model::new(
+        FmuConfig::new(Loop::Open, 5000.0, 0, vec![("y".into(), p.clone(), 0.0)]).unwrap(),
+    );
     m.initialize(0.0).unwrap();
     m.exit_initialization().unwrap();
     m.set_f64(vr(&m, "y.voltage"), 24.0).unwrap();
@@ -193,12 +193,15 @@ fn open_loop_locked_rotor_current() {
 
 #[test]
 fn parameters_are_fixed_after_initialization_and_checked() {
-    let mut m = Model::new(FmuConfig::new(
-        Loop::Closed,
-        5000.0,
-        0,
-        vec![("x".into(), axis(false), 0.0)],
-    ));
+    let mut m = Model::new(
+        FmuConfig::new(
+            Loop::Closed,
+            5000.0,
+            0,
+            vec![("x".into(), axis(false), 0.0)],
+        )
+        .unwrap(),
+    );
     let mass = vr(&m, "x.sled.mass_kg");
     m.set_f64(mass, -3.0).unwrap();
     assert_eq!(
@@ -215,7 +218,7 @@ fn parameters_are_fixed_after_initialization_and_checked() {
 
 #[test]
 fn every_axis_has_the_documented_outputs() {
-    let cfg = FmuConfig::new(Loop::Closed, 5000.0, 0, vec![("x".into(), axis(true), 0.0)]);
+    let cfg = FmuConfig::new(Loop::Closed, 5000.0, 0, vec![("x".into(), axis(true), 0.0)]).unwrap();
     let outs: Vec<Out> = variables(&cfg)
         .iter()
         .filter_map(|v| match v.kind {
@@ -233,4 +236,13 @@ fn every_axis_has_the_documented_outputs() {
             Out::Voltage
         ]
     );
+}
+
+#[test]
+fn axes_are_distinct_among_x_y_z() {
+    let a = |n: &str| (n.to_string(), axis(false), 0.0);
+    assert!(FmuConfig::new(Loop::Closed, 5000.0, 0, vec![]).is_err());
+    assert!(FmuConfig::new(Loop::Closed, 5000.0, 0, vec![a("x"), a("x")]).is_err());
+    assert!(FmuConfig::new(Loop::Closed, 5000.0, 0, vec![a("w")]).is_err());
+    assert!(FmuConfig::new(Loop::Closed, 5000.0, 0, vec![a("z"), a("x")]).is_ok());
 }

@@ -8,17 +8,17 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
-/// `modelDescription.xml` and `resources/minimill.txt` of an FMU of `axes`
-/// (`[(name, axis dict, initial position m)]`).
+/// `modelDescription.xml`, `resources/minimill.txt` and the binary of an FMU
+/// of `axes` (`[(name, axis dict, initial position m)]`).
 #[pyfunction]
-#[pyo3(signature = (axes, loop_kind, servo_rate_hz, seed = AnyInt(0), fmi_version = 3, generation_tool = "minimill"))]
+#[pyo3(signature = (axes, loop_kind, servo_rate_hz, seed = AnyInt(0), fmi_version = AnyInt(3), generation_tool = "minimill"))]
 fn fmu_files<'py>(
     py: Python<'py>,
     axes: Vec<(String, Bound<'py, PyDict>, f64)>,
     loop_kind: &str,
     servo_rate_hz: f64,
     seed: AnyInt,
-    fmi_version: u32,
+    fmi_version: AnyInt,
     generation_tool: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let loop_kind = match loop_kind {
@@ -30,7 +30,7 @@ fn fmu_files<'py>(
             )))
         }
     };
-    let version = match fmi_version {
+    let version = match fmi_version.0 {
         2 => FmiVersion::V2,
         3 => FmiVersion::V3,
         other => {
@@ -53,7 +53,8 @@ fn fmu_files<'py>(
         }
         list.push((name.clone(), axis_params(d, name)?, *x0));
     }
-    let cfg = FmuConfig::new(loop_kind, servo_rate_hz, self::seed(seed)?, list);
+    let cfg = FmuConfig::new(loop_kind, servo_rate_hz, self::seed(seed)?, list)
+        .map_err(PyValueError::new_err)?;
     let out = PyDict::new(py);
     out.set_item(
         "modelDescription.xml",
@@ -61,13 +62,13 @@ fn fmu_files<'py>(
     )?;
     out.set_item("resources/minimill.txt", cfg.to_text())?;
     out.set_item("token", cfg.token())?;
+    out.set_item("binary", binary(py))?;
     Ok(out)
 }
 
 /// The FMU binary for this platform (`None` if `_core` was built without the
 /// `fmu-binary` feature).
-#[pyfunction]
-fn fmu_binary(py: Python<'_>) -> Option<Bound<'_, PyBytes>> {
+fn binary(py: Python<'_>) -> Option<Bound<'_, PyBytes>> {
     #[cfg(feature = "fmu-binary")]
     {
         static BINARY: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/minimill_fmu.so"));
@@ -83,6 +84,5 @@ fn fmu_binary(py: Python<'_>) -> Option<Bound<'_, PyBytes>> {
 /// Register the FMU functions on the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fmu_files, m)?)?;
-    m.add_function(wrap_pyfunction!(fmu_binary, m)?)?;
     Ok(())
 }

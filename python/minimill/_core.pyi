@@ -256,3 +256,15 @@ class _Design:
         crossover at `velocity_hz`, at the servo rate."""
 
 design: _Design
+def fmu_files(
+    axes: list[tuple[str, dict[str, Any], float]],
+    loop_kind: str,
+    servo_rate_hz: float,
+    seed: int = 0,
+    fmi_version: int = 3,
+    generation_tool: str = "minimill",
+) -> dict[str, Any]:
+    """{'modelDescription.xml': str, 'resources/minimill.txt': str, 'token': str, 'binary': bytes | None}
+    of an FMU of the axes ((name, axis dict, initial position m)); loop_kind 'open' | 'closed'.
+    'binary' is the FMU's shared library for this platform (None if built without the
+    fmu-binary feature)."""

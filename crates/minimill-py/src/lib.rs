@@ -6,6 +6,7 @@ use pyo3::prelude::*;
 mod axis;
 mod chatter;
 mod design;
+mod fmu;
 mod from_py;
 mod guard;
 mod job;
@@ -24,5 +25,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     linear::register(m)?;
     schema::register(m)?;
     design::register(m)?;
+    fmu::register(m)?;
     Ok(())
 }

@@ -202,7 +202,8 @@ def test_cli_simulate_writes_report_signals_and_plots(tmp_path) -> None:
     r = _cli("simulate", str(ROOT / "gcode_samples" / "slot.nc"), "--out", str(out))
     assert r.returncode == 0, r.stderr
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["axes.png", "path_3d.png", "path_xy.png", "report.json", "signals.npz"]
+    assert names == ["axes.png", "lines.csv", "path_3d.png", "path_xy.png", "report.json",
+                     "signals.npz"]
     for png in ("axes.png", "path_3d.png", "path_xy.png"):
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert (out / png).stat().st_size > 10_000

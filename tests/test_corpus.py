@@ -1,0 +1,90 @@
+"""The corpus of CAM programs (tests/corpus/, provenance in SOURCES.md) against
+LinuxCNC's rs274.
+
+Each program either gives rs274's moves (kinds, end points, arc centres, turns,
+feeds: the comparison of ``test_gcode_conformance``), or is refused at the block
+rs274 refuses. The committed ``.canon`` fixtures always run; with rs274 installed
+the same comparison runs against a live rs274 too. Regenerate the fixtures with
+``python tests/gcode_cases/oracle.py tests/corpus/NAME.ext`` for each program.
+
+A program whose expectation we do not meet yet is marked ``xfail(strict=True)``
+with the feature and the engineer that owns it: it turns into a failure the day
+it passes, so the mark has to go then.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+from test_gcode_conformance import _compare, oracle
+
+CORPUS = Path(__file__).resolve().parent / "corpus"
+SUFFIXES = {".ngc", ".nc", ".tap", ".gcode"}
+PROGRAMS = sorted(p for p in CORPUS.iterdir() if p.suffix in SUFFIXES)
+
+#: Programs whose rs274 expectation we miss today: file -> what is missing, whose.
+NOT_YET = {
+    "freecad_linuxcnc_inch.ngc": "issue 11: G83 started at its R plane in inch units adds a "
+                                 "zero-length rapid that rs274 does not make, engineer interp",
+    "vcarve_mach3_inch.tap": "issue 11: G0 with G80 on one line (Vectric's header "
+                             "G00G20G17G90G40G49G80), which rs274 accepts, engineer interp",
+    "fusion_mpcnc_pct.gcode": "issue 11: a '%' line with text after it mid-file is refused "
+                              "at its line by rs274 (we read it as the end: 0 moves), "
+                              "engineer interp",
+}
+
+
+def _cases() -> list[pytest.param]:  # type: ignore[valid-type]
+    return [
+        pytest.param(p, id=p.name, marks=[pytest.mark.xfail(strict=True, reason=NOT_YET[p.name])]
+                     if p.name in NOT_YET else [])
+        for p in PROGRAMS
+    ]
+
+
+def _text(name: str) -> str:
+    return (CORPUS / name).read_text()
+
+
+def test_the_corpus_covers_what_cam_writes() -> None:
+    """At least ten programs, each with its provenance, covering the constructs
+    CAM output is made of (issue 11's list)."""
+    assert len(PROGRAMS) >= 10
+    assert len({p.stem for p in PROGRAMS}) == len(PROGRAMS), "one .canon per stem"
+    sources = (CORPUS / "SOURCES.md").read_text()
+    for program in PROGRAMS:
+        section = sources.split(f"### {program.name}\n", 1)
+        assert len(section) == 2, f"{program.name} is not described in SOURCES.md"
+        entry = section[1].split("\n### ", 1)[0]
+        for field in ("Generator:", "Origin:", "Licence:"):
+            assert field in entry, f"{program.name}: SOURCES.md gives no {field}"
+    texts = {p.name: p.read_text() for p in PROGRAMS}
+
+    def having(pattern: str) -> list[str]:
+        return [name for name, text in texts.items() if re.search(pattern, text, re.M)]
+
+    assert having(r"^G20|G20G"), "an inch program"
+    assert having(r"^G53 G0 Z0"), "Fusion's LinuxCNC retract G53 G0 Z0"
+    assert having(r"M6 T\d|T\d+ ?M0?6"), "a tool change"
+    assert having(r"G43 ?(Z\S+ )?H\d"), "G43 tool length"
+    assert having(r"^G[23].*R-?\d"), "R-format arcs"
+    assert having(r"^G0?[23] .*Z-?\d.* [IJ]-?\d"), "a helical entry"
+    assert having(r"\(Post Processor: PathScripts\.post\.grbl_post\)"), "FreeCAD's grbl post"
+    assert having(r"Estlcam"), "Estlcam"
+    assert [n for n in texts if not re.search(r"G2[01]", texts[n])], "a program without G20/G21"
+
+
+@pytest.mark.parametrize("program", _cases())
+def test_against_committed_rs274_output(program: Path) -> None:
+    fixture = program.with_suffix(".canon")
+    assert fixture.exists(), f"no fixture {fixture}: run python tests/gcode_cases/oracle.py {program}"
+    _compare(program, oracle.canon_moves(fixture.read_text()))
+
+
+@pytest.mark.skipif(shutil.which("rs274") is None, reason="rs274 (linuxcnc-uspace) not installed")
+@pytest.mark.parametrize("program", _cases())
+def test_against_live_rs274(program: Path) -> None:
+    _compare(program, oracle.canon_moves(oracle.run_rs274(program)))

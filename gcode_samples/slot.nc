@@ -1,6 +1,6 @@
 (slot.nc - the seed paper's slotting case: a straight slot along X at constant depth)
 (tool: 6 mm two-flute end mill, 1 mm deep, 10000 rpm, feed 450 mm/min)
-(program zero on the workpiece top; G54 puts it at machine X30 Y30 Z70)
+(program zero on the workpiece top; the default G54 puts it at machine X25 Y25 Z-35)
 G21 G90 G17 G94 G54
 T1 M6
 S10000 M3

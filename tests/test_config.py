@@ -75,7 +75,10 @@ def test_from_yaml_reads_a_partial_file(tmp_path) -> None:
         ("servo: {rate_hz: 1000, in_position_tolerance_m: 1.0e-5, settle_timeout_s: 1.0}\n", "recording", "missing"),
         ("servo: {rate_hz: 1000}\n", "servo.in_position_tolerance_m", "missing"),
         ("extends: marble\n", "extends", "must be one of"),
-        ("extends: default\nhome_m: {x: 0.5}\n", "home_m.x", "inside the travel"),
+        ("extends: default\naxes:\n  x:\n    sled: {home_m: 0.5}\n", "axes.x.sled.home_m",
+         "inside the limits"),
+        ("extends: default\naxes:\n  z:\n    sled: {max_limit_m: -0.2}\n",
+         "axes.z.sled.max_limit_m", "must be >"),
     ],
 )
 def test_bad_config_names_the_key_path(tmp_path, text: str, path: str, words: str) -> None:

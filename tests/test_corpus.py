@@ -18,6 +18,7 @@ import re
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 from test_gcode_conformance import _compare, oracle
 
@@ -37,11 +38,13 @@ NOT_YET = {
 }
 
 
-def _cases() -> list[pytest.param]:  # type: ignore[valid-type]
+def _cases(programs: list[Path] = PROGRAMS,
+           not_yet: dict[str, str] = NOT_YET) -> list[pytest.param]:  # type: ignore[valid-type]
+    """``programs`` as test cases, those in ``not_yet`` marked strict xfail with the reason."""
     return [
-        pytest.param(p, id=p.name, marks=[pytest.mark.xfail(strict=True, reason=NOT_YET[p.name])]
-                     if p.name in NOT_YET else [])
-        for p in PROGRAMS
+        pytest.param(p, id=p.name, marks=[pytest.mark.xfail(strict=True, reason=not_yet[p.name])]
+                     if p.name in not_yet else [])
+        for p in programs
     ]
 
 
@@ -88,3 +91,45 @@ def test_against_committed_rs274_output(program: Path) -> None:
 @pytest.mark.parametrize("program", _cases())
 def test_against_live_rs274(program: Path) -> None:
     _compare(program, oracle.canon_moves(oracle.run_rs274(program)))
+
+
+# --- --fit: every program rs274 accepts runs, placed in the travel -----------------------------
+
+
+#: Accepted programs that do not run with --fit today: file -> what is missing, whose.
+NOT_YET_FIT = {
+    "vcarve_mach3_inch.tap": NOT_YET["vcarve_mach3_inch.tap"],
+    "freecad_linuxcnc_modal.ngc": "issue 11: the planner's own arc check (planner/geometry.py, "
+                                  "start and end radii within 0.005 mm + 0.1 %) refuses inch "
+                                  "arcs at 3 decimals that rs274 and our interpreter accept "
+                                  "(2.4892 vs 2.4786 mm), engineer jerk",
+}
+
+
+def _accepted() -> list[pytest.param]:  # type: ignore[valid-type]
+    """The programs rs274 accepts (its committed output has no ERROR line)."""
+    accepted = [p for p in PROGRAMS
+                if oracle.canon_moves(p.with_suffix(".canon").read_text()).error is None]
+    return _cases(accepted, NOT_YET_FIT)
+
+
+@pytest.mark.parametrize("program", _accepted())
+def test_runs_with_fit(program: Path) -> None:
+    """Placed with --fit (the program's box centred in the travel), the job passes
+    the planner's soft limits and runs to a verdict without a hard stop: the
+    machine frame puts G53 G0 Z0 and G28 at the top of Z, not into the table."""
+    from minimill import Machine, run_job
+    from minimill.placement import Frame, place
+
+    machine = Machine.default()
+    placed = place(program, machine, fit=True)
+    assert placed.extents is not None
+    frame = Frame.from_machine(machine)
+    centre = 0.5 * (np.array(frame.min_mm) + np.array(frame.max_mm))
+    work = ~np.isnan(placed.extents.work_min)
+    mid = 0.5 * (placed.extents.work_min + placed.extents.work_max) + np.array(placed.offset_mm)
+    assert mid[work] == pytest.approx(centre[work], abs=1e-9)
+    report = run_job(program, placed.machine).report
+    assert list(report["work_offset_mm"].values()) == pytest.approx(list(placed.offset_mm), abs=1e-6)
+    assert "hard_stop" not in {f["kind"] for f in report["faults"]}, report["faults"]
+    assert isinstance(report["stable"], bool)

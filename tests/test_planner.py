@@ -27,7 +27,8 @@ TS = 1.0 / RATE
 def limits(v=(0.25, 0.25, 0.25), a=(2.0, 2.0, 2.0), travel=0.110, rate=RATE,
            blend=1e-5, arc_tol=1e-6) -> PlannerLimits:
     return PlannerLimits(max_velocity=np.array(v, float), max_acceleration=np.array(a, float),
-                         max_jerk=np.zeros(3), travel=np.full(3, travel), servo_rate_hz=rate,
+                         max_jerk=np.zeros(3), min_position=np.zeros(3),
+                         max_position=np.full(3, travel), servo_rate_hz=rate,
                          arc_tolerance_m=arc_tol, blend_tolerance_m=blend)
 
 
@@ -341,7 +342,7 @@ def test_all_axes_start_and_stop_together():
 
 
 def test_trajectory_arrays_follow_the_interface():
-    prog = Program(chain([(5, 5, 105), (30, 20, 100), (30, 40, 100)], feed=1500.0))
+    prog = Program(chain([(5, 5, -5), (30, 20, -10), (30, 40, -10)], feed=1500.0))
     tr = plan(prog, Machine.default())
     n = len(tr.t)
     np.testing.assert_array_equal(tr.t, np.arange(n) / 5000.0)
@@ -349,12 +350,12 @@ def test_trajectory_arrays_follow_the_interface():
     for arr in (tr.line, tr.move_index, tr.path_index):
         assert arr.dtype == np.int32 and arr.shape == (n,)
     assert tr.t[-1] >= tr.cycle_time_s > tr.t[-2]
-    assert tuple(tr.position[0]) == (0.005, 0.005, 0.105)
-    assert tuple(tr.position[-1]) == (0.03, 0.04, 0.1)
+    assert tuple(tr.position[0]) == (0.005, 0.005, -0.005)
+    assert tuple(tr.position[-1]) == (0.03, 0.04, -0.01)
     assert set(np.unique(tr.line)) == {1, 2}
     assert np.all(np.diff(tr.move_index) >= 0)
-    np.testing.assert_array_equal(tr.path, [[0.005, 0.005, 0.105], [0.03, 0.02, 0.1],
-                                            [0.03, 0.04, 0.1]])
+    np.testing.assert_array_equal(tr.path, [[0.005, 0.005, -0.005], [0.03, 0.02, -0.01],
+                                            [0.03, 0.04, -0.01]])
 
 
 def test_chunks_cover_the_trajectory_contiguously():
@@ -491,7 +492,7 @@ def test_sample_programs_plan_within_the_limits(name):
     assert_velocity_integrates_to_position(tr, lim)
     assert_velocity_steps(tr, lim)
     assert tuple(tr.position[-1]) == tuple(np.array(prog.moves[-1].end) * 1e-3)
-    assert np.all((tr.position >= 0) & (tr.position <= lim.travel))
+    assert np.all((tr.position >= lim.min_position) & (tr.position <= lim.max_position))
     assert set(np.unique(tr.line)) <= {m.line for m in prog.moves}
 
 

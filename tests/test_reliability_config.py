@@ -45,7 +45,8 @@ CASES = {
                       "axes.y.sled.mass_kg", "must be > 0"),
     "negative kd": ("extends: default\naxes:\n  x:\n    controller: {kd: -5}\n",
                     "axes.x.controller.kd", ">= 0"),
-    "home outside travel": ("extends: default\nhome_m: {x: 0.5}\n", "home_m.x", "travel"),
+    "home outside travel": ("extends: default\naxes:\n  x:\n    sled: {home_m: 0.5}\n",
+                            "axes.x.sled.home_m", "limits"),
     # Values that passed the checks once and then crashed deep inside (tracebacks):
     "seed beyond 64 bits": ("extends: default\nsimulation: {seed: 1180591620717411303424}\n",
                             "simulation.seed", "must be in"),

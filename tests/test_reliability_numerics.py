@@ -99,13 +99,16 @@ def test_hitting_the_travel_end_is_a_hard_stop(tmp_path: Path, force_n: float, e
     stops = [f for f in report["faults"] if f["kind"] == "hard_stop"]
     assert report["stable"] is False and report["completed"] is False
     assert len(stops) == 1 and stops[0]["axis"] == "x" and stops[0]["line"] == 2
-    travel_mm = machine.axis_dict("x")["sled"]["travel_m"] * 1e3
+    sled = machine.axis_dict("x")["sled"]
+    # The hard stops: the soft limits widened by the overtravel (machine coordinates).
+    stop_lo_mm = (sled["min_limit_m"] - sled["overtravel_m"]) * 1e3
+    stop_hi_mm = (sled["max_limit_m"] + sled["overtravel_m"]) * 1e3
     actual_mm = result.signals["actual"][:, 0] * 1e3
     # The last recorded sample is at most one recording period before the crash, near the end hit.
     assert report["cycle_time_s"] < report["planned_cycle_time_s"]
     if end == "low":
-        assert actual_mm.min() < 0.5
+        assert actual_mm.min() < stop_lo_mm + 0.5
     else:
-        assert actual_mm.max() > travel_mm - 0.5
+        assert actual_mm.max() > stop_hi_mm - 0.5
     assert np.all(np.isfinite(actual_mm))
     assert_clean_report(report)

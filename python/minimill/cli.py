@@ -107,6 +107,10 @@ def simulate_cmd(
     units: str | None = typer.Option(None, "--units", help=_UNITS_HELP),
     tool_table: Path | None = typer.Option(None, "--tool-table", help=_TOOL_TABLE_HELP),
     subroutine_path: list[Path] = typer.Option([], "--subroutine-path", help=_SUB_PATH_HELP),  # noqa: B006
+    work_offset: str | None = typer.Option(None, "--work-offset", help="G54 as X,Y,Z (mm, "
+                                           "machine coordinates of the program zero)."),
+    fit: bool = typer.Option(False, "--fit", help="Centre the program in the travel (program "
+                             "Z0 = stock top) and print the work offset used."),
 ) -> None:
     """Simulate a G-code job on the machine and report how accurately it follows it.
 
@@ -123,8 +127,9 @@ def simulate_cmd(
             checks = fo.parse(fail_on, report_schema.keys())
         except fo.FailOnError as e:
             _fail(f"error: {e}")
-    m = load_machine(machine, preset)
     options = _gcode_options(units, tool_table, subroutine_path)
+    m = _placed(job, load_machine(machine, preset), work_offset, fit, quiet=as_json,
+                gcode_options=options)
     target = out if out is not None else Path("out") / job.stem if plot else None
     if target is not None:
         with _user_errors(target):
@@ -176,6 +181,25 @@ def _gcode_options(units: str | None, tool_table: Path | None,
                 _fail(f"{folder}: error: --subroutine-path is not a folder")
         options["subroutine_path"] = [str(p) for p in subroutine_path]
     return options
+
+
+def _placed(job: Path, m: Machine, work_offset: str | None, fit: bool, quiet: bool,
+            gcode_options: dict[str, Any]) -> Machine:
+    """The machine with the job's work offset (``--work-offset``, ``--fit``; the program
+    read with ``gcode_options``); the offset chosen by ``--fit`` is printed (on stderr
+    with ``--json``)."""
+    from minimill.placement import parse_offset, place
+
+    if work_offset is None and not fit:
+        return m
+    with _user_errors(job):
+        offset = parse_offset(work_offset) if work_offset is not None else None
+        placement = place(job, m, work_offset_mm=offset, fit=fit, gcode_options=gcode_options)
+    if fit:
+        x, y, z = placement.offset_mm
+        typer.echo(f"work offset (--fit): --work-offset {x:.6g},{y:.6g},{z:.6g} (mm, G54)",
+                   err=quiet)
+    return placement.machine
 
 
 @contextlib.contextmanager
@@ -463,15 +487,40 @@ def gcode_cmd(
     units: str | None = typer.Option(None, "--units", help=_UNITS_HELP),
     tool_table: Path | None = typer.Option(None, "--tool-table", help=_TOOL_TABLE_HELP),
     subroutine_path: list[Path] = typer.Option([], "--subroutine-path", help=_SUB_PATH_HELP),  # noqa: B006
+    machine: Path | None = typer.Option(None, "--machine", "-m", help="Machine YAML file: its "
+                                        "G54 and home (without it: G54 = 0, start at 0)."),
+    preset: str | None = typer.Option(None, "--preset", help="Machine preset (default, paper)."),
+    work_offset: str | None = typer.Option(None, "--work-offset", help="G54 as X,Y,Z (mm)."),
+    fit: bool = typer.Option(False, "--fit", help="Centre the program in the machine's travel."),
+    extents: bool = typer.Option(False, "--extents", help="Print the program's bounding box in "
+                                 "work and machine coordinates instead of the moves."),
 ) -> None:
-    """Interpret a G-code program and print its moves (mm, machine coordinates at G54 = 0)."""
+    """Interpret a G-code program and print its moves (mm, machine coordinates)."""
     import dataclasses
     import json
 
     from minimill.gcode import parse_gcode_file
+    from minimill.placement import Frame, parse_options, place
 
     options = _gcode_options(units, tool_table, subroutine_path)
+    on_machine = (machine is not None or preset is not None or work_offset is not None or fit
+                  or extents)
+    m = None
+    if on_machine:
+        m = _placed(program, load_machine(machine, preset), work_offset, fit, quiet=as_json,
+                    gcode_options=options)
+        options = {**parse_options(m), **options}
     with _user_errors(program):
+        if extents:
+            assert m is not None
+            ext = place(program, m, extents=True, gcode_options=options).extents
+            assert ext is not None
+            box = {"source": str(program), **ext.to_dict(m.work_offset_mm)}
+            if as_json:
+                typer.echo(json.dumps(box))
+                return
+            _print_extents(box, Frame.from_machine(m))
+            return
         result = parse_gcode_file(program, **options)
     if as_json:
         moves = [dataclasses.asdict(move) for move in result.moves]
@@ -498,6 +547,19 @@ def gcode_cmd(
     for event in result.events:
         detail = f" ({event.detail})" if event.detail else ""
         typer.echo(f"{event.line:6d} event    {event.code} {event.kind}{detail}")
+
+
+def _print_extents(box: dict[str, Any], frame: Any) -> None:
+    """The ``gcode --extents`` table: per axis, work and machine extents and the travel."""
+    x, y, z = box["work_offset_mm"]
+    typer.echo(f"{box['source']}: work offset (G54) {x:g}, {y:g}, {z:g} mm")
+    typer.echo(f"{'axis':4s} {'work mm':>22s} {'machine mm':>22s} {'travel mm':>20s}  cutting (work) mm")
+    for i, a in enumerate("xyz"):
+        def span(v: list[float] | None) -> str:
+            return "-" if v is None else f"{v[0]:.3f} .. {v[1]:.3f}"
+        travel = f"{frame.min_mm[i]:g} .. {frame.max_mm[i]:g}"
+        typer.echo(f"{a.upper():4s} {span(box['work_mm'][a]):>22s} {span(box['machine_mm'][a]):>22s} "
+                   f"{travel:>20s}  {span(box['cutting_mm'][a])}")
 
 
 @app.command("lobes")

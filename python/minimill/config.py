@@ -195,7 +195,19 @@ AXIS_SCHEMA: dict[str, dict[str, Param]] = {
             "(estimates; the seed gives none)"),
         "viscous_damping_n_s_per_m": Param(
             _BL, "N·s/m", "profile-rail friction as viscous (seed's assumption), ~4 N at 0.1 m/s"),
-        "travel_m": Param(0.110, "m", "maximum travel per axis, the seed: 110 mm"),
+        # The machine frame, as LinuxCNC's INI has it ([AXIS_*] MIN_LIMIT, MAX_LIMIT, HOME):
+        # every axis homes at machine 0, X and Y at the low end of their travel, Z at the
+        # top with the travel below it, so G53 G0 Z0 (and G28 to its default 0) is the
+        # safe retract it is on a real mill.
+        "min_limit_m": Param({"x": 0.0, "y": 0.0, "z": -0.110}, "m",
+                             "soft limit, machine coordinates (LinuxCNC MIN_LIMIT): the seed's "
+                             "110 mm travel, Z below its home at the top"),
+        "max_limit_m": Param({"x": 0.110, "y": 0.110, "z": 0.0}, "m",
+                             "soft limit, machine coordinates (LinuxCNC MAX_LIMIT)"),
+        "home_m": Param(0.0, "m", "machine position after homing, where every job starts "
+                        "(LinuxCNC HOME): machine zero on every axis, Z at the top"),
+        "overtravel_m": Param(0.002, "m", "travel past a soft limit to the hard stop (limit "
+                              "switch and end stop sit a few mm beyond the soft limits)"),
         "load_force_n": Param(
             {"x": 0.0, "y": 0.0, "z": round(_MASS["z"] * 9.81, 2)}, "N",
             "constant force opposing +motion (eq. 11 sign): the spindle head's weight on Z, "
@@ -296,14 +308,9 @@ MACHINE_SCHEMA: dict[str, dict[str, Param]] = {
         "seed": Param(0, "", "seed of the encoder noise and any other randomness"),
     },
     "work_offset_m": {
-        "x": Param(0.030, "m", "G54: program X0 at 30 mm of machine X"),
-        "y": Param(0.030, "m", "G54: program Y0 at 30 mm of machine Y"),
-        "z": Param(0.070, "m", "G54: program Z0 (stock top) at 70 mm of machine Z"),
-    },
-    "home_m": {
-        "x": Param(0.005, "m", "start of every job: 5 mm inside the X travel"),
-        "y": Param(0.005, "m", "start of every job: 5 mm inside the Y travel"),
-        "z": Param(0.105, "m", "start of every job: Z near the top of its travel"),
+        "x": Param(0.025, "m", "G54: program X0 25 mm from the X home"),
+        "y": Param(0.025, "m", "G54: program Y0 25 mm from the Y home"),
+        "z": Param(-0.035, "m", "G54: program Z0 (the stock top) 35 mm below the Z home"),
     },
     "planner": {
         "arc_tolerance_m": Param(1e-6, "m", "max chord deviation of sampled arcs (1 µm)"),
@@ -329,13 +336,20 @@ MACHINE_SCHEMA: dict[str, dict[str, Param]] = {
         "edge_kae_n_per_m": Param(0.7e3, "N/m", "axial edge coefficient, same source"),
     },
     "stock": {
-        "x_min_m": Param(0.030, "m", "stock block, machine X: program X0..X60 (work offset 30 mm)"),
-        "x_max_m": Param(0.090, "m", "upper X face of the block (program X60)"),
-        "y_min_m": Param(0.030, "m", "machine Y: program Y0..Y50"),
-        "y_max_m": Param(0.080, "m", "upper Y face of the block (program Y50)"),
-        "z_min_m": Param(0.050, "m", "machine Z: 20 mm thick block whose top is program Z0 "
-                         "(70 mm), so only moves below Z0 cut"),
-        "z_max_m": Param(0.070, "m", "top face of the block (program Z0)"),
+        "x_min_m": Param(0.0, "m", "stock block in work coordinates (it moves with the work "
+                         "offset): program X0..X60"),
+        "x_max_m": Param(0.060, "m", "upper X face of the block (program X60)"),
+        "y_min_m": Param(0.0, "m", "work Y: program Y0..Y50"),
+        "y_max_m": Param(0.050, "m", "upper Y face of the block (program Y50)"),
+        "z_min_m": Param(-0.020, "m", "work Z: a 20 mm thick block whose top is program Z0, so "
+                         "only moves below Z0 cut"),
+        "z_max_m": Param(0.0, "m", "top face of the block (program Z0)"),
+        "from_program": Param(False, "", "true (or `stock: from_program`): size the block from "
+                              "the program's cutting moves instead of the faces above: their box "
+                              "grown by the tool radius and margin_m, from program Z0 down to the "
+                              "deepest cut less margin_m"),
+        "margin_m": Param(0.002, "m", "from_program: stock left around the cuts (2 mm: the tool "
+                          "enters material, not the block's edge)"),
         "cell_m": Param(5e-5, "m", "height-map cell (0.05 mm: 1.2 M cells, 4.8 MB; entry/exit "
                         "angles to ~10 mrad on a Ø6 mm tool)"),
     },
@@ -489,7 +503,10 @@ def validate(given: Mapping[str, Any], base: dict[str, Any] | None = None) -> di
     out: dict[str, Any] = {}
     for section, params in MACHINE_SCHEMA.items():
         if section in given:
-            out[section] = _merge_section(section, given[section], params,
+            part = given[section]
+            if section == "stock" and part == "from_program":
+                part = {"from_program": True}  # the shorthand `stock: from_program`
+            out[section] = _merge_section(section, part, params,
                                           base[section] if base else None)
         elif base is not None:
             out[section] = copy.deepcopy(base[section])
@@ -543,10 +560,14 @@ def _check_core(cfg: dict[str, Any]) -> None:
 def _check_cross(cfg: dict[str, Any]) -> None:
     """Checks that involve more than one key."""
     for a in AXES:
-        travel = cfg["axes"][a]["sled"]["travel_m"]
-        home = cfg["home_m"][a]
-        if not 0.0 <= home <= travel:
-            raise ConfigError(f"home_m.{a}", f"must lie inside the travel [0, {travel}] m, got {home}")
+        sled = cfg["axes"][a]["sled"]
+        lo, hi, home = sled["min_limit_m"], sled["max_limit_m"], sled["home_m"]
+        if not hi > lo:
+            raise ConfigError(f"axes.{a}.sled.max_limit_m",
+                              f"must be > axes.{a}.sled.min_limit_m = {lo}, got {hi}")
+        if not lo <= home <= hi:
+            raise ConfigError(f"axes.{a}.sled.home_m",
+                              f"must lie inside the limits [{lo}, {hi}] m, got {home}")
     stock = cfg["stock"]
     for a in AXES:
         if not stock[f"{a}_max_m"] > stock[f"{a}_min_m"]:
@@ -728,8 +749,9 @@ class Machine:
 
     @property
     def home_mm(self) -> tuple[float, float, float]:
-        h = self._cfg["home_m"]
-        return (h["x"] * 1e3, h["y"] * 1e3, h["z"] * 1e3)
+        """Where every job starts: each axis's ``sled.home_m``, mm machine coordinates."""
+        h = [self._cfg["axes"][a]["sled"]["home_m"] * 1e3 for a in AXES]
+        return (h[0], h[1], h[2])
 
     def to_yaml(self) -> str:
         """Commented YAML that :meth:`from_yaml` reads back to an equal machine."""

@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from minimill import _core
+from minimill import _core, placement
 from minimill.config import AXES, Machine
 from minimill.cutting_table import LineTable
 from minimill.files import write_text, write_with
@@ -117,10 +117,24 @@ class JobResult:
         return written
 
 
-def cutting_config(machine: Machine) -> dict[str, Any]:
-    """The machine sections the core's cutting process reads (docs/cutting.md)."""
+def cutting_config(machine: Machine, program: Program | None = None) -> dict[str, Any]:
+    """The machine sections the core's cutting process reads (docs/cutting.md).
+
+    The machine file gives the stock in work coordinates (it moves with the work
+    offset, as a part clamped where the program expects it) or sizes it from the
+    program (``stock.from_program``, see :func:`minimill.placement.stock_work_mm`);
+    the core takes it in machine coordinates: the faces plus the G54 offset.
+    """
     cfg = machine.to_dict()
-    return {k: cfg[k] for k in ("tool", "material", "stock", "cutting")}
+    out = {k: cfg[k] for k in ("tool", "material", "stock", "cutting")}
+    lo, hi = placement.stock_work_mm(machine, program)
+    w = machine.work_offset_mm
+    stock = dict(cfg["stock"])
+    for i, a in enumerate(AXES):
+        stock[f"{a}_min_m"] = (lo[i] + w[i]) * 1e-3
+        stock[f"{a}_max_m"] = (hi[i] + w[i]) * 1e-3
+    out["stock"] = stock
+    return out
 
 
 def _move_rpm(program: Program) -> np.ndarray:
@@ -246,6 +260,16 @@ def has_motion(plan: Any) -> bool:
     return plan.n_samples > 0 and len(path) > 1 and bool(np.ptp(path, axis=0).max() > 0.0)
 
 
+def _placement_keys(report: dict[str, Any], program: Program, machine: Machine) -> None:
+    """Where the job ran: ``work_offset_mm`` (G54) and ``stock_mm`` (the block's faces in
+    work coordinates, as placed or sized from the program)."""
+    report["work_offset_mm"] = {a: round(v, 6) for a, v in zip(AXES, machine.work_offset_mm,
+                                                               strict=True)}
+    lo, hi = placement.stock_work_mm(machine, program)
+    report["stock_mm"] = {f"{a}_{end}": round(float(v[i]), 6)
+                          for i, a in enumerate(AXES) for end, v in (("min", lo), ("max", hi))}
+
+
 def _not_simulated(program: Program, plan: Any, machine: Machine, lines: list[str]) -> JobResult:
     """The result of a program without motion: a warning, no simulation, empty signals."""
     from minimill.report import no_motion_report
@@ -253,7 +277,9 @@ def _not_simulated(program: Program, plan: Any, machine: Machine, lines: list[st
     signals: dict[str, np.ndarray] = {name: np.zeros((0, 3)) for name in (
         "commanded", "actual", "encoder", "current", "voltage")}
     signals.update(t=np.zeros(0), contour_error=np.zeros(0), line=np.zeros(0, dtype=np.int32))
-    return JobResult(no_motion_report(program, machine), signals, program, plan, machine, lines)
+    report = no_motion_report(program, machine)
+    _placement_keys(report, program, machine)
+    return JobResult(report, signals, program, plan, machine, lines)
 
 
 def run_job(
@@ -276,11 +302,17 @@ def run_job(
     machine. Numerical trouble during the run is not an exception: it is
     reported as ``stable: false`` with its faults.
     """
-    from minimill.planner import plan_moves
+    from minimill.planner import PlanError, plan_moves
 
     machine = machine or Machine.default()
     program, lines = load_program(source, machine, **(gcode_options or {}))
-    motion = plan_moves(program, machine)
+    try:
+        motion = plan_moves(program, machine)
+    except PlanError:
+        if not isinstance(source, Program):
+            # Say why in terms of the whole program: its extents, the travel, the fix.
+            placement.explain_soft_limit(source, machine, gcode_options)
+        raise
     clamped = feed_clamp_warning(motion)
     if clamped is not None and clamped not in program.warnings:
         program.warnings.append(clamped)
@@ -303,7 +335,7 @@ def run_job(
         record_every,
         machine.seed,
         tuple(float(v) for v in first.position[0]),
-        cutting=cutting_config(machine),
+        cutting=cutting_config(machine, program),
         spindle_rpm_range=spindle_rpm_range(program, motion),
     )
     def wait(fed: Future[int]) -> None:
@@ -335,5 +367,7 @@ def run_job(
     if "cutting_force" in raw["signals"]:
         signals["cutting_force"] = np.asarray(raw["signals"]["cutting_force"])
     report = build_report(raw, motion, program, machine, lines)
+    _placement_keys(report, program, machine)
+    report["warnings"].extend(placement.stock_warnings(program, machine))
     table = LineTable.from_core((raw.get("cutting") or {}).get("lines"), lines)
     return JobResult(report, signals, program, motion, machine, lines, table)

@@ -87,6 +87,8 @@ SCHEMA: dict[str, Any] = {
     "events": ListOf(_EVENT),
     "axes": {"x": _AXIS, "y": _AXIS, "z": _AXIS},
     "cutting": Optional_(_CUTTING), "chatter": Optional_(_CHATTER),
+    "work_offset_mm": {"x": NUM, "y": NUM, "z": NUM},
+    "stock_mm": {f"{a}_{end}": NUM for a in "xyz" for end in ("min", "max")},
 }
 
 

@@ -117,8 +117,8 @@ class Bench:
         self.rate = machine.servo_rate_hz
         i = AXES.index(axis)
         self.x0 = machine.home_mm[i] / 1e3
-        travel = machine.axis_dict(axis)["sled"]["travel_m"]
-        sign = 1.0 if self.x0 < travel / 2 else -1.0
+        sled = machine.axis_dict(axis)["sled"]
+        sign = 1.0 if self.x0 < 0.5 * (sled["min_limit_m"] + sled["max_limit_m"]) else -1.0
         self.ref, self.settle = _reference_move(machine, axis, sign * targets.move_mm, targets.feed_mm_min)
         self.step = self.x0 + sign * targets.step_m
         # The cutting-force disturbance: a step of force_n opposing the motion, from

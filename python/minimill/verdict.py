@@ -31,13 +31,9 @@ CARBIDE_RUPTURE_PA = 5e9
 
 
 def travel_m(machine: Machine, axis: str) -> float:
-    """Length of an axis's travel, m (``sled.travel_m``, or max − min limit)."""
-    d = machine.axis_dict(axis)
-    sled = d.get("sled", {})
-    if "travel_m" in sled:
-        return float(sled["travel_m"])
-    frame = d.get("frame", d.get("limits", {}))
-    return float(frame["max_limit_m"]) - float(frame["min_limit_m"])
+    """Length of an axis's travel, m (``sled.max_limit_m`` − ``sled.min_limit_m``)."""
+    sled = machine.axis_dict(axis)["sled"]
+    return float(sled["max_limit_m"]) - float(sled["min_limit_m"])
 
 
 def lateral_force_ceiling_n(diameter_m: float, flute_length_m: float) -> float:

@@ -23,8 +23,9 @@
 //!   `V_s/R` (physically at most ≈ 2× when the motor is driven against its
 //!   back-EMF), or a saturated limit cycle at standstill
 //!   ([`crate::oscillation`]: what an unstable loop does with a clamped
-//!   voltage), is a divergence; a sled outside `[0, travel_m]` is a hard-stop
-//!   hit (a crash: the simulation stops there); `|i|` past
+//!   voltage), is a divergence; a sled past its soft limits
+//!   (`sled.min_limit_m`/`max_limit_m`, machine coordinates) by more than
+//!   `sled.overtravel_m` is a hard-stop hit (a crash: the simulation stops there); `|i|` past
 //!   `demagnetization_current_a` is a current-limit fault (recorded once per
 //!   axis; the simulation goes on).
 
@@ -45,7 +46,7 @@ pub const AXES: [&str; 3] = ["x", "y", "z"];
 pub enum FaultKind {
     /// Non-finite or runaway state; the simulation stops.
     Divergence,
-    /// Sled outside its travel; the simulation stops.
+    /// Sled past its hard stop (soft limit + overtravel); the simulation stops.
     HardStop,
     /// Current past the demagnetization limit; the simulation goes on.
     CurrentLimit,
@@ -135,7 +136,10 @@ pub struct JobSim {
     k: usize,
     ts: f64,
     axes: Vec<AxisSim>,
-    travel: [f64; 3],
+    /// Hard stops per axis, machine coordinates: the soft limits widened by
+    /// the overtravel, m.
+    stop_lo: [f64; 3],
+    stop_hi: [f64; 3],
     demag: [f64; 3],
     runaway_current: [f64; 3],
     path: Polyline,
@@ -247,7 +251,8 @@ impl JobSim {
             k: 0,
             ts,
             axes,
-            travel: [0, 1, 2].map(|a| params[a].sled.travel_m),
+            stop_lo: [0, 1, 2].map(|a| params[a].sled.min_limit_m - params[a].sled.overtravel_m),
+            stop_hi: [0, 1, 2].map(|a| params[a].sled.max_limit_m + params[a].sled.overtravel_m),
             demag: [0, 1, 2].map(|a| params[a].motor.demagnetization_current_a),
             runaway_current: [0, 1, 2]
                 .map(|a| 10.0 * params[a].motor.supply_voltage_v / params[a].motor.resistance_ohm),
@@ -449,17 +454,18 @@ impl JobSim {
                     ),
                 );
                 self.stopped = true;
-            } else if s.position < 0.0 || s.position > self.travel[a] {
+            } else if s.position < self.stop_lo[a] || s.position > self.stop_hi[a] {
                 self.fault(
                     FaultKind::HardStop,
                     a,
                     t,
                     line,
                     format!(
-                        "axis {}: sled at {:.3} mm is outside the travel [0, {:.1}] mm",
+                        "axis {}: sled at {:.3} mm is past its hard stops [{:.1}, {:.1}] mm",
                         AXES[a],
                         s.position * 1e3,
-                        self.travel[a] * 1e3
+                        self.stop_lo[a] * 1e3,
+                        self.stop_hi[a] * 1e3
                     ),
                 );
                 self.stopped = true;
@@ -569,6 +575,37 @@ mod tests {
         p
     }
 
+    /// The inputs of a chunk that holds the reference still at `at` for `n`
+    /// ticks, on source line `line` and path segment 0.
+    struct Hold {
+        pos: Vec<f64>,
+        zeros: Vec<f64>,
+        line: Vec<i32>,
+        path_index: Vec<i32>,
+    }
+
+    impl Hold {
+        fn new(at: [f64; 3], n: usize, line: i32) -> Self {
+            Hold {
+                pos: (0..n).flat_map(|_| at).collect(),
+                zeros: vec![0.0; 3 * n],
+                line: vec![line; n],
+                path_index: vec![0; n],
+            }
+        }
+
+        fn chunk(&self) -> JobChunk<'_> {
+            JobChunk {
+                ref_pos: &self.pos,
+                ref_vel: &self.zeros,
+                ref_acc: &self.zeros,
+                line: &self.line,
+                path_index: &self.path_index,
+                spindle_rpm: None,
+            }
+        }
+    }
+
     /// A trapezoidal X move from 20 to 60 mm at 50 mm/s and 2 m/s², Y and Z held.
     fn x_move(rate: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let (v, a) = (0.05, 2.0);
@@ -667,21 +704,10 @@ mod tests {
         let p = [tuned(), tuned(), tuned()];
         let n = 2000;
         let start = [0.02, 0.03, 0.05];
-        let pos: Vec<f64> = (0..n).flat_map(|_| start).collect();
-        let zeros = vec![0.0; 3 * n];
-        let line = vec![3; n];
+        let held = Hold::new(start, n, 3);
         let path = [0.0, 0.0301, 0.0502, 0.1, 0.0301, 0.0502];
-        let path_index = vec![0; n];
-        let chunk = JobChunk {
-            ref_pos: &pos,
-            ref_vel: &zeros,
-            ref_acc: &zeros,
-            line: &line,
-            path_index: &path_index,
-            spindle_rpm: None,
-        };
         let mut sim = JobSim::new(&p, 5000.0, &path, n, 1, 0, start).unwrap();
-        sim.run_chunk(&chunk).unwrap();
+        sim.run_chunk(&held.chunk()).unwrap();
         let offset = (0.1e-3f64.powi(2) + 0.2e-3f64.powi(2)).sqrt();
         let res = p[0].screw.lead_m / p[0].encoder.counts_per_rev;
         for e in &sim.recording().contour_error {
@@ -723,6 +749,33 @@ mod tests {
         // Later chunks are ignored once stopped.
         assert_eq!(sim.run_chunk(&chunk).unwrap(), 0);
         assert_eq!(sim.ticks_done(), done);
+    }
+
+    /// The hard stops sit `overtravel_m` past the soft limits, in machine
+    /// coordinates of any sign (a Z travel below machine zero, LinuxCNC's
+    /// frame): a sled held 1 mm above a Z max limit of 0 with 2 mm of
+    /// overtravel is no fault; 3 mm above, it is a hard-stop hit at once.
+    #[test]
+    fn hard_stops_sit_past_the_soft_limits_by_the_overtravel() {
+        let mut z = tuned();
+        z.sled.min_limit_m = -0.11;
+        z.sled.max_limit_m = 0.0;
+        z.sled.home_m = 0.0;
+        z.sled.overtravel_m = 0.002;
+        let p = [tuned(), tuned(), z];
+        let n = 500;
+        for (height, stops) in [(0.001, false), (0.003, true)] {
+            let held = Hold::new([0.03, 0.03, height], n, 7);
+            let path = [0.03, 0.03, height, 0.03, 0.03, height];
+            let mut sim = JobSim::new(&p, 5000.0, &path, n, 1, 0, [0.03, 0.03, height]).unwrap();
+            sim.run_chunk(&held.chunk()).unwrap();
+            let hit = sim.faults().iter().find(|f| f.kind == FaultKind::HardStop);
+            assert_eq!(hit.is_some(), stops, "{height} m: {:?}", sim.faults());
+            if let Some(f) = hit {
+                assert_eq!((f.axis, f.line), (2, 7));
+                assert!(f.message.contains("[-112.0, 2.0]"), "{}", f.message);
+            }
+        }
     }
 
     /// A job with cutting run through the X slot in one chunk, and again in

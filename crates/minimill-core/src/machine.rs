@@ -5,8 +5,8 @@
 //!
 //! Python's `minimill.config` keeps what belongs to the file rather than to
 //! the machine: defaults with their units and reasons, presets, `extends:`,
-//! did-you-mean for unknown keys, and the checks spanning several keys (home
-//! inside the travel, stock faces in order). [`crate::schema::keys`] of
+//! did-you-mean for unknown keys, and the checks spanning several keys (stock
+//! faces in order). [`crate::schema::keys`] of
 //! [`MachineParams`] is the list of keys both sides must agree on.
 //!
 //! To add a parameter, see `docs/adding-a-parameter.md`.
@@ -50,7 +50,7 @@ pub struct SimulationParams {
     pub seed: u64,
 }
 
-/// A point in machine coordinates (`work_offset_m`, `home_m`), m.
+/// A point in machine coordinates (`work_offset_m`), m.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Point {
@@ -79,7 +79,10 @@ pub struct ToolParams {
     pub flute_length_m: f64,
 }
 
-/// `stock`: the block's faces in machine coordinates and the height-map cell, m.
+/// `stock`: the block's faces and the height-map cell, m. The machine file
+/// gives the faces in work coordinates (or `from_program`: sized from the
+/// program's cuts with `margin_m` around them, `minimill.placement`); the job
+/// hands them to the core in machine coordinates.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StockBox {
@@ -89,6 +92,10 @@ pub struct StockBox {
     pub y_max_m: f64,
     pub z_min_m: f64,
     pub z_max_m: f64,
+    /// Size the block from the program instead of the faces above.
+    pub from_program: bool,
+    /// With `from_program`: stock left around the cuts, m.
+    pub margin_m: f64,
     pub cell_m: f64,
 }
 
@@ -138,7 +145,6 @@ pub struct MachineParams {
     pub recording: RecordingParams,
     pub simulation: SimulationParams,
     pub work_offset_m: Point,
-    pub home_m: Point,
     pub planner: PlannerParams,
     pub tool: ToolParams,
     pub material: Material,
@@ -237,6 +243,7 @@ fn cutting_params(
     ] {
         finite(&format!("stock.{key}"), v)?;
     }
+    non_negative("stock.margin_m", stock.margin_m)?;
     positive("stock.cell_m", stock.cell_m)?;
     if !(1..=10_000).contains(&c.substeps_per_tooth) {
         return Err(Error::param(
@@ -306,13 +313,9 @@ impl MachineParams {
                 format!("must be > 0, got {}", self.recording.max_samples),
             ));
         }
-        for (name, p) in [
-            ("work_offset_m", &self.work_offset_m),
-            ("home_m", &self.home_m),
-        ] {
-            for (axis, v) in [("x", p.x), ("y", p.y), ("z", p.z)] {
-                finite(&format!("{name}.{axis}"), v)?;
-            }
+        let w = &self.work_offset_m;
+        for (axis, v) in [("x", w.x), ("y", w.y), ("z", w.z)] {
+            finite(&format!("work_offset_m.{axis}"), v)?;
         }
         // Finer than 1 nm would sample an arc into millions of chords.
         between(

@@ -66,8 +66,16 @@ pub struct SledParams {
     pub mass_kg: f64,
     /// Viscous friction of the guides `bl`, N·s/m.
     pub viscous_damping_n_s_per_m: f64,
-    /// Travel: machine coordinates run from 0 to this, m.
-    pub travel_m: f64,
+    /// Soft limits of the travel, machine coordinates, m: LinuxCNC's
+    /// `[AXIS_*] MIN_LIMIT` / `MAX_LIMIT`. The planner refuses a path outside.
+    pub min_limit_m: f64,
+    pub max_limit_m: f64,
+    /// Where the axis stands after homing, the start of every job, machine
+    /// coordinates, m (LinuxCNC's `HOME`); inside the limits.
+    pub home_m: f64,
+    /// Travel past a soft limit before the sled meets its hard stop, m (limit
+    /// switch and end stop sit beyond LinuxCNC's soft limits).
+    pub overtravel_m: f64,
     /// Constant force on the sled, added to `Ft` (eq. 11 sign: opposes positive
     /// motion), e.g. the spindle's weight on Z, N.
     pub load_force_n: f64,
@@ -282,7 +290,28 @@ impl AxisParams {
             "sled.viscous_damping_n_s_per_m",
             s.viscous_damping_n_s_per_m,
         )?;
-        positive("sled.travel_m", s.travel_m)?;
+        finite("sled.min_limit_m", s.min_limit_m)?;
+        finite("sled.max_limit_m", s.max_limit_m)?;
+        if s.max_limit_m <= s.min_limit_m {
+            return Err(Error::param(
+                "sled.max_limit_m",
+                format!(
+                    "must be > sled.min_limit_m = {}, got {}",
+                    s.min_limit_m, s.max_limit_m
+                ),
+            ));
+        }
+        finite("sled.home_m", s.home_m)?;
+        if s.home_m < s.min_limit_m || s.home_m > s.max_limit_m {
+            return Err(Error::param(
+                "sled.home_m",
+                format!(
+                    "must lie inside the limits [{}, {}] m, got {}",
+                    s.min_limit_m, s.max_limit_m, s.home_m
+                ),
+            ));
+        }
+        non_negative("sled.overtravel_m", s.overtravel_m)?;
         finite("sled.load_force_n", s.load_force_n)?;
 
         let e = &self.encoder;
@@ -416,7 +445,10 @@ pub(crate) mod fixtures {
             sled: SledParams {
                 mass_kg: 5.0,
                 viscous_damping_n_s_per_m: 40.0,
-                travel_m: 0.11,
+                min_limit_m: 0.0,
+                max_limit_m: 0.11,
+                home_m: 0.0,
+                overtravel_m: 0.002,
                 load_force_n: 0.0,
             },
             encoder: EncoderParams {

@@ -39,7 +39,7 @@ KIND_DWELL = 2
 
 #: Consecutive moves whose start and end differ by more than this are refused.
 _CONTINUITY_M = 1.0e-9
-#: Soft-limit slack: a path may touch 0 and travel up to rounding.
+#: Soft-limit slack: a path may touch the limits up to rounding.
 _SOFT_LIMIT_SLACK_M = 1.0e-9
 #: Radius mismatch accepted between an arc's start and end: LinuxCNC's spiral
 #: tolerance in inch mode (0.0002 in = 0.00508 mm) plus its relative 0.1 %; the
@@ -305,15 +305,16 @@ def arc_tangent(arcs: Arcs, rows: np.ndarray, s: np.ndarray) -> np.ndarray:
 
 
 def check_soft_limits(geo: Geometry, limits: PlannerLimits) -> None:
-    """Refuse a path that leaves [0, travel] on any axis (arcs on their true extent).
+    """Refuse a path that leaves the soft limits [min, max] of any axis (machine
+    coordinates; arcs on their true extent).
 
     Lines are convex: their end points bound them. An arc's in-plane coordinates
     reach their extremes at φ = 0, π/2, π, 3π/2 (a = c_a ± r, b = c_b ± r) when the
     sweep passes those angles; the normal coordinate is linear in s. The radius
     used there is the larger of the start and end radii (the spiral's bound).
     """
-    travel = limits.travel
-    lo_m, hi_m = np.full(3, -_SOFT_LIMIT_SLACK_M), travel + _SOFT_LIMIT_SLACK_M
+    lo_m = limits.min_position - _SOFT_LIMIT_SLACK_M
+    hi_m = limits.max_position + _SOFT_LIMIT_SLACK_M
     # End points (the start of segment i is the end of i-1, and the home).
     out = (geo.p1 < lo_m) | (geo.p1 > hi_m)
     value = geo.p1.copy()
@@ -344,7 +345,8 @@ def check_soft_limits(geo: Geometry, limits: PlannerLimits) -> None:
         what = "the arc reaches" if geo.kind[i] == KIND_ARC else "the move reaches"
         raise PlanError(int(geo.line[i]), f"soft limit: {what} {AXES[ax].upper()} = "
                         f"{value[i, ax] * 1e3:.4f} mm (machine coordinates), outside the "
-                        f"travel [0, {travel[ax] * 1e3:g}] mm")
+                        f"travel [{limits.min_position[ax] * 1e3:g}, "
+                        f"{limits.max_position[ax] * 1e3:g}] mm")
 
 
 def build_path(geo: Geometry, arc_tolerance_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -50,7 +50,9 @@ class PlannerLimits:
         max_acceleration: (3,) m/s² per axis.
         max_jerk: (3,) m/s³ per axis, 0 = no jerk limit (trapezoids); > 0 on
             any axis plans S-curves (see ``minimill.planner``).
-        travel: (3,) m; machine coordinates of each axis run from 0 to travel.
+        min_position, max_position: (3,) m, the soft limits of each axis in
+            machine coordinates (``sled.min_limit_m`` / ``max_limit_m``, LinuxCNC's
+            MIN_LIMIT / MAX_LIMIT); the path must stay within them.
         servo_rate_hz: rate of the sampled trajectory.
         arc_tolerance_m: max chord deviation of the densified arcs in ``path``.
         blend_tolerance_m: G64 path tolerance when the program gives no P.
@@ -59,22 +61,27 @@ class PlannerLimits:
     max_velocity: np.ndarray
     max_acceleration: np.ndarray
     max_jerk: np.ndarray
-    travel: np.ndarray
+    min_position: np.ndarray
+    max_position: np.ndarray
     servo_rate_hz: float
     arc_tolerance_m: float = 1.0e-6
     blend_tolerance_m: float = 1.0e-5
 
     def __post_init__(self) -> None:
-        for name in ("max_velocity", "max_acceleration", "max_jerk", "travel"):
+        for name in ("max_velocity", "max_acceleration", "max_jerk", "min_position",
+                     "max_position"):
             arr = np.asarray(getattr(self, name), dtype=float).reshape(3).copy()
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
             if not np.all(np.isfinite(arr)):
                 raise ValueError(f"PlannerLimits.{name}: must be finite, got {arr.tolist()}")
-        for name in ("max_velocity", "max_acceleration", "travel"):
+        for name in ("max_velocity", "max_acceleration"):
             if np.any(getattr(self, name) <= 0):
                 raise ValueError(f"PlannerLimits.{name}: must be > 0, got "
                                  f"{getattr(self, name).tolist()}")
+        if np.any(self.max_position <= self.min_position):
+            raise ValueError(f"PlannerLimits.max_position: must be > min_position "
+                             f"{self.min_position.tolist()}, got {self.max_position.tolist()}")
         if np.any(self.max_jerk < 0):
             raise ValueError(f"PlannerLimits.max_jerk: must be >= 0, got {self.max_jerk.tolist()}")
         for name in ("servo_rate_hz", "arc_tolerance_m", "blend_tolerance_m"):
@@ -89,14 +96,15 @@ class PlannerLimits:
 
     @classmethod
     def from_machine(cls, machine: MachineLike) -> PlannerLimits:
-        """Read the limits, travel, servo rate and planner tolerances of a Machine."""
+        """Read the limits, soft limits, servo rate and planner tolerances of a Machine."""
         axes = [machine.axis_dict(a) for a in AXES]
         planner = machine.to_dict().get("planner", {})
         return cls(
             max_velocity=np.array([ax["limits"]["max_velocity_m_per_s"] for ax in axes]),
             max_acceleration=np.array([ax["limits"]["max_acceleration_m_per_s2"] for ax in axes]),
             max_jerk=np.array([ax["limits"].get("max_jerk_m_per_s3", 0.0) for ax in axes]),
-            travel=np.array([ax["sled"]["travel_m"] for ax in axes]),
+            min_position=np.array([ax["sled"]["min_limit_m"] for ax in axes]),
+            max_position=np.array([ax["sled"]["max_limit_m"] for ax in axes]),
             servo_rate_hz=float(machine.servo_rate_hz),
             arc_tolerance_m=float(planner.get("arc_tolerance_m", 1.0e-6)),
             blend_tolerance_m=float(planner.get("blend_tolerance_m", 1.0e-5)),

@@ -1,0 +1,482 @@
+"""Placing a job in the machine: the program's extents, the work offset that fits
+them into the travel, and the checks that say when nothing can.
+
+The machine frame is LinuxCNC's: per axis a soft-limit range ``[min, max]`` in
+machine coordinates (its INI ``[AXIS_*] MIN_LIMIT/MAX_LIMIT``) and a home
+position. A program's coordinates are *work* coordinates; the G54 offset
+``w`` (machine coordinates of the program zero) carries them to machine
+coordinates, ``machine = work + w`` (plus G92 and tool length, which the
+interpreter applies and which move with the work too).
+
+Not every coordinate follows the offset: ``G53`` moves, ``G28``/``G30`` to their
+stored machine positions, and the axes a move leaves where the machine stood
+(the home, before the program's first move on that axis) stay where they are in
+machine coordinates. The interpreter does not mark them, so `program_extents`
+finds them by interpreting the program twice, at offset 0 and at a probe
+offset: a coordinate that did not move with the offset is fixed. What follows
+the offset (the *floating* extents) is what ``--fit`` places.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from minimill.program import Move, Program
+
+AXES = ("x", "y", "z")
+#: The probe offset of the second interpretation, mm (any non-zero value works;
+#: distinct per axis so that a swapped axis would show).
+_PROBE_MM = np.array([1.0, 2.0, 3.0])
+#: A coordinate moved with the offset if it moved by the probe to within this, mm
+#: (the interpreter's arithmetic is exact to ~1e-12 mm at these magnitudes).
+_FOLLOW_TOL_MM = 1e-6
+_QUADRANTS = (0.0, 0.5 * math.pi, math.pi, 1.5 * math.pi)
+_PLANE_AXES = {"XY": (0, 1), "XZ": (2, 0), "YZ": (1, 2)}
+
+
+class PlacementError(ValueError):
+    """A job that cannot be placed in the travel (the message is one line).
+
+    Attributes:
+        line, col: the source line of the first move past the travel (col 1),
+            or None when no single line is to blame.
+    """
+
+    def __init__(self, message: str, line: int | None = None) -> None:
+        super().__init__(message)
+        self.line = line
+        self.col = 1 if line is not None else None
+
+
+@dataclass(frozen=True)
+class Frame:
+    """The travel of each axis in machine coordinates, mm (x, y, z).
+
+    Attributes:
+        min_mm, max_mm: soft limits (LinuxCNC's MIN_LIMIT / MAX_LIMIT).
+        home_mm: where the machine stands when a job starts (LinuxCNC's HOME).
+    """
+
+    min_mm: tuple[float, float, float]
+    max_mm: tuple[float, float, float]
+    home_mm: tuple[float, float, float]
+
+    @classmethod
+    def from_machine(cls, machine: Any) -> Frame:
+        """The frame of a :class:`minimill.config.Machine`."""
+        lo, hi = [], []
+        for a in AXES:
+            sled = machine.axis_dict(a)["sled"]
+            lo.append(float(sled["min_limit_m"]) * 1e3)
+            hi.append(float(sled["max_limit_m"]) * 1e3)
+        return cls(tuple(lo), tuple(hi), tuple(machine.home_mm))  # type: ignore[arg-type]
+
+    def travel_text(self, axis: int) -> str:
+        return f"[{self.min_mm[axis]:g}, {self.max_mm[axis]:g}]"
+
+
+@dataclass(frozen=True)
+class Extents:
+    """Bounding boxes of a program, mm.
+
+    Attributes:
+        work_min, work_max: (3,) extents of the coordinates that follow the work
+            offset, in work coordinates (offset 0); NaN on an axis no move of
+            the program moves with the offset.
+        fixed_min, fixed_max: (3,) extents of the coordinates that stay in
+            machine coordinates (G53, G28/G30, the home), NaN where there are none.
+        cut_min, cut_max: (3,) extents of the feed and arc moves (G1/G2/G3 and
+            the feed legs of cycles), work coordinates, NaN without any.
+        lines: (3, 2) source lines of the floating minimum and maximum per axis.
+    """
+
+    work_min: np.ndarray
+    work_max: np.ndarray
+    fixed_min: np.ndarray
+    fixed_max: np.ndarray
+    cut_min: np.ndarray
+    cut_max: np.ndarray
+    lines: np.ndarray
+
+    def machine(self, offset_mm: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Machine-coordinate extents at work offset ``offset_mm``: the floating
+        box moved by the offset, joined with the fixed one."""
+        w = np.asarray(offset_mm, dtype=float)
+        lo = np.fmin(self.work_min + w, self.fixed_min)
+        hi = np.fmax(self.work_max + w, self.fixed_max)
+        return lo, hi
+
+    def to_dict(self, offset_mm: Any) -> dict[str, Any]:
+        """Both boxes per axis (mm; ``None`` where an axis has none)."""
+        lo, hi = self.machine(offset_mm)
+
+        def pair(a: np.ndarray, b: np.ndarray, i: int) -> list[float] | None:
+            return None if math.isnan(a[i]) else [round(float(a[i]), 6), round(float(b[i]), 6)]
+
+        return {
+            "work_offset_mm": [round(float(v), 6) for v in offset_mm],
+            "work_mm": {a: pair(self.work_min, self.work_max, i) for i, a in enumerate(AXES)},
+            "machine_mm": {a: pair(lo, hi, i) for i, a in enumerate(AXES)},
+            "cutting_mm": {a: pair(self.cut_min, self.cut_max, i) for i, a in enumerate(AXES)},
+        }
+
+
+def _arc_box(move: Move) -> tuple[np.ndarray, np.ndarray]:
+    """Bounding box of an arc (or helix), mm: its end points, plus centre ± r on
+    each in-plane axis whose extreme angle (0, π/2, π, 3π/2) the sweep passes."""
+    start, end = np.array(move.start), np.array(move.end)
+    lo, hi = np.minimum(start, end), np.maximum(start, end)
+    assert move.center is not None
+    a, b = _PLANE_AXES[move.plane]
+    c = np.array(move.center)
+    r = max(math.hypot(start[a] - c[a], start[b] - c[b]), math.hypot(end[a] - c[a], end[b] - c[b]))
+    phi0 = math.atan2(start[b] - c[b], start[a] - c[a])
+    phi1 = math.atan2(end[b] - c[b], end[a] - c[a])
+    ccw = move.kind == "arc_ccw"
+    sweep = (phi1 - phi0) % (2 * math.pi) if ccw else (phi0 - phi1) % (2 * math.pi)
+    if sweep < 1e-12 or move.turns > 1:
+        sweep += 2 * math.pi * max(1, move.turns - (0 if sweep < 1e-12 else 1))
+    for k, psi in enumerate(_QUADRANTS):
+        ahead = (psi - phi0) % (2 * math.pi) if ccw else (phi0 - psi) % (2 * math.pi)
+        if ahead <= sweep:
+            axis = a if k % 2 == 0 else b
+            value = c[axis] + (r if k < 2 else -r)
+            lo[axis], hi[axis] = min(lo[axis], value), max(hi[axis], value)
+    return lo, hi
+
+
+def _boxes(moves: list[Move]) -> tuple[np.ndarray, np.ndarray]:
+    """Per move, (n, 3) low and high corners of what it sweeps, mm."""
+    n = len(moves)
+    lo = np.empty((n, 3))
+    hi = np.empty((n, 3))
+    for i, m in enumerate(moves):
+        if m.kind in ("arc_cw", "arc_ccw"):
+            lo[i], hi[i] = _arc_box(m)
+        else:
+            lo[i] = np.minimum(m.start, m.end)
+            hi[i] = np.maximum(m.start, m.end)
+    return lo, hi
+
+
+def program_extents(text: str | bytes, parse: Any, options: Mapping[str, Any]) -> Extents:
+    """Extents of a program (see the module doc for floating and fixed).
+
+    Args:
+        text: the program.
+        parse: ``minimill.gcode.parse_gcode``.
+        options: its keyword arguments (``work_offset_mm`` is replaced).
+    """
+    opts = dict(options)
+    opts["work_offset_mm"] = (0.0, 0.0, 0.0)
+    base: Program = parse(text, **opts)
+    opts["work_offset_mm"] = tuple(float(v) for v in _PROBE_MM)
+    probe: Program = parse(text, **opts)
+    moves = [m for m in base.moves if m.kind != "dwell"]
+    shifted = [m for m in probe.moves if m.kind != "dwell"]
+    nan3 = np.full(3, np.nan)
+    if not moves:
+        return Extents(nan3, nan3, nan3, nan3, nan3, nan3, np.zeros((3, 2), dtype=int))
+    lo, hi = _boxes(moves)
+    ends = np.array([m.end for m in moves])
+    ends_p = np.array([m.end for m in shifted])
+    # Lines are convex and start where the previous move ended (or at the home,
+    # inside the travel): their end points bound them. Arcs float as a whole.
+    floats = np.abs(ends_p - ends - _PROBE_MM) < _FOLLOW_TOL_MM
+    is_arc = np.array([m.kind in ("arc_cw", "arc_ccw") for m in moves])
+    cutting = np.array([m.kind != "rapid" for m in moves])
+    line = np.array([m.line for m in moves])
+    work_lo = np.where(floats, np.where(is_arc[:, None], lo, ends), np.nan)
+    work_hi = np.where(floats, np.where(is_arc[:, None], hi, ends), np.nan)
+    fixed = np.where(floats, np.nan, ends)
+    lines = np.zeros((3, 2), dtype=int)
+    for ax in range(3):
+        if not np.all(np.isnan(work_lo[:, ax])):
+            lines[ax, 0] = line[int(np.nanargmin(work_lo[:, ax]))]
+            lines[ax, 1] = line[int(np.nanargmax(work_hi[:, ax]))]
+
+    def nanmin(a: np.ndarray) -> np.ndarray:
+        return np.array([np.nan if np.all(np.isnan(c)) else np.nanmin(c) for c in a.T])
+
+    def nanmax(a: np.ndarray) -> np.ndarray:
+        return np.array([np.nan if np.all(np.isnan(c)) else np.nanmax(c) for c in a.T])
+
+    cut_lo = np.where(cutting[:, None], work_lo, np.nan)
+    cut_hi = np.where(cutting[:, None], work_hi, np.nan)
+    return Extents(nanmin(work_lo), nanmax(work_hi), nanmin(fixed), nanmax(fixed),
+                   nanmin(cut_lo), nanmax(cut_hi), lines)
+
+
+def _span_text(ext: Extents, frame: Frame, offset: np.ndarray | None) -> str:
+    parts = []
+    lo, hi = ext.machine(offset if offset is not None else np.zeros(3))
+    for i, a in enumerate(AXES):
+        if math.isnan(ext.work_min[i]):
+            continue
+        size = ext.work_max[i] - ext.work_min[i]
+        text = f"{a.upper()} {ext.work_min[i]:g}..{ext.work_max[i]:g} ({size:g})"
+        if offset is not None:
+            text += f" = machine {lo[i]:g}..{hi[i]:g}"
+        parts.append(text + f" in {frame.travel_text(i)}")
+    return ", ".join(parts)
+
+
+def fit_offset(ext: Extents, frame: Frame, default_mm: Any = (0.0, 0.0, 0.0)) -> np.ndarray:
+    """The work offset (mm) that centres the program's floating extents in the
+    travel on every axis: the XY bounding box in the middle of the table, and
+    the Z range (program Z0 is the stock top) in the middle of the Z travel, as
+    far from both ends as it can be.
+
+    An axis the program never moves in work coordinates keeps ``default_mm``.
+
+    Raises:
+        PlacementError: the program is larger than the travel on some axis, or
+            its fixed moves (G53, G28/G30) leave the travel: no offset helps.
+    """
+    offset = np.array(default_mm, dtype=float)
+    too_big = []
+    for i in range(3):
+        if math.isnan(ext.work_min[i]):
+            continue
+        size = ext.work_max[i] - ext.work_min[i]
+        travel = frame.max_mm[i] - frame.min_mm[i]
+        if size > travel + 1e-9:
+            too_big.append(f"{AXES[i].upper()} spans {size:g} mm in a travel of {travel:g} mm")
+        centre = 0.5 * (frame.min_mm[i] + frame.max_mm[i])
+        offset[i] = centre - 0.5 * (ext.work_min[i] + ext.work_max[i])
+    if too_big:
+        raise PlacementError(
+            f"the program does not fit the machine: {'; '.join(too_big)} "
+            f"({_span_text(ext, frame, None)}); no work offset can fix that: the part is "
+            "larger than the machine's travel")
+    _check_fixed(ext, frame)
+    return offset
+
+
+def _check_fixed(ext: Extents, frame: Frame) -> None:
+    for i, a in enumerate(AXES):
+        lo, hi = ext.fixed_min[i], ext.fixed_max[i]
+        if math.isnan(lo):
+            continue
+        if lo < frame.min_mm[i] - 1e-9 or hi > frame.max_mm[i] + 1e-9:
+            raise PlacementError(
+                f"the program's machine-coordinate moves (G53, G28/G30) reach {a.upper()} "
+                f"{lo:g}..{hi:g} mm, outside the travel {frame.travel_text(i)} mm; no work "
+                "offset moves them: they are positions of this machine")
+
+
+def check_fits(ext: Extents, frame: Frame, offset_mm: Any, how: str) -> None:
+    """Refuse a program that leaves the travel at ``offset_mm`` (mm), naming its
+    extents per axis, the travel and the option that fixes it.
+
+    Args:
+        how: where the offset came from, for the message (``"--work-offset"``,
+            ``"the machine's work_offset_m"``).
+    """
+    offset = np.asarray(offset_mm, dtype=float)
+    _check_fixed(ext, frame)
+    lo, hi = ext.machine(offset)
+    out = [i for i in range(3) if not math.isnan(ext.work_min[i])
+           and (ext.work_min[i] + offset[i] < frame.min_mm[i] - 1e-9
+                or ext.work_max[i] + offset[i] > frame.max_mm[i] + 1e-9)]
+    if not out:
+        return
+    first = {i: int(ext.lines[i, 0] if ext.work_min[i] + offset[i] < frame.min_mm[i]
+                    else ext.lines[i, 1]) for i in out}
+    line = min(first.values())
+    try:
+        fix = fit_offset(ext, frame, offset)
+    except PlacementError as e:
+        raise PlacementError(f"at work offset {_vec(offset)} mm ({how}): {e}", line) from None
+    where = "; ".join(f"{AXES[i].upper()} reaches machine {lo[i]:g}..{hi[i]:g} (line {first[i]})"
+                      for i in out)
+    raise PlacementError(
+        f"the program leaves the travel at work offset {_vec(offset)} mm ({how}): {where}; "
+        f"program {_span_text(ext, frame, None)} mm; it fits with --fit "
+        f"(--work-offset {_vec(fix, sep=',')})", line)
+
+
+def _vec(v: Any, sep: str = ", ") -> str:
+    return sep.join(f"{float(x):.6g}" for x in v)
+
+
+def parse_offset(text: str) -> tuple[float, float, float]:
+    """``--work-offset X,Y,Z`` (mm) as three finite numbers."""
+    parts = [p.strip() for p in text.split(",")]
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise PlacementError(f"--work-offset: expected X,Y,Z in mm (three numbers), got {text!r}")
+    return values[0], values[1], values[2]
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Where a job runs: the machine with its G54 set, and how it was chosen.
+
+    Attributes:
+        machine: the machine, ``work_offset_m`` set to ``offset_mm``.
+        offset_mm: the G54 offset used, mm machine coordinates of the program zero.
+        how: ``"--fit"``, ``"--work-offset"`` or ``"machine file"``.
+        extents: the program's extents (None when neither ``fit`` nor a check needed them).
+    """
+
+    machine: Any
+    offset_mm: tuple[float, float, float]
+    how: str
+    extents: Extents | None = None
+
+
+def parse_options(machine: Any) -> dict[str, Any]:
+    """The interpreter's options for a job on ``machine`` (its G54 and home)."""
+    return {"work_offset_mm": machine.work_offset_mm, "initial_position_mm": machine.home_mm}
+
+
+def read_program(source: Any) -> bytes:
+    with open(source, "rb") as f:
+        return f.read()
+
+
+def place(source: Any, machine: Any, *, work_offset_mm: Any = None, fit: bool = False,
+          extents: bool = False, gcode_options: Mapping[str, Any] | None = None) -> Placement:
+    """Choose the work offset of a job.
+
+    Args:
+        source: the program's path.
+        machine: the machine (its ``work_offset_m`` is the default).
+        work_offset_mm: G54 (mm) to use instead of the machine's.
+        fit: centre the program in the travel (see `fit_offset`).
+        extents: compute the extents even when not fitting.
+        gcode_options: more `parse_gcode` options (``tool_table``, ``default_units``...).
+
+    Raises:
+        PlacementError: both an offset and ``fit``; a program that cannot be
+            placed, or does not fit at ``work_offset_mm`` (one line: its
+            extents, the travel, what would fix it).
+        minimill.GCodeError: a bad program.
+    """
+    from minimill.gcode import parse_gcode
+
+    if fit and work_offset_mm is not None:
+        raise PlacementError("give either --fit or --work-offset, not both")
+    ext = None
+    if fit or extents or work_offset_mm is not None:
+        ext = program_extents(read_program(source), parse_gcode,
+                              {**parse_options(machine), **(gcode_options or {})})
+    if fit:
+        assert ext is not None
+        offset = tuple(float(v) for v in fit_offset(ext, Frame.from_machine(machine),
+                                                    machine.work_offset_mm))
+        how = "--fit"
+    elif work_offset_mm is not None:
+        offset = tuple(float(v) for v in work_offset_mm)
+        how = "--work-offset"
+        assert ext is not None
+        check_fits(ext, Frame.from_machine(machine), offset, how)
+    else:
+        return Placement(machine, tuple(machine.work_offset_mm), "machine file", ext)
+    placed = machine.with_values({f"work_offset_m.{a}": v / 1e3 for a, v in zip(AXES, offset,
+                                                                               strict=True)})
+    placed.name = machine.name  # the same machine; the report gives the offset
+    return Placement(placed, offset, how, ext)  # type: ignore[arg-type]
+
+
+def explain_soft_limit(source: Any, machine: Any,
+                       gcode_options: Mapping[str, Any] | None = None) -> None:
+    """After the planner refused a job (a soft limit, say): raise the one-line
+    `PlacementError` of `check_fits` if the program leaves the travel at the
+    machine's work offset; return quietly if it does not (the planner's own
+    error stands then)."""
+    from minimill.gcode import parse_gcode
+
+    try:
+        ext = program_extents(read_program(source), parse_gcode,
+                              {**parse_options(machine), **(gcode_options or {})})
+    except (OSError, ValueError):
+        return
+    check_fits(ext, Frame.from_machine(machine), machine.work_offset_mm, "the machine's G54")
+
+
+def _lines_text(lines: list[int], limit: int = 5) -> str:
+    shown = ", ".join(str(n) for n in lines[:limit])
+    return shown + (f" and {len(lines) - limit} more" if len(lines) > limit else "")
+
+
+def stock_work_mm(machine: Any, program: Program | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The stock block in work coordinates, mm: (lower corner, upper corner).
+
+    The machine's ``stock`` faces; with ``stock.from_program`` (and a program),
+    the box of the program's cutting moves that reach below program Z0, grown
+    by the tool radius and ``stock.margin_m`` in X and Y, from Z0 down to the
+    deepest cut less the margin. The moves are in machine coordinates: the
+    work offset comes off.
+    """
+    cfg = machine.to_dict()
+    st = cfg["stock"]
+    lo = np.array([st[f"{a}_min_m"] for a in AXES]) * 1e3
+    hi = np.array([st[f"{a}_max_m"] for a in AXES]) * 1e3
+    if not st.get("from_program") or program is None:
+        return lo, hi
+    cuts = [m for m in program.moves if m.kind in ("feed", "arc_cw", "arc_ccw")]
+    if not cuts:
+        return lo, hi
+    w = np.array(machine.work_offset_mm)
+    c_lo, c_hi = _boxes(cuts)
+    c_lo, c_hi = c_lo - w, c_hi - w
+    deep = c_lo[:, 2] < 0.0
+    if deep.any():
+        c_lo, c_hi = c_lo[deep], c_hi[deep]
+    grow = 0.5 * cfg["tool"]["diameter_m"] * 1e3 + st["margin_m"] * 1e3
+    margin = st["margin_m"] * 1e3
+    lo = np.array([c_lo[:, 0].min() - grow, c_lo[:, 1].min() - grow,
+                   min(c_lo[:, 2].min(), 0.0) - margin])
+    hi = np.array([c_hi[:, 0].max() + grow, c_hi[:, 1].max() + grow, 0.0])
+    if hi[2] - lo[2] <= 0.0:
+        lo[2] = hi[2] - max(margin, 1e-3)
+    return lo, hi
+
+
+def stock_warnings(program: Program, machine: Any) -> list[str]:
+    """Warnings about where the program cuts and where the stock is.
+
+    A feed or arc move with the spindle turning that goes below the stock's top
+    face but nowhere over the stock (its swept box, grown by the tool radius,
+    misses the stock's XY box) cuts air: the program and the stock are not in
+    the same place. A program whose cutting moves never go below the top cuts
+    nothing at all. Both leave the stock uncut where the program means to cut.
+    """
+    cfg = machine.to_dict()
+    if not cfg["cutting"]["enabled"]:
+        return []
+    moves = [m for m in program.moves if m.kind in ("feed", "arc_cw", "arc_ccw")
+             and m.spindle_rpm != 0.0]
+    if not moves:
+        return []
+    w = np.array(machine.work_offset_mm)
+    lo_s, hi_s = stock_work_mm(machine, program)
+    lo_s, hi_s = lo_s + w, hi_s + w
+    radius = 0.5 * cfg["tool"]["diameter_m"] * 1e3
+    lo, hi = _boxes(moves)
+    below = lo[:, 2] < hi_s[2]
+    where = (f"the stock is X{lo_s[0] - w[0]:g}..{hi_s[0] - w[0]:g} Y{lo_s[1] - w[1]:g}.."
+             f"{hi_s[1] - w[1]:g} Z{lo_s[2] - w[2]:g}..{hi_s[2] - w[2]:g} mm in work coordinates")
+    if not below.any():
+        return [f"no cutting move goes below the stock's top face (work Z{hi_s[2] - w[2]:g}): "
+                f"the program cuts air and leaves the stock uncut ({where}; is program Z0 "
+                "the stock top?)"]
+    over = ((hi[:, 0] + radius > lo_s[0]) & (lo[:, 0] - radius < hi_s[0])
+            & (hi[:, 1] + radius > lo_s[1]) & (lo[:, 1] - radius < hi_s[1]))
+    air = below & ~over
+    if not air.any():
+        return []
+    lines = sorted({m.line for m, a in zip(moves, air, strict=True) if a})
+    return [f"{int(air.sum())} of {int(below.sum())} cutting moves below the stock's top run "
+            f"outside the stock (lines {_lines_text(lines)}): they cut air and leave the stock "
+            f"uncut there; {where} (stock: from_program sizes it from the program)"]

@@ -209,6 +209,7 @@ def test_cutting_air_is_a_warning(tmp_path: Path) -> None:
     report = run_job(prog, placed).report
     air = [w for w in report["warnings"] if "cut air" in w]
     assert len(air) == 1 and "lines 9, 10" in air[0], report["warnings"]
+    assert report["verdict"] == "warnings"
     assert report["cutting"]["removed_volume_mm3"] == 0.0
 
 

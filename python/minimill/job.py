@@ -368,6 +368,11 @@ def run_job(
         signals["cutting_force"] = np.asarray(raw["signals"]["cutting_force"])
     report = build_report(raw, motion, program, machine, lines)
     _placement_keys(report, program, machine)
-    report["warnings"].extend(placement.stock_warnings(program, machine))
+    stock = placement.stock_warnings(program, machine)
+    if stock:
+        from minimill.verdict import verdict_of
+
+        report["warnings"].extend(stock)
+        report["verdict"] = verdict_of(report["faults"], report["warnings"])
     table = LineTable.from_core((raw.get("cutting") or {}).get("lines"), lines)
     return JobResult(report, signals, program, motion, machine, lines, table)

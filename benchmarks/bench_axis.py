@@ -42,12 +42,12 @@ def median_time(fn: Callable[[], object], repeats: int) -> float:
     return statistics.median(times)
 
 
-def trajectory(n: int, rate: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Sinusoidal back-and-forth moves (±20 mm around mid-travel, 0.5–0.8 Hz)."""
+def trajectory(n: int, rate: float, mid: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Sinusoidal back-and-forth moves (±20 mm around ``mid``, mid-travel, 0.5–0.8 Hz)."""
     t = np.arange(n) / rate
     f = np.array([0.5, 0.65, 0.8])
     w = 2 * np.pi * f
-    pos = 0.055 + 0.02 * np.sin(w * t[:, None])
+    pos = mid + 0.02 * np.sin(w * t[:, None])
     vel = 0.02 * w * np.cos(w * t[:, None])
     acc = -0.02 * w**2 * np.sin(w * t[:, None])
     return pos, vel, acc
@@ -55,8 +55,11 @@ def trajectory(n: int, rate: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]
 
 def bench_job(machine: Machine, n: int) -> float:
     rate = machine.servo_rate_hz
-    pos, vel, acc = trajectory(n, rate)
-    path = np.array([[0.0, 0.0, 0.0], [0.11, 0.11, 0.11]])
+    sleds = [machine.axis_dict(a)["sled"] for a in "xyz"]
+    lo = np.array([s["min_limit_m"] for s in sleds])
+    hi = np.array([s["max_limit_m"] for s in sleds])
+    pos, vel, acc = trajectory(n, rate, 0.5 * (lo + hi))
+    path = np.array([lo, hi])
     line = np.ones(n, dtype=np.int32)
     idx = np.zeros(n, dtype=np.int32)
     axes = [machine.axis_dict(a) for a in "xyz"]
@@ -69,7 +72,10 @@ def bench_job(machine: Machine, n: int) -> float:
 
 
 def bench_closed_loop(machine: Machine, n: int) -> float:
-    pos, vel, acc = (np.ascontiguousarray(a[:, 0]) for a in trajectory(n, machine.servo_rate_hz))
+    # The X column of the same moves, around X mid-travel (55 mm).
+    mid = np.full(3, 0.055)
+    pos, vel, acc = (np.ascontiguousarray(a[:, 0])
+                     for a in trajectory(n, machine.servo_rate_hz, mid))
     ax = machine.axis_dict("x")
     return median_time(lambda: _core.closed_loop(ax, machine.servo_rate_hz, pos, vel, acc), 5) / n * 1e9
 

@@ -168,12 +168,13 @@ def _axes(data: st.DataObject) -> Any:
 
 
 def _job_inputs() -> dict[str, Any]:
-    """A four-tick job with the tool plunged in the stock, spindle on (cutting runs)."""
-    pos = np.tile([0.05, 0.05, 0.06], (N, 1))
+    """A four-tick job with the tool plunged in the stock, spindle on (cutting runs): 10 mm
+    below the default stock's top (machine Z -35 mm)."""
+    pos = np.tile([0.05, 0.05, -0.045], (N, 1))
     return {
         "axes": AXES, "servo_rate_hz": 5000.0, "ref_pos": pos, "ref_vel": np.zeros((N, 3)),
         "ref_acc": np.zeros((N, 3)), "line": np.ones(N, dtype=np.int32),
-        "path": np.array([[0.05, 0.05, 0.06], [0.06, 0.05, 0.06]]),
+        "path": np.array([[0.05, 0.05, -0.045], [0.06, 0.05, -0.045]]),
         "path_index": np.zeros(N, dtype=np.int32), "record_every": 1, "seed": 0, "progress": None,
         "initial_position": None, "cutting": CUTTING, "spindle_rpm": np.full(N, 10000.0),
     }
@@ -277,7 +278,7 @@ SIM_FEED: dict[str, Fuzzer] = {
 def _sim_new() -> dict[str, Any]:
     job = _job_inputs()
     return {"axes": AXES, "servo_rate_hz": 5000.0, "path": job["path"], "total_ticks": 2 * N,
-                "record_every": 1, "seed": 0, "initial_position": [0.05, 0.05, 0.06], "cutting": CUTTING,
+                "record_every": 1, "seed": 0, "initial_position": [0.05, 0.05, -0.045], "cutting": CUTTING,
                 "spindle_rpm_range": (10000.0, 10000.0)}
 
 

@@ -27,15 +27,7 @@ SUFFIXES = {".ngc", ".nc", ".tap", ".gcode"}
 PROGRAMS = sorted(p for p in CORPUS.iterdir() if p.suffix in SUFFIXES)
 
 #: Programs whose rs274 expectation we miss today: file -> what is missing, whose.
-NOT_YET = {
-    "freecad_linuxcnc_inch.ngc": "issue 11: G83 started at its R plane in inch units adds a "
-                                 "zero-length rapid that rs274 does not make, engineer interp",
-    "vcarve_mach3_inch.tap": "issue 11: G0 with G80 on one line (Vectric's header "
-                             "G00G20G17G90G40G49G80), which rs274 accepts, engineer interp",
-    "fusion_mpcnc_pct.gcode": "issue 11: a '%' line with text after it mid-file is refused "
-                              "at its line by rs274 (we read it as the end: 0 moves), "
-                              "engineer interp",
-}
+NOT_YET: dict[str, str] = {}
 
 
 def _cases(programs: list[Path] = PROGRAMS,
@@ -98,7 +90,6 @@ def test_against_live_rs274(program: Path) -> None:
 
 #: Accepted programs that do not run with --fit today: file -> what is missing, whose.
 NOT_YET_FIT = {
-    "vcarve_mach3_inch.tap": NOT_YET["vcarve_mach3_inch.tap"],
     "freecad_linuxcnc_modal.ngc": "issue 11: the planner's own arc check (planner/geometry.py, "
                                   "start and end radii within 0.005 mm + 0.1 %) refuses inch "
                                   "arcs at 3 decimals that rs274 and our interpreter accept "

@@ -253,7 +253,8 @@ _PLAN_PROGRAMS = [p for p in PROGRAMS if not p.stem.startswith("err_")]
                          ids=[p.parent.name + "/" + p.name for p in _PLAN_PROGRAMS])
 def test_planner_reads_the_table_as_it_reads_the_moves(program: Path) -> None:
     limits = PlannerLimits.coerce(None)
-    big = dataclasses.replace(limits, travel=np.full(3, 1e4))  # the corpus ignores travel
+    big = dataclasses.replace(limits, min_position=np.full(3, -1e4),
+                              max_position=np.full(3, 1e4))  # the corpus ignores the travel
     options = {"work_offset_mm": oracle.work_offset_mm(program),
                "tool_table": oracle.tool_table_mm(), "subroutine_path": [oracle.SUBS], "initial_position_mm": (5000.0,) * 3}
     _assert_same_plan(program.read_text(), big, **options)

@@ -172,7 +172,30 @@ pub static PARAMS: &[ParamSpec] = &[
         "guide viscous friction bl",
         sled.viscous_damping_n_s_per_m
     ),
-    field!("sled.travel_m", "m", "travel", sled.travel_m),
+    field!(
+        "sled.min_limit_m",
+        "m",
+        "soft limit, low end (machine coordinates)",
+        sled.min_limit_m
+    ),
+    field!(
+        "sled.max_limit_m",
+        "m",
+        "soft limit, high end (machine coordinates)",
+        sled.max_limit_m
+    ),
+    field!(
+        "sled.home_m",
+        "m",
+        "home position (machine coordinates)",
+        sled.home_m
+    ),
+    field!(
+        "sled.overtravel_m",
+        "m",
+        "travel past a soft limit to the hard stop",
+        sled.overtravel_m
+    ),
     field!(
         "sled.load_force_n",
         "N",
@@ -544,7 +567,10 @@ fn blank(mount: EncoderMount, model: ComplianceModel, cascade: bool) -> AxisPara
         sled: SledParams {
             mass_kg: 0.0,
             viscous_damping_n_s_per_m: 0.0,
-            travel_m: 0.0,
+            min_limit_m: 0.0,
+            max_limit_m: 0.0,
+            home_m: 0.0,
+            overtravel_m: 0.0,
             load_force_n: 0.0,
         },
         encoder: EncoderParams {

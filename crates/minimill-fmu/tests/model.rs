@@ -32,7 +32,10 @@ fn axis(cascade: bool) -> AxisParams {
         sled: SledParams {
             mass_kg: 8.0,
             viscous_damping_n_s_per_m: 40.0,
-            travel_m: 0.11,
+            min_limit_m: 0.0,
+            max_limit_m: 0.11,
+            home_m: 0.0,
+            overtravel_m: 0.002,
             load_force_n: 12.5,
         },
         encoder: EncoderParams {

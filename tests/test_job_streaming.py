@@ -11,6 +11,7 @@ import pytest
 from minimill import _core, parse_gcode
 from minimill.config import AXES, Machine
 from minimill.job import (
+    _placement_keys,
     cutting_config,
     recording_interval,
     run_job,
@@ -45,7 +46,9 @@ def _whole_job(path: Path, m: Machine) -> tuple[dict, dict]:
         held(tr.path_index), recording_interval(m, len(tr.t) + hold), m.seed, None,
         cutting=cutting_config(m), spindle_rpm=held(spindle_rpm(program, tr)))
     raw.update(settling(raw, m, mp.cycle_time_s))
-    return build_report(raw, mp, program, m, lines), raw["signals"]
+    report = build_report(raw, mp, program, m, lines)
+    _placement_keys(report, program, m)  # where the job ran (G54, stock): not physics
+    return report, raw["signals"]
 
 
 @pytest.mark.parametrize("path", SAMPLES, ids=lambda p: p.stem)

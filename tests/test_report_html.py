@@ -80,13 +80,15 @@ def test_height_map_is_the_slot_the_program_cuts(slot: tuple[Any, Path]) -> None
     st = r.stock
     top = np.asarray(st["top_m"], dtype=np.float64)
     cx, cy = st["cell_m"]
-    z_max = r.machine.to_dict()["stock"]["z_max_m"]
+    # the stock is given in work coordinates and moves with G54 (issue 11's frame)
+    ox, oy, oz = (v * 1e-3 for v in r.machine.work_offset_mm)
+    z_max = r.machine.to_dict()["stock"]["z_max_m"] + oz
     # the core accumulates the removed volume separately: the map must hold the same volume
     removed = float(((z_max - top) * cx * cy).sum()) * 1e9
     assert removed == pytest.approx(r.report["cutting"]["removed_volume_mm3"], rel=1e-4)
-    # program Y20 (machine Y50), 1 mm deep, as wide as the Ø6 mm tool
-    j = int((0.050 - st["origin_m"][1]) / cy)
-    i = int((0.060 - st["origin_m"][0]) / cx)
+    # mid-slot, program X30 Y20 (plus G54 in machine coordinates), 1 mm deep, as wide as the Ø6 mm tool
+    j = int((0.020 + oy - st["origin_m"][1]) / cy)
+    i = int((0.030 + ox - st["origin_m"][0]) / cx)
     assert z_max - top[j, i] == pytest.approx(1e-3, abs=3e-5)
     across = top[:, i] < z_max - 0.5e-3
     assert across.sum() * cy == pytest.approx(6e-3, abs=3 * cy)

@@ -153,7 +153,11 @@ def _line_depths(result: JobResult, numbers: np.ndarray) -> np.ndarray:
     force = s.get("cutting_force")
     if force is None or len(force) == 0:
         return np.zeros(len(numbers))
-    z_top = float(result.machine.to_dict()["stock"]["z_max_m"])
+    # the stock's top face in machine coordinates: its work-coordinate face plus G54
+    from minimill.placement import stock_work_mm
+
+    z_top = (float(stock_work_mm(result.machine, result.program)[1][2])
+             + result.machine.work_offset_mm[2]) * 1e-3
     cutting = np.linalg.norm(np.asarray(force), axis=1) > 0.0
     line = np.asarray(s["line"])
     z = np.asarray(s["actual"])[:, 2]

@@ -630,6 +630,69 @@ def ballbar_cmd(
         typer.echo(f"wrote {plot}")
 
 
+@app.command("optimize")
+def optimize_cmd(
+    job: Path = typer.Argument(..., help="G-code program (.nc, .ngc)."),
+    machine: Path | None = typer.Option(None, "--machine", "-m", help="Machine YAML file."),
+    preset: str | None = typer.Option(None, "--preset", help="Machine preset (default, paper)."),
+    out: Path | None = typer.Option(None, "--out", "-o", help="Optimised program "
+                                    "(default JOB.opt.nc next to JOB)."),
+    limit: list[str] = typer.Option([], "--limit", help="KEY=VALUE: chip_load_mm, force_n, "  # noqa: B006
+                                    "power_w, contour_error_um (repeatable)."),
+    max_feed: float | None = typer.Option(None, "--max-feed", help="Highest feed, mm/min "
+                                          "(also capped by the machine's velocity limit)."),
+    min_feed: float = typer.Option(10.0, "--min-feed", help="Lowest feed, mm/min."),
+    method: str = typer.Option("physics", "--method", help="physics | curvature."),
+    as_json: bool = typer.Option(False, "--json", help="Print only the JSON result on stdout."),
+) -> None:
+    """Choose each line's feed from the physics (chip, force, power, contour error),
+    write the rewritten program and verify it by simulation."""
+    from minimill import optimize as opt
+    from minimill.files import write_text
+
+    limits: dict[str, float] = {}
+    for item in limit:
+        key, eq, value = item.partition("=")
+        try:
+            limits[key.strip()] = float(value)
+        except ValueError:
+            _fail(f"error: --limit {item!r}: expected KEY=NUMBER")
+        if not eq:
+            _fail(f"error: --limit {item!r}: expected KEY=NUMBER")
+    m = load_machine(machine, preset)
+    target = out if out is not None else job.with_suffix(".opt.nc")
+    with _user_errors(job):
+        try:
+            result = opt.optimize(job, m, limits=limits, max_feed=max_feed,
+                                  min_feed=min_feed, method=method)
+        except opt.OptimizeError as e:
+            _fail(f"{job}: error: {e}")
+    with _user_errors(target):
+        write_text(target, result.program_text)
+    if as_json:
+        typer.echo(result.to_json(), nl=False)
+        return
+    b, a = result.before, result.after
+    typer.echo(f"optimize --method {result.method}: {result.simulations} simulations, "
+               f"wrote {target}")
+    typer.echo(f"{'':22s} {'input':>12s} {'optimised':>12s} {'limit':>10s}")
+    typer.echo(f"{'cycle time [s]':22s} {b['cycle_time_s']:12.3f} {a['cycle_time_s']:12.3f} "
+               f"{'':>10s}  ({100 * result.cycle_time_saved:+.1f} % saved)")
+    for k in opt.LIMIT_KEYS:
+        wb, wa = b["worst"].get(k), a["worst"].get(k)
+        if wb is None and wa is None:
+            continue
+        cell = [f"{w['value']:.4g} L{w['line']}" if w else "-" for w in (wb, wa)]
+        lim = result.limits.get(k)
+        typer.echo(f"{k:22s} {cell[0]:>12s} {cell[1]:>12s} "
+                   f"{(f'{lim:.4g}' if lim is not None else '-'):>10s}")
+    typer.echo(f"{'chatter lines':22s} {len(b['chatter_lines']):12d} {len(a['chatter_lines']):12d}")
+    for c in result.changes[:5]:
+        typer.echo(f"line {c['line']}: F{c['old_mm_min']:g} -> F{c['new_mm_min']:g} mm/min")
+    for i in result.infeasible:
+        typer.echo(f"{job}:{i['line']}: cannot meet the limits: {i['reason']}")
+
+
 def main() -> None:
     """Entry point of the `minimill` console script."""
     app()

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from minimill import chatter
 
@@ -18,6 +18,8 @@ MODAL = chatter.ModalParams.benchmark()
 
 
 @settings(max_examples=12, deadline=None)
+# a monodromy matrix whose Schur iteration stalled at 1e-14 (found by hypothesis)
+@example(a=0.05, milling="down", rpm=22156.27148005296, s=4.177826842219435)
 @given(
     a=st.sampled_from([1.0, 0.5, 0.1, 0.05]),
     milling=st.sampled_from(["down", "up"]),

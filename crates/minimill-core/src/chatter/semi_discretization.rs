@@ -304,13 +304,20 @@ pub fn monodromy(modal: &ModalParams, grid: &PeriodGrid, depth_m: f64) -> DMatri
 }
 
 /// Eigenvalue of largest modulus of a dense real matrix (Schur form).
+///
+/// The QR iteration is asked for 1e-14 first; a few monodromy matrices (badly scaled,
+/// near-defective ones at high speed and low immersion) stall there, so it retries at
+/// 1e-12 and 1e-10: the bisection on the depth needs `|μ|` against 1 only to ~1e-9.
 pub fn dominant_eigenvalue(psi: DMatrix<f64>) -> Result<Complex<f64>, ChatterError> {
-    let schur = psi.try_schur(1e-14, 100_000).ok_or_else(|| {
-        invalid(
-            "depth",
-            "eigenvalues of the monodromy matrix did not converge".into(),
-        )
-    })?;
+    let schur = [1e-14, 1e-12, 1e-10]
+        .iter()
+        .find_map(|&eps| psi.clone().try_schur(eps, 100_000))
+        .ok_or_else(|| {
+            invalid(
+                "depth",
+                "eigenvalues of the monodromy matrix did not converge".into(),
+            )
+        })?;
     let eig = schur.complex_eigenvalues();
     let mut best = Complex::new(0.0, 0.0);
     for mu in eig.iter() {

@@ -30,7 +30,8 @@ RTOL = 1e-4  # the acceptance bound on every sample (LinuxCNC issue 3773 reached
 def jlimits(v=(0.25, 0.25, 0.25), a=(1.0, 1.0, 1.0), j=(50.0, 50.0, 50.0), travel=0.110,
             rate=RATE) -> PlannerLimits:
     return PlannerLimits(max_velocity=np.array(v, float), max_acceleration=np.array(a, float),
-                         max_jerk=np.array(j, float), travel=np.full(3, travel),
+                         max_jerk=np.array(j, float), min_position=np.zeros(3),
+                         max_position=np.full(3, travel),
                          servo_rate_hz=rate)
 
 
@@ -191,8 +192,13 @@ def test_sample_and_corpus_programs_within_limits_with_jerk(path):
     from minimill import parse_gcode
 
     machine = _jerk_machine()
-    prog = parse_gcode(path.read_text(errors="replace"), work_offset_mm=machine.work_offset_mm,
-                       initial_position_mm=machine.home_mm)
+    from minimill.gcode import GCodeError
+
+    try:
+        prog = parse_gcode(path.read_text(errors="replace"), work_offset_mm=machine.work_offset_mm,
+                           initial_position_mm=machine.home_mm)
+    except GCodeError as e:  # the corpus's refusals, at rs274's line (tests/test_corpus.py)
+        pytest.skip(f"refused as rs274 refuses it: {e}")
     lim = PlannerLimits.from_machine(machine)
     try:
         mp = plan_moves(prog, lim)

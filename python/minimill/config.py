@@ -307,6 +307,21 @@ MACHINE_SCHEMA: dict[str, dict[str, Param]] = {
         "teeth": Param(2, "", "number of (straight) teeth N; two flutes for aluminium"),
         "flute_length_m": Param(0.015, "m", "cutting length above the tip of a Ø6 mm end mill "
                                 "(catalogue 13-20 mm)"),
+        "stick_out_m": Param(0.020, "m", "collet face to tip: a Ø6 × 50 mm end mill with 15 mm "
+                             "flutes held 3.3 D out of an ER16 collet (the flutes and 5 mm of "
+                             "shank); bending lever of tool_overload"),
+        "youngs_modulus_pa": Param(600e9, "Pa", "cemented carbide WC–10 % Co, 580–630 GPa "
+                                   "(tool makers' grade sheets): k = 3EI/L³ of the tool"),
+        "rupture_strength_pa": Param(3.0e9, "Pa", "transverse rupture strength of a K20/K30 "
+                                     "carbide grade, 3.0–4.0 GPa (ISO 3327 bars): the lower end"),
+        "safety_factor": Param(2.0, "", "on the rupture strength: tool_overload where the lateral "
+                               "force reaches π(0.8D)³σ/(32·L·S) (814 N for the default tool)"),
+        "chip_load_min_m": Param(10e-6, "m", "thinnest chip worth cutting: ~2× the 3–10 µm edge "
+                                 "radius of a sharp carbide end mill; a line whose thickest chip "
+                                 "is thinner rubs (a warning)"),
+        "chip_load_max_m": Param(76e-6, "m", "largest feed per tooth recommended for a Ø6 mm "
+                                 "2-flute carbide end mill in aluminium (0.003 in/tooth, "
+                                 "speeds-and-feeds tables of Harvey Tool); above: a warning"),
     },
     "material": {
         "kt_n_per_m2": Param(767e6, "N/m²", "tangential shearing coefficient K_T (eq. 12): "
@@ -357,6 +372,13 @@ MACHINE_SCHEMA: dict[str, dict[str, Param]] = {
                                           "keeps the servo's own dynamics out (its crossover "
                                           "is 50–63 Hz and its phase crossover ~117 Hz, where "
                                           "the cutting force rings it), well below tool modes"),
+    },
+    "spindle": {
+        "rated_power_w": Param(800.0, "W", "an 800 W ER11/ER16 air- or water-cooled spindle, "
+                               "the usual one on desktop mills (makers' data: 800 W at 24 000 "
+                               "rpm, 400 Hz VFD); a line cutting with more: a warning"),
+        "rated_speed_rpm": Param(24000.0, "rpm", "its rated speed: below it the VFD gives the "
+                                 "rated torque P/ω = 0.32 N·m, above it the rated power"),
     },
 }
 

@@ -114,3 +114,40 @@ class LineTable:
 
     def to_dict(self) -> dict[str, Any]:
         return {"columns": [name for name, _ in COLUMNS], "rows": self.rows}
+
+
+def line_warnings(table: LineTable, tool: dict[str, Any], spindle: dict[str, Any]) -> list[str]:
+    """Warnings a process engineer acts on, one per kind listing the lines:
+
+    - chip load: the commanded feed per tooth above ``tool.chip_load_max_m``, or the
+      thickest chip a tooth really cut below ``tool.chip_load_min_m`` (a low radial
+      immersion thins the chip below the feed per tooth; the edge then rubs instead of
+      shearing: heat, wear, poor finish);
+    - spindle: a line's peak torque ``Σ F_T R`` above the rated torque
+      ``P_rated/ω_rated``, or its peak power above the rated power (a VFD spindle
+      gives constant torque below its rated speed, constant power above it).
+    """
+    lo, hi = tool["chip_load_min_m"] * 1e3, tool["chip_load_max_m"] * 1e3  # mm
+    p_rated = spindle["rated_power_w"]
+    t_rated = p_rated / (spindle["rated_speed_rpm"] * 2 * math.pi / 60)
+    kinds: dict[str, list[str]] = {}
+    # Lines that cut for at least 10 ms (a graze of a few ticks says nothing about the cut).
+    for r in (r for r in table.cutting_rows() if r["cutting_time_s"] >= 0.01):
+        ln = r["line"]
+        if r["feed_per_tooth_mm"] > hi:
+            kinds.setdefault(f"chip load above the tool's recommended {hi:.4g} mm/tooth", []
+                             ).append(f"{ln} ({r['feed_per_tooth_mm']:.4g})")
+        elif r["max_chip_um"] * 1e-3 < lo:
+            kinds.setdefault(f"thickest chip below {lo * 1e3:.3g} µm: the edge rubs (raise the "
+                             "feed per tooth)", []).append(f"{ln} ({r['max_chip_um']:.3g} µm)")
+        if r["peak_torque_nm"] > t_rated:
+            kinds.setdefault(f"spindle torque above the rated {t_rated:.3g} N·m", []
+                             ).append(f"{ln} ({r['peak_torque_nm']:.3g} N·m)")
+        elif r["peak_power_w"] > p_rated:
+            kinds.setdefault(f"cutting power above the spindle's rated {p_rated:.4g} W", []
+                             ).append(f"{ln} ({r['peak_power_w']:.4g} W)")
+    out = []
+    for what, where in kinds.items():
+        more = f" and {len(where) - 5} more" if len(where) > 5 else ""
+        out.append(f"{what} on line {', '.join(where[:5])}{more}")
+    return out

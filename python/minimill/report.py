@@ -83,6 +83,12 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
         faults.append({"kind": f["kind"], "axis": None, "time_s": _finite(f.get("time_s")),
                        "line": int(f["line"]) if f.get("line") is not None else None,
                        "message": f.get("message", f["kind"])})
+    if cutting is not None:
+        from minimill.cutting_table import LineTable, line_warnings
+
+        cfg = machine.to_dict()
+        table = LineTable.from_core((raw.get("cutting") or {}).get("lines"), lines)
+        warnings += line_warnings(table, cfg["tool"], cfg["spindle"])
     if chatter and chatter["detected"]:
         warnings.append(f"chatter from t = {chatter['start_time_s']} s (line {chatter['start_line']}): "
                         f"{chatter['vibration_amplitude_um']} µm at {chatter['chatter_frequency_hz']} Hz")

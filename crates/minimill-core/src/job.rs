@@ -822,6 +822,12 @@ mod tests {
                 cell_m: 2e-4,
             },
             substeps_per_tooth: 8,
+            strength: crate::cutting::tool::ToolStrength {
+                stick_out_m: 0.02,
+                youngs_modulus_pa: 600e9,
+                rupture_strength_pa: 3.0e9,
+                safety_factor: 2.0,
+            },
             axial_force: false,
             min_chip_m: 0.0,
             monitor: MonitorParams {

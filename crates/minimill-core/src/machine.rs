@@ -14,7 +14,7 @@
 use crate::cutting::force::Material;
 use crate::cutting::monitor::MonitorParams;
 use crate::cutting::stock::StockParams;
-use crate::cutting::tool::Tool;
+use crate::cutting::tool::{Tool, ToolStrength};
 use crate::cutting::CuttingParams;
 use crate::error::{Error, Result};
 use crate::params::AxisParams;
@@ -96,6 +96,25 @@ pub struct ToolParams {
     pub diameter_m: f64,
     pub teeth: i64,
     pub flute_length_m: f64,
+    /// Collet face to tip, m; Young's modulus, Pa; transverse rupture strength,
+    /// Pa; safety factor (`tool_overload`, [`crate::cutting::tool::ToolStrength`]).
+    pub stick_out_m: f64,
+    pub youngs_modulus_pa: f64,
+    pub rupture_strength_pa: f64,
+    pub safety_factor: f64,
+    /// Recommended chip load range, m (warnings per line).
+    pub chip_load_min_m: f64,
+    pub chip_load_max_m: f64,
+}
+
+/// `spindle`: the motor that turns the tool.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpindleParams {
+    /// Rated power, W.
+    pub rated_power_w: f64,
+    /// Rated speed, rpm (rated torque = power / ω there).
+    pub rated_speed_rpm: f64,
 }
 
 /// `stock`: the block's faces and the height-map cell, m. The machine file
@@ -170,6 +189,7 @@ pub struct MachineParams {
     pub material: Material,
     pub stock: StockBox,
     pub cutting: CuttingOptions,
+    pub spindle: SpindleParams,
     pub axes: Axes,
 }
 
@@ -252,6 +272,23 @@ fn cutting_params(
     stock: &StockBox,
     c: &CuttingOptions,
 ) -> Result<CuttingParams> {
+    let strength = ToolStrength {
+        stick_out_m: tool.stick_out_m,
+        youngs_modulus_pa: tool.youngs_modulus_pa,
+        rupture_strength_pa: tool.rupture_strength_pa,
+        safety_factor: tool.safety_factor,
+    };
+    positive("tool.chip_load_min_m", tool.chip_load_min_m)?;
+    if !(tool.chip_load_max_m.is_finite() && tool.chip_load_max_m > tool.chip_load_min_m) {
+        return Err(Error::param(
+            "tool.chip_load_max_m",
+            format!(
+                "must be > tool.chip_load_min_m = {}, got {}",
+                shown(tool.chip_load_min_m),
+                shown(tool.chip_load_max_m)
+            ),
+        ));
+    }
     let tool = Tool::new(tool.diameter_m, tool.teeth, tool.flute_length_m)?;
     for (key, v) in [
         ("x_min_m", stock.x_min_m),
@@ -280,6 +317,7 @@ fn cutting_params(
             cell_m: stock.cell_m,
         },
         substeps_per_tooth: c.substeps_per_tooth as u32,
+        strength,
         axial_force: c.axial_force,
         min_chip_m: c.min_chip_thickness_m,
         monitor: MonitorParams {
@@ -359,6 +397,8 @@ impl MachineParams {
             }
         }
         cutting_params(&self.tool, &self.material, &self.stock, &self.cutting)?;
+        positive("spindle.rated_power_w", self.spindle.rated_power_w)?;
+        positive("spindle.rated_speed_rpm", self.spindle.rated_speed_rpm)?;
         for (axis, p) in ["x", "y", "z"].iter().zip(self.axes()) {
             p.validate().map_err(|e| in_axis(axis, e))?;
         }

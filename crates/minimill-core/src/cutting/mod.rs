@@ -80,6 +80,8 @@ pub struct CuttingParams {
     pub stock: StockParams,
     /// Minimum sub-steps per tooth period at the job's fastest spindle speed.
     pub substeps_per_tooth: u32,
+    /// What the tool survives (the `tool_overload` fault).
+    pub strength: tool::ToolStrength,
     /// Whether the axial force component (Z) is computed.
     pub axial_force: bool,
     /// Minimum chip thickness, m: a tooth whose uncut chip is thinner does not
@@ -101,6 +103,7 @@ impl CuttingParams {
             self.tool.flute_length_m,
         )?;
         self.material.validate()?;
+        self.strength.validate()?;
         if !(self.min_chip_m.is_finite() && self.min_chip_m >= 0.0) {
             return Err(Error::param(
                 "cutting.min_chip_thickness_m",
@@ -139,7 +142,7 @@ impl CuttingParams {
 /// A fault of the cutting process.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CutFault {
-    /// `spindle_off_in_cut`.
+    /// `spindle_off_in_cut`, `tool_overload`.
     pub kind: &'static str,
     pub time_s: f64,
     pub line: i32,
@@ -293,6 +296,9 @@ pub struct CuttingProcess {
     force: [f64; 3],
     summary: CuttingSummary,
     lines: LineTable,
+    /// Largest lateral force the tool survives, N; the line of the last overload.
+    force_limit_n: f64,
+    overload_line: Option<i32>,
 }
 
 impl CuttingProcess {
@@ -390,6 +396,8 @@ impl CuttingProcess {
             last_cut_t: f64::NEG_INFINITY,
             force: [0.0; 3],
             lines: LineTable::default(),
+            force_limit_n: p.strength.force_limit_n(&p.tool),
+            overload_line: None,
             summary: CuttingSummary {
                 substep_s: delta,
                 substeps_per_tick: n_sub,
@@ -514,6 +522,10 @@ impl CuttingProcess {
                 for (pk, f) in fig.peak_force_n.iter_mut().zip(&f0) {
                     *pk = pk.max(f.abs());
                 }
+                let lateral = f0[0].hypot(f0[1]);
+                if lateral > self.force_limit_n {
+                    self.overload(tk, line, lateral);
+                }
                 let peaks = self
                     .summary
                     .peak_force_n
@@ -600,6 +612,34 @@ impl CuttingProcess {
         }
         self.lines.add(line, self.ts, &fig);
         self.force
+    }
+
+    /// The fault `tool_overload`: the lateral force `f` (N) at `t` on `line`
+    /// passes what the tool survives (once per line, at most 100).
+    #[cold]
+    fn overload(&mut self, t: f64, line: i32, f: f64) {
+        if self.overload_line == Some(line) || self.summary.faults.len() >= 100 {
+            return;
+        }
+        self.overload_line = Some(line);
+        let (tool, s) = (&self.p.tool, &self.p.strength);
+        self.summary.faults.push(CutFault {
+            kind: "tool_overload",
+            time_s: t,
+            line,
+            message: format!(
+                "lateral cutting force {f:.0} N passes the {:.0} N the Ø{} mm tool survives at \
+                 {} mm stick-out (bending stress 32FL/(π(0.8D)³) = rupture strength {} GPa / \
+                 safety factor {}; deflection {:.0} µm at k = 3EI/L³ = {:.2} N/µm)",
+                self.force_limit_n,
+                tool.diameter_m * 1e3,
+                s.stick_out_m * 1e3,
+                s.rupture_strength_pa * 1e-9,
+                s.safety_factor,
+                f / s.stiffness_n_per_m(tool) * 1e6,
+                s.stiffness_n_per_m(tool) * 1e-6,
+            ),
+        });
     }
 
     /// The per-line table so far.

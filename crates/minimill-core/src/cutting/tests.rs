@@ -27,6 +27,12 @@ fn params(teeth: i64, material: Material, substeps: u32) -> CuttingParams {
             cell_m: 5e-5,
         },
         substeps_per_tooth: substeps,
+        strength: crate::cutting::tool::ToolStrength {
+            stick_out_m: 0.02,
+            youngs_modulus_pa: 600e9,
+            rupture_strength_pa: 3.0e9,
+            safety_factor: 2.0,
+        },
         axial_force: false,
         min_chip_m: 0.0,
         monitor: MonitorParams {
@@ -470,4 +476,41 @@ fn job_cutting_chatter_agrees_with_the_lobes() {
             "{kind} {a_d} {milling:?} {rpm}: |q| up to {q_max} m"
         );
     }
+}
+
+/// A lateral force past what the tool survives (π(0.8D)³σ/(32 L S): 814 N
+/// for the Ø6 mm tool at 20 mm stick-out, TRS 3 GPa, S = 2) is the fault
+/// `tool_overload`, once per line; a normal slot raises none.
+#[test]
+fn force_past_the_tool_strength_is_a_tool_overload() {
+    let r = rigid();
+    let p = params(2, shear_only(767e6, 168.8e6), 40);
+    let limit = p.strength.force_limit_n(&p.tool);
+    assert!((limit - 814.3).abs() < 0.5, "{limit}");
+    // 1 mm deep, f_z = 0.05 mm: |F| ≈ K_T b f_z ≈ 40 N.
+    let (c, run) = slot_run(
+        &p,
+        [&r, &r, &r],
+        10_000.0,
+        0.05e-3 * 2.0 * 10_000.0 / 60.0,
+        1e-3,
+        0.3,
+    );
+    assert!(run.iter().any(|s| s.2[0] != 0.0));
+    assert!(c.summary().faults.is_empty(), "{:?}", c.summary().faults);
+    // 8 mm deep, f_z = 0.3 mm: |F| ≈ K_T b f_z ≈ 1.8 kN at the peak.
+    let (c, _) = slot_run(
+        &p,
+        [&r, &r, &r],
+        10_000.0,
+        0.3e-3 * 2.0 * 10_000.0 / 60.0,
+        8e-3,
+        0.3,
+    );
+    let s = c.summary();
+    assert_eq!(s.faults.len(), 1, "{:?}", s.faults);
+    let f = &s.faults[0];
+    assert_eq!((f.kind, f.line), ("tool_overload", 7));
+    assert!(f.message.contains("814 N"), "{}", f.message);
+    assert!(s.peak_force_n[0].hypot(s.peak_force_n[1]) > limit);
 }

@@ -89,12 +89,7 @@ def test_against_live_rs274(program: Path) -> None:
 
 
 #: Accepted programs that do not run with --fit today: file -> what is missing, whose.
-NOT_YET_FIT = {
-    "freecad_linuxcnc_modal.ngc": "issue 11: the planner's own arc check (planner/geometry.py, "
-                                  "start and end radii within 0.005 mm + 0.1 %) refuses inch "
-                                  "arcs at 3 decimals that rs274 and our interpreter accept "
-                                  "(2.4892 vs 2.4786 mm), engineer jerk",
-}
+NOT_YET_FIT: dict[str, str] = {}
 
 
 def _accepted() -> list[pytest.param]:  # type: ignore[valid-type]
@@ -124,3 +119,36 @@ def test_runs_with_fit(program: Path) -> None:
     assert list(report["work_offset_mm"].values()) == pytest.approx(list(placed.offset_mm), abs=1e-6)
     assert "hard_stop" not in {f["kind"] for f in report["faults"]}, report["faults"]
     assert isinstance(report["stable"], bool)
+
+
+def test_an_inch_arc_rs274_accepts_is_planned_as_its_spiral() -> None:
+    """freecad_linuxcnc_modal.ngc line 652: an arc at 3 inch decimals whose end lies
+    0.0106 mm off its start radius. rs274 accepts it (its committed output: the arc
+    with this centre and end; LinuxCNC's rule refuses only past 2·0.001·√2 in AND
+    0.1 %), so the planner must too: the radius runs from the start's to the end's
+    and the path ends on rs274's end point."""
+    from minimill import Machine
+    from minimill.gcode import parse_gcode
+    from minimill.planner import plan
+
+    lines = _text("freecad_linuxcnc_modal.ngc").splitlines()
+    assert lines[651].split() == ["N6610", "G2", "X2.038", "Y1.644", "I-0.000", "J-0.098"]
+    program = parse_gcode("G20 G90 G17 G94\nG0 X1.969 Y1.673 Z0\nG2 X2.038 Y1.644 I-0.000 "
+                          "J-0.098 F23.622\n", work_offset_mm=(50.0, 50.0, -50.0),
+                          initial_position_mm=(50.0, 50.0, -50.0))
+    theirs = oracle.canon_moves(
+        (CORPUS / "freecad_linuxcnc_modal.canon").read_text()).moves
+    arc = program.moves[-1]
+    inch = 25.4
+    # rs274 made the same arc: same centre and end (program coordinates, inches)
+    same = [m for m in theirs if m.kind == "arc_cw"
+            and m.end[0] == pytest.approx(2.038 * inch, abs=1e-3)
+            and m.end[1] == pytest.approx(1.644 * inch, abs=1e-3)]
+    assert same and same[0].center[:2] == pytest.approx((1.969 * inch, 1.575 * inch), abs=1e-3)
+    trajectory = plan(program, Machine.default())
+    centre = np.array(arc.center[:2])
+    r = np.hypot(*(trajectory.position[:, :2] * 1e3 - centre).T)
+    on_arc = trajectory.line == 3
+    assert r[on_arc][0] == pytest.approx(0.098 * inch, abs=1e-3)
+    assert r[on_arc][-1] == pytest.approx(np.hypot(0.069, 0.069) * inch, abs=1e-3)
+    assert trajectory.position[-1] * 1e3 == pytest.approx(arc.end, abs=1e-6)

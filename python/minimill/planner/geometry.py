@@ -41,10 +41,17 @@ KIND_DWELL = 2
 _CONTINUITY_M = 1.0e-9
 #: Soft-limit slack: a path may touch the limits up to rounding.
 _SOFT_LIMIT_SLACK_M = 1.0e-9
-#: Radius mismatch accepted between an arc's start and end: LinuxCNC's spiral
-#: tolerance in inch mode (0.0002 in = 0.00508 mm) plus its relative 0.1 %; the
-#: interpreter enforces the real rule, this only catches nonsense moves.
-_SPIRAL_ABS_M = 5.1e-6
+#: Radius mismatch accepted between an arc's start and end: LinuxCNC 2.9's rule
+#: (``interp_internal.hh``, ``arc_data_ijk``), which refuses an arc only when the
+#: radii differ by more than the absolute spiral tolerance AND by more than
+#: 0.1 % of the larger radius. The absolute tolerance is 2·√2 times the last
+#: digit of a 3-decimal inch or 2-decimal mm program (an end point and a centre
+#: each rounded by half a digit in both axes): 2·0.001·√2 in = 0.0718 mm in G20,
+#: 2·0.01·√2 mm = 0.0283 mm in G21. The planner does not know the program's
+#: units, so it takes the larger (inch) one; the interpreter enforces the rule
+#: of the program's units. The mismatch is spread over the arc as a spiral, as
+#: LinuxCNC's motion does, so the end point is still reached exactly.
+_SPIRAL_ABS_M = 2.0 * 0.001 * math.sqrt(2.0) * 25.4e-3
 _SPIRAL_REL = 1.0e-3
 
 
@@ -235,7 +242,8 @@ def _resolve_arcs(lines: np.ndarray, data: ArcData, seg: np.ndarray, p0: np.ndar
     bad = (r0 <= 1e-9) | (r1 <= 1e-9)
     if bad.any():
         raise PlanError(int(lines[int(np.flatnonzero(bad)[0])]), "arc of zero radius")
-    bad = np.abs(r1 - r0) > _SPIRAL_ABS_M + _SPIRAL_REL * np.maximum(r0, r1)
+    bad = ((np.abs(r1 - r0) > _SPIRAL_ABS_M)
+           & (np.abs(r1 - r0) > _SPIRAL_REL * np.maximum(r0, r1)))
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise PlanError(int(lines[i]), f"arc start and end radii differ: "

@@ -1,7 +1,7 @@
 (arcs.nc - arcs and full circles with I J and R, R<0, and a helical entry)
 (exercises: G2/G3 in IJK and R form, G91 arcs, full circles, P turns, G18 arcs)
 G21 G90 G17 G94
-T1 M6
+(no T word: the cutter is the machine's tool section, so no tool table is needed)
 S10000 M3
 G0 X25 Y25 Z2
 G1 Z0 F300

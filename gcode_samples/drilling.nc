@@ -1,7 +1,7 @@
 (drilling.nc - a hole pattern with G81 spot drilling and G83 peck drilling, G98/G99)
 (exercises: canned cycles with retract to the initial level and to R, repeats with L in G91)
 G21 G90 G17 G94
-T2 M6
+(no T word: the cutter is the machine's tool section, so no tool table is needed)
 S6000 M3
 G0 X0 Y0 Z10
 G98 G81 X10 Y10 Z-1 R2 F200

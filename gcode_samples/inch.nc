@@ -1,7 +1,7 @@
 (inch.nc - a small part programmed in inches, G20, with a G92 temporary origin)
 (exercises: G20 units for positions, arcs and feeds; G92 and G92.1)
 G20 G90 G17 G94
-T1 M6
+(no T word: the cutter is the machine's tool section, so no tool table is needed)
 S9000 M3
 G0 X0 Y0 Z0.2
 G1 Z-0.02 F10

@@ -1,7 +1,7 @@
 (parametric.nc - a row of circular pockets driven by named parameters and O-word loops)
 (exercises: named local and global parameters, expressions, o-sub with arguments, while loop)
 G21 G90 G17 G94
-T1 M6
+(no T word: the cutter is the machine's tool section, so no tool table is needed)
 S10000 M3
 #<_safe_z> = 5
 #<_cut_feed> = 500

@@ -1,7 +1,7 @@
 (pocket.nc - rectangular pocket 40 x 30 mm, 2 mm deep in two passes, with G64 blending)
 (exercises: G64 P tolerance, contour passes with corner arcs, ramped entry)
 G21 G90 G17 G94
-T1 M6
+(no T word: the cutter is the machine's tool section, so no tool table is needed)
 S10000 M3 M8
 G64 P0.01
 G0 X10 Y10 Z5

@@ -2,7 +2,7 @@
 (tool: 6 mm two-flute end mill, 1 mm deep, 10000 rpm, feed 450 mm/min)
 (program zero on the workpiece top; the default G54 puts it at machine X25 Y25 Z-35)
 G21 G90 G17 G94 G54
-T1 M6
+(no T word: the cutter is the machine's tool section, so no tool table is needed)
 S10000 M3
 G0 Z5
 G0 X0 Y20

@@ -100,8 +100,20 @@ def test_without_a_table_tool_changes_are_named_in_a_warning() -> None:
     assert program.tools == {}
     (warning,) = program.warnings
     assert "no tool table" in warning and "T3 (line 2)" in warning and "T4 (line 4)" in warning
-    # one tool only: the machine's tool section is that tool, nothing to warn about
-    assert parse_gcode("G21 F100\nT3 M6\nG1 X1\nT3 M6\nT0\n").warnings == []
+    # one tool only is still a cutter we do not know: named too (T0, the empty spindle, is not)
+    (one,) = parse_gcode("G21 F100\nT3 M6\nG1 X1\nT0\n").warnings
+    assert "no tool table: T3 (line 2) ignored" in one
+    assert parse_gcode("G21 F100\nT0 M6\nG1 X1\n").warnings == []
+
+
+def test_a_tool_word_glued_to_m6_is_named_too() -> None:
+    """VCarve's Mach3 post writes ``T1M06`` without a space (tests/corpus/vcarve_mach3_inch.tap)."""
+    program = parse_gcode_file(Path(__file__).parent / "corpus" / "vcarve_mach3_inch.tap")
+    (warning,) = [w for w in program.warnings if "no tool table" in w]
+    line = next(i for i, t in enumerate(
+        (Path(__file__).parent / "corpus" / "vcarve_mach3_inch.tap").read_text().splitlines(), 1)
+        if t.startswith("T1M06"))
+    assert f"T1 (line {line}) ignored" in warning
 
 
 def test_with_a_table_an_unknown_tool_is_refused_where_it_is_named() -> None:
@@ -251,3 +263,74 @@ def test_the_machine_file_sets_the_default_units(tmp_path: Path) -> None:
     assert mm.moves[0].end == pytest.approx(tuple(o + 1.0 for o in offset))
     with pytest.raises(ConfigError, match="gcode.default_units"):
         Machine.from_dict({"extends": "default", "gcode": {"default_units": "cm"}})
+
+
+# ------------------------------------------------ the machine file's tools and G28/G30
+_TOOLS = {1: {"diameter_m": 0.005, "teeth": 3, "flute_length_m": 0.012, "length_m": 0.010},
+          2: {"diameter_m": 0.003, "teeth": 2, "flute_length_m": 0.020, "corner_radius_m": 0.0015}}
+
+
+def test_the_machine_files_tools_are_the_tool_table(tmp_path: Path) -> None:
+    """``tools:`` works as ``--tool-table`` does (what a .tbl gives, rs274-checked in
+    tools_change.ngc): T words must name a listed tool, G43 adds its length; a
+    ``--tool-table`` replaces it."""
+    from minimill import Machine
+    from minimill.job import load_program
+
+    machine = Machine.from_dict({"extends": "default", "tools": _TOOLS})
+    job = tmp_path / "job.ngc"
+    job.write_text("G21 G90 F100 S1000 M3\nT1 M6 G43\nG1 X1 Z0\nT2 M6 G43\nG1 X2 Z0\nM2\n")
+    program, _ = load_program(job, machine)
+    assert [m.tool for m in program.moves] == [1, 2]
+    w = machine.work_offset_mm[2]
+    assert [m.end[2] - w for m in program.moves] == pytest.approx([10.0, 0.0])
+    assert program.tools[2].corner_radius_mm == pytest.approx(1.5)
+    assert not any("no tool table" in x for x in program.warnings)
+    job.write_text("G21\nT7 M6\nG0 X1\n")
+    with pytest.raises(GCodeError) as caught:
+        load_program(job, machine)
+    assert (caught.value.line, "T7 is not in the tool table" in caught.value.message) == (2, True)
+    replaced, _ = load_program(job, machine, tool_table={7: 0.0})  # --tool-table wins
+    assert list(replaced.tools) == [7]
+
+
+def test_g28_and_g30_go_to_the_machine_files_positions(tmp_path: Path) -> None:
+    """``gcode.g28_*_m`` / ``g30_*_m`` are LinuxCNC's parameters 5161-5163 / 5181-5183 in
+    machine coordinates (g28_stored.ngc holds the semantics to rs274 with a .var file)."""
+    from minimill import Machine
+    from minimill.job import load_program
+
+    machine = Machine.default().with_values({"gcode.g28_z_m": -0.005, "gcode.g30_x_m": 0.1,
+                                             "gcode.g30_z_m": -0.002})
+    job = tmp_path / "job.ngc"
+    job.write_text("G21 G90\nG0 X5 Y5 Z-10\nG28\nG30\nM2\n")
+    program, _ = load_program(job, machine)
+    assert program.moves[2].end == pytest.approx((0.0, 0.0, -5.0))
+    assert program.moves[4].end == pytest.approx((100.0, 0.0, -2.0))
+    with pytest.raises(ValueError, match=r"gcode\.g28_x_m"):
+        Machine.default().with_values({"gcode.g28_x_m": float("nan")})
+
+
+def test_the_cutting_model_takes_the_first_cutting_tool_and_names_the_others(tmp_path: Path) -> None:
+    """The core holds one cutter a job: the table's entry of the first tool that cuts
+    replaces the machine's ``tool``; the report names the tool of every cut and warns
+    about the cuts simulated with another cutter."""
+    from minimill import Machine, cutters
+    from minimill.job import cutting_config, load_program
+
+    machine = Machine.from_dict({"extends": "default", "tools": _TOOLS})
+    job = tmp_path / "job.ngc"
+    job.write_text("G21 G90 F100\nT2 M6\nG0 X1\nS9000 M3\nG1 X2 Z-1\nT1 M6\nM3\nG1 X3\n"
+                   "G1 X4\nM2\n")
+    program, _ = load_program(job, machine)
+    tool = cutting_config(machine, program)["tool"]
+    assert (tool["diameter_m"], tool["teeth"], tool["flute_length_m"]) == (0.003, 2, 0.020)
+    rows = cutters.report_rows(program, machine)
+    assert [(r["number"], r["first_line"], r["last_line"], r["cuts"]) for r in rows] == [
+        (2, 5, 5, 1), (1, 8, 9, 2)]
+    assert rows[1]["simulated_as"] == "T2 (Ø3 mm, 2 teeth)"
+    (warning,) = cutters.warnings(program)
+    assert "T1 (Ø5 mm, 3 teeth) lines 8-9 are simulated with T2" in warning
+    # without a table: the machine's tool, as it was
+    bare, _ = load_program(job, Machine.default())
+    assert cutting_config(Machine.default(), bare)["tool"] == Machine.default().to_dict()["tool"]

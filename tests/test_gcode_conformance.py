@@ -48,6 +48,7 @@ def _compare(program: Path, expected: oracle.OracleRun) -> None:
         "work_offset_mm": oracle.work_offset_mm(program),
         "tool_table": oracle.tool_table_mm(),
         "subroutine_path": [oracle.SUBS],
+        **oracle.stored_positions_mm(program),
     }
     if expected.error is not None:
         with pytest.raises(GCodeError) as caught:

@@ -10,11 +10,15 @@ from __future__ import annotations
 import pytest
 import yaml
 from minimill import ConfigError, Machine, _core
-from minimill.config import AXES, AXIS_SCHEMA, MACHINE_SCHEMA
+from minimill.config import AXES, AXIS_SCHEMA, MACHINE_SCHEMA, TOOL_ENTRY_SCHEMA
 
 
 def python_keys() -> list[str]:
-    keys = [f"{s}.{k}" for s, params in MACHINE_SCHEMA.items() for k in params]
+    keys = []
+    for s, params in MACHINE_SCHEMA.items():
+        keys += [f"{s}.{k}" for k in params]
+        if s == "tool":  # the tool table by number follows the machine's tool
+            keys += [f"tools.*.{k}" for k in TOOL_ENTRY_SCHEMA]
     keys += [f"axes.{a}.{s}.{k}" for a in AXES for s, params in AXIS_SCHEMA.items()
              for k in params]
     return keys
@@ -28,7 +32,10 @@ def test_python_schema_lists_exactly_the_keys_the_core_reads_in_its_order() -> N
 
 
 def test_every_default_has_the_kind_the_core_reads() -> None:
+    # the default tool table is empty: one entry stands for every tool number
     d = Machine.default().to_dict()
+    d["tools"] = {"*": {k: p.default for k, p in TOOL_ENTRY_SCHEMA.items()}}
+    d["tools"]["*"].update(diameter_m=0.005, teeth=2, flute_length_m=0.012)
     for path, kind, choices in _core.schema.keys():
         node = d
         for part in path.split("."):
@@ -40,7 +47,7 @@ def test_every_default_has_the_kind_the_core_reads() -> None:
 
 
 def test_every_default_carries_a_unit_or_reason() -> None:
-    for params in [*MACHINE_SCHEMA.values(), *AXIS_SCHEMA.values()]:
+    for params in [*MACHINE_SCHEMA.values(), TOOL_ENTRY_SCHEMA, *AXIS_SCHEMA.values()]:
         for p in params.values():
             assert p.doc.strip()
 

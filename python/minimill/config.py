@@ -29,6 +29,7 @@ from typing import Any
 import yaml
 
 from minimill import _core
+from minimill.program import Tool
 from minimill.results import AXES
 
 # --------------------------------------------------------------------------
@@ -300,6 +301,18 @@ MACHINE_SCHEMA: dict[str, dict[str, Param]] = {
         "default_units": Param("mm", "", "units of a program with no G20/G21 before its "
                                "first move (mm or inch; a warning names the assumption): "
                                "LinuxCNC starts in its machine's units, mm here"),
+        # LinuxCNC keeps G28's and G30's stored positions in parameters 5161-5163 and
+        # 5181-5183, absolute machine coordinates (its var file); G28.1/G30.1 overwrite
+        # them for the rest of the program.
+        "g28_x_m": Param(0.0, "m", "G28 stored position (#5161), machine coordinates: "
+                         "machine zero, the home of every axis (Z at its top), rs274's default"),
+        "g28_y_m": Param(0.0, "m", "G28 stored position Y (#5162), machine coordinates"),
+        "g28_z_m": Param(0.0, "m", "G28 stored position Z (#5163): machine Z0, the top of "
+                         "the travel, so G28 retracts up"),
+        "g30_x_m": Param(0.0, "m", "G30 stored position (#5181), machine coordinates: "
+                         "machine zero, as rs274's default"),
+        "g30_y_m": Param(0.0, "m", "G30 stored position Y (#5182), machine coordinates"),
+        "g30_z_m": Param(0.0, "m", "G30 stored position Z (#5183): machine Z0, the top"),
     },
     # Cutting process (issue 5, docs/cutting.md): tool, material, stock block, options.
     "tool": {
@@ -383,6 +396,20 @@ MACHINE_SCHEMA: dict[str, dict[str, Param]] = {
 }
 
 
+#: One entry of ``tools:``, the machine file's tool table (the alternative to
+#: ``--tool-table``), keyed by tool number: ``tools: {1: {diameter_m: 0.005, teeth: 2,
+#: flute_length_m: 0.012}}``. A key with default None must be given.
+TOOL_ENTRY_SCHEMA: dict[str, Param] = {
+    "diameter_m": Param(None, "m", "cutting diameter (a .tbl file's D)"),
+    "teeth": Param(None, "", "number of teeth"),
+    "flute_length_m": Param(None, "m", "cutting length above the tip"),
+    "corner_radius_m": Param(0.0, "m", "corner radius: 0 for a square end mill, diameter_m/2 "
+                             "for a ball end mill (recorded; the cutting model's tool is flat)"),
+    "length_m": Param(0.0, "m", "tool length offset that G43 adds to Z (a .tbl file's Z): 0 "
+                      "when every tool is touched off at the same height"),
+}
+
+
 # --------------------------------------------------------------------------
 # Errors
 # --------------------------------------------------------------------------
@@ -408,6 +435,7 @@ def _defaults() -> dict[str, Any]:
     out: dict[str, Any] = {}
     for section, params in MACHINE_SCHEMA.items():
         out[section] = {k: p.default_for(None) for k, p in params.items()}
+    out["tools"] = {}
     out["axes"] = {
         a: {s: {k: p.default_for(a) for k, p in ps.items()} for s, ps in AXIS_SCHEMA.items()}
         for a in AXES
@@ -435,10 +463,13 @@ def _did_you_mean(key: str, options: list[str]) -> str:
 
 
 def _kind_path(path: str) -> str:
-    """The ``CORE_KEYS`` path of a key path (axis keys are listed under ``axes.x``)."""
+    """The ``CORE_KEYS`` path of a key path (axis keys are listed under ``axes.x``,
+    tool table keys under ``tools.*``)."""
     parts = path.split(".")
     if len(parts) > 2 and parts[0] == "axes":
         parts[1] = "x"
+    if len(parts) > 2 and parts[0] == "tools":
+        parts[1] = "*"
     return ".".join(parts)
 
 
@@ -496,6 +527,33 @@ def _merge_section(
     return out
 
 
+def _tool_number(key: Any) -> str:
+    """A ``tools:`` key as the core reads it: the tool number as a string (``1`` or ``"1"``)."""
+    if isinstance(key, bool) or not isinstance(key, (int, str)) or not str(key).isdigit() \
+            or int(key) < 1:
+        raise ConfigError(f"tools.{key}", "a tool number must be a whole number >= 1 (T1, T2, ...)")
+    return str(int(key))
+
+
+def _merge_tools(given: Any, base: dict[str, Any] | None) -> dict[str, Any]:
+    """``tools:``: entries by tool number; given entries replace the base's of that number.
+    Within an entry, keys with a default may be left out."""
+    if given is None:
+        given = {}
+    if not isinstance(given, Mapping):
+        raise ConfigError("tools", f"must be a mapping of tool numbers to tools, got {given!r}")
+    out = copy.deepcopy(base) if base else {}
+    for key, entry in given.items():
+        number = _tool_number(key)
+        path = f"tools.{number}"
+        if not isinstance(entry, Mapping):
+            raise ConfigError(path, f"must be a mapping (diameter_m, teeth, ...), got {entry!r}")
+        filled = {k: p.default for k, p in TOOL_ENTRY_SCHEMA.items()
+                  if p.default is not None and k not in entry}
+        out[number] = _merge_section(path, {**entry, **filled}, TOOL_ENTRY_SCHEMA, None)
+    return dict(sorted(out.items(), key=lambda item: int(item[0])))
+
+
 def validate(given: Mapping[str, Any], base: dict[str, Any] | None = None) -> dict[str, Any]:
     """Validate a configuration mapping; with ``base``, missing keys come from it.
 
@@ -503,7 +561,7 @@ def validate(given: Mapping[str, Any], base: dict[str, Any] | None = None) -> di
     """
     if not isinstance(given, Mapping):
         raise ConfigError("", f"a machine file must be a mapping of sections, got {given!r}")
-    top = [*MACHINE_SCHEMA, "axes"]
+    top = [*MACHINE_SCHEMA, "tools", "axes"]
     for key in given:
         if key not in top:
             raise ConfigError(str(key), "unknown key" + _did_you_mean(str(key), top))
@@ -519,6 +577,7 @@ def validate(given: Mapping[str, Any], base: dict[str, Any] | None = None) -> di
             out[section] = copy.deepcopy(base[section])
         else:
             raise ConfigError(section, "missing section")
+    out["tools"] = _merge_tools(given.get("tools"), base["tools"] if base else None)
     axes_given = given.get("axes")
     if axes_given is None:
         if base is None:
@@ -613,6 +672,12 @@ def dump_yaml(cfg: dict[str, Any], header: str | None = None) -> str:
     for section, schema in MACHINE_SCHEMA.items():
         lines.append(f"{section}:")
         _dump_section(lines, "  ", cfg[section], schema)
+    tools = cfg.get("tools") or {}
+    lines.append("tools:" if tools else "tools: {}  # tool table by number: "
+                 "{1: {diameter_m: .., teeth: .., flute_length_m: ..}} (--tool-table replaces it)")
+    for number, entry in tools.items():
+        lines.append(f"  {number}:")
+        _dump_section(lines, "    ", entry, TOOL_ENTRY_SCHEMA)
     lines.append("axes:")
     for a in AXES:
         lines.append(f"  {a}:")
@@ -753,6 +818,20 @@ class Machine:
     def default_units(self) -> str:
         """``gcode.default_units``: ``"mm"`` or ``"inch"``."""
         return str(self._cfg["gcode"]["default_units"])
+
+    @property
+    def tools(self) -> dict[int, Tool]:
+        """``tools:``, the machine file's tool table, as the interpreter takes it (mm)."""
+        return {int(n): Tool(int(n), length_mm=e["length_m"] * 1e3,
+                             diameter_mm=e["diameter_m"] * 1e3, teeth=int(e["teeth"]),
+                             flute_length_mm=e["flute_length_m"] * 1e3,
+                             corner_radius_mm=e["corner_radius_m"] * 1e3)
+                for n, e in self._cfg["tools"].items()}
+
+    def stored_position_mm(self, code: str) -> tuple[float, float, float]:
+        """G28's or G30's stored position (``code`` "g28"/"g30"), mm machine coordinates."""
+        g = self._cfg["gcode"]
+        return (g[f"{code}_x_m"] * 1e3, g[f"{code}_y_m"] * 1e3, g[f"{code}_z_m"] * 1e3)
 
     @property
     def work_offset_mm(self) -> tuple[float, float, float]:

@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from minimill import _core, placement
+from minimill import _core, cutters, placement
 from minimill.config import AXES, Machine
 from minimill.cutting_table import LineTable
 from minimill.planner.feed_limits import feed_clamp_warning
@@ -116,6 +116,8 @@ def cutting_config(machine: Machine, program: Program | None = None) -> dict[str
     """
     cfg = machine.to_dict()
     out = {k: cfg[k] for k in ("tool", "material", "stock", "cutting")}
+    # the cutter of the program's tool table, when it has one (minimill.cutters)
+    out["tool"] = cutters.tool_section(machine, program)
     lo, hi = placement.stock_work_mm(machine, program)
     w = machine.work_offset_mm
     stock = dict(cfg["stock"])
@@ -184,9 +186,8 @@ def load_program(source: str | os.PathLike[str] | Program, machine: Machine,
     with open(path, "rb") as f:
         raw = f.read()
     text = raw.decode("utf-8", errors="surrogateescape")
-    gcode_options.setdefault("default_units", machine.default_units)
-    program = parse_gcode(text, work_offset_mm=machine.work_offset_mm,
-                          initial_position_mm=machine.home_mm, source=path, **gcode_options)
+    options = {**placement.parse_options(machine), **gcode_options}
+    program = parse_gcode(text, source=path, **options)
     return program, text.splitlines()
 
 
@@ -258,6 +259,10 @@ def _placement_keys(report: dict[str, Any], program: Program, machine: Machine) 
     lo, hi = placement.stock_work_mm(machine, program)
     report["stock_mm"] = {f"{a}_{end}": round(float(v[i]), 6)
                           for i, a in enumerate(AXES) for end, v in (("min", lo), ("max", hi))}
+    report["tools"] = cutters.report_rows(program, machine)
+    at_line = cutters.tool_at_lines(program)
+    for row in (report.get("cutting") or {}).get("worst_lines", []):
+        row["tool"] = at_line.get(row["line"])
 
 
 def _not_simulated(program: Program, plan: Any, machine: Machine, lines: list[str]) -> JobResult:
@@ -358,11 +363,11 @@ def run_job(
         signals["cutting_force"] = np.asarray(raw["signals"]["cutting_force"])
     report = build_report(raw, motion, program, machine, lines)
     _placement_keys(report, program, machine)
-    stock = placement.stock_warnings(program, machine)
-    if stock:
+    more = placement.stock_warnings(program, machine) + cutters.warnings(program)
+    if more:
         from minimill.verdict import verdict_of
 
-        report["warnings"].extend(stock)
+        report["warnings"].extend(more)
         report["verdict"] = verdict_of(report["faults"], report["warnings"])
     table = LineTable.from_core((raw.get("cutting") or {}).get("lines"), lines)
     return JobResult(report, signals, program, motion, machine, lines, table,

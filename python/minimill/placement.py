@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from minimill import cutters
 from minimill.program import Move, Program
 
 AXES = ("x", "y", "z")
@@ -335,8 +336,16 @@ class Placement:
 
 
 def parse_options(machine: Any) -> dict[str, Any]:
-    """The interpreter's options for a job on ``machine`` (its G54 and home)."""
-    return {"work_offset_mm": machine.work_offset_mm, "initial_position_mm": machine.home_mm}
+    """The interpreter's options for a job on ``machine``: its G54, home, default
+    units, G28/G30 positions and, when the machine file has ``tools:``, that tool
+    table (``--tool-table`` replaces it: later options win)."""
+    options = {"work_offset_mm": machine.work_offset_mm, "initial_position_mm": machine.home_mm,
+               "default_units": machine.default_units,
+               "g28_position_mm": machine.stored_position_mm("g28"),
+               "g30_position_mm": machine.stored_position_mm("g30")}
+    if machine.tools:
+        options["tool_table"] = machine.tools
+    return options
 
 
 def read_program(source: Any) -> bytes:
@@ -433,7 +442,7 @@ def stock_work_mm(machine: Any, program: Program | None = None) -> tuple[np.ndar
     deep = c_lo[:, 2] < 0.0
     if deep.any():
         c_lo, c_hi = c_lo[deep], c_hi[deep]
-    grow = 0.5 * cfg["tool"]["diameter_m"] * 1e3 + st["margin_m"] * 1e3
+    grow = 0.5 * cutters.tool_section(machine, program)["diameter_m"] * 1e3 + st["margin_m"] * 1e3
     margin = st["margin_m"] * 1e3
     lo = np.array([c_lo[:, 0].min() - grow, c_lo[:, 1].min() - grow,
                    min(c_lo[:, 2].min(), 0.0) - margin])
@@ -462,7 +471,7 @@ def stock_warnings(program: Program, machine: Any) -> list[str]:
     w = np.array(machine.work_offset_mm)
     lo_s, hi_s = stock_work_mm(machine, program)
     lo_s, hi_s = lo_s + w, hi_s + w
-    radius = 0.5 * cfg["tool"]["diameter_m"] * 1e3
+    radius = 0.5 * cutters.tool_section(machine, program)["diameter_m"] * 1e3
     lo, hi = _boxes(moves)
     below = lo[:, 2] < hi_s[2]
     where = (f"the stock is X{lo_s[0] - w[0]:g}..{hi_s[0] - w[0]:g} Y{lo_s[1] - w[1]:g}.."

@@ -279,6 +279,12 @@ def render_text(report: dict[str, Any], console: Console | None = None) -> None:
         console.print(f"[bold red]fault[/] {f['kind']}{when}{where}: {f['message']}")
     for w in report["warnings"]:
         console.print(f"[yellow]warning[/] {w}")
+    tools = [t for t in report.get("tools") or [] if t["in_table"]]
+    if tools:
+        console.print("tools: " + ", ".join(
+            f"T{t['number']} Ø{_cell(t['diameter_mm'], 'g')} mm (lines {t['first_line']}-"
+            f"{t['last_line']}, {t['cuts']} cuts, simulated as {t['simulated_as']})"
+            for t in tools))
     events = report.get("events") or []
     if events:
         shown = ", ".join(f"{e['code']} (line {e['line']})" for e in events[:8])

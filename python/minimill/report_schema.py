@@ -21,6 +21,11 @@ BOOL = "bool"
 BOOL_OR_NULL = "bool|null"
 
 _FAULT = {"kind": STR, "message": STR}
+#: A tool that cuts (`minimill.cutters.report_rows`): its table entry, lines, cuts.
+_TOOL = {"number": NUM, "in_table": BOOL, "diameter_mm": NUM_OR_NULL, "teeth": INT_OR_NULL,
+         "flute_length_mm": NUM_OR_NULL, "corner_radius_mm": NUM_OR_NULL,
+         "length_mm": NUM_OR_NULL, "first_line": NUM, "last_line": NUM, "cuts": NUM,
+         "simulated_as": STR}
 #: A program event (M0, M6, M8, M62 ...: `minimill.program.Event`).
 _EVENT = {"kind": STR, "line": NUM, "code": STR, "detail": STR}
 
@@ -84,7 +89,7 @@ SCHEMA: dict[str, Any] = {
     "faults": ListOf(_FAULT), "warnings": ListOf(STR),
     "max_contour_error_um": NUM_OR_NULL, "worst_line": INT_OR_NULL,
     "worst_line_source": STR_OR_NULL, "worst_time_s": NUM_OR_NULL, "moves": NUM,
-    "events": ListOf(_EVENT),
+    "events": ListOf(_EVENT), "tools": ListOf(_TOOL),
     "axes": {"x": _AXIS, "y": _AXIS, "z": _AXIS},
     "cutting": Optional_(_CUTTING), "chatter": Optional_(_CHATTER),
     "work_offset_mm": {"x": NUM, "y": NUM, "z": NUM},

@@ -77,20 +77,31 @@ def tool_table_mm() -> dict[int, Any]:
     return read_tool_table_file(TOOL_TABLE, units_mm=MM_PER_INCH)
 
 
-def work_offset_mm(program: Path) -> tuple[float, float, float]:
-    """G54 offset of the program's ``.var`` file (inches) in mm."""
+def _var_values(program: Path, numbers: tuple[int, ...]) -> list[float]:
+    """Parameters ``numbers`` of the program's ``.var`` file (inches; 0 when absent)."""
     path = var_file(program)
-    values = {5221: 0.0, 5222: 0.0, 5223: 0.0}
+    values = dict.fromkeys(numbers, 0.0)
     if path is not None:
         for line in path.read_text().splitlines():
             fields = line.split()
             if len(fields) >= 2 and int(fields[0]) in values:
                 values[int(fields[0])] = float(fields[1])
-    return (
-        values[5221] * MM_PER_INCH,
-        values[5222] * MM_PER_INCH,
-        values[5223] * MM_PER_INCH,
-    )
+    return [values[n] * MM_PER_INCH for n in numbers]
+
+
+def work_offset_mm(program: Path) -> tuple[float, float, float]:
+    """G54 offset of the program's ``.var`` file (inches) in mm."""
+    x, y, z = _var_values(program, (5221, 5222, 5223))
+    return (x, y, z)
+
+
+def stored_positions_mm(program: Path) -> dict[str, tuple[float, float, float]]:
+    """G28's and G30's stored positions (parameters 5161-5163, 5181-5183 of the
+    ``.var`` file, machine inches) in mm, as `parse_gcode` options."""
+    g28 = _var_values(program, (5161, 5162, 5163))
+    g30 = _var_values(program, (5181, 5182, 5183))
+    return {"g28_position_mm": (g28[0], g28[1], g28[2]),
+            "g30_position_mm": (g30[0], g30[1], g30[2])}
 
 
 def uses_sub_files(program: Path) -> bool:

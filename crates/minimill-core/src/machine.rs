@@ -19,6 +19,7 @@ use crate::cutting::CuttingParams;
 use crate::error::{Error, Result};
 use crate::params::AxisParams;
 use serde::Deserialize;
+use std::collections::BTreeMap;
 
 /// `servo`: the position loop's timing.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -86,6 +87,54 @@ pub enum ProgramUnits {
 pub struct GcodeParams {
     /// Units of a program with no G20/G21 before its first move.
     pub default_units: ProgramUnits,
+    /// G28's stored position (LinuxCNC's parameters 5161–5163), machine
+    /// coordinates, m; G30's (5181–5183).
+    pub g28_x_m: f64,
+    pub g28_y_m: f64,
+    pub g28_z_m: f64,
+    pub g30_x_m: f64,
+    pub g30_y_m: f64,
+    pub g30_z_m: f64,
+}
+
+/// One entry of `tools:`, the machine file's tool table (keyed by tool
+/// number, as `T`/`H` words name it; the interpreter's table, not read by
+/// the core's physics).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ToolEntry {
+    /// Cutting diameter, m.
+    pub diameter_m: f64,
+    /// Number of teeth.
+    pub teeth: i64,
+    /// Cutting length above the tip, m.
+    pub flute_length_m: f64,
+    /// Corner (bull-nose) radius, m: 0 square, D/2 ball.
+    pub corner_radius_m: f64,
+    /// Tool length offset along Z (what G43 adds), m.
+    pub length_m: f64,
+}
+
+impl ToolEntry {
+    /// Check one entry; `path` is `tools.<number>`.
+    fn validate(&self, path: &str) -> Result<()> {
+        positive(&format!("{path}.diameter_m"), self.diameter_m)?;
+        if !(1..=64).contains(&self.teeth) {
+            return Err(Error::param(
+                format!("{path}.teeth"),
+                format!("must be in 1..=64, got {}", self.teeth),
+            ));
+        }
+        positive(&format!("{path}.flute_length_m"), self.flute_length_m)?;
+        // A corner radius beyond D/2 is no cutter (D/2 is a ball end mill).
+        between(
+            &format!("{path}.corner_radius_m"),
+            self.corner_radius_m,
+            (0.0, 0.5 * self.diameter_m),
+            "0 square, diameter_m/2 ball",
+        )?;
+        finite(&format!("{path}.length_m"), self.length_m)
+    }
 }
 
 /// `tool`, as the file spells it (teeth signed so that 0 and −3 are reported,
@@ -186,6 +235,8 @@ pub struct MachineParams {
     pub planner: PlannerParams,
     pub gcode: GcodeParams,
     pub tool: ToolParams,
+    /// Tool table by tool number (`"1"`, `"12"`): see [`ToolEntry`].
+    pub tools: BTreeMap<String, ToolEntry>,
     pub material: Material,
     pub stock: StockBox,
     pub cutting: CuttingOptions,
@@ -383,6 +434,30 @@ impl MachineParams {
             "finer than 1 nm makes millions of chords",
         )?;
         positive("planner.blend_tolerance_m", self.planner.blend_tolerance_m)?;
+        let g = &self.gcode;
+        for (key, v) in [
+            ("g28_x_m", g.g28_x_m),
+            ("g28_y_m", g.g28_y_m),
+            ("g28_z_m", g.g28_z_m),
+            ("g30_x_m", g.g30_x_m),
+            ("g30_y_m", g.g30_y_m),
+            ("g30_z_m", g.g30_z_m),
+        ] {
+            finite(&format!("gcode.{key}"), v)?;
+        }
+        for (number, entry) in &self.tools {
+            // T0 is the empty spindle; LinuxCNC's tool numbers are whole numbers.
+            match number.parse::<u32>() {
+                Ok(n) if n >= 1 && number == &n.to_string() => {}
+                _ => {
+                    return Err(Error::param(
+                        format!("tools.{number}"),
+                        "a tool number must be a whole number >= 1 (T1, T2, ...)",
+                    ))
+                }
+            }
+            entry.validate(&format!("tools.{number}"))?;
+        }
         // A count below one: "> 0", as the file's schema always said (the job's
         // binding says ">= 1", as Tool::new does); Tool::new bounds teeth to 64.
         for (key, n) in [

@@ -189,8 +189,19 @@ impl<'de> de::Deserializer<'de> for Probe<'_> {
         v.visit_newtype_struct(self)
     }
 
+    /// A map (`tools:`, keyed by tool number): one entry whose key is `*`, so
+    /// its value's keys read `tools.*.diameter_m`.
+    fn deserialize_map<V: Visitor<'de>>(self, v: V) -> Result<V::Value, Error> {
+        v.visit_map(ProbeMap {
+            path: self.path,
+            fields: &["*"],
+            next: 0,
+            out: self.out,
+        })
+    }
+
     forward_to_deserialize_any! {
-        char bytes byte_buf unit unit_struct seq tuple tuple_struct map identifier ignored_any
+        char bytes byte_buf unit unit_struct seq tuple tuple_struct identifier ignored_any
     }
 
     // Every integer width is an `Int`; 1 suits all of them.
@@ -276,6 +287,12 @@ mod tests {
         assert_eq!(counts.kind, Kind::Int);
         let law = k.iter().find(|k| k.path == "controller.type").unwrap();
         assert_eq!(law.kind.choices(), &["pid", "cascade"]);
+        let tools = keys::<crate::MachineParams>();
+        let diameter = tools
+            .iter()
+            .find(|k| k.path == "tools.*.diameter_m")
+            .unwrap();
+        assert_eq!(diameter.kind, Kind::Float);
         // No path twice.
         let mut paths: Vec<_> = k.iter().map(|k| &k.path).collect();
         paths.sort();

@@ -228,6 +228,11 @@ impl<'de> de::Deserializer<'de> for De<'_, '_> {
         })
     }
 
+    /// A dict with str keys (`tools:`, keyed by tool number), as a section.
+    fn deserialize_map<V: Visitor<'de>>(self, v: V) -> Result<V::Value, DeError> {
+        self.deserialize_struct("", &[], v)
+    }
+
     fn deserialize_option<V: Visitor<'de>>(self, v: V) -> Result<V::Value, DeError> {
         if self.0.is_none() {
             v.visit_none()
@@ -250,7 +255,7 @@ impl<'de> de::Deserializer<'de> for De<'_, '_> {
 
     forward_to_deserialize_any! {
         i8 i16 i128 u8 u16 u128 char bytes byte_buf unit unit_struct seq tuple
-        tuple_struct map
+        tuple_struct
     }
 }
 

@@ -37,6 +37,8 @@ def parse_gcode(
     block_delete: bool = False,
     default_units: str = "mm",
     subroutine_path: Sequence[str | os.PathLike[str]] = (),
+    g28_position_mm: Vec3 = (0.0, 0.0, 0.0),
+    g30_position_mm: Vec3 = (0.0, 0.0, 0.0),
 ) -> Program:
     """Interpret a G-code program.
 
@@ -60,6 +62,9 @@ def parse_gcode(
         subroutine_path: folders searched, in order, for ``name.ngc`` when the
             program calls ``o<name>`` without defining it (LinuxCNC's
             SUBROUTINE_PATH); the program's own folder is searched last.
+        g28_position_mm, g30_position_mm: the positions G28 and G30 go to, mm
+            machine coordinates (LinuxCNC's parameters 5161-5163 and 5181-5183,
+            kept in its var file; G28.1/G30.1 overwrite them).
 
     Returns:
         The moves in mm, machine coordinates, whatever the program's units, with
@@ -73,6 +78,8 @@ def parse_gcode(
     for name, vector in (
         ("work_offset_mm", work_offset_mm),
         ("initial_position_mm", initial_position_mm),
+        ("g28_position_mm", g28_position_mm),
+        ("g30_position_mm", g30_position_mm),
     ):
         if len(vector) != 3 or not all(
             isinstance(v, (int, float)) and math.isfinite(v) for v in vector
@@ -88,6 +95,8 @@ def parse_gcode(
         block_delete=block_delete,
         default_units=default_units,
         subroutine_path=subroutine_path,
+        g28_position_mm=g28_position_mm,
+        g30_position_mm=g30_position_mm,
     )
     # A long program allocates millions of moves and tuples but no reference
     # cycles; the cyclic collector would re-scan them over and over (half the

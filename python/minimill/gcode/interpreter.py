@@ -96,6 +96,8 @@ class Interpreter:
         fast_path: bool = True,
         default_units: str = "mm",
         subroutine_path: Sequence[str | os.PathLike[str]] = (),
+        g28_position_mm: Vec3 = (0.0, 0.0, 0.0),
+        g30_position_mm: Vec3 = (0.0, 0.0, 0.0),
     ) -> None:
         self.source = source
         self.lines = text.splitlines()
@@ -112,6 +114,9 @@ class Interpreter:
         self.fast_path = fast_path
         self.state = ModalState.at(initial_position_mm, work_offset_mm)
         self.state.units = UNITS_MM[default_units]
+        # LinuxCNC's parameters 5161-5163 / 5181-5183 (its var file): machine coordinates
+        self.state.g28[:] = [float(v) for v in g28_position_mm]
+        self.state.g30[:] = [float(v) for v in g30_position_mm]
         self.table = MoveTable(initial_position_mm)
         self.program = TableProgram(source=source, table=self.table)
         self.emitter = MotionEmitter(self.state, self.table)

@@ -106,8 +106,8 @@ class ToolTable:
     selected tool's entry into the spindle, ``G43`` without ``H`` uses the
     spindle's entry and ``G43 Hn`` tool n's, ``G10 L1/L10/L11`` write an
     entry (and the spindle's, when that tool is loaded). Without a table
-    (``given`` False) every T word is accepted and remembered for a warning
-    when the program names two tools or more, and every length is 0.
+    (``given`` False) every T word is accepted and remembered for a warning,
+    and every length is 0.
     """
 
     def __init__(self, tools: dict[int, Tool] | None) -> None:
@@ -155,13 +155,15 @@ class ToolTable:
     def warnings(self) -> list[str]:
         """The warning about T words read without a table.
 
-        None when the program names one tool at most: the machine's ``tool``
-        section is that tool. Two or more are tool changes the simulation cannot
-        make without a table, and the warning names them.
+        Any tool the program names (T0, the empty spindle, aside) is a cutter the
+        simulation does not know: the machine's ``tool`` section cuts instead,
+        and the warning names the T words (a CAM program's T1 is rarely the
+        machine's default Ø6 mm end mill).
         """
-        if len({t for _, t in self.ignored if t != 0}) < 2:
+        named = [(line, t) for line, t in self.ignored if t != 0]
+        if not named:
             return []
-        shown = ", ".join(f"T{t} (line {line})" for line, t in self.ignored[:6])
-        more = f" and {len(self.ignored) - 6} more" if len(self.ignored) > 6 else ""
+        shown = ", ".join(f"T{t} (line {line})" for line, t in named[:6])
+        more = f" and {len(named) - 6} more" if len(named) > 6 else ""
         return [f"no tool table: {shown}{more} ignored; every cut uses the machine's tool "
                 "(give --tool-table FILE or tools: in the machine file)"]

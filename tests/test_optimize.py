@@ -1,23 +1,35 @@
 """`minimill.optimize`: feeds from the cutting physics, the program rewritten.
 
 Checks against independent facts: the scaling laws of eq. (12)–(13) (force and
-chip ∝ feed per tooth, so a looser limit can only allow a faster feed), the
-machine's velocity limit for a line that does not cut, the smaller chip/force of
-partial radial engagement than full-width slotting, and LinuxCNC's rs274 for
-the rewritten program's path.
+chip grow with the feed per tooth, so a looser limit can only allow a faster
+feed; the thickest chip of a pass at radial immersion a_e/D is f_z·sin φ_max,
+sin φ_max = sin(arccos(1 − 2a_e/D)) below half immersion, 1 in a slot), the
+edge-force law of eq. (12) against the core's simulated force, the machine's
+velocity limit for a line that does not cut, and LinuxCNC's rs274 for the
+rewritten program's path (split lines included: every input endpoint, in
+order, and the extra endpoints on the input's segments).
 """
 
 from __future__ import annotations
 
 import importlib.util
+import json
+import math
 import shutil
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from minimill.config import Machine
 from minimill.job import run_job
-from minimill.optimize import machine_max_feed, measure, optimize
+from minimill.optimize import (
+    EdgeLaw,
+    default_limits,
+    machine_max_feed,
+    measure,
+    optimize,
+)
 
 _ORACLE_PATH = Path(__file__).parent / "gcode_cases" / "oracle.py"
 _spec = importlib.util.spec_from_file_location("gcode_oracle_opt", _ORACLE_PATH)
@@ -26,9 +38,17 @@ oracle = importlib.util.module_from_spec(_spec)
 sys.modules["gcode_oracle_opt"] = oracle
 _spec.loader.exec_module(oracle)
 
-# Stock is program X0..60, Y0..50, Z-20..0. Tool Ø6 mm, 2 teeth.
-#: A short pocket: the first pass is a full-width slot (line 6), the second pass
-#: is offset 1.5 mm in Y (25 % radial engagement, line 8); an air feed move on line 10.
+ROOT = Path(__file__).resolve().parents[1]
+needs_rs274 = pytest.mark.skipif(shutil.which("rs274") is None,
+                                 reason="LinuxCNC rs274 not installed (CI installs linuxcnc-uspace)")
+
+#: Limits that never bind (the test names the one it means).
+LOOSE = {"chip_load_mm": 10.0, "force_n": 1e5, "power_w": 1e6, "contour_error_um": 1e5}
+
+# Stock is program X0..60, Y0..50, Z-20..0. Tool Ø6 mm, 2 teeth, S10000.
+#: A short pocket: the first pass is a slot entry into fresh stock (full width, line 6);
+#: the straight that follows is offset 1.5 mm in Y (a_e/D = 0.25, line 8); an air feed
+#: move on line 10.
 POCKET = """(pocket: slot entry then a partial-engagement pass)
 G21 G90 G17 G94 G54
 S10000 M3
@@ -53,6 +73,21 @@ G0 Z5
 M2
 """
 
+#: A long line whose load changes along it (line 9): 18 mm of air, then a pass
+#: beside the slot of line 5 (a_e/D = 0.25), then a full slot into fresh stock.
+SPLIT = """G21 G90 G17 G94 G54
+S10000 M3
+G0 X-5 Y20 Z5
+G0 Z-1
+G1 X20 F600 (slot to X20)
+G0 Z5
+G0 X-25 Y21.5
+G0 Z-1
+G1 X50 F600 (air, a 25 % pass beside the slot, then a full slot)
+G0 Z5
+M2
+"""
+
 
 def _write(tmp_path: Path, name: str, text: str) -> Path:
     p = tmp_path / name
@@ -60,11 +95,20 @@ def _write(tmp_path: Path, name: str, text: str) -> Path:
     return p
 
 
+def _limits(**kw: float) -> dict[str, float]:
+    return {**LOOSE, **kw}
+
+
 @pytest.fixture(scope="module")
 def pocket(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, object]:
     p = _write(tmp_path_factory.mktemp("opt"), "pocket.nc", POCKET)
-    return p, optimize(p, Machine.default(), limits={"force_n": 150.0, "chip_load_mm": 0.05,
-                                                       "contour_error_um": 1e3})
+    return p, optimize(p, Machine.default(), limits=_limits(force_n=150.0, chip_load_mm=0.05))
+
+
+@pytest.fixture(scope="module")
+def split(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, object]:
+    p = _write(tmp_path_factory.mktemp("opt"), "split.nc", SPLIT)
+    return p, optimize(p, Machine.default(), limits=_limits(chip_load_mm=0.05))
 
 
 def test_air_move_gets_machine_max_feed(pocket):
@@ -76,7 +120,7 @@ def test_air_move_gets_machine_max_feed(pocket):
     assert res.program_text.splitlines()[2 + 9].startswith("G1 X-5 Y10 F15000")
 
 
-def test_slot_entry_slower_than_partial_pass(pocket):
+def test_slot_entry_slower_than_the_following_straight(pocket):
     _, res = pocket
     new = {c["line"]: c["new_mm_min"] for c in res.changes}
     feed = {ln: new.get(ln, 600.0) for ln in (6, 8)}
@@ -84,13 +128,25 @@ def test_slot_entry_slower_than_partial_pass(pocket):
     assert res.limits_held, res.after
 
 
+def test_chip_limit_feed_ratio_is_the_immersion_law(tmp_path):
+    """Under a chip limit alone the feed of a pass at a_e/D = 0.25 over that of the slot
+    is sin φ_max(slot) / sin φ_max(0.25) = 1 / sin 60° = 1.155 (h = f_z·sin φ)."""
+    p = _write(tmp_path, "pocket.nc", POCKET)
+    res = optimize(p, Machine.default(), limits=_limits(chip_load_mm=0.05), split=False,
+                   max_passes=1)
+    new = {c["line"]: c["new_mm_min"] for c in res.changes}
+    ratio = new[8] / new[6]
+    expected = 1.0 / math.sin(math.acos(1.0 - 2.0 * 0.25))
+    assert ratio == pytest.approx(expected, rel=0.05)
+
+
 def test_raising_a_limit_never_lengthens_the_cycle(tmp_path):
     p = _write(tmp_path, "pocket.nc", POCKET)
     m = Machine.default()
-    times = [optimize(p, m, limits={"force_n": f, "chip_load_mm": 1.0,
-                                    "contour_error_um": 1e3}).after["cycle_time_s"]
-             for f in (60.0, 120.0)]
-    assert times[1] <= times[0] + 1e-3
+    for key, values in (("force_n", (60.0, 90.0, 150.0)), ("chip_load_mm", (0.02, 0.04))):
+        times = [optimize(p, m, limits=_limits(**{key: v})).after["cycle_time_s"]
+                 for v in values]
+        assert all(b <= a + 1e-3 for a, b in zip(times, times[1:], strict=False)), (key, times)
 
 
 def test_program_at_its_limits_comes_back_unchanged(tmp_path):
@@ -100,28 +156,142 @@ def test_program_at_its_limits_comes_back_unchanged(tmp_path):
     cut = [x for x in meas.values() if x.cutting]
     assert len(cut) == 1
     v = cut[0].values
-    res = optimize(p, m, limits={"chip_load_mm": v["chip_load_mm"], "force_n": 1e4,
-                                 "contour_error_um": 1e4})
+    res = optimize(p, m, limits=_limits(chip_load_mm=v["chip_load_mm"]))
     assert res.program_text == SINGLE
     assert res.simulations == 1
 
 
-@pytest.mark.skipif(shutil.which("rs274") is None,
-                    reason="LinuxCNC rs274 not installed (CI installs linuxcnc-uspace)")
-def test_rs274_reads_the_same_path(pocket, tmp_path):
-    src, res = pocket
-    opt = _write(tmp_path, "pocket.opt.nc", res.program_text)
+def test_optimised_program_is_at_its_limits(tmp_path):
+    """Optimising the optimiser's output changes nothing: it is already at its limits."""
+    m = Machine.default()
+    first = optimize(ROOT / "gcode_samples" / "slot.nc", m)
+    assert first.limits_held and first.cycle_time_saved > 0.2
+    again = optimize(_write(tmp_path, "slot.opt.nc", first.program_text), m,
+                     limits=first.limits)
+    assert again.program_text == first.program_text
+    assert again.simulations == 1
+
+
+def test_edge_law_predicts_the_simulated_force(tmp_path):
+    """eq. (12) with edge terms, from one run at F450, predicts the core's peak force at
+    F900 to 10 % in feed (the ∝ law is 35 % off: the edge force makes it ×1.3, not ×2;
+    the rest is the per-axis peaks and two teeth, which the law leaves out)."""
+    m = Machine.default()
+    law = EdgeLaw.of(m)
+    slot = (ROOT / "gcode_samples" / "slot.nc").read_text()
+    meas = [measure(run_job(_write(tmp_path, f"s{f}.nc", slot.replace("F450", f"F{f}")), m))[10]
+            for f in (450, 900)]
+    h = meas[0].values["chip_load_mm"] * 1e-3
+    f0, f1 = meas[0].values["force_n"], meas[1].values["force_n"]
+    s = law.force_factor(h, f0, f1)  # the feed factor that reaches the force seen at F900
+    assert s == pytest.approx(2.0, rel=0.10)
+    assert f1 / f0 < 1.6
+
+
+def test_limit_below_the_edge_force_is_reported_not_crawled():
+    """A force limit below the edge force K_e·a of a 1 mm slot (≈ 38 N) cannot be met at
+    any feed: the line is reported with the reason and keeps its feed."""
+    res = optimize(ROOT / "gcode_samples" / "slot.nc", Machine.default(),
+                   limits=_limits(force_n=20.0))
+    bad = {i["line"]: i["reason"] for i in res.infeasible}
+    assert 10 in bad and "edge" in bad[10]
+    new = {c["line"]: c["new_mm_min"] for c in res.changes}
+    assert new.get(10, 450.0) == pytest.approx(450.0)
+
+
+def test_default_limits():
+    m = Machine.default()
+    lim = default_limits(m)
+    d = m.to_dict()
+    assert lim["contour_error_um"] == pytest.approx(50.0)  # ISO 2768-f, ±0.05 mm
+    tool = d["tool"]
+    chip = tool.get("chip_load_max_m", 0.05e-3 * tool["diameter_m"] / 0.006) * 1e3
+    assert lim["chip_load_mm"] == pytest.approx(chip)
+    if "spindle" in d:  # torque-limited below the rated speed: P = P_rated·n/n_rated
+        sp = d["spindle"]
+        at = default_limits(m, spindle_rpm=10000.0)["power_w"]
+        assert at == pytest.approx(sp["rated_power_w"] * min(1.0, 10000.0 / sp["rated_speed_rpm"]))
+
+
+def test_split_line_at_its_engagement_changes(split):
+    _, res = split
+    assert [s["line"] for s in res.split] == [9]
+    pieces = res.split[0]["pieces"]
+    # the air piece ends before the tool's edge reaches the stock (X0 - 3 mm), 20 of 75 mm in
+    assert pieces[0]["to"] < 22.0 / 75.0
+    assert pieces[0]["feed_mm_min"] == pytest.approx(machine_max_feed(Machine.default()))
+    assert all(p["feed_mm_min"] < pieces[0]["feed_mm_min"] for p in pieces[1:])
+    assert res.limits_held, res.after
+    assert res.cycle_time_saved > 0.3
+    header = res.program_text.splitlines()[:3]
+    assert any("split" in h for h in header)
+
+
+def _same_path(src: Path, opt: Path) -> None:
+    """rs274 reads ``opt`` to ``src``'s path: every input endpoint in order, any extra
+    endpoint a feed point on the input segment it splits."""
     a = oracle.canon_moves(oracle.run_rs274(src))
     b = oracle.canon_moves(oracle.run_rs274(opt))
     assert a.error is None and b.error is None, (a.error, b.error)
-    assert len(a.moves) == len(b.moves)
-    for x, y in zip(a.moves, b.moves, strict=True):
-        assert x.kind == y.kind
-        assert x.end == pytest.approx(y.end, abs=1e-9)
-    # every non-feed line and comment kept: the input's lines follow the header
-    body = res.program_text.splitlines()[2:]
-    assert len(body) == len(POCKET.splitlines())
-    assert "(climb back at 25 % engagement)" in body[7]
+    j = 0
+    prev = np.zeros(3)
+    for x in a.moves:
+        end = np.asarray(x.end)
+        while True:
+            y = b.moves[j]
+            j += 1
+            if y.kind == x.kind and np.allclose(y.end, end, atol=1e-9):
+                break
+            # an inserted point: a straight feed on the segment prev → end
+            assert x.kind == "feed" and y.kind == "feed", (x, y)
+            seg, p = end - prev, np.asarray(y.end) - prev
+            t = float(p @ seg / (seg @ seg))
+            assert 0.0 < t < 1.0
+            assert np.linalg.norm(p - t * seg) < 1e-3  # mm: the 4-decimal rounding
+        prev = end
+    assert j == len(b.moves)
+
+
+@needs_rs274
+def test_rs274_reads_the_same_path(pocket, split, tmp_path):
+    for (src, res), text in ((pocket, POCKET), (split, SPLIT)):
+        opt = _write(tmp_path, src.name.replace(".nc", ".opt.nc"), res.program_text)
+        _same_path(src, opt)
+        # every input line kept, in order, after the header; only F words differ
+        out = res.program_text.splitlines()
+        inp = text.splitlines()
+        strip = [ln for ln in out if not ln.startswith("(minimill") and not ln.startswith(
+            "(limits") and not ln.startswith("(split")]
+        kept = iter(strip)
+        for line in inp:
+            want = oracle_f(line)
+            assert any(oracle_f(o) == want for o in kept), line
+    assert "(climb back at 25 % engagement)" in pocket[1].program_text
+
+
+def oracle_f(line: str) -> str:
+    """A line without its F word (what an F rewrite may change)."""
+    import re
+
+    return re.sub(r"\s*F[0-9.]+", "", line).strip()
+
+
+@needs_rs274
+def test_rs274_reads_a_cam_program_the_same(tmp_path):
+    """A real CAM program (FreeCAD's LinuxCNC post, inch) placed with --fit: F words
+    rewritten in inch/min, the path rs274 reads unchanged."""
+    from minimill.placement import place
+
+    src = ROOT / "tests" / "corpus" / "freecad_linuxcnc_inch.ngc"
+    m = place(src, Machine.default(), fit=True).machine
+    res = optimize(src, m, max_passes=1)
+    assert res.changes
+    opt = _write(tmp_path, "freecad.opt.ngc", res.program_text)
+    _same_path(src, opt)
+    b = oracle.canon_moves(oracle.run_rs274(opt))
+    top = max(mv.feed_mm_min for mv in b.moves if mv.kind == "feed")
+    # the air moves at the machine's 15 m/min, written in in/min and rounded down
+    assert machine_max_feed(m) - 0.254 <= top <= machine_max_feed(m)
 
 
 def test_curvature_baseline_runs(tmp_path):
@@ -129,3 +299,27 @@ def test_curvature_baseline_runs(tmp_path):
     res = optimize(p, Machine.default(), method="curvature")
     assert res.changes and res.changes[0]["ratio"] == pytest.approx(1.5)
     assert res.simulations == 2
+
+
+def test_result_convention(pocket):
+    _, res = pocket
+    d = json.loads(res.to_json())
+    assert d["method"] == "physics" and d["limits_held"] is True
+    assert set(d["timings_s"]) == {"total", "simulation", "search"}
+    fig = res.plot()
+    assert fig.axes and fig.axes[0].get_ylabel() == "feed [mm/min]"
+
+
+def test_cli_optimize_fit(tmp_path):
+    from minimill.cli import app
+    from typer.testing import CliRunner
+
+    src = _write(tmp_path, "split.nc", SPLIT)
+    out = tmp_path / "split.opt.nc"
+    r = CliRunner().invoke(app, ["optimize", str(src), "--out", str(out), "--fit",
+                                 "--limit", "chip_load_mm=0.05", "--json"])
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)
+    assert d["split"] and out.read_text() == d["program_text"]
+    bad = CliRunner().invoke(app, ["optimize", str(src), "--limit", "chip=1"])
+    assert bad.exit_code == 2 and "unknown limit" in bad.output

@@ -777,10 +777,19 @@ def optimize_cmd(
                                           "(also capped by the machine's velocity limit)."),
     min_feed: float = typer.Option(10.0, "--min-feed", help="Lowest feed, mm/min."),
     method: str = typer.Option("physics", "--method", help="physics | curvature."),
+    no_split: bool = typer.Option(False, "--no-split", help="Never split a line (only F words "
+                                  "change)."),
     as_json: bool = typer.Option(False, "--json", help="Print only the JSON result on stdout."),
+    units: str | None = typer.Option(None, "--units", help=_UNITS_HELP),
+    tool_table: Path | None = typer.Option(None, "--tool-table", help=_TOOL_TABLE_HELP),
+    subroutine_path: list[Path] = typer.Option([], "--subroutine-path", help=_SUB_PATH_HELP),  # noqa: B006
+    work_offset: str | None = typer.Option(None, "--work-offset", help="G54 as X,Y,Z (mm, "
+                                           "machine coordinates of the program zero)."),
+    fit: bool = typer.Option(False, "--fit", help="Centre the program in the travel (as "
+                             "simulate --fit) and print the work offset used."),
 ) -> None:
     """Choose each line's feed from the physics (chip, force, power, contour error),
-    write the rewritten program and verify it by simulation."""
+    write the rewritten program and verify it by simulation (docs/optimize.md)."""
     from minimill import optimize as opt
     from minimill.files import write_text
 
@@ -793,12 +802,15 @@ def optimize_cmd(
             _fail(f"error: --limit {item!r}: expected KEY=NUMBER")
         if not eq:
             _fail(f"error: --limit {item!r}: expected KEY=NUMBER")
-    m = load_machine(machine, preset)
+    options = _gcode_options(units, tool_table, subroutine_path)
+    m = _placed(job, load_machine(machine, preset), work_offset, fit, quiet=as_json,
+                gcode_options=options)
     target = out if out is not None else job.with_suffix(".opt.nc")
     with _user_errors(job):
         try:
             result = opt.optimize(job, m, limits=limits, max_feed=max_feed,
-                                  min_feed=min_feed, method=method)
+                                  min_feed=min_feed, method=method, split=not no_split,
+                                  gcode_options=options)
         except opt.OptimizeError as e:
             _fail(f"{job}: error: {e}")
     with _user_errors(target):
@@ -807,8 +819,8 @@ def optimize_cmd(
         typer.echo(result.to_json(), nl=False)
         return
     b, a = result.before, result.after
-    typer.echo(f"optimize --method {result.method}: {result.simulations} simulations, "
-               f"wrote {target}")
+    typer.echo(f"optimize --method {result.method}: {result.simulations} simulations in "
+               f"{result.timings_s['total']:.1f} s, wrote {target}")
     typer.echo(f"{'':22s} {'input':>12s} {'optimised':>12s} {'limit':>10s}")
     typer.echo(f"{'cycle time [s]':22s} {b['cycle_time_s']:12.3f} {a['cycle_time_s']:12.3f} "
                f"{'':>10s}  ({100 * result.cycle_time_saved:+.1f} % saved)")
@@ -821,8 +833,12 @@ def optimize_cmd(
         typer.echo(f"{k:22s} {cell[0]:>12s} {cell[1]:>12s} "
                    f"{(f'{lim:.4g}' if lim is not None else '-'):>10s}")
     typer.echo(f"{'chatter lines':22s} {len(b['chatter_lines']):12d} {len(a['chatter_lines']):12d}")
+    typer.echo(f"{'limits held':22s} {'':>12s} {'yes' if result.limits_held else 'NO':>12s}")
     for c in result.changes[:5]:
-        typer.echo(f"line {c['line']}: F{c['old_mm_min']:g} -> F{c['new_mm_min']:g} mm/min")
+        pieces = c.get("pieces")
+        new_f = (" / ".join(f"F{p['feed_mm_min']:g}" for p in pieces) + f" ({len(pieces)} pieces)"
+                 if pieces else f"F{c['new_mm_min']:g}")
+        typer.echo(f"line {c['line']}: F{c['old_mm_min']:g} -> {new_f} mm/min")
     for i in result.infeasible:
         typer.echo(f"{job}:{i['line']}: cannot meet the limits: {i['reason']}")
 

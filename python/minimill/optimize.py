@@ -16,12 +16,32 @@ engagement (radial/axial depth and spindle speed are fixed by the path):
 
 So new feed = feed·min_k(limit_k / value_k), capped by ``max_feed`` and the
 machine's velocity limit. A line that does not cut (no tooth engagement) gets
-that cap. The rewritten program is simulated again; a line still over a limit is
-slowed by the measured ratio, for at most ``max_passes`` re-simulations.
-Chatter does not depend on the feed in the linear stability model (it is set by
-the axial depth and spindle speed, docs/chatter.md), so a chattering line keeps
-its feed and is reported as infeasible, as is a line that would need a feed
-below ``min_feed``.
+that cap.
+
+Splitting: a long straight feed line (≥ :data:`SPLIT_MIN_LENGTH_D` tool diameters)
+whose load changes along it — air then stock, a pass that runs out of a cleared
+pocket into fresh material — is cut at its engagement changes. Its recorded
+cutting force and contour error are binned in windows of half a tool diameter
+along the line; neighbouring windows whose peak force stays within a factor
+:data:`SPLIT_RATIO` form one piece; pieces shorter than a tool diameter merge into
+a neighbour; each boundary moves one window into the lighter piece (the tool's
+engagement ramps in over its radius, so the heavier feed covers the ramp). A
+piece's chip, force and power are the line's table values scaled by its share of
+the line's peak force (∝ law at fixed speed), its contour error its own windows'
+peak. The pieces are written as extra ``G1`` lines on the same segment ahead of
+the original line (which stays, with its words and comment, as the last piece).
+
+The search: one simulation of the input gives every line's feed in closed form
+(no per-line search); one simulation of the rewritten program verifies all of
+them; only the lines the verification finds over a limit are corrected, by a
+secant through their two measured (feed, value) points (the edge force and the
+contour error's floor are the intercepts the ∝ law misses), for at most
+``max_passes`` re-simulations. A line whose value does not fall with the feed
+(a contour-error transient at a corner that slowing does not remove, chatter)
+keeps at most its input feed and is reported as infeasible with the reason, as
+is a line that would need a feed below ``min_feed``. Chatter does not depend on
+the feed in the linear stability model (it is set by the axial depth and the
+spindle speed, docs/chatter.md).
 
 Method ``curvature`` is the baseline that scales feed by path curvature alone
 (the idea of FreeCAD's PR 24287): straights faster, tight arcs and lines into
@@ -30,18 +50,24 @@ sharp corners slower; it is verified by the same simulation but not corrected.
 
 from __future__ import annotations
 
-import json
 import math
 import os
+import re
 import tempfile
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from minimill.config import Machine
 from minimill.job import JobResult, run_job
+from minimill.results import Result, plain
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 #: Limit names, their units and the metric they bound.
 LIMIT_KEYS: dict[str, str] = {
@@ -63,31 +89,97 @@ CURVATURE_REF_DIAMETERS = 2.0
 #: Junction angle (rad) above which a line ends in a "sharp corner" (60°).
 SHARP_CORNER_RAD = math.pi / 3
 
+#: A straight line is a candidate for splitting from this length, in tool diameters.
+SPLIT_MIN_LENGTH_D = 3.0
+#: Smallest piece of a split line, in tool diameters (shorter ones merge).
+SPLIT_MIN_PIECE_D = 1.0
+#: Windows along a line, in tool diameters (half a diameter: the engagement of an
+#: end mill changes over its radius, so finer windows resolve nothing more).
+SPLIT_WINDOW_D = 0.5
+#: Peak-force ratio between neighbouring windows that starts a new piece, and the
+#: feed ratio below which two neighbouring pieces merge again (a split that gains
+#: less than 25 % on a piece is not worth a line).
+SPLIT_RATIO = 1.5
+SPLIT_FEED_RATIO = 1.25
+#: A secant through two measurements needs feeds this far apart (20 %): closer, the
+#: run-to-run spread of a short line's peaks (up to ~5 %) swamps the slope.
+SECANT_MIN_STEP = 0.2
+#: Consecutive short lines are measured and fed together until they span this many
+#: tool diameters (half a diameter, as the windows of a split line).
+GROUP_LENGTH_D = 0.5
+#: At most this many pieces per line.
+SPLIT_MAX_PIECES = 4
+#: A piece whose peak recorded force is below this does not cut (N): well below the
+#: edge force K_te·a of any engaged tooth (≈ 20 N/mm × axial depth, docs/cutting.md).
+AIR_FORCE_N = 1.0
+
+
+#: Why a metric does not fall with the feed (the linear laws of the module docstring).
+_CAUSE: dict[str, str] = {
+    "contour_error_um": "a transient at the line's corner or entry that the feed does not set",
+    "force_n": "the load is set by the depth of cut (vibration past the stability lobe, "
+               "or the edge force), not by the feed",
+    "power_w": "the load is set by the depth of cut (vibration past the stability lobe, "
+               "or the edge force), not by the feed",
+    "chip_load_mm": "the chip is set by the tool's vibration (regeneration), not by the feed",
+}
+
 
 class OptimizeError(ValueError):
     """Input the optimiser cannot rewrite (one line, for the CLI's exit 2)."""
 
 
-def default_limits(machine: Machine) -> dict[str, float]:
-    """Limits from the machine config when the user gives none.
+def _section(d: Mapping[str, Any], name: str) -> Mapping[str, Any]:
+    sec = d.get(name)
+    return sec if isinstance(sec, Mapping) else {}
 
-    ``chip_load_mm``: 0.05 mm, a 6 mm two-flute carbide end mill in aluminium
-    (catalogue chip load 0.025–0.06 mm at ``tool.diameter_m`` = 6 mm), scaled ∝
-    the diameter. ``force_n``: 150 N, keeps the tool deflection of the modal mode
-    (``compliance.stiffness_n_per_m`` 1.34e6 N/m) near 0.1 mm. There is no spindle power key in the config, so ``power_w`` has no
-    default (give ``--limit power_w=…``). ``contour_error_um`` has no default either:
-    the measured per-line contour error is dominated by the transients at corners
-    and entries, which do not scale ∝ feed, so a default 10 µm limit drove whole
-    programs toward ``min_feed`` (measured on gcode_samples/pocket.nc); give it
-    explicitly to bound it.
+
+def default_limits(machine: Machine, spindle_rpm: float | None = None) -> dict[str, float]:
+    """Limits from the tool, the spindle and the machine when the user gives none.
+
+    * ``chip_load_mm``: the tool's ``tool.chip_load_max_m`` (the feed per tooth the
+      tool maker recommends at most) when the machine has it; otherwise 0.05 mm, a
+      6 mm two-flute carbide end mill in aluminium (catalogue 0.025–0.06 mm),
+      scaled ∝ ``tool.diameter_m``.
+    * ``force_n``: the lateral force at which the tool breaks, with its safety factor
+      (the ``tool_overload`` fault: π(0.8D)³σ/(32·L·S), docs/cutting.md) when the
+      machine has ``tool.rupture_strength_pa``; otherwise 150 N (keeps the deflection
+      of the modal tool, 1.34e6 N/m, near 0.1 mm).
+    * ``power_w``: the spindle's ``spindle.rated_power_w``, below its rated speed the
+      rated torque times ω (a VFD spindle is torque-limited there:
+      P = P_rated·n/n_rated at the program's spindle speed ``spindle_rpm``); no
+      default without a spindle section.
+    * ``contour_error_um``: 50 µm, ±0.05 mm: ISO 2768-1 class f ("fine"), the
+      tightest general tolerance a drawing states without a tolerance note, for
+      features of 0.5–6 mm, the scale of a mini mill's parts; a path error beyond
+      it shows on the part. A line whose contour error does not fall when its feed
+      does (a corner transient) is reported, not slowed to a crawl.
     """
     d = machine.to_dict()
-    dia_mm = float(d["tool"]["diameter_m"]) * 1e3
-    del d  # contour error: opt-in, see above
-    return {
-        "chip_load_mm": 0.05 * dia_mm / 6.0,
-        "force_n": 150.0,
-    }
+    tool = _section(d, "tool")
+    dia = float(tool.get("diameter_m", 0.006))
+    lim: dict[str, float] = {}
+    if "chip_load_max_m" in tool:
+        lim["chip_load_mm"] = float(tool["chip_load_max_m"]) * 1e3
+    else:
+        lim["chip_load_mm"] = 0.05 * dia * 1e3 / 6.0
+    if all(k in tool for k in ("rupture_strength_pa", "stick_out_m", "safety_factor")):
+        # Bending of the carbide shank at the collet: σ = 32 F L / (π d³) with the
+        # effective core d = 0.8 D (flutes), F_break = π d³ σ / (32 L), over S.
+        d_core = 0.8 * dia
+        lim["force_n"] = (math.pi * d_core**3 * float(tool["rupture_strength_pa"])
+                          / (32.0 * float(tool["stick_out_m"]) * float(tool["safety_factor"])))
+    else:
+        lim["force_n"] = 150.0
+    spindle = _section(d, "spindle")
+    if "rated_power_w" in spindle:
+        p = float(spindle["rated_power_w"])
+        n_rated = float(spindle.get("rated_speed_rpm", 0.0))
+        if spindle_rpm and n_rated > 0 and spindle_rpm < n_rated:
+            p *= spindle_rpm / n_rated
+        lim["power_w"] = p
+    lim["contour_error_um"] = 50.0
+    return lim
 
 
 def machine_max_feed(machine: Machine) -> float:
@@ -106,18 +198,31 @@ class LineMeasure:
     chatter: bool
 
 
+_FEED_KINDS = ("feed", "arc_cw", "arc_ccw")
+
+
+def _sorted_samples(result: JobResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The recorded samples grouped by line: (order, unique lines, group starts)."""
+    sig_line = np.asarray(result.signals.get("line", np.zeros(0)), dtype=np.int64)
+    order = np.argsort(sig_line, kind="stable")
+    lines, starts = np.unique(sig_line[order], return_index=True)
+    return order, lines, np.append(starts, sig_line.size)
+
+
 def measure(result: JobResult) -> dict[int, LineMeasure]:
-    """Per-line feed, engagement and limit metrics of a simulated job."""
+    """Per-line feed, engagement and limit metrics of a simulated job (O(samples))."""
     feeds: dict[int, float] = {}
     for m in result.program.moves:
-        if m.kind in ("feed", "arc_cw", "arc_ccw") and m.feed_mm_min is not None:
+        if m.kind in _FEED_KINDS and m.feed_mm_min is not None:
             feeds[m.line] = max(feeds.get(m.line, 0.0), float(m.feed_mm_min))
     ce: dict[int, float] = {}
     sig_line = np.asarray(result.signals.get("line", np.zeros(0)), dtype=np.int64)
-    sig_ce = np.asarray(result.signals.get("contour_error", np.zeros(0)), dtype=float)
+    sig_ce = np.abs(np.asarray(result.signals.get("contour_error", np.zeros(0)), dtype=float))
     if sig_line.size and sig_ce.size == sig_line.size:
-        for ln in np.unique(sig_line):
-            ce[int(ln)] = float(np.max(np.abs(sig_ce[sig_line == ln]))) * 1e6
+        lines, inv = np.unique(sig_line, return_inverse=True)
+        peak = np.zeros(lines.size)
+        np.maximum.at(peak, inv, sig_ce)
+        ce = {int(ln): float(v) * 1e6 for ln, v in zip(lines, peak, strict=True)}
     rows = {int(r["line"]): r for r in result.lines.rows}
     out: dict[int, LineMeasure] = {}
     for ln, f in feeds.items():
@@ -126,6 +231,7 @@ def measure(result: JobResult) -> dict[int, LineMeasure]:
         values: dict[str, float] = {"contour_error_um": ce.get(ln, 0.0)}
         if r is not None:
             values["chip_load_mm"] = float(r["max_chip_um"]) * 1e-3
+            # Resultant of the per-axis peaks: ≥ the true peak resultant (conservative).
             values["force_n"] = math.sqrt(r["peak_force_x_n"] ** 2 + r["peak_force_y_n"] ** 2
                                           + r["peak_force_z_n"] ** 2)
             values["power_w"] = float(r["peak_power_w"])
@@ -133,13 +239,70 @@ def measure(result: JobResult) -> dict[int, LineMeasure]:
     return out
 
 
-def _ratio(m: LineMeasure, limits: dict[str, float]) -> tuple[float, str | None]:
-    """Largest feed factor under every limit (all metrics ∝ feed) and the binding limit."""
+@dataclass(frozen=True)
+class EdgeLaw:
+    """How a tooth's force and power grow with its chip: eq. (12) with its edge terms.
+
+    Per unit axial depth a tooth cutting a chip h feels F_t = K_t·h + K_te and
+    F_r = K_r·h + K_re, so |F|² = A·h² + B·h + C with A = K_t² + K_r²,
+    B = 2(K_t·K_te + K_r·K_re), C = K_te² + K_re². A feed scaled by s scales h by s
+    (h = f_z·sin φ), the edge terms not at all, so a line's peak force F₀ at its
+    thickest chip h₀ becomes F₀·g(s·h₀)/g(h₀), g = √(A h² + B h + C), and its
+    power (∝ Σ F_t) P₀·(K_t·s·h₀ + K_te)/(K_t·h₀ + K_te). Solving those for the
+    limit gives the feed factor s; a limit below the edge force alone (s ≤ 0) cannot
+    be met at any feed. The peak with several teeth in the cut and the axial force
+    are left to the verification.
+    """
+
+    kt: float
+    kr: float
+    kte: float
+    kre: float
+
+    @classmethod
+    def of(cls, machine: Machine) -> EdgeLaw:
+        mat = _section(machine.to_dict(), "material")
+        return cls(float(mat.get("kt_n_per_m2", 0.0)), float(mat.get("kr_n_per_m2", 0.0)),
+                   float(mat.get("edge_kte_n_per_m", 0.0)),
+                   float(mat.get("edge_kre_n_per_m", 0.0)))
+
+    def force_factor(self, h: float, value: float, limit: float) -> float:
+        A = self.kt**2 + self.kr**2
+        B = 2.0 * (self.kt * self.kte + self.kr * self.kre)
+        C = self.kte**2 + self.kre**2
+        if A <= 0 or h <= 0:
+            return limit / value
+        g2 = (A * h * h + B * h + C) * (limit / value) ** 2  # g(s·h)² at the limit
+        if g2 <= C:
+            return 0.0
+        x = (-B + math.sqrt(B * B - 4.0 * A * (C - g2))) / (2.0 * A)
+        return x / h
+
+    def power_factor(self, h: float, value: float, limit: float) -> float:
+        if self.kt <= 0 or h <= 0:
+            return limit / value
+        return ((self.kt * h + self.kte) * limit / value - self.kte) / (self.kt * h)
+
+
+def _ratio(values: Mapping[str, float], limits: Mapping[str, float],
+           law: EdgeLaw | None = None) -> tuple[float, str | None]:
+    """Largest feed factor under every limit and the binding limit: chip and contour
+    error ∝ feed, force and power by ``law`` (∝ feed without one). A factor ≤ 0: the
+    limit cannot be met at any feed."""
     best, which = math.inf, None
+    h = values.get("chip_load_mm", 0.0) * 1e-3
     for k, lim in limits.items():
-        v = m.values.get(k, 0.0)
-        if v > 0 and lim / v < best:
-            best, which = lim / v, k
+        v = values.get(k, 0.0)
+        if v <= 0:
+            continue
+        if law is not None and k == "force_n":
+            s = law.force_factor(h, v, lim)
+        elif law is not None and k == "power_w":
+            s = law.power_factor(h, v, lim)
+        else:
+            s = lim / v
+        if s < best:
+            best, which = s, k
     return best, which
 
 
@@ -171,66 +334,171 @@ def _split_code(line: str) -> list[tuple[bool, int, int]]:
     return spans
 
 
-def _fmt_feed(f: float) -> str:
-    return f"{f:.1f}".rstrip("0").rstrip(".")
+def _code(line: str) -> str:
+    """The code of a line without comments, upper case, without blanks."""
+    return "".join(line[a:b] for c, a, b in _split_code(line) if c).upper().replace(" ", "") \
+        .replace("\t", "")
 
 
-def set_feed(line: str, feed: float) -> str:
+def _fmt_feed(f: float, digits: int = 1) -> str:
+    """A feed rounded down (never past the limit it was chosen for)."""
+    q = 10.0**digits
+    return f"{math.floor(f * q + 1e-9) / q:.{digits}f}".rstrip("0").rstrip(".")
+
+
+def _skip_value(seg: str, i: int) -> int:
+    """End of the value that starts at ``seg[i]``: a number, ``#n``, ``#<name>``,
+    ``#[...]`` or a bracketed expression (nested brackets included)."""
+    n = len(seg)
+    while i < n and seg[i] in " \t":
+        i += 1
+    if i < n and seg[i] == "[":
+        depth = 0
+        while i < n:
+            depth += {"[": 1, "]": -1}.get(seg[i], 0)
+            i += 1
+            if depth == 0:
+                return i
+        return i
+    if i < n and seg[i] == "#":
+        i += 1
+        while i < n and seg[i] == "#":
+            i += 1
+        if i < n and seg[i] == "<":
+            j = seg.find(">", i)
+            return n if j < 0 else j + 1
+        if i < n and seg[i] == "[":
+            return _skip_value(seg, i)
+    while i < n and (seg[i].isdigit() or seg[i] in ".+- \t"):
+        i += 1
+    return i
+
+
+def _f_word(seg: str) -> tuple[int, int] | None:
+    """Span of the F word of a code segment, found word by word (so the letters of a
+    ``#<name>`` or of an expression are never taken for it)."""
+    i, n = 0, len(seg)
+    while i < n:
+        c = seg[i]
+        if c == "#" or c == "[":
+            i = _skip_value(seg, i)
+        elif c.isalpha():
+            end = _skip_value(seg, i + 1)
+            if c in "Ff":
+                while end > i + 1 and seg[end - 1] in " \t":  # the blanks after it stay
+                    end -= 1
+                return i, end
+            i = max(end, i + 1)
+        else:
+            i += 1
+    return None
+
+
+def set_feed(line: str, feed: float, digits: int = 1) -> str:
     """``line`` with its F word set to ``feed`` (replaced if present, else appended
-    before any comment); every other word and comment kept."""
-    import re
-
-    word = re.compile(r"[Ff]\s*(?:\[[^\]]*\]|[-+]?[0-9]*\.?[0-9]+|#\d+)")
+    before any comment; ``digits`` decimals, rounded down); every other word and
+    comment kept."""
     spans = _split_code(line)
     for is_code, a, b in spans:
         if is_code:
             seg = line[a:b]
-            mt = word.search(seg)
-            if mt:
-                return line[:a] + seg[:mt.start()] + "F" + _fmt_feed(feed) + seg[mt.end():] + line[b:]
+            span = _f_word(seg)
+            if span:
+                return (line[:a] + seg[:span[0]] + "F" + _fmt_feed(feed, digits)
+                        + seg[span[1]:] + line[b:])
     # No F word: append after the last code span.
     code_end = max((b for is_code, _, b in spans if is_code), default=0)
     head = line[:code_end].rstrip()
-    return head + f" F{_fmt_feed(feed)}" + line[code_end:] if head else line
+    if not head:
+        return line
+    return head + f" F{_fmt_feed(feed, digits)}" + line[len(head):]
 
 
-def rewrite(text: str, result: JobResult, new_feeds: dict[int, float],
-            header: list[str]) -> str:
-    """The program with only F words changed or added.
+#: A line that may be split: only N, G1, plain-number X/Y/Z and F words (anything
+#: else — M, S, T, other G codes, expressions, parameters — runs at a point of the
+#: block LinuxCNC fixes, so such a line is kept whole).
+_SPLITTABLE = re.compile(r"(?:N\d+)?(?:G0*1(?![0-9.]))?(?:[XYZF][-+]?(?:\d+\.?\d*|\.\d+))+")
+_AXIS_WORD = re.compile(r"([XYZ])([-+]?(?:\d+\.?\d*|\.\d+))")
+
+
+@dataclass
+class Piece:
+    """One piece of a line: it ends at fraction ``t_end`` of the line; ``feed`` mm/min."""
+
+    t_end: float
+    feed: float
+
+
+def _split_words(code: str, move: Any, scale: float, t: float, digits: int) -> str:
+    """The axis words of the point at fraction ``t`` of a straight line (program units).
+
+    In G90 an axis word is the line's end in program coordinates; its start is that
+    less the move's machine-coordinate travel (offsets are constant along a line), so
+    the point at t is ``word − (1 − t)·Δ/scale``. Axes without a word do not move.
+    """
+    words = []
+    for ax, value in _AXIS_WORD.findall(code):
+        i = "XYZ".index(ax)
+        delta = (float(move.end[i]) - float(move.start[i])) / scale
+        words.append(f"{ax}{float(value) - (1.0 - t) * delta:.{digits}f}")
+    return " ".join(words)
+
+
+def rewrite(text: str, result: JobResult, plan: Mapping[int, list[Piece]],
+            header: list[str]) -> tuple[str, dict[int, tuple[int, int]]]:
+    """The program with only F words changed or added, and split lines' pieces inserted.
 
     Walks the feed moves in execution order: a line whose feed changes gets an
     explicit F; a following line that relied on the modal feed gets its original
-    F back. ``new_feeds`` is mm/min; an inch (G20) program gets inch/min.
+    F back. Feeds are mm/min; an inch (G20) program gets inch/min. Returns the text
+    and, for every output line that is (a piece of) an input line, its
+    ``(input line, piece index)``.
     """
     lines = text.splitlines()
     inch = _is_inch(lines)
-    scale = 1 / 25.4 if inch else 1.0
+    scale = 25.4 if inch else 1.0
     set_on: dict[int, float] = {}
     prev_changed = False
+    any_changed = False
+    moves_of: dict[int, Any] = {}
     for m in result.program.moves:
-        if m.kind not in ("feed", "arc_cw", "arc_ccw") or m.feed_mm_min is None:
+        if m.kind not in _FEED_KINDS or m.feed_mm_min is None:
             continue
-        want = new_feeds.get(m.line, m.feed_mm_min)
+        moves_of.setdefault(m.line, m)
+        pieces = plan.get(m.line)
+        want = pieces[-1].feed if pieces else m.feed_mm_min
         changed = abs(want - m.feed_mm_min) > 1e-9
-        if changed or prev_changed:
+        split = pieces is not None and len(pieces) > 1
+        any_changed |= changed or split
+        if changed or prev_changed or split:
             set_on[m.line] = want
         prev_changed = changed
-    if not any(abs(new_feeds.get(ln, f) - f) > 1e-9 for ln, f in
-               ((m.line, m.feed_mm_min) for m in result.program.moves
-                if m.feed_mm_min is not None)):
-        return text
+    if not any_changed:
+        return text, {i: (i, 0) for i in range(1, len(lines) + 1)}
     out = [f"({h})" for h in header]
+    origin: dict[int, tuple[int, int]] = {}
+    digits = 5 if inch else 4
+    fdig = 2 if inch else 1  # feed decimals: 0.1 mm/min, 0.01 in/min
     for i, src in enumerate(lines, start=1):
-        out.append(set_feed(src, set_on[i] * scale) if i in set_on else src)
-    return "\n".join(out) + "\n"
+        pieces = plan.get(i)
+        if pieces is not None and len(pieces) > 1:
+            code = _code(src)
+            for k, p in enumerate(pieces[:-1]):
+                out.append(f"G1 {_split_words(code, moves_of[i], scale, p.t_end, digits)} "
+                           f"F{_fmt_feed(p.feed / scale, fdig)}")
+                origin[len(out)] = (i, k)
+            k = len(pieces) - 1
+        else:
+            k = 0
+        out.append(set_feed(src, set_on[i] / scale, fdig) if i in set_on else src)
+        origin[len(out)] = (i, k)
+    return "\n".join(out) + "\n", origin
 
 
 def _is_inch(lines: list[str]) -> bool:
-    import re
-
     g20 = g21 = False
     for src in lines:
-        code = "".join(src[a:b] for c, a, b in _split_code(src) if c).upper().replace(" ", "")
+        code = _code(src)
         g20 |= re.search(r"G0*20(?![0-9.])", code) is not None
         g21 |= re.search(r"G0*21(?![0-9.])", code) is not None
     if g20 and g21:
@@ -239,18 +507,38 @@ def _is_inch(lines: list[str]) -> bool:
     return g20
 
 
+def _check_rewritable(lines: list[str]) -> bool:
+    """Refuse what an F rewrite would change the meaning of; say whether lines may be split.
+
+    G93 (inverse time) gives F another meaning; G91 (incremental) or polar words make a
+    split point depend on more than the line, so such programs are not split.
+    """
+    splittable = True
+    for i, src in enumerate(lines, start=1):
+        code = _code(src)
+        if re.search(r"G0*93(?![0-9.])", code):
+            raise OptimizeError(f"line {i}: inverse-time feed (G93): the optimiser rewrites "
+                                "units-per-minute (G94) feeds only")
+        if re.search(r"G0*91(?![0-9.])", code) or "@" in code or "^" in code:
+            splittable = False
+    return splittable
+
+
 # ---------------------------------------------------------------- result
 
 
 @dataclass
-class OptimizeResult:
+class OptimizeResult(Result):
     """The optimised program and the side-by-side figures of input and output.
 
     ``before``/``after``: cycle time (s), the worst value of each limit and its
-    line, chatter lines. ``infeasible``: lines that cannot meet a limit at any
-    feed ≥ ``min_feed`` with the reason. ``changes``: per changed line, old and
-    new feed (mm/min), largest change first. ``simulations``: how many times the
-    job was simulated (1 for the input + re-simulations).
+    line (``after``: the optimised program's line and the input line it came
+    from), chatter lines. ``infeasible``: lines that cannot meet a limit at any
+    feed ≥ ``min_feed`` with the reason. ``changes``: per changed input line, old
+    and new feed (mm/min; the slowest piece of a split line, ``pieces`` lists
+    them), largest change first. ``split``: the input lines split and their
+    pieces. ``simulations``: how many times a job was simulated (1 for the input +
+    re-simulations); ``timings_s``: wall time of the simulations and of the rest.
     """
 
     method: str
@@ -263,59 +551,80 @@ class OptimizeResult:
     simulations: int
     max_feed: float
     min_feed: float
+    split: list[dict[str, Any]] = field(default_factory=list)
+    timings_s: dict[str, float] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
 
     @property
     def cycle_time_saved(self) -> float:
         """Fraction of the input's cycle time saved (negative: longer)."""
         b = self.before["cycle_time_s"]
-        return (b - self.after["cycle_time_s"]) / b if b > 0 else 0.0
+        return float((b - self.after["cycle_time_s"]) / b) if b > 0 else 0.0
 
     @property
     def limits_held(self) -> bool:
-        return all(w["value"] <= self.limits[k] * (1 + KEEP_FRACTION)
-                   for k, w in self.after["worst"].items() if k in self.limits)
+        """Every limit holds on the optimised program's cutting lines, except on the
+        lines reported infeasible (within :data:`KEEP_FRACTION`)."""
+        bad = {i["line"] for i in self.infeasible}
+        return all(v["value"] <= self.limits[k] * (1 + KEEP_FRACTION)
+                   for k, v in self.after["worst_feasible"].items()
+                   if k in self.limits and v.get("input_line") not in bad)
 
     def to_dict(self) -> dict[str, Any]:
-        return {
-            "method": self.method, "limits": self.limits, "max_feed_mm_min": self.max_feed,
-            "min_feed_mm_min": self.min_feed, "before": self.before, "after": self.after,
-            "cycle_time_saved": self.cycle_time_saved, "limits_held": self.limits_held,
-            "changes": self.changes, "infeasible": self.infeasible,
-            "simulations": self.simulations, "notes": self.notes,
-        }
+        """The result as plain JSON-ready data (feeds mm/min, times s, report units)."""
+        out = plain({f: getattr(self, f) for f in self.__dataclass_fields__})
+        out["cycle_time_saved"] = self.cycle_time_saved
+        out["limits_held"] = self.limits_held
+        return out
 
-    def to_json(self) -> str:
-        return json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n"
-
-    def plot(self, ax: Any = None, **kw: Any) -> Any:
-        """Old vs new feed per changed line."""
-        import matplotlib.pyplot as plt
-
+    def plot(self, ax: Axes | None = None, **kw: Any) -> Figure:
+        """Input and optimised feed per changed line (the figure is returned)."""
         if ax is None:
-            _, ax = plt.subplots()
+            from matplotlib.figure import Figure
+
+            fig = Figure(figsize=(8, 3.5), layout="constrained")
+            a = fig.subplots()
+        else:
+            a = ax
+            root = ax.get_figure(root=True)
+            assert root is not None
+            fig = root
         ch = sorted(self.changes, key=lambda c: c["line"])
-        ax.plot([c["line"] for c in ch], [c["old_mm_min"] for c in ch], "o", label="input", **kw)
-        ax.plot([c["line"] for c in ch], [c["new_mm_min"] for c in ch], "x", label="optimised",
-                **kw)
-        ax.set_xlabel("source line")
-        ax.set_ylabel("feed [mm/min]")
-        ax.legend()
-        return ax
+        a.plot([c["line"] for c in ch], [c["old_mm_min"] for c in ch], "o", label="input", **kw)
+        a.plot([c["line"] for c in ch], [c["new_mm_min"] for c in ch], "x", label="optimised",
+               **kw)
+        a.set_xlabel("source line")
+        a.set_ylabel("feed [mm/min]")
+        a.set_title(f"optimize --method {self.method}: cycle {self.before['cycle_time_s']:.3f} → "
+                    f"{self.after['cycle_time_s']:.3f} s")
+        a.legend()
+        return fig
 
 
-def summary(result: JobResult, meas: dict[int, LineMeasure]) -> dict[str, Any]:
-    """Cycle time, worst value of each limit metric (cutting lines) and chatter."""
-    worst: dict[str, dict[str, float]] = {}
+def summary(result: JobResult, meas: Mapping[int, LineMeasure],
+            origin: Mapping[int, tuple[int, int]] | None = None,
+            skip: frozenset[int] = frozenset()) -> dict[str, Any]:
+    """Cycle time, worst value of each limit metric (cutting lines) and chatter.
+
+    ``worst_feasible`` leaves out the input lines in ``skip`` (those reported
+    infeasible), ``worst`` is over every cutting line.
+    """
+    worst: dict[str, dict[str, Any]] = {}
+    feas: dict[str, dict[str, Any]] = {}
     for m in meas.values():
         if not m.cutting:
             continue
+        src = origin[m.line][0] if origin and m.line in origin else m.line
         for k, v in m.values.items():
+            entry = {"value": round(v, 6), "line": m.line, "input_line": src}
             if k not in worst or v > worst[k]["value"]:
-                worst[k] = {"value": round(v, 6), "line": m.line}
+                worst[k] = entry
+            if src not in skip and (k not in feas or v > feas[k]["value"]):
+                feas[k] = entry
     return {
         "cycle_time_s": float(result.report["cycle_time_s"] or 0.0),
         "worst": worst,
+        "worst_feasible": feas,
         "chatter_lines": sorted(m.line for m in meas.values() if m.chatter),
     }
 
@@ -323,11 +632,12 @@ def summary(result: JobResult, meas: dict[int, LineMeasure]) -> dict[str, Any]:
 # ---------------------------------------------------------------- the search
 
 
-def _simulate(text: str, machine: Machine, name: str) -> JobResult:
+def _simulate(text: str, machine: Machine, name: str,
+              gcode_options: dict[str, Any] | None) -> JobResult:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / name
         path.write_text(text, encoding="utf-8", errors="surrogateescape")
-        return run_job(path, machine)
+        return run_job(path, machine, gcode_options=gcode_options)
 
 
 def _curvature_feeds(result: JobResult, cap: float, machine: Machine) -> dict[int, float]:
@@ -360,32 +670,249 @@ def _curvature_feeds(result: JobResult, cap: float, machine: Machine) -> dict[in
     return feeds
 
 
+def _split_candidates(base: JobResult, lines: list[str], dia_mm: float) -> dict[int, Any]:
+    """Input lines that may be split: one straight feed move, run once, long, plain words."""
+    count: dict[int, int] = {}
+    for m in base.program.moves:
+        count[m.line] = count.get(m.line, 0) + 1
+    out: dict[int, Any] = {}
+    for m in base.program.moves:
+        if m.kind != "feed" or count[m.line] != 1 or m.feed_mm_min is None:
+            continue
+        length = float(np.linalg.norm(np.subtract(m.end, m.start)))
+        if length < SPLIT_MIN_LENGTH_D * dia_mm:
+            continue
+        code = _code(lines[m.line - 1]) if 0 < m.line <= len(lines) else ""
+        if not _SPLITTABLE.fullmatch(code) or not _AXIS_WORD.search(code):
+            continue
+        out[m.line] = m
+    return out
+
+
+def _profile(base: JobResult, move: Any, idx: np.ndarray, dia_mm: float
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Window edges (fractions of the line) and each window's peak force (N) and
+    contour error (µm) from the recorded samples ``idx`` of the line."""
+    if "cutting_force" not in base.signals or idx.size < 4:
+        return None
+    s = np.asarray(move.start, dtype=float) * 1e-3
+    d = np.asarray(move.end, dtype=float) * 1e-3 - s
+    L2 = float(d @ d)
+    pos = np.asarray(base.signals["commanded"], dtype=float)[idx]
+    t = np.clip((pos - s) @ d / L2, 0.0, 1.0)
+    force = np.linalg.norm(np.asarray(base.signals["cutting_force"], dtype=float)[idx], axis=1)
+    ce = np.abs(np.asarray(base.signals["contour_error"], dtype=float)[idx]) * 1e6
+    n = max(1, int(math.sqrt(L2) * 1e3 / (SPLIT_WINDOW_D * dia_mm)))
+    w = np.minimum((t * n).astype(np.int64), n - 1)
+    fpk = np.full(n, -1.0)
+    cpk = np.full(n, -1.0)
+    np.maximum.at(fpk, w, force)
+    np.maximum.at(cpk, w, ce)
+    filled = fpk >= 0
+    if not filled.any():
+        return None
+    centres = (np.arange(n) + 0.5)[filled]
+    # A window the tool crossed between two recorded samples: its neighbours' values.
+    fpk = np.interp(np.arange(n) + 0.5, centres, fpk[filled])
+    cpk = np.interp(np.arange(n) + 0.5, centres, cpk[filled])
+    return np.linspace(0.0, 1.0, n + 1), fpk, cpk
+
+
+def _segments(fpk: np.ndarray, min_windows: int) -> list[list[int]]:
+    """Windows grouped into pieces of similar peak force (see the module docstring)."""
+    level = np.maximum(fpk, AIR_FORCE_N)
+    segs: list[list[int]] = [[0]]
+    lo = hi = level[0]
+    for i in range(1, level.size):
+        nlo, nhi = min(lo, level[i]), max(hi, level[i])
+        if nhi / nlo < SPLIT_RATIO:
+            segs[-1].append(i)
+            lo, hi = nlo, nhi
+        else:
+            segs.append([i])
+            lo = hi = level[i]
+
+    def peak(seg: list[int]) -> float:
+        return float(level[seg].max())
+
+    def merge(j: int) -> None:  # segment j into the neighbour whose level is closer
+        if j == 0:
+            k = 1
+        elif j == len(segs) - 1:
+            k = j - 1
+        else:
+            pj = peak(segs[j])
+            k = min((j - 1, j + 1), key=lambda m: abs(math.log(peak(segs[m]) / pj)))
+        a, b = sorted((j, k))
+        segs[a:b + 1] = [segs[a] + segs[b]]
+
+    while len(segs) > 1:
+        short = [j for j, sg in enumerate(segs) if len(sg) < min_windows]
+        if short:
+            merge(min(short, key=lambda j: len(segs[j])))
+        elif len(segs) > SPLIT_MAX_PIECES:
+            j = min(range(len(segs) - 1),
+                    key=lambda j: abs(math.log(peak(segs[j]) / peak(segs[j + 1]))))
+            segs[j:j + 2] = [segs[j] + segs[j + 1]]
+        else:
+            break
+    # Each boundary one window into the lighter piece: the heavier feed covers the ramp.
+    for j in range(len(segs) - 1):
+        a, b = segs[j], segs[j + 1]
+        if peak(a) < peak(b) and len(a) > 1:
+            b.insert(0, a.pop())
+        elif peak(a) > peak(b) and len(b) > 1:
+            a.append(b.pop(0))
+    return segs
+
+
+def _piece_feeds(m: LineMeasure, segs: list[list[int]], fpk: np.ndarray, cpk: np.ndarray,
+                 edges: np.ndarray, lim: Mapping[str, float], cap: float, law: EdgeLaw
+                 ) -> list[tuple[Piece, dict[str, float]]]:
+    """Each piece's feed from its share of the line's peak force (∝ law)."""
+    top = float(fpk.max())
+    out: list[tuple[Piece, dict[str, float]]] = []
+    for seg in segs:
+        pk = float(fpk[seg].max())
+        rel = pk / top if top > 0 else 0.0
+        vals = {k: v * rel for k, v in m.values.items() if k != "contour_error_um"}
+        vals["contour_error_um"] = float(cpk[seg].max())
+        if pk < AIR_FORCE_N:
+            f = cap
+        else:
+            r, _ = _ratio(vals, lim, law)
+            f = min(cap, m.feed * r)
+        out.append((Piece(float(edges[seg[-1] + 1]), f), vals))
+    # Neighbours whose feeds differ by less than SPLIT_FEED_RATIO: one piece, the slower feed.
+    merged = [out[0]]
+    for p, v in out[1:]:
+        q, w = merged[-1]
+        if max(p.feed, q.feed) / min(p.feed, q.feed) < SPLIT_FEED_RATIO:
+            merged[-1] = (Piece(p.t_end, min(p.feed, q.feed)),
+                          {k: max(v.get(k, 0.0), w.get(k, 0.0)) for k in set(v) | set(w)})
+        else:
+            merged.append((p, v))
+    return merged
+
+
+@dataclass
+class _Unit:
+    """Input lines that share one feed (a run of short lines, a line, or a piece of a
+    split line), with what the simulations measured at each feed."""
+
+    lines: list[int]
+    piece: Piece
+    feed0: float
+    history: list[tuple[float, dict[str, float]]]
+    infeasible: str | None = None
+
+
+def _merge(ms: list[LineMeasure]) -> tuple[bool, bool, dict[str, float]]:
+    """Cutting, chatter and the largest value of each metric over some lines."""
+    values: dict[str, float] = {}
+    for m in ms:
+        for k, v in m.values.items():
+            values[k] = max(values.get(k, 0.0), v)
+    return any(m.cutting for m in ms), any(m.chatter for m in ms), values
+
+
+def _groups(base: JobResult, meas: Mapping[int, LineMeasure], min_len_mm: float,
+            solo: set[int]) -> list[list[int]]:
+    """Consecutive feed lines with one input feed, joined until they span ``min_len_mm``.
+
+    A CAM polyline of 0.05 mm segments lasts a few tooth passes per line: its per-line
+    peaks are whichever tooth passed, so such lines are measured and fed as a run.
+    A line run more than once (a loop, a canned cycle) and a split candidate stay alone.
+    """
+    count: dict[int, int] = {}
+    for m in base.program.moves:
+        count[m.line] = count.get(m.line, 0) + 1
+    groups: list[list[int]] = []
+    seen: set[int] = set()
+    cur: list[int] = []
+    cur_len, cur_feed = 0.0, None
+
+    def close() -> None:
+        nonlocal cur, cur_len, cur_feed
+        if cur:
+            groups.append(cur)
+        cur, cur_len, cur_feed = [], 0.0, None
+
+    for m in base.program.moves:
+        ln = m.line
+        if m.kind not in _FEED_KINDS or ln not in meas:
+            close()
+            continue
+        if ln in seen:
+            continue
+        seen.add(ln)
+        if count[ln] != 1 or ln in solo:
+            close()
+            groups.append([ln])
+            continue
+        if cur and meas[ln].feed != cur_feed:
+            close()
+        cur.append(ln)
+        cur_feed = meas[ln].feed
+        cur_len += float(np.linalg.norm(np.subtract(m.end, m.start))) if m.kind == "feed" \
+            else min_len_mm
+        if cur_len >= min_len_mm:
+            close()
+    close()
+    # Lines measured but never a feed move in the program order above (none expected).
+    for ln in meas:
+        if ln not in seen:
+            groups.append([ln])
+    return groups
+
+
+def _secant(points: list[tuple[float, float]], limit: float) -> float | None:
+    """The feed where a metric measured at ``points`` (feed, value) meets ``limit``:
+    the line through the two points (value = a + b·feed); ``None`` when the
+    metric does not fall with the feed (b ≤ 0) or its floor a is at the limit."""
+    (f1, v1), (f2, v2) = points[-2], points[-1]
+    if abs(f2 - f1) < 1e-9 * max(f1, f2):
+        return None
+    b = (v2 - v1) / (f2 - f1)
+    a = v2 - b * f2
+    if b <= 0 or a >= limit:
+        return None
+    return (limit - a) / b
+
+
 def optimize(
     job: str | os.PathLike[str],
     machine: Machine | None = None,
     *,
-    limits: dict[str, float] | None = None,
+    limits: Mapping[str, float] | None = None,
     max_feed: float | None = None,
     min_feed: float = 10.0,
     method: str = "physics",
     max_passes: int = 3,
+    split: bool = True,
+    gcode_options: dict[str, Any] | None = None,
 ) -> OptimizeResult:
     """Optimise the feeds of a G-code file; see the module docstring.
 
     ``limits`` override :func:`default_limits` key by key (keys :data:`LIMIT_KEYS`);
     ``max_feed``/``min_feed`` in mm/min (``max_feed`` is further capped by the
-    machine's velocity limit).
+    machine's velocity limit). ``machine`` is the placed machine (its
+    ``work_offset_m`` as ``simulate --fit`` sets it); ``gcode_options`` go to the
+    interpreter as in `run_job`. ``split``: cut long lines at their engagement
+    changes (method ``physics``).
     """
+    import time
+
+    t_start = time.perf_counter()
+    t_sim = 0.0
     machine = machine or Machine.default()
     if method not in ("physics", "curvature"):
         raise OptimizeError(f"unknown method {method!r} (physics, curvature)")
-    lim = default_limits(machine)
     for k, v in (limits or {}).items():
         if k not in LIMIT_KEYS:
             raise OptimizeError(f"unknown limit {k!r} ({', '.join(LIMIT_KEYS)})")
         if not (math.isfinite(v) and v > 0):
             raise OptimizeError(f"limit {k} must be a positive number, got {v}")
-        lim[k] = float(v)
     cap = machine_max_feed(machine)
     if max_feed is not None:
         cap = min(cap, float(max_feed))
@@ -393,65 +920,173 @@ def optimize(
         raise OptimizeError(f"--min-feed {min_feed} must be in (0, {cap:g}] mm/min")
     path = Path(job)
     text = path.read_bytes().decode("utf-8", errors="surrogateescape")
-    base = run_job(path, machine)
+    src_lines = text.splitlines()
+    can_split = _check_rewritable(src_lines) and split and method == "physics"
+    t0 = time.perf_counter()
+    base = run_job(path, machine, gcode_options=gcode_options)
+    t_sim += time.perf_counter() - t0
     sims = 1
+    rpm = [abs(m.spindle_rpm) for m in base.program.moves if m.kind in _FEED_KINDS
+           and m.spindle_rpm]
+    lim = default_limits(machine, spindle_rpm=max(rpm) if rpm else None)
+    lim.update({k: float(v) for k, v in (limits or {}).items()})
     meas0 = measure(base)
     before = summary(base, meas0)
-    infeasible: dict[int, dict[str, Any]] = {}
+    plan: dict[int, list[Piece]] = {}
+    dia_mm = float(machine.to_dict()["tool"]["diameter_m"]) * 1e3
+    law = EdgeLaw.of(machine)
+    units: list[_Unit] = []
     if method == "curvature":
-        feeds = _curvature_feeds(base, cap, machine)
+        plan = {ln: [Piece(1.0, f)] for ln, f in _curvature_feeds(base, cap, machine).items()}
     else:
-        feeds = {}
-        for ln, m in meas0.items():
-            if not m.cutting:
-                feeds[ln] = cap
-                continue
-            if m.chatter:
-                infeasible[ln] = {"line": ln, "reason": "chatter at every feed: the axial "
-                                  "depth is beyond the stability lobe at this spindle speed"}
-                feeds[ln] = m.feed
-                continue
-            r, which = _ratio(m, lim)
-            f = min(cap, m.feed * r)
-            if f < min_feed:
-                infeasible[ln] = {"line": ln, "reason": f"{which} needs a feed of "
-                                  f"{f:.3g} mm/min, below --min-feed {min_feed:g}"}
-                f = min_feed
-            feeds[ln] = m.feed if abs(f - m.feed) <= KEEP_FRACTION * m.feed else f
-    header = [f"minimill optimize --method {method}: feeds rewritten from {path.name}; "
-              "only F words changed or added",
-              "limits: " + ", ".join(f"{k}={v:g}" for k, v in lim.items())
-              + f"; feeds {min_feed:g}..{cap:g} mm/min"]
-    out_text = rewrite(text, base, feeds, header)
+        cands = _split_candidates(base, src_lines, dia_mm) if can_split else {}
+        order, sample_lines, starts = _sorted_samples(base)
+        group = {int(ln): (int(starts[i]), int(starts[i + 1]))
+                 for i, ln in enumerate(sample_lines)}
+        for members in _groups(base, meas0, GROUP_LENGTH_D * dia_mm, set(cands)):
+            cutting, chatter, values = _merge([meas0[ln] for ln in members])
+            feed0 = meas0[members[0]].feed
+            unit = _Unit(members, Piece(1.0, feed0), feed0, [(feed0, values)])
+            if not cutting:
+                unit.piece.feed = cap
+            elif chatter:
+                unit.infeasible = ("chatter at every feed: the axial depth is beyond the "
+                                   "stability lobe at this spindle speed")
+            else:
+                r, which = _ratio(values, lim, law)
+                f = min(cap, feed0 * r)
+                if r <= 0 and which is not None:
+                    unit.infeasible = (f"{which} {values[which]:.4g}: the edge (rubbing) "
+                                       "force of eq. (12) alone passes the limit at this depth "
+                                       "of cut, at any feed")
+                    others = {k: v for k, v in lim.items() if k != which}
+                    r2, _ = _ratio(values, others, law)
+                    unit.piece.feed = max(min_feed, min(feed0, feed0 * r2))
+                    units.append(unit)
+                    for ln in members:
+                        plan[ln] = [unit.piece]
+                    continue
+                ln = members[0]
+                if len(members) == 1 and ln in cands and ln in group:
+                    a, b = group[ln]
+                    prof = _profile(base, cands[ln], order[a:b], dia_mm)
+                    if prof is not None:
+                        edges, fpk, cpk = prof
+                        min_w = max(1, round(SPLIT_MIN_PIECE_D / SPLIT_WINDOW_D))
+                        cut = _piece_feeds(meas0[ln], _segments(fpk, min_w), fpk, cpk,
+                                           edges, lim, cap, law)
+                        if len(cut) > 1:
+                            plan[ln] = [p for p, _ in cut]
+                            for p in plan[ln]:
+                                p.feed = max(p.feed, min_feed)
+                                units.append(_Unit([ln], p, feed0, []))
+                            continue
+                if f < min_feed:
+                    unit.infeasible = (f"{which} needs a feed of {f:.3g} mm/min, below "
+                                       f"--min-feed {min_feed:g}")
+                    f = min_feed
+                unit.piece.feed = feed0 if abs(f - feed0) <= KEEP_FRACTION * feed0 else f
+            units.append(unit)
+            for ln in members:
+                plan[ln] = [unit.piece]
+    unit_of: dict[tuple[int, int], int] = {}
+    for uid, u in enumerate(units):
+        ps = plan[u.lines[0]]
+        for ln in u.lines:
+            unit_of[(ln, next(k for k, p in enumerate(ps) if p is u.piece)
+                     if len(ps) > 1 else 0)] = uid
+
+    def header() -> list[str]:
+        h = [f"minimill optimize --method {method}: feeds rewritten from {path.name}; "
+             "only F words changed or added"
+             + ("; long lines split at their engagement changes" if any(
+                 len(p) > 1 for p in plan.values()) else ""),
+             "limits: " + ", ".join(f"{k}={v:g}" for k, v in lim.items())
+             + f"; feeds {min_feed:g}..{cap:g} mm/min"]
+        sp = [f"{ln} into {len(p)}" for ln, p in sorted(plan.items()) if len(p) > 1]
+        if sp:
+            h.append("split input lines: " + ", ".join(sp))
+        # A comment cannot hold parentheses (LinuxCNC: nested comment).
+        return [x.replace("(", "[").replace(")", "]") for x in h]
+
+    out_text, origin = rewrite(text, base, plan, header())
     result = base
     if out_text != text:
-        result = _simulate(out_text, machine, path.name)
+        t0 = time.perf_counter()
+        result = _simulate(out_text, machine, path.name, gcode_options)
+        t_sim += time.perf_counter() - t0
         sims += 1
         for _ in range(max_passes - 1 if method == "physics" else 0):
-            meas = measure(result)
             slowed = False
-            for ln, m in meas.items():
-                if not m.cutting or ln in infeasible:
+            by_unit: dict[int, list[LineMeasure]] = {}
+            for out_ln, m in measure(result).items():
+                owner = unit_of.get(origin.get(out_ln, (0, 0)))
+                if owner is not None:
+                    by_unit.setdefault(owner, []).append(m)
+            for uid, ms in by_unit.items():
+                u = units[uid]
+                cutting, _, values = _merge(ms)
+                if u.infeasible or not cutting:
                     continue
-                r, which = _ratio(m, lim)
-                if r < 1 - KEEP_FRACTION:
-                    f = feeds.get(ln, m.feed) * r
-                    if f < min_feed:
-                        infeasible[ln] = {"line": ln, "reason": f"{which} needs a feed below "
-                                          f"--min-feed {min_feed:g} mm/min"}
-                        f = min_feed
-                    feeds[ln] = f
-                    slowed = True
+                u.history.append((u.piece.feed, values))
+                r, which = _ratio(values, lim, law)
+                if r >= 1 - KEEP_FRACTION or which is None:
+                    continue
+                # Aim below the limit by the run-to-run spread of the peaks.
+                target = lim[which] * (1 - KEEP_FRACTION)
+                f = u.piece.feed * r * (1 - KEEP_FRACTION)
+                # The widest span of feeds measured: the slope least swamped by the spread.
+                pts = sorted((fe, v.get(which, 0.0)) for fe, v in u.history)
+                pts = [pts[-1], pts[0]]
+                if len(u.history) >= 2 and pts[0][0] - pts[1][0] >= SECANT_MIN_STEP * pts[0][0]:
+                    fs = _secant(pts, target)
+                    if fs is None:
+                        u.infeasible = (f"{which} {values[which]:.4g} does not fall to the "
+                                        f"limit with the feed (measured at {pts[0][0]:.4g} and "
+                                        f"{pts[1][0]:.4g} mm/min): {_CAUSE[which]}")
+                        u.piece.feed = min(u.piece.feed, u.feed0)
+                        slowed = True
+                        continue
+                    f = min(f, fs)
+                if f < min_feed:
+                    u.infeasible = f"{which} needs a feed below --min-feed {min_feed:g} mm/min"
+                    f = min_feed
+                u.piece.feed = f
+                slowed = True
             if not slowed:
                 break
-            out_text = rewrite(text, base, feeds, header)
-            result = _simulate(out_text, machine, path.name)
+            out_text, origin = rewrite(text, base, plan, header())
+            t0 = time.perf_counter()
+            result = _simulate(out_text, machine, path.name, gcode_options)
+            t_sim += time.perf_counter() - t0
             sims += 1
-    after = summary(result, measure(result))
-    changes = [{"line": ln, "old_mm_min": m.feed, "new_mm_min": round(feeds[ln], 3),
-                "ratio": round(feeds[ln] / m.feed, 4)}
-               for ln, m in meas0.items() if ln in feeds and abs(feeds[ln] - m.feed) > 1e-9]
+    infeasible: list[dict[str, Any]] = [
+        {"line": u.lines[0], "lines": u.lines, "reason": u.infeasible}
+                  for u in units if u.infeasible]
+    infeasible.sort(key=lambda d: d["line"])
+    skip = frozenset(ln for d in infeasible for ln in d["lines"])
+    after = summary(result, measure(result), origin, skip)
+    before["worst_feasible"] = summary(base, meas0, None, skip)["worst_feasible"]
+    changes = []
+    for ln, m in meas0.items():
+        pieces = plan.get(ln)
+        if not pieces:
+            continue
+        new = min(p.feed for p in pieces)
+        if len(pieces) == 1 and abs(new - m.feed) <= 1e-9:
+            continue
+        worst = max((p.feed for p in pieces), key=lambda f: abs(math.log(f / m.feed)))
+        c: dict[str, Any] = {"line": ln, "old_mm_min": m.feed, "new_mm_min": round(new, 3),
+                             "ratio": round(worst / m.feed, 4)}
+        if len(pieces) > 1:
+            c["pieces"] = [{"to": round(p.t_end, 4), "feed_mm_min": round(p.feed, 3)}
+                           for p in pieces]
+        changes.append(c)
     changes.sort(key=lambda c: abs(math.log(c["ratio"])), reverse=True)
-    return OptimizeResult(method, out_text, lim, before, after, changes,
-                          sorted(infeasible.values(), key=lambda d: d["line"]), sims,
-                          cap, min_feed)
+    split_lines = [{"line": c["line"], "pieces": c["pieces"]} for c in
+                   sorted(changes, key=lambda c: c["line"]) if "pieces" in c]
+    total = time.perf_counter() - t_start
+    timings = {"total": round(total, 3), "simulation": round(t_sim, 3),
+               "search": round(total - t_sim, 3)}
+    return OptimizeResult(method, out_text, lim, before, after, changes, infeasible, sims,
+                          cap, min_feed, split_lines, timings)

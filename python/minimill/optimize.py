@@ -475,7 +475,11 @@ def rewrite(text: str, result: JobResult, plan: Mapping[int, list[Piece]],
         prev_changed = changed
     if not any_changed:
         return text, {i: (i, 0) for i in range(1, len(lines) + 1)}
-    out = [f"({h})" for h in header]
+    head = [f"({h})" for h in header]
+    # A program opened by a `%` line keeps it first (LinuxCNC reads nothing before it).
+    first = next((i for i, src in enumerate(lines) if src.strip()), None)
+    opened = first is not None and lines[first].strip() == "%"
+    out: list[str] = [] if opened else head
     origin: dict[int, tuple[int, int]] = {}
     digits = 5 if inch else 4
     fdig = 2 if inch else 1  # feed decimals: 0.1 mm/min, 0.01 in/min
@@ -492,6 +496,8 @@ def rewrite(text: str, result: JobResult, plan: Mapping[int, list[Piece]],
             k = 0
         out.append(set_feed(src, set_on[i] / scale, fdig) if i in set_on else src)
         origin[len(out)] = (i, k)
+        if opened and first is not None and i == first + 1:
+            out.extend(head)
     return "\n".join(out) + "\n", origin
 
 
@@ -1044,7 +1050,9 @@ def optimize(
                         u.infeasible = (f"{which} {values[which]:.4g} does not fall to the "
                                         f"limit with the feed (measured at {pts[0][0]:.4g} and "
                                         f"{pts[1][0]:.4g} mm/min): {_CAUSE[which]}")
-                        u.piece.feed = min(u.piece.feed, u.feed0)
+                        # Back to the input's feed, or what the other limits allow there.
+                        r2, _ = _ratio(values, {k: v for k, v in lim.items() if k != which}, law)
+                        u.piece.feed = max(min_feed, min(u.feed0, u.piece.feed * r2))
                         slowed = True
                         continue
                     f = min(f, fs)

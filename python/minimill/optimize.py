@@ -107,6 +107,9 @@ SECANT_MIN_STEP = 0.2
 #: Consecutive short lines are measured and fed together until they span this many
 #: tool diameters (half a diameter, as the windows of a split line).
 GROUP_LENGTH_D = 0.5
+#: A correction aims this far under the limit (1 %: the re-run of a program at its
+#: limits then keeps every feed, KEEP_FRACTION).
+TARGET_MARGIN = 0.01
 #: At most this many pieces per line.
 SPLIT_MAX_PIECES = 4
 #: A piece whose peak recorded force is below this does not cut (N): well below the
@@ -872,6 +875,39 @@ def _groups(base: JobResult, meas: Mapping[int, LineMeasure], min_len_mm: float,
     return groups
 
 
+def _estimate(u: _Unit, values: Mapping[str, float], lim: Mapping[str, float],
+              law: EdgeLaw) -> tuple[float, str | None, str | None]:
+    """The feed that puts a unit :data:`TARGET_MARGIN` under its binding limit, the
+    limit, and why no feed can (or ``None``).
+
+    Per limit: the law of :func:`_ratio` from the last run; once two runs ≥
+    :data:`SECANT_MIN_STEP` apart in feed were measured, the secant through the widest
+    span instead (it knows the edge force and the contour error's floor). A metric over
+    its limit whose secant does not fall to it cannot be met by the feed.
+    """
+    best, which = math.inf, None
+    feed = u.piece.feed
+    for k, limit in lim.items():
+        v = values.get(k, 0.0)
+        if v <= 0:
+            continue
+        target = limit * (1 - TARGET_MARGIN)
+        s, _ = _ratio(values, {k: target}, law)
+        fk = feed * s
+        pts = sorted((fe, vals.get(k, 0.0)) for fe, vals in u.history)
+        hi, lo = pts[-1], pts[0]
+        if len(pts) >= 2 and hi[0] - lo[0] >= SECANT_MIN_STEP * hi[0]:
+            fs = _secant([hi, lo], target)
+            if fs is not None:
+                fk = fs
+            elif v > limit * (1 + KEEP_FRACTION):
+                return feed, k, (f"{k} {v:.4g} does not fall to the limit with the feed "
+                                 f"(measured at {hi[0]:.4g} and {lo[0]:.4g} mm/min): {_CAUSE[k]}")
+        if fk < best:
+            best, which = fk, k
+    return best, which, None
+
+
 def _secant(points: list[tuple[float, float]], limit: float) -> float | None:
     """The feed where a metric measured at ``points`` (feed, value) meets ``limit``:
     the line through the two points (value = a + b·feed); ``None`` when the
@@ -894,7 +930,7 @@ def optimize(
     max_feed: float | None = None,
     min_feed: float = 10.0,
     method: str = "physics",
-    max_passes: int = 3,
+    max_passes: int = 4,
     split: bool = True,
     gcode_options: dict[str, Any] | None = None,
 ) -> OptimizeResult:
@@ -1022,7 +1058,11 @@ def optimize(
         result = _simulate(out_text, machine, path.name, gcode_options)
         t_sim += time.perf_counter() - t0
         sims += 1
-        for _ in range(max_passes - 1 if method == "physics" else 0):
+        rounds = max_passes - 1 if method == "physics" else 0
+        for rnd in range(rounds):
+            # Every round may slow a line; all but the last may also speed one up (the
+            # last simulation must verify every raise).
+            may_raise = rnd < rounds - 1
             slowed = False
             by_unit: dict[int, list[LineMeasure]] = {}
             for out_ln, m in measure(result).items():
@@ -1035,27 +1075,24 @@ def optimize(
                 if u.infeasible or not cutting:
                     continue
                 u.history.append((u.piece.feed, values))
-                r, which = _ratio(values, lim, law)
-                if r >= 1 - KEEP_FRACTION or which is None:
+                f, which, bad = _estimate(u, values, lim, law)
+                if bad is not None:
+                    u.infeasible = bad
+                    # Back to the input's feed, or what the other limits allow there.
+                    r2, _ = _ratio(values, {k: v for k, v in lim.items() if k != which}, law)
+                    u.piece.feed = max(min_feed, min(u.feed0, u.piece.feed * r2))
+                    slowed = True
                     continue
-                # Aim below the limit by the run-to-run spread of the peaks.
-                target = lim[which] * (1 - KEEP_FRACTION)
-                f = u.piece.feed * r * (1 - KEEP_FRACTION)
-                # The widest span of feeds measured: the slope least swamped by the spread.
-                pts = sorted((fe, v.get(which, 0.0)) for fe, v in u.history)
-                pts = [pts[-1], pts[0]]
-                if len(u.history) >= 2 and pts[0][0] - pts[1][0] >= SECANT_MIN_STEP * pts[0][0]:
-                    fs = _secant(pts, target)
-                    if fs is None:
-                        u.infeasible = (f"{which} {values[which]:.4g} does not fall to the "
-                                        f"limit with the feed (measured at {pts[0][0]:.4g} and "
-                                        f"{pts[1][0]:.4g} mm/min): {_CAUSE[which]}")
-                        # Back to the input's feed, or what the other limits allow there.
-                        r2, _ = _ratio(values, {k: v for k, v in lim.items() if k != which}, law)
-                        u.piece.feed = max(min_feed, min(u.feed0, u.piece.feed * r2))
-                        slowed = True
-                        continue
-                    f = min(f, fs)
+                if which is None:
+                    continue
+                f = min(f, cap)
+                cur = u.piece.feed
+                if f < cur * (1 - KEEP_FRACTION):
+                    pass
+                elif may_raise and f > cur * (1 + KEEP_FRACTION):
+                    pass
+                else:
+                    continue
                 if f < min_feed:
                     u.infeasible = f"{which} needs a feed below --min-feed {min_feed:g} mm/min"
                     f = min_feed

@@ -5,7 +5,8 @@
 
 Table: every ``gcode_samples/*.nc`` and every ``tests/corpus`` program that LinuxCNC's
 rs274 accepts (``tests/corpus/SOURCES.md``), placed as ``minimill simulate --fit``
-places it, optimised on the default machine with the default limits
+places it (the corpus programs with ``stock: from_program``, the block sized from their
+cuts: a CAM part is not where the default block is), optimised on the default machine with the default limits
 (`minimill.optimize.default_limits`: from the tool, the spindle and the machine), once
 with ``--method physics`` and once with the curvature-only baseline (``--method
 curvature``). Per program: input cycle time, the input's worst value against each
@@ -39,7 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 #: Corpus programs rs274 refuses (SOURCES.md "Expected: refused"): not optimised.
-REFUSED = {"freecad_grbl_mm.nc"}
+REFUSED = {"freecad_grbl_mm.nc", "freecad_centroid.nc", "fusion_mpcnc_pct.gcode"}
 
 
 def machine_line() -> str:
@@ -68,8 +69,13 @@ def table_row(path: Path) -> dict[str, Any]:
     from minimill.optimize import optimize
     from minimill.placement import place
 
-    m = place(path, Machine.default(), fit=True).machine
-    row: dict[str, Any] = {"program": str(path.relative_to(ROOT))}
+    base = Machine.default()
+    corpus = path.parent.name == "corpus"
+    if corpus:  # a CAM part is not where the default block is: size the stock from its cuts
+        base = base.with_values({"stock.from_program": True})
+    m = place(path, base, fit=True).machine
+    row: dict[str, Any] = {"program": str(path.relative_to(ROOT)),
+                           "stock": "from_program" if corpus else "default"}
     for method in ("physics", "curvature"):
         r = optimize(path, m, method=method)
         row[method] = {
@@ -132,7 +138,11 @@ def main(argv: list[str] | None = None) -> int:
         for p in programs():
             if args.only and not any(s in p.name for s in args.only):
                 continue
-            row = table_row(p)
+            try:
+                row = table_row(p)
+            except ValueError as e:  # GCodeError, PlacementError, OptimizeError: one line
+                print(f"{p.name}: refused: {e}", flush=True)
+                continue
             rows.append(row)
             ph, cu = row["physics"], row["curvature"]
             print(f"{row['program']:44s} in {ph['before_s']:8.2f} s | physics "

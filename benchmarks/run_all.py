@@ -30,6 +30,7 @@ SUITE: dict[str, tuple[list[str], list[str]]] = {
     "bench_cutting.py": (["--compliance", "none"], ["--passes", "1", "--compliance", "none"]),
     "bench_lobes.py": ([], ["--speeds", "5", "--repeats", "1"]),
     "bench_sweep.py": ([], ["--runs", "16"]),
+    "bench_optimize.py": ([], ["--only", "slot.nc", "--lines", "200", "--repeats", "1"]),
 }
 
 

@@ -840,7 +840,9 @@ def optimize_cmd(
                  if pieces else f"F{c['new_mm_min']:g}")
         typer.echo(f"line {c['line']}: F{c['old_mm_min']:g} -> {new_f} mm/min")
     for i in result.infeasible:
-        typer.echo(f"{job}:{i['line']}: cannot meet the limits: {i['reason']}")
+        lines = i.get("lines") or [i["line"]]
+        more = f" (lines {lines[0]}-{lines[-1]}, one run)" if len(lines) > 1 else ""
+        typer.echo(f"{job}:{i['line']}: cannot meet the limits{more}: {i['reason']}")
 
 
 def main() -> None:

@@ -110,6 +110,9 @@ GROUP_LENGTH_D = 0.5
 #: A correction aims this far under the limit (1 %: the re-run of a program at its
 #: limits then keeps every feed, KEEP_FRACTION).
 TARGET_MARGIN = 0.01
+#: A round that would only speed lines up runs a simulation for a gain of at least
+#: this share of the cycle time (1 %).
+RAISE_MIN_GAIN = 0.01
 #: At most this many pieces per line.
 SPLIT_MAX_PIECES = 4
 #: A piece whose peak recorded force is below this does not cut (N): well below the
@@ -199,6 +202,7 @@ class LineMeasure:
     cutting: bool
     values: dict[str, float]
     chatter: bool
+    time_s: float = 0.0
 
 
 _FEED_KINDS = ("feed", "arc_cw", "arc_ccw")
@@ -238,7 +242,8 @@ def measure(result: JobResult) -> dict[int, LineMeasure]:
             values["force_n"] = math.sqrt(r["peak_force_x_n"] ** 2 + r["peak_force_y_n"] ** 2
                                           + r["peak_force_z_n"] ** 2)
             values["power_w"] = float(r["peak_power_w"])
-        out[ln] = LineMeasure(ln, f, cutting, values, bool(r and r["chatter"]))
+        out[ln] = LineMeasure(ln, f, cutting, values, bool(r and r["chatter"]),
+                              float(r["time_s"]) if r is not None else 0.0)
     return out
 
 
@@ -896,16 +901,62 @@ def _estimate(u: _Unit, values: Mapping[str, float], lim: Mapping[str, float],
         fk = feed * s
         pts = sorted((fe, vals.get(k, 0.0)) for fe, vals in u.history)
         hi, lo = pts[-1], pts[0]
-        if len(pts) >= 2 and hi[0] - lo[0] >= SECANT_MIN_STEP * hi[0]:
+        # The chip is ∝ feed (eq. 13, no intercept): its law needs no secant.
+        if k != "chip_load_mm" and len(pts) >= 2 and hi[0] - lo[0] >= SECANT_MIN_STEP * hi[0]:
             fs = _secant([hi, lo], target)
             if fs is not None:
-                fk = fs
+                # Over the limit: the safer of the two; under it: the measured slope.
+                fk = min(fk, fs) if v > target else fs
             elif v > limit * (1 + KEEP_FRACTION):
                 return feed, k, (f"{k} {v:.4g} does not fall to the limit with the feed "
                                  f"(measured at {hi[0]:.4g} and {lo[0]:.4g} mm/min): {_CAUSE[k]}")
         if fk < best:
             best, which = fk, k
     return best, which, None
+
+
+def result_cycle(result: JobResult) -> float:
+    """The simulated job's cycle time, s."""
+    return float(result.report["cycle_time_s"] or 0.0)
+
+
+def _index_units(units: list[_Unit], plan: Mapping[int, list[Piece]]
+                 ) -> dict[tuple[int, int], int]:
+    """(input line, piece index) → the unit that sets its feed."""
+    out: dict[tuple[int, int], int] = {}
+    for uid, u in enumerate(units):
+        if not u.lines:
+            continue  # merged into a neighbour
+        ps = plan[u.lines[0]]
+        k = next(i for i, p in enumerate(ps) if p is u.piece)
+        for ln in u.lines:
+            out[(ln, k)] = uid
+    return out
+
+
+def _merge_pieces(plan: dict[int, list[Piece]], units: list[_Unit]) -> bool:
+    """Merge neighbouring pieces whose feeds differ by less than :data:`SPLIT_FEED_RATIO`
+    (the slower feed for both: never faster anywhere); ``True`` when any merged."""
+    owner = {id(u.piece): u for u in units if u.lines}
+    merged = False
+    for ps in plan.values():
+        k = 0
+        while k + 1 < len(ps):
+            a, b = ps[k], ps[k + 1]
+            if max(a.feed, b.feed) / min(a.feed, b.feed) < SPLIT_FEED_RATIO:
+                a.t_end, a.feed = b.t_end, min(a.feed, b.feed)
+                del ps[k + 1]
+                gone, kept = owner.get(id(b)), owner.get(id(a))
+                if gone is not None:
+                    gone.lines = []
+                    if kept is not None and gone.infeasible and not kept.infeasible:
+                        kept.infeasible = gone.infeasible
+                if kept is not None:
+                    kept.history = []  # it spans more of the line now
+                merged = True
+            else:
+                k += 1
+    return merged
 
 
 def _secant(points: list[tuple[float, float]], limit: float) -> float | None:
@@ -999,7 +1050,7 @@ def optimize(
                 f = min(cap, feed0 * r)
                 if r <= 0 and which is not None:
                     unit.infeasible = (f"{which} {values[which]:.4g}: the edge (rubbing) "
-                                       "force of eq. (12) alone passes the limit at this depth "
+                                       "term of eq. (12) alone passes the limit at this depth "
                                        "of cut, at any feed")
                     others = {k: v for k, v in lim.items() if k != which}
                     r2, _ = _ratio(values, others, law)
@@ -1031,12 +1082,7 @@ def optimize(
             units.append(unit)
             for ln in members:
                 plan[ln] = [unit.piece]
-    unit_of: dict[tuple[int, int], int] = {}
-    for uid, u in enumerate(units):
-        ps = plan[u.lines[0]]
-        for ln in u.lines:
-            unit_of[(ln, next(k for k, p in enumerate(ps) if p is u.piece)
-                     if len(ps) > 1 else 0)] = uid
+    unit_of = _index_units(units, plan)
 
     def header() -> list[str]:
         h = [f"minimill optimize --method {method}: feeds rewritten from {path.name}; "
@@ -1064,6 +1110,8 @@ def optimize(
             # last simulation must verify every raise).
             may_raise = rnd < rounds - 1
             slowed = False
+            raises: list[tuple[_Unit, float]] = []
+            gain = 0.0
             by_unit: dict[int, list[LineMeasure]] = {}
             for out_ln, m in measure(result).items():
                 owner = unit_of.get(origin.get(out_ln, (0, 0)))
@@ -1090,13 +1138,25 @@ def optimize(
                 if f < cur * (1 - KEEP_FRACTION):
                     pass
                 elif may_raise and f > cur * (1 + KEEP_FRACTION):
-                    pass
+                    raises.append((u, f))
+                    gain += sum(m.time_s for m in ms) * (1 - cur / f)
+                    continue
                 else:
                     continue
                 if f < min_feed:
                     u.infeasible = f"{which} needs a feed below --min-feed {min_feed:g} mm/min"
                     f = min_feed
                 u.piece.feed = f
+                slowed = True
+            # Speeding up is worth a simulation only for ≥ 1 % of the cycle (or when the
+            # round simulates anyway).
+            if raises and (slowed or gain >= RAISE_MIN_GAIN * result_cycle(result)):
+                for u, f in raises:
+                    u.piece.feed = f
+                slowed = True
+            # Pieces of a split line whose feeds came together: one piece, the slower feed.
+            if _merge_pieces(plan, units):
+                unit_of = _index_units(units, plan)
                 slowed = True
             if not slowed:
                 break
@@ -1107,7 +1167,7 @@ def optimize(
             sims += 1
     infeasible: list[dict[str, Any]] = [
         {"line": u.lines[0], "lines": u.lines, "reason": u.infeasible}
-                  for u in units if u.infeasible]
+                  for u in units if u.infeasible and u.lines]
     infeasible.sort(key=lambda d: d["line"])
     skip = frozenset(ln for d in infeasible for ln in d["lines"])
     after = summary(result, measure(result), origin, skip)

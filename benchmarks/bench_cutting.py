@@ -46,7 +46,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--passes", type=int, default=12)
     ap.add_argument("--rpm", type=float, default=10000.0)
-    ap.add_argument("--compliance", default="modal", choices=["none", "lumped", "modal"])
+    ap.add_argument("--compliance", default="modal", choices=["none", "modal"])
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
 

@@ -44,7 +44,7 @@ def grid(h: float) -> np.ndarray:
 
 def rhs(p: dict, model: str):
     """The seed's eqs. (1), (4), (9) and (3)+(6)+(11) combined with Js kept,
-    plus eq. (14)'s spring/damper to ground for `lumped`; states
+    (eq. 14 is the nut–sled stiffness now, tested in test_friction.py); states
     [i, θm, ωm, θs, ωs] (+ [q, q̇] of the tool-side mode for `modal`)."""
     mo, co, sc, sl, cm = p["motor"], p["coupling"], p["screw"], p["sled"], p["compliance"]
     R, L = mo["resistance_ohm"], mo["inductance_h"]
@@ -54,8 +54,7 @@ def rhs(p: dict, model: str):
     r = sc["lead_m"] / (2 * math.pi)
     Jeq = sc["inertia_kg_m2"] + sl["mass_kg"] * r**2
     bl, Fl = sl["viscous_damping_n_s_per_m"], sl["load_force_n"]
-    kf = cm["stiffness_n_per_m"] if model == "lumped" else 0.0
-    cf = cm["damping_n_s_per_m"] if model == "lumped" else 0.0
+    kf = cf = 0.0
 
     def f(t: float, x: np.ndarray) -> list[float]:
         i, thm, wm, ths, ws = x[:5]
@@ -99,7 +98,7 @@ def machine_with(model: str) -> Machine:
     return Machine.default().with_values({"axes.x.compliance.model": model})
 
 
-@pytest.mark.parametrize("model", ["none", "lumped", "modal"])
+@pytest.mark.parametrize("model", ["none", "modal"])
 def test_open_loop_matches_scipy(model: str) -> None:
     m = machine_with(model)
     t = grid(1e-4)
@@ -116,7 +115,7 @@ def test_open_loop_matches_scipy(model: str) -> None:
         assert err <= 1e-6, f"mode deflection: {err:.2e}"
 
 
-@pytest.mark.parametrize("model", ["none", "lumped"])
+@pytest.mark.parametrize("model", ["none"])
 def test_energy_balance(model: str) -> None:
     """∫V i dt = ∫R i² + ∫bm ωm² + ∫bc (ωm−ωs)² + ∫r²(bl + c_f) ωs² dt
     + ∫(ke − kt) i ωm dt
@@ -137,8 +136,7 @@ def test_energy_balance(model: str) -> None:
     res = minimill.open_loop(m, "x", t, V, F)
     i, wm, ws, thm, ths = res.current, res.omega_m, res.omega_s, res.theta_m, res.theta_s
     r = sc["lead_m"] / (2 * math.pi)
-    kf = cm["stiffness_n_per_m"] if model == "lumped" else 0.0
-    cf = cm["damping_n_s_per_m"] if model == "lumped" else 0.0
+    kf = cf = 0.0
     e_in = simpson(V * i, x=t)
     losses = simpson(
         mo["resistance_ohm"] * i**2

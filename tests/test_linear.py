@@ -110,24 +110,29 @@ def test_coupling_resonance_matches_two_inertia_closed_form(axis: str) -> None:
     assert np.max(wn) / (2 * math.pi) == pytest.approx(info["coupling_resonance_hz"], rel=1e-9)
 
 
-def test_lumped_compliance_mode_matches_two_mass_eigenproblem() -> None:
-    kf = 2.0e6
-    m = Machine.default().with_values({"axes.x.compliance.model": "lumped",
-                                       "axes.x.compliance.stiffness_n_per_m": kf,
-                                       "axes.x.compliance.damping_n_s_per_m": 0.0, **UNDAMPED})
-    p = m.axis_dict("x")
+def test_axial_mode_matches_three_mass_eigenproblem() -> None:
+    """Eq. (14) between nut and sled (axial.model: elastic), undamped: the
+    eigenfrequencies of the core's A are those of the 3-DOF chain motor–screw–sled,
+    det(K − ω² M) = 0 with M = diag(Jm, Js, m) in (θm, θs, x) and
+    K = [[kc, −kc, 0], [−kc, kc + r² ka, −r ka], [0, −r ka, ka]]."""
+    from minimill import _core
+
+    ka = 4.0e7
+    p = Machine.default().with_values(UNDAMPED).axis_dict("x")
+    p["axial"] = {"model": "elastic", "stiffness_n_per_m": ka, "damping_n_s_per_m": 0.0,
+                  "backlash_m": 0.0}
     r = p["screw"]["lead_m"] / (2 * math.pi)
-    jm = p["motor"]["rotor_inertia_kg_m2"]
-    jl = p["screw"]["inertia_kg_m2"] + p["sled"]["mass_kg"] * r * r
+    jm, js, ms = p["motor"]["rotor_inertia_kg_m2"], p["screw"]["inertia_kg_m2"], p["sled"]["mass_kg"]
     kc = p["coupling"]["stiffness_nm_per_rad"]
-    # Undamped 2-DOF: det(K − ω² M) = 0, M = diag(Jm, Jl), K = [[kc, −kc], [−kc, kc + r² kf]].
-    mm = np.diag([jm, jl])
-    kk = np.array([[kc, -kc], [-kc, kc + r * r * kf]])
-    w2 = np.sort(np.linalg.eigvals(np.linalg.solve(mm, kk)).real)
-    f_expect = np.sqrt(w2) / (2 * math.pi)
-    modes = {md["name"]: md["frequency_hz"] for md in bode(m, "x").info["modes"]}
-    assert modes["structure"] == pytest.approx(f_expect[0], rel=1e-6)
-    assert modes["coupling"] == pytest.approx(f_expect[1], rel=1e-6)
+    mm = np.diag([jm, js, ms])
+    kk = np.array([[kc, -kc, 0.0], [-kc, kc + r * r * ka, -r * ka], [0.0, -r * ka, ka]])
+    w2 = np.sort(np.linalg.eigvals(np.linalg.solve(mm, kk)).real)[1:]  # drop the rigid-body 0
+    lm = _core.linear_model(p, axis_name="x")
+    assert list(lm["states"][5:7]) == ["x_sled", "v_sled"]
+    lam = np.linalg.eigvals(np.asarray(lm["a"]))
+    got = np.sort(np.abs(lam[lam.imag > 1.0]))
+    # The electrical circuit adds damping (back-EMF) but hardly moves the undamped frequencies.
+    assert got == pytest.approx(np.sqrt(w2), rel=2e-3)
 
 
 @pytest.mark.parametrize("f", [3.0, 40.0, 250.0, 650.0, 709.0, 800.0, 2000.0])

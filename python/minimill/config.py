@@ -193,6 +193,13 @@ AXIS_SCHEMA: dict[str, dict[str, Param]] = {
         "derivative_filter_hz": Param(
             1000.0, "Hz", "first-order low-pass on the D term (0 = none): costs 2–3° at the "
             "crossover; one encoder count kicks the voltage by 2.9 V instead of 4 V"),
+        "friction_compensation": Param(
+            0.0, "", "friction feed-forward, the fraction of the model's Coulomb friction "
+            "(friction.motor_coulomb_nm + r·friction.sled_coulomb_n) fed forward from the "
+            "reference velocity, pid and cascade (0 = off, as the friction is off here)"),
+        "friction_band_m_per_s": Param(
+            5e-4, "m/s", "the friction feed-forward ramps through |ṙ| < band instead of jumping "
+            "at a reversal: a quarter of a 2 mm/s Stribeck velocity"),
         # cascade only (controller.type: cascade); the PID keys above are then unused
         "kp_pos": Param(_DERIVED, "1/s", "cascade: position gain (velocity "
                         "reference per metre of error), a quarter of the 50 Hz velocity loop"),
@@ -219,11 +226,11 @@ AXIS_SCHEMA: dict[str, dict[str, Param]] = {
                      "integral gain = R(1 − e^(−ω_c·Ts))/Ts, ω_c = 2π·500 Hz"),
     },
     "compliance": {
-        "model": Param("none", "", "none | lumped (eq. 14, sled to ground) | modal "
-                       "(tool-side mode driven by the cutting force)"),
+        "model": Param("none", "", "none | modal (tool-side mode driven by the cutting force); "
+                       "eq. 14 itself is the nut–sled stiffness, axes.*.axial"),
         "stiffness_n_per_m": Param(
             1.34e6, "N/m", "modal: a small end mill's dominant mode, as in the Insperger–Stépán "
-            "benchmark (m ω² with 0.04 kg, 922 Hz); lumped: the frame stiffness"),
+            "benchmark (m ω² with 0.04 kg, 922 Hz)"),
         "damping_n_s_per_m": Param(
             5.1, "N·s/m", "modal: ζ ≈ 0.011 of the benchmark mode (2ζ√(km))"),
         "mass_kg": Param(0.03993, "kg", "modal mass of the benchmark mode"),
@@ -236,6 +243,32 @@ AXIS_SCHEMA: dict[str, dict[str, Param]] = {
             1.0, "m/s²", "≈0.1 g, usual for benchtop mills; ~1 A on Y (15 kg) and a following "
             "error ≤ 16 µm on every sample with the default gains (docs/tuning.md)"),
         "max_jerk_m_per_s3": Param(0.0, "m/s³", "0 = no jerk limit (the seed's trapezoid)"),
+    },
+    "friction": {
+        "sled_coulomb_n": Param(0.0, "N", "Coulomb friction of guides + ball nut on the sled "
+                                "(0 = none, the seed's viscous-only friction; a mini mill's "
+                                "rails and preloaded nut: ~10 N, docs/tuning.md)"),
+        "sled_breakaway_n": Param(0.0, "N", "breakaway (static) friction, >= Coulomb (rolling "
+                                  "guides and nuts: 1.2–1.5 × Coulomb)"),
+        "sled_stribeck_velocity_m_per_s": Param(
+            2e-3, "m/s", "Stribeck velocity of lubricated rolling contacts (Armstrong-Hélouvry: "
+            "0.1–10 mm/s)"),
+        "motor_coulomb_nm": Param(0.0, "N·m", "constant friction torque of brushes and bearings "
+                                  "(0 = Table 1's no-load torque all viscous, the seed's reading)"),
+        "motor_breakaway_nm": Param(0.0, "N·m", "breakaway torque of the motor, >= its Coulomb "
+                                    "torque"),
+        "motor_stribeck_velocity_rad_per_s": Param(
+            1.0, "rad/s", "motor Stribeck speed, ≈ the sled's 2 mm/s through the lead"),
+    },
+    "axial": {
+        "model": Param("rigid", "", "rigid: x = r·θs (the seed); elastic: eq. 14 between nut and "
+                       "sled (screw EA/L, nut and bearings in series), the sled its own body"),
+        "stiffness_n_per_m": Param(4.0e7, "N/m", "elastic: series of a Ø12 screw's EA/L (root "
+                                   "Ø9.6 mm, 0.15 m: 101 N/µm), a preloaded 1210 nut (170 N/µm) "
+                                   "and the fixed-end bearings (100 N/µm): 40 N/µm"),
+        "damping_n_s_per_m": Param(800.0, "N·s/m", "elastic: ζ ≈ 0.03 of the axial mode "
+                                   "(ball-screw drives 0.02–0.08): 2ζ√(k·m_eff), m_eff ≈ 5 kg"),
+        "backlash_m": Param(0.0, "m", "elastic: backlash of the nut (0: preloaded)"),
     },
 }
 

@@ -13,7 +13,7 @@
 //!            v  = v_prev + β (v* − v_prev),      β = 1 − exp(−2π f_v Ts) (1 if f_v = 0)
 //! position   v_ref = kp_pos (r − y) + vff ṙ
 //! velocity   e_v = v_ref − v
-//!            i'  = kv e_v + kiv (Iv + e_v Ts) + aff r̈
+//!            i'  = kv e_v + kiv (Iv + e_v Ts) + aff r̈ + i_f(ṙ)
 //!            if |i'| > I_max and i'·e_v > 0:  Iv stays, i' = kv e_v + kiv Iv + aff r̈
 //!            else                             Iv += e_v Ts
 //!            i_ref = clamp(i', ±I_max)
@@ -23,6 +23,10 @@
 //!            else                             Ii += e_i Ts
 //!            V   = clamp(u', ±V_s)           (held until the next tick: ZOH)
 //! ```
+//!
+//! `i_f(ṙ) = T_c/kt · clamp(ṙ/band, −1, 1)` is the friction feed-forward
+//! ([`crate::friction::FrictionFeedForward`]; 0 unless
+//! `controller.friction_compensation` > 0).
 //!
 //! Both integrators use the same conditional ("clamping") anti-windup as the
 //! PID of [`crate::controller`]: the velocity integrator against the current
@@ -115,6 +119,7 @@ pub struct Cascade {
     kp_pos: f64,
     vff: f64,
     aff: f64,
+    friction: crate::friction::FrictionFeedForward,
     inv_ts: f64,
     /// Low-pass coefficient β of the speed estimate; 1 = unfiltered.
     beta: f64,
@@ -139,6 +144,7 @@ impl Cascade {
             kp_pos: p.kp_pos,
             vff: p.vff,
             aff: p.aff,
+            friction: Default::default(),
             inv_ts: 1.0 / ts,
             beta,
             velocity: ClampedPi {
@@ -171,10 +177,18 @@ impl Cascade {
         let v = self.v_prev + self.beta * (v_raw - self.v_prev);
         self.v_prev = v;
         let v_ref = self.kp_pos * (r - y) + self.vff * r_dot;
-        let (i_ref, _) = self.velocity.update(v_ref - v, self.aff * r_ddot);
+        let (i_ref, _) = self
+            .velocity
+            .update(v_ref - v, self.aff * r_ddot + self.friction.at(r_dot));
         self.i_ref = i_ref;
         let (voltage, saturated) = self.current.update(i_ref - i, 0.0);
         Command { voltage, saturated }
+    }
+
+    /// Add the friction feed-forward `i_f` (A).
+    pub fn with_friction(mut self, f: crate::friction::FrictionFeedForward) -> Self {
+        self.friction = f;
+        self
     }
 
     /// Start holding current `i` (A) with voltage `v` (V) at zero errors: a

@@ -6,15 +6,17 @@
 //! 2. the control law — the PID of [`crate::controller`] or the cascade of
 //!    [`crate::cascade`], which also reads the motor current `i_k` — turns
 //!    reference and reading into `V_k`;
-//! 3. the plant advances exactly over `[t_k, t_k+1]` with `V_k` held (ZOH) and
+//! 3. the drive advances over `[t_k, t_k+1]` with `V_k` held (ZOH) and
 //!    the external force linear between its samples `F_k → F_k+1` (FOH; the
 //!    force is known ahead here), plus the constant `sled.load_force_n`:
-//!    `x_k+1 = Φ x_k + γ_V V_k + γ_F F_k + γ1_F (F_k+1 − F_k) + γ_L F_L`.
+//!    exactly by the matrix exponential inside each linear piece, with the
+//!    switching points of dry friction and backlash located inside the tick
+//!    ([`crate::switching`]).
 //!
 //! [`AxisSim`] is the per-axis stepping object shared with the job
 //! simulation; its [`AxisSim::tick`] allocates nothing. The tool-side mode is
-//! not coupled to the drive (the plant's A is block diagonal, drive 5×5 and
-//! mode 2×2, so Φ and Γ are too): the drive advances with the 5×5 block and
+//! not coupled to the drive (the plant's A is block diagonal, drive 7×7 and
+//! mode 2×2, so Φ and Γ are too): the drive advances with its block and
 //! the mode's 2×2 block runs only when the mode exists.
 
 use crate::cascade::Cascade;
@@ -22,12 +24,10 @@ use crate::controller::{Command, Pid};
 use crate::discretize::Discrete;
 use crate::encoder::Encoder;
 use crate::error::{Error, Result};
-use crate::params::{AxisParams, ComplianceModel, ControlLaw};
+use crate::params::{AxisParams, ComplianceModel, ControlLaw, EncoderMount};
 use crate::plant::{idx, input, Plant, State};
+use crate::switching::{Drive, DriveState, ND};
 use nalgebra::{SMatrix, SVector};
-
-/// States of the drive proper: `[i, θm, ωm, θs, ωs]`.
-const ND: usize = 5;
 
 /// What one tick saw and did (state at the *start* of the tick).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -69,22 +69,20 @@ impl Law {
     }
 }
 
-/// One closed-loop axis: plant map, encoder, controller and state.
+/// One closed-loop axis: drive, encoder, controller and state.
 #[derive(Debug, Clone)]
 pub struct AxisSim {
     plant: Plant,
-    phi: SMatrix<f64, ND, ND>,
-    g_v: SVector<f64, ND>,
-    g_f: SVector<f64, ND>,
-    g1_f: SVector<f64, ND>,
-    /// `γ_L F_L`: the constant load's contribution per tick.
-    load_term: SVector<f64, ND>,
+    drive: Drive,
+    load: f64,
     /// Tool-side mode `(Φ, γ_F, γ1_F)`, if `compliance.model: modal`.
     mode: Option<(SMatrix<f64, 2, 2>, SVector<f64, 2>, SVector<f64, 2>)>,
     encoder: Encoder,
+    /// The encoder reads the sled (linear scale) rather than the motor.
+    sled_encoder: bool,
     law: Law,
-    /// Drive states `[i, θm, ωm, θs, ωs]`.
-    x: SVector<f64, ND>,
+    /// Drive states `[i, θm, ωm, θs, ωs, xs, vs]`.
+    x: DriveState,
     /// Mode states `[q, q̇]`.
     q: SVector<f64, 2>,
     ts: f64,
@@ -119,7 +117,7 @@ impl AxisSim {
         }
         let plant = Plant::new(p);
         let d = Discrete::new(&plant, ts)?;
-        let (m0, m1) = (idx::MODE_Q, idx::MODE_QDOT);
+        let m0 = idx::MODE_Q;
         let mode = (p.compliance.model == ComplianceModel::Modal).then(|| {
             (
                 d.phi.fixed_view::<2, 2>(m0, m0).into_owned(),
@@ -127,31 +125,43 @@ impl AxisSim {
                 d.gamma1.fixed_view::<2, 1>(m0, input::FORCE).into_owned(),
             )
         });
-        debug_assert!(d.phi.fixed_view::<ND, 2>(0, m0).iter().all(|v| *v == 0.0) && m1 == m0 + 1);
-        let (x7, v_hold) = plant.holding_at(x0, p);
+        debug_assert!(d.phi.fixed_view::<ND, 2>(0, m0).iter().all(|v| *v == 0.0));
+        let (x9, v_hold) = plant.holding_at(x0, p)?;
         let supply = p.motor.supply_voltage_v;
         let law = match &p.law() {
             ControlLaw::Pid => {
-                let mut pid = Pid::new(&p.controller, ts, supply);
+                let mut pid = Pid::new(&p.controller, ts, supply)
+                    .with_friction(p.friction_feed_forward(true));
                 pid.preload(v_hold);
                 Law::Pid(pid)
             }
             ControlLaw::Cascade(k) => {
-                let mut c = Cascade::new(k, ts, supply);
-                c.preload(x7[idx::CURRENT], v_hold);
+                if x9[idx::CURRENT].abs() > k.current_limit_a {
+                    return Err(Error::param(
+                        "sled.load_force_n",
+                        format!(
+                            "{} N cannot be held: it takes {:.3} A at rest, beyond controller.current_limit_a = {} A",
+                            p.sled.load_force_n, x9[idx::CURRENT], k.current_limit_a
+                        ),
+                    ));
+                }
+                let mut c =
+                    Cascade::new(k, ts, supply).with_friction(p.friction_feed_forward(false));
+                c.preload(x9[idx::CURRENT], v_hold);
                 Law::Cascade(c)
             }
         };
+        let x: DriveState = x9.fixed_rows::<ND>(0).into_owned();
+        let mut drive = Drive::new(p, ts)?;
+        drive.settle_mode(&x, v_hold, 0.0, p.sled.load_force_n);
         Ok(AxisSim {
-            phi: d.phi.fixed_view::<ND, ND>(0, 0).into_owned(),
-            g_v: d.gamma0.fixed_view::<ND, 1>(0, input::VOLTAGE).into_owned(),
-            g_f: d.gamma0.fixed_view::<ND, 1>(0, input::FORCE).into_owned(),
-            g1_f: d.gamma1.fixed_view::<ND, 1>(0, input::FORCE).into_owned(),
-            load_term: d.gamma0.fixed_view::<ND, 1>(0, input::LOAD) * p.sled.load_force_n,
+            drive,
+            load: p.sled.load_force_n,
             mode,
             encoder: Encoder::new(&p.encoder, p.screw.lead_m, seed),
+            sled_encoder: p.encoder.mount == EncoderMount::Sled,
             law,
-            x: x7.fixed_rows::<ND>(0).into_owned(),
+            x,
             q: SVector::zeros(),
             plant,
             ts,
@@ -163,7 +173,7 @@ impl AxisSim {
         self.ts
     }
 
-    /// Present state vector (all seven states of [`crate::plant`]).
+    /// Present state vector (all nine states of [`crate::plant`]).
     pub fn state(&self) -> State {
         let mut s = State::zeros();
         s.fixed_rows_mut::<ND>(0).copy_from(&self.x);
@@ -174,7 +184,19 @@ impl AxisSim {
     /// Present sled position, m.
     #[inline]
     pub fn position(&self) -> f64 {
-        self.plant.r * self.x[idx::THETA_S]
+        self.x[idx::X_SLED]
+    }
+
+    /// Present sled velocity, m/s.
+    #[inline]
+    pub fn velocity(&self) -> f64 {
+        self.x[idx::V_SLED]
+    }
+
+    /// Screw ratio `r = p/2π`, m/rad.
+    #[inline]
+    pub fn screw_ratio(&self) -> f64 {
+        self.plant.r
     }
 
     /// Present motor current, A.
@@ -202,12 +224,17 @@ impl AxisSim {
     #[inline]
     pub fn tick(&mut self, r: f64, r_dot: f64, r_ddot: f64, f0: f64, f1: f64) -> Tick {
         let x = &self.x;
-        let y = self.encoder.read(x[idx::THETA_M], x[idx::THETA_S]);
+        let shaft = if self.sled_encoder {
+            x[idx::X_SLED] / self.plant.r
+        } else {
+            x[idx::THETA_M]
+        };
+        let y = self.encoder.read(shaft, shaft);
         let Command { voltage, saturated } = self.law.update(r, r_dot, r_ddot, y, x[idx::CURRENT]);
         let sample = Tick {
-            position: self.plant.r * x[idx::THETA_S],
+            position: x[idx::X_SLED],
             position_encoder: y,
-            velocity: self.plant.r * x[idx::OMEGA_S],
+            velocity: x[idx::V_SLED],
             current: x[idx::CURRENT],
             voltage,
             saturated,
@@ -217,11 +244,8 @@ impl AxisSim {
             omega_s: x[idx::OMEGA_S],
             mode_deflection: self.q[0],
         };
-        self.x = self.phi * self.x
-            + self.g_v * voltage
-            + self.g_f * f0
-            + self.g1_f * (f1 - f0)
-            + self.load_term;
+        self.drive
+            .advance(&mut self.x, voltage, voltage, f0, f1, self.load);
         if let Some((phi, g, g1)) = &self.mode {
             self.q = phi * self.q + g * f0 + g1 * (f1 - f0);
         }

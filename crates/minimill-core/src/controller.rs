@@ -10,11 +10,15 @@
 //!        α = 1 − exp(−2π f_c Ts)                 (exact ZOH discretization of
 //!                                                 the lag 1/(1 + s/2πf_c))
 //! I'   = I + e Ts
-//! u'   = kp e + ki I' + kd D + kvff ṙ + kaff r̈
+//! u'   = kp e + ki I' + kd D + kvff ṙ + kaff r̈ + u_f(ṙ)
 //! if |u'| > V_s and u'·e > 0:  I stays, u = kp e + ki I + kd D + kvff ṙ + kaff r̈
 //! else:                        I = I',  u = u'
 //! V    = clamp(u, −V_s, V_s)                     (held until the next tick)
 //! ```
+//!
+//! `u_f(ṙ) = R T_c/kt · clamp(ṙ/band, −1, 1)` is the friction feed-forward
+//! ([`crate::friction::FrictionFeedForward`]; 0 unless
+//! `controller.friction_compensation` > 0).
 //!
 //! The integrator is conditional ("clamping" anti-windup): it does not
 //! integrate on a tick where doing so would leave the output saturated in the
@@ -31,6 +35,7 @@ pub struct Pid {
     kd: f64,
     kvff: f64,
     kaff: f64,
+    friction: crate::friction::FrictionFeedForward,
     ts: f64,
     /// `1/Ts`, so the hot path multiplies instead of dividing.
     inv_ts: f64,
@@ -65,6 +70,7 @@ impl Pid {
             kd: p.kd,
             kvff: p.kvff,
             kaff: p.kaff,
+            friction: Default::default(),
             ts,
             inv_ts: 1.0 / ts,
             supply: supply_v,
@@ -83,7 +89,11 @@ impl Pid {
         let d = self.d_prev + self.alpha * (d_raw - self.d_prev);
         self.e_prev = e;
         self.d_prev = d;
-        let rest = self.kp * e + self.kd * d + self.kvff * r_dot + self.kaff * r_ddot;
+        let rest = self.kp * e
+            + self.kd * d
+            + self.kvff * r_dot
+            + self.kaff * r_ddot
+            + self.friction.at(r_dot);
         let i_trial = self.integral + e * self.ts;
         let mut u = rest + self.ki * i_trial;
         if u.abs() > self.supply && u * e > 0.0 {
@@ -96,6 +106,12 @@ impl Pid {
             voltage: u.clamp(-self.supply, self.supply),
             saturated,
         }
+    }
+
+    /// Add the friction feed-forward `u_f` (V).
+    pub fn with_friction(mut self, f: crate::friction::FrictionFeedForward) -> Self {
+        self.friction = f;
+        self
     }
 
     /// Start with the integrator holding `voltage` at zero error (`I = V/ki`;

@@ -148,8 +148,8 @@ mod tests {
         let pl = Plant::new(&fixtures::axis());
         let full = Discrete::new(&pl, 2e-4).unwrap();
         let half = Discrete::new(&pl, 1e-4).unwrap();
-        let x0 = State::from_column_slice(&[1.0, 0.3, -20.0, 0.2, 10.0, 0.0, 0.0]);
-        let u = Input::new(12.0, 30.0, 5.0);
+        let x0 = State::from_column_slice(&[1.0, 0.3, -20.0, 0.2, 10.0, 0.002, 0.1, 0.0, 0.0]);
+        let u = Input::from_column_slice(&[12.0, 30.0, 5.0, 0.01, -2.0, 0.0]);
         let a = full.step_zoh(&x0, &u);
         let b = half.step_zoh(&half.step_zoh(&x0, &u), &u);
         for k in 0..NX {

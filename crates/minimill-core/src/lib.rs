@@ -7,6 +7,7 @@
 /// Crate version, exposed so the binding can report it.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
+pub mod axial;
 pub mod cascade;
 pub mod chatter;
 pub mod closed_loop;
@@ -17,6 +18,7 @@ pub mod design;
 pub mod discretize;
 pub mod encoder;
 pub mod error;
+pub mod friction;
 pub mod job;
 pub mod linear;
 pub mod machine;
@@ -27,6 +29,7 @@ pub mod params;
 pub mod plant;
 pub mod rng;
 pub mod schema;
+pub mod switching;
 
 pub use error::{Error, Result};
 pub use machine::MachineParams;

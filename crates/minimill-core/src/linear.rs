@@ -5,10 +5,16 @@
 //! only nonlinearities of the loop).
 //!
 //! # States
-//! `x = [i, θm, ωm, θs, ωs]` (A, rad, rad/s, rad, rad/s), followed by the
-//! tool-side mode `[q, q̇]` (m, m/s) only with `compliance.model: modal`
-//! (without it those plant rows are identically zero and are dropped, so the
-//! model is minimal in the mechanical sense).
+//! `x = [i, θm, ωm, θs, ωs]` (A, rad, rad/s, rad, rad/s), then the sled
+//! `[xs, vs]` (m, m/s) only with `axial.model: elastic` (with a rigid nut
+//! those rows copy `r θs`, `r ωs` and are dropped), then the tool-side mode
+//! `[q, q̇]` (m, m/s) only with `compliance.model: modal` (without it those
+//! plant rows are identically zero and are dropped), so the model is minimal
+//! in the mechanical sense.
+//!
+//! Dry friction (Coulomb, breakaway, Stribeck) and backlash are not in the
+//! linear model: it is the drive slipping, the nut in contact, with the
+//! viscous friction only.
 //!
 //! # Inputs
 //! `u = [V, Ft]`: terminal voltage (V) and the external (cutting) sled force
@@ -17,11 +23,11 @@
 //!
 //! # Outputs
 //! `y = [x_s, x_m, i, v_s, x_t]` with `r = p/2π`:
-//! - `x_s = r θs`, sled position (m);
+//! - `x_s`, sled position (m; `r θs` with a rigid nut);
 //! - `x_m = r θm`, motor-encoder position (m): the motor angle in sled units,
 //!   what a `motor`-mounted encoder reads;
 //! - `i`, motor current (A);
-//! - `v_s = r ωs`, sled velocity (m/s);
+//! - `v_s`, sled velocity (m/s; `r ωs` with a rigid nut);
 //! - `x_t = x_s + q`, tool point (m): the sled plus the tool-side deflection
 //!   (equal to `x_s` unless modal).
 //!
@@ -57,6 +63,8 @@ pub const STATES: [&str; NX] = [
     "omega_m",
     "theta_s",
     "omega_s",
+    "x_sled",
+    "v_sled",
     "mode_q",
     "mode_qdot",
 ];
@@ -86,22 +94,30 @@ pub struct LinearModel {
 
 /// Indices of the plant states kept for these parameters.
 fn kept_states(p: &AxisParams) -> Vec<usize> {
-    let n = if p.compliance.model == ComplianceModel::Modal {
-        NX
-    } else {
-        idx::MODE_Q
-    };
-    (0..n).collect()
+    let mut k: Vec<usize> = (0..=idx::OMEGA_S).collect();
+    if p.axial.elastic() {
+        k.extend([idx::X_SLED, idx::V_SLED]);
+    }
+    if p.compliance.model == ComplianceModel::Modal {
+        k.extend([idx::MODE_Q, idx::MODE_QDOT]);
+    }
+    k
 }
 
-/// Output matrix over the full 7-state vector.
-fn output_matrix(r: f64) -> DMatrix<f64> {
+/// Output matrix over the full state vector (the sled read from `r θs`,
+/// `r ωs` with a rigid nut, whose sled rows are dropped).
+fn output_matrix(r: f64, elastic: bool) -> DMatrix<f64> {
     let mut c = DMatrix::<f64>::zeros(OUTPUTS.len(), NX);
-    c[(0, idx::THETA_S)] = r;
+    let (xs, xs_scale, vs, vs_scale) = if elastic {
+        (idx::X_SLED, 1.0, idx::V_SLED, 1.0)
+    } else {
+        (idx::THETA_S, r, idx::OMEGA_S, r)
+    };
+    c[(0, xs)] = xs_scale;
     c[(1, idx::THETA_M)] = r;
     c[(2, idx::CURRENT)] = 1.0;
-    c[(3, idx::OMEGA_S)] = r;
-    c[(4, idx::THETA_S)] = r;
+    c[(3, vs)] = vs_scale;
+    c[(4, xs)] = xs_scale;
     c[(4, idx::MODE_Q)] = 1.0;
     c
 }
@@ -112,7 +128,7 @@ pub fn linear_model(p: &AxisParams) -> Result<LinearModel> {
     let plant = Plant::new(p);
     let keep = kept_states(p);
     let n = keep.len();
-    let c_full = output_matrix(plant.r);
+    let c_full = output_matrix(plant.r, plant.elastic);
     let cols = [input::VOLTAGE, input::FORCE];
     Ok(LinearModel {
         a: DMatrix::from_fn(n, n, |i, j| plant.a[(keep[i], keep[j])]),
@@ -233,5 +249,10 @@ mod tests {
         assert_eq!(linear_model(&p).unwrap().a.nrows(), 7);
         let (phi, gam) = zoh_model(&p, 5000.0).unwrap();
         assert_eq!((phi.nrows(), gam.ncols()), (7, 2));
+        p.axial.model = crate::axial::AxialModel::Elastic;
+        p.axial.stiffness_n_per_m = 3e7;
+        let m = linear_model(&p).unwrap();
+        assert_eq!(m.a.nrows(), 9);
+        assert_eq!(&m.states[5..7], &["x_sled", "v_sled"]);
     }
 }

@@ -1,15 +1,18 @@
 //! Open-loop response to piecewise-linear voltage and force samples.
 //!
 //! The inputs are linear between consecutive samples, so each interval is
-//! integrated exactly by the first-order-hold map of [`crate::discretize`];
-//! the result is exact (to rounding) at every grid point, whatever the grid.
-//! Φ, Γ0, Γ1 are computed once per distinct interval length and cached, so a
-//! uniform grid costs one matrix exponential.
+//! integrated exactly by the first-order-hold map of [`crate::discretize`]
+//! inside each linear piece of the drive, with dry friction's and the nut's
+//! switching points located inside the interval ([`crate::switching`]); the
+//! result is exact (to rounding) at every grid point without dry friction or
+//! backlash, whatever the grid. The maps are computed once per distinct
+//! interval length and cached, so a uniform grid costs one set.
 
 use crate::discretize::Discrete;
 use crate::error::{Error, Result};
 use crate::params::AxisParams;
-use crate::plant::{idx, Input, Plant, State};
+use crate::plant::{idx, input, Plant, State};
+use crate::switching::{Drive, DriveState, ND};
 use std::collections::HashMap;
 
 /// States and outputs at every grid point, SI units.
@@ -21,9 +24,9 @@ pub struct OpenLoopTrace {
     pub omega_m: Vec<f64>,
     pub theta_s: Vec<f64>,
     pub omega_s: Vec<f64>,
-    /// Sled position `r θs`, m.
+    /// Sled position (`r θs` with a rigid nut), m.
     pub position: Vec<f64>,
-    /// Sled velocity `r ωs`, m/s.
+    /// Sled velocity (`r ωs` with a rigid nut), m/s.
     pub velocity: Vec<f64>,
     /// Tool-side mode deflection `q`, m (0 unless `compliance.model: modal`).
     pub mode_deflection: Vec<f64>,
@@ -118,26 +121,56 @@ pub fn simulate_open_loop(
     check_grid(t, voltage, force)?;
     let plant = Plant::new(p);
     let load = p.sled.load_force_n;
-    let mut cache: HashMap<u64, Discrete> = HashMap::new();
+    let modal = p.compliance.model == crate::params::ComplianceModel::Modal;
+    // Per interval length: the drive's maps and the tool mode's FOH map.
+    type ModeMap = (
+        nalgebra::Matrix2<f64>,
+        nalgebra::Vector2<f64>,
+        nalgebra::Vector2<f64>,
+    );
+    let mut cache: HashMap<u64, (Drive, ModeMap)> = HashMap::new();
     let mut out = OpenLoopTrace::with_capacity(t.len());
     let mut x = State::zeros();
+    let mut xd: DriveState = x.fixed_rows::<ND>(0).into_owned();
+    let mut q = nalgebra::Vector2::<f64>::zeros();
     out.push(&plant, t[0], &x);
-    // The last interval's map, so a uniform grid skips the hash lookup.
-    let mut last: Option<(u64, Discrete)> = None;
+    let mut last_key: Option<u64> = None;
+    let mut switch_state = None;
     for k in 0..t.len() - 1 {
         let h = t[k + 1] - t[k];
         let key = cache_key(h);
-        if last.as_ref().is_none_or(|(lk, _)| *lk != key) {
-            let d = match cache.entry(key) {
-                std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
-                std::collections::hash_map::Entry::Vacant(e) => e.insert(Discrete::new(&plant, h)?),
-            };
-            last = Some((key, d.clone()));
+        if let std::collections::hash_map::Entry::Vacant(e) = cache.entry(key) {
+            let d = Discrete::new(&plant, h)?;
+            let m0 = idx::MODE_Q;
+            let mm = (
+                d.phi.fixed_view::<2, 2>(m0, m0).into_owned(),
+                d.gamma0.fixed_view::<2, 1>(m0, input::FORCE).into_owned(),
+                d.gamma1.fixed_view::<2, 1>(m0, input::FORCE).into_owned(),
+            );
+            e.insert((Drive::new(p, h)?, mm));
         }
-        let d = &last.as_ref().expect("set just above").1;
-        let u0 = Input::new(voltage[k], force[k], load);
-        let u1 = Input::new(voltage[k + 1], force[k + 1], load);
-        x = d.step_foh(&x, &u0, &u1);
+        let (drive, mm) = cache.get_mut(&key).expect("inserted above");
+        if last_key != Some(key) {
+            match switch_state {
+                Some(s) => drive.set_switch_state(s),
+                None => drive.settle_mode(&xd, voltage[0], force[0], load),
+            }
+            last_key = Some(key);
+        }
+        drive.advance(
+            &mut xd,
+            voltage[k],
+            voltage[k + 1],
+            force[k],
+            force[k + 1],
+            load,
+        );
+        switch_state = Some(drive.switch_state());
+        if modal {
+            q = mm.0 * q + mm.1 * force[k] + mm.2 * (force[k + 1] - force[k]);
+        }
+        x.fixed_rows_mut::<ND>(0).copy_from(&xd);
+        x.fixed_rows_mut::<2>(idx::MODE_Q).copy_from(&q);
         out.push(&plant, t[k + 1], &x);
     }
     Ok(out)

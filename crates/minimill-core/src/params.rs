@@ -135,6 +135,11 @@ pub struct ControllerParams {
     pub kaff: f64,
     /// Cut-off of the first-order low-pass on the D term, Hz (0 = no filter).
     pub derivative_filter_hz: f64,
+    /// Friction feed-forward, fraction of the model's Coulomb friction (0 = off;
+    /// PID and cascade, [`crate::friction::FrictionFeedForward`]).
+    pub friction_compensation: f64,
+    /// Smoothing band of the friction feed-forward, m/s.
+    pub friction_band_m_per_s: f64,
     /// Cascade: position-loop gain, 1/s (see [`CascadeParams`] for these nine).
     pub kp_pos: f64,
     pub vff: f64,
@@ -203,13 +208,12 @@ impl ControllerParams {
 pub enum ComplianceModel {
     /// Rigid frame.
     None,
-    /// Seed eq. (14): spring `k_f` and damper `c_f` from the sled to ground.
-    Lumped,
     /// A tool-side modal oscillator driven by the external (cutting) force.
     Modal,
 }
 
-/// Structural compliance, seed eq. (14) or a separate tool-side mode.
+/// Tool-side compliance (eq. 14 itself is the nut–sled stiffness of
+/// [`crate::axial`]).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ComplianceParams {
@@ -237,6 +241,10 @@ pub struct AxisParams {
     /// Read by the planner (Python), not by the drive; here so that the axis
     /// section has one schema.
     pub limits: LimitsParams,
+    /// Dry friction of sled and motor ([`crate::friction`]).
+    pub friction: crate::friction::FrictionParams,
+    /// Nut–sled connection, eq. (14) ([`crate::axial`]).
+    pub axial: crate::axial::AxialParams,
 }
 
 /// Motion limits of the axis (`limits`), used by the trajectory planner.
@@ -360,10 +368,6 @@ impl AxisParams {
         let k = &self.compliance;
         match k.model {
             ComplianceModel::None => {}
-            ComplianceModel::Lumped => {
-                non_negative("compliance.stiffness_n_per_m", k.stiffness_n_per_m)?;
-                non_negative("compliance.damping_n_s_per_m", k.damping_n_s_per_m)?;
-            }
             ComplianceModel::Modal => {
                 positive("compliance.stiffness_n_per_m", k.stiffness_n_per_m)?;
                 non_negative("compliance.damping_n_s_per_m", k.damping_n_s_per_m)?;
@@ -377,6 +381,25 @@ impl AxisParams {
             l.max_acceleration_m_per_s2,
         )?;
         non_negative("limits.max_jerk_m_per_s3", l.max_jerk_m_per_s3)?;
+        self.friction.validate()?;
+        let c = &self.controller;
+        if !(c.friction_compensation.is_finite() && (0.0..=2.0).contains(&c.friction_compensation))
+        {
+            return Err(Error::param(
+                "controller.friction_compensation",
+                format!(
+                    "must be in [0, 2] (a fraction of the model's Coulomb friction), got {}",
+                    c.friction_compensation
+                ),
+            ));
+        }
+        if c.friction_compensation > 0.0 {
+            positive("controller.friction_band_m_per_s", c.friction_band_m_per_s)?;
+        }
+        self.axial.validate()?;
+        if self.axial.elastic() {
+            positive("screw.inertia_kg_m2", self.screw.inertia_kg_m2)?;
+        }
         Ok(())
     }
 
@@ -406,6 +429,27 @@ impl AxisParams {
     #[inline]
     pub fn screw_ratio(&self) -> f64 {
         self.screw.lead_m / (2.0 * PI)
+    }
+
+    /// The controller's friction feed-forward for an output in `volts`
+    /// (PID: `R T/kt`) or amperes (cascade: `T/kt`), see
+    /// [`crate::friction::FrictionFeedForward`].
+    pub fn friction_feed_forward(&self, volts: bool) -> crate::friction::FrictionFeedForward {
+        let c = &self.controller;
+        if c.friction_compensation <= 0.0 {
+            return Default::default();
+        }
+        let t = c.friction_compensation
+            * (self.friction.motor_coulomb_nm + self.screw_ratio() * self.friction.sled_coulomb_n);
+        let i = t / self.motor.torque_constant_nm_per_a;
+        crate::friction::FrictionFeedForward {
+            amplitude: if volts {
+                self.motor.resistance_ohm * i
+            } else {
+                i
+            },
+            inv_band: 1.0 / c.friction_band_m_per_s,
+        }
     }
 
     /// Inertia on the screw side with the sled reflected: `Js + m r²`, kg·m².
@@ -464,6 +508,8 @@ pub(crate) mod fixtures {
                 kvff: 0.0,
                 kaff: 0.0,
                 derivative_filter_hz: 0.0,
+                friction_compensation: 0.0,
+                friction_band_m_per_s: 5e-4,
                 kp_pos: 0.0,
                 vff: 0.0,
                 aff: 0.0,
@@ -485,6 +531,8 @@ pub(crate) mod fixtures {
                 max_acceleration_m_per_s2: 1.0,
                 max_jerk_m_per_s3: 0.0,
             },
+            friction: Default::default(),
+            axial: Default::default(),
         }
     }
 }

@@ -12,15 +12,12 @@ use super::{CuttingParams, CuttingProcess, RpmRange};
 use crate::closed_loop::AxisSim;
 use crate::error::Result;
 use crate::params::AxisParams;
-use crate::plant::idx;
 
 /// Cutting process plus what the job needs to drive it.
 #[derive(Debug, Clone)]
 pub struct JobCutting {
     pub process: CuttingProcess,
     rpm_range: RpmRange,
-    /// Screw ratios `p/2π` (sled velocity `= r ω_s`).
-    ratio: [f64; 3],
     /// Tool-mode deflection at the start of the present tick.
     q_start: [f64; 3],
 }
@@ -43,11 +40,6 @@ impl JobCutting {
         Ok(JobCutting {
             process: CuttingProcess::with_rpm_range(params, comp, servo_rate_hz, rpm_range, start)?,
             rpm_range,
-            ratio: [
-                axes[0].screw_ratio(),
-                axes[1].screw_ratio(),
-                axes[2].screw_ratio(),
-            ],
             q_start: [0.0; 3],
         })
     }
@@ -76,7 +68,7 @@ impl JobCutting {
         let mut vel = [0.0; 3];
         for a in 0..3 {
             pos[a] = axes[a].position();
-            vel[a] = self.ratio[a] * axes[a].state()[idx::OMEGA_S];
+            vel[a] = axes[a].velocity();
         }
         self.q_start = self.process.deflection();
         let r = [reference[0], reference[1], reference[2]];

@@ -1,0 +1,564 @@
+//! The drive as a piecewise-linear system: exact matrix-exponential steps
+//! inside each linear piece, with the friction's and the nut's switching
+//! points located inside the servo tick.
+//!
+//! # Pieces
+//! A [`Mode`] says which bodies static friction holds (motor, sled) and which
+//! flank of the nut carries ([`Contact`]). Within one mode the drive
+//! `[i, θm, ωm, θs, ωs, xs, vs]` is linear time-invariant
+//! ([`Plant::with_mode`]) and its inputs over a sub-interval are: the voltage
+//! and the external force linear in time (first-order hold, exact), the
+//! constant load, the nut offset held, and the dry friction of each slipping
+//! body held over the sub-interval, `−dir · [Fc + (Fs − Fc) e^{−v²/vs²}]`
+//! (its Coulomb part is then exact; its Stribeck part is held, see the error
+//! bound below).
+//!
+//! # Events
+//! After a trial step the end state is checked for a switching condition:
+//! - a slipping body whose velocity changed sign (it stops: sticks, or slips
+//!   on the other way if the drive force at rest exceeds breakaway);
+//! - a stuck body whose holding force `F_hold` passed breakaway `Fs`;
+//!   `F_hold` is the friction that keeps the velocity row of the free plant
+//!   at zero acceleration, `F_hold = −(a_v·x + b_v·u)/g_v` (`g_v` the friction
+//!   input's gain in that row), linear in the state; on breakaway the body
+//!   slips in the direction of the drive force, `−sign(F_hold)`;
+//! - the nut's relative coordinate `δ = xs − r θs` crossing a flank `±b/2`;
+//! - the Stribeck part of a slipping body's friction changing by more than
+//!   `STRIBECK_TOL` of `Fs − Fc` over the step.
+//!
+//! Event location is dyadic bisection: the tick `h` is tried whole; a step
+//! with an event is retried in halves, down to `h/2^LEVELS`; a step without
+//! one is taken, and the following steps grow back to the largest dyadic size
+//! the position allows. At the finest level the step is taken and the switch
+//! made at its end. Every step uses exact maps `Φ(h/2^l)`, `Γ(h/2^l)`
+//! ([`crate::discretize`]) computed once per (mode, level) on first use.
+//!
+//! # Error bound
+//! - Switching time: within `h/2^LEVELS` (49 ns at 5 kHz) of the true event
+//!   (assuming the condition does not switch and switch back inside one
+//!   finest sub-step). Setting a stopping body's velocity to exactly 0 there
+//!   changes it by at most `|v̇|·h/2^LEVELS`.
+//! - Stribeck part: within a step it is held at the mean of its values at the
+//!   start and at the end of a first trial (a predictor–corrector, second
+//!   order in the step), and a step is accepted only if it changed by at most
+//!   `STRIBECK_TOL·(Fs − Fc)` from start to end (so, on a monotone stretch,
+//!   the held force is within half of that of the true one all along).
+//! - Outside the events the steps are exact to rounding.
+//!
+//! `tests/test_friction.py` checks the whole against scipy's `solve_ivp`
+//! with event functions written from the equations.
+//!
+//! The tool-side mode (`q`) is not coupled to the drive and advances
+//! separately ([`crate::closed_loop`]).
+
+use crate::discretize::Discrete;
+use crate::error::Result;
+use crate::friction::FrictionLaw;
+use crate::params::AxisParams;
+use crate::plant::{idx, input, Contact, Mode, Plant, NU};
+use nalgebra::{SMatrix, SVector};
+
+/// States of the drive proper: `[i, θm, ωm, θs, ωs, xs, vs]`.
+pub const ND: usize = 7;
+/// Drive state.
+pub type DriveState = SVector<f64, ND>;
+/// Finest sub-step is `h / 2^LEVELS`.
+pub const LEVELS: usize = 12;
+/// Largest change of the held Stribeck part over an accepted step, as a
+/// fraction of `Fs − Fc`.
+pub const STRIBECK_TOL: f64 = 0.02;
+const N_MODES: usize = 12;
+
+/// Exact map of one (mode, sub-step length).
+#[derive(Debug, Clone)]
+struct Map {
+    phi: SMatrix<f64, ND, ND>,
+    g0: SMatrix<f64, ND, NU>,
+    g1_v: SVector<f64, ND>,
+    g1_f: SVector<f64, ND>,
+}
+
+/// The velocity row of the free plant (for the holding force) of one body.
+#[derive(Debug, Clone, Copy)]
+struct HoldRow {
+    a: SVector<f64, ND>,
+    b: SVector<f64, NU>,
+    /// Gain of the friction input in that row.
+    gain: f64,
+}
+
+impl HoldRow {
+    fn of(pl: &Plant, row: usize, fric: usize) -> Self {
+        HoldRow {
+            a: pl.a.fixed_view::<1, ND>(row, 0).transpose(),
+            b: pl.b.fixed_view::<1, NU>(row, 0).transpose(),
+            gain: pl.b[(row, fric)],
+        }
+    }
+
+    /// Friction that keeps the body at rest (its velocity at 0).
+    #[inline]
+    fn hold(&self, x: &DriveState, u: &SVector<f64, NU>, fric: usize) -> f64 {
+        let mut acc = self.a.dot(x) + self.b.dot(u);
+        acc -= self.b[fric] * u[fric];
+        -acc / self.gain
+    }
+}
+
+/// The piecewise-linear drive over ticks of length `h` (see the module doc).
+#[derive(Debug, Clone)]
+pub struct Drive {
+    params: AxisParams,
+    h: f64,
+    maps: Vec<Option<Box<Map>>>,
+    motor: Option<FrictionLaw>,
+    sled: Option<FrictionLaw>,
+    /// Hold rows per contact state (index = Contact as in [`Mode::index`] / 4).
+    hold_motor: [HoldRow; 3],
+    hold_sled: [HoldRow; 3],
+    half_backlash: f64,
+    lead_error: bool,
+    elastic: bool,
+    r: f64,
+    /// Whether anything can switch (dry friction or backlash).
+    switching: bool,
+    mode: Mode,
+    dir_motor: f64,
+    dir_sled: f64,
+    /// Sub-steps taken beyond one per tick (diagnostics).
+    pub extra_steps: u64,
+}
+
+#[inline]
+fn contact_index(c: Contact) -> usize {
+    match c {
+        Contact::Positive => 0,
+        Contact::Gap => 1,
+        Contact::Negative => 2,
+    }
+}
+
+impl Drive {
+    /// The drive of validated parameters `p` over ticks of `h` seconds.
+    pub fn new(p: &AxisParams, h: f64) -> Result<Self> {
+        let contacts = [Contact::Positive, Contact::Gap, Contact::Negative];
+        let free = |c: Contact| {
+            Plant::with_mode(
+                p,
+                Mode {
+                    contact: c,
+                    ..Mode::FREE
+                },
+            )
+        };
+        let plants = contacts.map(free);
+        let elastic = p.axial.elastic();
+        let mut d = Drive {
+            params: p.clone(),
+            h,
+            maps: (0..N_MODES * (LEVELS + 1)).map(|_| None).collect(),
+            motor: p.friction.motor(),
+            sled: p.friction.sled(),
+            hold_motor: std::array::from_fn(|k| {
+                HoldRow::of(&plants[k], idx::OMEGA_M, input::FRICTION_MOTOR)
+            }),
+            hold_sled: std::array::from_fn(|k| {
+                HoldRow::of(&plants[k], idx::V_SLED, input::FRICTION_SLED)
+            }),
+            half_backlash: 0.5 * p.axial.backlash_m,
+            lead_error: !p.axial.lead_error.is_empty(),
+            elastic,
+            r: p.screw_ratio(),
+            switching: false,
+            mode: Mode::FREE,
+            dir_motor: 1.0,
+            dir_sled: 1.0,
+            extra_steps: 0,
+        };
+        d.switching = d.motor.is_some() || d.sled.is_some() || d.half_backlash > 0.0;
+        // Fail early (and warm the fast path's map).
+        d.map(Mode::FREE, 0)?;
+        Ok(d)
+    }
+
+    /// Tick length, s.
+    pub fn period(&self) -> f64 {
+        self.h
+    }
+
+    /// Present mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// Mode and slip directions, to carry over to a drive of another tick length.
+    pub fn switch_state(&self) -> (Mode, f64, f64) {
+        (self.mode, self.dir_motor, self.dir_sled)
+    }
+
+    /// Take over [`Drive::switch_state`] of another drive of the same axis.
+    pub fn set_switch_state(&mut self, s: (Mode, f64, f64)) {
+        (self.mode, self.dir_motor, self.dir_sled) = s;
+    }
+
+    fn map(&mut self, mode: Mode, level: usize) -> Result<&Map> {
+        let k = mode.index() * (LEVELS + 1) + level;
+        if self.maps[k].is_none() {
+            let pl = Plant::with_mode(&self.params, mode);
+            let d = Discrete::new(&pl, self.h / (1u64 << level) as f64)?;
+            self.maps[k] = Some(Box::new(Map {
+                phi: d.phi.fixed_view::<ND, ND>(0, 0).into_owned(),
+                g0: d.gamma0.fixed_view::<ND, NU>(0, 0).into_owned(),
+                g1_v: d.gamma1.fixed_view::<ND, 1>(0, input::VOLTAGE).into_owned(),
+                g1_f: d.gamma1.fixed_view::<ND, 1>(0, input::FORCE).into_owned(),
+            }));
+        }
+        Ok(self.maps[k].as_deref().expect("built above"))
+    }
+
+    /// The nut's relative coordinate `δ − e_lead` (m).
+    #[inline]
+    fn nut_delta(&self, x: &DriveState) -> f64 {
+        x[idx::X_SLED] - self.r * x[idx::THETA_S]
+    }
+
+    /// Nut offset δ₀ for the present contact at the present state.
+    #[inline]
+    fn nut_offset(&self, x: &DriveState) -> f64 {
+        let flank = match self.mode.contact {
+            Contact::Positive => self.half_backlash,
+            Contact::Gap => 0.0,
+            Contact::Negative => -self.half_backlash,
+        };
+        if self.lead_error {
+            flank + self.params.axial.lead_error_at(self.r * x[idx::THETA_S])
+        } else {
+            flank
+        }
+    }
+
+    /// Contact implied by `δ` (backlash only), keeping the present one on a boundary.
+    #[inline]
+    fn contact_of(&self, x: &DriveState) -> Contact {
+        let mut d = self.nut_delta(x);
+        if self.lead_error {
+            d -= self.params.axial.lead_error_at(self.r * x[idx::THETA_S]);
+        }
+        let b = self.half_backlash;
+        if d > b {
+            Contact::Positive
+        } else if d < -b {
+            Contact::Negative
+        } else if d == b || d == -b {
+            self.mode.contact
+        } else {
+            Contact::Gap
+        }
+    }
+
+    /// Inputs at the start of a sub-step.
+    #[inline]
+    fn inputs(&self, x: &DriveState, v: f64, f: f64, load: f64) -> SVector<f64, NU> {
+        let fm = match (&self.motor, self.mode.motor_stuck) {
+            (Some(l), false) => -self.dir_motor * l.slip_magnitude(x[idx::OMEGA_M]),
+            _ => 0.0,
+        };
+        let fs = match (&self.sled, self.mode.sled_stuck) {
+            (Some(l), false) => -self.dir_sled * l.slip_magnitude(x[idx::V_SLED]),
+            _ => 0.0,
+        };
+        let off = if self.elastic {
+            self.nut_offset(x)
+        } else {
+            0.0
+        };
+        SVector::<f64, NU>::from([v, f, load, fm, fs, off])
+    }
+
+    /// Set the mode for a body at rest in `x` under inputs `v`, `f`, `load`:
+    /// each body with dry friction and zero velocity sticks if its holding
+    /// force is within breakaway; the nut's contact follows `δ`.
+    pub fn settle_mode(&mut self, x: &DriveState, v: f64, f: f64, load: f64) {
+        if self.half_backlash > 0.0 {
+            self.mode.contact = self.contact_of(x);
+        }
+        let c = contact_index(self.mode.contact);
+        self.mode.motor_stuck = false;
+        self.mode.sled_stuck = false;
+        let u = self.inputs(x, v, f, load);
+        if let Some(l) = self.motor {
+            let hold = self.hold_motor[c].hold(x, &u, input::FRICTION_MOTOR);
+            if x[idx::OMEGA_M] == 0.0 && hold.abs() <= l.breakaway {
+                self.mode.motor_stuck = true;
+            } else {
+                self.dir_motor = if x[idx::OMEGA_M] != 0.0 {
+                    x[idx::OMEGA_M].signum()
+                } else {
+                    -hold.signum()
+                };
+            }
+        }
+        if let Some(l) = self.sled {
+            let hold = self.hold_sled[c].hold(x, &u, input::FRICTION_SLED);
+            if x[idx::V_SLED] == 0.0 && hold.abs() <= l.breakaway {
+                self.mode.sled_stuck = true;
+            } else {
+                self.dir_sled = if x[idx::V_SLED] != 0.0 {
+                    x[idx::V_SLED].signum()
+                } else {
+                    -hold.signum()
+                };
+            }
+        }
+    }
+
+    /// Whether the step `x0 → x1` (inputs `u1` at its end) crosses a switching condition.
+    #[inline]
+    fn event(&self, x0: &DriveState, x1: &DriveState, u1: &SVector<f64, NU>) -> bool {
+        let c = contact_index(self.mode.contact);
+        if let Some(l) = &self.motor {
+            let w = x1[idx::OMEGA_M];
+            if self.mode.motor_stuck {
+                if self.hold_motor[c].hold(x1, u1, input::FRICTION_MOTOR).abs() > l.breakaway {
+                    return true;
+                }
+            } else if self.dir_motor * w < 0.0
+                || (l.has_stribeck()
+                    && (l.slip_magnitude(w) - l.slip_magnitude(x0[idx::OMEGA_M])).abs()
+                        > STRIBECK_TOL * (l.breakaway - l.coulomb))
+            {
+                return true;
+            }
+        }
+        if let Some(l) = &self.sled {
+            let v = x1[idx::V_SLED];
+            if self.mode.sled_stuck {
+                if self.hold_sled[c].hold(x1, u1, input::FRICTION_SLED).abs() > l.breakaway {
+                    return true;
+                }
+            } else if self.dir_sled * v < 0.0
+                || (l.has_stribeck()
+                    && (l.slip_magnitude(v) - l.slip_magnitude(x0[idx::V_SLED])).abs()
+                        > STRIBECK_TOL * (l.breakaway - l.coulomb))
+            {
+                return true;
+            }
+        }
+        self.half_backlash > 0.0 && self.contact_of(x1) != self.mode.contact
+    }
+
+    /// Make the switches at the end of a finest sub-step (state `x`, inputs `u1`).
+    fn switch(&mut self, x: &mut DriveState, u1: &SVector<f64, NU>) {
+        if self.half_backlash > 0.0 {
+            self.mode.contact = self.contact_of(x);
+        }
+        let c = contact_index(self.mode.contact);
+        if let Some(l) = self.motor {
+            let stopped = !self.mode.motor_stuck && self.dir_motor * x[idx::OMEGA_M] < 0.0;
+            if stopped {
+                x[idx::OMEGA_M] = 0.0;
+            }
+            if self.mode.motor_stuck || stopped {
+                let hold = self.hold_motor[c].hold(x, u1, input::FRICTION_MOTOR);
+                self.mode.motor_stuck = hold.abs() <= l.breakaway;
+                if !self.mode.motor_stuck {
+                    self.dir_motor = -hold.signum();
+                }
+            }
+        }
+        if let Some(l) = self.sled {
+            let stopped = !self.mode.sled_stuck && self.dir_sled * x[idx::V_SLED] < 0.0;
+            if stopped {
+                x[idx::V_SLED] = 0.0;
+                if !self.elastic {
+                    x[idx::OMEGA_S] = 0.0;
+                }
+            }
+            if self.mode.sled_stuck || stopped {
+                let hold = self.hold_sled[c].hold(x, u1, input::FRICTION_SLED);
+                self.mode.sled_stuck = hold.abs() <= l.breakaway;
+                if !self.mode.sled_stuck {
+                    self.dir_sled = -hold.signum();
+                }
+            }
+        }
+    }
+
+    /// Advance `x` over one tick: voltage `v0 → v1` and external force
+    /// `f0 → f1` linear over it, constant load `load`.
+    #[inline]
+    pub fn advance(&mut self, x: &mut DriveState, v0: f64, v1: f64, f0: f64, f1: f64, load: f64) {
+        if !self.switching {
+            let u = self.inputs(x, v0, f0, load);
+            let m = self.maps[0].as_deref().expect("built in new");
+            let mut x1 = m.phi * *x + m.g0 * u;
+            if v1 != v0 {
+                x1 += m.g1_v * (v1 - v0);
+            }
+            if f1 != f0 {
+                x1 += m.g1_f * (f1 - f0);
+            }
+            *x = x1;
+            return;
+        }
+        let n: usize = 1 << LEVELS;
+        let inv_n = 1.0 / n as f64;
+        let mut pos = 0usize;
+        while pos < n {
+            let mut level = if pos == 0 {
+                0
+            } else {
+                LEVELS - pos.trailing_zeros() as usize
+            };
+            loop {
+                let size = n >> level;
+                let (ta, tb) = (pos as f64 * inv_n, (pos + size) as f64 * inv_n);
+                let (va, vb) = (v0 + (v1 - v0) * ta, v0 + (v1 - v0) * tb);
+                let (fa, fb) = (f0 + (f1 - f0) * ta, f0 + (f1 - f0) * tb);
+                let u = self.inputs(x, va, fa, load);
+                let mode = self.mode;
+                let (motor, sled, dm, ds) = (self.motor, self.sled, self.dir_motor, self.dir_sled);
+                let x0 = *x;
+                let x1 = {
+                    let m = match self.map(mode, level) {
+                        Ok(m) => m,
+                        // A sub-step's exponential cannot fail where the whole tick's
+                        // did not (same matrix, smaller scale); keep the state if it does.
+                        Err(_) => return,
+                    };
+                    let step = |u: &SVector<f64, NU>| {
+                        let mut x1 = m.phi * x0 + m.g0 * u;
+                        if vb != va {
+                            x1 += m.g1_v * (vb - va);
+                        }
+                        if fb != fa {
+                            x1 += m.g1_f * (fb - fa);
+                        }
+                        x1
+                    };
+                    let x1 = step(&u);
+                    // Second order in the Stribeck part: where it changed over the
+                    // step, step again with the mean of its start and end values.
+                    let mut uc = u;
+                    let mut again = false;
+                    for (law, stuck, dir, row, col) in [
+                        (
+                            motor,
+                            mode.motor_stuck,
+                            dm,
+                            idx::OMEGA_M,
+                            input::FRICTION_MOTOR,
+                        ),
+                        (sled, mode.sled_stuck, ds, idx::V_SLED, input::FRICTION_SLED),
+                    ] {
+                        if let (Some(l), false) = (law, stuck) {
+                            if l.has_stribeck() {
+                                let f1 = l.slip_magnitude(x1[row]);
+                                if (f1 + uc[col] * dir).abs() > 1e-12 * l.breakaway {
+                                    uc[col] = 0.5 * (uc[col] - dir * f1);
+                                    again = true;
+                                }
+                            }
+                        }
+                    }
+                    if again {
+                        step(&uc)
+                    } else {
+                        x1
+                    }
+                };
+                let mut u1 = u;
+                u1[input::VOLTAGE] = vb;
+                u1[input::FORCE] = fb;
+                if self.event(x, &x1, &u1) {
+                    if level < LEVELS {
+                        level += 1;
+                        self.extra_steps += 1;
+                        continue;
+                    }
+                    *x = x1;
+                    self.switch(x, &u1);
+                } else {
+                    *x = x1;
+                }
+                pos += size;
+                break;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::friction::FrictionParams;
+    use crate::open_loop::simulate_open_loop;
+    use crate::params::fixtures;
+    use std::f64::consts::PI;
+
+    const W0: f64 = 3600.0 * 2.0 * PI / 60.0;
+
+    /// Table 1's no-load point with the no-load torque kt·0.36 A split into a
+    /// constant brush/bearing torque (2/3) and the viscous rest: the bare motor
+    /// at 24 V still settles at 3600 rpm and 0.36 A (the steady state solves
+    /// `R i + ke ω = V`, `kt i = Tc + bm ω`, which the split keeps).
+    #[test]
+    fn no_load_point_holds_with_the_split() {
+        let mut p = fixtures::axis();
+        p.coupling.stiffness_nm_per_rad = 0.0;
+        p.coupling.damping_nm_s_per_rad = 0.0;
+        let t0 = 0.06 * 0.36;
+        p.friction = FrictionParams {
+            motor_coulomb_nm: t0 * 2.0 / 3.0,
+            motor_breakaway_nm: t0 * 2.0 / 3.0 * 1.2,
+            motor_stribeck_velocity_rad_per_s: 1.0,
+            ..Default::default()
+        };
+        p.motor.viscous_damping_nm_s_per_rad = t0 / 3.0 / W0;
+        let t: Vec<f64> = (0..=20_000).map(|k| k as f64 * 1e-4).collect();
+        let v = vec![24.0; t.len()];
+        let f = vec![0.0; t.len()];
+        let r = simulate_open_loop(&p, &t, &v, &f).unwrap();
+        let (i, w) = (*r.current.last().unwrap(), *r.omega_m.last().unwrap());
+        assert!((i - 0.36).abs() < 1e-9, "current {i}");
+        assert!((w * 60.0 / (2.0 * PI) - 3600.0).abs() < 1e-6, "speed {w}");
+    }
+
+    /// Stick: a sled force ramped to 90 % of what breaks the axis loose leaves
+    /// every velocity exactly 0 (no sign() chatter at rest); ramped on past it,
+    /// the axis moves, in the direction of the force.
+    #[test]
+    fn at_rest_below_breakaway_moves_above() {
+        let mut p = fixtures::axis();
+        p.friction = FrictionParams {
+            sled_coulomb_n: 10.0,
+            sled_breakaway_n: 13.0,
+            sled_stribeck_velocity_m_per_s: 2e-3,
+            motor_coulomb_nm: 0.0144,
+            motor_breakaway_nm: 0.0173,
+            motor_stribeck_velocity_rad_per_s: 1.0,
+        };
+        // At rest the force −F on the sled is carried by the sled's friction up
+        // to Fs; the motor turns only when the coupling passes its own breakaway
+        // too, so the sled breaks away at Fs (rigid nut: sled and screw are one body).
+        let fs = 13.0;
+        let n = 4001;
+        let t: Vec<f64> = (0..n).map(|k| k as f64 * 1e-4).collect();
+        let v = vec![0.0; n];
+        let f: Vec<f64> = t
+            .iter()
+            .map(|&tk| -0.9 * fs * (tk / 0.2).min(1.0))
+            .collect();
+        let r = simulate_open_loop(&p, &t, &v, &f).unwrap();
+        assert!(r.velocity.iter().all(|&v| v == 0.0));
+        assert!(r.omega_m.iter().all(|&v| v == 0.0));
+        let f: Vec<f64> = t
+            .iter()
+            .map(|&tk| -2.0 * fs * (tk / 0.2).min(1.0))
+            .collect();
+        let r = simulate_open_loop(&p, &t, &v, &f).unwrap();
+        // Breakaway where −f passes Fs: t = 0.2 s · 13/26 = 0.1 s (to a sample).
+        let k = r.velocity.iter().position(|&v| v != 0.0).unwrap();
+        assert!((r.t[k] - 0.1).abs() <= 1.5e-4, "moved at {}", r.t[k]);
+        assert!(*r.position.last().unwrap() > 1e-4);
+    }
+}

@@ -6,10 +6,13 @@ circle. SI units; frequencies in Hz.
 
 State space (continuous, ``ẋ = A x + B u``, ``y = C x + D u``):
 
-- states ``[i, θm, ωm, θs, ωs]`` (A, rad, rad/s, rad, rad/s), plus ``[q, q̇]``
-  (m, m/s) of the tool-side mode with ``compliance.model: modal``;
+- states ``[i, θm, ωm, θs, ωs]`` (A, rad, rad/s, rad, rad/s), plus the sled
+  ``[xs, vs]`` (m, m/s) with ``axial.model: elastic`` (eq. 14 between nut and
+  sled), plus ``[q, q̇]`` (m, m/s) of the tool-side mode with
+  ``compliance.model: modal``; dry friction and backlash are left out (the
+  drive slipping, the nut in contact);
 - inputs ``[V, Ft]``: voltage (V) and external sled force (N, opposing +motion);
-- outputs ``[x_s, x_m, i, v_s, x_t]``: sled position ``r θs`` (m), motor-encoder
+- outputs ``[x_s, x_m, i, v_s, x_t]``: sled position (m), motor-encoder
   position ``r θm`` (m), current (A), sled velocity (m/s), tool point
   ``x_s + q`` (m); ``r = lead/2π``.
 
@@ -24,10 +27,28 @@ Loop with the discrete controller at ``Ts = 1/servo_rate``:
   reference to the sled, with the feed-forward ``F(jω) = kvff jω − kaff ω²``
   of an exactly differentiated reference; following error ``E = 1 − T``.
 
-Margins follow python-control's ``stability_margins``: gain margin ``1/|L|``
-where ``L`` crosses the negative real axis (of several, the one closest to 1
-in log scale: below 1 it is how far the gain may *drop*), phase margin
-``180° + ∠L`` where ``|L| = 1`` (the smallest in magnitude).
+With ``controller.type: cascade`` (cascade.rs) the controller is three loops
+in z, from the same ZOH maps ``P_y`` (V → encoder) and ``P_i`` (V → current,
+read at the tick):
+
+- speed estimate ``F = β/(1 − (1 − β) z⁻¹) · (1 − z⁻¹)/Ts``,
+  velocity PI ``Cv = kv + kiv Ts/(1 − z⁻¹)``, current PI
+  ``Ci = kpi + kii Ts/(1 − z⁻¹)`` (the integrators add the present error);
+- loops, each broken at its own input with the outer loops open and the inner
+  ones closed: current ``L_i = Ci P_i``; velocity
+  ``L_v = Cv F P_y Ci/(1 + Ci P_i)``; position
+  ``L_p = kp P_y Ci Cv/(1 + Ci P_i + Ci Cv F P_y)``; and the actuator loop (all
+  closed, broken at V) ``L = Ci [Cv (kp + F) P_y + P_i]``, the one
+  :meth:`AxisModel.loop` returns;
+- tracking ``T = P_s Ci [Cv (kp + vff jω) − aff ω²]/(1 + L)``.
+
+Margins follow python-control's ``stability_margins`` for the phase margin
+(``180° + ∠L`` where ``|L| = 1``, the smallest in magnitude). The gain margin
+is the factor by which the gain may *rise*: the smallest ``1/|L| > 1`` where
+``L`` crosses the negative real axis (python-control's single figure is the
+crossing closest to 1 in log scale, which on a conditionally stable loop can
+be one where the gain may only *drop*, a negative dB figure on a stable loop);
+the drop margin is reported beside it (``gain_reduction_margin``).
 """
 
 from __future__ import annotations
@@ -86,17 +107,22 @@ class AxisModel:
     kvff: float
     kaff: float
     params: dict[str, Any] = field(repr=False)
+    law: str = "pid"
+    #: cascade gains (law == "cascade"): kp_pos, vff, aff, kv, kiv, beta, kpi, kii
+    cascade: dict[str, float] = field(default_factory=dict, repr=False)
 
     @classmethod
     def of(cls, machine: Machine, axis: str) -> AxisModel:
         _check_axis(axis)
         ad = machine.axis_dict(axis)
-        kind = ad["controller"].get("type", "pid")
-        if kind != "pid":
-            raise ValueError(
-                f"axes.{axis}.controller.type: the loop analysis (open loop, margins, bode) "
-                f"covers the PID only, got {kind!r}; minimill.linear_model gives the plant alone")
+        kind = str(ad["controller"].get("type", "pid"))
         rate = machine.servo_rate_hz
+        k = ad["controller"]
+        cascade: dict[str, float] = {}
+        if kind == "cascade":
+            fv = float(k["speed_filter_hz"])
+            cascade = {g: float(k[g]) for g in ("kp_pos", "vff", "aff", "kv", "kiv", "kpi", "kii")}
+            cascade["beta"] = 1.0 - math.exp(-2 * math.pi * fv / rate) if fv > 0 else 1.0
         lm = _core.linear_model(ad, axis_name=axis)
         phi, gamma = _core.zoh_model(ad, rate, axis_name=axis)
         num, den = _core.pid_transfer(ad, rate, axis_name=axis)
@@ -107,7 +133,7 @@ class AxisModel:
             phi=np.asarray(phi), gamma=np.asarray(gamma),
             pid_num=(num[0], num[1], num[2]), pid_den=(den[0], den[1], den[2]),
             kvff=float(ad["controller"]["kvff"]), kaff=float(ad["controller"]["kaff"]),
-            params=ad,
+            params=ad, law=kind, cascade=cascade,
         )
 
     # -- frequency responses ------------------------------------------------
@@ -125,7 +151,10 @@ class AxisModel:
         return _resolvent(self.phi, self.gamma[:, 0], self.c[o], z)
 
     def controller(self, freqs_hz: FloatArray) -> ComplexArray:
-        """The PID law ``C(e^{jωTs})``."""
+        """The PID law ``C(e^{jωTs})`` (PID axes only)."""
+        if self.law != "pid":
+            raise ValueError(f"axes.{self.axis}.controller.type: {self.law!r} has no single "
+                             "controller transfer function; see loops()")
         w: ComplexArray = np.exp(-2j * math.pi * np.asarray(freqs_hz, dtype=float) * self.ts)  # z⁻¹
         n, q = self.pid_num, self.pid_den
         return (n[0] + n[1] * w + n[2] * w * w) / (q[0] + q[1] * w + q[2] * w * w)
@@ -136,15 +165,53 @@ class AxisModel:
         # complex128 spelled out: numpy's stubs widen a Python complex to complexfloating[Any, Any]
         return np.complex128(self.kvff * 1j) * w - self.kaff * w * w
 
+    def _cascade_parts(self, freqs_hz: FloatArray) -> dict[str, ComplexArray]:
+        """``F, Cv, Ci, P_y, P_i`` of the cascade at ``freqs_hz`` (module doc)."""
+        k = self.cascade
+        zi: ComplexArray = np.exp(-2j * math.pi * np.asarray(freqs_hz, dtype=float) * self.ts)
+        integ = self.ts / (1.0 - zi)
+        return {
+            "F": k["beta"] / (1.0 - (1.0 - k["beta"]) * zi) * (1.0 - zi) / self.ts,
+            "Cv": k["kv"] + k["kiv"] * integ,
+            "Ci": k["kpi"] + k["kii"] * integ,
+            "Py": self.plant_zoh(freqs_hz),
+            "Pi": self.plant_zoh(freqs_hz, "current"),
+        }
+
+    def loops(self, freqs_hz: FloatArray) -> dict[str, ComplexArray]:
+        """Every loop of the controller, each broken at its own input (module doc):
+        ``position`` for the PID; ``current``, ``velocity``, ``position`` and
+        ``actuator`` (all closed, broken at the voltage) for the cascade."""
+        if self.law == "pid":
+            return {"position": self.controller(freqs_hz) * self.plant_zoh(freqs_hz)}
+        c = self._cascade_parts(freqs_hz)
+        kp = self.cascade["kp_pos"]
+        f, cv, ci, py, pi = c["F"], c["Cv"], c["Ci"], c["Py"], c["Pi"]
+        return {
+            "current": ci * pi,
+            "velocity": cv * f * py * ci / (1.0 + ci * pi),
+            "position": kp * py * ci * cv / (1.0 + ci * pi + ci * cv * f * py),
+            "actuator": ci * (cv * (kp + f) * py + pi),
+        }
+
     def loop(self, freqs_hz: FloatArray) -> ComplexArray:
-        """Loop gain ``L = C P_d``."""
-        return self.controller(freqs_hz) * self.plant_zoh(freqs_hz)
+        """Loop gain: ``L = C P_d`` (PID), the actuator loop (cascade)."""
+        if self.law == "pid":
+            return self.controller(freqs_hz) * self.plant_zoh(freqs_hz)
+        return self.loops(freqs_hz)["actuator"]
 
     def tracking(self, freqs_hz: FloatArray, output: str = "position") -> ComplexArray:
-        """Reference → ``output`` at the ticks: ``P_o (C + F)/(1 + L)``."""
-        c = self.controller(freqs_hz)
-        return self.plant_zoh(freqs_hz, output) * (c + self.feedforward(freqs_hz)) / (
-            1.0 + c * self.plant_zoh(freqs_hz))
+        """Reference → ``output`` at the ticks: ``P_o (C + F)/(1 + L)`` (PID) or
+        ``P_o Ci [Cv (kp + vff jω) − aff ω²]/(1 + L)`` (cascade)."""
+        if self.law == "pid":
+            c = self.controller(freqs_hz)
+            return self.plant_zoh(freqs_hz, output) * (c + self.feedforward(freqs_hz)) / (
+                1.0 + c * self.plant_zoh(freqs_hz))
+        k = self.cascade
+        p = self._cascade_parts(freqs_hz)
+        w = 2 * math.pi * np.asarray(freqs_hz, dtype=float)
+        drive = p["Ci"] * (p["Cv"] * (k["kp_pos"] + np.complex128(k["vff"] * 1j) * w) - k["aff"] * w * w)
+        return self.plant_zoh(freqs_hz, output) * drive / (1.0 + self.loop(freqs_hz))
 
     # -- poles, modes, margins -------------------------------------------------
     def closed_loop_poles(self) -> ComplexArray:
@@ -153,6 +220,8 @@ class AxisModel:
         The PID runs in observer form ``u = n0 e + s1``, ``s1' = n1 e − q1 u + s2``,
         ``s2' = n2 e − q2 u`` with ``e = −C_fb x`` (regulation).
         """
+        if self.law == "cascade":
+            return self._cascade_poles()
         n, q = self.pid_num, self.pid_den
         cf = self.c[self.feedback_output]
         nx = self.phi.shape[0]
@@ -169,6 +238,44 @@ class AxisModel:
         # eigvals gives a real array when every pole is real; the poles are complex128 always
         return np.linalg.eigvals(m).astype(np.complex128, copy=False)
 
+    def _cascade_poles(self) -> ComplexArray:
+        """Eigenvalues of the sampled cascade loop (regulation, clamps ignored).
+
+        State ``z_k = [x_k, y_{k−1}, v_{k−1}, Iv_{k−1}, Ii_{k−1}]``; per tick
+        (cascade.rs): ``y = C_fb x``, ``i = C_i x``,
+        ``v = (1 − β) v_{k−1} + β (y − y_{k−1})/Ts``, ``e_v = −kp y − v``,
+        ``Iv = Iv_{k−1} + e_v Ts``, ``i_ref = kv e_v + kiv Iv``,
+        ``e_i = i_ref − i``, ``Ii = Ii_{k−1} + e_i Ts``, ``V = kpi e_i + kii Ii``,
+        ``x_{k+1} = Φ x + Γ V``: every quantity is a row vector on ``z_k``.
+        """
+        k, ts = self.cascade, self.ts
+        nx = self.phi.shape[0]
+        n = nx + 4
+        cy = np.zeros(n)
+        cy[:nx] = self.c[self.feedback_output]
+        ci = np.zeros(n)
+        ci[:nx] = self.c[OUTPUTS.index("current")]
+        unit = np.eye(n)
+        y_prev, v_prev, iv_prev, ii_prev = (unit[nx + j] for j in range(4))
+        v = (1 - k["beta"]) * v_prev + k["beta"] * (cy - y_prev) / ts
+        e_v = -k["kp_pos"] * cy - v
+        iv = iv_prev + e_v * ts
+        e_i = k["kv"] * e_v + k["kiv"] * iv - ci
+        ii = ii_prev + e_i * ts
+        volt = k["kpi"] * e_i + k["kii"] * ii
+        m = np.zeros((n, n))
+        m[:nx, :nx] = self.phi
+        m[:nx] += np.outer(self.gamma[:, 0], volt)
+        m[nx], m[nx + 1], m[nx + 2], m[nx + 3] = cy, v, iv, ii
+        return np.linalg.eigvals(m).astype(np.complex128, copy=False)
+
+    def loop_margins(self, f_lo: float = 1e-3) -> dict[str, Margins]:
+        """Margins of every loop of :meth:`loops`; ``stable`` is the whole loop's."""
+        stable = bool(np.all(np.abs(self.closed_loop_poles()) < 1.0))
+        names = list(self.loops(np.array([1.0])))
+        return {nm: _margins(lambda f, nm=nm: self.loops(f)[nm], 0.5 / self.ts, f_lo, stable)
+                for nm in names}
+
     def modes(self) -> list[Mode]:
         """Lightly damped oscillatory modes of the open-loop plant (complex pole pairs)."""
         lam, vec = np.linalg.eig(self.a)
@@ -182,32 +289,45 @@ class AxisModel:
         return sorted(out, key=lambda m: m.frequency_hz)
 
     def margins(self, f_lo: float = 1e-3) -> Margins:
-        """Gain and phase margins of ``L`` between ``f_lo`` and the Nyquist frequency."""
-        nyq = 0.5 / self.ts
-        f = np.geomspace(f_lo, nyq * (1 - 1e-9), 4000)
-        ll = self.loop(f)
-        gm, f_pc = math.inf, math.nan
-        for k in np.flatnonzero(np.sign(ll.imag[:-1]) != np.sign(ll.imag[1:])):
-            fk = _bisect(lambda x: float(self.loop(np.array([x]))[0].imag), f[k], f[k + 1])
-            lk = self.loop(np.array([fk]))[0]
-            if lk.real < 0 and abs(math.log(1.0 / abs(lk))) < abs(math.log(gm)):
-                gm, f_pc = 1.0 / abs(lk), fk
-        pm, f_gc = math.inf, math.nan
-        mag = np.abs(ll) - 1.0
-        for k in np.flatnonzero(np.sign(mag[:-1]) != np.sign(mag[1:])):
-            fk = _bisect(lambda x: float(abs(self.loop(np.array([x]))[0]) - 1.0), f[k], f[k + 1])
-            p = math.degrees(np.angle(self.loop(np.array([fk]))[0])) % 360.0 - 180.0
-            if abs(p) < abs(pm):
-                pm, f_gc = p, fk
+        """Gain and phase margins of ``L`` (:meth:`loop`) between ``f_lo`` and the Nyquist frequency."""
         stable = bool(np.all(np.abs(self.closed_loop_poles()) < 1.0))
-        return Margins(gm, f_pc, pm, f_gc, stable)
+        return _margins(self.loop, 0.5 / self.ts, f_lo, stable)
+
+
+def _margins(loop: Any, nyq: float, f_lo: float, stable: bool) -> Margins:
+    """Margins of the loop ``loop(f)`` on ``[f_lo, nyq)`` (module doc for the definitions)."""
+    f = np.geomspace(f_lo, nyq * (1 - 1e-9), 4000)
+    ll = loop(f)
+
+    def at(x: float) -> complex:
+        return complex(loop(np.array([x]))[0])
+
+    gm, f_pc, gm_down = math.inf, math.nan, math.nan
+    for k in np.flatnonzero(np.sign(ll.imag[:-1]) != np.sign(ll.imag[1:])):
+        fk = _bisect(lambda x: at(x).imag, f[k], f[k + 1])
+        lk = at(fk)
+        if lk.real >= 0:
+            continue
+        g = 1.0 / abs(lk)
+        if g > 1.0 and g < gm:
+            gm, f_pc = g, fk
+        elif g <= 1.0 and not g <= gm_down:
+            gm_down = g
+    pm, f_gc = math.inf, math.nan
+    mag = np.abs(ll) - 1.0
+    for k in np.flatnonzero(np.sign(mag[:-1]) != np.sign(mag[1:])):
+        fk = _bisect(lambda x: abs(at(x)) - 1.0, f[k], f[k + 1])
+        p = math.degrees(np.angle(at(fk))) % 360.0 - 180.0
+        if abs(p) < abs(pm):
+            pm, f_gc = p, fk
+    return Margins(gm, f_pc, pm, f_gc, stable, gm_down)
 
 
 @dataclass(frozen=True)
 class Mode:
     """An oscillatory pole pair: what moves, its undamped frequency and damping ratio."""
 
-    name: str  # "coupling" (motor against screw), "structure" (frame/tool), or "other"
+    name: str  # "coupling" (motor against screw), "axial" (sled against nut), "structure" (tool)
     frequency_hz: float
     damping: float
 
@@ -216,11 +336,13 @@ class Mode:
 class Margins:
     """Stability margins of the sampled loop (python-control's definitions)."""
 
-    gain_margin: float  # absolute factor (inf if L never crosses the negative real axis)
+    gain_margin: float  # factor the gain may rise by (inf if no such crossing)
     phase_crossover_hz: float
     phase_margin_deg: float
     gain_crossover_hz: float
     stable: bool  # all closed-loop poles inside the unit circle
+    #: factor (< 1) the gain may drop to on a conditionally stable loop (NaN if none)
+    gain_reduction_margin: float = math.nan
 
     @property
     def gain_margin_db(self) -> float:
@@ -228,13 +350,21 @@ class Margins:
 
 
 def _classify(names: list[str], v: ComplexArray, params: dict[str, Any]) -> str:
-    """Name a mode from its eigenvector: tool mode states, or motor vs screw motion."""
-    if "mode_q" in names:
-        q = abs(v[names.index("mode_q")])
-        drive = abs(v[names.index("theta_s")]) * _core.design.derived(params)["screw_ratio_m_per_rad"]
-        if q > drive:
-            return "structure"
+    """Name a mode from its eigenvector: "axial" (eq. 14) or "structure" (the tool
+    mode) where the nut–sled spring ``ka |xs − r θs|²`` or the tool mode
+    ``k_f |q|²`` holds more potential energy than the coupling ``kc |θm − θs|²``;
+    otherwise "coupling" where motor and screw swing against each other, else
+    "structure"."""
+    r = _core.design.derived(params)["screw_ratio_m_per_rad"]
     tm, ts = v[names.index("theta_m")], v[names.index("theta_s")]
+    energy = {"coupling": params["coupling"]["stiffness_nm_per_rad"] * abs(tm - ts) ** 2}
+    if "x_sled" in names:
+        energy["axial"] = params["axial"]["stiffness_n_per_m"] * abs(v[names.index("x_sled")] - r * ts) ** 2
+    if "mode_q" in names:
+        energy["structure"] = params["compliance"]["stiffness_n_per_m"] * abs(v[names.index("mode_q")]) ** 2
+    best = max(energy, key=lambda k: energy[k])
+    if best != "coupling":
+        return best
     # Coupling mode: motor and screw swing against each other (opposite phase).
     return "coupling" if (tm * np.conj(ts)).real < 0 else "structure"
 
@@ -294,6 +424,9 @@ class BodeResult:
     coupling_closed_form_hz: float
     servo_rate_hz: float
     feedback: str
+    #: margins of every loop of the controller (AxisModel.loops)
+    loop_margins: dict[str, Margins] = field(default_factory=dict)
+    law: str = "pid"
 
     @property
     def info(self) -> dict[str, Any]:
@@ -305,7 +438,16 @@ class BodeResult:
 
         coupling = [md for md in self.modes if md.name == "coupling"]
         structure = [md for md in self.modes if md.name == "structure"]
+        axial = [md for md in self.modes if md.name == "axial"]
         return {
+            "controller": self.law,
+            "loops": {name: {"phase_margin_deg": num(lm.phase_margin_deg),
+                             "gain_crossover_hz": num(lm.gain_crossover_hz),
+                             "gain_margin_db": num(lm.gain_margin_db),
+                             "phase_crossover_hz": num(lm.phase_crossover_hz)}
+                      for name, lm in self.loop_margins.items()},
+            "axial_mode_hz": axial[0].frequency_hz if axial else None,
+            "axial_mode_damping": axial[0].damping if axial else None,
             "axis": self.axis,
             "servo_rate_hz": self.servo_rate_hz,
             "feedback": self.feedback,
@@ -360,7 +502,8 @@ class BodeResult:
         ax[1, 0].set_ylabel("phase (deg)")
         ax[0, 0].set_title(f"plant, axis {self.axis}")
         ok = np.isfinite(self.loop)
-        for h, label in ((self.loop, "loop L = C·P"), (self.tracking, "tracking T")):
+        loop_label = "loop L = C·P" if self.law == "pid" else "actuator loop L (all closed)"
+        for h, label in ((self.loop, loop_label), (self.tracking, "tracking T")):
             ax[0, 1].loglog(f[ok], np.abs(h[ok]), label=label)
             ax[1, 1].semilogx(f[ok], np.degrees(np.unwrap(np.angle(h[ok]))), label=label)
         m = self.margins
@@ -401,4 +544,5 @@ def bode(machine: Machine, axis: str, freqs_hz: FloatArray | None = None) -> Bod
         loop=loop, tracking=track, margins=model.margins(), modes=model.modes(),
         coupling_closed_form_hz=coupling_resonance_hz(machine, axis),
         servo_rate_hz=machine.servo_rate_hz, feedback=mount,
+        loop_margins=model.loop_margins(), law=model.law,
     )

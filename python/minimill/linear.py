@@ -273,7 +273,8 @@ class AxisModel:
         """Margins of every loop of :meth:`loops`; ``stable`` is the whole loop's."""
         stable = bool(np.all(np.abs(self.closed_loop_poles()) < 1.0))
         names = list(self.loops(np.array([1.0])))
-        return {nm: _margins(lambda f, nm=nm: self.loops(f)[nm], 0.5 / self.ts, f_lo, stable)
+        dense = self._near_modes()
+        return {nm: _margins(lambda f, nm=nm: self.loops(f)[nm], 0.5 / self.ts, f_lo, stable, dense)
                 for nm in names}
 
     def modes(self) -> list[Mode]:
@@ -291,12 +292,26 @@ class AxisModel:
     def margins(self, f_lo: float = 1e-3) -> Margins:
         """Gain and phase margins of ``L`` (:meth:`loop`) between ``f_lo`` and the Nyquist frequency."""
         stable = bool(np.all(np.abs(self.closed_loop_poles()) < 1.0))
-        return _margins(self.loop, 0.5 / self.ts, f_lo, stable)
+        return _margins(self.loop, 0.5 / self.ts, f_lo, stable, self._near_modes())
+
+    def _near_modes(self) -> FloatArray:
+        """Frequencies within ±10 % of every oscillatory plant pole, 0.01 % apart."""
+        lam = np.linalg.eigvals(self.a)
+        fm = np.abs(lam[lam.imag > 1e-9]) / (2 * math.pi)
+        if fm.size == 0:
+            return np.zeros(0)
+        return np.concatenate([np.geomspace(0.9 * x, 1.1 * x, 2000) for x in fm])
 
 
-def _margins(loop: Any, nyq: float, f_lo: float, stable: bool) -> Margins:
-    """Margins of the loop ``loop(f)`` on ``[f_lo, nyq)`` (module doc for the definitions)."""
+def _margins(loop: Any, nyq: float, f_lo: float, stable: bool,
+             dense: FloatArray | None = None) -> Margins:
+    """Margins of the loop ``loop(f)`` on ``[f_lo, nyq)`` (module doc for the definitions).
+
+    ``dense``: extra frequencies (around the plant's lightly damped modes, where a
+    pole–zero pair can lift ``|L|`` above 1 over a band narrower than the log grid)."""
     f = np.geomspace(f_lo, nyq * (1 - 1e-9), 4000)
+    if dense is not None:
+        f = np.unique(np.concatenate([f, dense[(dense > f_lo) & (dense < nyq * (1 - 1e-9))]]))
     ll = loop(f)
 
     def at(x: float) -> complex:

@@ -10,6 +10,8 @@
 //! the start values of the parameters in `modelDescription.xml` are the same
 //! numbers, and a parameter the importer sets overrides them.
 
+use minimill_core::axial::{AxialModel, AxialParams};
+use minimill_core::friction::FrictionParams;
 use minimill_core::params::*;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -340,6 +342,72 @@ pub static PARAMS: &[ParamSpec] = &[
         "planner's jerk limit (not used inside the FMU)",
         limits.max_jerk_m_per_s3
     ),
+    field!(
+        "controller.friction_compensation",
+        "1",
+        "friction feed-forward, fraction of the model's Coulomb friction",
+        controller.friction_compensation
+    ),
+    field!(
+        "controller.friction_band_m_per_s",
+        "m/s",
+        "smoothing band of the friction feed-forward",
+        controller.friction_band_m_per_s
+    ),
+    field!(
+        "friction.sled_coulomb_n",
+        "N",
+        "Coulomb friction of guides and nut on the sled",
+        friction.sled_coulomb_n
+    ),
+    field!(
+        "friction.sled_breakaway_n",
+        "N",
+        "breakaway friction of the sled",
+        friction.sled_breakaway_n
+    ),
+    field!(
+        "friction.sled_stribeck_velocity_m_per_s",
+        "m/s",
+        "Stribeck velocity of the sled",
+        friction.sled_stribeck_velocity_m_per_s
+    ),
+    field!(
+        "friction.motor_coulomb_nm",
+        "N.m",
+        "constant friction torque of the motor",
+        friction.motor_coulomb_nm
+    ),
+    field!(
+        "friction.motor_breakaway_nm",
+        "N.m",
+        "breakaway torque of the motor",
+        friction.motor_breakaway_nm
+    ),
+    field!(
+        "friction.motor_stribeck_velocity_rad_per_s",
+        "rad/s",
+        "Stribeck speed of the motor",
+        friction.motor_stribeck_velocity_rad_per_s
+    ),
+    field!(
+        "axial.stiffness_n_per_m",
+        "N/m",
+        "nut-sled axial stiffness k_a, eq. (14) (axial.model elastic)",
+        axial.stiffness_n_per_m
+    ),
+    field!(
+        "axial.damping_n_s_per_m",
+        "N.s/m",
+        "nut-sled axial damping c_a (axial.model elastic)",
+        axial.damping_n_s_per_m
+    ),
+    field!(
+        "axial.backlash_m",
+        "m",
+        "backlash of the nut (axial.model elastic)",
+        axial.backlash_m
+    ),
 ];
 
 /// Seed of axis `a` (0, 1, 2) of a three-axis machine: the job simulation's
@@ -356,10 +424,16 @@ fn mount_str(m: EncoderMount) -> &'static str {
     }
 }
 
+fn axial_str(m: AxialModel) -> &'static str {
+    match m {
+        AxialModel::Rigid => "rigid",
+        AxialModel::Elastic => "elastic",
+    }
+}
+
 fn model_str(m: ComplianceModel) -> &'static str {
     match m {
         ComplianceModel::None => "none",
-        ComplianceModel::Lumped => "lumped",
         ComplianceModel::Modal => "modal",
     }
 }
@@ -403,6 +477,7 @@ impl FmuConfig {
             let _ = writeln!(s, "{n}.seed {}", a.seed);
             let _ = writeln!(s, "{n}.encoder.mount {}", mount_str(p.encoder.mount));
             let _ = writeln!(s, "{n}.compliance.model {}", model_str(p.compliance.model));
+            let _ = writeln!(s, "{n}.axial.model {}", axial_str(p.axial.model));
             let law = match p.controller.kind {
                 ControllerType::Pid => "pid",
                 ControllerType::Cascade => "cascade",
@@ -482,21 +557,22 @@ impl FmuConfig {
                 take(&key("encoder.mount"))?,
                 &["motor", "sled"],
             )?];
-            let model = [
-                ComplianceModel::None,
-                ComplianceModel::Lumped,
-                ComplianceModel::Modal,
-            ][word(
+            let model = [ComplianceModel::None, ComplianceModel::Modal][word(
                 "compliance.model",
                 take(&key("compliance.model"))?,
-                &["none", "lumped", "modal"],
+                &["none", "modal"],
+            )?];
+            let axial = [AxialModel::Rigid, AxialModel::Elastic][word(
+                "axial.model",
+                take(&key("axial.model"))?,
+                &["rigid", "elastic"],
             )?];
             let cascade = word(
                 "controller.type",
                 take(&key("controller.type"))?,
                 &["pid", "cascade"],
             )? == 1;
-            let mut p = blank(mount, model, cascade);
+            let mut p = blank(mount, model, axial, cascade);
             for spec in PARAMS {
                 let k = key(spec.key);
                 if spec.get(&p).is_some() {
@@ -544,7 +620,12 @@ impl FmuConfig {
 }
 
 /// Axis parameters with every number 0 and the given choices, to be filled from the file.
-fn blank(mount: EncoderMount, model: ComplianceModel, cascade: bool) -> AxisParams {
+fn blank(
+    mount: EncoderMount,
+    model: ComplianceModel,
+    axial: AxialModel,
+    cascade: bool,
+) -> AxisParams {
     AxisParams {
         motor: MotorParams {
             resistance_ohm: 0.0,
@@ -590,6 +671,8 @@ fn blank(mount: EncoderMount, model: ComplianceModel, cascade: bool) -> AxisPara
             kvff: 0.0,
             kaff: 0.0,
             derivative_filter_hz: 0.0,
+            friction_compensation: 0.0,
+            friction_band_m_per_s: 0.0,
             kp_pos: 0.0,
             vff: 0.0,
             aff: 0.0,
@@ -610,6 +693,11 @@ fn blank(mount: EncoderMount, model: ComplianceModel, cascade: bool) -> AxisPara
             max_velocity_m_per_s: 0.0,
             max_acceleration_m_per_s2: 0.0,
             max_jerk_m_per_s3: 0.0,
+        },
+        friction: FrictionParams::default(),
+        axial: AxialParams {
+            model: axial,
+            ..Default::default()
         },
     }
 }
@@ -634,6 +722,11 @@ impl FmuConfig {
                     "axes: names must be distinct among x, y, z, got '{name}'"
                 ));
             }
+        }
+        if let Some((name, _, _)) = axes.iter().find(|a| !a.1.axial.lead_error.is_empty()) {
+            return Err(format!(
+                "axes.{name}.axial: the FMU does not carry a lead-error table yet"
+            ));
         }
         let single = axes.len() == 1;
         let axes = axes

@@ -9,10 +9,12 @@
 //!
 //! # What is exact
 //! Between communication points the inputs are held (zero-order hold, the
-//! co-simulation convention). The bare drive (`loop: open`) is linear and
-//! time-invariant, so one step of length `h` is the exact map
-//! `x(t+h) = Φ(h) x(t) + Γ0(h) u` of [`minimill_core::discretize`] for any
-//! `h`. With the controller inside (`loop: closed`) a step of `h = n·Ts`
+//! co-simulation convention). The bare drive (`loop: open`) is piecewise
+//! linear: one step of length `h` is the core's switching drive
+//! ([`minimill_core::switching::Drive`]: exact maps `Φ`, `Γ` of
+//! [`minimill_core::discretize`] between the friction's and the nut's
+//! switching points, which it locates inside the step) for any `h`; the
+//! tool-side mode takes the exact linear map. With the controller inside (`loop: closed`) a step of `h = n·Ts`
 //! runs `n` servo ticks of [`minimill_core::closed_loop::AxisSim`], the very
 //! code `step_response` and the job simulation run; a step that is not a
 //! whole number of servo periods is refused.
@@ -22,6 +24,7 @@ use minimill_core::closed_loop::AxisSim;
 use minimill_core::discretize::Discrete;
 use minimill_core::params::{AxisParams, EncoderMount};
 use minimill_core::plant::{idx, Input, Plant, State};
+use minimill_core::switching::{Drive, DriveState, ND};
 use std::f64::consts::PI;
 
 /// An FMI causality.
@@ -51,9 +54,9 @@ pub enum In {
 /// Signals an axis gives out.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Out {
-    /// Sled position `r θs`, m.
+    /// Sled position `xs` (`r θs` with a rigid nut), m.
     Position,
-    /// Sled velocity `r ωs`, m/s.
+    /// Sled velocity `vs`, m/s.
     Velocity,
     /// Motor current, A.
     Current,
@@ -255,13 +258,17 @@ fn fail<T>(msg: impl Into<String>) -> Res<T> {
 }
 
 /// The running state of one axis.
+// One per axis (at most three), built once: the variants' sizes do not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 enum Run {
-    /// Bare drive: plant, state, the last step's map (reused while `h` repeats).
+    /// Bare drive: plant, state, the last step's maps (reused while `h`
+    /// repeats): the linear map (for the tool-side mode) and the drive with its
+    /// friction and nut switching ([`Drive`]).
     Open {
         plant: Plant,
         x: State,
-        map: Option<Discrete>,
+        map: Option<(Discrete, Drive)>,
         load: f64,
     },
     /// Drive with its controller; `voltage` is the last tick's.
@@ -505,15 +512,15 @@ impl Model {
             Run::Closed { sim, .. } => sim.state(),
         };
         Ok(match s {
-            Out::Position => r * x[idx::THETA_S],
-            Out::Velocity => r * x[idx::OMEGA_S],
+            Out::Position => x[idx::X_SLED],
+            Out::Velocity => x[idx::V_SLED],
             Out::Current => x[idx::CURRENT],
             // The encoder's count without its noise, eq. (8) as in
             // `minimill_core::encoder`: ⌊θ N / 2π⌋ of the shaft it sits on.
             Out::EncoderCounts => {
                 let theta = match p.encoder.mount {
                     EncoderMount::Motor => x[idx::THETA_M],
-                    EncoderMount::Sled => x[idx::THETA_S],
+                    EncoderMount::Sled => x[idx::X_SLED] / r,
                 };
                 (theta * p.encoder.counts_per_rev / (2.0 * PI)).floor()
             }
@@ -543,7 +550,7 @@ impl Model {
                 "communication step {h} s is not a multiple of the servo period {ts} s"
             ));
         }
-        for (run, u) in self.runs.iter_mut().zip(&self.inputs) {
+        for ((run, u), a) in self.runs.iter_mut().zip(&self.inputs).zip(&self.cfg.axes) {
             match run {
                 Run::Open {
                     plant,
@@ -551,12 +558,24 @@ impl Model {
                     map,
                     load,
                 } => {
-                    if map.as_ref().is_none_or(|d| d.h != h) {
-                        *map =
-                            Some(Discrete::new(plant, h).map_err(|e| ModelError(e.to_string()))?);
+                    let mut xd: DriveState = x.fixed_rows::<ND>(0).into_owned();
+                    if map.as_ref().is_none_or(|(d, _)| d.h != h) {
+                        let me = |e: minimill_core::Error| ModelError(e.to_string());
+                        let mut drive = Drive::new(&a.params, h).map_err(me)?;
+                        match map.as_ref() {
+                            Some((_, old)) => drive.set_switch_state(old.switch_state()),
+                            None => drive.settle_mode(&xd, u.voltage, u.force, *load),
+                        }
+                        *map = Some((Discrete::new(plant, h).map_err(me)?, drive));
                     }
-                    let d = map.as_ref().expect("set just above");
-                    *x = d.step_zoh(x, &Input::new(u.voltage, u.force, *load));
+                    let (d, drive) = map.as_mut().expect("set just above");
+                    // The tool-side mode's rows of the linear map; the drive's
+                    // own rows from the switching drive (exact between events).
+                    let mut next =
+                        d.step_zoh(x, &Input::new(u.voltage, u.force, *load, 0.0, 0.0, 0.0));
+                    drive.advance(&mut xd, u.voltage, u.voltage, u.force, u.force, *load);
+                    next.fixed_rows_mut::<ND>(0).copy_from(&xd);
+                    *x = next;
                 }
                 Run::Closed { sim, voltage } => {
                     for _ in 0..ticks as u64 {

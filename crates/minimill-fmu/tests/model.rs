@@ -1,6 +1,8 @@
 //! The FMU's model against the core it wraps, and its resources file.
 
+use minimill_core::axial::{AxialModel, AxialParams};
 use minimill_core::closed_loop::simulate_closed_loop;
+use minimill_core::friction::FrictionParams;
 use minimill_core::params::*;
 use minimill_fmu::config::{FmuConfig, Loop};
 use minimill_fmu::model::{variables, Kind, Out};
@@ -8,7 +10,7 @@ use minimill_fmu::Model;
 use std::f64::consts::PI;
 
 /// Table 1 motor on a 10 mm screw (the core's test fixture, repeated here:
-/// it is `#[cfg(test)]` in the core).
+/// it is `#[cfg(test)]` in the core), with dry friction and an elastic nut.
 fn axis(cascade: bool) -> AxisParams {
     AxisParams {
         motor: MotorParams {
@@ -55,6 +57,8 @@ fn axis(cascade: bool) -> AxisParams {
             kvff: 41.0,
             kaff: 0.9,
             derivative_filter_hz: 1000.0,
+            friction_compensation: 1.0,
+            friction_band_m_per_s: 5e-4,
             kp_pos: 78.54,
             vff: 1.0,
             aff: 0.67,
@@ -66,7 +70,7 @@ fn axis(cascade: bool) -> AxisParams {
             kii: 3102.3,
         },
         compliance: ComplianceParams {
-            model: ComplianceModel::Lumped,
+            model: ComplianceModel::Modal,
             stiffness_n_per_m: 1.34e6,
             damping_n_s_per_m: 5.1,
             mass_kg: 0.04,
@@ -75,6 +79,23 @@ fn axis(cascade: bool) -> AxisParams {
             max_velocity_m_per_s: 0.25,
             max_acceleration_m_per_s2: 1.0,
             max_jerk_m_per_s3: 0.0,
+        },
+        // Dry friction and an elastic nut with backlash, so that the FMU's
+        // stepping meets the switching drive.
+        friction: FrictionParams {
+            sled_coulomb_n: 8.0,
+            sled_breakaway_n: 10.0,
+            sled_stribeck_velocity_m_per_s: 2e-3,
+            motor_coulomb_nm: 0.01,
+            motor_breakaway_nm: 0.012,
+            motor_stribeck_velocity_rad_per_s: 1.0,
+        },
+        axial: AxialParams {
+            model: AxialModel::Elastic,
+            stiffness_n_per_m: 4.0e7,
+            damping_n_s_per_m: 800.0,
+            backlash_m: 2e-6,
+            lead_error: Vec::new(),
         },
     }
 }

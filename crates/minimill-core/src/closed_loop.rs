@@ -107,6 +107,33 @@ impl AxisSim {
     /// the holding voltage, as a powered-up, homed axis stands. Without a
     /// load that is simply rest at `x0`. `seed` drives the encoder noise.
     pub fn new(p: &AxisParams, servo_rate_hz: f64, x0: f64, seed: u64) -> Result<Self> {
+        Self::build(p, servo_rate_hz, x0, seed, true)
+    }
+
+    /// As [`AxisSim::new`], but an axis whose load the drive cannot hold
+    /// ([`Plant::holding_at`] refuses it) starts at rest at `x0` with no
+    /// current and the controller's output preloaded to the full supply
+    /// against the load instead: the load then drags the sled away, as it
+    /// does on a machine (the job reports where it ends). Returns the refusal
+    /// beside it.
+    pub fn new_or_unheld(
+        p: &AxisParams,
+        servo_rate_hz: f64,
+        x0: f64,
+        seed: u64,
+    ) -> Result<(Self, Option<Error>)> {
+        match Self::build(p, servo_rate_hz, x0, seed, true) {
+            Ok(sim) => Ok((sim, None)),
+            // The holding refusals name the load (a non-finite load fails
+            // validation again below).
+            Err(e) if matches!(&e, Error::Param { path, .. } if path == "sled.load_force_n") => {
+                Ok((Self::build(p, servo_rate_hz, x0, seed, false)?, Some(e)))
+            }
+            Err(e) => Err(e),
+        }
+    }
+
+    fn build(p: &AxisParams, servo_rate_hz: f64, x0: f64, seed: u64, hold: bool) -> Result<Self> {
         p.validate()?;
         let ts = check_rate(servo_rate_hz)?;
         if !x0.is_finite() {
@@ -126,7 +153,14 @@ impl AxisSim {
             )
         });
         debug_assert!(d.phi.fixed_view::<ND, 2>(0, m0).iter().all(|v| *v == 0.0));
-        let (x9, v_hold) = plant.holding_at(x0, p)?;
+        let (x9, v_hold) = if hold {
+            plant.holding_at(x0, p)?
+        } else {
+            // Unheld: the controller pushes against the load at full supply
+            // (where its integrator would be a few ticks after switch-on).
+            let v = p.motor.supply_voltage_v * p.sled.load_force_n.signum();
+            (plant.rest_at(x0), v)
+        };
         let supply = p.motor.supply_voltage_v;
         let law = match &p.law() {
             ControlLaw::Pid => {
@@ -136,7 +170,7 @@ impl AxisSim {
                 Law::Pid(pid)
             }
             ControlLaw::Cascade(k) => {
-                if x9[idx::CURRENT].abs() > k.current_limit_a {
+                if hold && x9[idx::CURRENT].abs() > k.current_limit_a {
                     return Err(Error::param(
                         "sled.load_force_n",
                         format!(

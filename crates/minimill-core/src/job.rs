@@ -222,9 +222,11 @@ impl JobSim {
         let mut axes = Vec::with_capacity(3);
         for a in 0..3 {
             let axis_seed = seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(a as u64 + 1));
-            axes.push(
-                AxisSim::new(&params[a], servo_rate_hz, x0[a], axis_seed).map_err(|e| (a, e))?,
-            );
+            // A load the drive cannot hold starts unheld and drags the sled away.
+            let (sim, _refused) =
+                AxisSim::new_or_unheld(&params[a], servo_rate_hz, x0[a], axis_seed)
+                    .map_err(|e| (a, e))?;
+            axes.push(sim);
         }
         let ts = axes[0].period();
         let pts = path.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();

@@ -152,3 +152,31 @@ def test_an_inch_arc_rs274_accepts_is_planned_as_its_spiral() -> None:
     assert r[on_arc][0] == pytest.approx(0.098 * inch, abs=1e-3)
     assert r[on_arc][-1] == pytest.approx(np.hypot(0.069, 0.069) * inch, abs=1e-3)
     assert trajectory.position[-1] * 1e3 == pytest.approx(arc.end, abs=1e-6)
+
+
+@pytest.mark.parametrize("program", [p for p in PROGRAMS if p.name.startswith("freecad_")
+                                     and oracle.canon_moves(p.with_suffix(".canon").read_text())
+                                     .error is None], ids=lambda p: p.name)
+def test_freecad_programs_name_their_tools_with_the_corpus_tool_table(program: Path) -> None:
+    """With ``freecad_tools.yaml`` (the bits make_freecad.py gave FreeCAD) the T words
+    are the table's: no warning about ignored T words, and the report's tools are
+    FreeCAD's T1 (Ø5 mm end mill, every milling operation) and T2 (Ø3 mm drill, the
+    peck drilling after the second M6)."""
+    from minimill import Machine, cutters
+    from minimill.job import load_program
+
+    machine = Machine.from_yaml(CORPUS / "freecad_tools.yaml")
+    parsed, lines = load_program(program, machine)
+    assert not [w for w in parsed.warnings if "no tool table" in w]
+    rows = cutters.report_rows(parsed, machine)
+    assert [(r["number"], r["diameter_mm"]) for r in rows] == [(1, 5.0), (2, 3.0)]
+    change = max(e.line for e in parsed.events if e.code in ("M6", "M06"))
+    assert rows[0]["last_line"] < change < rows[1]["first_line"]
+    assert "drill" in "\n".join(lines[change - 8:change]).lower()
+
+
+def test_the_results_table_lists_every_program() -> None:
+    """SOURCES.md's results table (tests/corpus/results.py) has a row for every program."""
+    table = _text("SOURCES.md").split("## Results", 1)[1]
+    for program in PROGRAMS:
+        assert f"| {program.name} |" in table, f"{program.name} has no row in the results table"

@@ -325,6 +325,9 @@ def test_the_cutting_model_takes_the_first_cutting_tool_and_names_the_others(tmp
     program, _ = load_program(job, machine)
     tool = cutting_config(machine, program)["tool"]
     assert (tool["diameter_m"], tool["teeth"], tool["flute_length_m"]) == (0.003, 2, 0.020)
+    # its 20 mm flutes stick out of the collet, plus the machine tool's 5 mm of shank
+    base = Machine.default().to_dict()["tool"]
+    assert tool["stick_out_m"] == pytest.approx(0.020 + base["stick_out_m"] - base["flute_length_m"])
     rows = cutters.report_rows(program, machine)
     assert [(r["number"], r["first_line"], r["last_line"], r["cuts"]) for r in rows] == [
         (2, 5, 5, 1), (1, 8, 9, 2)]

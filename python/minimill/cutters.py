@@ -10,6 +10,9 @@ and its delay line are sized by that cutter's radius and teeth), so:
   cut (a feed or arc move with the spindle turning); the diameter, teeth and
   flute length it gives replace the machine's ``tool`` section (a ``.tbl``
   entry gives only the diameter: teeth and flute length stay the machine's);
+  a tool with longer flutes than the machine's sticks out of the collet by its
+  flutes plus the machine tool's exposed shank (``tool.stick_out_m`` less
+  ``tool.flute_length_m``), the lever of the tool-overload check;
 - without a table (or when that tool has no diameter) the machine's ``tool``
   cuts, and the interpreter's warning names the T words it ignored;
 - cuts made by another tool of the table are simulated with that cutter too,
@@ -84,7 +87,13 @@ def tool_section(machine: Machine, program: Program | None) -> dict[str, Any]:
     if e.teeth is not None:
         tool["teeth"] = int(e.teeth)
     if e.flute_length_mm is not None:
-        tool["flute_length_m"] = e.flute_length_mm * 1e-3
+        flutes = e.flute_length_mm * 1e-3
+        if "stick_out_m" in tool:
+            # The machine's tool sticks out of the collet by its flutes and some shank;
+            # a table tool with longer flutes sticks out at least as far beyond them.
+            shank = max(tool["stick_out_m"] - tool["flute_length_m"], 0.0)
+            tool["stick_out_m"] = max(tool["stick_out_m"], flutes + shank)
+        tool["flute_length_m"] = flutes
     return tool
 
 

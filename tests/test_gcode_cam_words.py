@@ -337,3 +337,21 @@ def test_the_cutting_model_takes_the_first_cutting_tool_and_names_the_others(tmp
     # without a table: the machine's tool, as it was
     bare, _ = load_program(job, Machine.default())
     assert cutting_config(Machine.default(), bare)["tool"] == Machine.default().to_dict()["tool"]
+
+
+def test_a_g28_position_outside_the_travel_is_refused_at_its_line(tmp_path: Path) -> None:
+    """The stored position is a machine position: no work offset moves it, and the
+    one-line refusal names the G28's line and the keys that set it."""
+    import subprocess
+    import sys
+
+    machine = tmp_path / "m.yaml"
+    machine.write_text("extends: default\ngcode: {g28_z_m: 0.01}\n")
+    job = tmp_path / "job.ngc"
+    job.write_text("G21 G90\nG0 X1 Y1 Z1\nG28\nM2\n")
+    for extra in ([], ["--fit"]):
+        r = subprocess.run([sys.executable, "-m", "minimill", "simulate", str(job), "-m",
+                            str(machine), *extra], capture_output=True, text=True, timeout=300)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+        assert r.stderr.startswith(f"{job}:3:1: error:") and "Z 10..10 mm" in r.stderr
+        assert "[-110, 0]" in r.stderr and "gcode.g28_*_m" in r.stderr

@@ -86,7 +86,8 @@ def config_cmd(
 
 _UNITS_HELP = ("Units of a program with no G20/G21 before its first move: mm or inch "
                "(default: the machine's gcode.default_units, mm).")
-_TOOL_TABLE_HELP = "LinuxCNC tool table (.tbl, values in mm): T, M6, G43 H and G10 L1 use it."
+_TOOL_TABLE_HELP = ("LinuxCNC tool table (.tbl, values in mm): T, M6, G43 H and G10 L1 use it; "
+                    "it replaces the machine file's tools:.")
 _SUB_PATH_HELP = ("Folder searched for name.ngc by o<name> call (repeatable; the program's "
                   "own folder is searched last).")
 

@@ -94,6 +94,8 @@ class Extents:
         cut_min, cut_max: (3,) extents of the feed and arc moves (G1/G2/G3 and
             the feed legs of cycles), work coordinates, NaN without any.
         lines: (3, 2) source lines of the floating minimum and maximum per axis.
+        fixed_lines: (3, 2) source lines of the fixed minimum and maximum per
+            axis (0: none).
     """
 
     work_min: np.ndarray
@@ -103,6 +105,7 @@ class Extents:
     cut_min: np.ndarray
     cut_max: np.ndarray
     lines: np.ndarray
+    fixed_lines: np.ndarray | None = None
 
     def machine(self, offset_mm: Any) -> tuple[np.ndarray, np.ndarray]:
         """Machine-coordinate extents at work offset ``offset_mm``: the floating
@@ -207,10 +210,15 @@ def program_extents(text: str | bytes, parse: Any, options: Mapping[str, Any]) -
     def nanmax(a: np.ndarray) -> np.ndarray:
         return np.array([np.nan if np.all(np.isnan(c)) else np.nanmax(c) for c in a.T])
 
+    fixed_lines = np.zeros((3, 2), dtype=int)
+    for ax in range(3):
+        if not np.all(np.isnan(fixed[:, ax])):
+            fixed_lines[ax] = line[int(np.nanargmin(fixed[:, ax]))], line[int(np.nanargmax(
+                fixed[:, ax]))]
     cut_lo = np.where(cutting[:, None], work_lo, np.nan)
     cut_hi = np.where(cutting[:, None], work_hi, np.nan)
     return Extents(nanmin(work_lo), nanmax(work_hi), nanmin(fixed), nanmax(fixed),
-                   nanmin(cut_lo), nanmax(cut_hi), lines)
+                   nanmin(cut_lo), nanmax(cut_hi), lines, fixed_lines)
 
 
 def _span_text(ext: Extents, frame: Frame, offset: np.ndarray | None) -> str:
@@ -264,11 +272,16 @@ def _check_fixed(ext: Extents, frame: Frame) -> None:
         lo, hi = ext.fixed_min[i], ext.fixed_max[i]
         if math.isnan(lo):
             continue
-        if lo < frame.min_mm[i] - 1e-9 or hi > frame.max_mm[i] + 1e-9:
+        below = lo < frame.min_mm[i] - 1e-9
+        if below or hi > frame.max_mm[i] + 1e-9:
+            line = None
+            if ext.fixed_lines is not None:
+                line = int(ext.fixed_lines[i, 0 if below else 1]) or None
             raise PlacementError(
                 f"the program's machine-coordinate moves (G53, G28/G30) reach {a.upper()} "
-                f"{lo:g}..{hi:g} mm, outside the travel {frame.travel_text(i)} mm; no work "
-                "offset moves them: they are positions of this machine")
+                f"{lo:g}..{hi:g} mm" + (f" (line {line})" if line else "") + ", outside the "
+                f"travel {frame.travel_text(i)} mm; no work offset moves them: they are "
+                "positions of this machine (G28/G30 go to gcode.g28_*_m/g30_*_m)", line)
 
 
 def check_fits(ext: Extents, frame: Frame, offset_mm: Any, how: str) -> None:

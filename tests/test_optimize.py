@@ -13,6 +13,7 @@ order, and the extra endpoints on the input's segments).
 from __future__ import annotations
 
 import importlib.util
+import itertools
 import json
 import math
 import shutil
@@ -102,7 +103,7 @@ def _limits(**kw: float) -> dict[str, float]:
 @pytest.fixture(scope="module")
 def pocket(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, object]:
     p = _write(tmp_path_factory.mktemp("opt"), "pocket.nc", POCKET)
-    return p, optimize(p, Machine.default(), limits=_limits(force_n=150.0, chip_load_mm=0.05))
+    return p, optimize(p, Machine.default(), limits=_limits(force_n=70.0))
 
 
 @pytest.fixture(scope="module")
@@ -128,25 +129,32 @@ def test_slot_entry_slower_than_the_following_straight(pocket):
     assert res.limits_held, res.after
 
 
-def test_chip_limit_feed_ratio_is_the_immersion_law(tmp_path):
-    """Under a chip limit alone the feed of a pass at a_e/D = 0.25 over that of the slot
-    is sin φ_max(slot) / sin φ_max(0.25) = 1 / sin 60° = 1.155 (h = f_z·sin φ)."""
+def test_chip_load_is_the_feed_per_tooth_and_bounds_the_thickest_chip(tmp_path):
+    """Under a chip-load limit L alone a cutting line runs at F = L·N·n (the tool maker's
+    feed per tooth: 0.05 mm × 2 teeth × 10 000 rpm = 1000 mm/min) unless its thickest chip
+    passes L first; the thickest chip is f_z·sin φ_max: 1 in the slot, sin 60° = 0.866 at
+    a_e/D = 0.25 (eq. 13)."""
     p = _write(tmp_path, "pocket.nc", POCKET)
-    res = optimize(p, Machine.default(), limits=_limits(chip_load_mm=0.05), split=False,
-                   max_passes=1)
+    m = Machine.default()
+    meas = measure(run_job(p, m))
+    thin = meas[8].values["thickest_chip_mm"] / meas[6].values["thickest_chip_mm"]
+    assert thin == pytest.approx(math.sin(math.acos(1.0 - 2.0 * 0.25)), rel=0.05)
+    res = optimize(p, m, limits=_limits(chip_load_mm=0.05), split=False)
     new = {c["line"]: c["new_mm_min"] for c in res.changes}
-    ratio = new[8] / new[6]
-    expected = 1.0 / math.sin(math.acos(1.0 - 2.0 * 0.25))
-    assert ratio == pytest.approx(expected, rel=0.05)
+    fz_feed = 0.05 * 2 * 10000
+    assert new[8] == pytest.approx(fz_feed, rel=0.02)
+    # the slot's thickest chip is a little above f_z (the tool's vibration regenerates it)
+    assert 0.95 * fz_feed <= new[6] <= fz_feed
+    assert res.limits_held
 
 
 def test_raising_a_limit_never_lengthens_the_cycle(tmp_path):
     p = _write(tmp_path, "pocket.nc", POCKET)
     m = Machine.default()
-    for key, values in (("force_n", (60.0, 90.0, 150.0)), ("chip_load_mm", (0.02, 0.04))):
+    for key, values in (("force_n", (50.0, 70.0, 150.0)), ("chip_load_mm", (0.02, 0.04))):
         times = [optimize(p, m, limits=_limits(**{key: v})).after["cycle_time_s"]
                  for v in values]
-        assert all(b <= a + 1e-3 for a, b in zip(times, times[1:], strict=False)), (key, times)
+        assert all(b <= a + 1e-3 for a, b in itertools.pairwise(times)), (key, times)
 
 
 def test_program_at_its_limits_comes_back_unchanged(tmp_path):

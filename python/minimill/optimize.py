@@ -237,7 +237,13 @@ def measure(result: JobResult) -> dict[int, LineMeasure]:
         cutting = bool(r and r["cutting_time_s"] > 0)
         values: dict[str, float] = {"contour_error_um": ce.get(ln, 0.0)}
         if r is not None:
-            values["chip_load_mm"] = float(r["max_chip_um"]) * 1e-3
+            # The tool maker's chip load is the feed per tooth (as the cutting table's
+            # warning reads it); the thickest chip a tooth really cut (regeneration
+            # included) is bounded by the same limit. Both ∝ feed.
+            chip = float(r["max_chip_um"]) * 1e-3
+            values["thickest_chip_mm"] = chip
+            values["feed_per_tooth_mm"] = float(r["feed_per_tooth_mm"])
+            values["chip_load_mm"] = max(values["feed_per_tooth_mm"], chip)
             # Resultant of the per-axis peaks: ≥ the true peak resultant (conservative).
             values["force_n"] = math.sqrt(r["peak_force_x_n"] ** 2 + r["peak_force_y_n"] ** 2
                                           + r["peak_force_z_n"] ** 2)
@@ -298,7 +304,7 @@ def _ratio(values: Mapping[str, float], limits: Mapping[str, float],
     error ∝ feed, force and power by ``law`` (∝ feed without one). A factor ≤ 0: the
     limit cannot be met at any feed."""
     best, which = math.inf, None
-    h = values.get("chip_load_mm", 0.0) * 1e-3
+    h = values.get("thickest_chip_mm", 0.0) * 1e-3
     for k, lim in limits.items():
         v = values.get(k, 0.0)
         if v <= 0:
@@ -630,6 +636,8 @@ def summary(result: JobResult, meas: Mapping[int, LineMeasure],
             continue
         src = origin[m.line][0] if origin and m.line in origin else m.line
         for k, v in m.values.items():
+            if k not in LIMIT_KEYS:
+                continue
             entry = {"value": round(v, 6), "line": m.line, "input_line": src}
             if k not in worst or v > worst[k]["value"]:
                 worst[k] = entry
@@ -791,6 +799,9 @@ def _piece_feeds(m: LineMeasure, segs: list[list[int]], fpk: np.ndarray, cpk: np
         rel = pk / top if top > 0 else 0.0
         vals = {k: v * rel for k, v in m.values.items() if k != "contour_error_um"}
         vals["contour_error_um"] = float(cpk[seg].max())
+        # The feed per tooth is the line's, whatever the engagement.
+        vals["feed_per_tooth_mm"] = m.values.get("feed_per_tooth_mm", 0.0)
+        vals["chip_load_mm"] = max(vals["feed_per_tooth_mm"], vals.get("thickest_chip_mm", 0.0))
         if pk < AIR_FORCE_N:
             f = cap
         else:

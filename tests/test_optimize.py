@@ -151,9 +151,11 @@ def test_chip_load_is_the_feed_per_tooth_and_bounds_the_thickest_chip(tmp_path):
 def test_raising_a_limit_never_lengthens_the_cycle(tmp_path):
     p = _write(tmp_path, "pocket.nc", POCKET)
     m = Machine.default()
-    for key, values in (("force_n", (50.0, 70.0, 150.0)), ("chip_load_mm", (0.02, 0.04))):
-        times = [optimize(p, m, limits=_limits(**{key: v})).after["cycle_time_s"]
-                 for v in values]
+    # Limits every line can meet (an infeasible line keeps its input feed instead).
+    for key, values in (("force_n", (60.0, 90.0, 150.0)), ("chip_load_mm", (0.02, 0.04))):
+        runs = [optimize(p, m, limits=_limits(**{key: v})) for v in values]
+        assert not any(r.infeasible for r in runs)
+        times = [r.after["cycle_time_s"] for r in runs]
         assert all(b <= a + 1e-3 for a, b in itertools.pairwise(times)), (key, times)
 
 

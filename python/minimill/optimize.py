@@ -37,9 +37,9 @@ them; only the lines the verification finds over a limit are corrected, by a
 secant through their two measured (feed, value) points (the edge force and the
 contour error's floor are the intercepts the ∝ law misses), for at most
 ``max_passes`` re-simulations. A line whose value does not fall with the feed
-(a contour-error transient at a corner that slowing does not remove, chatter)
-keeps at most its input feed and is reported as infeasible with the reason, as
-is a line that would need a feed below ``min_feed``. Chatter does not depend on
+(a contour-error transient at a corner that slowing does not remove, chatter),
+or that would need a feed below ``min_feed``, keeps at most its input feed and is
+reported as infeasible with the reason: never slowed to a crawl. Chatter does not depend on
 the feed in the linear stability model (it is set by the axial depth and the
 spindle speed, docs/chatter.md).
 
@@ -1059,10 +1059,12 @@ def optimize(
             else:
                 r, which = _ratio(values, lim, law)
                 f = min(cap, feed0 * r)
-                if r <= 0 and which is not None:
-                    unit.infeasible = (f"{which} {values[which]:.4g}: the edge (rubbing) "
-                                       "term of eq. (12) alone passes the limit at this depth "
-                                       "of cut, at any feed")
+                if which is not None and (r <= 0 or feed0 * r < min_feed):
+                    unit.infeasible = (
+                        f"{which} {values[which]:.4g}: the edge (rubbing) term of eq. (12) "
+                        "alone passes the limit at this depth of cut, at any feed" if r <= 0
+                        else f"{which} {values[which]:.4g} needs a feed of {feed0 * r:.3g} "
+                        f"mm/min, below --min-feed {min_feed:g}; the line keeps its feed")
                     others = {k: v for k, v in lim.items() if k != which}
                     r2, _ = _ratio(values, others, law)
                     unit.piece.feed = max(min_feed, min(feed0, feed0 * r2))
@@ -1085,10 +1087,6 @@ def optimize(
                                 p.feed = max(p.feed, min_feed)
                                 units.append(_Unit([ln], p, feed0, []))
                             continue
-                if f < min_feed:
-                    unit.infeasible = (f"{which} needs a feed of {f:.3g} mm/min, below "
-                                       f"--min-feed {min_feed:g}")
-                    f = min_feed
                 unit.piece.feed = feed0 if abs(f - feed0) <= KEEP_FRACTION * feed0 else f
             units.append(unit)
             for ln in members:
@@ -1154,9 +1152,11 @@ def optimize(
                     continue
                 else:
                     continue
-                if f < min_feed:
-                    u.infeasible = f"{which} needs a feed below --min-feed {min_feed:g} mm/min"
-                    f = min_feed
+                if f < min_feed:  # reported, not crawled: the input's feed (or the others')
+                    u.infeasible = (f"{which} {values[which]:.4g} needs a feed below "
+                                    f"--min-feed {min_feed:g} mm/min; the line keeps its feed")
+                    r2, _ = _ratio(values, {k: v for k, v in lim.items() if k != which}, law)
+                    f = max(min_feed, min(u.feed0, cur * r2))
                 u.piece.feed = f
                 slowed = True
             # Speeding up is worth a simulation only for ≥ 1 % of the cycle (or when the
@@ -1176,6 +1176,24 @@ def optimize(
             result = _simulate(out_text, machine, path.name, gcode_options)
             t_sim += time.perf_counter() - t0
             sims += 1
+        if method == "physics":
+            # What the last simulation still finds over a limit is reported, never hidden.
+            final: dict[int, list[LineMeasure]] = {}
+            for out_ln, m in measure(result).items():
+                owner = unit_of.get(origin.get(out_ln, (0, 0)))
+                if owner is not None:
+                    final.setdefault(owner, []).append(m)
+            for owner, ms in final.items():
+                u = units[owner]
+                cutting, _, values = _merge(ms)
+                if u.infeasible or not cutting:
+                    continue
+                over = [k for k, v in lim.items() if values.get(k, 0.0) > v * (1 + KEEP_FRACTION)]
+                if over:
+                    k = over[0]
+                    u.infeasible = (f"{k} {values[k]:.4g} still over the limit at "
+                                    f"{u.piece.feed:.4g} mm/min after {sims - 1} simulations of "
+                                    f"the rewritten program (max_passes {max_passes})")
     infeasible: list[dict[str, Any]] = [
         {"line": u.lines[0], "lines": u.lines, "reason": u.infeasible}
                   for u in units if u.infeasible and u.lines]

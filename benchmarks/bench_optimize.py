@@ -100,7 +100,7 @@ def speed(lines: int, repeats: int) -> dict[str, Any]:
 
     text = raster_program(1.0)
     body = text.splitlines()
-    text = "\n".join(body[:lines - 3] + ["G0 Z5", "M5", "M2"]) + "\n"
+    text = "\n".join([*body[:lines - 3], "G0 Z5", "M5", "M2"]) + "\n"
     m = Machine.default()
     runs: list[dict[str, float]] = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -130,6 +130,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--skip-table", action="store_true")
     ap.add_argument("--skip-speed", action="store_true")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--markdown", action="store_true", help="also print the table as Markdown "
+                    "(the one in README.md and BENCHMARKS.md)")
     args = ap.parse_args(argv)
     print(f"machine: {machine_line()}, Python {platform.python_version()}", flush=True)
     out: dict[str, Any] = {"machine": machine_line()}
@@ -164,9 +166,36 @@ def main(argv: list[str] | None = None) -> int:
               f"{s['simulations']:.0f} runs, search {s['search_s']:.3f} s); one run_job "
               f"{s['run_job_s']:.2f} s; saved {100 * s['saved']:+.1f} %, held {s['held']} "
               f"(medians of {args.repeats})", flush=True)
+    if args.markdown and out.get("table"):
+        print(markdown(out["table"]))
     if args.json:
         print(json.dumps(out, indent=1))
     return 0
+
+
+#: Short names of the reasons a line is reported (for the table).
+_LABELS = {"edge (rubbing)": "edge force alone", "does not fall": "not set by the feed",
+           "below --min-feed": "below --min-feed", "still over": "still over after the passes",
+           "chatter": "chatter"}
+
+
+def markdown(rows: list[dict[str, Any]]) -> str:
+    """The results table: cycle times, change, limits and the lines reported."""
+    out = ["| program | input s | input within limits | physics s | physics | lines reported | "
+           "curvature s | curvature | curvature within limits |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        ph, cu = r["physics"], r["curvature"]
+        rep = str(ph["infeasible"]) if ph["infeasible"] else "0"
+        if ph["first_infeasible"]:
+            head, _, reason = ph["first_infeasible"].partition(": ")
+            label = next((v for k, v in _LABELS.items() if k in reason), reason)
+            rep += f" ({head}: {reason.split(' ')[0]}, {label})"
+        out.append(f"| `{Path(r['program']).name}` | {ph['before_s']:.1f} | "
+                   f"{r['input_held'].replace('no: ', 'no — ')} | {ph['after_s']:.1f} | "
+                   f"**{100 * ph['saved']:+.0f} %** | {rep} | {cu['after_s']:.1f} | "
+                   f"{100 * cu['saved']:+.0f} % | {'yes' if cu['limits_held'] else 'no'} |")
+    return "\n".join(out)
 
 
 if __name__ == "__main__":

@@ -1,10 +1,16 @@
 """Speed of the axis core, measured side by side in one run.
 
-1. Closed loop, ns per axis-tick: `_core.simulate_job` (three axes of the
-   default machine, servo 5 kHz) following a long back-and-forth trajectory,
-   recording every 1000th tick, so the figure is the per-tick physics
-   (encoder, PID, exact ZOH step, metrics, contour error); and
-   `_core.closed_loop` for one axis recording every tick (12 arrays).
+1. Closed loop, ns per axis-tick: `_core.simulate_job` (three axes, servo
+   5 kHz) following a long back-and-forth trajectory, recording every 1000th
+   tick, so the figure is the per-tick physics of the pure Rust loop
+   (encoder, PID, exact ZOH step with the friction's switching, metrics,
+   contour error), on three machines side by side: the default (viscous
+   friction only, rigid nut: the non-switching path, the drive as it was
+   before dry friction), the default with dry friction on sled and motor fed
+   forward (the switching path), and that with the elastic nut as well
+   (`axial.model: elastic`, eq. 14 between nut and sled); and
+   `_core.closed_loop` for one axis of the default recording every tick
+   (12 arrays).
 2. The open-loop case of tests/test_axis_open_loop.py (trapezoidal 0→24 V,
    0→50 N pulse, 0.3 s on a 0.1 ms grid): `minimill.open_loop` against scipy
    `solve_ivp` (DOP853, rtol 1e-9, atol 1e-12, restarted at the input kinks).
@@ -53,7 +59,23 @@ def trajectory(n: int, rate: float, mid: np.ndarray) -> tuple[np.ndarray, np.nda
     return pos, vel, acc
 
 
-def bench_job(machine: Machine, n: int) -> float:
+def variants() -> dict[str, Machine]:
+    """The machines of the job figure (module doc), by name."""
+    m = Machine.default()
+    # A mini mill's dry friction (tests/test_cascade.py uses the same): 12 N Coulomb
+    # on the sled (breakaway 15.6 N), three quarters of Table 1's no-load torque on the
+    # motor (16.2 mN·m, breakaway 19.4), fed forward by the controller.
+    dry = {f"axes.{a}.{k}": v for a in "xyz" for k, v in (
+        ("friction.sled_coulomb_n", 12.0), ("friction.sled_breakaway_n", 15.6),
+        ("friction.motor_coulomb_nm", 0.0162), ("friction.motor_breakaway_nm", 0.0194),
+        ("controller.friction_compensation", 1.0))}
+    elastic = {f"axes.{a}.axial.model": "elastic" for a in "xyz"}
+    return {"viscous only, rigid nut (default)": m,
+            "dry friction, rigid nut": m.with_values(dry),
+            "dry friction, elastic nut": m.with_values({**dry, **elastic})}
+
+
+def bench_job(machine: Machine, n: int, repeats: int = 5) -> float:
     rate = machine.servo_rate_hz
     sleds = [machine.axis_dict(a)["sled"] for a in "xyz"]
     lo = np.array([s["min_limit_m"] for s in sleds])
@@ -68,7 +90,7 @@ def bench_job(machine: Machine, n: int) -> float:
         r = _core.simulate_job(axes, rate, pos, vel, acc, line, path, idx, 1000, 0, None)
         assert r["completed"], r["faults"]
 
-    return median_time(run, 5) / (3 * n) * 1e9
+    return median_time(run, repeats) / (3 * n) * 1e9
 
 
 def bench_closed_loop(machine: Machine, n: int) -> float:
@@ -113,11 +135,20 @@ def main() -> None:
         ["lscpu"], check=False, capture_output=True, text=True).stdout.splitlines() if ln.startswith("Model name")),
         platform.processor())
     print(f"machine: {cpu}, {platform.system()} {platform.release()}, Python {platform.python_version()}")
+    load = subprocess.run(["uptime"], check=False, capture_output=True, text=True).stdout.strip()
+    print(f"load: {load}")
     m = Machine.default()
     n = 2_000_000
-    job_ns = bench_job(m, n)
+    # Interleaved, so that each median's samples see the same load.
+    cases = variants()
+    times: dict[str, list[float]] = {name: [] for name in cases}
+    for _ in range(5):
+        for name, machine in cases.items():
+            times[name].append(bench_job(machine, n, repeats=1))
+    for name, ts in times.items():
+        print(f"closed loop, simulate_job (3 axes, {n} ticks, record every 1000), {name}: "
+              f"{statistics.median(ts):.1f} ns per axis-tick (runs {', '.join(f'{t:.1f}' for t in ts)})")
     cl_ns = bench_closed_loop(m, n)
-    print(f"closed loop, simulate_job (3 axes, {n} ticks, record every 1000): {job_ns:.1f} ns per axis-tick")
     print(f"closed loop, closed_loop (1 axis, {n} ticks, every tick recorded): {cl_ns:.1f} ns per axis-tick")
 
     t = np.linspace(0.0, 0.3, 3001)

@@ -106,6 +106,9 @@ impl FrictionFeedForward {
     }
 }
 
+/// `v²/vs²` past which [`FrictionLaw::slip_magnitude`] drops the Stribeck part.
+const STRIBECK_CUTOFF: f64 = 40.0;
+
 /// One body's dry-friction law (see the module doc).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrictionLaw {
@@ -153,12 +156,18 @@ impl FrictionLaw {
 
     /// Magnitude of the friction while slipping at velocity `v`:
     /// `Fc + (Fs − Fc) exp(−v²/vs²)`.
+    ///
+    /// Past `v²/vs² = 40` (|v| > 6.3 vs) the Stribeck part is below
+    /// `e^{−40} (Fs − Fc) ≈ 4e-18 (Fs − Fc)`, under the rounding of `Fc` for
+    /// any `Fs < 20 Fc`: it is dropped there, which spares the exponential on
+    /// every tick of a moving axis.
     #[inline]
     pub fn slip_magnitude(&self, v: f64) -> f64 {
-        if self.inv_vs2 == 0.0 {
+        let z = v * v * self.inv_vs2;
+        if self.inv_vs2 == 0.0 || z > STRIBECK_CUTOFF {
             self.coulomb
         } else {
-            self.coulomb + (self.breakaway - self.coulomb) * (-v * v * self.inv_vs2).exp()
+            self.coulomb + (self.breakaway - self.coulomb) * (-z).exp()
         }
     }
 

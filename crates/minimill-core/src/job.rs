@@ -167,7 +167,13 @@ fn check_xyz(name: &str, a: &[f64], n: usize, first: usize) -> Result<()> {
             ),
         ));
     }
-    if let Some(k) = a.iter().position(|v| !v.is_finite()) {
+    // A reduction without early exit vectorises (this runs over every setpoint
+    // of every chunk); the scan that names the bad value runs only after it fails.
+    if a.iter().fold(false, |bad, v| bad | !v.is_finite()) {
+        let k = a
+            .iter()
+            .position(|v| !v.is_finite())
+            .expect("one is not finite");
         return Err(Error::input(
             name,
             format!(

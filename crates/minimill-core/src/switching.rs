@@ -78,6 +78,20 @@ struct Map {
     g1_f: SVector<f64, ND>,
 }
 
+/// One exact step of map `m` from `x0`: inputs `u` at its start, voltage and
+/// force rising by `dv`, `df` over it (first-order hold).
+#[inline(always)]
+fn step(m: &Map, x0: &DriveState, u: &SVector<f64, NU>, dv: f64, df: f64) -> DriveState {
+    let mut x1 = m.phi * x0 + m.g0 * u;
+    if dv != 0.0 {
+        x1 += m.g1_v * dv;
+    }
+    if df != 0.0 {
+        x1 += m.g1_f * df;
+    }
+    x1
+}
+
 /// The velocity row of the free plant (for the holding force) of one body.
 #[derive(Debug, Clone, Copy)]
 struct HoldRow {
@@ -201,9 +215,19 @@ impl Drive {
         (self.mode, self.dir_motor, self.dir_sled) = s;
     }
 
+    #[inline]
     fn map(&mut self, mode: Mode, level: usize) -> Result<&Map> {
         let k = mode.index() * (LEVELS + 1) + level;
         if self.maps[k].is_none() {
+            self.build_map(mode, level, k)?;
+        }
+        Ok(self.maps[k].as_deref().expect("built above"))
+    }
+
+    /// Compute the map of (mode, level) on its first use.
+    #[cold]
+    fn build_map(&mut self, mode: Mode, level: usize, k: usize) -> Result<()> {
+        {
             let pl = Plant::with_mode(&self.params, mode);
             let d = Discrete::new(&pl, self.h / (1u64 << level) as f64)?;
             self.maps[k] = Some(Box::new(Map {
@@ -213,7 +237,7 @@ impl Drive {
                 g1_f: d.gamma1.fixed_view::<ND, 1>(0, input::FORCE).into_owned(),
             }));
         }
-        Ok(self.maps[k].as_deref().expect("built above"))
+        Ok(())
     }
 
     /// The nut's relative coordinate `δ − e_lead` (m).
@@ -391,14 +415,7 @@ impl Drive {
         if !self.switching {
             let u = self.inputs(x, v0, f0, load);
             let m = self.maps[0].as_deref().expect("built in new");
-            let mut x1 = m.phi * *x + m.g0 * u;
-            if v1 != v0 {
-                x1 += m.g1_v * (v1 - v0);
-            }
-            if f1 != f0 {
-                x1 += m.g1_f * (f1 - f0);
-            }
-            *x = x1;
+            *x = step(m, x, &u, v1 - v0, f1 - f0);
             return;
         }
         let n: usize = 1 << LEVELS;
@@ -426,17 +443,8 @@ impl Drive {
                         // did not (same matrix, smaller scale); keep the state if it does.
                         Err(_) => return,
                     };
-                    let step = |u: &SVector<f64, NU>| {
-                        let mut x1 = m.phi * x0 + m.g0 * u;
-                        if vb != va {
-                            x1 += m.g1_v * (vb - va);
-                        }
-                        if fb != fa {
-                            x1 += m.g1_f * (fb - fa);
-                        }
-                        x1
-                    };
-                    let x1 = step(&u);
+                    let (dv, df) = (vb - va, fb - fa);
+                    let x1 = step(m, &x0, &u, dv, df);
                     // Second order in the Stribeck part: where it changed over the
                     // step, step again with the mean of its start and end values.
                     let mut uc = u;
@@ -462,7 +470,7 @@ impl Drive {
                         }
                     }
                     if again {
-                        step(&uc)
+                        step(m, &x0, &uc, dv, df)
                     } else {
                         x1
                     }

@@ -13,7 +13,17 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from minimill.config import Machine
 from scipy.linalg import expm
+
+
+def without_dry_friction(machine: Machine) -> Machine:
+    """``machine`` with its dry friction (and the friction feed-forward) off: viscous
+    friction only, the equations this module implements. The dry friction itself is
+    checked against scipy with events in tests/test_friction.py."""
+    keys = ("friction.sled_coulomb_n", "friction.sled_breakaway_n", "friction.motor_coulomb_nm",
+            "friction.motor_breakaway_nm", "controller.friction_compensation")
+    return machine.with_values({f"axes.{a}.{k}": 0.0 for a in "xyz" for k in keys})
 
 
 def zoh_map(p: dict, rate: float) -> tuple[np.ndarray, np.ndarray, float]:

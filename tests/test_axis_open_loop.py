@@ -20,6 +20,7 @@ import minimill
 import numpy as np
 import pytest
 from minimill.config import Machine
+from reference_law import without_dry_friction
 from scipy.integrate import simpson, solve_ivp
 
 # Trapezoidal voltage: 0 → 24 V in 20 ms, held, back to 0 by 220 ms.
@@ -95,7 +96,7 @@ def scipy_reference(p: dict, model: str, t: np.ndarray) -> np.ndarray:
 
 
 def machine_with(model: str) -> Machine:
-    return Machine.default().with_values({"axes.x.compliance.model": model})
+    return without_dry_friction(Machine.default()).with_values({"axes.x.compliance.model": model})
 
 
 @pytest.mark.parametrize("model", ["none", "modal"])
@@ -160,7 +161,7 @@ def test_energy_balance(model: str) -> None:
 
 
 def test_halving_the_grid_changes_nothing() -> None:
-    m = Machine.default()
+    m = without_dry_friction(Machine.default())
     coarse, fine = grid(1e-4), grid(0.5e-4)
     a = minimill.open_loop(m, "x", coarse, voltage(coarse), force(coarse))
     b = minimill.open_loop(m, "x", fine, voltage(fine), force(fine))

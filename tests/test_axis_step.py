@@ -16,7 +16,7 @@ import minimill
 import numpy as np
 import pytest
 from minimill.config import Machine
-from reference_law import simulate_axis
+from reference_law import simulate_axis, without_dry_friction
 
 
 def reference_step(p: dict, rate: float, x0: float, target: float, n: int) -> dict[str, np.ndarray]:
@@ -53,5 +53,5 @@ def test_paper_preset_step_is_well_damped_and_matches_reference_law() -> None:
 @pytest.mark.parametrize("axis", ["x", "z"])
 def test_default_machine_step_matches_reference_law(axis: str) -> None:
     """The tuned default (filtered D; on Z the spindle's weight as sled load)."""
-    s = check_against_reference(Machine.default(), axis, 1e-3, 0.3, tol_m=1e-9)
+    s = check_against_reference(without_dry_friction(Machine.default()), axis, 1e-3, 0.3, tol_m=1e-9)
     assert s.info["Overshoot"] < 10.0

@@ -5,7 +5,10 @@
 - the closed form of a servo mismatch: two first-order axes with time
   constants τ_p, τ_q trace an ellipse at 45° whose mismatch is τ_q − τ_p;
 - a reversal spike of known height and width on a synthetic trace;
-- physics: with no friction the simulated machine shows no reversal spikes.
+- physics: with no friction the simulated machine shows no reversal spikes;
+  without friction compensation they grow with the Coulomb friction, in
+  proportion to it (a linear loop's error under a friction step of 2·Fc at the
+  reversal scales with Fc), and the friction feed-forward shrinks them.
 """
 
 from __future__ import annotations
@@ -23,11 +26,18 @@ R_MM = 10.0
 FEED = 1000.0
 
 
-def fine_encoder_machine() -> Machine:
-    """The default machine with 1000x finer encoders (no quantization floor)."""
+def fine_encoder_machine(sled_coulomb_n: float = 0.0, compensation: float = 0.0) -> Machine:
+    """The default machine with 1000x finer encoders (no quantization floor) and
+    its dry friction replaced: Coulomb ``sled_coulomb_n`` on the sled (breakaway
+    1.3x), none on the motor (0 = viscous friction only), the friction
+    feed-forward at ``compensation``."""
     d = Machine.default().to_dict()
     for a in "xyz":
         d["axes"][a]["encoder"]["counts_per_rev"] *= 1000
+        d["axes"][a]["friction"].update(sled_coulomb_n=sled_coulomb_n,
+                                        sled_breakaway_n=1.3 * sled_coulomb_n,
+                                        motor_coulomb_nm=0.0, motor_breakaway_nm=0.0)
+        d["axes"][a]["controller"]["friction_compensation"] = compensation
     return Machine.from_dict(d)
 
 
@@ -149,6 +159,29 @@ def test_without_friction_there_are_no_reversal_spikes():
     res = ballbar.ballbar(fine_encoder_machine(), R_MM, FEED, "xy")
     assert res.reversal_spike_um < 0.01
     assert res.circularity_um < 0.1
+
+
+def test_reversal_spikes_grow_with_coulomb_friction_and_compensation_shrinks_them():
+    fcs = [6.0, 12.0, 24.0]
+    bare = [ballbar.ballbar(fine_encoder_machine(fc), R_MM, FEED, "xy") for fc in fcs]
+    comp = [ballbar.ballbar(fine_encoder_machine(fc, 1.0), R_MM, FEED, "xy") for fc in fcs]
+    h = [r.reversal_spike_um for r in bare]
+    # Uncompensated: outward spikes (the axis sticks and lags its reversing
+    # command) at every quadrant, far above the quantization-free floor ...
+    for r in bare:
+        for run in r.runs:
+            assert all(s["height_um"] > 1.0 for s in run.spikes), run.spikes
+    # ... growing with Fc, in proportion to it: doubling the friction step
+    # doubles the error a linear loop needs to take it up (less a little: the
+    # stuck interval shortens the transient).
+    assert h[0] < h[1] < h[2]
+    for lo, hi in zip(h, h[1:]):
+        assert 1.8 < hi / lo < 2.05, h
+    # The friction feed-forward takes most of the step off the loop.
+    for b, c in zip(bare, comp):
+        assert c.reversal_spike_um < 0.5 * b.reversal_spike_um, (b.reversal_spike_um,
+                                                                 c.reversal_spike_um)
+        assert c.circularity_um < b.circularity_um
 
 
 @pytest.mark.parametrize("plane", ["xz", "yz"])

@@ -17,11 +17,14 @@ import numpy as np
 import pytest
 from minimill import _core
 from minimill.config import Machine
-from reference_law import zoh_map
+from reference_law import without_dry_friction, zoh_map
 
 
-def cascade(axis: str = "x") -> Machine:
-    return Machine.default().with_values({f"axes.{axis}.controller.type": "cascade"})
+def cascade(axis: str = "x", dry_friction: bool = False) -> Machine:
+    """The default machine with a cascade on ``axis``; by default without dry friction
+    (the reference law's equations are viscous only)."""
+    m = Machine.default() if dry_friction else without_dry_friction(Machine.default())
+    return m.with_values({f"axes.{axis}.controller.type": "cascade"})
 
 
 def reference_cascade(p: dict, rate: float, x0: float, ref_pos: np.ndarray, ref_vel: np.ndarray,
@@ -128,7 +131,7 @@ def test_default_current_gains_give_the_stated_bandwidth() -> None:
 def test_velocity_integrator_rejects_a_constant_force_on_a_ramp() -> None:
     """At constant speed a 30 N force is stepped on: the following error returns to within a
     few counts (velocity integrator); the steady current is the torque balance plus the viscous
-    losses at that speed. With kiv = 0 the error stays, ≈ Δi/(kv·kp_pos)."""
+    losses and the Coulomb friction at that speed (dry friction, fed forward). With kiv = 0 the error stays, ≈ Δi/(kv·kp_pos)."""
     rate = 5000.0
     n = 20_000
     v = 0.02
@@ -137,7 +140,14 @@ def test_velocity_integrator_rejects_a_constant_force_on_a_ramp() -> None:
     f = np.where(t >= 1.0, 30.0, 0.0)
     errs = {}
     for kiv in (None, 0.0):
-        m = cascade("x") if kiv is None else cascade("x").with_values({"axes.x.controller.kiv": kiv})
+        # Dry friction as a mini mill has it (12 N on the sled, three quarters of
+        # Table 1's no-load torque on the motor), fed forward.
+        m = cascade("x", dry_friction=True).with_values({
+            "axes.x.friction.sled_coulomb_n": 12.0, "axes.x.friction.sled_breakaway_n": 15.6,
+            "axes.x.friction.motor_coulomb_nm": 0.0162, "axes.x.friction.motor_breakaway_nm": 0.0194,
+            "axes.x.controller.friction_compensation": 1.0})
+        if kiv is not None:
+            m = m.with_values({"axes.x.controller.kiv": kiv})
         p = m.axis_dict("x")
         r = _core.closed_loop(p, rate, pos, vel, acc, force=f, initial_position=0.01)
         rr = p["screw"]["lead_m"] / (2 * math.pi)
@@ -147,7 +157,10 @@ def test_velocity_integrator_rejects_a_constant_force_on_a_ramp() -> None:
         e = pos[tail] - r["position_encoder"][tail]
         errs[kiv] = float(np.mean(e))
         visc = (p["motor"]["viscous_damping_nm_s_per_rad"] + rr**2 * p["sled"]["viscous_damping_n_s_per_m"]) * v / rr / kt
-        assert np.mean(r["current"][tail]) == pytest.approx(di + visc, rel=0.02)
+        fr = p["friction"]
+        coulomb = (fr["motor_coulomb_nm"] + rr * fr["sled_coulomb_n"]) / kt
+        assert coulomb > 0.2 * di  # the dry friction takes a real share
+        assert np.mean(r["current"][tail]) == pytest.approx(di + visc + coulomb, rel=0.02)
         if kiv == 0.0:
             k = p["controller"]
             assert errs[kiv] == pytest.approx(di / (k["kv"] * k["kp_pos"]), rel=0.1)

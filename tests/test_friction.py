@@ -226,3 +226,33 @@ def test_energy_balance_with_friction() -> None:
     friction = np.trapezoid(fm * np.abs(wm) + fs * np.abs(vs), t)
     assert friction > 0.05 * e_loss, "dry friction takes a real share"
     assert abs(e_in - e_loss - (stored[-1] - stored[0])) < 1e-6 * e_in
+
+
+def test_a_load_the_supply_cannot_hold_is_refused(tmp_path) -> None:
+    """Holding a sled load Fl at rest takes kt·i = r·Fl (the coupling row), V = R·i:
+    past the supply no equilibrium exists. step_response (which starts from it) refuses
+    with the key and the figures; the CLI says it in one line, exit 2."""
+    m = Machine.default()
+    p = m.axis_dict("x")
+    r = p["screw"]["lead_m"] / (2 * math.pi)
+    kt, res, supply = (p["motor"][k] for k in ("torque_constant_nm_per_a", "resistance_ohm",
+                                                "supply_voltage_v"))
+    f_max = supply * kt / (res * r)  # the largest load the supply holds, ≈ 680 N
+    import minimill
+
+    minimill.step_response(m.with_values({"axes.x.sled.load_force_n": 0.95 * f_max}), "x", 1e-4, 0.01)
+    fl = 1.05 * f_max
+    with pytest.raises(ValueError) as e:
+        minimill.step_response(m.with_values({"axes.x.sled.load_force_n": fl}), "x", 1e-4, 0.01)
+    msg = str(e.value)
+    assert msg.startswith("axes.x.sled.load_force_n: ") and "cannot be held" in msg
+    assert f"{1.05 * supply:.2f} V" in msg and f"{supply:g} V supply" in msg
+    from minimill.cli import app
+    from typer.testing import CliRunner
+
+    bad = tmp_path / "heavy.yaml"
+    bad.write_text(f"extends: default\naxes:\n  x:\n    sled:\n      load_force_n: {fl}\n")
+    out = CliRunner().invoke(app, ["step", "--machine", str(bad)])
+    assert out.exit_code == 2
+    lines = out.output.strip().splitlines()
+    assert len(lines) == 1 and "cannot be held" in lines[0] and "Traceback" not in out.output

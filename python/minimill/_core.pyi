@@ -1,10 +1,13 @@
 """Type stub of the Rust binding `minimill._core` (crates/minimill-py).
 
 All arrays are float64 and 1-D unless noted; units SI. `axis` is one axis
-section as `Machine.axis_dict(name)` returns it; errors are `ValueError`s that
-name the argument or the key path `axes.<axis_name>.<section>.<key>`.
-Functions of other areas (chatter, linear model) are registered by their own
-binding files and stubbed below theirs.
+section as `Machine.axis_dict(name)` returns it, read into the core's types
+through their serde derive; errors are `ValueError`s that name the argument or
+the key path `axes.<axis_name>.<section>.<key>`. Every result is a dict built
+from a Rust struct of the same name (crates/minimill-py/src/out.rs), described
+field for field by the `TypedDict` below (tests/test_core_stub.py holds the two
+to the same keys). Functions of other areas (chatter, linear model) are
+registered by their own binding files and stubbed below theirs.
 """
 
 from collections.abc import Callable, Sequence
@@ -68,6 +71,123 @@ def closed_loop(
     """One sample per servo tick, from rest at `initial_position` (default
     `ref_pos[0]`); `voltage[k]` is held over tick k, `force` linear between ticks."""
 
+class AxisMetricsDict(TypedDict):
+    """Metrics of one axis, accumulated at the full servo rate."""
+
+    max_following_error_m: float
+    rms_following_error_m: float
+    max_encoder_error_m: float
+    peak_current_a: float
+    rms_current_a: float
+    peak_voltage_v: float
+    saturation_fraction: float
+    energy_j: float
+    #: None if the demagnetization current was never passed.
+    demagnetization_time_s: float | None
+
+class FaultDict(TypedDict):
+    """`kind`: `divergence` | `hard_stop` | `current_limit` (drives, `axis` "x"/"y"/"z")
+    or a cutting fault (`spindle_off_in_cut`, ...; `axis` None)."""
+
+    kind: str
+    axis: str | None
+    time_s: float
+    line: int
+    message: str
+
+class ChatterDict(TypedDict):
+    """The job's chatter detector."""
+
+    detected: bool
+    start_time_s: float | None
+    start_line: int | None
+    amplitude_m: float
+    nonharmonic_rms_m: float
+    dominant_frequency_hz: float | None
+    tooth_passing_hz: float | None
+    nonharmonic_fraction: float
+    windows: int
+    chatter_frequency_hz: float | None
+
+class LinesDict(TypedDict):
+    """The per-line cutting table as columns, one entry per source line cut (SI)."""
+
+    line: list[int]
+    time_s: list[float]
+    cutting_time_s: list[float]
+    feed_per_tooth_m: list[float]
+    max_chip_m: list[float]
+    mean_chip_m: list[float]
+    peak_force_x_n: list[float]
+    peak_force_y_n: list[float]
+    peak_force_z_n: list[float]
+    peak_torque_nm: list[float]
+    peak_power_w: list[float]
+    energy_j: list[float]
+    removed_volume_m3: list[float]
+    chatter_rms_m: list[float]
+    chatter: list[bool]
+
+class CuttingDict(TypedDict):
+    """The cutting summary (peaks per axis x, y, z)."""
+
+    peak_force_n: list[float]
+    peak_force_time_s: list[float]
+    cutting_time_s: float
+    removed_volume_m3: float
+    surface_error_m: float
+    #: None until a tooth has cut.
+    surface_error_time_s: float | None
+    surface_error_line: int | None
+    substep_s: float
+    substeps_per_tick: int
+    chatter: ChatterDict
+    faults: list[FaultDict]
+    lines: LinesDict
+
+class StockDict(TypedDict):
+    """The stock's final height map."""
+
+    #: [x, y] of the lower-left corner, m.
+    origin_m: list[float]
+    #: [dx, dy], m.
+    cell_m: list[float]
+    #: (ny, nx) float32 cell tops, m.
+    top_m: NDArray[np.float32]
+
+class SignalsDict(TypedDict):
+    """Recorded every `record_every` ticks: (r,) or (r, 3) (columns x, y, z)."""
+
+    t: _F
+    commanded: _F
+    actual: _F
+    encoder: _F
+    current: _F
+    voltage: _F
+    contour_error: _F
+    line: NDArray[np.int32]
+    #: (r, 3) N with cutting, None without.
+    cutting_force: _F | None
+
+class JobDict(TypedDict):
+    """The job simulation's result (SI units)."""
+
+    #: False after a hard stop or divergence.
+    completed: bool
+    ticks: int
+    simulated_time_s: float
+    #: x, y, z.
+    axes: list[AxisMetricsDict]
+    max_contour_error_m: float
+    max_contour_error_time_s: float | None
+    max_contour_error_line: int | None
+    faults: list[FaultDict]
+    #: None without cutting.
+    cutting: CuttingDict | None
+    #: None without cutting.
+    stock: StockDict | None
+    signals: SignalsDict
+
 def simulate_job(
     axes: Sequence[dict[str, Any]],
     servo_rate_hz: float,
@@ -83,28 +203,13 @@ def simulate_job(
     initial_position: Sequence[float] | None = None,
     cutting: dict[str, Any] | None = None,
     spindle_rpm: NDArray[np.float64] | None = None,
-) -> dict[str, Any]:
+) -> JobDict:
     """Three axes (x, y, z) following (n, 3) C-contiguous references, in chunks of ~0.1 s
     simulated with the GIL released; Ctrl-C raises KeyboardInterrupt, `progress(fraction)`
-    is called between chunks. Returns (SI units):
-    With ``cutting`` (the machine's ``tool``, ``material``, ``stock`` and ``cutting``
-    sections, see :func:`minimill.job.cutting_config`) and ``spindle_rpm`` (one signed
-    value per sample), the cutting process runs too: the result gains ``cutting``
-    (peaks, removed volume, surface error, chatter report, faults; None when
-    ``cutting.enabled`` is false), ``stock`` (the final height map: ``origin_m`` [x, y],
-    ``cell_m`` [dx, dy], ``top_m`` (ny, nx) float32 in m; None without cutting) and
-    ``signals["cutting_force"]`` (r, 3), N.
-
-    - `completed` (False after a hard stop or divergence), `ticks`, `simulated_time_s`;
-    - `axes`: three dicts with `max_following_error_m`, `rms_following_error_m`,
-      `max_encoder_error_m`, `peak_current_a`, `rms_current_a`, `peak_voltage_v`,
-      `saturation_fraction`, `energy_j`, `demagnetization_time_s` (None if never);
-    - `max_contour_error_m`, `max_contour_error_time_s`, `max_contour_error_line`;
-    - `faults`: dicts `kind` (`divergence` | `hard_stop` | `current_limit`), `axis`,
-      `time_s`, `line`, `message`;
-    - `signals`: `t` (r,), `commanded`, `actual`, `encoder`, `current`, `voltage` (r, 3),
-      `contour_error` (r,), `line` (r,) int32, one row every `record_every` ticks.
-    """
+    is called between chunks. With ``cutting`` (the machine's ``tool``, ``material``,
+    ``stock`` and ``cutting`` sections, see :func:`minimill.job.cutting_config`) and
+    ``spindle_rpm`` (one signed value per sample), the cutting process runs too (the
+    result's ``cutting``, ``stock`` and ``signals["cutting_force"]``)."""
 
 class JobSimulator:
     """The three-axis job of `simulate_job`, fed chunk by chunk (memory: one chunk plus
@@ -146,19 +251,63 @@ class JobSimulator:
     def ticks_done(self) -> int: ...
     @property
     def ticks_total(self) -> int: ...
-    def result(self) -> dict[str, Any]:
+    def result(self) -> JobDict:
         """The dict of `simulate_job` (at any point; the recording moves out, so once)."""
 
 # --- linear model (crates/minimill-py/src/linear.rs) ---
 
-def linear_model(axis: dict[str, Any], axis_name: str = "x") -> dict[str, Any]: ...
+class LinearModelDict(TypedDict):
+    """``ẋ = A x + B u``, ``y = C x + D u`` of one axis (SI)."""
+
+    a: _F
+    b: _F
+    c: _F
+    d: _F
+    #: Names of the states (columns of a), inputs (columns of b), outputs (rows of c).
+    states: list[str]
+    inputs: list[str]
+    outputs: list[str]
+    #: Index into `outputs` of what the encoder measures.
+    feedback_output: int
+
+def linear_model(axis: dict[str, Any], axis_name: str = "x") -> LinearModelDict: ...
 def zoh_model(axis: dict[str, Any], servo_rate_hz: float, axis_name: str = "x") -> tuple[_F, _F]: ...
 def pid_transfer(axis: dict[str, Any], servo_rate_hz: float, axis_name: str = "x") -> tuple[list[float], list[float]]: ...
 
 # --- chatter (crates/minimill-py/src/chatter.rs) ---
 # `modal`: {mass_kg, natural_freq_hz, damping_ratio}; `cut`: {teeth, kt_n_per_m2,
-# kr_n_per_m2, radial_immersion, milling: "down" | "up"}. Bad values: ValueError
-# naming the parameter.
+# kr_n_per_m2, radial_immersion, milling: "down" | "up"} (the core's ModalParams and
+# CutParams, read through their serde derive). Bad values: ValueError naming the key
+# (`cut.teeth: must be >= 1, got 0`).
+
+class CriticalDepthDict(TypedDict):
+    rpm: float
+    depth_m: float
+    multiplier_re: float
+    multiplier_im: float
+    #: "hopf" | "flip" | "fold" | "none".
+    crossing: str
+    chatter_freq_hz: float
+
+class LobesDict(TypedDict):
+    rpm: _F
+    depth_m: _F
+    multiplier_re: _F
+    multiplier_im: _F
+    chatter_freq_hz: _F
+    crossing: list[str]
+
+class SimulationDict(TypedDict):
+    stable: bool
+    #: "tooth_left_cut" | "grew" | "decayed" | "larger_at_end" | "smaller_at_end".
+    reason: str
+    dt: float
+    amplitude: _F
+    x: _F
+
+class VerdictsDict(TypedDict):
+    stable: NDArray[np.bool_]
+    reason: list[str]
 
 def chatter_critical_depth(
     modal: dict[str, Any],
@@ -167,8 +316,7 @@ def chatter_critical_depth(
     steps: int = 40,
     depth_max: float | None = None,
     rel_tol: float = 1e-6,
-) -> dict[str, Any]:
-    """{rpm, depth_m, multiplier_re, multiplier_im, crossing, chatter_freq_hz}."""
+) -> CriticalDepthDict: ...
 
 def chatter_lobes(
     modal: dict[str, Any],
@@ -177,8 +325,8 @@ def chatter_lobes(
     steps: int = 40,
     depth_max: float | None = None,
     rel_tol: float = 1e-6,
-) -> dict[str, Any]:
-    """Arrays rpm, depth_m, multiplier_re, multiplier_im, chatter_freq_hz; crossing: list[str]."""
+) -> LobesDict:
+    """Critical depths over a speed grid (computed in parallel)."""
 
 def chatter_multiplier(
     modal: dict[str, Any], cut: dict[str, Any], rpm: float, depth: float, steps: int = 40
@@ -193,8 +341,7 @@ def chatter_simulate(
     feed_per_tooth: float = 1e-4,
     perturbation: float = 1e-4,
     record: bool = False,
-) -> dict[str, Any]:
-    """{stable, reason, dt, amplitude, x}."""
+) -> SimulationDict: ...
 
 def chatter_verdicts(
     modal: dict[str, Any],
@@ -205,8 +352,8 @@ def chatter_verdicts(
     max_periods: int = 4000,
     feed_per_tooth: float = 1e-4,
     perturbation: float = 1e-4,
-) -> dict[str, Any]:
-    """{stable: bool array, reason: list[str]}."""
+) -> VerdictsDict:
+    """Time-domain verdicts at the points (rpm[i], depth[i]) (in parallel)."""
 
 class _Schema:
     """`_core.schema`: the machine file's keys as the core's parameter types read
@@ -256,6 +403,17 @@ class _Design:
         crossover at `velocity_hz`, at the servo rate."""
 
 design: _Design
+
+FmuFilesDict = TypedDict(
+    "FmuFilesDict",
+    {
+        "modelDescription.xml": str,
+        "resources/minimill.txt": str,
+        "token": str,
+        "binary": bytes | None,
+    },
+)
+
 def fmu_files(
     axes: list[tuple[str, dict[str, Any], float]],
     loop_kind: str,
@@ -263,8 +421,7 @@ def fmu_files(
     seed: int = 0,
     fmi_version: int = 3,
     generation_tool: str = "minimill",
-) -> dict[str, Any]:
-    """{'modelDescription.xml': str, 'resources/minimill.txt': str, 'token': str, 'binary': bytes | None}
-    of an FMU of the axes ((name, axis dict, initial position m)); loop_kind 'open' | 'closed'.
+) -> FmuFilesDict:
+    """The files of an FMU of the axes ((name, axis dict, initial position m)); loop_kind 'open' | 'closed'.
     'binary' is the FMU's shared library for this platform (None if built without the
     fmu-binary feature)."""

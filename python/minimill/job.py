@@ -356,10 +356,11 @@ def run_job(
             wait(running)
         if not sim.finished:
             wait(pool.submit(sim.feed, *_hold_args(args, tail)))
-    raw = sim.result()
+    # The core's JobDict (_core.pyi), extended with the settling figures below.
+    raw: dict[str, Any] = {**sim.result()}
     raw.update(settling(raw, machine, motion.cycle_time_s))
     signals = {name: np.asarray(raw["signals"][name]) for name in SIGNALS}
-    if "cutting_force" in raw["signals"]:
+    if raw["signals"]["cutting_force"] is not None:
         signals["cutting_force"] = np.asarray(raw["signals"]["cutting_force"])
     report = build_report(raw, motion, program, machine, lines)
     _placement_keys(report, program, machine)

@@ -1,17 +1,19 @@
 //! Binding of the chatter analysis (`minimill_core::chatter`): stability
-//! lobes by semi-discretization and time-domain verdicts. Converts dicts and
-//! arrays, releases the GIL, maps parameter errors to `ValueError` naming the
-//! parameter. No physics here.
+//! lobes by semi-discretization and time-domain verdicts. Reads `modal` and
+//! `cut` through the core types' serde derive ([`crate::from_py`]), releases
+//! the GIL, maps parameter errors to `ValueError` naming the parameter
+//! (`cut.teeth: must be >= 1, got 0`), returns typed dicts ([`crate::out`]).
+//! No physics here.
 
+use crate::from_py::from_py;
 use crate::guard::AnyInt;
+use crate::out::Array;
 use minimill_core::chatter::{
-    self as core, lobes, ChatterError, CriticalDepth, CutParams, Milling, ModalParams, SdOptions,
-    TdOptions, TdResult,
+    self as core, lobes, ChatterError, CriticalDepth, CutParams, ModalParams, SdOptions, TdOptions,
 };
-use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
+use numpy::PyReadonlyArray1;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 fn value_error(e: ChatterError) -> PyErr {
@@ -29,34 +31,20 @@ fn run<T: Send>(py: Python<'_>, f: impl FnOnce() -> Result<T, ChatterError> + Se
     }
 }
 
-fn key<'py, T: FromPyObject<'py>>(d: &Bound<'py, PyDict>, name: &str) -> PyResult<T> {
-    match d.get_item(name)? {
-        Some(v) => v
-            .extract()
-            .map_err(|_| PyValueError::new_err(format!("{name}: wrong type"))),
-        None => Err(PyValueError::new_err(format!("{name}: missing"))),
-    }
+/// `modal` (`{mass_kg, natural_freq_hz, damping_ratio}`) through the core
+/// type's serde derive and its check; errors name `modal.<key>`.
+fn modal_params(d: &Bound<'_, PyAny>) -> PyResult<ModalParams> {
+    from_py::<ModalParams>(d, "modal.")?
+        .validated()
+        .map_err(|e| PyValueError::new_err(e.describe("modal.")))
 }
 
-fn modal_params(d: &Bound<'_, PyDict>) -> PyResult<ModalParams> {
-    ModalParams::new(
-        key(d, "mass_kg")?,
-        key(d, "natural_freq_hz")?,
-        key(d, "damping_ratio")?,
-    )
-    .map_err(value_error)
-}
-
-fn cut_params(d: &Bound<'_, PyDict>) -> PyResult<CutParams> {
-    let milling: String = key(d, "milling")?;
-    CutParams::new(
-        key(d, "teeth")?,
-        key(d, "kt_n_per_m2")?,
-        key(d, "kr_n_per_m2")?,
-        key(d, "radial_immersion")?,
-        Milling::parse(&milling).map_err(value_error)?,
-    )
-    .map_err(value_error)
+/// `cut` (`{teeth, kt_n_per_m2, kr_n_per_m2, radial_immersion, milling}`),
+/// the same way; errors name `cut.<key>`.
+fn cut_params(d: &Bound<'_, PyAny>) -> PyResult<CutParams> {
+    from_py::<CutParams>(d, "cut.")?
+        .validated()
+        .map_err(|e| PyValueError::new_err(e.describe("cut.")))
 }
 
 fn sd_options(steps: AnyInt, depth_max: Option<f64>, rel_tol: f64) -> PyResult<SdOptions> {
@@ -95,15 +83,72 @@ fn td_options(
     })
 }
 
-fn depth_dict<'py>(py: Python<'py>, c: &CriticalDepth) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("rpm", c.rpm)?;
-    d.set_item("depth_m", c.depth_m)?;
-    d.set_item("multiplier_re", c.multiplier.re)?;
-    d.set_item("multiplier_im", c.multiplier.im)?;
-    d.set_item("crossing", c.crossing.name())?;
-    d.set_item("chatter_freq_hz", c.chatter_freq_hz)?;
-    Ok(d)
+/// The stability boundary at one speed (`chatter_critical_depth`).
+#[derive(IntoPyObject)]
+struct CriticalDepthDict {
+    rpm: f64,
+    depth_m: f64,
+    multiplier_re: f64,
+    multiplier_im: f64,
+    /// `hopf` | `flip` | `fold` | `none` ([`minimill_core::chatter::Crossing`]).
+    crossing: &'static str,
+    chatter_freq_hz: f64,
+}
+
+impl From<&CriticalDepth> for CriticalDepthDict {
+    fn from(c: &CriticalDepth) -> Self {
+        CriticalDepthDict {
+            rpm: c.rpm,
+            depth_m: c.depth_m,
+            multiplier_re: c.multiplier.re,
+            multiplier_im: c.multiplier.im,
+            crossing: c.crossing.name(),
+            chatter_freq_hz: c.chatter_freq_hz,
+        }
+    }
+}
+
+/// The boundary over a speed grid (`chatter_lobes`): the fields of
+/// [`CriticalDepthDict`] as columns.
+#[derive(IntoPyObject)]
+struct LobesDict {
+    rpm: Array<f64>,
+    depth_m: Array<f64>,
+    multiplier_re: Array<f64>,
+    multiplier_im: Array<f64>,
+    chatter_freq_hz: Array<f64>,
+    crossing: Vec<&'static str>,
+}
+
+impl From<&[CriticalDepth]> for LobesDict {
+    fn from(r: &[CriticalDepth]) -> Self {
+        let col = |f: fn(&CriticalDepth) -> f64| Array(r.iter().map(f).collect());
+        LobesDict {
+            rpm: col(|c| c.rpm),
+            depth_m: col(|c| c.depth_m),
+            multiplier_re: col(|c| c.multiplier.re),
+            multiplier_im: col(|c| c.multiplier.im),
+            chatter_freq_hz: col(|c| c.chatter_freq_hz),
+            crossing: r.iter().map(|c| c.crossing.name()).collect(),
+        }
+    }
+}
+
+/// One time-domain run (`chatter_simulate`).
+#[derive(IntoPyObject)]
+struct SimulationDict {
+    stable: bool,
+    reason: &'static str,
+    dt: f64,
+    amplitude: Array<f64>,
+    x: Array<f64>,
+}
+
+/// Time-domain verdicts at points (`chatter_verdicts`).
+#[derive(IntoPyObject)]
+struct VerdictsDict {
+    stable: Array<bool>,
+    reason: Vec<&'static str>,
 }
 
 /// Critical depth at one speed: `{rpm, depth_m, multiplier_re, multiplier_im, crossing, chatter_freq_hz}`.
@@ -111,20 +156,20 @@ fn depth_dict<'py>(py: Python<'py>, c: &CriticalDepth) -> PyResult<Bound<'py, Py
 #[pyo3(signature = (modal, cut, rpm, steps = AnyInt(40), depth_max = None, rel_tol = 1e-6))]
 fn chatter_critical_depth<'py>(
     py: Python<'py>,
-    modal: &Bound<'py, PyDict>,
-    cut: &Bound<'py, PyDict>,
+    modal: &Bound<'py, PyAny>,
+    cut: &Bound<'py, PyAny>,
     rpm: f64,
     steps: AnyInt,
     depth_max: Option<f64>,
     rel_tol: f64,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<CriticalDepthDict> {
     let (m, c, o) = (
         modal_params(modal)?,
         cut_params(cut)?,
         sd_options(steps, depth_max, rel_tol)?,
     );
     let r = run(py, || core::critical_depth(&m, &c, rpm, &o))?;
-    depth_dict(py, &r)
+    Ok((&r).into())
 }
 
 /// Critical depths over a speed grid (parallel): dict of arrays, `crossing` a list of str.
@@ -132,13 +177,13 @@ fn chatter_critical_depth<'py>(
 #[pyo3(signature = (modal, cut, rpm, steps = AnyInt(40), depth_max = None, rel_tol = 1e-6))]
 fn chatter_lobes<'py>(
     py: Python<'py>,
-    modal: &Bound<'py, PyDict>,
-    cut: &Bound<'py, PyDict>,
+    modal: &Bound<'py, PyAny>,
+    cut: &Bound<'py, PyAny>,
     rpm: PyReadonlyArray1<'py, f64>,
     steps: AnyInt,
     depth_max: Option<f64>,
     rel_tol: f64,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<LobesDict> {
     let (m, c, o) = (
         modal_params(modal)?,
         cut_params(cut)?,
@@ -146,21 +191,7 @@ fn chatter_lobes<'py>(
     );
     let speeds = rpm.as_array().to_vec();
     let r = run(py, || lobes::lobes(&m, &c, &speeds, &o))?;
-    let d = PyDict::new(py);
-    let col = |f: fn(&CriticalDepth) -> f64| -> Vec<f64> { r.iter().map(f).collect() };
-    d.set_item("rpm", col(|c| c.rpm).into_pyarray(py))?;
-    d.set_item("depth_m", col(|c| c.depth_m).into_pyarray(py))?;
-    d.set_item("multiplier_re", col(|c| c.multiplier.re).into_pyarray(py))?;
-    d.set_item("multiplier_im", col(|c| c.multiplier.im).into_pyarray(py))?;
-    d.set_item(
-        "chatter_freq_hz",
-        col(|c| c.chatter_freq_hz).into_pyarray(py),
-    )?;
-    d.set_item(
-        "crossing",
-        r.iter().map(|c| c.crossing.name()).collect::<Vec<_>>(),
-    )?;
-    Ok(d)
+    Ok(r.as_slice().into())
 }
 
 /// Dominant characteristic multiplier `(re, im)` at one speed and depth.
@@ -168,8 +199,8 @@ fn chatter_lobes<'py>(
 #[pyo3(signature = (modal, cut, rpm, depth, steps = AnyInt(40)))]
 fn chatter_multiplier(
     py: Python<'_>,
-    modal: &Bound<'_, PyDict>,
-    cut: &Bound<'_, PyDict>,
+    modal: &Bound<'_, PyAny>,
+    cut: &Bound<'_, PyAny>,
     rpm: f64,
     depth: f64,
     steps: AnyInt,
@@ -183,16 +214,6 @@ fn chatter_multiplier(
     Ok((mu.re, mu.im))
 }
 
-fn td_dict<'py>(py: Python<'py>, r: TdResult) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("stable", r.stable)?;
-    d.set_item("reason", r.reason.name())?;
-    d.set_item("dt", r.dt)?;
-    d.set_item("amplitude", r.amplitude.into_pyarray(py))?;
-    d.set_item("x", r.x.into_pyarray(py))?;
-    Ok(d)
-}
-
 /// Time-domain simulation of one cut: `{stable, reason, dt, amplitude, x}`.
 #[pyfunction]
 #[pyo3(signature = (modal, cut, rpm, depth, steps_per_period = AnyInt(256), max_periods = AnyInt(4000),
@@ -200,8 +221,8 @@ fn td_dict<'py>(py: Python<'py>, r: TdResult) -> PyResult<Bound<'py, PyDict>> {
 #[allow(clippy::too_many_arguments)]
 fn chatter_simulate<'py>(
     py: Python<'py>,
-    modal: &Bound<'py, PyDict>,
-    cut: &Bound<'py, PyDict>,
+    modal: &Bound<'py, PyAny>,
+    cut: &Bound<'py, PyAny>,
     rpm: f64,
     depth: f64,
     steps_per_period: AnyInt,
@@ -209,7 +230,7 @@ fn chatter_simulate<'py>(
     feed_per_tooth: f64,
     perturbation: f64,
     record: bool,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<SimulationDict> {
     let (m, c) = (modal_params(modal)?, cut_params(cut)?);
     let o = td_options(
         steps_per_period,
@@ -219,7 +240,13 @@ fn chatter_simulate<'py>(
         record,
     )?;
     let r = run(py, || core::simulate(&m, &c, rpm, depth, &o))?;
-    td_dict(py, r)
+    Ok(SimulationDict {
+        stable: r.stable,
+        reason: r.reason.name(),
+        dt: r.dt,
+        amplitude: Array(r.amplitude),
+        x: Array(r.x),
+    })
 }
 
 /// Time-domain verdicts at points `(rpm[i], depth[i])` (parallel): `{stable, reason}`.
@@ -229,15 +256,15 @@ fn chatter_simulate<'py>(
 #[allow(clippy::too_many_arguments)]
 fn chatter_verdicts<'py>(
     py: Python<'py>,
-    modal: &Bound<'py, PyDict>,
-    cut: &Bound<'py, PyDict>,
+    modal: &Bound<'py, PyAny>,
+    cut: &Bound<'py, PyAny>,
     rpm: PyReadonlyArray1<'py, f64>,
     depth: PyReadonlyArray1<'py, f64>,
     steps_per_period: AnyInt,
     max_periods: AnyInt,
     feed_per_tooth: f64,
     perturbation: f64,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<VerdictsDict> {
     let (m, c) = (modal_params(modal)?, cut_params(cut)?);
     let o = td_options(
         steps_per_period,
@@ -255,14 +282,10 @@ fn chatter_verdicts<'py>(
         )));
     }
     let r = run(py, || lobes::verdicts(&m, &c, &speeds, &depths, &o))?;
-    let d = PyDict::new(py);
-    let stable: Vec<bool> = r.iter().map(|t| t.stable).collect();
-    d.set_item("stable", PyArray1::from_vec(py, stable))?;
-    d.set_item(
-        "reason",
-        r.iter().map(|t| t.reason.name()).collect::<Vec<_>>(),
-    )?;
-    Ok(d)
+    Ok(VerdictsDict {
+        stable: Array(r.iter().map(|t| t.stable).collect()),
+        reason: r.iter().map(|t| t.reason.name()).collect(),
+    })
 }
 
 /// Register the chatter functions on the module.

@@ -8,6 +8,19 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
+/// The files of an FMU, keyed by their path inside the archive.
+#[derive(IntoPyObject)]
+struct FmuFilesDict<'py> {
+    #[pyo3(item("modelDescription.xml"))]
+    model_description: String,
+    #[pyo3(item("resources/minimill.txt"))]
+    resources: String,
+    /// The instantiation token (FMI 3) / guid (FMI 2).
+    token: String,
+    /// The shared library for this platform (`None` without the `fmu-binary` feature).
+    binary: Option<Bound<'py, PyBytes>>,
+}
+
 /// `modelDescription.xml`, `resources/minimill.txt` and the binary of an FMU
 /// of `axes` (`[(name, axis dict, initial position m)]`).
 #[pyfunction]
@@ -20,7 +33,7 @@ fn fmu_files<'py>(
     seed: AnyInt,
     fmi_version: AnyInt,
     generation_tool: &str,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<FmuFilesDict<'py>> {
     let loop_kind = match loop_kind {
         "open" => Loop::Open,
         "closed" => Loop::Closed,
@@ -55,15 +68,12 @@ fn fmu_files<'py>(
     }
     let cfg = FmuConfig::new(loop_kind, servo_rate_hz, self::seed(seed)?, list)
         .map_err(PyValueError::new_err)?;
-    let out = PyDict::new(py);
-    out.set_item(
-        "modelDescription.xml",
-        model_description(&cfg, version, generation_tool),
-    )?;
-    out.set_item("resources/minimill.txt", cfg.to_text())?;
-    out.set_item("token", cfg.token())?;
-    out.set_item("binary", binary(py))?;
-    Ok(out)
+    Ok(FmuFilesDict {
+        model_description: model_description(&cfg, version, generation_tool),
+        resources: cfg.to_text(),
+        token: cfg.token(),
+        binary: binary(py),
+    })
 }
 
 /// The FMU binary for this platform (`None` if `_core` was built without the

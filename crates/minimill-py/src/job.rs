@@ -7,33 +7,18 @@
 //! Ctrl-C (`KeyboardInterrupt`) (and `simulate_job` calls `progress(fraction)`).
 //! No physics here.
 //!
-//! Result dict (`JobSimulator.result()`, `simulate_job`; SI units):
-//! - `completed` (bool: ran to the end, no hard stop/divergence), `ticks` (int),
-//!   `simulated_time_s`;
-//! - `axes`: list of three dicts (x, y, z) with `max_following_error_m`,
-//!   `rms_following_error_m`, `max_encoder_error_m`, `peak_current_a`,
-//!   `rms_current_a`, `peak_voltage_v`, `saturation_fraction`, `energy_j`,
-//!   `demagnetization_time_s` (None if the limit was never passed);
-//! - `max_contour_error_m`, `max_contour_error_time_s`, `max_contour_error_line`;
-//! - `faults`: list of dicts `kind` (`divergence`, `hard_stop`, `current_limit`),
-//!   `axis` ("x"/"y"/"z"), `time_s`, `line`, `message`;
-//! - `cutting`: the cutting summary (None without cutting);
-//! - `stock`: the stock's final height map (None without cutting): `origin_m`
-//!   [x, y], `cell_m` [dx, dy], `top_m` (ny, nx) float32, m;
-//! - `signals`: `t` (r,), `commanded`, `actual`, `encoder`, `current`, `voltage`
-//!   (r, 3), `contour_error` (r,), `line` (r,) int32 — every `record_every` ticks
-//!   (with cutting also `cutting_force` (r, 3)).
+//! The result is [`crate::job_out::JobDict`] (`_core.pyi`: `JobDict`).
 
 use crate::guard::{seed as check_seed, AnyInt};
+use crate::job_out::JobDict;
 use crate::read::{axis_params, to_py_err};
-use minimill_core::cutting::{CuttingSummary, RpmRange};
+use minimill_core::cutting::RpmRange;
 use minimill_core::job::{JobChunk, JobSim, AXES};
 use minimill_core::params::AxisParams;
-use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::PyDict;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// A C-contiguous (n, 3) float array as a flat row-major slice.
@@ -303,12 +288,12 @@ impl JobSimulator {
     }
 
     /// The result dict (the recording moves out: call it once).
-    fn result<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    fn result(&mut self) -> PyResult<JobDict> {
         if self.taken {
             return Err(PyRuntimeError::new_err("result: already taken"));
         }
         self.taken = true;
-        result(py, &mut self.sim)
+        Ok(JobDict::take(&mut self.sim))
     }
 }
 
@@ -334,7 +319,7 @@ fn simulate_job<'py>(
     initial_position: Option<[f64; 3]>,
     cutting: Option<Bound<'py, PyDict>>,
     spindle_rpm: Option<PyReadonlyArray1<'py, f64>>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<JobDict> {
     let chunk = job_chunk(
         &ref_pos,
         &ref_vel,
@@ -375,149 +360,7 @@ fn simulate_job<'py>(
         Some("ref_pos: must hold at least one sample"),
     )?;
     feed_sim(py, &mut sim, &chunk, progress.as_ref())?;
-    result(py, &mut sim)
-}
-
-fn result<'py>(py: Python<'py>, sim: &mut JobSim) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("completed", sim.completed())?;
-    d.set_item("ticks", sim.ticks_done())?;
-    d.set_item("simulated_time_s", sim.simulated_time_s())?;
-    let axes = PyList::empty(py);
-    for m in sim.metrics() {
-        let a = PyDict::new(py);
-        a.set_item("max_following_error_m", m.max_following_error_m)?;
-        a.set_item("rms_following_error_m", m.rms_following_error_m())?;
-        a.set_item("max_encoder_error_m", m.max_encoder_error_m)?;
-        a.set_item("peak_current_a", m.peak_current_a)?;
-        a.set_item("rms_current_a", m.rms_current_a())?;
-        a.set_item("peak_voltage_v", m.peak_voltage_v)?;
-        a.set_item("saturation_fraction", m.saturation_fraction())?;
-        a.set_item("energy_j", m.energy_j)?;
-        a.set_item("demagnetization_time_s", m.demagnetization_time_s)?;
-        axes.append(a)?;
-    }
-    d.set_item("axes", axes)?;
-    let (ce, at) = sim.max_contour_error();
-    d.set_item("max_contour_error_m", ce)?;
-    d.set_item("max_contour_error_time_s", at.map(|(t, _)| t))?;
-    d.set_item("max_contour_error_line", at.map(|(_, l)| l))?;
-    let faults = PyList::empty(py);
-    for f in sim.faults() {
-        let x = PyDict::new(py);
-        x.set_item("kind", f.kind.as_str())?;
-        x.set_item("axis", AXES[f.axis])?;
-        x.set_item("time_s", f.time_s)?;
-        x.set_item("line", f.line)?;
-        x.set_item("message", &f.message)?;
-        faults.append(x)?;
-    }
-    d.set_item("faults", faults)?;
-    match sim.cutting_summary() {
-        Some(c) => d.set_item("cutting", summary_dict(py, &c)?)?,
-        None => d.set_item("cutting", py.None())?,
-    }
-    match sim.stock() {
-        Some(v) => {
-            let m = PyDict::new(py);
-            m.set_item("origin_m", v.origin_m.to_vec())?;
-            m.set_item("cell_m", v.cell_m.to_vec())?;
-            let top = Array2::from_shape_vec((v.ny, v.nx), v.top_m.to_vec())
-                .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-            m.set_item("top_m", top.into_pyarray(py))?;
-            d.set_item("stock", m)?;
-        }
-        None => d.set_item("stock", py.None())?,
-    }
-    let rec = sim.take_recording();
-    let r = rec.t.len();
-    let xyz = |v: Vec<f64>| -> PyResult<_> {
-        Ok(Array2::from_shape_vec((r, 3), v)
-            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?
-            .into_pyarray(py))
-    };
-    let s = PyDict::new(py);
-    s.set_item("t", rec.t.into_pyarray(py))?;
-    s.set_item("commanded", xyz(rec.commanded)?)?;
-    s.set_item("actual", xyz(rec.actual)?)?;
-    s.set_item("encoder", xyz(rec.encoder)?)?;
-    s.set_item("current", xyz(rec.current)?)?;
-    s.set_item("voltage", xyz(rec.voltage)?)?;
-    s.set_item("contour_error", rec.contour_error.into_pyarray(py))?;
-    s.set_item("line", rec.line.into_pyarray(py))?;
-    if rec.cutting_force.len() == 3 * r {
-        s.set_item("cutting_force", xyz(rec.cutting_force)?)?;
-    }
-    d.set_item("signals", s)?;
-    Ok(d)
-}
-
-/// The cutting summary as a dict (SI units; `None` where nothing was found).
-pub fn summary_dict<'py>(py: Python<'py>, s: &CuttingSummary) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("peak_force_n", s.peak_force_n.to_vec())?;
-    d.set_item("peak_force_time_s", s.peak_force_time_s.to_vec())?;
-    d.set_item("cutting_time_s", s.cutting_time_s)?;
-    d.set_item("removed_volume_m3", s.removed_volume_m3)?;
-    d.set_item("surface_error_m", s.surface_error_m)?;
-    let cut = s.cutting_time_s > 0.0;
-    d.set_item(
-        "surface_error_time_s",
-        cut.then_some(s.surface_error_time_s),
-    )?;
-    d.set_item("surface_error_line", cut.then_some(s.surface_error_line))?;
-    d.set_item("substep_s", s.substep_s)?;
-    d.set_item("substeps_per_tick", s.substeps_per_tick)?;
-    let c = &s.chatter;
-    let ch = PyDict::new(py);
-    ch.set_item("detected", c.detected)?;
-    ch.set_item("start_time_s", c.start_time_s)?;
-    ch.set_item("start_line", c.start_line)?;
-    ch.set_item("amplitude_m", c.amplitude_m)?;
-    ch.set_item("nonharmonic_rms_m", c.nonharmonic_rms_m)?;
-    ch.set_item("dominant_frequency_hz", c.dominant_frequency_hz)?;
-    ch.set_item("tooth_passing_hz", c.tooth_passing_hz)?;
-    ch.set_item("nonharmonic_fraction", c.nonharmonic_fraction)?;
-    ch.set_item("windows", c.windows)?;
-    ch.set_item("chatter_frequency_hz", c.chatter_frequency_hz)?;
-    d.set_item("chatter", ch)?;
-    let faults = PyList::empty(py);
-    for f in &s.faults {
-        let x = PyDict::new(py);
-        x.set_item("kind", f.kind)?;
-        x.set_item("axis", py.None())?;
-        x.set_item("time_s", f.time_s)?;
-        x.set_item("line", f.line)?;
-        x.set_item("message", &f.message)?;
-        faults.append(x)?;
-    }
-    d.set_item("faults", faults)?;
-    // The per-line table as columns (docs/INTERFACES.md, "Per-line cutting table").
-    let rows = &s.lines;
-    let lines = PyDict::new(py);
-    let col = |f: &dyn Fn(&minimill_core::cutting::lines::LineStats) -> f64| -> Vec<f64> {
-        rows.iter().map(f).collect()
-    };
-    lines.set_item("line", rows.iter().map(|r| r.line).collect::<Vec<i32>>())?;
-    lines.set_item("time_s", col(&|r| r.time_s))?;
-    lines.set_item("cutting_time_s", col(&|r| r.cutting_time_s))?;
-    lines.set_item("feed_per_tooth_m", col(&|r| r.feed_per_tooth_m()))?;
-    lines.set_item("max_chip_m", col(&|r| r.max_chip_m))?;
-    lines.set_item("mean_chip_m", col(&|r| r.mean_chip_m()))?;
-    lines.set_item("peak_force_x_n", col(&|r| r.peak_force_n[0]))?;
-    lines.set_item("peak_force_y_n", col(&|r| r.peak_force_n[1]))?;
-    lines.set_item("peak_force_z_n", col(&|r| r.peak_force_n[2]))?;
-    lines.set_item("peak_torque_nm", col(&|r| r.peak_torque_nm))?;
-    lines.set_item("peak_power_w", col(&|r| r.peak_power_w))?;
-    lines.set_item("energy_j", col(&|r| r.energy_j))?;
-    lines.set_item("removed_volume_m3", col(&|r| r.removed_volume_m3))?;
-    lines.set_item("chatter_rms_m", col(&|r| r.chatter_rms_m))?;
-    lines.set_item(
-        "chatter",
-        rows.iter().map(|r| r.chatter).collect::<Vec<bool>>(),
-    )?;
-    d.set_item("lines", lines)?;
-    Ok(d)
+    Ok(JobDict::take(&mut sim))
 }
 
 /// Register the job function and class on the module.

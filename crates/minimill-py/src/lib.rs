@@ -1,6 +1,7 @@
 //! pyo3 binding of `minimill-core`. Converts numpy arrays and Python dicts into
-//! core types, releases the GIL for long runs, maps errors to Python exceptions.
-//! No physics lives here.
+//! core types (through their serde derive, [`from_py`]), releases the GIL for
+//! long runs, maps errors to Python exceptions, and hands results back as typed
+//! structs ([`out`]) that `_core.pyi` describes. No physics lives here.
 use pyo3::prelude::*;
 
 mod axis;
@@ -10,7 +11,9 @@ mod fmu;
 mod from_py;
 mod guard;
 mod job;
+mod job_out;
 mod linear;
+mod out;
 mod read;
 mod schema;
 

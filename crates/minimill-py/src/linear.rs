@@ -17,26 +17,43 @@ fn array<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
     Array2::from_shape_fn((m.nrows(), m.ncols()), |(i, j)| m[(i, j)]).into_pyarray(py)
 }
 
-/// `{a, b, c, d, states, inputs, outputs, feedback_output}` of one axis.
+/// The continuous state space `ẋ = A x + B u`, `y = C x + D u` of one axis.
+#[derive(IntoPyObject)]
+struct LinearModelDict<'py> {
+    a: Matrix<'py>,
+    b: Matrix<'py>,
+    c: Matrix<'py>,
+    d: Matrix<'py>,
+    /// Names of the states (the columns of `a`).
+    states: Vec<&'static str>,
+    /// Names of the inputs (the columns of `b`).
+    inputs: Vec<&'static str>,
+    /// Names of the outputs (the rows of `c`).
+    outputs: Vec<&'static str>,
+    /// Index into `outputs` of what the encoder measures.
+    feedback_output: usize,
+}
+
+/// The linear model of one axis.
 #[pyfunction]
 #[pyo3(signature = (axis, axis_name = "x"))]
 fn linear_model<'py>(
     py: Python<'py>,
     axis: &Bound<'py, PyDict>,
     axis_name: &str,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<LinearModelDict<'py>> {
     let p = axis_params(axis, axis_name)?;
     let m = core::linear_model(&p).map_err(|e| to_py_err(e, axis_name))?;
-    let d = PyDict::new(py);
-    d.set_item("a", array(py, &m.a))?;
-    d.set_item("b", array(py, &m.b))?;
-    d.set_item("c", array(py, &m.c))?;
-    d.set_item("d", array(py, &m.d))?;
-    d.set_item("states", m.states.clone())?;
-    d.set_item("inputs", INPUTS.to_vec())?;
-    d.set_item("outputs", OUTPUTS.to_vec())?;
-    d.set_item("feedback_output", m.feedback_output)?;
-    Ok(d)
+    Ok(LinearModelDict {
+        a: array(py, &m.a),
+        b: array(py, &m.b),
+        c: array(py, &m.c),
+        d: array(py, &m.d),
+        states: m.states,
+        inputs: INPUTS.to_vec(),
+        outputs: OUTPUTS.to_vec(),
+        feedback_output: m.feedback_output,
+    })
 }
 
 /// `(phi, gamma)`: exact ZOH map of the axis at `servo_rate_hz`.

@@ -10,6 +10,7 @@
 
 use crate::cutting::force::Material;
 use crate::cutting::tool::Tool;
+use serde::Deserialize;
 use std::f64::consts::PI;
 
 /// A parameter outside its physical range: the crate's one error type
@@ -45,7 +46,11 @@ pub(crate) fn check_non_negative(param: &'static str, value: f64) -> Result<f64,
 
 /// One structural mode of the tool in the feed direction:
 /// `m ẍ + 2 ζ ω_n m ẋ + ω_n² m x = F_x`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// Read from Python (`minimill.chatter.ModalParams` as a dict) through its
+/// serde derive, then checked by [`ModalParams::validated`].
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ModalParams {
     /// Modal mass `m`, kg.
     pub mass_kg: f64,
@@ -67,6 +72,11 @@ impl ModalParams {
             natural_freq_hz: check_positive("natural_freq_hz", natural_freq_hz)?,
             damping_ratio: check_non_negative("damping_ratio", damping_ratio)?,
         })
+    }
+
+    /// The same mode, checked as [`ModalParams::new`] checks it (after serde).
+    pub fn validated(self) -> Result<Self, ChatterError> {
+        Self::new(self.mass_kg, self.natural_freq_hz, self.damping_ratio)
     }
 
     /// The benchmark mode of Insperger & Stépán / Bayly et al.:
@@ -92,7 +102,8 @@ impl ModalParams {
 
 /// Up milling (the tooth enters at zero chip thickness, φ_en = 0) or down
 /// milling (the tooth exits at zero chip thickness, φ_ex = π).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Milling {
     /// Conventional milling: cut from φ = 0 to φ_ex = arccos(1 − 2 a/D).
     Up,
@@ -116,7 +127,11 @@ impl Milling {
 
 /// Tool and material of the cut: `N` equally spaced straight teeth, the
 /// mechanistic coefficients of eq. (12) and the radial immersion `a/D`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// Read from Python (`minimill.chatter.CutParams` as a dict) through its
+/// serde derive, then checked by [`CutParams::validated`].
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CutParams {
     /// Number of teeth `N` (>= 1).
     pub teeth: u32,
@@ -159,6 +174,17 @@ impl CutParams {
             radial_immersion,
             milling,
         })
+    }
+
+    /// The same cut, checked as [`CutParams::new`] checks it (after serde).
+    pub fn validated(self) -> Result<Self, ChatterError> {
+        Self::new(
+            i64::from(self.teeth),
+            self.kt_n_per_m2,
+            self.kr_n_per_m2,
+            self.radial_immersion,
+            self.milling,
+        )
     }
 
     /// The benchmark cut: two teeth, K_t = 6e8 N/m², K_n = 2e8 N/m².

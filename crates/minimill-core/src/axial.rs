@@ -21,7 +21,7 @@
 use crate::error::{Error, Result};
 
 /// Which nut–sled connection.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum AxialModel {
     /// `x = r θs`: screw, nut and bearings rigid (the seed's eqs. 3–7).
@@ -32,7 +32,7 @@ pub enum AxialModel {
 }
 
 /// `axes.<a>.axial.*`.
-#[derive(Debug, Clone, PartialEq, Default, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct AxialParams {
     pub model: AxialModel,

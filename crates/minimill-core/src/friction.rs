@@ -24,7 +24,7 @@
 use crate::error::{Error, Result};
 
 /// Friction parameters of one axis (`axes.<a>.friction.*`).
-#[derive(Debug, Clone, PartialEq, Default, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct FrictionParams {
     /// Coulomb (kinetic) friction of guides + nut on the sled, N.

@@ -30,6 +30,7 @@ pub mod plant;
 pub mod rng;
 pub mod schema;
 pub mod switching;
+pub mod tree;
 
 pub use error::{Error, Result};
 pub use machine::MachineParams;

@@ -4,7 +4,9 @@
 //! These types *are* the schema of an axis: the binding reads an axis dict
 //! into them with serde (unknown keys rejected, every key required), and
 //! [`crate::schema::keys`] lists their key paths for the Python side's
-//! defaults and comments to be checked against. To add a parameter, see
+//! defaults and comments to be checked against. Every reader goes through
+//! [`crate::tree`] (the binding's dicts, the FMU's resources file, which is
+//! written from the `Serialize` derive). To add a parameter, see
 //! `docs/adding-a-parameter.md`.
 //!
 //! [`AxisParams::validate`] checks every value and names the offending key path
@@ -13,11 +15,11 @@
 
 use crate::error::{Error, Result};
 use crate::machine::{finite, non_negative, positive, shown};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// DC motor, seed eqs. (1)–(2) and Table 1.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct MotorParams {
     /// Terminal resistance `R`, Ω.
@@ -39,7 +41,7 @@ pub struct MotorParams {
 }
 
 /// Elastic coupling between motor and screw, seed eq. (4).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct CouplingParams {
     /// Torsional stiffness `kc`, N·m/rad (0 decouples the motor: bare-motor runs).
@@ -49,7 +51,7 @@ pub struct CouplingParams {
 }
 
 /// Ball screw, seed eqs. (3), (5).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ScrewParams {
     /// Lead `p` (sled travel per screw revolution), m.
@@ -59,7 +61,7 @@ pub struct ScrewParams {
 }
 
 /// Sled (moving mass), seed eqs. (6), (11).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SledParams {
     /// Moving mass `m`, kg.
@@ -82,7 +84,7 @@ pub struct SledParams {
 }
 
 /// Where the encoder sits.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum EncoderMount {
     /// On the motor shaft (semi-closed loop; coupling wind-up outside the loop).
@@ -92,7 +94,7 @@ pub enum EncoderMount {
 }
 
 /// Incremental encoder, seed eq. (8).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct EncoderParams {
     /// Counts per revolution of the shaft it sits on (after quadrature); a whole number.
@@ -105,7 +107,7 @@ pub struct EncoderParams {
 }
 
 /// Which control law drives the axis (`controller.type`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ControllerType {
     /// The reference PID of DESIGN.md (gains `kp` … `derivative_filter_hz`).
@@ -117,7 +119,7 @@ pub enum ControllerType {
 
 /// The `controller` section: the law's type and the gains of both laws (the
 /// file holds both sets; the law not selected ignores its gains).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerParams {
     /// `controller.type` (absent: a PID).
@@ -203,7 +205,7 @@ impl ControllerParams {
 }
 
 /// Structural compliance model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ComplianceModel {
     /// Rigid frame.
@@ -214,7 +216,7 @@ pub enum ComplianceModel {
 
 /// Tool-side compliance (eq. 14 itself is the nut–sled stiffness of
 /// [`crate::axial`]).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ComplianceParams {
     /// Which model.
@@ -228,7 +230,7 @@ pub struct ComplianceParams {
 }
 
 /// Everything the core needs to know about one axis.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct AxisParams {
     pub motor: MotorParams,
@@ -248,7 +250,7 @@ pub struct AxisParams {
 }
 
 /// Motion limits of the axis (`limits`), used by the trajectory planner.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct LimitsParams {
     /// Largest speed, m/s.
@@ -460,8 +462,11 @@ impl AxisParams {
     }
 }
 
-#[cfg(test)]
-pub(crate) mod fixtures {
+/// The core's test axis, also for the FMU's tests (feature `fixtures`), so
+/// that no other crate spells out every parameter again.
+#[cfg(any(test, feature = "fixtures"))]
+#[doc(hidden)]
+pub mod fixtures {
     use super::*;
 
     /// Table 1 motor on a 10 mm lead screw with realistic mechanics (the

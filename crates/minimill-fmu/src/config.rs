@@ -9,12 +9,20 @@
 //! the `f64` the machine file gave. It is read by the binary at instantiation:
 //! the start values of the parameters in `modelDescription.xml` are the same
 //! numbers, and a parameter the importer sets overrides them.
+//!
+//! The axis parameters are the core's schema, not a list of their own: the
+//! file is written from `AxisParams`'s `Serialize` derive and read back
+//! through the core's one reader ([`minimill_core::tree`], the binding's
+//! too), and every number of the schema is an FMI parameter ([`params`]). A
+//! new machine key needs nothing here; [`META`] only adds a unit and a
+//! description where the key's name does not say them.
 
-use minimill_core::axial::{AxialModel, AxialParams};
-use minimill_core::friction::FrictionParams;
-use minimill_core::params::*;
+use minimill_core::params::AxisParams;
+use minimill_core::schema::{keys, Kind};
+use minimill_core::tree::{from_node, to_node, DeError, Node, Value};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use std::sync::OnceLock;
 
 /// Format version of `resources/minimill.txt`.
 pub const FORMAT: u32 = 1;
@@ -49,6 +57,10 @@ pub struct AxisConfig {
     pub initial_position_m: f64,
     /// Seed of the encoder noise.
     pub seed: u64,
+    /// `params` as the core's tree (what the file holds) and the value of
+    /// every [`params`] entry, kept with `params` by [`AxisConfig::set`].
+    tree: Node,
+    values: Vec<f64>,
 }
 
 /// Everything the binary needs.
@@ -62,380 +74,280 @@ pub struct FmuConfig {
 }
 
 /// A numeric axis parameter exposed as an FMI parameter: its key below the
-/// axis (`motor.resistance_ohm`, the machine file's), unit, and access.
+/// axis (`motor.resistance_ohm`, the machine file's), unit, and description.
+#[derive(Debug, Clone, PartialEq)]
 pub struct ParamSpec {
-    pub key: &'static str,
-    /// Unit as written in the modelDescription (ASCII, `.` for products).
+    pub key: String,
+    /// Unit as written in the modelDescription (ASCII, `.` for products; `1`: none).
     pub unit: &'static str,
-    pub description: &'static str,
-    get: fn(&AxisParams) -> Option<f64>,
-    set: fn(&mut AxisParams, f64) -> bool,
+    pub description: String,
 }
 
-impl ParamSpec {
-    /// The value, or `None` if the axis has no such parameter (cascade gains of a PID axis).
-    pub fn get(&self, p: &AxisParams) -> Option<f64> {
-        (self.get)(p)
-    }
-    /// Set the value; `false` if the axis has no such parameter.
-    pub fn set(&self, p: &mut AxisParams, v: f64) -> bool {
-        (self.set)(p, v)
-    }
-}
-
-macro_rules! field {
-    ($key:literal, $unit:literal, $doc:literal, $($f:ident).+) => {
-        ParamSpec {
-            key: $key,
-            unit: $unit,
-            description: $doc,
-            get: |a| Some(a.$($f).+),
-            set: |a, v| {
-                a.$($f).+ = v;
-                true
-            },
-        }
-    };
-}
-
-/// Every numeric parameter of an axis (the keys of `docs/INTERFACES.md`).
-pub static PARAMS: &[ParamSpec] = &[
-    field!(
-        "motor.resistance_ohm",
-        "Ohm",
-        "terminal resistance R",
-        motor.resistance_ohm
-    ),
-    field!(
-        "motor.inductance_h",
-        "H",
-        "terminal inductance L",
-        motor.inductance_h
-    ),
-    field!(
+/// Units and descriptions of the keys whose names do not say it all (the
+/// modelDescription's text); a key missing here gets the unit its name's
+/// suffix spells ([`unit_of`]) and its path as description.
+pub static META: &[(&str, &str, &str)] = &[
+    ("motor.resistance_ohm", "Ohm", "terminal resistance R"),
+    ("motor.inductance_h", "H", "terminal inductance L"),
+    (
         "motor.torque_constant_nm_per_a",
         "N.m/A",
         "torque constant kt",
-        motor.torque_constant_nm_per_a
     ),
-    field!(
+    (
         "motor.back_emf_v_s_per_rad",
         "V.s/rad",
         "back-EMF constant ke",
-        motor.back_emf_v_s_per_rad
     ),
-    field!(
-        "motor.rotor_inertia_kg_m2",
-        "kg.m2",
-        "rotor inertia Jm",
-        motor.rotor_inertia_kg_m2
-    ),
-    field!(
+    ("motor.rotor_inertia_kg_m2", "kg.m2", "rotor inertia Jm"),
+    (
         "motor.viscous_damping_nm_s_per_rad",
         "N.m.s/rad",
         "motor viscous damping bm",
-        motor.viscous_damping_nm_s_per_rad
     ),
-    field!(
+    (
         "motor.supply_voltage_v",
         "V",
         "supply: the amplifier clamps the command to +-this",
-        motor.supply_voltage_v
     ),
-    field!(
+    (
         "motor.demagnetization_current_a",
         "A",
         "demagnetization current (a warning limit)",
-        motor.demagnetization_current_a
     ),
-    field!(
+    (
         "coupling.stiffness_nm_per_rad",
         "N.m/rad",
         "coupling stiffness kc",
-        coupling.stiffness_nm_per_rad
     ),
-    field!(
+    (
         "coupling.damping_nm_s_per_rad",
         "N.m.s/rad",
         "coupling damping bc",
-        coupling.damping_nm_s_per_rad
     ),
-    field!("screw.lead_m", "m", "screw lead p", screw.lead_m),
-    field!(
-        "screw.inertia_kg_m2",
-        "kg.m2",
-        "screw inertia Js",
-        screw.inertia_kg_m2
-    ),
-    field!("sled.mass_kg", "kg", "sled mass m", sled.mass_kg),
-    field!(
+    ("screw.lead_m", "m", "screw lead p"),
+    ("screw.inertia_kg_m2", "kg.m2", "screw inertia Js"),
+    ("sled.mass_kg", "kg", "sled mass m"),
+    (
         "sled.viscous_damping_n_s_per_m",
         "N.s/m",
         "guide viscous friction bl",
-        sled.viscous_damping_n_s_per_m
     ),
-    field!(
+    (
         "sled.min_limit_m",
         "m",
         "soft limit, low end (machine coordinates)",
-        sled.min_limit_m
     ),
-    field!(
+    (
         "sled.max_limit_m",
         "m",
         "soft limit, high end (machine coordinates)",
-        sled.max_limit_m
     ),
-    field!(
-        "sled.home_m",
-        "m",
-        "home position (machine coordinates)",
-        sled.home_m
-    ),
-    field!(
+    ("sled.home_m", "m", "home position (machine coordinates)"),
+    (
         "sled.overtravel_m",
         "m",
         "travel past a soft limit to the hard stop",
-        sled.overtravel_m
     ),
-    field!(
+    (
         "sled.load_force_n",
         "N",
         "constant sled load (eq. 11 sign: opposes +motion)",
-        sled.load_force_n
     ),
-    field!(
+    (
         "encoder.counts_per_rev",
         "1",
         "encoder counts per revolution",
-        encoder.counts_per_rev
     ),
-    field!(
+    (
         "encoder.noise_std_counts",
         "1",
         "encoder noise, standard deviation in counts",
-        encoder.noise_std_counts
     ),
-    field!(
-        "controller.kp",
-        "V/m",
-        "PID proportional gain",
-        controller.kp
-    ),
-    field!(
-        "controller.ki",
-        "V/(m.s)",
-        "PID integral gain",
-        controller.ki
-    ),
-    field!(
-        "controller.kd",
-        "V.s/m",
-        "PID derivative gain",
-        controller.kd
-    ),
-    field!(
-        "controller.kvff",
-        "V.s/m",
-        "PID velocity feed-forward",
-        controller.kvff
-    ),
-    field!(
-        "controller.kaff",
-        "V.s2/m",
-        "PID acceleration feed-forward",
-        controller.kaff
-    ),
-    field!(
+    ("controller.kp", "V/m", "PID proportional gain"),
+    ("controller.ki", "V/(m.s)", "PID integral gain"),
+    ("controller.kd", "V.s/m", "PID derivative gain"),
+    ("controller.kvff", "V.s/m", "PID velocity feed-forward"),
+    ("controller.kaff", "V.s2/m", "PID acceleration feed-forward"),
+    (
         "controller.derivative_filter_hz",
         "Hz",
         "D-term low-pass cut-off (0 = none)",
-        controller.derivative_filter_hz
     ),
-    field!(
-        "controller.kp_pos",
-        "1/s",
-        "cascade position gain",
-        controller.kp_pos
-    ),
-    field!(
-        "controller.vff",
-        "1",
-        "cascade velocity feed-forward fraction",
-        controller.vff
-    ),
-    field!(
-        "controller.aff",
-        "A.s2/m",
-        "cascade acceleration feed-forward",
-        controller.aff
-    ),
-    field!(
-        "controller.kv",
-        "A.s/m",
-        "cascade velocity-loop P gain",
-        controller.kv
-    ),
-    field!(
-        "controller.kiv",
-        "A/m",
-        "cascade velocity-loop I gain",
-        controller.kiv
-    ),
-    field!(
-        "controller.speed_filter_hz",
-        "Hz",
-        "cascade speed low-pass cut-off (0 = none)",
-        controller.speed_filter_hz
-    ),
-    field!(
-        "controller.current_limit_a",
-        "A",
-        "cascade current-reference clamp",
-        controller.current_limit_a
-    ),
-    field!(
-        "controller.kpi",
-        "V/A",
-        "cascade current-loop P gain",
-        controller.kpi
-    ),
-    field!(
-        "controller.kii",
-        "V/(A.s)",
-        "cascade current-loop I gain",
-        controller.kii
-    ),
-    field!(
-        "compliance.stiffness_n_per_m",
-        "N/m",
-        "compliance stiffness k_f",
-        compliance.stiffness_n_per_m
-    ),
-    field!(
-        "compliance.damping_n_s_per_m",
-        "N.s/m",
-        "compliance damping c_f",
-        compliance.damping_n_s_per_m
-    ),
-    field!(
-        "compliance.mass_kg",
-        "kg",
-        "modal mass (modal compliance only)",
-        compliance.mass_kg
-    ),
-    field!(
-        "limits.max_velocity_m_per_s",
-        "m/s",
-        "planner's speed limit (not used inside the FMU)",
-        limits.max_velocity_m_per_s
-    ),
-    field!(
-        "limits.max_acceleration_m_per_s2",
-        "m/s2",
-        "planner's acceleration limit (not used inside the FMU)",
-        limits.max_acceleration_m_per_s2
-    ),
-    field!(
-        "limits.max_jerk_m_per_s3",
-        "m/s3",
-        "planner's jerk limit (not used inside the FMU)",
-        limits.max_jerk_m_per_s3
-    ),
-    field!(
+    (
         "controller.friction_compensation",
         "1",
         "friction feed-forward, fraction of the model's Coulomb friction",
-        controller.friction_compensation
     ),
-    field!(
+    (
         "controller.friction_band_m_per_s",
         "m/s",
         "smoothing band of the friction feed-forward",
-        controller.friction_band_m_per_s
     ),
-    field!(
-        "friction.sled_coulomb_n",
-        "N",
-        "Coulomb friction of guides and nut on the sled",
-        friction.sled_coulomb_n
+    ("controller.kp_pos", "1/s", "cascade position gain"),
+    (
+        "controller.vff",
+        "1",
+        "cascade velocity feed-forward fraction",
     ),
-    field!(
-        "friction.sled_breakaway_n",
-        "N",
-        "breakaway friction of the sled",
-        friction.sled_breakaway_n
+    (
+        "controller.aff",
+        "A.s2/m",
+        "cascade acceleration feed-forward",
     ),
-    field!(
-        "friction.sled_stribeck_velocity_m_per_s",
-        "m/s",
-        "Stribeck velocity of the sled",
-        friction.sled_stribeck_velocity_m_per_s
+    ("controller.kv", "A.s/m", "cascade velocity-loop P gain"),
+    ("controller.kiv", "A/m", "cascade velocity-loop I gain"),
+    (
+        "controller.speed_filter_hz",
+        "Hz",
+        "cascade speed low-pass cut-off (0 = none)",
     ),
-    field!(
-        "friction.motor_coulomb_nm",
-        "N.m",
-        "constant friction torque of the motor",
-        friction.motor_coulomb_nm
+    (
+        "controller.current_limit_a",
+        "A",
+        "cascade current-reference clamp",
     ),
-    field!(
-        "friction.motor_breakaway_nm",
-        "N.m",
-        "breakaway torque of the motor",
-        friction.motor_breakaway_nm
-    ),
-    field!(
-        "friction.motor_stribeck_velocity_rad_per_s",
-        "rad/s",
-        "Stribeck speed of the motor",
-        friction.motor_stribeck_velocity_rad_per_s
-    ),
-    field!(
-        "axial.stiffness_n_per_m",
+    ("controller.kpi", "V/A", "cascade current-loop P gain"),
+    ("controller.kii", "V/(A.s)", "cascade current-loop I gain"),
+    (
+        "compliance.stiffness_n_per_m",
         "N/m",
-        "nut-sled axial stiffness k_a, eq. (14) (axial.model elastic)",
-        axial.stiffness_n_per_m
+        "compliance stiffness k_f",
     ),
-    field!(
-        "axial.damping_n_s_per_m",
+    (
+        "compliance.damping_n_s_per_m",
         "N.s/m",
-        "nut-sled axial damping c_a (axial.model elastic)",
-        axial.damping_n_s_per_m
+        "compliance damping c_f",
     ),
-    field!(
-        "axial.backlash_m",
-        "m",
-        "backlash of the nut (axial.model elastic)",
-        axial.backlash_m
+    (
+        "compliance.mass_kg",
+        "kg",
+        "modal mass (modal compliance only)",
+    ),
+    (
+        "limits.max_velocity_m_per_s",
+        "m/s",
+        "planner's speed limit (not used inside the FMU)",
+    ),
+    (
+        "limits.max_acceleration_m_per_s2",
+        "m/s2",
+        "planner's acceleration limit (not used inside the FMU)",
+    ),
+    (
+        "limits.max_jerk_m_per_s3",
+        "m/s3",
+        "planner's jerk limit (not used inside the FMU)",
     ),
 ];
+
+/// The unit a key's suffix names (`_ohm`, `_n_per_m`, `_m_per_s2`, ...; `1`
+/// when it names none): the machine file's keys carry their SI unit.
+pub fn unit_of(key: &str) -> &'static str {
+    const SUFFIXES: &[(&str, &str)] = &[
+        ("_nm_s_per_rad", "N.m.s/rad"),
+        ("_v_s_per_rad", "V.s/rad"),
+        ("_nm_per_rad", "N.m/rad"),
+        ("_nm_per_a", "N.m/A"),
+        ("_n_s_per_m", "N.s/m"),
+        ("_rad_per_s", "rad/s"),
+        ("_m_per_s3", "m/s3"),
+        ("_m_per_s2", "m/s2"),
+        ("_m_per_s", "m/s"),
+        ("_n_per_m", "N/m"),
+        ("_kg_m2", "kg.m2"),
+        ("_ohm", "Ohm"),
+        ("_nm", "N.m"),
+        ("_kg", "kg"),
+        ("_hz", "Hz"),
+        ("_h", "H"),
+        ("_v", "V"),
+        ("_a", "A"),
+        ("_n", "N"),
+        ("_m", "m"),
+        ("_s", "s"),
+    ];
+    SUFFIXES
+        .iter()
+        .find(|(s, _)| key.ends_with(s))
+        .map_or("1", |(_, u)| u)
+}
+
+/// Every number of an axis's schema (`Float` and `Int` keys, in file order),
+/// as the FMU's parameters; the same for every axis.
+pub fn params() -> &'static [ParamSpec] {
+    static SPECS: OnceLock<Vec<ParamSpec>> = OnceLock::new();
+    SPECS.get_or_init(|| {
+        keys::<AxisParams>()
+            .into_iter()
+            .filter(|k| matches!(k.kind, Kind::Float | Kind::Int))
+            .map(|k| {
+                let (unit, description) = match META.iter().find(|m| m.0 == k.path) {
+                    Some(&(_, u, d)) => (u, d.to_string()),
+                    None => (unit_of(&k.path), format!("axis parameter {}", k.path)),
+                };
+                ParamSpec {
+                    key: k.path,
+                    unit,
+                    description,
+                }
+            })
+            .collect()
+    })
+}
+
+impl AxisConfig {
+    fn new(name: String, params: AxisParams, initial_position_m: f64, seed: u64) -> Self {
+        // The parameter types are plain structs of numbers, flags and names:
+        // they always serialize.
+        let tree = to_node(&params).expect("AxisParams serializes");
+        let values = values_of(&tree);
+        AxisConfig {
+            name,
+            params,
+            initial_position_m,
+            seed,
+            tree,
+            values,
+        }
+    }
+
+    /// The value of the parameter `params()[k]`.
+    #[inline]
+    pub fn get(&self, k: usize) -> f64 {
+        self.values[k]
+    }
+
+    /// Set the parameter `params()[k]` (checked by the core's validator when
+    /// the model is built, not here).
+    pub fn set(&mut self, k: usize, v: f64) -> Result<(), String> {
+        let key = &params()[k].key;
+        let mut tree = self.tree.clone();
+        tree.insert(key, Node::new(Value::Float(v), &format!("{v}")));
+        self.params = from_node(&tree).map_err(|e| e.describe(&format!("{}.", self.name)))?;
+        self.tree = tree;
+        self.values[k] = v;
+        Ok(())
+    }
+}
+
+/// The numbers of `tree` in [`params`] order.
+fn values_of(tree: &Node) -> Vec<f64> {
+    let leaves: BTreeMap<String, &Node> = tree.leaves().into_iter().collect();
+    params()
+        .iter()
+        .map(|s| match leaves.get(&s.key).map(|n| &n.value) {
+            Some(Value::Float(x)) | Some(Value::Int(_, x)) => *x,
+            _ => f64::NAN,
+        })
+        .collect()
+}
 
 /// Seed of axis `a` (0, 1, 2) of a three-axis machine: the job simulation's
 /// derivation (`minimill_core::job::JobSim::new`), so the machine FMU sees the
 /// same encoder noise as `run_job`.
 pub fn machine_axis_seed(seed: u64, a: usize) -> u64 {
     seed ^ 0x9E37_79B9_7F4A_7C15u64.wrapping_mul(a as u64 + 1)
-}
-
-fn mount_str(m: EncoderMount) -> &'static str {
-    match m {
-        EncoderMount::Motor => "motor",
-        EncoderMount::Sled => "sled",
-    }
-}
-
-fn axial_str(m: AxialModel) -> &'static str {
-    match m {
-        AxialModel::Rigid => "rigid",
-        AxialModel::Elastic => "elastic",
-    }
-}
-
-fn model_str(m: ComplianceModel) -> &'static str {
-    match m {
-        ComplianceModel::None => "none",
-        ComplianceModel::Modal => "modal",
-    }
 }
 
 /// An error reading the file, naming its line (1-based; 0 = the file as a whole).
@@ -471,22 +383,11 @@ impl FmuConfig {
         let _ = writeln!(s, "servo_rate_hz {:?}", self.servo_rate_hz);
         for a in &self.axes {
             let n = &a.name;
-            let p = &a.params;
             let _ = writeln!(s, "axis {n}");
             let _ = writeln!(s, "{n}.initial_position_m {:?}", a.initial_position_m);
             let _ = writeln!(s, "{n}.seed {}", a.seed);
-            let _ = writeln!(s, "{n}.encoder.mount {}", mount_str(p.encoder.mount));
-            let _ = writeln!(s, "{n}.compliance.model {}", model_str(p.compliance.model));
-            let _ = writeln!(s, "{n}.axial.model {}", axial_str(p.axial.model));
-            let law = match p.controller.kind {
-                ControllerType::Pid => "pid",
-                ControllerType::Cascade => "cascade",
-            };
-            let _ = writeln!(s, "{n}.controller.type {law}");
-            for spec in PARAMS {
-                if let Some(v) = spec.get(p) {
-                    let _ = writeln!(s, "{n}.{} {v:?}", spec.key);
-                }
+            for (key, v) in a.tree.leaves() {
+                let _ = writeln!(s, "{n}.{key} {}", v.text());
             }
         }
         s
@@ -543,43 +444,21 @@ impl FmuConfig {
         let mut out = Vec::with_capacity(axes.len());
         for name in axes {
             let key = |k: &str| format!("{name}.{k}");
-            let word =
-                |k: &str, v: (&str, usize), allowed: &[&str]| -> Result<usize, ConfigError> {
-                    allowed.iter().position(|a| *a == v.0).ok_or_else(|| {
-                        err(
-                            v.1,
-                            format!("`{}` must be one of {allowed:?}, got `{}`", key(k), v.0),
-                        )
-                    })
-                };
-            let mount = [EncoderMount::Motor, EncoderMount::Sled][word(
-                "encoder.mount",
-                take(&key("encoder.mount"))?,
-                &["motor", "sled"],
-            )?];
-            let model = [ComplianceModel::None, ComplianceModel::Modal][word(
-                "compliance.model",
-                take(&key("compliance.model"))?,
-                &["none", "modal"],
-            )?];
-            let axial = [AxialModel::Rigid, AxialModel::Elastic][word(
-                "axial.model",
-                take(&key("axial.model"))?,
-                &["rigid", "elastic"],
-            )?];
-            let cascade = word(
-                "controller.type",
-                take(&key("controller.type"))?,
-                &["pid", "cascade"],
-            )? == 1;
-            let mut p = blank(mount, model, axial, cascade);
-            for spec in PARAMS {
-                let k = key(spec.key);
-                if spec.get(&p).is_some() {
-                    let v = num(take(&k)?, &k)?;
-                    spec.set(&mut p, v);
+            // The axis's tree from its lines, key by key of the schema; what
+            // the schema does not know stays unused (an error below).
+            let mut tree = Node::map();
+            for k in keys::<AxisParams>() {
+                let full = key(&k.path);
+                if kv.contains_key(full.as_str()) {
+                    let (v, _) = take(&full)?;
+                    tree.insert(&k.path, Node::parse(v));
                 }
             }
+            let params: AxisParams = from_node(&tree).map_err(|e| {
+                let full = key(&e.path.join("."));
+                let line = kv.get(full.as_str()).map_or(0, |&(_, l)| l);
+                read_error(line, &full, &e)
+            })?;
             let k = key("initial_position_m");
             let initial_position_m = num(take(&k)?, &k)?;
             let (sv, sl) = take(&key("seed"))?;
@@ -589,12 +468,12 @@ impl FmuConfig {
                     format!("`{}` must be an unsigned integer, got `{sv}`", key("seed")),
                 )
             })?;
-            out.push(AxisConfig {
-                name: name.to_string(),
-                params: p,
+            out.push(AxisConfig::new(
+                name.to_string(),
+                params,
                 initial_position_m,
                 seed,
-            });
+            ));
         }
         if let Some((k, (_, line))) = kv.iter().find(|(k, _)| !used.contains(**k)) {
             return Err(err(*line, format!("unknown key `{k}`")));
@@ -619,86 +498,13 @@ impl FmuConfig {
     }
 }
 
-/// Axis parameters with every number 0 and the given choices, to be filled from the file.
-fn blank(
-    mount: EncoderMount,
-    model: ComplianceModel,
-    axial: AxialModel,
-    cascade: bool,
-) -> AxisParams {
-    AxisParams {
-        motor: MotorParams {
-            resistance_ohm: 0.0,
-            inductance_h: 0.0,
-            torque_constant_nm_per_a: 0.0,
-            back_emf_v_s_per_rad: 0.0,
-            rotor_inertia_kg_m2: 0.0,
-            viscous_damping_nm_s_per_rad: 0.0,
-            supply_voltage_v: 0.0,
-            demagnetization_current_a: 0.0,
-        },
-        coupling: CouplingParams {
-            stiffness_nm_per_rad: 0.0,
-            damping_nm_s_per_rad: 0.0,
-        },
-        screw: ScrewParams {
-            lead_m: 0.0,
-            inertia_kg_m2: 0.0,
-        },
-        sled: SledParams {
-            mass_kg: 0.0,
-            viscous_damping_n_s_per_m: 0.0,
-            min_limit_m: 0.0,
-            max_limit_m: 0.0,
-            home_m: 0.0,
-            overtravel_m: 0.0,
-            load_force_n: 0.0,
-        },
-        encoder: EncoderParams {
-            counts_per_rev: 0.0,
-            mount,
-            noise_std_counts: 0.0,
-        },
-        controller: ControllerParams {
-            kind: if cascade {
-                ControllerType::Cascade
-            } else {
-                ControllerType::Pid
-            },
-            kp: 0.0,
-            ki: 0.0,
-            kd: 0.0,
-            kvff: 0.0,
-            kaff: 0.0,
-            derivative_filter_hz: 0.0,
-            friction_compensation: 0.0,
-            friction_band_m_per_s: 0.0,
-            kp_pos: 0.0,
-            vff: 0.0,
-            aff: 0.0,
-            kv: 0.0,
-            kiv: 0.0,
-            speed_filter_hz: 0.0,
-            current_limit_a: 0.0,
-            kpi: 0.0,
-            kii: 0.0,
-        },
-        compliance: ComplianceParams {
-            model,
-            stiffness_n_per_m: 0.0,
-            damping_n_s_per_m: 0.0,
-            mass_kg: 0.0,
-        },
-        limits: LimitsParams {
-            max_velocity_m_per_s: 0.0,
-            max_acceleration_m_per_s2: 0.0,
-            max_jerk_m_per_s3: 0.0,
-        },
-        friction: FrictionParams::default(),
-        axial: AxialParams {
-            model: axial,
-            ..Default::default()
-        },
+/// The reader's error at `key` as the file's: `` `x.sled.mass_kg` is missing``,
+/// `` `x.motor.kp` must be a number, got abc``.
+fn read_error(line: usize, key: &str, e: &DeError) -> ConfigError {
+    if e.message == "missing" {
+        err(line, format!("`{key}` is missing"))
+    } else {
+        err(line, format!("`{key}` {}", e.message))
     }
 }
 
@@ -716,17 +522,18 @@ impl FmuConfig {
         if axes.is_empty() {
             return Err("axes: must hold at least one axis".into());
         }
+        // Not a key of the schema yet (`#[serde(skip)]`): the file could not carry it.
+        if let Some((name, _, _)) = axes.iter().find(|a| !a.1.axial.lead_error.is_empty()) {
+            return Err(format!(
+                "axes.{name}.axial: the FMU does not carry a lead-error table yet"
+            ));
+        }
         for (k, (name, _, _)) in axes.iter().enumerate() {
             if !["x", "y", "z"].contains(&name.as_str()) || axes[..k].iter().any(|a| &a.0 == name) {
                 return Err(format!(
                     "axes: names must be distinct among x, y, z, got '{name}'"
                 ));
             }
-        }
-        if let Some((name, _, _)) = axes.iter().find(|a| !a.1.axial.lead_error.is_empty()) {
-            return Err(format!(
-                "axes.{name}.axial: the FMU does not carry a lead-error table yet"
-            ));
         }
         let single = axes.len() == 1;
         let axes = axes
@@ -736,16 +543,12 @@ impl FmuConfig {
                     .iter()
                     .position(|n| *n == name)
                     .expect("checked above");
-                AxisConfig {
-                    seed: if single {
-                        seed
-                    } else {
-                        machine_axis_seed(seed, a)
-                    },
-                    name,
-                    params,
-                    initial_position_m,
-                }
+                let seed = if single {
+                    seed
+                } else {
+                    machine_axis_seed(seed, a)
+                };
+                AxisConfig::new(name, params, initial_position_m, seed)
             })
             .collect();
         Ok(FmuConfig {

@@ -2,7 +2,8 @@
 //!
 //! # Variables
 //! Value reference 0 is `time`. Then per axis (prefix `x.`, `y.`, `z.`):
-//! the parameters ([`crate::config::PARAMS`] and `initial_position_m`), the
+//! the parameters ([`crate::config::params`], the numbers of the core's
+//! schema, and `initial_position_m`), the
 //! inputs, the outputs; `servo_rate_hz` is a global parameter. The value
 //! references are the variables' indices in [`variables`], so the binary and
 //! the modelDescription agree by construction.
@@ -19,7 +20,7 @@
 //! code `step_response` and the job simulation run; a step that is not a
 //! whole number of servo periods is refused.
 
-use crate::config::{FmuConfig, Loop, PARAMS};
+use crate::config::{params, FmuConfig, Loop};
 use minimill_core::closed_loop::AxisSim;
 use minimill_core::discretize::Discrete;
 use minimill_core::params::{AxisParams, EncoderMount};
@@ -71,7 +72,7 @@ pub enum Out {
 pub enum Kind {
     Time,
     ServoRate,
-    /// Axis index, index into [`PARAMS`].
+    /// Axis index, index into [`params`].
     Param(usize, usize),
     InitialPosition(usize),
     Input(usize, In),
@@ -198,18 +199,16 @@ pub fn variables(cfg: &FmuConfig) -> Vec<Var> {
                 "sled position at t = 0 (at rest; holding its load with the controller inside)"
                     .into(),
         });
-        for (k, spec) in PARAMS.iter().enumerate() {
-            if let Some(val) = spec.get(&a.params) {
-                v.push(Var {
-                    name: format!("{n}.{}", spec.key),
-                    kind: Kind::Param(j, k),
-                    causality: Causality::Parameter,
-                    integer: false,
-                    start: Some(val),
-                    unit: spec.unit,
-                    description: spec.description.into(),
-                });
-            }
+        for (k, spec) in params().iter().enumerate() {
+            v.push(Var {
+                name: format!("{n}.{}", spec.key),
+                kind: Kind::Param(j, k),
+                causality: Causality::Parameter,
+                integer: false,
+                start: Some(a.get(k)),
+                unit: spec.unit,
+                description: spec.description.clone(),
+            });
         }
         for (sig, name, unit, doc) in inputs_of(cfg.loop_kind) {
             v.push(Var {
@@ -442,7 +441,9 @@ impl Model {
         match kind {
             Kind::ServoRate => self.cfg.servo_rate_hz = value,
             Kind::Param(j, k) => {
-                PARAMS[k].set(&mut self.cfg.axes[j].params, value);
+                if let Err(e) = self.cfg.axes[j].set(k, value) {
+                    return fail(e);
+                }
             }
             Kind::InitialPosition(j) => self.cfg.axes[j].initial_position_m = value,
             Kind::Input(j, s) => *self.inputs[j].slot(s) = value,
@@ -465,7 +466,7 @@ impl Model {
         Ok(match kind {
             Kind::Time => self.time,
             Kind::ServoRate => self.cfg.servo_rate_hz,
-            Kind::Param(j, k) => PARAMS[k].get(&self.cfg.axes[j].params).unwrap_or(0.0),
+            Kind::Param(j, k) => self.cfg.axes[j].get(k),
             Kind::InitialPosition(j) => self.cfg.axes[j].initial_position_m,
             Kind::Input(j, s) => *self.inputs[j].slot(s),
             Kind::Output(j, s) => {

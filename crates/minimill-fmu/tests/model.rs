@@ -2,102 +2,67 @@
 
 use minimill_core::axial::{AxialModel, AxialParams};
 use minimill_core::closed_loop::simulate_closed_loop;
+use minimill_core::design::{CascadeDesign, Derived};
 use minimill_core::friction::FrictionParams;
-use minimill_core::params::*;
-use minimill_fmu::config::{FmuConfig, Loop};
+use minimill_core::params::{
+    fixtures, AxisParams, ComplianceModel, ComplianceParams, ControllerParams, ControllerType,
+};
+use minimill_core::schema::{keys, Kind as SchemaKind};
+use minimill_fmu::config::{unit_of, FmuConfig, Loop, META};
 use minimill_fmu::model::{variables, Kind, Out};
 use minimill_fmu::Model;
-use std::f64::consts::PI;
 
-/// Table 1 motor on a 10 mm screw (the core's test fixture, repeated here:
-/// it is `#[cfg(test)]` in the core), with dry friction and an elastic nut.
+/// The core's test axis (Table 1 motor on a 10 mm screw) with a load to
+/// hold, encoder noise to reproduce, a tool-side mode, dry friction (and its
+/// feed-forward) and an elastic nut with backlash, so that the FMU's stepping
+/// meets the switching drive; for `cascade`, the cascade the core designs for
+/// it (the default machine's design point: 5 kHz, current pole 500 Hz,
+/// velocity crossover 50 Hz).
 fn axis(cascade: bool) -> AxisParams {
-    AxisParams {
-        motor: MotorParams {
-            resistance_ohm: 1.33,
-            inductance_h: 2.9e-3,
-            torque_constant_nm_per_a: 0.06,
-            back_emf_v_s_per_rad: (24.0 - 1.33 * 0.36) / (3600.0 * 2.0 * PI / 60.0),
-            rotor_inertia_kg_m2: 4.0e-5,
-            viscous_damping_nm_s_per_rad: 0.06 * 0.36 / (3600.0 * 2.0 * PI / 60.0),
-            supply_voltage_v: 24.0,
-            demagnetization_current_a: 24.0,
-        },
-        coupling: CouplingParams {
-            stiffness_nm_per_rad: 300.0,
-            damping_nm_s_per_rad: 0.005,
-        },
-        screw: ScrewParams {
-            lead_m: 0.01,
-            inertia_kg_m2: 4.0e-6,
-        },
-        sled: SledParams {
-            mass_kg: 8.0,
-            viscous_damping_n_s_per_m: 40.0,
-            min_limit_m: 0.0,
-            max_limit_m: 0.11,
-            home_m: 0.0,
-            overtravel_m: 0.002,
-            load_force_n: 12.5,
-        },
-        encoder: EncoderParams {
-            counts_per_rev: 4096.0,
-            mount: EncoderMount::Motor,
-            noise_std_counts: 0.3,
-        },
-        controller: ControllerParams {
-            kind: if cascade {
-                ControllerType::Cascade
-            } else {
-                ControllerType::Pid
-            },
-            kp: 35000.0,
-            ki: 300000.0,
-            kd: 400.0,
-            kvff: 41.0,
-            kaff: 0.9,
-            derivative_filter_hz: 1000.0,
-            friction_compensation: 1.0,
-            friction_band_m_per_s: 5e-4,
-            kp_pos: 78.54,
+    let mut p = fixtures::axis();
+    p.sled.load_force_n = 12.5;
+    p.encoder.noise_std_counts = 0.3;
+    p.compliance = ComplianceParams {
+        model: ComplianceModel::Modal,
+        stiffness_n_per_m: 1.34e6,
+        damping_n_s_per_m: 5.1,
+        mass_kg: 0.04,
+    };
+    p.friction = FrictionParams {
+        sled_coulomb_n: 8.0,
+        sled_breakaway_n: 10.0,
+        sled_stribeck_velocity_m_per_s: 2e-3,
+        motor_coulomb_nm: 0.01,
+        motor_breakaway_nm: 0.012,
+        motor_stribeck_velocity_rad_per_s: 1.0,
+    };
+    p.controller.friction_compensation = 1.0;
+    p.controller.friction_band_m_per_s = 5e-4;
+    p.axial = AxialParams {
+        model: AxialModel::Elastic,
+        stiffness_n_per_m: 4.0e7,
+        damping_n_s_per_m: 800.0,
+        backlash_m: 2e-6,
+        lead_error: Vec::new(),
+    };
+    if cascade {
+        let w = |f: f64| 2.0 * std::f64::consts::PI * f;
+        let d = CascadeDesign::of(&p, 1.0 / 5000.0, w(500.0), w(50.0));
+        p.controller = ControllerParams {
+            kind: ControllerType::Cascade,
+            kp_pos: d.kp_pos,
             vff: 1.0,
-            aff: 0.67,
-            kv: 211.0,
-            kiv: 13283.0,
+            aff: Derived::of(&p).cascade_aff,
+            kv: d.kv,
+            kiv: d.kiv,
             speed_filter_hz: 250.0,
             current_limit_a: 10.0,
-            kpi: 6.46,
-            kii: 3102.3,
-        },
-        compliance: ComplianceParams {
-            model: ComplianceModel::Modal,
-            stiffness_n_per_m: 1.34e6,
-            damping_n_s_per_m: 5.1,
-            mass_kg: 0.04,
-        },
-        limits: LimitsParams {
-            max_velocity_m_per_s: 0.25,
-            max_acceleration_m_per_s2: 1.0,
-            max_jerk_m_per_s3: 0.0,
-        },
-        // Dry friction and an elastic nut with backlash, so that the FMU's
-        // stepping meets the switching drive.
-        friction: FrictionParams {
-            sled_coulomb_n: 8.0,
-            sled_breakaway_n: 10.0,
-            sled_stribeck_velocity_m_per_s: 2e-3,
-            motor_coulomb_nm: 0.01,
-            motor_breakaway_nm: 0.012,
-            motor_stribeck_velocity_rad_per_s: 1.0,
-        },
-        axial: AxialParams {
-            model: AxialModel::Elastic,
-            stiffness_n_per_m: 4.0e7,
-            damping_n_s_per_m: 800.0,
-            backlash_m: 2e-6,
-            lead_error: Vec::new(),
-        },
+            kpi: d.kpi,
+            kii: d.kii,
+            ..p.controller
+        };
     }
+    p
 }
 
 fn vr(m: &Model, name: &str) -> u32 {
@@ -146,7 +111,7 @@ fn resources_errors_name_the_line() {
     assert!(e.message.contains("must be a number"), "{e}");
     let e = FmuConfig::from_text(&format!("{text}x.motor.colour 3\n")).unwrap_err();
     assert!(e.message.contains("unknown key `x.motor.colour`"), "{e}");
-    let e = FmuConfig::from_text(&text.replace("x.sled.mass_kg 8.0\n", "")).unwrap_err();
+    let e = FmuConfig::from_text(&text.replace("x.sled.mass_kg 5.0\n", "")).unwrap_err();
     assert!(e.message.contains("`x.sled.mass_kg` is missing"), "{e}");
 }
 
@@ -210,7 +175,7 @@ fn open_loop_locked_rotor_current() {
         m.do_step(h).unwrap();
         t += h;
         let i = m.get_f64(vr(&m, "y.current")).unwrap();
-        let expect = 24.0 / 1.33 * (1.0 - (-t / tau).exp());
+        let expect = 24.0 / p.motor.resistance_ohm * (1.0 - (-t / tau).exp());
         assert!((i - expect).abs() < 1e-12 * expect, "{i} vs {expect}");
     }
 }
@@ -237,7 +202,7 @@ fn parameters_are_fixed_after_initialization_and_checked() {
     m.exit_initialization().unwrap();
     assert!(m.set_f64(mass, 10.0).is_err());
     m.reset();
-    assert_eq!(m.get_f64(mass).unwrap(), 8.0);
+    assert_eq!(m.get_f64(mass).unwrap(), fixtures::axis().sled.mass_kg);
 }
 
 #[test]
@@ -269,4 +234,32 @@ fn axes_are_distinct_among_x_y_z() {
     assert!(FmuConfig::new(Loop::Closed, 5000.0, 0, vec![a("x"), a("x")]).is_err());
     assert!(FmuConfig::new(Loop::Closed, 5000.0, 0, vec![a("w")]).is_err());
     assert!(FmuConfig::new(Loop::Closed, 5000.0, 0, vec![a("z"), a("x")]).is_ok());
+}
+
+/// The FMU's parameters are the core's schema: every number of an axis is
+/// one, and the unit/description table names only keys that exist, with the
+/// unit each key's suffix spells wherever it spells one.
+#[test]
+fn every_number_of_the_schema_is_a_parameter() {
+    let numbers: Vec<String> = keys::<AxisParams>()
+        .into_iter()
+        .filter(|k| matches!(k.kind, SchemaKind::Float | SchemaKind::Int))
+        .map(|k| k.path)
+        .collect();
+    let cfg = FmuConfig::new(Loop::Closed, 5000.0, 0, vec![("y".into(), axis(true), 0.0)]).unwrap();
+    let names: Vec<String> = variables(&cfg)
+        .into_iter()
+        .filter(|v| matches!(v.kind, Kind::Param(..)))
+        .map(|v| v.name)
+        .collect();
+    let expect: Vec<String> = numbers.iter().map(|k| format!("y.{k}")).collect();
+    assert_eq!(names, expect);
+    for (key, unit, _) in META {
+        assert!(numbers.iter().any(|k| k == key), "{key} is not a key");
+        let by_name = unit_of(key);
+        assert!(
+            by_name == "1" || by_name == *unit,
+            "{key}: {unit} vs {by_name}"
+        );
+    }
 }

@@ -205,11 +205,8 @@ def test_result_exports_and_plots(default_result, tmp_path):
         assert isinstance(d[key], float)
     assert set(d["runs"]) == {"ccw", "cw"}
     assert len(d["runs"]["ccw"]["reversal_spikes"]) == 4
-    import matplotlib
-
-    matplotlib.use("Agg")
-    ax = default_result.plot()
-    assert ax.name == "polar"
+    fig = default_result.plot()
+    assert fig.axes[0].name == "polar"
     out = tmp_path / "polar.png"
     ballbar.save_plot(default_result, out)
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

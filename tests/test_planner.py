@@ -19,6 +19,7 @@ from minimill.config import Machine
 from minimill.gcode import GCodeError
 from minimill.planner import PlanError, PlannerLimits, plan, plan_moves
 from minimill.program import Move, Program
+from minimill.results import save_figure
 
 RATE = 5000.0
 TS = 1.0 / RATE
@@ -370,7 +371,7 @@ def test_chunks_cover_the_trajectory_contiguously():
 def test_plot_writes_a_file(tmp_path):
     tr = plan(Program(chain([(5, 5, 50), (25, 15, 50)], feed=3000.0)), limits())
     out = tmp_path / "v.png"
-    tr.plot(out)
+    save_figure(tr.plot(), out)
     assert out.stat().st_size > 1000
 
 

@@ -15,6 +15,7 @@ from minimill.cli import app
 from minimill.config import Machine
 from minimill.job import run_job
 from minimill.linear import linear_model
+from minimill.results import save_figure
 from minimill.tuning import Targets, relay_autotune, tune
 from typer.testing import CliRunner
 
@@ -105,8 +106,8 @@ def test_tuned_gains_meet_the_targets_when_checked_independently(tmp_path: Path)
     assert rep["axes"]["x"]["saturation_fraction"] == 0.0
     # The before/after record and the plot.
     assert res.before.gains["kp"] == Machine.default().axis_dict("x")["controller"]["kp"]
-    fig = res.plot(str(tmp_path / "tune.png"))
-    assert fig is not None and (tmp_path / "tune.png").read_bytes()[:4] == b"\x89PNG"
+    save_figure(res.plot(), tmp_path / "tune.png")
+    assert (tmp_path / "tune.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_cli_tune_writes_a_machine_and_rejects_bad_targets(tmp_path: Path) -> None:

@@ -51,12 +51,16 @@ import json
 import math
 import os
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from minimill.config import Machine
 from minimill.program import Move, MoveKind, Plane, Program, Vec3
+from minimill.results import Result, panels, plain
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 #: Plane name → (p, q, normal) axis indices and the G-code arc plane.
 PLANES: dict[str, tuple[tuple[int, int, int], Plane]] = {
@@ -166,7 +170,7 @@ def reversal_spike(theta_deg: np.ndarray, dev_um: np.ndarray, at_deg: float) -> 
 
 
 @dataclass
-class BallbarRun:
+class BallbarRun(Result):
     """One direction of the test: the data arc as measured.
 
     Attributes:
@@ -223,7 +227,7 @@ class BallbarRun:
 
 
 @dataclass
-class BallbarResult:
+class BallbarResult(Result):
     """The circular test's outcome (module docstring for every figure).
 
     Attributes:
@@ -268,21 +272,21 @@ class BallbarResult:
                 "encoder_resolution_um": self.resolution_um,
                 "runs": {r.direction: r.to_dict() for r in self.runs}}
 
-    def to_json(self) -> str:
-        return json.dumps(_finite(self.to_dict()), indent=2, sort_keys=True, allow_nan=False) + "\n"
+    def to_json(self, **kw: Any) -> str:
+        """:meth:`to_dict` as JSON (sorted keys, indented; ``kw`` to :func:`json.dumps`)."""
+        return json.dumps(plain(self.to_dict()), **{"indent": 2, "sort_keys": True,
+                                                    "allow_nan": False, **kw}) + "\n"
 
-    def plot(self, ax: Any = None, magnification: float | None = None, **kw: Any) -> Any:
+    def plot(self, ax: Any = None, magnification: float | None = None, **kw: Any) -> Figure:
         """The polar plot of a ballbar report: both runs' radius deviation about
-        the LSC centre, magnified onto the nominal circle; returns the axes.
+        the LSC centre, magnified onto the nominal circle; returns the figure
+        (``minimill.results``'s convention; ``ax`` a polar Axes).
 
         The plotted radius is R_plot·(1 + k·dev) with the deviation scaled so
         that the largest excursion spans a third of the plot radius
         (``magnification`` overrides k, in plot radii per µm).
         """
-        import matplotlib.pyplot as plt
-
-        if ax is None:
-            _, ax = plt.subplots(subplot_kw={"projection": "polar"}, figsize=(6.4, 6.4))
+        fig, (ax,) = panels(ax, 1, figsize=(6.4, 6.4), projection="polar")
         devs = []
         for run in self.runs:
             r = run.centred_radius_m(self._common_center())
@@ -311,22 +315,12 @@ class BallbarResult:
                      f"{self.servo_mismatch_ms:+.3f} ms ({q} vs {p}); "
                      f"rings: deviation from the mean radius, {div:g} µm apart", fontsize="small")
         ax.legend(loc="lower right", fontsize="small")
-        return ax
+        return fig
 
     def _common_center(self) -> np.ndarray:
         pq = np.vstack([r._pq() for r in self.runs])
         a0, b0, _ = fit_circle(pq[:, 0], pq[:, 1])
         return np.array([a0, b0])
-
-
-def _finite(obj: Any) -> Any:
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [_finite(v) for v in obj]
-    return obj
 
 
 def evaluate(runs: list[BallbarRun], radius_mm: float, feed_mm_min: float, plane: str,
@@ -442,14 +436,7 @@ def ballbar(machine: Machine | None = None, radius_mm: float = 10.0, feed_mm_min
 
 def save_plot(result: BallbarResult, path: str | os.PathLike[str]) -> None:
     """Write the polar plot as a PNG (to a temporary name, then renamed)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from minimill.files import write_with
 
-    ax = result.plot()
-    fig = ax.figure
+    fig = result.plot()
     write_with(path, lambda f: fig.savefig(f, dpi=120, bbox_inches="tight", format="png"))
-    plt.close(fig)

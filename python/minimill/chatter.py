@@ -27,9 +27,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from minimill import _core
+from minimill.results import Result, panels
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 __all__ = [
     "CriticalDepth",
@@ -154,7 +156,7 @@ def _rpm(value: object) -> float:
 
 
 @dataclass(frozen=True)
-class CriticalDepth:
+class CriticalDepth(Result):
     """The stability boundary at one speed."""
 
     rpm: float
@@ -219,7 +221,7 @@ def multiplier(
 
 
 @dataclass
-class TimeDomainResult:
+class TimeDomainResult(Result):
     """A simulated cut: verdict, per-tooth-period vibration amplitude, signal."""
 
     rpm: float
@@ -233,13 +235,11 @@ class TimeDomainResult:
     x_m: NDArray[np.float64]
     """Tool displacement at every sub-step (empty unless ``record=True``), m."""
 
-    def plot(self, ax: Axes | None = None) -> Axes:
-        """Regenerative vibration amplitude per tooth period (log scale)."""
-        import matplotlib.pyplot as plt
-
-        if ax is None:
-            _, ax = plt.subplots(figsize=(6, 3.5))
-        ax.semilogy(np.arange(len(self.amplitude_m)), self.amplitude_m * 1e6)
+    def plot(self, ax: Axes | None = None, **kw: Any) -> Figure:
+        """Regenerative vibration amplitude per tooth period (log scale); returns
+        the figure (``results.py``'s convention; ``kw`` to the line)."""
+        fig, (ax,) = panels(ax, 1, figsize=(6, 3.5))
+        ax.semilogy(np.arange(len(self.amplitude_m)), self.amplitude_m * 1e6, **kw)
         verdict = "stable" if self.stable else "chatter"
         ax.set_title(
             f"{self.rpm:.0f} rpm, b = {self.depth_m * 1e3:.3f} mm: {verdict} ({self.reason})"
@@ -247,7 +247,7 @@ class TimeDomainResult:
         ax.set_xlabel("tooth period")
         ax.set_ylabel("max |x(t) − x(t−τ)|  [µm]")
         ax.grid(True, which="both", alpha=0.3)
-        return ax
+        return fig
 
 
 def simulate(
@@ -327,7 +327,7 @@ def verdicts(
 
 
 @dataclass
-class LobeDiagram:
+class LobeDiagram(Result):
     """Critical depth over spindle speed, with the crossing type per speed."""
 
     modal: ModalParams
@@ -399,15 +399,13 @@ class LobeDiagram:
             ],
         }
 
-    def plot(self, ax: Axes | None = None, *, title: str | None = None) -> Axes:
+    def plot(self, ax: Axes | None = None, *, title: str | None = None, **kw: Any) -> Figure:
         """Stability lobes (depth in mm over rpm); flip-type boundary points marked
-        in orange; time-domain verdict markers (o stable, x chatter) if computed."""
-        import matplotlib.pyplot as plt
-
-        if ax is None:
-            _, ax = plt.subplots(figsize=(7, 4))
+        in orange; time-domain verdict markers (o stable, x chatter) if computed.
+        Returns the figure (``results.py``'s convention; ``kw`` to the boundary line)."""
+        fig, (ax,) = panels(ax, 1, figsize=(7, 4))
         d_mm = np.where(np.isfinite(self.depth_m), self.depth_m * 1e3, np.nan)
-        ax.plot(self.rpm, d_mm, "k-", lw=1.2, label="stability boundary (SD)")
+        ax.plot(self.rpm, d_mm, **{"color": "k", "lw": 1.2, "label": "stability boundary (SD)", **kw})
         flip = np.array([c == "flip" for c in self.crossing])
         if flip.any():
             ax.plot(
@@ -445,7 +443,7 @@ class LobeDiagram:
         ax.set_ylim(bottom=0)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, loc="upper left")
-        return ax
+        return fig
 
 
 def lobes(

@@ -13,6 +13,7 @@ from typing import Any, NoReturn
 import typer
 
 from minimill.config import ConfigError, Machine
+from minimill.results import save_figure
 
 app = typer.Typer(
     name="minimill",
@@ -334,7 +335,7 @@ def bode_cmd(
     except ValueError as e:
         _fail(f"error: {e}")
     if plot is not None:
-        result.plot(str(plot))
+        save_figure(result.plot(), plot)
     if as_json:
         typer.echo(json.dumps({**result.info, "response": table}, indent=2, allow_nan=False))
         return
@@ -379,7 +380,7 @@ def step_cmd(
     except ValueError as e:
         _fail(f"error: {e}")
     if plot is not None:
-        s.plot().savefig(str(plot), dpi=120)
+        save_figure(s.plot(), plot, dpi=120)
     info = {k: (v if math.isfinite(v) else None) for k, v in s.info.items()}
     if as_json:
         out = {"axis": axis, "machine": m.name, "distance_m": s.distance, "duration_s": duration_s,
@@ -448,7 +449,7 @@ def sweep_cmd(
         _fail(f"error: --scheduler {scheduler}: {e}")
     out.mkdir(parents=True, exist_ok=True)
     result.to_csv(out / "sweep.csv")
-    result.plot(out / "sweep.png")
+    save_figure(result.plot(), out / "sweep.png")
     if as_json:
         typer.echo(json.dumps({"runs": len(result.rows), "csv": str(out / "sweep.csv"),
                                "summary": result.summary}, indent=2))
@@ -502,7 +503,7 @@ def tune_cmd(
     if out is not None:
         write_text(out, result.machine.to_yaml())
     if plot is not None:
-        result.plot(str(plot))
+        save_figure(result.plot(), plot)
     rep = result.report
     if as_json:
         typer.echo(json.dumps(rep, indent=2, allow_nan=False))
@@ -661,17 +662,7 @@ def lobes_cmd(
     except ValueError as e:
         _fail(f"error: {e}")
     if plot is not None:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        from matplotlib.figure import Figure
-
-        ax = diagram.plot()
-        fig = ax.figure
-        assert isinstance(fig, Figure)  # diagram.plot() made its own figure, not a subfigure
-        fig.savefig(plot, dpi=120, bbox_inches="tight")
-        plt.close(fig)
+        save_figure(diagram.plot(), plot, dpi=120, bbox_inches="tight")
     data = diagram.to_dict()
     data["model"]["tool_diameter_m"] = cfg.diameter_m
     data["verdicts_agree"] = diagram.markers_agree()

@@ -27,8 +27,11 @@ from minimill.cutting_table import LineTable
 from minimill.planner.feed_limits import feed_clamp_warning
 from minimill.program import Program
 from minimill.report import build_report
+from minimill.results import Result, panels, plain
 
 if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
     from minimill.planner.trajectory import Trajectory
 
 #: Names of the recorded signals (all SI; arrays of shape (n,) or (n, 3)).
@@ -36,7 +39,7 @@ SIGNALS = ("t", "commanded", "actual", "encoder", "current", "voltage", "contour
 
 
 @dataclass
-class JobResult:
+class JobResult(Result):
     """The outcome of a simulated job.
 
     Attributes:
@@ -79,15 +82,30 @@ class JobResult:
     def stable(self) -> bool:
         return bool(self.report["stable"])
 
-    def to_json(self) -> str:
-        """The report as JSON text (deterministic: sorted keys, fixed precision)."""
-        return json.dumps(self.report, indent=2, sort_keys=True, allow_nan=False) + "\n"
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON report (:attr:`report`) as plain data; the signals are in
+        :meth:`save`'s ``signals.npz``."""
+        out = plain(self.report)
+        assert isinstance(out, dict)
+        return out
 
-    def plot(self, out_dir: str | os.PathLike[str]) -> list[Path]:
-        """Write the PNG plots into ``out_dir``; return their paths."""
-        from minimill import plots
+    def to_json(self, **kw: Any) -> str:
+        """The report as JSON text (deterministic: sorted keys, fixed precision;
+        ``kw`` to :func:`json.dumps`)."""
+        return json.dumps(self.to_dict(), **{"indent": 2, "sort_keys": True, "allow_nan": False,
+                                             **kw}) + "\n"
 
-        return plots.write_job_plots(self, Path(out_dir))
+    def plot(self, ax: Any = None, **kw: Any) -> Figure:
+        """Following error (true and as the encoder sees it), current and voltage of
+        every axis against time (seed Fig. 4) into three axes or a new bare figure;
+        returns the figure (``minimill.results``'s convention; ``kw`` to the lines).
+        The run folder's PNGs are :meth:`save`'s."""
+        from minimill.plots import draw_axis_signals
+
+        fig, rows = panels(ax, 3, figsize=(10, 8))
+        draw_axis_signals(self, rows, **kw)
+        fig.suptitle(f"{self.report['program']}: axis signals")
+        return fig
 
     def save(self, out_dir: str | os.PathLike[str], plots: bool = True) -> list[Path]:
         """Write the run folder (:mod:`minimill.run_folder`): ``report.json``, ``signals.npz``,

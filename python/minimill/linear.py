@@ -62,6 +62,7 @@ from numpy.typing import NDArray
 
 from minimill import _core
 from minimill.config import AXES, Machine
+from minimill.results import Result, panels, plain
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -420,7 +421,7 @@ def coupling_resonance_hz(machine: Machine, axis: str) -> float:
 
 
 @dataclass(frozen=True)
-class BodeResult:
+class BodeResult(Result):
     """Frequency responses and stability figures of one axis.
 
     ``plant_position`` / ``plant_motor`` are V → sled / motor-encoder position
@@ -498,16 +499,22 @@ class BodeResult:
             rows.append(row)
         return rows
 
-    def plot(self, path: str | None = None) -> Figure:
-        """Bode plots: the plant (left) and the loop with its margins (right)."""
-        from matplotlib.figure import Figure
+    def to_dict(self) -> dict[str, Any]:
+        """:attr:`info` and the responses (:meth:`table`) as plain data."""
+        out = plain({**self.info, "response": self.table()})
+        assert isinstance(out, dict)
+        return out
 
-        fig = Figure(figsize=(11, 6.5), layout="constrained")
-        ax = fig.subplots(2, 2, sharex="col")
+    def plot(self, ax: Any = None, **kw: Any) -> Figure:
+        """Bode plots: the plant (left) and the loop with its margins (right), into
+        2 × 2 axes (row-major) or a new bare figure; returns the figure
+        (``minimill.results``'s convention; ``kw`` to the response lines)."""
+        fig, flat = panels(ax, 2, 2, figsize=(11, 6.5), sharex="col")
+        ax = np.array(flat, dtype=object).reshape(2, 2)
         f = self.freqs_hz
         for h, label in ((self.plant_position, "V → sled"), (self.plant_motor, "V → motor encoder")):
-            ax[0, 0].loglog(f, np.abs(h) * 1e6, label=label)
-            ax[1, 0].semilogx(f, np.degrees(np.unwrap(np.angle(h))), label=label)
+            ax[0, 0].loglog(f, np.abs(h) * 1e6, label=label, **kw)
+            ax[1, 0].semilogx(f, np.degrees(np.unwrap(np.angle(h))), label=label, **kw)
         for md in self.modes:
             for a in ax[:, 0]:
                 a.axvline(md.frequency_hz, color="grey", ls=":", lw=0.8)
@@ -519,8 +526,8 @@ class BodeResult:
         ok = np.isfinite(self.loop)
         loop_label = "loop L = C·P" if self.law == "pid" else "actuator loop L (all closed)"
         for h, label in ((self.loop, loop_label), (self.tracking, "tracking T")):
-            ax[0, 1].loglog(f[ok], np.abs(h[ok]), label=label)
-            ax[1, 1].semilogx(f[ok], np.degrees(np.unwrap(np.angle(h[ok]))), label=label)
+            ax[0, 1].loglog(f[ok], np.abs(h[ok]), label=label, **kw)
+            ax[1, 1].semilogx(f[ok], np.degrees(np.unwrap(np.angle(h[ok]))), label=label, **kw)
         m = self.margins
         ax[0, 1].axhline(1.0, color="k", lw=0.6)
         ax[1, 1].axhline(-180.0, color="k", lw=0.6)
@@ -535,8 +542,6 @@ class BodeResult:
             a.legend(fontsize=8)
         for a in ax[1]:
             a.set_xlabel("frequency (Hz)")
-        if path is not None:
-            fig.savefig(path, dpi=110)
         return fig
 
 

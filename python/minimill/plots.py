@@ -32,16 +32,25 @@ def _save(fig: Any, path: Path) -> Path:
 
 def plot_axis_signals(result: JobResult) -> Any:
     """Following error, current and voltage of every axis against time (seed Fig. 4)."""
+    fig, rows = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
+    draw_axis_signals(result, rows)
+    fig.suptitle(f"{result.report['program']}: axis signals")
+    fig.tight_layout()
+    return fig
+
+
+def draw_axis_signals(result: JobResult, rows: Any, **kw: Any) -> None:
+    """The panels of :func:`plot_axis_signals` into three given axes (``kw`` to the lines)."""
     s = result.signals
     t = s["t"]
-    fig, rows = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
     err = (s["commanded"] - s["actual"]) * 1e6
     enc = (s["commanded"] - s["encoder"]) * 1e6
+    line_kw = {"lw": 0.8, **kw}
     for i, a in enumerate(_AXES):
-        (line,) = rows[0].plot(t, err[:, i], lw=0.8, label=f"{a.upper()} true")
+        (line,) = rows[0].plot(t, err[:, i], **{"label": f"{a.upper()} true", **line_kw})
         rows[0].plot(t, enc[:, i], lw=0.5, ls=":", color=line.get_color(), label=f"{a.upper()} encoder")
-        rows[1].plot(t, s["current"][:, i], lw=0.8, label=a.upper())
-        rows[2].plot(t, s["voltage"][:, i], lw=0.8, label=a.upper())
+        rows[1].plot(t, s["current"][:, i], **{"label": a.upper(), **line_kw})
+        rows[2].plot(t, s["voltage"][:, i], **{"label": a.upper(), **line_kw})
     rows[0].set_ylabel("following error [µm]")
     rows[1].set_ylabel("current [A]")
     rows[2].set_ylabel("voltage [V]")
@@ -49,9 +58,6 @@ def plot_axis_signals(result: JobResult) -> Any:
     for r in rows:
         r.grid(alpha=0.3)
         r.legend(loc="upper right", fontsize=7, ncol=3)
-    fig.suptitle(f"{result.report['program']}: axis signals")
-    fig.tight_layout()
-    return fig
 
 
 def plot_xy_path(result: JobResult, magnify: float | None = None) -> Any:

@@ -184,7 +184,9 @@ def write(result: JobResult, out: Path, plots: bool = True) -> list[Path]:
     if result.lines.rows:
         written.append(write_text(out / "lines.csv", result.lines.to_csv()))
     if plots:
-        written += result.plot(out)
+        from minimill.plots import write_job_plots
+
+        written += write_job_plots(result, out)
     from minimill import report_html
 
     run = Run(out, result.report, result.signals, scene, result.machine)

@@ -51,6 +51,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from minimill.config import AXES, ConfigError, Machine, read_yaml
+from minimill.results import Result, panels, plain
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -295,7 +296,7 @@ def _run_changes(args: tuple[int, dict[str, Any]]) -> tuple[int, dict[str, Any]]
 
 
 @dataclass
-class SweepResult:
+class SweepResult(Result):
     """The table of a sweep: one row per run (``run``, the swept values, metrics)."""
 
     spec: SweepSpec
@@ -336,28 +337,33 @@ class SweepResult:
                       "max": float(ok.max()) if ok.size else math.nan}
         return out
 
-    def plot(self, path: str | os.PathLike[str] | None = None, metrics: Sequence[str] | None = None) -> Figure:
-        """Each metric against each swept parameter (scatter; one row per metric)."""
-        from matplotlib.figure import Figure
-
+    def plot(self, ax: Any = None, metrics: Sequence[str] | None = None, **kw: Any) -> Figure:
+        """Each metric against each swept parameter (scatter; one row per metric,
+        one column per parameter, at most 6 × 4); returns the figure (``ax``:
+        that many axes, row-major; ``kw`` to the markers)."""
         ms = list(metrics or _interesting(self))[:6]
         ps = [p for p in self.spec.names if p != "simulation.seed"][:4] or ["run"]
-        fig = Figure(figsize=(3.6 * len(ps) + 0.6, 2.4 * len(ms) + 0.6), layout="constrained")
-        ax = np.atleast_2d(fig.subplots(len(ms), len(ps), squeeze=False))
+        fig, flat = panels(ax, len(ms), len(ps), sharex=False,
+                           figsize=(3.6 * len(ps) + 0.6, 2.4 * len(ms) + 0.6))
+        grid = np.array(flat, dtype=object).reshape(len(ms), len(ps))
         for i, m in enumerate(ms):
             y = self.column(m)
             for j, p in enumerate(ps):
                 x = self.column(p) if p != "run" else np.arange(len(self.rows), dtype=float)
-                ax[i, j].plot(x, y, "o", ms=3, alpha=0.7)
-                ax[i, j].grid(True, alpha=0.3)
+                grid[i, j].plot(x, y, **{"marker": "o", "ls": "none", "ms": 3, "alpha": 0.7, **kw})
+                grid[i, j].grid(True, alpha=0.3)
                 if j == 0:
-                    ax[i, j].set_ylabel(m, fontsize=8)
+                    grid[i, j].set_ylabel(m, fontsize=8)
                 if i == len(ms) - 1:
-                    ax[i, j].set_xlabel(p, fontsize=8)
+                    grid[i, j].set_xlabel(p, fontsize=8)
         fig.suptitle(f"sweep: {len(self.rows)} runs ({self.spec.mode}, {self.spec.target['kind']})")
-        if path is not None:
-            fig.savefig(path, dpi=110)
         return fig
+
+    def to_dict(self) -> dict[str, Any]:
+        """The table as plain data: the columns, one dict per run, the summary."""
+        return plain({"spec": {"mode": self.spec.mode, "target": self.spec.target,
+                               "names": list(self.spec.names)},
+                      "columns": self.columns, "rows": self.rows, "summary": self.summary})
 
 
 def _interesting(result: SweepResult) -> list[str]:

@@ -42,6 +42,7 @@ import numpy as np
 from minimill import _core
 from minimill.config import AXES, Machine
 from minimill.linear import AxisModel
+from minimill.results import Result, panels, plain
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -266,7 +267,7 @@ def relay_autotune(machine: Machine, axis: str, effort_v: float | None = None, d
 
 
 @dataclass
-class TuneResult:
+class TuneResult(Result):
     """Before/after of a tuning run, with the relay method's result beside it."""
 
     axis: str
@@ -294,24 +295,29 @@ class TuneResult:
                             "amplitude_um": ex.amplitude_m * 1e6}
         return out
 
-    def plot(self, path: str | None = None) -> Figure:
-        """Following error on the reference program and the loop's Bode magnitude, before/after."""
-        from matplotlib.figure import Figure
+    def to_dict(self) -> dict[str, Any]:
+        """:attr:`report` as plain data."""
+        out = plain(self.report)
+        assert isinstance(out, dict)
+        return out
 
+    def plot(self, ax: Any = None, **kw: Any) -> Figure:
+        """Following error on the reference program and the loop's Bode magnitude,
+        before/after, into two axes or a new bare figure; returns the figure
+        (``minimill.results``'s convention; ``kw`` to the lines)."""
         from minimill.linear import bode
 
-        fig = Figure(figsize=(10, 7), layout="constrained")
-        ax = fig.subplots(2, 1)
+        fig, ax = panels(ax, 2, figsize=(10, 7), sharex=False)
         runs = [("before", self.before), ("after", self.after)]
         if self.relay is not None:
             runs.append(("relay (Z–N)", self.relay))
         for label, e in runs:
-            ax[0].plot(e.t, e.following_error * 1e6, lw=0.8,
+            ax[0].plot(e.t, e.following_error * 1e6, **{"lw": 0.8, **kw},
                        label=f"{label}: max {e.max_following_error_m * 1e6:.1f} µm, "
                              f"PM {e.phase_margin_deg:.0f}°")
             m = self.machine.with_values({f"axes.{self.axis}.controller.{k}": v for k, v in e.gains.items()})
             b = bode(m, self.axis, np.geomspace(1, 0.499 * m.servo_rate_hz, 400))
-            ax[1].loglog(b.freqs_hz, np.abs(b.tracking), lw=0.9, label=f"{label}: |T|")
+            ax[1].loglog(b.freqs_hz, np.abs(b.tracking), **{"lw": 0.9, **kw}, label=f"{label}: |T|")
         ax[0].set_xlabel("time (s)")
         ax[0].set_ylabel("following error (µm)")
         ax[0].set_title(f"axis {self.axis}: reference move {self.targets.move_mm:g} mm at "
@@ -321,8 +327,6 @@ class TuneResult:
         for a in ax:
             a.grid(True, which="both", alpha=0.3)
             a.legend(fontsize=8)
-        if path is not None:
-            fig.savefig(path, dpi=110)
         return fig
 
 

@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from minimill.results import AXES, Result, panels
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
 
 @dataclass
-class Trajectory:
+class Trajectory(Result):
     """Setpoints at the servo rate, machine coordinates, SI units.
 
     Attributes:
@@ -46,33 +50,20 @@ class Trajectory:
         """(n,) m/s: |velocity|."""
         return np.linalg.norm(self.velocity, axis=1)
 
-    def plot(self, path: str | os.PathLike[str] | None = None) -> Any:
-        """Velocity profile: path speed and per-axis velocities over time.
-
-        Saves to ``path`` when given (the figure is closed and ``None``
-        returned); otherwise returns the matplotlib Figure.
-        """
-        import matplotlib
-
-        if path is not None:
-            matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
-
-        fig, (ax_v, ax_a) = plt.subplots(2, 1, sharex=True, figsize=(9, 6))
+    def plot(self, ax: Any = None, **kw: Any) -> Figure:
+        """Velocity profile: path speed and per-axis velocities, and the
+        accelerations, over time; returns the figure (``minimill.results``'s
+        convention: two axes or a new bare figure, ``kw`` to the axis lines)."""
+        fig, (ax_v, ax_a) = panels(ax, 2, figsize=(9, 6))
         ax_v.plot(self.t, self.path_speed * 1e3, color="k", lw=1.2, label="path")
-        for i, name in enumerate("xyz"):
-            ax_v.plot(self.t, self.velocity[:, i] * 1e3, lw=0.8, label=name)
-            ax_a.plot(self.t, self.acceleration[:, i], lw=0.8, label=name)
+        for i, name in enumerate(AXES):
+            ax_v.plot(self.t, self.velocity[:, i] * 1e3, **{"lw": 0.8, "label": name, **kw})
+            ax_a.plot(self.t, self.acceleration[:, i], **{"lw": 0.8, "label": name, **kw})
         ax_v.set_ylabel("velocity [mm/s]")
         ax_a.set_ylabel("acceleration [m/s²]")
         ax_a.set_xlabel("time [s]")
         ax_v.legend(loc="upper right", fontsize="small")
         ax_v.set_title(f"planned trajectory, cycle time {self.cycle_time_s:.3f} s")
-        for ax in (ax_v, ax_a):
-            ax.grid(True, alpha=0.3)
-        fig.tight_layout()
-        if path is None:
-            return fig
-        fig.savefig(os.fspath(path), dpi=120)
-        plt.close(fig)
-        return None
+        for a in (ax_v, ax_a):
+            a.grid(True, alpha=0.3)
+        return fig

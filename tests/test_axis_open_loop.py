@@ -96,7 +96,7 @@ def scipy_reference(p: dict, model: str, t: np.ndarray) -> np.ndarray:
 
 
 def machine_with(model: str) -> Machine:
-    return without_dry_friction(Machine.default()).with_values({"axes.x.compliance.model": model})
+    return without_dry_friction(Machine.preset("pid")).with_values({"axes.x.compliance.model": model})
 
 
 @pytest.mark.parametrize("model", ["none", "modal"])
@@ -161,7 +161,7 @@ def test_energy_balance(model: str) -> None:
 
 
 def test_halving_the_grid_changes_nothing() -> None:
-    m = without_dry_friction(Machine.default())
+    m = without_dry_friction(Machine.preset("pid"))
     coarse, fine = grid(1e-4), grid(0.5e-4)
     a = minimill.open_loop(m, "x", coarse, voltage(coarse), force(coarse))
     b = minimill.open_loop(m, "x", fine, voltage(fine), force(fine))

@@ -51,7 +51,8 @@ def test_paper_preset_step_is_well_damped_and_matches_reference_law() -> None:
 
 
 @pytest.mark.parametrize("axis", ["x", "z"])
-def test_default_machine_step_matches_reference_law(axis: str) -> None:
-    """The tuned default (filtered D; on Z the spindle's weight as sled load)."""
-    s = check_against_reference(without_dry_friction(Machine.default()), axis, 1e-3, 0.3, tol_m=1e-9)
+def test_pid_machine_step_matches_reference_law(axis: str) -> None:
+    """The tuned PID (filtered D; on Z the spindle's weight as sled load) on the seed's drive,
+    the ``pid`` preset (the reference law is the PID of DESIGN.md on the rigid plant)."""
+    s = check_against_reference(without_dry_friction(Machine.preset("pid")), axis, 1e-3, 0.3, tol_m=1e-9)
     assert s.info["Overshoot"] < 10.0

@@ -27,11 +27,12 @@ FEED = 1000.0
 
 
 def fine_encoder_machine(sled_coulomb_n: float = 0.0, compensation: float = 0.0) -> Machine:
-    """The default machine with 1000x finer encoders (no quantization floor) and
+    """The seed's drive (rigid nut, the ``pid`` preset) with 1000x finer encoders (no
+    quantization floor) and
     its dry friction replaced: Coulomb ``sled_coulomb_n`` on the sled (breakaway
     1.3x), none on the motor (0 = viscous friction only), the friction
     feed-forward at ``compensation``."""
-    d = Machine.default().to_dict()
+    d = Machine.preset("pid").to_dict()
     for a in "xyz":
         d["axes"][a]["encoder"]["counts_per_rev"] *= 1000
         d["axes"][a]["friction"].update(sled_coulomb_n=sled_coulomb_n,

@@ -21,9 +21,10 @@ from reference_law import without_dry_friction, zoh_map
 
 
 def cascade(axis: str = "x", dry_friction: bool = False) -> Machine:
-    """The default machine with a cascade on ``axis``; by default without dry friction
-    (the reference law's equations are viscous only)."""
-    m = Machine.default() if dry_friction else without_dry_friction(Machine.default())
+    """The seed's drive (rigid nut, 4096 counts: the ``pid`` preset, the plant the reference
+    ticks) with the cascade law and its 500 Hz / 50 Hz design on ``axis``; by default without
+    dry friction (the reference law's equations are viscous only)."""
+    m = Machine.preset("pid") if dry_friction else without_dry_friction(Machine.preset("pid"))
     return m.with_values({f"axes.{axis}.controller.type": "cascade"})
 
 
@@ -108,11 +109,12 @@ def test_cascade_matches_reference_law_tick_by_tick(axis: str) -> None:
     assert np.max(np.abs(got["position"][:n] - pos[:n])) < 20e-6
 
 
-def test_default_current_gains_give_the_stated_bandwidth() -> None:
+def test_seed_current_gains_give_the_stated_bandwidth() -> None:
     """Closed form of the discrete PI on the ZOH R–L circuit (rotor still):
     C(z) = kpi + kii·Ts·z/(z − 1), P(z) = b/(z − a), a = e^(−R·Ts/L), b = (1 − a)/R;
-    |CP/(1 + CP)| = 1/√2 at 517 Hz (pole–zero cancellation to a 500 Hz pole) and no peaking."""
-    m = Machine.default()
+    |CP/(1 + CP)| = 1/√2 at 517 Hz (pole–zero cancellation to a 500 Hz pole) and no peaking.
+    (The commissioned default's 1.5 kHz loop: tests/test_tuning_cascade.py.)"""
+    m = Machine.preset("pid")
     k, mo = m.axis_dict("x")["controller"], m.axis_dict("x")["motor"]
     ts = 1.0 / m.servo_rate_hz
     a = math.exp(-mo["resistance_ohm"] * ts / mo["inductance_h"])

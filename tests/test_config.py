@@ -15,9 +15,14 @@ from minimill import ConfigError, Machine
 
 def test_motor_defaults_follow_table_1() -> None:
     """Table 1: R = 1.33 Ω, L = 2.9 mH, kt = 0.06 N·m/A, Jm = 400 g·cm², 24 V; the
-    no-load point 3600 rpm / 0.36 A fixes ke and bm (DESIGN.md)."""
+    no-load point 3600 rpm / 0.36 A fixes ke, and the torque kt·0.36 A is the motor's
+    constant friction plus bm·ω0 (DESIGN.md): all of it viscous on the seed's drive (paper)."""
     w0 = 3600 * 2 * math.pi / 60
-    m = Machine.default().axis_dict("x")["motor"]
+    d = Machine.default().axis_dict("x")
+    assert (d["friction"]["motor_coulomb_nm"] + d["motor"]["viscous_damping_nm_s_per_rad"] * w0
+            == pytest.approx(0.06 * 0.36, rel=1e-3))
+    assert d["friction"]["motor_coulomb_nm"] > 0
+    m = Machine.preset("paper").axis_dict("x")["motor"]
     assert m["resistance_ohm"] == 1.33
     assert m["inductance_h"] == pytest.approx(2.9e-3)
     assert m["torque_constant_nm_per_a"] == 0.06

@@ -173,7 +173,13 @@ def test_a_straight_x_move_leaves_y_and_z_at_encoder_level(tmp_path) -> None:
     for a in "yz":
         ax = m.axis_dict(a)
         count_um = ax["screw"]["lead_m"] / ax["encoder"]["counts_per_rev"] * 1e6
-        assert r["axes"][a]["max_following_error_um"] <= 2 * count_um, (a, r["axes"][a])
+        # The motor encoder holds within two counts; the sled sits off it by the nut's static
+        # deflection, at most (|load| + breakaway)/k: the spring carries the constant load
+        # (Z's weight) less or more whatever the stuck guides hold (eq. 14, friction).
+        held = abs(ax["sled"]["load_force_n"]) + ax["friction"]["sled_breakaway_n"]
+        sag_um = held / ax["axial"]["stiffness_n_per_m"] * 1e6
+        assert r["axes"][a]["max_encoder_error_um"] <= 2 * count_um, (a, r["axes"][a])
+        assert r["axes"][a]["max_following_error_um"] <= 2 * count_um + sag_um, (a, r["axes"][a])
     assert r["axes"]["x"]["max_following_error_um"] > 2 * count_um
 
 

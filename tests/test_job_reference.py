@@ -30,7 +30,7 @@ M2
 def job_and_reference(tmp_path_factory):
     path = tmp_path_factory.mktemp("job") / "ref.nc"
     path.write_text(PROGRAM)
-    machine = Machine.default().with_values({"cutting.enabled": False,
+    machine = Machine.preset("pid").with_values({"cutting.enabled": False,
                                              "recording.rate_hz": 5000.0})
     assert machine.servo_rate_hz == 5000.0
     result = minimill.run_job(path, machine)

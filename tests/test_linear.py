@@ -56,7 +56,7 @@ def _simulated_plant(machine: Machine, f: float, amp_v: float = 0.05) -> dict[st
 
 
 def test_state_space_is_accepted_by_python_control_and_ordered() -> None:
-    m = Machine.default()
+    m = Machine.preset("pid")
     a, b, c, d = minimill.linear_model(m, "x")
     sys = control.ss(a, b, c, d)
     assert (sys.nstates, sys.ninputs, sys.noutputs) == (5, 2, 5)
@@ -78,7 +78,7 @@ def test_state_space_is_accepted_by_python_control_and_ordered() -> None:
 
 
 def test_modal_compliance_adds_the_tool_mode() -> None:
-    m = Machine.default().with_values({"axes.x.compliance.model": "modal"})
+    m = Machine.preset("pid").with_values({"axes.x.compliance.model": "modal"})
     a, b, c, _d = linear_model(m, "x")
     assert a.shape == (7, 7)
     p = m.axis_dict("x")["compliance"]
@@ -96,9 +96,9 @@ def test_modal_compliance_adds_the_tool_mode() -> None:
 @pytest.mark.parametrize("axis", ["x", "y", "z"])
 def test_coupling_resonance_matches_two_inertia_closed_form(axis: str) -> None:
     # With the real motor the back-EMF and the inductance shift the mode a little.
-    info = bode(Machine.default(), axis).info
+    info = bode(Machine.preset("pid"), axis).info
     assert info["coupling_resonance_hz"] == pytest.approx(info["coupling_resonance_closed_form_hz"], rel=5e-3)
-    m = Machine.default().with_values(UNDAMPED)
+    m = Machine.preset("pid").with_values(UNDAMPED)
     p = m.axis_dict(axis)
     r = p["screw"]["lead_m"] / (2 * math.pi)
     jl = p["screw"]["inertia_kg_m2"] + p["sled"]["mass_kg"] * r * r
@@ -118,7 +118,7 @@ def test_axial_mode_matches_three_mass_eigenproblem() -> None:
     from minimill import _core
 
     ka = 4.0e7
-    p = Machine.default().with_values(UNDAMPED).axis_dict("x")
+    p = Machine.preset("pid").with_values(UNDAMPED).axis_dict("x")
     p["axial"] = {"model": "elastic", "stiffness_n_per_m": ka, "damping_n_s_per_m": 0.0,
                   "backlash_m": 0.0}
     r = p["screw"]["lead_m"] / (2 * math.pi)
@@ -138,7 +138,7 @@ def test_axial_mode_matches_three_mass_eigenproblem() -> None:
 @pytest.mark.parametrize("f", [3.0, 40.0, 250.0, 650.0, 709.0, 800.0, 2000.0])
 def test_plant_response_matches_simulated_sine_sweep(f: float) -> None:
     """Stepped-sine sweep of the core's time-domain open loop vs the model's C(jωI − A)⁻¹B."""
-    m = Machine.default()
+    m = Machine.preset("pid")
     sim = _simulated_plant(m, f)
     model = AxisModel.of(m, "x")
     for name, h_sim in sim.items():
@@ -150,7 +150,7 @@ def test_plant_response_matches_simulated_sine_sweep(f: float) -> None:
 def test_closed_loop_tracking_matches_simulated_sine_reference(f: float) -> None:
     """The core's closed loop (PID law, feed-forward, ZOH plant) follows a small sine;
     its steady state at the ticks must be T(e^{jωTs}) of the linear analysis."""
-    m = Machine.default().with_values(FINE)
+    m = Machine.preset("pid").with_values(FINE)
     rate = m.servo_rate_hz
     k = m.axis_dict("x")["controller"]
     amp = min(20e-6, 4.0 / (k["kaff"] * (2 * math.pi * f) ** 2))  # feed-forward well below the supply
@@ -216,7 +216,7 @@ def test_margins_match_python_control(variant: str, axis: str) -> None:
     (python-control's `margin` interpolates a coarser grid: it is off by a few per
     cent when the phase crossover sits on the coupling resonance, so it is compared
     on the default machine only.)"""
-    m = Machine.default().with_values(VARIANTS[variant])
+    m = Machine.preset("pid").with_values(VARIANTS[variant])
     a, b, c, _d = linear_model(m, axis)
     ts = 1 / m.servo_rate_hz
     out = 1 if m.axis_dict(axis)["encoder"]["mount"] == "motor" else 0
@@ -266,7 +266,7 @@ def test_paper_preset_phase_margin_matches_python_control() -> None:
 
 
 def test_too_much_gain_is_unstable_in_analysis_and_simulation() -> None:
-    m = Machine.default().with_values({"axes.x.controller.kp": 4e5, **FINE})
+    m = Machine.preset("pid").with_values({"axes.x.controller.kp": 4e5, **FINE})
     assert not AxisModel.of(m, "x").margins().stable
     n = 2000
     raw = _core.closed_loop(m.axis_dict("x"), m.servo_rate_hz, np.full(n, 0.05 + 1e-6),
@@ -277,10 +277,10 @@ def test_too_much_gain_is_unstable_in_analysis_and_simulation() -> None:
 
 def test_bode_cli_json_matches_simulation_and_python_control(tmp_path: Path) -> None:
     runner = CliRunner()
-    res = runner.invoke(app, ["bode", "--axis", "x", "--json", "--points", "25"])
+    res = runner.invoke(app, ["bode", "--preset", "pid", "--axis", "x", "--json", "--points", "25"])
     assert res.exit_code == 0, res.output
     out = json.loads(res.stdout)
-    m = Machine.default()
+    m = Machine.preset("pid")
     # The response table against the simulated sweep at one of its frequencies.
     row = min(out["response"], key=lambda r: abs(r["freq_hz"] - 40.0))
     sim = _simulated_plant(m, row["freq_hz"])["position"]
@@ -301,4 +301,4 @@ def test_bode_cli_plot_and_errors(tmp_path: Path) -> None:
     assert bad.exit_code == 2
     assert bad.output.strip().count("\n") == 0 and "--axis" in bad.output
     with pytest.raises(ValueError, match="axis"):
-        linear_model(Machine.default(), "w")
+        linear_model(Machine.preset("pid"), "w")

@@ -67,7 +67,8 @@ def test_default_machine_is_stable_on_the_program(program: Path) -> None:
 
 @pytest.mark.parametrize("case", sorted(UNSTABLE))
 def test_unstable_loop_is_reported_with_time_and_line(program: Path, case: str) -> None:
-    machine = Machine.default().with_values(UNSTABLE[case])
+    # the PID gains of the cases: the seed's drive with its PID (the ``pid`` preset)
+    machine = Machine.preset("pid").with_values(UNSTABLE[case])
     linear_stable = [bode(machine, a).info["stable"] for a in "xyz"]
     assert not all(linear_stable), "the case must be unstable by the linear model"
     result = run_job(program, machine)

@@ -91,8 +91,9 @@ def test_rules_decided_in_the_core_accept_what_the_core_can_run(path: str, value
 
 def test_unused_model_values_are_not_checked() -> None:
     """Compliance values of a model not selected, and cascade gains of a PID axis,
-    are never read: a file switching a model off may keep any number there."""
-    m = Machine.default().with_values({"axes.x.compliance.mass_kg": 0.0,
+    are never read: a file switching a model off may keep any number there (a PID axis: the
+    ``pid`` preset)."""
+    m = Machine.preset("pid").with_values({"axes.x.compliance.mass_kg": 0.0,
                                        "axes.x.controller.current_limit_a": 0.0})
     with pytest.raises(ConfigError, match=r"axes\.x\.compliance\.mass_kg: must be > 0"):
         m.with_values({"axes.x.compliance.model": "modal"})

@@ -19,6 +19,7 @@ from typer.testing import CliRunner
 ROOT = Path(__file__).resolve().parent.parent
 STEP = {"kind": "step", "axis": "y", "distance_m": 2e-4, "duration_s": 0.05}
 GRID = {
+    "preset": "pid",  # the seed's drive with the PID: kp is its gain
     "target": STEP,
     "parameters": {
         "axes.y.controller.kp": [2.0e4, 4.0e4, 6.0e4],
@@ -40,7 +41,7 @@ def test_grid_is_the_product_and_rows_are_the_public_step_response() -> None:
     seeds = [int(r["simulation.seed"]) for r in rows]
     assert len(set(seeds)) == len(seeds)  # every run its own noise stream
     for r in rows:
-        m = Machine.default().with_values({"axes.y.controller.kp": float(r["axes.y.controller.kp"]),
+        m = Machine.preset("pid").with_values({"axes.y.controller.kp": float(r["axes.y.controller.kp"]),
                                            "axes.y.encoder.noise_std_counts":
                                                float(r["axes.y.encoder.noise_std_counts"]),
                                            "simulation.seed": int(r["simulation.seed"])})

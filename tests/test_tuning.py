@@ -69,7 +69,7 @@ def test_default_machine_meets_issue_4_on_feed_moves(tmp_path: Path) -> None:
 def test_relay_matches_describing_function_of_the_plant(axis: str) -> None:
     """A relay ±d locks onto the plant's −180° frequency; Ku = 4d/(πa) ≈ 1/|P(jωu)|.
     (The describing function ignores the harmonics: agreement within 10 %.)"""
-    m = Machine.default()
+    m = Machine.preset("pid")
     r = relay_autotune(m, axis)
     a, b, c, _ = linear_model(m, axis)
     pd = control.c2d(control.ss(a, b[:, [0]], c[[1]], 0), 1 / m.servo_rate_hz, "zoh")
@@ -83,7 +83,7 @@ def test_relay_matches_describing_function_of_the_plant(axis: str) -> None:
 
 def test_tuned_gains_meet_the_targets_when_checked_independently(tmp_path: Path) -> None:
     targets = Targets(phase_margin_deg=40.0, overshoot_pct=5.0)
-    res = tune(Machine.default(), "x", targets, relay=False, max_evaluations=90)
+    res = tune(Machine.preset("pid"), "x", targets, relay=False, max_evaluations=90)
     assert res.met
     m = res.machine
     k = m.axis_dict("x")["controller"]
@@ -96,7 +96,7 @@ def test_tuned_gains_meet_the_targets_when_checked_independently(tmp_path: Path)
     info = step_response(m, "x", targets.step_m, 0.15).info
     assert info["Overshoot"] <= targets.overshoot_pct + 0.5
     # It moved the machine towards its targets: the default misses the 40° margin.
-    _gm0, pm0, _, _ = _margin(_python_control_loop(Machine.default(), "x"))
+    _gm0, pm0, _, _ = _margin(_python_control_loop(Machine.preset("pid"), "x"))
     assert pm0 < targets.phase_margin_deg < pm + 0.01
     # A job of feed moves at 1000 mm/min: within issue 4, no saturation.
     job = tmp_path / "feed.nc"
@@ -105,7 +105,7 @@ def test_tuned_gains_meet_the_targets_when_checked_independently(tmp_path: Path)
     assert rep["axes"]["x"]["max_following_error_um"] <= 25.0
     assert rep["axes"]["x"]["saturation_fraction"] == 0.0
     # The before/after record and the plot.
-    assert res.before.gains["kp"] == Machine.default().axis_dict("x")["controller"]["kp"]
+    assert res.before.gains["kp"] == Machine.preset("pid").axis_dict("x")["controller"]["kp"]
     save_figure(res.plot(), tmp_path / "tune.png")
     assert (tmp_path / "tune.png").read_bytes()[:4] == b"\x89PNG"
 
@@ -113,7 +113,7 @@ def test_tuned_gains_meet_the_targets_when_checked_independently(tmp_path: Path)
 def test_cli_tune_writes_a_machine_and_rejects_bad_targets(tmp_path: Path) -> None:
     out = tmp_path / "tuned.yaml"
     runner = CliRunner()
-    res = runner.invoke(app, ["tune", "--axis", "y", "--target", "phase_margin_deg=40", "--no-relay",
+    res = runner.invoke(app, ["tune", "--preset", "pid", "--axis", "y", "--target", "phase_margin_deg=40", "--no-relay",
                               "--max-evaluations", "40", "--out", str(out), "--json"])
     assert res.exit_code == 0, res.output
     import json
@@ -121,14 +121,14 @@ def test_cli_tune_writes_a_machine_and_rejects_bad_targets(tmp_path: Path) -> No
     rep = json.loads(res.stdout)
     tuned = Machine.from_yaml(out)
     assert tuned.axis_dict("y")["controller"]["kp"] == rep["after"]["gains"]["kp"]
-    assert tuned.axis_dict("x") == Machine.default().axis_dict("x")  # other axes untouched
+    assert tuned.axis_dict("x") == Machine.preset("pid").axis_dict("x")  # other axes untouched
     bad = runner.invoke(app, ["tune", "--target", "phase_margin=40"])
     assert bad.exit_code == 2 and bad.output.strip().count("\n") == 0
-    bad = runner.invoke(app, ["tune", "--target", "phase_margin_deg=-1", "--no-relay"])
+    bad = runner.invoke(app, ["tune", "--preset", "pid", "--target", "phase_margin_deg=-1", "--no-relay"])
     assert bad.exit_code == 2 and "phase_margin_deg" in bad.output
 
 
 def test_relay_rejects_an_effort_beyond_the_supply() -> None:
     with pytest.raises(ValueError, match="effort_v"):
-        relay_autotune(Machine.default(), "x", effort_v=100.0)
-    assert np.isfinite(relay_autotune(Machine.default(), "y").ultimate_gain)
+        relay_autotune(Machine.preset("pid"), "x", effort_v=100.0)
+    assert np.isfinite(relay_autotune(Machine.preset("pid"), "y").ultimate_gain)

@@ -219,10 +219,12 @@ def test_bad_fail_on_is_one_line_and_exit_2(expr: str, message: str) -> None:
 
 
 def test_fail_on_cli_prints_the_failing_checks_and_exits_1(slot_report: dict[str, Any]) -> None:
-    r = _cli("simulate", str(SLOT), "--fail-on", "max_contour_error_um>20,chatter,saturation")
+    # the default machine holds the slot within a few µm: 2 µm is a check it fails
+    assert slot_report["max_contour_error_um"] > 2
+    r = _cli("simulate", str(SLOT), "--fail-on", "max_contour_error_um>2,chatter,saturation")
     assert r.returncode == 1
     assert r.stderr.strip().splitlines() == [
-        f"fail-on: max_contour_error_um>20: max_contour_error_um = {slot_report['max_contour_error_um']}"]
+        f"fail-on: max_contour_error_um>2: max_contour_error_um = {slot_report['max_contour_error_um']}"]
     r = _cli("simulate", str(SLOT), "--fail-on", "max_contour_error_um>50,chatter,saturation")
     assert r.returncode == 0 and r.stderr == ""
 

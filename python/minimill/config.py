@@ -48,8 +48,16 @@ _V_NOM = 24.0
 _I_NO_LOAD = 0.36
 #: Back-EMF constant from the no-load point: V = R·i0 + ke·ω0 (DESIGN.md).
 _KE = (_V_NOM - _R * _I_NO_LOAD) / _OMEGA_NO_LOAD
-#: Motor viscous damping from the no-load point: kt·i0 = bm·ω0 (DESIGN.md).
+#: Motor viscous damping from the no-load point if all of it were viscous: kt·i0 = bm·ω0
+#: (DESIGN.md; the seed's reading, kept by the ``paper`` preset).
 _BM = _KT * _I_NO_LOAD / _OMEGA_NO_LOAD
+#: Constant (Coulomb) part of the motor's no-load torque, N·m: the brushes and the ball
+#: bearings of a 63 mm brushed motor drag about kt·0.2 A whatever the speed; the rest of
+#: Table 1's 0.36 A at 3600 rpm (0.16 A: iron losses, air) is speed-proportional.
+_TC_MOTOR = _KT * 0.20
+#: Motor viscous damping beside it, N·m·s/rad: kt·i0 = Tc + bm·ω0 keeps Table 1's no-load
+#: point exact, so bm = (kt·0.36 A − Tc)/ω0.
+_BM_VISCOUS = (_KT * _I_NO_LOAD - _TC_MOTOR) / _OMEGA_NO_LOAD
 #: Rotor inertia, kg·m² (Table 1: 400 g·cm²).
 _JM = 400e-7
 #: Screw lead, m (the seed: 10 mm/rev).
@@ -65,15 +73,65 @@ _MASS = {"x": 8.0, "y": 15.0, "z": 6.0}
 _BL = 40.0
 
 
-# Cascade controller defaults (controller.type: cascade; derivations in
-# crates/minimill-core/src/cascade.rs), designed at the default 5 kHz servo rate.
+# The commissioned cascade (controller.type: cascade; the law and the formulas in
+# crates/minimill-core/src/cascade.rs and design.rs; the choice of every number is
+# derived in docs/tuning.md, "The commissioned default machine"), designed at the
+# default 5 kHz servo rate.
 
 #: Servo period the cascade's current gains are designed for, s (servo.rate_hz default).
 _TS_DESIGN = 1.0 / 5000.0
-#: Current-loop closed-loop pole, Hz: a tenth of the servo rate.
-_F_CURRENT = 500.0
-#: Velocity-loop crossover, Hz: a tenth of the current loop.
-_F_VELOCITY = 50.0
+#: Current-loop closed-loop pole, Hz: what the current loop of a small PWM servo amplifier
+#: reaches (1–3 kHz); its lag at the velocity loop's resonant crossing (~440–520 Hz, the
+#: axial mode lifting |L|) decides that loop's phase margin (docs/tuning.md).
+_F_CURRENT = 1500.0
+#: Velocity-loop crossover on the rigid inertia, Hz: a quarter of the lowest axial mode
+#: (Y, 375 Hz); a cutting-force step F then peaks near F/(m ω_v²) (docs/tuning.md).
+_F_VELOCITY = 100.0
+#: The velocity integrator's zero and the position gain, both ω_v/3 (docs/tuning.md: the
+#: stiffness against a force that builds up over a tool entry, < 10 % overshoot on a bare
+#: 1 mm step that saturates the current).
+_VELOCITY_ZERO_RATIO = 3.0
+_POSITION_RATIO = 3.0
+
+#: The seed's drive (the ``paper`` preset keeps it): 500 Hz current pole, 50 Hz velocity
+#: crossover, the integrator zero at ω_v/5 and the position gain ω_v/4 (design.rs).
+_SEED_F_CURRENT = 500.0
+_SEED_F_VELOCITY = 50.0
+
+# Axial (nut–sled) stiffness of the default drive, eq. (14) (docs/tuning.md).
+#: Young's modulus of the screw steel, Pa.
+_E_STEEL = 210e9
+#: Root (core) diameter of a rolled Ø12 × 10 mm ball screw, m: its EA.
+_D_ROOT = 9.6e-3
+#: Span between the two fixed bearing blocks, m (the 250 mm screw of ``screw.inertia_kg_m2``).
+_SPAN = 0.250
+#: Axial stiffness of one fixed end (a preloaded pair of 7000-series angular-contact
+#: bearings), N/m.
+_K_BEARING = 100e6
+#: Axial stiffness of a preloaded 1210 ball nut, N/m (catalogue: 150–200 N/µm).
+_K_NUT = 170e6
+
+
+def _axial_stiffness() -> float:
+    """Worst-case axial stiffness at the nut, N/m: fixed–fixed, pre-tensioned screw.
+
+    Each screw segment (length a, EA/a) is in series with its own fixed end; the two
+    segments push the nut in parallel; the nut is in series with both:
+    k = 1/(1/[1/(a/EA + 1/kb) + 1/((S − a)/EA + 1/kb)] + 1/k_nut). The sum over the two
+    segments is smallest at mid-span (a = S/2, 110 N/µm), giving 67 N/µm."""
+    ea = _E_STEEL * math.pi / 4.0 * _D_ROOT**2
+    half = 1.0 / (0.5 * _SPAN / ea + 1.0 / _K_BEARING)
+    return 1.0 / (1.0 / (2.0 * half) + 1.0 / _K_NUT)
+
+
+#: Axial stiffness, N/m (≈ 6.67e7).
+_K_AXIAL = _axial_stiffness()
+#: Damping ratio of the axial mode: ball-screw drives measure 0.02–0.08 (nut, bearings,
+#: rails); 0.03, the low end, is what the servo must not rely on.
+_ZETA_AXIAL = 0.03
+#: Effective mass of the axial mode, kg: the sled against the reflected motor+screw
+#: inertia (Jm + Js)/r² ≈ 17 kg in series, 5.5 kg on X (4.4–8 kg over the axes).
+_M_AXIAL = 5.0
 
 
 #: Placeholder of a default derived from the plant, filled in by ``_fill_derived``.
@@ -124,8 +182,10 @@ AXIS_SCHEMA: dict[str, dict[str, Param]] = {
             "from Table 1's no-load point: (24 V − 1.33 Ω·0.36 A)/3600 rpm"),
         "rotor_inertia_kg_m2": Param(_JM, "kg·m²", "seed Table 1 (400 g·cm²)"),
         "viscous_damping_nm_s_per_rad": Param(
-            float(f"{_BM:.4g}"), "N·m·s/rad",
-            "from Table 1's no-load point: 0.06 N·m/A·0.36 A / 3600 rpm"),
+            float(f"{_BM_VISCOUS:.4g}"), "N·m·s/rad",
+            "the speed-proportional part of Table 1's no-load point: 0.06 N·m/A·(0.36 − 0.20) A "
+            "/ 3600 rpm, friction.motor_coulomb_nm the constant part (the paper preset: all "
+            "0.36 A viscous, 5.73e-5)"),
         "supply_voltage_v": Param(_V_NOM, "V", "nominal voltage, seed Table 1"),
         "demagnetization_current_a": Param(
             24.0, "A", "seed Table 1 (≥ 24 A): currents above it are reported"),
@@ -169,17 +229,22 @@ AXIS_SCHEMA: dict[str, dict[str, Param]] = {
     },
     "encoder": {
         "counts_per_rev": Param(
-            4096, "counts/rev", "1024-line optical encoder read in quadrature (×4): "
-            "2.44 µm per count through the 10 mm lead"),
+            65536, "counts/rev", "16-bit rotary encoder (e.g. a 4096-line sin/cos encoder "
+            "interpolated ×16): 0.15 µm per count through the 10 mm lead, so the velocity loop "
+            "runs on the raw difference speed (no filter) and one count kicks the current "
+            "reference by ≤ 0.4 A (docs/tuning.md); the seed's 1024-line ×4 (4096) stays in "
+            "the paper preset"),
         "mount": Param(
             "motor", "", "motor (semi-closed loop, the seed's abstract) or sled (linear scale)"),
         "noise_std_counts": Param(
             0.0, "counts", "standard deviation of added Gaussian noise (seeded)"),
     },
     "controller": {
-        "type": Param("pid", "", "pid: the seed's PID law (DESIGN.md, controller semantics), "
-                      "gains kp..derivative_filter_hz; cascade: position P → velocity PI → "
-                      "current PI (docs/tuning.md), gains kp_pos..kii"),
+        "type": Param("cascade", "", "cascade (the commissioned default): position P → "
+                      "velocity PI → current PI with feed-forwards, gains kp_pos..kii, the "
+                      "structure of industrial servo drives (docs/tuning.md); pid: the seed's "
+                      "PID law (DESIGN.md, controller semantics; the paper preset), gains "
+                      "kp..derivative_filter_hz"),
         "kp": Param(35000.0, "V/m", "proportional gain, 35 V/mm: with kd, 35–40° phase margin "
                     "and 16–17 dB gain margin at a 55–70 Hz crossover (docs/tuning.md)"),
         "ki": Param(3.0e5, "V/(m·s)", "integral gain: stiffness against the cutting force as it "
@@ -194,36 +259,41 @@ AXIS_SCHEMA: dict[str, dict[str, Param]] = {
             1000.0, "Hz", "first-order low-pass on the D term (0 = none): costs 2–3° at the "
             "crossover; one encoder count kicks the voltage by 2.9 V instead of 4 V"),
         "friction_compensation": Param(
-            0.0, "", "friction feed-forward, the fraction of the model's Coulomb friction "
+            1.0, "", "friction feed-forward, the fraction of the model's Coulomb friction "
             "(friction.motor_coulomb_nm + r·friction.sled_coulomb_n) fed forward from the "
-            "reference velocity, pid and cascade (0 = off, as the friction is off here)"),
+            "reference velocity, pid and cascade (0 = off): all of it, as a commissioning "
+            "engineer sets it from the measured drag (docs/tuning.md)"),
         "friction_band_m_per_s": Param(
             5e-4, "m/s", "the friction feed-forward ramps through |ṙ| < band instead of jumping "
             "at a reversal: a quarter of a 2 mm/s Stribeck velocity"),
         # cascade only (controller.type: cascade); the PID keys above are then unused
         "kp_pos": Param(_DERIVED, "1/s", "cascade: position gain (velocity "
-                        "reference per metre of error), a quarter of the 50 Hz velocity loop"),
+                        "reference per metre of error) = ω_v/3, a third of the 100 Hz velocity "
+                        "loop (docs/tuning.md)"),
         "vff": Param(1.0, "", "cascade: velocity feed-forward, fraction of the reference speed "
                      "added to the velocity reference (1 = all of it)"),
         "aff": Param(_DERIVED, "A/(m/s²)", "cascade: acceleration feed-forward "
                      "into the current reference = (Jm + Js + m r²)/(kt·r)"),
         "kv": Param(_DERIVED, "A/(m/s)", "cascade: velocity P gain = ω_v·J/(kt·r), "
-                    "crossover ω_v = 2π·50 Hz (a tenth of the current loop, far below the "
-                    "~700 Hz coupling mode)"),
+                    "crossover ω_v = 2π·100 Hz on the rigid inertia J = Jm + Js + m r², a "
+                    "quarter of the lowest axial mode (Y, 375 Hz; docs/tuning.md)"),
         "kiv": Param(_DERIVED, "A/m",
-                     "cascade: velocity integral gain = kv·ω_v/5 (its zero at 10 Hz): rejects a "
-                     "constant force"),
-        "speed_filter_hz": Param(250.0, "Hz", "cascade: first-order low-pass on the encoder "
-                                 "difference speed (0 = none): ~11° at 50 Hz; one count kicks "
-                                 "the current reference 0.7 A instead of 2.6 A"),
+                     "cascade: velocity integral gain = kv·ω_v/3 (its zero at 33 Hz): rejects a "
+                     "constant force, and the force of a tool entry as it builds up"),
+        "speed_filter_hz": Param(0.0, "Hz", "cascade: first-order low-pass on the encoder "
+                                 "difference speed (0 = none): none, as the 16-bit encoder's count "
+                                 "(0.76 mm/s of raw speed for one tick) kicks the current "
+                                 "reference ≤ 0.4 A; a 1.5 kHz filter would cost 5° of the "
+                                 "velocity loop's margin at the axial mode"),
         "current_limit_a": Param(10.0, "A", "cascade: clamp of the current reference, below "
                                  "the 18 A stall and the 24 A demagnetization current "
                                  "(Table 1)"),
         "kpi": Param(_DERIVED, "V/A", "cascade: current P gain, "
                      "PI zero on the R–L pole (discrete pole–zero cancellation of L/R) and "
-                     "closed-loop pole at 500 Hz (−3 dB at 517 Hz) for 5 kHz ticks"),
+                     "closed-loop pole at 1.5 kHz for 5 kHz ticks (a small PWM amplifier's "
+                     "current loop; docs/tuning.md)"),
         "kii": Param(_DERIVED, "V/(A·s)", "cascade: current "
-                     "integral gain = R(1 − e^(−ω_c·Ts))/Ts, ω_c = 2π·500 Hz"),
+                     "integral gain = R(1 − e^(−ω_c·Ts))/Ts, ω_c = 2π·1.5 kHz"),
     },
     "compliance": {
         "model": Param("none", "", "none | modal (tool-side mode driven by the cutting force); "
@@ -242,55 +312,107 @@ AXIS_SCHEMA: dict[str, dict[str, Param]] = {
         "max_acceleration_m_per_s2": Param(
             1.0, "m/s²", "≈0.1 g, usual for benchtop mills; ~1 A on Y (15 kg) and a following "
             "error ≤ 16 µm on every sample with the default gains (docs/tuning.md)"),
-        "max_jerk_m_per_s3": Param(0.0, "m/s³", "0 = no jerk limit (the seed's trapezoid)"),
+        "max_jerk_m_per_s3": Param(100.0, "m/s³", "S-curve profiles (0 = none, the seed's "
+                                   "trapezoid, kept by the paper preset): the acceleration "
+                                   "ramps over 10 ms instead of stepping, which the current "
+                                   "loop follows; +0.2–2.6 % cycle time on the samples "
+                                   "(docs/tuning.md)"),
     },
     "friction": {
-        "sled_coulomb_n": Param(0.0, "N", "Coulomb friction of guides + ball nut on the sled "
-                                "(0 = none, the seed's viscous-only friction; a mini mill's "
-                                "rails and preloaded nut: ~10 N, docs/tuning.md)"),
-        "sled_breakaway_n": Param(0.0, "N", "breakaway (static) friction, >= Coulomb (rolling "
-                                  "guides and nuts: 1.2–1.5 × Coulomb)"),
+        "sled_coulomb_n": Param(10.0, "N", "Coulomb friction of guides + ball nut on the sled: "
+                                "four preloaded miniature carriages (~1 N each) and the preloaded "
+                                "nut's drag torque (~0.01 N·m, 6 N through r) (0 = none, the "
+                                "seed's viscous-only friction, the paper preset)"),
+        "sled_breakaway_n": Param(13.0, "N", "breakaway (static) friction, >= Coulomb: 1.3 × "
+                                  "(rolling guides and nuts: 1.2–1.5 × Coulomb)"),
         "sled_stribeck_velocity_m_per_s": Param(
             2e-3, "m/s", "Stribeck velocity of lubricated rolling contacts (Armstrong-Hélouvry: "
             "0.1–10 mm/s)"),
-        "motor_coulomb_nm": Param(0.0, "N·m", "constant friction torque of brushes and bearings "
-                                  "(0 = Table 1's no-load torque all viscous, the seed's reading)"),
-        "motor_breakaway_nm": Param(0.0, "N·m", "breakaway torque of the motor, >= its Coulomb "
-                                    "torque"),
+        "motor_coulomb_nm": Param(round(_TC_MOTOR, 6), "N·m", "constant friction torque of "
+                                  "brushes and bearings: kt·0.2 A of Table 1's 0.36 A no-load "
+                                  "current (motor.viscous_damping takes the rest, so the no-load "
+                                  "point stays exact; 0 = all viscous, the seed's reading)"),
+        "motor_breakaway_nm": Param(round(1.3 * _TC_MOTOR, 6), "N·m", "breakaway torque of the "
+                                    "motor, >= its Coulomb torque: 1.3 ×, as the sled's"),
         "motor_stribeck_velocity_rad_per_s": Param(
             1.0, "rad/s", "motor Stribeck speed, ≈ the sled's 2 mm/s through the lead"),
     },
     "axial": {
-        "model": Param("rigid", "", "rigid: x = r·θs (the seed); elastic: eq. 14 between nut and "
-                       "sled (screw EA/L, nut and bearings in series), the sled its own body"),
-        "stiffness_n_per_m": Param(4.0e7, "N/m", "elastic: series of a Ø12 screw's EA/L (root "
-                                   "Ø9.6 mm, 0.15 m: 101 N/µm), a preloaded 1210 nut (170 N/µm) "
-                                   "and the fixed-end bearings (100 N/µm): 40 N/µm"),
-        "damping_n_s_per_m": Param(800.0, "N·s/m", "elastic: ζ ≈ 0.03 of the axial mode "
-                                   "(ball-screw drives 0.02–0.08): 2ζ√(k·m_eff), m_eff ≈ 5 kg"),
+        "model": Param("elastic", "", "elastic: eq. 14 between nut and sled (screw EA/L, nut and "
+                       "bearings in series), the sled its own body, axial modes 375–500 Hz; "
+                       "rigid: x = r·θs (the seed, the paper preset)"),
+        "stiffness_n_per_m": Param(float(f"{_K_AXIAL:.3g}"), "N/m", "elastic: Ø12 screw "
+                                   "(root Ø9.6 mm) fixed at both ends 250 mm apart, each end a "
+                                   "preloaded angular-contact pair (100 N/µm): the two segments "
+                                   "EA/a in series with their bearings push in parallel, weakest "
+                                   "at mid-span (110 N/µm), in series with a preloaded 1210 nut "
+                                   "(170 N/µm): 67 N/µm. Fixed–supported (EA/L to the far end, "
+                                   "40 N/µm) puts the modes at 310–420 Hz across the samples' "
+                                   "333 Hz tooth passing (docs/tuning.md)"),
+        "damping_n_s_per_m": Param(float(f"{2 * _ZETA_AXIAL * math.sqrt(_K_AXIAL * _M_AXIAL):.3g}"),
+                                   "N·s/m", "elastic: ζ = 0.03 of the axial mode (ball-screw "
+                                   "drives 0.02–0.08): 2ζ√(k·m_eff), m_eff ≈ 5 kg"),
         "backlash_m": Param(0.0, "m", "elastic: backlash of the nut (0: preloaded)"),
     },
 }
 
+#: The seed's drive, per axis, that the ``paper`` preset keeps: ``{axis: {"section.key":
+#: value}}`` for every drive key whose default the commissioning changed (filled in by
+#: ``_fill_derived``).
+_SEED_DRIVE: dict[str, dict[str, Any]] = {}
+
+
 def _fill_derived() -> None:
     """Fill in the controller defaults derived from the plant, computed by the core
     (``_core.design``, minimill_core::design, where each formula is derived): the
-    PID's feed-forwards and the cascade designed at ``_TS_DESIGN`` for a 500 Hz
-    current pole and a 50 Hz velocity crossover. They are computed at the exact
-    Table 1 values (the schema shows ke, bm and Js rounded)."""
+    PID's feed-forwards and the cascade designed at ``_TS_DESIGN`` for a ``_F_CURRENT``
+    current pole and a ``_F_VELOCITY`` velocity crossover, its integrator zero and
+    position gain at ω_v/3 (docs/tuning.md). They are computed at the exact Table 1
+    values (the schema shows ke, bm and Js rounded). Also the seed's drive for the
+    paper preset (``_SEED_DRIVE``): its 500 Hz / 50 Hz cascade as design.rs makes it."""
     ctrl = AXIS_SCHEMA["controller"]
     derived: dict[str, dict[str, float]] = {}
+    w_v = 2.0 * math.pi * _F_VELOCITY
     for a in AXES:
         axis = {s: {k: p.default_for(a) for k, p in ps.items()} for s, ps in AXIS_SCHEMA.items()}
-        axis["motor"].update(back_emf_v_s_per_rad=_KE, viscous_damping_nm_s_per_rad=_BM)
+        axis["motor"].update(back_emf_v_s_per_rad=_KE, viscous_damping_nm_s_per_rad=_BM_VISCOUS)
         axis["screw"]["inertia_kg_m2"] = _JS
         d = _core.design.derived(axis, axis_name=a)
         c = _core.design.cascade(axis, 1.0 / _TS_DESIGN, _F_CURRENT, _F_VELOCITY, axis_name=a)
         for key, value in [("kvff", d["kvff"]), ("kaff", d["kaff"]), ("aff", d["cascade_aff"]),
-                           ("kv", c["kv"]), ("kiv", c["kiv"])]:
+                           ("kv", c["kv"]), ("kiv", c["kv"] * w_v / _VELOCITY_ZERO_RATIO)]:
             derived.setdefault(key, {})[a] = float(f"{value:.6g}")
         # Axis-independent: the current loop sees only R and L, kp_pos only ω_v.
-        single = {"kpi": round(c["kpi"], 4), "kii": round(c["kii"], 1), "kp_pos": round(c["kp_pos"], 3)}
+        single = {"kpi": round(c["kpi"], 4), "kii": round(c["kii"], 1),
+                  "kp_pos": round(w_v / _POSITION_RATIO, 3)}
+        # The seed's drive: Table 1's no-load torque all viscous, no dry friction, rigid nut,
+        # 1024-line encoder, the PID law, no jerk limit, the cascade of design.rs at 500/50 Hz.
+        axis["motor"]["viscous_damping_nm_s_per_rad"] = _BM
+        seed_d = _core.design.derived(axis, axis_name=a)
+        seed_c = _core.design.cascade(axis, 1.0 / _TS_DESIGN, _SEED_F_CURRENT, _SEED_F_VELOCITY,
+                                      axis_name=a)
+        _SEED_DRIVE[a] = {
+            "motor.viscous_damping_nm_s_per_rad": float(f"{_BM:.4g}"),
+            "encoder.counts_per_rev": 4096,
+            "controller.type": "pid",
+            "controller.kvff": float(f"{seed_d['kvff']:.6g}"),
+            "controller.kaff": float(f"{seed_d['kaff']:.6g}"),
+            "controller.friction_compensation": 0.0,
+            "controller.kp_pos": round(seed_c["kp_pos"], 3),
+            "controller.kv": float(f"{seed_c['kv']:.6g}"),
+            "controller.kiv": float(f"{seed_c['kiv']:.6g}"),
+            "controller.speed_filter_hz": 250.0,
+            "controller.kpi": round(seed_c["kpi"], 4),
+            "controller.kii": round(seed_c["kii"], 1),
+            "limits.max_jerk_m_per_s3": 0.0,
+            "friction.sled_coulomb_n": 0.0,
+            "friction.sled_breakaway_n": 0.0,
+            "friction.motor_coulomb_nm": 0.0,
+            "friction.motor_breakaway_nm": 0.0,
+            "axial.model": "rigid",
+            "axial.stiffness_n_per_m": 4.0e7,
+            "axial.damping_n_s_per_m": 800.0,
+        }
     for key, per_axis in derived.items():
         ctrl[key] = dataclasses.replace(ctrl[key], default=per_axis)
     for key, value in single.items():
@@ -302,8 +424,11 @@ _fill_derived()
 #: Schema of the machine-level sections.
 MACHINE_SCHEMA: dict[str, dict[str, Param]] = {
     "servo": {
-        "rate_hz": Param(5000.0, "Hz", "position-loop rate: 200 µs ticks, as in small servo "
-                         "drives (LinuxCNC's default servo thread runs at 1 kHz)"),
+        "rate_hz": Param(5000.0, "Hz", "rate of every control loop (the cascade's position, "
+                         "velocity and current loops tick together): 200 µs ticks, as in small "
+                         "servo drives (LinuxCNC's default servo thread runs at 1 kHz); 10 kHz "
+                         "would buy ~5° of margin for half the simulation speed "
+                         "(docs/tuning.md)"),
         "in_position_tolerance_m": Param(
             1e-5, "m", "an axis is in position within 10 µm of its setpoint (a few encoder "
             "counts; below any drawing tolerance of a mini-mill part): the cycle time ends "
@@ -476,8 +601,22 @@ def _defaults() -> dict[str, Any]:
     return out
 
 
+def _seed_drive(d: dict[str, Any]) -> dict[str, Any]:
+    """The seed's drive (``_SEED_DRIVE``) with the tuned PID gains of the schema: the
+    default machine as it was before its drive was commissioned (docs/tuning.md, "The
+    PID")."""
+    for a in AXES:
+        for path, value in _SEED_DRIVE[a].items():
+            section, key = path.split(".")
+            d["axes"][a][section][key] = value
+    return d
+
+
 def _paper(d: dict[str, Any]) -> dict[str, Any]:
-    """The seed's controller: Kp = 140 V/m, Ki = 9 V/(m·s), Kd = 10 V·s/m, no feed-forward."""
+    """The seed's machine: its drive (``_SEED_DRIVE``: the PID law, viscous-only friction, a
+    rigid nut, the 1024-line encoder, trapezoids) and its controller: Kp = 140 V/m,
+    Ki = 9 V/(m·s), Kd = 10 V·s/m, no feed-forward."""
+    _seed_drive(d)
     for a in AXES:
         c = d["axes"][a]["controller"]
         c.update(kp=140.0, ki=9.0, kd=10.0, kvff=0.0, kaff=0.0, derivative_filter_hz=0.0)
@@ -487,6 +626,7 @@ def _paper(d: dict[str, Any]) -> dict[str, Any]:
 PRESETS: dict[str, Callable[[], dict[str, Any]]] = {
     "default": _defaults,
     "paper": lambda: _paper(_defaults()),
+    "pid": lambda: _seed_drive(_defaults()),
 }
 
 
@@ -768,7 +908,9 @@ class Machine:
 
     @classmethod
     def preset(cls, name: str) -> Machine:
-        """A named machine: ``default`` or ``paper`` (the seed's Kp=140, Ki=9, Kd=10)."""
+        """A named machine: ``default`` (the commissioned cascade), ``paper`` (the seed's
+        machine: Kp=140, Ki=9, Kd=10) or ``pid`` (the seed's drive with the tuned PID, the
+        default before commissioning)."""
         if name not in PRESETS:
             raise ConfigError("preset", f"unknown preset {name!r}" + _did_you_mean(name, list(PRESETS))
                               + f"; choose one of {', '.join(PRESETS)}")

@@ -84,7 +84,13 @@ def test_relay_matches_describing_function_of_the_plant(axis: str) -> None:
 def test_tuned_gains_meet_the_targets_when_checked_independently(tmp_path: Path) -> None:
     targets = Targets(phase_margin_deg=40.0, overshoot_pct=5.0)
     res = tune(Machine.preset("pid"), "x", targets, relay=False, max_evaluations=90)
-    assert res.met
+    assert res.targets_reached
+    # "met" only when no reported figure got worse: here the margin is bought with following
+    # error, which the report lists as the trade.
+    fe = [c for c in res.changes if c["figure"] == "max_following_error_um"][0]
+    assert (fe["after"] > fe["before"] * 1.001 + 0.01) == fe["worse"]
+    assert res.met == (not res.worse)
+    assert ("targets met" in res.verdict) == res.met
     m = res.machine
     k = m.axis_dict("x")["controller"]
     assert {g: k[g] for g in res.after.gains} == res.after.gains
@@ -132,3 +138,19 @@ def test_relay_rejects_an_effort_beyond_the_supply() -> None:
     with pytest.raises(ValueError, match="effort_v"):
         relay_autotune(Machine.preset("pid"), "x", effort_v=100.0)
     assert np.isfinite(relay_autotune(Machine.preset("pid"), "y").ultimate_gain)
+
+
+def test_relay_gains_gain_margin_is_the_factor_that_destabilises_them() -> None:
+    """On a stable loop the reported gain margin is > 0 dB and is where the loop goes
+    unstable: python-control's closed-loop poles of the relay's Ziegler–Nichols PID, with the
+    controller scaled by 0.98 and 1.02 times that factor (issue 12: it read −24.7 dB)."""
+    res = tune(Machine.preset("pid"), "x", Targets(), relay=True, max_evaluations=8)
+    assert res.relay is not None and res.relay.stable
+    gm_db = res.relay.gain_margin_db
+    assert 0.0 < gm_db < math.inf
+    m = res.machine.with_values({f"axes.x.controller.{k}": v for k, v in res.relay.gains.items()})
+    loop = _python_control_loop(m, "x")
+    factor = 10 ** (gm_db / 20)
+    radius = [float(np.max(np.abs(control.poles(control.feedback(g * loop, 1))))) for g in
+              (0.98 * factor, 1.02 * factor)]
+    assert radius[0] < 1.0 < radius[1], radius

@@ -16,6 +16,7 @@ import pytest
 
 import minimill
 from minimill.config import Machine
+from minimill.linear import bode
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLES = sorted((ROOT / "gcode_samples").glob("*.nc"))
@@ -103,3 +104,143 @@ def test_default_drive_is_commissioned_as_documented() -> None:
         assert d["encoder"]["counts_per_rev"] == 65536
         no_load = d["friction"]["motor_coulomb_nm"] + d["motor"]["viscous_damping_nm_s_per_rad"] * w0
         assert no_load == pytest.approx(0.06 * 0.36, rel=1e-3)
+
+
+# -- loop margins and tune on the cascade, against python-control -----------------------
+
+control = pytest.importorskip("control")
+
+
+def _cascade_loops(m: Machine, axis: str) -> dict[str, object]:
+    """The cascade's loops built by python-control from the matrices (``linear_model``) and
+    the law of cascade.rs: ZOH plant V → encoder and V → current, current PI
+    Ci = kpi + kii·Ts·z/(z − 1), velocity PI Cv likewise, the difference speed
+    F = β(z − 1)/(Ts(z − (1 − β))); each loop broken at its own input with the inner loops
+    closed: current Ci·Pi, velocity Cv·F·Py·Ci/(1 + Ci·Pi), position kp·(y/v_ref)."""
+    a, b, c, _ = minimill.linear_model(m, axis)
+    ts = 1.0 / m.servo_rate_hz
+    k = m.axis_dict(axis)["controller"]
+    fb = 1 if m.axis_dict(axis)["encoder"]["mount"] == "motor" else 0
+    py = control.c2d(control.ss(a, b[:, [0]], c[[fb]], 0), ts, "zoh")
+    pi = control.c2d(control.ss(a, b[:, [0]], c[[2]], 0), ts, "zoh")
+    ci = control.tf([k["kpi"] + k["kii"] * ts, -k["kpi"]], [1, -1], ts)
+    cv = control.tf([k["kv"] + k["kiv"] * ts, -k["kv"]], [1, -1], ts)
+    fv = k["speed_filter_hz"]
+    beta = 1 - math.exp(-2 * math.pi * fv * ts) if fv > 0 else 1.0
+    f = control.tf([beta, -beta], [ts, -ts * (1 - beta)], ts)
+    gi = control.feedback(ci, pi)
+    return {"current": ci * pi, "velocity": cv * f * py * gi,
+            "position": k["kp_pos"] * control.feedback(cv * gi * py, f)}
+
+
+def _margins(sys: object, lo_hz: float, nyq_hz: float) -> tuple[float, float]:
+    """Phase margin (the crossing of |L| = 1 nearest −180°) and gain margin (the smallest
+    factor > 1 at a negative-real crossing) of python-control's frequency response on
+    [lo_hz, nyq_hz), crossings refined by bisection."""
+    def resp(x: np.ndarray) -> np.ndarray:
+        return np.asarray(control.frequency_response(sys, 2 * np.pi * np.atleast_1d(x)).complex).ravel()
+
+    def refine(fn, a: float, b: float) -> float:
+        sa = fn(a) > 0
+        for _ in range(45):
+            mid = math.sqrt(a * b)
+            if (fn(mid) > 0) == sa:
+                a = mid
+            else:
+                b = mid
+        return math.sqrt(a * b)
+
+    f = np.geomspace(lo_hz, nyq_hz * (1 - 1e-9), 6000)
+    h = resp(f)
+    pm, gm = math.inf, math.inf
+    mag = np.abs(h) - 1
+    for i in np.flatnonzero(np.sign(mag[:-1]) != np.sign(mag[1:])):
+        x = refine(lambda v: abs(resp(v)[0]) - 1, f[i], f[i + 1])
+        p = math.degrees(np.angle(resp(x)[0])) % 360 - 180
+        pm = p if abs(p) < abs(pm) else pm
+    for i in np.flatnonzero(np.sign(h.imag[:-1]) != np.sign(h.imag[1:])):
+        x = refine(lambda v: resp(v)[0].imag, f[i], f[i + 1])
+        v = resp(x)[0]
+        if v.real < 0 and 1 / abs(v) > 1:
+            gm = min(gm, 20 * math.log10(1 / abs(v)))
+    return pm, gm
+
+
+#: Below ~30 Hz python-control's interconnected realisation loses the cancellation of the
+#: position integrator (z = 1) by the difference speed's zero; every crossing of the loops
+#: lies above 40 Hz, where its response agrees with the exact one within 1e-3.
+_LO_HZ = {"current": 1.0, "velocity": 30.0, "position": 30.0}
+
+
+def _check_margins(m: Machine, axis: str, got: dict[str, tuple[float, float]]) -> tuple[float, float]:
+    nyq = 0.5 * m.servo_rate_hz
+    worst = (math.inf, math.inf)
+    for name, sys in _cascade_loops(m, axis).items():
+        pm, gm = _margins(sys, _LO_HZ[name], nyq)
+        assert got[name][0] == pytest.approx(pm, abs=0.05), (axis, name)
+        if math.isfinite(gm) or math.isfinite(got[name][1]):
+            assert got[name][1] == pytest.approx(gm, abs=0.02), (axis, name)
+        worst = (min(worst[0], pm), min(worst[1], gm))
+    return worst
+
+
+@pytest.mark.parametrize("axis", ["x", "y", "z"])
+def test_default_loops_have_issue_12_margins_by_python_control(axis: str) -> None:
+    """Every loop of the default drive, axial mode included: ≥ 30° and ≥ 6 dB (issue 12),
+    python-control's figures equal to minimill bode's."""
+    m = Machine.default()
+    info = bode(m, axis).info
+    got = {n: (v["phase_margin_deg"] if v["phase_margin_deg"] is not None else math.inf,
+               v["gain_margin_db"] if v["gain_margin_db"] is not None else math.inf)
+           for n, v in info["loops"].items()}
+    pm, gm = _check_margins(m, axis, got)
+    assert pm >= 30.0 and gm >= 6.0
+    assert info["stable"] and info["axial_mode_hz"] is not None
+
+
+def test_tune_tunes_the_cascade_and_never_calls_a_worse_figure_met(tmp_path: Path) -> None:
+    """tune on a cascade axis: its outer gains move, every loop's margins of the tuned machine
+    meet the target by python-control, the public step response's overshoot meets its target,
+    and the verdict names every figure that got worse instead of calling it met."""
+    from minimill.tuning import Targets, tune
+
+    targets = Targets(phase_margin_deg=45.0)
+    res = tune(Machine.default(), "y", targets, relay=True, max_evaluations=40)
+    assert res.relay is None and "cascade" in (res.relay_note or "")
+    assert set(res.after.gains) == {"kp_pos", "kv", "kiv"}
+    k = res.machine.axis_dict("y")["controller"]
+    assert {g: k[g] for g in res.after.gains} == res.after.gains
+    assert res.targets_reached  # the default's 39.6° misses 45°: tune reaches it
+    assert Machine.default().axis_dict("x") == res.machine.axis_dict("x")
+    pm, gm = _check_margins(res.machine, "y", res.after.loops)
+    assert pm >= targets.phase_margin_deg - 0.05 and gm >= targets.gain_margin_db - 0.05
+    info = minimill.step_response(res.machine, "y", targets.step_m, 0.15).info
+    assert info["Overshoot"] <= targets.overshoot_pct + 0.5
+    b, a = res.before.as_dict(), res.after.as_dict()
+    for name, better in (("max_following_error_um", -1), ("overshoot_pct", -1), ("phase_margin_deg", 1)):
+        if better * (a[name] - b[name]) < -max(0.05, 1e-3 * abs(b[name])):
+            assert name in [w["figure"] for w in res.worse]
+            assert not res.met and "targets met" not in res.verdict
+    rep = res.report
+    assert rep["met"] == res.met and rep["law"] == "cascade"
+    fig = res.plot(str(tmp_path / "tune.png"))
+    assert fig is not None
+
+
+def test_cli_tune_on_the_default_cascade(tmp_path: Path) -> None:
+    import json
+
+    from minimill.cli import app
+    from typer.testing import CliRunner
+
+    out = tmp_path / "tuned.yaml"
+    res = CliRunner().invoke(app, ["tune", "--axis", "x", "--max-evaluations", "6", "--out", str(out),
+                                   "--json"])
+    assert res.exit_code == 0, res.output
+    rep = json.loads(res.stdout)
+    assert rep["law"] == "cascade" and "relay_note" in rep and "relay" not in rep
+    assert set(rep["after"]["loops"]) == {"current", "velocity", "position", "actuator"}
+    assert Machine.from_yaml(out).axis_dict("x")["controller"]["kv"] == rep["after"]["gains"]["kv"]
+    text = CliRunner().invoke(app, ["tune", "--axis", "x", "--max-evaluations", "6"])
+    assert text.exit_code == 0 and "velocity loop PM" in text.stdout
+    assert text.stdout.splitlines()[0].startswith("axis x (cascade): ")

@@ -475,7 +475,8 @@ def tune_cmd(
     preset: str | None = typer.Option(None, "--preset", help="Machine preset (default, paper, pid)."),
     target: list[str] = typer.Option([], "--target", "-t", help="NAME=VALUE, repeatable: "  # noqa: B006
                                      "phase_margin_deg, gain_margin_db, overshoot_pct, step_m, "
-                                     "feed_mm_min, move_mm, force_n, volts_per_count."),
+                                     "feed_mm_min, move_mm, force_n, volts_per_count, "
+                                     "amps_per_count."),
     out: Path | None = typer.Option(None, "--out", "-o", help="Write the tuned machine (YAML)."),
     plot: Path | None = typer.Option(None, "--plot", help="Write before/after plots to this PNG."),
     relay: bool = typer.Option(True, "--relay/--no-relay", help="Also run the relay-feedback "
@@ -483,7 +484,8 @@ def tune_cmd(
     max_evaluations: int = typer.Option(160, "--max-evaluations", help="Simulations the optimiser may run."),
     as_json: bool = typer.Option(False, "--json", help="Print only the before/after report as JSON."),
 ) -> None:
-    """Tune an axis's PID for targets (margins, overshoot, saturation, following error)."""
+    """Tune an axis's controller (PID or cascade) for targets (margins of every loop,
+    overshoot, saturation, following error)."""
     import dataclasses
     import json
 
@@ -517,21 +519,37 @@ def tune_cmd(
         typer.echo(json.dumps(rep, indent=2, allow_nan=False))
         return
     cols = [c for c in ("before", "after", "relay") if c in rep]
-    typer.echo(f"axis {axis}: targets {'met' if rep['met'] else 'NOT met'} "
-               f"({rep['evaluations']} simulations)")
-    rows = [("kp [V/m]", lambda e: e["gains"]["kp"]), ("ki [V/(m s)]", lambda e: e["gains"]["ki"]),
-            ("kd [V s/m]", lambda e: e["gains"]["kd"]),
-            ("D filter [Hz]", lambda e: e["gains"]["derivative_filter_hz"]),
-            ("phase margin [deg]", lambda e: e["phase_margin_deg"]),
-            ("gain margin [dB]", lambda e: e["gain_margin_db"]),
-            ("step overshoot [%]", lambda e: e["overshoot_pct"]),
-            ("max following error [um]", lambda e: e["max_following_error_um"]),
-            ("peak voltage [V]", lambda e: e["peak_voltage_v"]),
-            ("V per encoder count", lambda e: e["volts_per_count"]),
-            ("saturated", lambda e: float(e["saturated"]))]
+    typer.echo(f"axis {axis} ({rep['law']}): {rep['verdict']} ({rep['evaluations']} simulations)")
+    units = {"kp": "V/m", "ki": "V/(m s)", "kd": "V s/m", "derivative_filter_hz": "Hz",
+             "kp_pos": "1/s", "kv": "A/(m/s)", "kiv": "A/m"}
+    after = rep["after"]
+    # (label, path into an evaluation's dict): gains, per-loop margins (cascade), the figures
+    rows: list[tuple[str, tuple[str, ...]]] = [
+        (f"{g} [{units.get(g, '')}]", ("gains", g)) for g in after["gains"]]
+    if rep["law"] != "pid":
+        for fig, unit in (("phase_margin_deg", "PM [deg]"), ("gain_margin_db", "GM [dB]")):
+            rows += [(f"{n} loop {unit}", ("loops", n, fig)) for n in after["loops"]]
+    noise = ("A per encoder count", "amps_per_count") if rep["law"] != "pid" else \
+        ("V per encoder count", "volts_per_count")
+    rows += [("phase margin [deg]", ("phase_margin_deg",)), ("gain margin [dB]", ("gain_margin_db",)),
+             ("step overshoot [%]", ("overshoot_pct",)),
+             ("max following error [um]", ("max_following_error_um",)),
+             ("peak voltage [V]", ("peak_voltage_v",)), (noise[0], (noise[1],)),
+             ("saturated", ("saturated",))]
+
+    def get(e: dict[str, Any], path: tuple[str, ...]) -> Any:
+        for key in path:
+            e = e[key]
+        return e
+
+    def cell(v: float | None) -> str:
+        return f"{'inf' if v is None else format(float(v), '.4g'):>14}"
+
     typer.echo(f"  {'':<26}" + "".join(f"{c:>14}" for c in cols))
-    for label, get in rows:
-        typer.echo(f"  {label:<26}" + "".join(f"{get(rep[c]):>14.4g}" for c in cols))
+    for label, keys in rows:
+        typer.echo(f"  {label:<26}" + "".join(cell(get(rep[c], keys)) for c in cols))
+    if "relay_note" in rep:
+        typer.echo(f"relay: {rep['relay_note']}")
     for path in (out, plot):
         if path is not None:
             typer.echo(f"wrote {path}")

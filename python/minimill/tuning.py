@@ -2,25 +2,38 @@
 optimisation over fast simulations in the core, and the relay-feedback method
 (Åström–Hägglund, as LinuxCNC's ``at_pid``) for comparison.
 
+Both controller laws are tuned (``controller.type``): the PID over ``kp, ki, kd,
+derivative_filter_hz``; the cascade over its outer loops ``kp_pos, kv, kiv`` (the
+current loop keeps its pole–zero design, the feed-forwards their physics).
+
 Every candidate is judged by
 
 - the linear analysis of :mod:`minimill.linear` (phase and gain margins of the
-  sampled loop, closed-loop stability);
+  sampled loop, closed-loop stability); for the cascade the smallest margins over
+  all its loops (current, velocity, position, actuator: each broken at its own
+  input, on the plant with the elastic nut, so the axial mode is in them);
 - a small closed-loop step (``step_m``, no saturation expected): its overshoot;
 - a reference program on the axis alone, simulated in the core (``_core.closed_loop``):
   a dwell (the integrator takes up a constant load such as Z's weight), a move of
   ``move_mm`` at ``feed_mm_min`` and back, planned by :func:`minimill.plan` with the
   machine's limits, with a cutting-force step of ``force_n`` (opposing the first
   move) from halfway through it; its maximum following error (reference minus true
-  sled position, after the dwell) and whether the voltage saturated;
-- the voltage one encoder count of error kicks the command by,
-  ``(kp + kd α/Ts)·lead/counts`` (``α`` of the D filter): the loop's noise gain on
-  the quantization.
+  sled position, after the dwell) and whether the voltage saturated (the cascade:
+  or its current reached the current limit);
+- the kick one encoder count of error gives the command: for the PID the voltage
+  ``(kp + kd α/Ts)·lead/counts`` (``α`` of the D filter); for the cascade the
+  current reference ``(kv + kiv Ts)(kp_pos + β/Ts)·lead/counts`` (one count moves
+  the position error by a count and the difference speed by ``β``·count/Ts, ``β`` of
+  the speed filter) and the voltage it asks, ``(kpi + kii Ts)`` times that: the
+  loop's noise gain on the quantization (targets ``volts_per_count`` for the PID,
+  ``amps_per_count`` for the cascade).
 
 The optimiser minimises the maximum following error with the other targets as
-penalties (Nelder–Mead over ``log kp, log ki, log kd, log f_c``, from the machine's
-present gains); the feed-forward gains ``kvff``, ``kaff`` stay as configured
-(they come from the physics, see ``config.py``).
+penalties (Nelder–Mead over the logarithms of the gains, from the machine's
+present gains); the feed-forward gains stay as configured (they come from the
+physics, see ``config.py``). The result is never called "met" while a figure it
+reports got worse than before (``TuneResult.worse``): reaching the targets at the
+cost of the following error, or of a margin, is reported as that trade.
 
 Relay feedback: a relay ``V = ±d`` (``d`` = ``effort_v``) closes the position
 loop; the limit cycle sits where the loop's phase is −180°, at the ultimate
@@ -28,13 +41,14 @@ period ``Tu``; the describing function of the relay gives the ultimate gain
 ``Ku = 4d/(π a)`` from the oscillation's amplitude ``a``. The gains follow
 Ziegler–Nichols's ultimate-gain rules, as ``at_pid`` applies them:
 ``kp = 0.6 Ku``, ``ki = kp/(Tu/2)``, ``kd = kp·Tu/8``. In the core the relay is
-the PID law with an unbounded proportional gain clamped to ±d.
+the PID law with an unbounded proportional gain clamped to ±d. It tunes a PID:
+on a cascade axis it is not run (``TuneResult.relay_note`` says so).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -47,7 +61,14 @@ from minimill.results import Result, panels, plain
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-GAINS = ("kp", "ki", "kd", "derivative_filter_hz")
+#: The gains ``tune`` varies, per ``controller.type``.
+GAINS = {"pid": ("kp", "ki", "kd", "derivative_filter_hz"), "cascade": ("kp_pos", "kv", "kiv")}
+#: Lower bounds of the search (the logarithm needs > 0).
+_FLOOR = {"kp": 1.0, "ki": 1e-3, "kd": 1e-3, "derivative_filter_hz": 1.0,
+          "kp_pos": 1e-3, "kv": 1e-3, "kiv": 1e-3}
+#: The cascade's current counts as limited from this fraction of ``current_limit_a`` (the
+#: current follows its clamped reference within the current loop's lag).
+_CURRENT_LIMITED = 0.98
 
 
 @dataclass(frozen=True)
@@ -62,10 +83,12 @@ class Targets:
     move_mm: float = 20.0
     force_n: float = 20.0
     volts_per_count: float = 2.0
+    #: cascade: current-reference kick of one count, A (10 % of the default 10 A limit).
+    amps_per_count: float = 1.0
 
     def check(self) -> None:
         for name in ("phase_margin_deg", "gain_margin_db", "overshoot_pct", "step_m", "feed_mm_min",
-                     "move_mm", "force_n", "volts_per_count"):
+                     "move_mm", "force_n", "volts_per_count", "amps_per_count"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"target {name}: must be a finite number > 0, got {v!r}")
@@ -86,25 +109,78 @@ class Evaluation:
     volts_per_count: float
     t: np.ndarray = field(repr=False)
     following_error: np.ndarray = field(repr=False)
+    law: str = "pid"
+    #: cascade: current-reference kick of one count, A (NaN for the PID)
+    amps_per_count: float = math.nan
+    #: (phase margin °, gain margin dB) of every loop (the PID: its one loop, "position")
+    loops: dict[str, tuple[float, float]] = field(default_factory=dict)
+
+    def noise(self, targets: Targets) -> tuple[str, float, float]:
+        """The noise figure the law is judged by: (name, value, target)."""
+        if self.law == "cascade":
+            return "amps_per_count", self.amps_per_count, targets.amps_per_count
+        return "volts_per_count", self.volts_per_count, targets.volts_per_count
 
     def meets(self, targets: Targets) -> bool:
+        _, noise, limit = self.noise(targets)
         return (self.stable and self.phase_margin_deg >= targets.phase_margin_deg - 1e-9
-                and abs(self.gain_margin_db) >= targets.gain_margin_db - 1e-9
+                and self.gain_margin_db >= targets.gain_margin_db - 1e-9
                 and self.overshoot_pct <= targets.overshoot_pct + 1e-9 and not self.saturated
-                and self.volts_per_count <= targets.volts_per_count + 1e-9)
+                and noise <= limit + 1e-9)
 
     def as_dict(self) -> dict[str, Any]:
+        def num(x: float) -> float | None:
+            return float(x) if math.isfinite(x) else None
+
         return {
+            "law": self.law,
             "gains": dict(self.gains),
-            "phase_margin_deg": self.phase_margin_deg,
-            "gain_margin_db": self.gain_margin_db,
+            "loops": {n: {"phase_margin_deg": num(pm), "gain_margin_db": num(gm)}
+                      for n, (pm, gm) in self.loops.items()},
+            "phase_margin_deg": num(self.phase_margin_deg),
+            "gain_margin_db": num(self.gain_margin_db),
             "stable": self.stable,
-            "overshoot_pct": self.overshoot_pct,
+            "overshoot_pct": num(self.overshoot_pct),
             "max_following_error_um": self.max_following_error_m * 1e6,
             "saturated": self.saturated,
             "peak_voltage_v": self.peak_voltage_v,
             "volts_per_count": self.volts_per_count,
+            **({"amps_per_count": self.amps_per_count} if self.law == "cascade" else {}),
         }
+
+
+#: The figures a tuning run reports, with the direction that is better (+1: higher).
+_FIGURES = (("phase_margin_deg", 1.0), ("gain_margin_db", 1.0), ("overshoot_pct", -1.0),
+            ("max_following_error_um", -1.0), ("volts_per_count", -1.0),
+            ("amps_per_count", -1.0), ("saturated", -1.0))
+#: Changes smaller than these are not "worse" (round-off of the analysis and the core):
+#: absolute (°, dB, %-points, µm, V, A) and relative.
+_TOLERANCE = {"phase_margin_deg": 0.05, "gain_margin_db": 0.05, "overshoot_pct": 0.05,
+              "max_following_error_um": 0.01, "volts_per_count": 1e-3, "amps_per_count": 1e-4,
+              "saturated": 0.0}
+
+
+def compare(before: Evaluation, after: Evaluation) -> list[dict[str, Any]]:
+    """Every reported figure before → after, and whether it got worse (by more than its
+    tolerance: ``_TOLERANCE`` or 0.1 % of its value). The peak voltage is not one of them:
+    it is context for ``saturated``, higher is not worse until the supply clamps."""
+    b, a = before.as_dict(), after.as_dict()
+    out = []
+    for name, better in _FIGURES:
+        if name not in b or name not in a:
+            continue
+        vb, va = b[name], a[name]
+        vb = math.inf if vb is None else float(vb)
+        va = math.inf if va is None else float(va)
+        if vb == va:
+            worse = False
+        elif math.isinf(vb) or math.isinf(va):
+            worse = better * (va - vb) < 0 if not (math.isinf(vb) and math.isinf(va)) else False
+        else:
+            tol = max(_TOLERANCE[name], 1e-3 * abs(vb))
+            worse = better * (va - vb) < -tol
+        out.append({"figure": name, "before": b[name], "after": a[name], "worse": bool(worse)})
+    return out
 
 
 class Bench:
@@ -132,7 +208,19 @@ class Bench:
     def evaluate(self, gains: dict[str, float]) -> Evaluation:
         changes = {f"axes.{self.axis}.controller.{k}": float(v) for k, v in gains.items()}
         m = self.machine.with_values(changes)
-        margins = AxisModel.of(m, self.axis).margins()
+        model = AxisModel.of(m, self.axis)
+        law = model.law
+        if law == "pid":
+            mg = model.margins()
+            loops = {"position": (float(mg.phase_margin_deg), float(mg.gain_margin_db))}
+            stable = mg.stable
+        else:
+            lm = model.loop_margins()
+            loops = {n: (float(v.phase_margin_deg), float(v.gain_margin_db)) for n, v in lm.items()}
+            stable = all(v.stable for v in lm.values())
+        # The smallest margins over the loops (a loop without a crossing: infinite margin).
+        pm = min(p for p, _ in loops.values())
+        gm = min(g for _, g in loops.values())
         ad = m.axis_dict(self.axis)
         n_step = int(0.15 * self.rate)
         s = _core.closed_loop(ad, self.rate, np.full(n_step, self.step), np.zeros(n_step), np.zeros(n_step),
@@ -144,22 +232,35 @@ class Bench:
         r = _core.closed_loop(ad, self.rate, pos, vel, acc, self.force, seed=m.seed,
                               axis_name=self.axis, initial_position=float(pos[0]))
         k = ad["controller"]
-        fc = k["derivative_filter_hz"]
-        alpha = 1 - math.exp(-2 * math.pi * fc / self.rate) if fc > 0 else 1.0
         count = _core.design.derived(ad, axis_name=self.axis)["count_m"]
         fe = pos - r["position"]
         fe[: self.settle] = 0.0
         moving = np.arange(len(pos)) >= self.settle
         if not np.all(np.isfinite(fe)):
             fe = np.nan_to_num(fe, nan=1.0, posinf=1.0, neginf=-1.0)
+        saturated = bool(np.any(r["saturated"][moving]))
+        ts = 1.0 / self.rate
+        if law == "pid":
+            fc = k["derivative_filter_hz"]
+            alpha = 1 - math.exp(-2 * math.pi * fc / self.rate) if fc > 0 else 1.0
+            volts = (k["kp"] + k["kd"] * alpha * self.rate) * count
+            amps = math.nan
+        else:
+            # One count at tick k: Δe_v = −(kp_pos + β/Ts)·count, Δi_ref = (kv + kiv Ts) Δe_v,
+            # ΔV = (kpi + kii Ts) Δi_ref (the law in cascade.rs; both integrators add the
+            # present error).
+            fv = k["speed_filter_hz"]
+            beta = 1 - math.exp(-2 * math.pi * fv * ts) if fv > 0 else 1.0
+            amps = (k["kv"] + k["kiv"] * ts) * (k["kp_pos"] + beta / ts) * count
+            volts = (k["kpi"] + k["kii"] * ts) * amps
+            limit = k["current_limit_a"]
+            saturated = saturated or bool(np.any(np.abs(r["current"][moving]) >= _CURRENT_LIMITED * limit))
         return Evaluation(
-            gains=dict(gains), phase_margin_deg=float(margins.phase_margin_deg),
-            gain_margin_db=float(margins.gain_margin_db), stable=margins.stable,
+            gains=dict(gains), phase_margin_deg=float(pm), gain_margin_db=float(gm), stable=stable,
             overshoot_pct=float(overshoot), max_following_error_m=float(np.max(np.abs(fe))),
-            saturated=bool(np.any(r["saturated"][moving])),
-            peak_voltage_v=float(np.max(np.abs(r["voltage"][moving]))),
-            volts_per_count=float((k["kp"] + k["kd"] * alpha * self.rate) * count),
-            t=r["t"], following_error=fe)
+            saturated=saturated, peak_voltage_v=float(np.max(np.abs(r["voltage"][moving]))),
+            volts_per_count=float(volts), t=r["t"], following_error=fe, law=law,
+            amps_per_count=float(amps), loops=loops)
 
     def cost(self, e: Evaluation) -> float:
         """Following error (µm) plus penalties for every target missed."""
@@ -168,12 +269,14 @@ class Bench:
         if not e.stable or not math.isfinite(e.phase_margin_deg):
             pen += 1e6
         pen += 50.0 * max(0.0, t.phase_margin_deg - e.phase_margin_deg)
-        # Below 0 dB the margin is how far the gain may *drop*: as good a distance.
-        gm = abs(e.gain_margin_db) if math.isfinite(e.gain_margin_db) else 100.0
+        # The gain margin is the factor the gain may rise by (minimill.linear): > 0 dB on a
+        # stable loop, infinite without a phase crossover.
+        gm = e.gain_margin_db if math.isfinite(e.gain_margin_db) else 100.0
         pen += 50.0 * max(0.0, t.gain_margin_db - gm)
-        pen += 200.0 * max(0.0, e.overshoot_pct - t.overshoot_pct)
+        pen += 200.0 * max(0.0, e.overshoot_pct - t.overshoot_pct) if math.isfinite(e.overshoot_pct) else 1e6
         pen += 200.0 if e.saturated else 0.0
-        pen += 200.0 * max(0.0, e.volts_per_count - t.volts_per_count)
+        _, noise, limit = e.noise(t)
+        pen += 400.0 * max(0.0, noise - limit) / limit  # 200 per volt over the PID's 2 V
         return e.max_following_error_m * 1e6 + pen
 
 
@@ -233,7 +336,9 @@ def relay_autotune(machine: Machine, axis: str, effort_v: float | None = None, d
     if not (math.isfinite(effort_v) and 0 < effort_v <= supply):
         raise ValueError(f"effort_v: must be in (0, {supply}] V, got {effort_v!r}")
     c = f"axes.{axis}.controller."
-    relay = machine.with_values({c + "kp": 1e15, c + "ki": 0.0, c + "kd": 0.0, c + "kvff": 0.0,
+    # The PID law (whatever the axis's controller.type) as the relay: the plant's experiment.
+    relay = machine.with_values({c + "type": "pid", c + "friction_compensation": 0.0,
+                                 c + "kp": 1e15, c + "ki": 0.0, c + "kd": 0.0, c + "kvff": 0.0,
                                  c + "kaff": 0.0, c + "derivative_filter_hz": 0.0,
                                  f"axes.{axis}.motor.supply_voltage_v": effort_v})
     rate = machine.servo_rate_hz
@@ -278,16 +383,48 @@ class TuneResult(Result):
     relay_experiment: RelayResult | None
     machine: Machine
     evaluations: int
+    #: why the relay experiment was not run (a cascade axis), else None
+    relay_note: str | None = None
 
     @property
-    def met(self) -> bool:
+    def targets_reached(self) -> bool:
+        """The tuned gains meet every target."""
         return self.after.meets(self.targets)
 
     @property
+    def changes(self) -> list[dict[str, Any]]:
+        """Every reported figure before → after (:func:`compare`)."""
+        return compare(self.before, self.after)
+
+    @property
+    def worse(self) -> list[dict[str, Any]]:
+        """The reported figures that got worse."""
+        return [c for c in self.changes if c["worse"]]
+
+    @property
+    def met(self) -> bool:
+        """Targets reached and no reported figure worse than before."""
+        return self.targets_reached and not self.worse
+
+    @property
+    def verdict(self) -> str:
+        """One line: ``targets met``, the trade when a figure got worse, or ``targets NOT met``."""
+        worse = "; ".join(f"{c['figure']} {_fmt(c['before'])} → {_fmt(c['after'])}" for c in self.worse)
+        if self.met:
+            return "targets met"
+        if self.targets_reached:
+            return f"targets reached, but worse than before: {worse}"
+        return "targets NOT met" + (f"; worse than before: {worse}" if worse else "")
+
+    @property
     def report(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"axis": self.axis, "targets": self.targets.__dict__, "met": self.met,
+        out: dict[str, Any] = {"axis": self.axis, "law": self.after.law, "targets": self.targets.__dict__,
+                               "met": self.met, "targets_reached": self.targets_reached,
+                               "verdict": self.verdict, "worse": self.worse,
                                "evaluations": self.evaluations, "before": self.before.as_dict(),
                                "after": self.after.as_dict()}
+        if self.relay_note is not None:
+            out["relay_note"] = self.relay_note
         if self.relay is not None and self.relay_experiment is not None:
             ex = self.relay_experiment
             out["relay"] = {**self.relay.as_dict(), "effort_v": ex.effort_v,
@@ -330,28 +467,33 @@ class TuneResult(Result):
         return fig
 
 
+def _fmt(v: Any) -> str:
+    if isinstance(v, bool) or v is None:
+        return str(v)
+    return f"{v:.4g}"
+
+
 def tune(machine: Machine, axis: str, targets: Targets | None = None, *, relay: bool = True,
          max_evaluations: int = 160) -> TuneResult:
-    """Optimise ``kp, ki, kd, derivative_filter_hz`` of ``axis`` for ``targets``."""
+    """Optimise the gains of ``axis`` (``GAINS`` of its ``controller.type``) for ``targets``."""
     try:
         from scipy.optimize import minimize
     except ImportError:  # pragma: no cover - depends on the installed extras
         raise ValueError("minimill tune needs scipy: pip install 'minimill[tune]'") from None
     targets = targets or Targets()
-    k0 = machine.axis_dict(axis)["controller"]
-    if k0.get("type", "pid") != "pid":
-        raise ValueError(f"axes.{axis}.controller.type: minimill tune tunes the PID only, "
-                         f"got {k0['type']!r}")
     bench = Bench(machine, axis, targets)
-    start = {g: float(k0[g]) for g in GAINS}
+    k0 = machine.axis_dict(axis)["controller"]
+    law = str(k0.get("type", "pid"))
+    names = GAINS[law]
+    start = {g: float(k0[g]) for g in names}
     before = bench.evaluate(start)
-    floor = {"kp": 1.0, "ki": 1e-3, "kd": 1e-3, "derivative_filter_hz": 1.0}
     nyq = 0.5 * machine.servo_rate_hz
     seen: dict[tuple[float, ...], tuple[float, Evaluation]] = {}
 
     def gains_of(z: np.ndarray) -> dict[str, float]:
-        g = {k: float(math.exp(v)) for k, v in zip(GAINS, z, strict=True)}
-        g["derivative_filter_hz"] = min(g["derivative_filter_hz"], 0.9 * nyq)
+        g = {k: float(math.exp(v)) for k, v in zip(names, z, strict=True)}
+        if "derivative_filter_hz" in g:
+            g["derivative_filter_hz"] = min(g["derivative_filter_hz"], 0.9 * nyq)
         return g
 
     def objective(z: np.ndarray) -> float:
@@ -361,17 +503,25 @@ def tune(machine: Machine, axis: str, targets: Targets | None = None, *, relay: 
             seen[key] = (bench.cost(e), e)
         return seen[key][0]
 
-    z0 = np.array([math.log(max(start[k], floor[k])) for k in GAINS])
+    n = len(names)
+    z0 = np.array([math.log(max(start[k], _FLOOR[k])) for k in names])
     minimize(objective, z0, method="Nelder-Mead",
              options={"maxfev": max_evaluations, "xatol": 1e-3, "fatol": 1e-3,
-                      "initial_simplex": z0 + np.vstack([np.zeros(4), 0.4 * np.eye(4)])})
+                      "initial_simplex": z0 + np.vstack([np.zeros(n), 0.4 * np.eye(n)])})
     best = min(seen.values(), key=lambda ce: ce[0])[1]
-    after = best if bench.cost(best) < bench.cost(before) else before
+    after = before
+    if bench.cost(best) < bench.cost(before):
+        # The gains as the machine file holds them (6 digits), judged again as such.
+        after = bench.evaluate({k: float(f"{v:.6g}") for k, v in best.gains.items()})
+        if bench.cost(after) >= bench.cost(before):
+            after = before
     rel_eval = rel_ex = None
-    if relay:
+    note = None
+    if relay and law == "pid":
         rel_ex = relay_autotune(machine, axis)
         rel_eval = bench.evaluate(rel_ex.gains)
-    tuned = machine.with_values({f"axes.{axis}.controller.{k}": float(f"{v:.6g}")
-                                 for k, v in after.gains.items()})
-    after = replace(after, gains={k: float(f"{v:.6g}") for k, v in after.gains.items()})
-    return TuneResult(axis, targets, before, after, rel_eval, rel_ex, tuned, len(seen))
+    elif relay:
+        note = ("the relay experiment (at_pid, Ziegler–Nichols) gives PID gains: not run on a "
+                f"{law} axis")
+    tuned = machine.with_values({f"axes.{axis}.controller.{k}": v for k, v in after.gains.items()})
+    return TuneResult(axis, targets, before, after, rel_eval, rel_ex, tuned, len(seen), note)

@@ -231,8 +231,9 @@ def test_energy_balance_with_friction() -> None:
 def test_a_load_the_supply_cannot_hold_is_refused(tmp_path) -> None:
     """Holding a sled load Fl at rest takes kt·i = r·Fl (the coupling row), V = R·i:
     past the supply no equilibrium exists. step_response (which starts from it) refuses
-    with the key and the figures; the CLI says it in one line, exit 2."""
-    m = Machine.default()
+    with the key and the figures; the CLI says it in one line, exit 2. (The PID, whose limit
+    is the supply: the ``pid`` preset; the default cascade's 10 A current limit binds first.)"""
+    m = Machine.preset("pid")
     p = m.axis_dict("x")
     r = p["screw"]["lead_m"] / (2 * math.pi)
     kt, res, supply = (p["motor"][k] for k in ("torque_constant_nm_per_a", "resistance_ohm",
@@ -251,7 +252,7 @@ def test_a_load_the_supply_cannot_hold_is_refused(tmp_path) -> None:
     from typer.testing import CliRunner
 
     bad = tmp_path / "heavy.yaml"
-    bad.write_text(f"extends: default\naxes:\n  x:\n    sled:\n      load_force_n: {fl}\n")
+    bad.write_text(f"extends: pid\naxes:\n  x:\n    sled:\n      load_force_n: {fl}\n")
     out = CliRunner().invoke(app, ["step", "--machine", str(bad)])
     assert out.exit_code == 2
     lines = out.output.strip().splitlines()

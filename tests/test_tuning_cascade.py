@@ -223,8 +223,10 @@ def test_tune_tunes_the_cascade_and_never_calls_a_worse_figure_met(tmp_path: Pat
             assert not res.met and "targets met" not in res.verdict
     rep = res.report
     assert rep["met"] == res.met and rep["law"] == "cascade"
-    fig = res.plot(str(tmp_path / "tune.png"))
-    assert fig is not None
+    from minimill.results import save_figure
+
+    save_figure(res.plot(), tmp_path / "tune.png")
+    assert (tmp_path / "tune.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_cli_tune_on_the_default_cascade(tmp_path: Path) -> None:

@@ -17,7 +17,9 @@ from fmpy import read_model_description, simulate_fmu  # noqa: E402
 from fmpy.fmi3 import FMU3Slave  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
-MACHINE = mm.Machine.default()
+# The seed's drive with the tuned PID and viscous friction only: the exact-ZOH test below needs a
+# linear plant, which the default machine's dry friction is not.
+MACHINE = mm.Machine.preset("pid")
 TS = 1.0 / MACHINE.servo_rate_hz
 HOME = {a: h / 1000.0 for a, h in zip("xyz", MACHINE.home_mm, strict=True)}
 

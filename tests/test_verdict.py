@@ -389,3 +389,25 @@ def test_a_few_ticks_of_saturation_read_below_a_hundredth_of_a_percent(
     rows = {ln.split()[0]: ln.split() for ln in console.export_text().splitlines()
             if ln[:1] in "XYZ" and len(ln.split()) == 9}
     assert rows["X"][7] == "<0.01" and rows["Y"][7] == "0.00" and rows["Z"][7] == "1.23"
+
+
+@pytest.mark.parametrize("stable, words", [(True, "(servo loops stable)"),
+                                           (False, "(servo loops NOT stable)")])
+def test_the_summary_names_whose_stability_it_states(slot_report: dict[str, Any], stable: bool,
+                                                     words: str) -> None:
+    """The bracket after the verdict is the report key ``stable``: the servo loops'. Beside a
+    chatter warning a bare "(stable)" read as a verdict on the cut, so the text names the
+    loops (and the HTML summary the same)."""
+    from rich.console import Console
+
+    from minimill.report import render_text
+    from minimill.report_html import _summary_html
+
+    rep = json.loads(json.dumps(slot_report))
+    rep["stable"] = stable
+    rep["chatter"] = {**(rep.get("chatter") or {}), "detected": True}
+    console = Console(width=200, record=True, color_system=None)
+    render_text(rep, console)
+    first = console.export_text().splitlines()[0]
+    assert words in first and "(stable)" not in first
+    assert words in _summary_html(rep)

@@ -343,7 +343,10 @@ def render_text(report: dict[str, Any], console: Console | None = None) -> None:
 
     console = console or Console()
     verdict = _VERDICT_STYLE.get(report.get("verdict", ""), str(report.get("verdict")))
-    loop = {True: "stable", False: "[bold red]NOT stable[/]", None: "not simulated"}[report["stable"]]
+    # The servo loops' stability (report key ``stable``), named so: beside a chatter warning a bare
+    # "stable" reads as a verdict on the cut.
+    loop = {True: "servo loops stable", False: "[bold red]servo loops NOT stable[/]",
+            None: "not simulated"}[report["stable"]]
     console.print(
         f"[bold]{report['program']}[/] on [bold]{report['machine']}[/] machine: {verdict} "
         f"({loop}), cycle time {_cell(report['cycle_time_s'], '.3f')} s "

@@ -397,7 +397,8 @@ def _fmt(v: Any, digits: int = 4) -> str:
 
 def _summary_html(report: dict[str, Any]) -> str:
     cls = {"ok": "ok", "warnings": "warn", "faults": "fault"}.get(report.get("verdict", ""), "")
-    stable = {True: "stable", False: "NOT stable", None: "not simulated"}[report.get("stable")]
+    stable = {True: "servo loops stable", False: "servo loops NOT stable",
+              None: "not simulated"}[report.get("stable")]
     rows = [("verdict", f"<b class='{cls}'>{_fmt(report.get('verdict'))}</b> ({stable})"),
             ("cycle time", f"{_fmt(report.get('cycle_time_s'))} s (planned "
                            f"{_fmt(report.get('planned_cycle_time_s'))} s)"),

@@ -90,3 +90,15 @@ def test_two_dof_lobes_say_the_time_domain_verdicts_were_not_run() -> None:
     assert "(2-DOF)" in r.stdout and "time-domain verdicts: not run" in r.stdout
     data = json.loads(runner.invoke(app, [*args, "--json"]).stdout)
     assert data["verdicts"] == [] and data["verdicts_agree"] is None
+
+
+def test_the_machines_lobes_stop_at_its_spindles_rated_speed(tmp_path: Path) -> None:
+    """Without --rpm a machine's diagram runs from 5000 rpm to the spindle's rated speed
+    (spindle.rated_speed_rpm): a lobe above what the spindle turns is no advice. The
+    1-DOF benchmark (no machine) keeps the literature's 5000-25 000 rpm."""
+    m = tmp_path / "m.yaml"
+    m.write_text("extends: default\nspindle: {rated_speed_rpm: 6000}\n"
+                 "axes:\n  y: {compliance: {model: none}}\n")  # a 1-DOF mode: quick
+    r = runner.invoke(app, ["lobes", "--machine", str(m), "--json", "--verify", "0"])
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["rpm"] == [5000.0 + 200.0 * i for i in range(6)]

@@ -641,7 +641,9 @@ def _print_extents(box: dict[str, Any], frame: Any) -> None:
 def lobes_cmd(
     config: Path | None = typer.Option(None, "--config", "-c", help="Lobe study YAML (tool, material, "
                                        "cut, mode); default: the 1-DOF benchmark. --default-config prints one."),
-    rpm: str = typer.Option("5000:25000:200", "--rpm", help="Speed grid START:STOP:STEP, rpm."),
+    rpm: str | None = typer.Option(None, "--rpm", help="Speed grid START:STOP:STEP, rpm "
+                                   "[default: 5000:25000:200; with --machine/--preset it stops "
+                                   "at the spindle's rated speed]."),
     plot: Path | None = typer.Option(None, "--plot", help="Write the lobe diagram as a PNG."),
     as_json: bool = typer.Option(False, "--json", help="Print only JSON on stdout."),
     verify: int = typer.Option(8, "--verify", help="Speeds with time-domain verdict markers at "
@@ -676,11 +678,16 @@ def lobes_cmd(
         if machine is not None or preset is not None:
             if config is not None:
                 raise ValueError("give either --config or --machine/--preset, not both")
-            cfg = chatter.LobeConfig.from_machine(load_machine(machine, preset), axis,
-                                                  immersion, milling)
+            the_machine = load_machine(machine, preset)
+            cfg = chatter.LobeConfig.from_machine(the_machine, axis, immersion, milling)
+            if rpm is None:
+                # No faster than the machine's spindle runs (spindle.rated_speed_rpm, the top
+                # of a desktop spindle's 400 Hz VFD): a lobe it cannot reach is no advice.
+                top = min(25000.0, float(the_machine.to_dict()["spindle"]["rated_speed_rpm"]))
+                rpm = f"5000:{max(top, 5200.0):g}:200"
         else:
             cfg = chatter.LobeConfig.from_yaml(config) if config else chatter.LobeConfig.default()
-        grid = chatter.parse_rpm_range(rpm)
+        grid = chatter.parse_rpm_range(rpm or "5000:25000:200")
         if verify < 0:
             raise ValueError(f"verify: must be >= 0, got {verify}")
         diagram = chatter.lobes(cfg.modal, cfg.cut, grid, steps=steps, modal_y=cfg.modal_y)

@@ -169,3 +169,30 @@ def test_a_rigid_tools_detected_vibration_is_not_called_chatter() -> None:
     assert rigid.startswith("drive vibration") and "not tool chatter" in rigid
     assert "line 694" in rigid and "498.0 Hz" in rigid
     assert chatter_warning({**seen, "assessed": True}).startswith("chatter from t = 123.3 s")
+
+
+def test_the_flank_contact_check_uses_the_cutter_that_chattered() -> None:
+    """With a tool table the chattering cutter is the table's, not the machine's ``tool``:
+    the flank's limit V_c·tan 10° is computed from its diameter and teeth (here a Ø10 mm
+    three-flute cutter at 10 000 rpm: V_c = πDn = 5.24 m/s, written out below by hand)."""
+    from minimill.gcode import parse_gcode
+    from minimill.program import Tool
+    from minimill.report import _tool_on_line, chatter_beyond_flank_contact
+
+    text = "G21 G90\nT2 M6\nS10000 M3\nG0 X0 Y0 Z1\nG1 Z-1 F100\nG1 X10 F600\nM2\n"
+    table = {2: Tool(number=2, length_mm=30.0, diameter_mm=10.0, teeth=3)}
+    program = parse_gcode(text, tool_table=table)
+    tool = _tool_on_line(program, Machine.default(), 6)
+    assert abs(tool["diameter_m"] - 0.010) < 1e-15 and tool["teeth"] == 3
+    f_tp, f_c = 3 * 10000 / 60, 11000.0
+    v_c = math.pi * 0.010 * f_tp / 3            # π D n: 5.24 m/s at 10 000 rpm
+    limit = v_c * math.tan(math.radians(10.0))  # 0.923 m/s
+    amp_um = 1.2 * limit / (2 * math.pi * f_c) * 1e6  # 20 % past it
+    chatter = {"assessed": True, "vibration_amplitude_um": amp_um, "chatter_frequency_hz": f_c,
+               "tooth_passing_hz": f_tp}
+    w = chatter_beyond_flank_contact(chatter, tool)
+    assert w is not None and f"= {limit:.2g} m/s" in w, w
+    # The machine's own Ø6 mm two-flute tool clears only 0.55 m/s there: the same swing
+    # would be past it too, by twice as much; 0.75× that swing (0.9× the Ø10 mm limit) is within it.
+    assert chatter_beyond_flank_contact({**chatter, "vibration_amplitude_um": 0.75 * amp_um},
+                                        tool) is None

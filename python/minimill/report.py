@@ -112,7 +112,8 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
                                            cycle_lines(program)).rows
     if chatter and chatter["detected"]:
         warnings.append(chatter_warning(chatter))
-        beyond = chatter_beyond_flank_contact(chatter, machine.to_dict()["tool"])
+        beyond = chatter_beyond_flank_contact(chatter, _tool_on_line(program, machine,
+                                                                     chatter.get("start_line")))
         if beyond:
             warnings.append(beyond)
     completed = bool(raw.get("completed", True))
@@ -237,6 +238,15 @@ def chatter_beyond_flank_contact(chatter: dict[str, Any], tool: dict[str, Any]) 
             f"(V_c = {v_c:.2g} m/s), where the flank rubs the surface it cut; real chatter "
             f"saturates near {a_max:.2g} µm there (process damping, outside this model), so the "
             "amplitude, forces, surface error and tool overload beyond it are upper bounds")
+
+
+def _tool_on_line(program: Program, machine: Machine, line: int | None) -> dict[str, Any]:
+    """The ``tool`` section (SI) of the cutter in the spindle on source line ``line``: the
+    tool table's geometry where the program's tool has an entry, else the machine's tool."""
+    from minimill import cutters
+
+    number = cutters.tool_at_lines(program).get(int(line)) if line is not None else None
+    return cutters.section(machine, cutters.own_entry(program, number or 0))
 
 
 def chatter_warning(chatter: dict[str, Any]) -> str:

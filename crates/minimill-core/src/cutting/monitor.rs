@@ -127,8 +127,11 @@ pub struct Monitor {
     re: Vec<f64>,
     im: Vec<f64>,
     power: Vec<f64>,
-    det_x: Vec<f64>,
-    det_y: Vec<f64>,
+    /// Which bins `1..=n/2` lie within 2.5 bins of a tooth-passing harmonic, for
+    /// the tooth-passing frequency `harmonic_of` (Hz): the window's test reads
+    /// them, and they change only with the spindle speed.
+    harmonic: Vec<bool>,
+    harmonic_of: f64,
     /// Non-harmonic amplitude of the previous window if it was flagged, with its centre (t, line).
     prev_flag: Option<(f64, f64, i32)>,
     report: ChatterReport,
@@ -162,8 +165,8 @@ impl Monitor {
             re: vec![0.0; n],
             im: vec![0.0; n],
             power: vec![0.0; n / 2 + 1],
-            det_x: vec![0.0; n],
-            det_y: vec![0.0; n],
+            harmonic: vec![false; n / 2 + 1],
+            harmonic_of: f64::NAN,
             prev_flag: None,
             report: ChatterReport::default(),
             windows: Vec::with_capacity(4),
@@ -214,64 +217,75 @@ impl Monitor {
         }
     }
 
-    /// Detrend `channel` of the ring (chronological) into `out`:
-    /// `x_k − a − b (k − k̄)` with the least-squares `a`, `b`.
-    fn detrend(&self, channel: usize, out: &mut [f64]) {
+    /// Detrend both channels of the ring (chronological), `x_k − a − b (k − k̄)`
+    /// with the least-squares `a`, `b` of each, and Hann-window them into
+    /// `re` (X) and `im` (Y) in bit-reversed order; returns the largest `|v|²` of the detrended samples.
+    fn detrend_and_window(&mut self) -> f64 {
         let n = self.n;
         let kbar = 0.5 * (n - 1) as f64;
-        let (mut sum, mut sum_k) = (0.0, 0.0);
+        let (mut sx, mut skx, mut sy, mut sky) = (0.0, 0.0, 0.0, 0.0);
         // Chronological: the ring from `head` on, then up to `head`.
         let (newer, older) = self.ring.split_at(self.head);
-        for (k, (o, s)) in out.iter_mut().zip(older.iter().chain(newer)).enumerate() {
-            let x = if channel == 0 { s.0 } else { s.1 };
-            *o = x;
-            sum += x;
-            sum_k += x * (k as f64 - kbar);
+        for (k, s) in older.iter().chain(newer).enumerate() {
+            let dk = k as f64 - kbar;
+            sx += s.0;
+            skx += s.0 * dk;
+            sy += s.1;
+            sky += s.1 * dk;
         }
         let sxx = n as f64 * ((n * n) as f64 - 1.0) / 12.0;
-        let (a, b) = (sum / n as f64, sum_k / sxx);
-        for (k, o) in out.iter_mut().enumerate() {
-            *o -= a + b * (k as f64 - kbar);
+        let (ax, bx) = (sx / n as f64, skx / sxx);
+        let (ay, by) = (sy / n as f64, sky / sxx);
+        // Gathered in the transform's bit-reversed order ([`Fft::forward_bit_reversed`]).
+        let mut peak2 = 0.0f64;
+        let (rev, mask) = (self.fft.bit_reversal(), n - 1);
+        for (&k, (re, im)) in rev.iter().zip(self.re.iter_mut().zip(&mut self.im)) {
+            let k = k as usize;
+            let s = &self.ring[(self.head + k) & mask];
+            let dk = k as f64 - kbar;
+            let x = s.0 - (ax + bx * dk);
+            let y = s.1 - (ay + by * dk);
+            peak2 = peak2.max(x * x + y * y);
+            *re = x * self.hann[k];
+            *im = y * self.hann[k];
         }
+        peak2
+    }
+
+    /// The bins within 2.5 bins of a harmonic `m·f_tp`, `m ≥ 1` (for `f_tp`).
+    fn mark_harmonics(&mut self, df: f64) {
+        if self.harmonic_of.to_bits() == self.f_tp.to_bits() {
+            return;
+        }
+        for (k, h) in self.harmonic.iter_mut().enumerate() {
+            let f = k as f64 * df;
+            let m = (f / self.f_tp).round();
+            *h = k >= 1 && m >= 1.0 && (f - m * self.f_tp).abs() <= 2.5 * df;
+        }
+        self.harmonic_of = self.f_tp;
     }
 
     fn analyse(&mut self) {
         let n = self.n;
         let df = self.fs / n as f64;
-        let mut det_x = std::mem::take(&mut self.det_x);
-        let mut det_y = std::mem::take(&mut self.det_y);
-        self.detrend(0, &mut det_x);
-        self.detrend(1, &mut det_y);
-        let peak2 = det_x
-            .iter()
-            .zip(&det_y)
-            .map(|(x, y)| x * x + y * y)
-            .fold(0.0, f64::max);
+        let peak2 = self.detrend_and_window();
         // Both channels in one complex transform, z = x + i y: with Z = FFT(z),
         // X_k = (Z_k + Z*_{n−k})/2 and Y_k = (Z_k − Z*_{n−k})/2i, so
         // |X_k|² + |Y_k|² = (|Z_k|² + |Z_{n−k}|²)/2 (exact; = |Z_k|² at k = 0, n/2).
-        for k in 0..n {
-            self.re[k] = det_x[k] * self.hann[k];
-            self.im[k] = det_y[k] * self.hann[k];
-        }
-        self.fft.forward(&mut self.re, &mut self.im);
+        self.fft.forward_bit_reversed(&mut self.re, &mut self.im);
         for k in 0..=n / 2 {
             let j = (n - k) % n;
             let a = self.re[k] * self.re[k] + self.im[k] * self.im[k];
             let b = self.re[j] * self.re[j] + self.im[j] * self.im[j];
             self.power[k] = 0.5 * (a + b);
         }
-        self.det_x = det_x;
-        self.det_y = det_y;
         let k_lo = ((self.p.min_frequency_hz / df).ceil() as usize).max(1);
         let (mut e_h, mut e_nh) = (0.0, 0.0);
         let (mut k_dom, mut p_dom) = (0usize, -1.0);
         let (mut k_nh, mut p_nh) = (0usize, -1.0);
+        self.mark_harmonics(df);
         for k in 1..=n / 2 {
-            let f = k as f64 * df;
-            let m = (f / self.f_tp).round();
-            let harmonic = m >= 1.0 && (f - m * self.f_tp).abs() <= 2.5 * df;
-            if harmonic {
+            if self.harmonic[k] {
                 e_h += self.power[k];
             } else if k >= k_lo {
                 e_nh += self.power[k];

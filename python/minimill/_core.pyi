@@ -211,8 +211,10 @@ def simulate_job(
     cutter: NDArray[np.int32] | None = None,
 ) -> JobDict:
     """Three axes (x, y, z) following (n, 3) C-contiguous references, in chunks of ~0.1 s
-    simulated with the GIL released; Ctrl-C raises KeyboardInterrupt, `progress(fraction)`
-    is called between chunks. With ``cutting`` (the machine's ``tool``, ``material``,
+    (~2 s without cutting) simulated with the GIL released; Ctrl-C raises
+    KeyboardInterrupt, `progress(fraction)` is called between chunks. Without cutting the
+    axes run on two threads (X beside Y and Z; ``MINIMILL_THREADS=1`` in the environment
+    when the job starts: one thread), with the same results to the bit. With ``cutting`` (the machine's ``tool``, ``material``,
     ``stock`` and ``cutting`` sections, and optionally ``cutters``, see
     :func:`minimill.job.cutting_config`) and ``spindle_rpm`` (one signed value per
     sample), the cutting process runs too (the result's ``cutting``, ``stock`` and
@@ -253,7 +255,7 @@ class JobSimulator:
         cutter: NDArray[np.int32] | None = None,
     ) -> int:
         """Simulate the next len(line) ticks ((c, 3) C-contiguous setpoints), checked whole
-        first, in sub-chunks of ~0.1 s with the GIL released (Ctrl-C raises
+        first, in sub-chunks of ~0.1 s (~2 s without cutting) with the GIL released (Ctrl-C raises
         KeyboardInterrupt between them). Returns the ticks run: fewer after a hard stop
         or divergence, 0 once finished. More ticks than the job has left: ValueError."""
     def feed_plan(

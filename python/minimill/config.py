@@ -723,6 +723,21 @@ PRESETS: dict[str, Callable[[], dict[str, Any]]] = {
 }
 
 
+def _copy_plain(value: Any) -> Any:
+    """A deep copy of plain configuration data (dicts, lists and tuples of numbers,
+    strings, booleans and None) — what ``copy.deepcopy`` gives, without its memo and
+    dispatch (≈ 10× faster on a machine); anything else goes to ``copy.deepcopy``."""
+    if isinstance(value, dict):
+        return {k: _copy_plain(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_copy_plain(v) for v in value]
+    if value is None or isinstance(value, (str, int, float)):  # bool is an int
+        return value
+    if isinstance(value, tuple):
+        return tuple(_copy_plain(v) for v in value)
+    return copy.deepcopy(value)
+
+
 def _did_you_mean(key: str, options: list[str]) -> str:
     import difflib  # only on an error: not at import time
 
@@ -1080,13 +1095,13 @@ class Machine:
     # -- access ------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
         """The complete configuration as plain Python data (a copy)."""
-        return copy.deepcopy(self._cfg)
+        return _copy_plain(self._cfg)
 
     def axis_dict(self, axis: str) -> dict[str, Any]:
         """One axis's sections (motor, coupling, ...), as the core's binding takes them."""
         if axis not in AXES:
             raise ValueError(f"axis must be one of x, y, z, got {axis!r}")
-        return copy.deepcopy(self._cfg["axes"][axis])
+        return _copy_plain(self._cfg["axes"][axis])
 
     @property
     def servo_rate_hz(self) -> float:

@@ -275,14 +275,19 @@ def settling(raw: dict[str, Any], machine: Machine, planned_s: float) -> dict[st
     s = raw["signals"]
     tol = machine.to_dict()["servo"]["in_position_tolerance_m"]
     t = np.asarray(s["t"])
-    out = np.max(np.abs(np.asarray(s["commanded"]) - np.asarray(s["actual"])), axis=1) > tol
     end = float(raw["simulated_time_s"])
     if not raw.get("completed", True) or len(t) == 0:
         return {"cycle_time_s": end, "settled": False}
-    late = np.flatnonzero(out & (t >= planned_s))
+    # Only the samples from the planned end on count; the recorded times rise, so they
+    # are the tail from `first` (the settling time, not the whole recording).
+    first = int(np.searchsorted(t, planned_s, side="left"))
+    tail = slice(first, None)
+    out = np.max(np.abs(np.asarray(s["commanded"])[tail] - np.asarray(s["actual"])[tail]),
+                 axis=1) > tol
+    late = np.flatnonzero(out)
     if len(late) == 0:
         return {"cycle_time_s": max(planned_s, 0.0), "settled": True}
-    k = int(late[-1])
+    k = first + int(late[-1])
     if k + 1 >= len(t):
         return {"cycle_time_s": end, "settled": False}
     return {"cycle_time_s": float(t[k + 1]), "settled": True}
@@ -376,7 +381,7 @@ def run_job(
         spindle_rpm_range=spindle_rpm_range(program, motion),
     )
     # The core samples and simulates chunk after chunk (GIL released; Ctrl-C
-    # between its sub-chunks of 0.1 s).
+    # between its sub-chunks of 0.1 s with cutting, 2 s without).
     # At most CHUNK ticks a call whatever chunk_s asks (the core samples at most 2**22 a call:
     # a chunk_s of minutes on a long job was refused naming the binding's `stop`).
     step = min(max(1, round(chunk_s * machine.servo_rate_hz)), CHUNK)

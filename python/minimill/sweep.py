@@ -283,6 +283,9 @@ _CONTEXT: dict[str, Any] = {}
 
 def _set_context(machine: dict[str, Any], target: dict[str, Any]) -> None:
     _CONTEXT.update(machine=machine, target=target)
+    # The pool's processes fill the CPUs already: each job on one thread (a job without
+    # cutting would otherwise run its X axis on a second one, `_core.simulate_job`).
+    os.environ["MINIMILL_THREADS"] = "1"
 
 
 def _run_changes(args: tuple[int, dict[str, Any]]) -> tuple[int, dict[str, Any]]:

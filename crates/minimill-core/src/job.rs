@@ -11,6 +11,13 @@
 //! the physics (the ticks are the same whatever the split). A hard stop or a
 //! divergence ends the run early: later chunks are ignored.
 //!
+//! Without cutting the axes are independent until the contour error, so a
+//! chunk of [`PARALLEL_MIN_TICKS`] ticks or more runs axis by axis, X on a
+//! second thread beside Y and Z (`job/axis_pass.rs`), with the results of the
+//! serial tick to the bit; `MINIMILL_THREADS=1` in the environment when the
+//! job starts, or [`JobSim::set_axis_threads`], keeps it on one thread. With
+//! cutting the tool couples the axes at every tick: the serial tick.
+//!
 //! Per tick `k` (t = k·Ts), for each axis: the [`AxisSim`] reads its encoder,
 //! applies the PID law and advances exactly (ZOH voltage, the constant
 //! `sled.load_force_n`; no cutting force yet). The figures use the state at
@@ -34,6 +41,11 @@ use crate::contour::Polyline;
 use crate::error::{Error, Result};
 use crate::metrics::AxisMetrics;
 use crate::params::AxisParams;
+pub use axis_pass::PARALLEL_MIN_TICKS;
+use axis_pass::{AxisInputs, AxisLimits, AxisPass, AxisState};
+
+mod axis_pass;
+mod helper;
 
 /// Most recorded samples reserved before the run (≈ 1 h at 1 kHz, ~0.5 GB of signals).
 const RESERVE_MAX: usize = 4_000_000;
@@ -163,6 +175,13 @@ pub struct JobSim {
     cutting: Option<crate::cutting::in_job::JobCutting>,
     /// Per axis: an unstable loop's saturated limit cycle ([`crate::oscillation`]).
     limit_cycle: [crate::oscillation::LimitCycle; 3],
+    /// Without cutting, chunks of at least this many ticks run axis by axis
+    /// on two threads ([`axis_pass`]); `usize::MAX`: always the serial tick.
+    parallel_from: usize,
+    /// The axes' buffers for that.
+    passes: [AxisPass; 3],
+    /// The second thread (started by the first chunk that uses it).
+    helper: Option<helper::Helper>,
 }
 
 fn check_xyz(name: &str, a: &[f64], n: usize, first: usize) -> Result<()> {
@@ -207,6 +226,86 @@ fn check_xyz(name: &str, a: &[f64], n: usize, first: usize) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+/// A group of axes' pass ([`axis_pass::run_group`]), compiled for AVX2
+/// where the CPU has it as the serial ticks are ([`JobSim::ticks_avx2`]: the
+/// same operations).
+fn pass<const N: usize>(
+    p: [&mut AxisPass; N],
+    st: [AxisState<'_>; N],
+    lim: [&AxisLimits; N],
+    c: &AxisInputs<'_>,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        unsafe { pass_avx2(p, st, lim, c) };
+        return;
+    }
+    axis_pass::run_group(p, st, lim, c);
+}
+
+/// [`pass`] for AVX2.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn pass_avx2<const N: usize>(
+    p: [&mut AxisPass; N],
+    st: [AxisState<'_>; N],
+    lim: [&AxisLimits; N],
+    c: &AxisInputs<'_>,
+) {
+    axis_pass::run_group(p, st, lim, c);
+}
+
+/// One tick of an axis into its metrics: the state at the tick's start
+/// against the setpoint `r`, and the current at its end.
+#[inline(always)]
+fn add_tick(m: &mut AxisMetrics, r: f64, s: &crate::closed_loop::Tick, next_current: f64, ts: f64) {
+    m.add(
+        r - s.position,
+        r - s.position_encoder,
+        s.current,
+        next_current,
+        s.voltage,
+        s.saturated,
+        ts,
+    );
+}
+
+fn demag_message(a: usize, current: f64, limit: f64) -> String {
+    format!(
+        "axis {}: current {current:.2} A passes the demagnetization limit {limit} A",
+        AXES[a]
+    )
+}
+
+fn divergence_message(a: usize, current: f64, position: f64) -> String {
+    format!(
+        "axis {}: the state diverged (current {current} A, position {position} m)",
+        AXES[a]
+    )
+}
+
+fn hard_stop_message(a: usize, position: f64, lo: f64, hi: f64) -> String {
+    format!(
+        "axis {}: sled at {:.3} mm is past its hard stops [{:.1}, {:.1}] mm",
+        AXES[a],
+        position * 1e3,
+        lo * 1e3,
+        hi * 1e3
+    )
+}
+
+fn limit_cycle_message(a: usize) -> String {
+    format!(
+        "axis {}: limit cycle: the drive swings between +/- saturation while its setpoint \
+         stands still (the loop is unstable)",
+        AXES[a]
+    )
 }
 
 impl JobSim {
@@ -297,6 +396,13 @@ impl JobSim {
             stopped: false,
             cutting: None,
             limit_cycle: std::array::from_fn(|_| crate::oscillation::LimitCycle::new(ts)),
+            parallel_from: if axis_pass::threads_by_default() {
+                PARALLEL_MIN_TICKS
+            } else {
+                usize::MAX
+            },
+            passes: Default::default(),
+            helper: None,
         })
     }
 
@@ -331,6 +437,11 @@ impl JobSim {
             .reserve_exact(3 * (self.n / self.record_every + 1).min(RESERVE_MAX));
         self.cutting = Some(c);
         Ok(())
+    }
+
+    /// Whether the job cuts ([`JobSim::set_cutting`]).
+    pub fn has_cutting(&self) -> bool {
+        self.cutting.is_some()
     }
 
     /// The stock's height map as the tool left it (None without cutting).
@@ -425,14 +536,151 @@ impl JobSim {
         }
         self.check_chunk(c)?;
         let start = self.k;
+        if self.cutting.is_none() && c.len() >= self.parallel_from {
+            self.axis_passes(c);
+        } else {
+            self.ticks_dispatch(c);
+        }
+        Ok(self.k - start)
+    }
+
+    /// The serial ticks of a checked chunk, compiled for AVX2 where the CPU has it.
+    fn ticks_dispatch(&mut self, c: &JobChunk<'_>) {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2, checked just above.
             unsafe { self.ticks_avx2(c) };
-            return Ok(self.k - start);
+            return;
         }
         self.ticks(c);
-        Ok(self.k - start)
+    }
+
+    /// Whether chunks without cutting may run their axes on two threads
+    /// (from [`PARALLEL_MIN_TICKS`] ticks on; by default yes unless
+    /// `MINIMILL_THREADS=1` or one CPU). Either way the results are the same
+    /// to the bit.
+    pub fn set_axis_threads(&mut self, on: bool) {
+        self.parallel_from = if on { PARALLEL_MIN_TICKS } else { usize::MAX };
+    }
+
+    /// As [`JobSim::set_axis_threads`], from chunks of `ticks` on (≥ 1).
+    pub fn set_axis_threads_from(&mut self, ticks: usize) {
+        self.parallel_from = ticks.max(1);
+    }
+
+    /// A checked chunk without cutting, axis by axis ([`axis_pass`]): X on a
+    /// second thread, Y and Z on this one, then the contour error and the
+    /// recording tick by tick, up to the end of the chunk or the tick in which
+    /// an axis stopped the job.
+    fn axis_passes(&mut self, c: &JobChunk<'_>) {
+        let inputs = AxisInputs {
+            ref_pos: c.ref_pos,
+            ref_vel: c.ref_vel,
+            ref_acc: c.ref_acc,
+            line: c.line,
+            k0: self.k,
+        };
+        let lim: [AxisLimits; 3] = std::array::from_fn(|a| AxisLimits {
+            axis: a,
+            ts: self.ts,
+            stop_lo: self.stop_lo[a],
+            stop_hi: self.stop_hi[a],
+            demag: self.demag[a],
+            runaway: self.runaway_current[a],
+        });
+        if self.helper.is_none() {
+            self.helper = helper::Helper::start();
+        }
+        let Some(helper) = &self.helper else {
+            // No second thread to be had: the serial tick.
+            return self.ticks_dispatch(c);
+        };
+        {
+            // X's state moves to the helper's stack and back (≈ 3 kB): beside Y's
+            // in the job, or on this thread's stack, the two threads' stores
+            // could share cache lines (false sharing).
+            let x = (
+                self.axes.remove(0),
+                self.metrics[0].clone(),
+                self.limit_cycle[0].clone(),
+            );
+            let mut back = None;
+            let [px, py, pz] = &mut self.passes;
+            let [sy, sz] = self.axes.as_mut_slice() else {
+                unreachable!("three axes")
+            };
+            let [_, my, mz] = &mut self.metrics;
+            let [_, ly, lz] = &mut self.limit_cycle;
+            let (lim, inputs, back_ref) = (&lim, &inputs, &mut back);
+            helper.join(
+                move || {
+                    let mut x = x;
+                    let (sim, metrics, limit_cycle) = (&mut x.0, &mut x.1, &mut x.2);
+                    let st = AxisState {
+                        sim,
+                        metrics,
+                        limit_cycle,
+                    };
+                    pass([px], [st], [&lim[0]], inputs);
+                    *back_ref = Some(x);
+                },
+                || {
+                    let y = AxisState {
+                        sim: sy,
+                        metrics: my,
+                        limit_cycle: ly,
+                    };
+                    let z = AxisState {
+                        sim: sz,
+                        metrics: mz,
+                        limit_cycle: lz,
+                    };
+                    pass([py, pz], [y, z], [&lim[1], &lim[2]], inputs);
+                },
+            );
+            let x = back.expect("the X pass ran");
+            self.axes.insert(0, x.0);
+            self.metrics[0] = x.1;
+            self.limit_cycle[0] = x.2;
+        }
+        let n = c.len();
+        let end = self
+            .passes
+            .iter()
+            .filter_map(|p| p.stop)
+            .min()
+            .map_or(n, |s| s + 1);
+        for ((p, m), l) in self.passes.iter_mut().zip(&mut self.metrics).zip(&lim) {
+            p.truncate(m, l, &inputs, end);
+        }
+        axis_pass::merge_faults(&self.passes, &mut self.faults);
+        // Out of the job while the ticks end (`Vec::new` does not allocate).
+        let passes = std::mem::take(&mut self.passes);
+        let [ox, oy, oz] = [0, 1, 2].map(|a| &passes[a].out[..end]);
+        for i in 0..end {
+            let k = self.k;
+            let t = k as f64 * self.ts;
+            let line = c.line[i];
+            let record = self.record_this_tick();
+            let cmd = [c.ref_pos[3 * i], c.ref_pos[3 * i + 1], c.ref_pos[3 * i + 2]];
+            let out = [&ox[i], &oy[i], &oz[i]];
+            if record {
+                let rec = &mut self.recording;
+                for (r, o) in cmd.iter().zip(out) {
+                    rec.commanded.push(*r);
+                    rec.actual.push(o.position);
+                    rec.encoder.push(o.encoder);
+                    rec.current.push(o.current);
+                    rec.voltage.push(o.voltage);
+                }
+            }
+            let tool = out.map(|o| o.tool);
+            self.end_tick(&tool, &cmd, c.path_index[i], t, line, record);
+        }
+        if passes.iter().any(|p| p.stop.is_some()) {
+            self.stopped = true;
+        }
+        self.passes = passes;
     }
 
     /// The ticks of a checked chunk, until the chunk ends or a fault stops the run.
@@ -471,13 +719,7 @@ impl JobSim {
         );
         let mut tool = [0.0; 3];
         let mut cmd = [0.0; 3];
-        // k mod record_every == 0, counted down.
-        let record = self.record_in == 0;
-        self.record_in = if record {
-            self.record_every - 1
-        } else {
-            self.record_in - 1
-        };
+        let record = self.record_this_tick();
         // Cutting force over this tick from the sleds' present state; each axis feels Ft = −F.
         let (ft, q_cut) = match self.cutting.as_mut() {
             Some(cut) => {
@@ -500,15 +742,7 @@ impl JobSim {
             let s = sim.tick(r, ref_vel[a], ref_acc[a], ft[a], ft[a]);
             let next_current = sim.current();
             let finite = sim.is_finite();
-            self.metrics[a].add(
-                r - s.position,
-                r - s.position_encoder,
-                s.current,
-                next_current,
-                s.voltage,
-                s.saturated,
-                self.ts,
-            );
+            add_tick(&mut self.metrics[a], r, &s, next_current, self.ts);
             cmd[a] = r;
             // With cutting, the tool-side mode is the cutting process's sub-stepped one.
             tool[a] = s.position + q_cut.map_or(s.mode_deflection, |q| q[a]);
@@ -527,10 +761,7 @@ impl JobSim {
                     a,
                     t,
                     line,
-                    format!(
-                        "axis {}: current {:.2} A passes the demagnetization limit {} A",
-                        AXES[a], s.current, self.demag[a]
-                    ),
+                    demag_message(a, s.current, self.demag[a]),
                 );
             }
             if !finite || !s.position.is_finite() || s.current.abs() > self.runaway_current[a] {
@@ -539,10 +770,7 @@ impl JobSim {
                     a,
                     t,
                     line,
-                    format!(
-                        "axis {}: the state diverged (current {} A, position {} m)",
-                        AXES[a], s.current, s.position
-                    ),
+                    divergence_message(a, s.current, s.position),
                 );
                 self.stopped = true;
             } else if s.position < self.stop_lo[a] || s.position > self.stop_hi[a] {
@@ -551,23 +779,43 @@ impl JobSim {
                     a,
                     t,
                     line,
-                    format!(
-                        "axis {}: sled at {:.3} mm is past its hard stops [{:.1}, {:.1}] mm",
-                        AXES[a],
-                        s.position * 1e3,
-                        self.stop_lo[a] * 1e3,
-                        self.stop_hi[a] * 1e3
-                    ),
+                    hard_stop_message(a, s.position, self.stop_lo[a], self.stop_hi[a]),
                 );
                 self.stopped = true;
             } else if self.limit_cycle[a].update(k, r, s.voltage, s.saturated) {
-                self.fault(FaultKind::Divergence, a, t, line, format!(
-                    "axis {}: limit cycle: the drive swings between +/- saturation while its setpoint \
-                     stands still (the loop is unstable)", AXES[a]));
+                self.fault(FaultKind::Divergence, a, t, line, limit_cycle_message(a));
                 self.stopped = true;
             }
         }
-        let e = self.path.distance(&tool, &cmd, c.path_index[i] as usize);
+        self.end_tick(&tool, &cmd, c.path_index[i], t, line, record);
+    }
+
+    /// Whether this tick is recorded (`k mod record_every == 0`, counted down).
+    #[inline(always)]
+    fn record_this_tick(&mut self) -> bool {
+        let record = self.record_in == 0;
+        self.record_in = if record {
+            self.record_every - 1
+        } else {
+            self.record_in - 1
+        };
+        record
+    }
+
+    /// The end of tick `k`: the tool point's contour distance to the path near
+    /// the setpoint `cmd` (on segment `j`), its maximum, the recording's
+    /// per-tick columns, and on to the next tick.
+    #[inline(always)]
+    fn end_tick(
+        &mut self,
+        tool: &[f64; 3],
+        cmd: &[f64; 3],
+        j: i32,
+        t: f64,
+        line: i32,
+        record: bool,
+    ) {
+        let e = self.path.distance(tool, cmd, j as usize);
         if e > self.max_contour_error_m || self.max_contour_error_at.is_none() {
             self.max_contour_error_m = e;
             self.max_contour_error_at = Some((t, line));

@@ -3,7 +3,7 @@
 //! trajectory as one chunk.
 //!
 //! `JobSimulator.feed` runs `minimill_core::job::JobSim` in sub-chunks of about
-//! 0.1 s of simulated time with the GIL released; between them it answers
+//! 0.1 s of simulated time with cutting (2 s without) with the GIL released; between them it answers
 //! Ctrl-C (`KeyboardInterrupt`) (and `simulate_job` calls `progress(fraction)`).
 //! No physics here.
 //!
@@ -145,7 +145,7 @@ fn new_sim(
 }
 
 /// Check the whole chunk, then run it in sub-chunks of about 0.1 s of
-/// simulated time with the GIL released, answering Ctrl-C (and calling
+/// simulated time with cutting, 2 s without, with the GIL released, answering Ctrl-C (and calling
 /// `progress(fraction of the job)`) between them (on the main thread; on
 /// another thread in one piece). Returns the ticks run.
 fn feed_sim(
@@ -165,8 +165,13 @@ fn feed_sim(
     let on_main = threading
         .call_method0("current_thread")?
         .is(&threading.call_method0("main_thread")?);
+    // Without cutting a job runs at ≈ 1000× real time, so 2 s of it take
+    // ≈ 2 ms, and the core's axis passes on two threads want long chunks
+    // (`minimill_core::job::PARALLEL_MIN_TICKS`); with cutting, 0.1 s takes
+    // up to ≈ 5 ms.
+    let sub_s = if sim.has_cutting() { 0.1 } else { 2.0 };
     let sub = if on_main {
-        ((0.1 / sim.period()).ceil() as usize).max(1)
+        ((sub_s / sim.period()).ceil() as usize).max(1)
     } else {
         chunk.len().max(1)
     };

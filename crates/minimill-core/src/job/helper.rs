@@ -1,0 +1,201 @@
+//! A job's second thread: it runs one closure beside the calling thread's
+//! work and goes back to sleep; the calling thread takes the closure back
+//! and runs it itself when the helper has not started it by the time its own
+//! work is done (on a loaded machine the helper may wait for a CPU longer
+//! than the work takes). Started on first use, one per job, ended when the
+//! job is dropped.
+//!
+//! [`Helper::join`] lends the helper a closure that borrows the caller's
+//! stack: the borrow's lifetime is erased to hand it over, and `join` does
+//! not return — nor unwind — before the closure has run to its end on one of
+//! the two threads, so the borrow never outlives its data (the argument of
+//! `std::thread::scope`, without a thread start per call).
+
+use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
+use std::thread::JoinHandle;
+
+/// The closure lent to the helper, its lifetime erased (see the module doc).
+struct Task(*mut (dyn FnMut() + Send + 'static));
+
+// SAFETY: the pointee is `Send` and is called by one thread at a time (the
+// slot's state says which); `Helper::join` keeps it alive until it has run.
+unsafe impl Send for Task {}
+
+/// What the helper's slot holds.
+enum Slot {
+    Idle,
+    /// A closure waits for the helper (or for the caller to take it back).
+    Posted(Task),
+    /// The helper runs it.
+    Running,
+    /// The helper ran it (`Some`: it panicked, with this payload).
+    Done(Option<Box<dyn std::any::Any + Send>>),
+    Quit,
+}
+
+struct Shared {
+    slot: Mutex<Slot>,
+    /// The helper waits here for a closure.
+    posted: Condvar,
+    /// The caller waits here for the helper to finish one.
+    done: Condvar,
+}
+
+impl Shared {
+    fn lock(&self) -> MutexGuard<'_, Slot> {
+        // The lock is never held while user code runs, so it cannot be poisoned
+        // by a panic in it; take it whatever.
+        self.slot.lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
+/// A second thread for [`Helper::join`].
+pub(super) struct Helper {
+    shared: Arc<Shared>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl std::fmt::Debug for Helper {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Helper")
+    }
+}
+
+impl Helper {
+    /// Start the thread; `None` if the system refuses one.
+    pub fn start() -> Option<Helper> {
+        let shared = Arc::new(Shared {
+            slot: Mutex::new(Slot::Idle),
+            posted: Condvar::new(),
+            done: Condvar::new(),
+        });
+        let s = Arc::clone(&shared);
+        let thread = std::thread::Builder::new()
+            .name("minimill-axis".into())
+            .stack_size(256 * 1024)
+            .spawn(move || work(&s))
+            .ok()?;
+        Some(Helper {
+            shared,
+            thread: Some(thread),
+        })
+    }
+
+    /// Run `a` on the helper thread and `b` on this one; `a` runs here after
+    /// `b` if the helper has not started it by then. Returns when both have
+    /// run; a panic in either is resumed here after both have ended.
+    pub fn join<A: FnOnce() + Send, B: FnOnce()>(&self, a: A, b: B) {
+        let mut a = Some(a);
+        let mut call = move || {
+            if let Some(a) = a.take() {
+                a()
+            }
+        };
+        let ptr: *mut (dyn FnMut() + Send + '_) = &mut call;
+        // SAFETY: a fat pointer to the same closure with its lifetime erased;
+        // this function does not return or unwind before the closure has run
+        // to its end (below), so it is never used after `call` is gone.
+        let ptr: *mut (dyn FnMut() + Send + 'static) = unsafe { std::mem::transmute(ptr) };
+        {
+            let mut slot = self.shared.lock();
+            *slot = Slot::Posted(Task(ptr));
+        }
+        self.shared.posted.notify_one();
+        let here = catch_unwind(AssertUnwindSafe(b));
+        let mut slot = self.shared.lock();
+        let there = loop {
+            match std::mem::replace(&mut *slot, Slot::Idle) {
+                Slot::Posted(_) => {
+                    // Not started: take it back and run it here.
+                    drop(slot);
+                    break catch_unwind(AssertUnwindSafe(&mut call)).err();
+                }
+                Slot::Running => {
+                    *slot = Slot::Running;
+                    slot = self
+                        .shared
+                        .done
+                        .wait(slot)
+                        .unwrap_or_else(|e| e.into_inner());
+                }
+                Slot::Done(p) => break p,
+                Slot::Idle | Slot::Quit => unreachable!("one closure at a time"),
+            }
+        };
+        if let Err(p) = here {
+            resume_unwind(p);
+        }
+        if let Some(p) = there {
+            resume_unwind(p);
+        }
+    }
+}
+
+/// The helper thread's loop.
+fn work(s: &Shared) {
+    let mut slot = s.lock();
+    loop {
+        match std::mem::replace(&mut *slot, Slot::Idle) {
+            Slot::Posted(Task(f)) => {
+                *slot = Slot::Running;
+                drop(slot);
+                // SAFETY: posted by `Helper::join`, which keeps the closure
+                // alive and does not touch it until the slot says `Done`.
+                let r = catch_unwind(AssertUnwindSafe(|| unsafe { (*f)() })).err();
+                slot = s.lock();
+                *slot = Slot::Done(r);
+                s.done.notify_one();
+            }
+            Slot::Quit => return,
+            other => {
+                *slot = other;
+                slot = s.posted.wait(slot).unwrap_or_else(|e| e.into_inner());
+            }
+        }
+    }
+}
+
+impl Drop for Helper {
+    fn drop(&mut self) {
+        *self.shared.lock() = Slot::Quit;
+        self.shared.posted.notify_one();
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Helper;
+
+    /// Both closures run, each once, whichever thread runs the first; their
+    /// borrows of this stack frame see every write; a panic in either comes
+    /// back here and leaves the helper usable.
+    #[test]
+    fn join_runs_both_and_returns_panics() {
+        let h = Helper::start().unwrap();
+        for n in [0usize, 1, 1000, 100_000] {
+            let (mut a, mut b) = (vec![0u64; 4], vec![0u64; 4]);
+            h.join(
+                || (0..n).for_each(|i| a[i % 4] += i as u64),
+                || (0..n).for_each(|i| b[i % 4] += 2 * i as u64),
+            );
+            let sum = |v: &[u64]| v.iter().sum::<u64>();
+            let gauss = (n as u64) * (n as u64).saturating_sub(1) / 2;
+            assert_eq!((sum(&a), sum(&b)), (gauss, 2 * gauss));
+        }
+        let p = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            h.join(|| panic!("there"), || ())
+        }));
+        assert!(p.is_err());
+        let p = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            h.join(|| (), || panic!("here"))
+        }));
+        assert!(p.is_err());
+        let mut x = 0;
+        h.join(|| x = 7, || ());
+        assert_eq!(x, 7);
+    }
+}

@@ -79,16 +79,19 @@ use crate::controller::Command;
 use crate::params::CascadeParams;
 use std::f64::consts::PI;
 
-/// `u.clamp(−l, l)` for a limit `l > 0` (validated): the same comparisons in the
-/// same order (a NaN passes through), without `clamp`'s `min ≤ max` assertion.
+/// `u.clamp(−l, l)` for a limit `l > 0` (validated), without `clamp`'s
+/// `min ≤ max` assertion and without branches: `t = (l < u ? l : u)`, then
+/// `(−l > t ? −l : t)` — the operand order of SSE's `minsd`/`maxsd`, which
+/// return their second operand when the compare fails, so a NaN `u` passes
+/// through (as through `clamp`) and the result is `clamp`'s to the bit
+/// (`u < −l` gives `−l`, `u > l` gives `l`, anything else, `±0` included, `u`).
 #[inline(always)]
 pub(crate) fn clamp_sym(u: f64, l: f64) -> f64 {
-    if u < -l {
+    let t = if l < u { l } else { u };
+    if -l > t {
         -l
-    } else if u > l {
-        l
     } else {
-        u
+        t
     }
 }
 

@@ -244,7 +244,11 @@ impl AxisSim {
     pub fn is_finite(&self) -> bool {
         // A NaN or infinity anywhere makes the sum non-finite (∞ − ∞ = NaN), and
         // finite states of a physical axis are far below overflow: one test.
-        (from_lanes(&self.x).sum() + self.q.sum()).is_finite()
+        // The padding lane is 0, or NaN when a state is not finite (what the
+        // maps' zero row makes of it), so the eight lanes are summed pairwise.
+        let x = &self.x;
+        let lanes = ((x[0] + x[4]) + (x[1] + x[5])) + ((x[2] + x[6]) + (x[3] + x[7]));
+        (lanes + (self.q[0] + self.q[1])).is_finite()
     }
 
     /// Sub-steps the drive took beyond one per tick so far ([`Drive`]'s

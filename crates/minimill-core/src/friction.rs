@@ -146,8 +146,16 @@ pub struct FrictionLaw {
     pub breakaway: f64,
     /// `1/vs²` (0 without a Stribeck hump, `Fs = Fc`).
     inv_vs2: f64,
-    /// `z = v²/vs²` past which the Stribeck part rounds away ([`exact_cutoff`]).
+    /// `z = v²/vs²` past which the Stribeck part rounds away ([`exact_cutoff`]);
+    /// −1 without a Stribeck hump (every `z ≥ 0` is past it).
     cutoff: f64,
+    /// `STRIBECK_TOL · (Fs − Fc)`, the largest change of the Stribeck part
+    /// over an accepted step ([`crate::switching`]); +∞ without a hump.
+    pub(crate) tolerance: f64,
+    /// `10⁻¹² Fs`: the change of the slip magnitude over a trial step past
+    /// which the Stribeck corrector runs ([`crate::switching`]); +∞ without a
+    /// hump (the magnitude is then constant).
+    pub(crate) corrector_eps: f64,
 }
 
 impl FrictionLaw {
@@ -156,17 +164,26 @@ impl FrictionLaw {
         coulomb: 0.0,
         breakaway: 0.0,
         inv_vs2: 0.0,
-        cutoff: STRIBECK_CUTOFF,
+        cutoff: -1.0,
+        tolerance: f64::INFINITY,
+        corrector_eps: f64::INFINITY,
     };
 
     /// The law for levels `fc ≤ fs` and Stribeck velocity `vs`; `None` if
     /// `fs = 0` (no dry friction). Values must have been validated.
     pub fn new(fc: f64, fs: f64, vs: f64) -> Option<Self> {
+        let hump = fs > fc;
         (fs > 0.0).then(|| FrictionLaw {
             coulomb: fc,
             breakaway: fs,
-            inv_vs2: if fs > fc { 1.0 / (vs * vs) } else { 0.0 },
-            cutoff: exact_cutoff(fc, fs),
+            inv_vs2: if hump { 1.0 / (vs * vs) } else { 0.0 },
+            cutoff: if hump { exact_cutoff(fc, fs) } else { -1.0 },
+            tolerance: if hump {
+                crate::switching::STRIBECK_TOL * (fs - fc)
+            } else {
+                f64::INFINITY
+            },
+            corrector_eps: if hump { 1e-12 * fs } else { f64::INFINITY },
         })
     }
 
@@ -201,14 +218,16 @@ impl FrictionLaw {
     /// any `Fs < 20 Fc`: it is dropped there, which spares the exponential on
     /// every tick of a moving axis. Where the sum rounds to `Fc` exactly from
     /// a smaller `z` on ([`exact_cutoff`]: ≈ 36.5 for the default laws) it is
-    /// dropped from there, with the same result to the bit.
+    /// dropped from there, with the same result to the bit. A law without a
+    /// hump has the cutoff −1 (one compare for both cases; a NaN `v` gives
+    /// `Fc`, a diverged state that the callers' finiteness checks report).
     #[inline]
     pub fn slip_magnitude(&self, v: f64) -> f64 {
         let z = v * v * self.inv_vs2;
-        if self.inv_vs2 == 0.0 || z > self.cutoff {
-            self.coulomb
-        } else {
+        if z <= self.cutoff {
             self.coulomb + (self.breakaway - self.coulomb) * (-z).exp()
+        } else {
+            self.coulomb
         }
     }
 

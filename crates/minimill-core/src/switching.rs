@@ -183,6 +183,26 @@ mod avx {
         store(&a)
     }
 
+    /// [`super::held_lanes`].
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub(super) fn held<const SLIP: bool>(m: &Map, px: &Lanes, u: &[f64; 5]) -> Lanes {
+        let mut c = [_mm256_setzero_pd(); 2];
+        for (j, &uj) in u.iter().enumerate() {
+            if super::held_input_taken::<SLIP>(j, uj) {
+                axpy(&mut c, &m.c[ND + j], uj);
+            }
+        }
+        // SAFETY: `px` holds eight f64.
+        let x1 = unsafe {
+            [
+                _mm256_add_pd(_mm256_loadu_pd(px.as_ptr()), c[0]),
+                _mm256_add_pd(_mm256_loadu_pd(px.as_ptr().add(4)), c[1]),
+            ]
+        };
+        store(&x1)
+    }
+
     /// [`super::finish_lanes`].
     #[inline]
     #[target_feature(enable = "avx")]
@@ -253,6 +273,47 @@ fn finish_lanes(m: &Map, phi_x0: &[f64; LANES], u: &SVector<f64, NU>, dv: f64, d
         axpy(&mut x1, &m.c[ND + NU + 1], df);
     }
     x1
+}
+
+/// [`finish_lanes`] of a step whose inputs are held over it (`dv = df = 0`)
+/// and whose nut offset is 0: the first five inputs `u`. The voltage, force
+/// and load are skipped where they are 0, as there; the two friction inputs
+/// are always added where `SLIP` (both bodies slip: their magnitudes are at
+/// least `Fc`, nonzero but for a law with `Fc = 0` past its cutoff, where
+/// adding `±0` changes at most the sign of a zero sum) and never otherwise
+/// (both stuck: they are 0). The same operations, so the same result to the
+/// bit.
+#[inline(always)]
+fn held_lanes<const SLIP: bool>(m: &Map, phi_x0: &[f64; LANES], u: &[f64; 5]) -> Lanes {
+    let mut c = [0.0; LANES];
+    for (j, &uj) in u.iter().enumerate() {
+        if held_input_taken::<SLIP>(j, uj) {
+            axpy(&mut c, &m.c[ND + j], uj);
+        }
+    }
+    std::array::from_fn(|r| phi_x0[r] + c[r])
+}
+
+/// Whether [`held_lanes`] adds input `j` of value `uj`.
+#[inline(always)]
+fn held_input_taken<const SLIP: bool>(j: usize, uj: f64) -> bool {
+    if j < input::FRICTION_MOTOR {
+        uj != 0.0
+    } else {
+        SLIP
+    }
+}
+
+/// [`held_lanes`], as [`phi_x_sel`].
+#[inline(always)]
+#[cfg_attr(not(target_arch = "x86_64"), allow(unused_variables))]
+fn held_sel<const SLIP: bool>(avx: bool, m: &Map, px: &Lanes, u: &[f64; 5]) -> Lanes {
+    #[cfg(target_arch = "x86_64")]
+    if avx {
+        // SAFETY: as in `phi_x_sel`.
+        return unsafe { avx::held::<SLIP>(m, px, u) };
+    }
+    held_lanes::<SLIP>(m, px, u)
 }
 
 /// [`phi_x`] with AVX if `avx` ([`avx::phi_x`], the same operations, so the
@@ -740,9 +801,7 @@ impl Drive {
             } else {
                 // Or its Stribeck part changed by more than the tolerance.
                 s1[k] = st[k];
-                if l.has_stribeck()
-                    && (s1[k] - s0[k]).abs() > STRIBECK_TOL * (l.breakaway - l.coulomb)
-                {
+                if (s1[k] - s0[k]).abs() > l.tolerance {
                     return (true, s1);
                 }
             }
@@ -870,29 +929,29 @@ impl Drive {
     fn slipping_tick(&mut self, x: &mut Lanes, span: &Span) -> std::result::Result<(), [f64; 2]> {
         const ROWS: [usize; 2] = [idx::OMEGA_M, idx::V_SLED];
         const COLS_F: [usize; 2] = [input::FRICTION_MOTOR, input::FRICTION_SLED];
-        let laws = self.laws;
+        let laws = &self.laws;
         let dirs = [self.dir_motor, self.dir_sled];
         let s0 = self.slips_both(x);
-        let ([va, vb], [fa, fb]) = span.whole();
-        let u =
-            SVector::<f64, NU>::from([va, fa, span.load, -dirs[0] * s0[0], -dirs[1] * s0[1], 0.0]);
-        let (dv, df) = (vb - va, fb - fa);
+        let (va, fa) = span.held();
+        let u = [va, fa, span.load, -dirs[0] * s0[0], -dirs[1] * s0[1]];
         let m = &*self.free;
-        let px = self.phi_x_fast(m, x);
-        let trial = self.finish_fast(m, &px, &u, dv, df);
+        let px = phi_x_sel(self.avx, m, x);
+        let trial = held_sel::<true>(self.avx, m, &px, &u);
         let mut uc = u;
         let mut again = false;
         let mut st = [0.0; 2];
         for k in 0..2 {
             let (l, dir, col) = (&laws[k], dirs[k], COLS_F[k]);
             st[k] = l.slip_magnitude(trial[ROWS[k]]);
-            if l.has_stribeck() && (st[k] + uc[col] * dir).abs() > 1e-12 * l.breakaway {
+            // `st + uc·dir` of the general attempt: `uc = −dir·s0` and
+            // `dir = ±1`, so that is `st − s0` exactly.
+            if (st[k] - s0[k]).abs() > l.corrector_eps {
                 uc[col] = 0.5 * (uc[col] - dir * st[k]);
                 again = true;
             }
         }
         let (x1, s1) = if again {
-            let x1 = self.finish_fast(m, &px, &uc, dv, df);
+            let x1 = held_sel::<true>(self.avx, m, &px, &uc);
             (
                 x1,
                 std::array::from_fn(|k| laws[k].slip_magnitude(x1[ROWS[k]])),
@@ -903,10 +962,7 @@ impl Drive {
         // [`Drive::event_at`] for two slipping bodies.
         for k in 0..2 {
             let l = &laws[k];
-            if dirs[k] * x1[ROWS[k]] < 0.0
-                || (l.has_stribeck()
-                    && (s1[k] - s0[k]).abs() > STRIBECK_TOL * (l.breakaway - l.coulomb))
-            {
+            if dirs[k] * x1[ROWS[k]] < 0.0 || (s1[k] - s0[k]).abs() > l.tolerance {
                 return Err(s0);
             }
         }
@@ -933,12 +989,12 @@ impl Drive {
     ) -> Option<std::result::Result<(), [f64; 2]>> {
         let m = self.maps[STUCK.index() * (LEVELS + 1)].as_deref()?;
         let s0 = self.slips_both(x);
-        let ([va, vb], [fa, fb]) = span.whole();
+        let (va, fa) = span.held();
+        let (vb, fb) = (va, fa);
         // [`Drive::inputs`]: no friction input of a stuck body, nut offset 0.
-        let u = SVector::<f64, NU>::from([va, fa, span.load, 0.0, 0.0, 0.0]);
-        let (dv, df) = (vb - va, fb - fa);
-        let px = self.phi_x_fast(m, x);
-        let x1 = self.finish_fast(m, &px, &u, dv, df);
+        let u = [va, fa, span.load, 0.0, 0.0];
+        let px = phi_x_sel(self.avx, m, x);
+        let x1 = held_sel::<false>(self.avx, m, &px, &u);
         // [`Drive::event_at`] for two stuck bodies (contact index 0) at the
         // end inputs `[vb, fb, load, 0, 0, 0]`.
         let xd = from_lanes(&x1);
@@ -1010,7 +1066,7 @@ impl Drive {
         for (k, (law, stuck, dir, row, col)) in bodies.into_iter().enumerate() {
             if let (Some(l), false) = (law, stuck) {
                 st[k] = l.slip_magnitude(trial[row]);
-                if l.has_stribeck() && (st[k] + uc[col] * dir).abs() > 1e-12 * l.breakaway {
+                if (st[k] + uc[col] * dir).abs() > l.corrector_eps {
                     uc[col] = 0.5 * (uc[col] - dir * st[k]);
                     again = true;
                 }
@@ -1104,6 +1160,17 @@ impl Span {
     fn whole(&self) -> ([f64; 2], [f64; 2]) {
         let ends = |[a, b]: [f64; 2]| [a + (b - a) * 0.0, a + (b - a)];
         (ends(self.v), ends(self.f))
+    }
+}
+
+impl Span {
+    /// Voltage and force over a tick where both are constant (`v[1] = v[0]`,
+    /// `f[1] = f[0]`): [`Span::whole`]'s ends, `a + (a − a)·0` and
+    /// `a + (a − a)`, are `a + 0` for a finite `a` (`−0` becomes `+0`), and
+    /// the increments over the tick are 0.
+    #[inline(always)]
+    fn held(&self) -> (f64, f64) {
+        (self.v[0] + 0.0, self.f[0] + 0.0)
     }
 }
 

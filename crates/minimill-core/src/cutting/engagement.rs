@@ -15,8 +15,15 @@
 //! ```
 //!
 //! `c` the cell size, `α` the angle between the tooth's radial direction
-//! `n` and the tool's advance over the last tooth period (`cos α = h/|Δp|`;
-//! only teeth with `h > 0` are probed). Why: the cell containing the probe
+//! `n` and the tool's advance `Δp` over the last tooth period (`cos α = n·Δp/|Δp|`;
+//! only teeth with `h > 0` are probed). The cutting process takes `Δp` as it
+//! stands at the start of each servo tick and holds its direction over the
+//! tick's sub-steps (`CuttingProcess::tick`: the sub-step then does not wait
+//! for a square root and a division); in a steady cut the advance's direction
+//! is the feed's and nothing moves (the slot sample at 81 sub-steps: every
+//! chatter figure the same to 6 digits), a chattering tool's probe radius
+//! follows its vibration a tick late, by at most `¾c` (the margin's range).
+//! Why: the cell containing the probe
 //! point has its centre within `c/√2` of it. Straight ahead (`α = 0`) that
 //! centre is at least `R + 2c − c/√2 > R` from the lagging disk, so the edge
 //! itself can be read (`c/20` absorbs rounding). Towards the sides the lag

@@ -770,6 +770,17 @@ impl CuttingProcess {
         for (j, s) in stencils.iter_mut().enumerate() {
             *s = self.history.stencil(lag * (j + 1) as f64);
         }
+        // The probe's engagement angle α ([`engagement`]) against the tool's advance
+        // over the last tooth period as it stands at the tick's start, held over the
+        // tick: it then does not wait for each sub-step's `|Δp|` (a square root and a
+        // division on the sub-step's chain of dependent operations, `tick`).
+        let advance = {
+            let old = match &stencils[0] {
+                Some(s) => self.history.read(s),
+                None => self.history.delayed(lag),
+            };
+            Some(advance_direction([p[0] - old[0], p[1] - old[1]]))
+        };
         let mut fig = TickFigures::default();
         // End cutting over the tick from the tip's state at its start ([`drilling`]).
         let end = match (&self.drilling, near) {
@@ -784,7 +795,7 @@ impl CuttingProcess {
         let mut dir = Phasor::new(self.phase, self.turn.1);
         let (mut f0, mut cut0, mut m0) = if near {
             let v0 = self.deflection_velocity();
-            let e = self.teeth(&p, dir.dir, lag, &stencils, sense, pd, v0);
+            let e = self.teeth(&p, dir.dir, lag, &stencils, sense, pd, v0, advance);
             (e.f, e.cut, e.torque)
         } else {
             ([0.0; 3], false, 0.0)
@@ -879,7 +890,7 @@ impl CuttingProcess {
             let p1 = point(tau + delta, &qp);
             self.history.push(p1);
             let (f1, cut1, m1) = if near {
-                let e = self.teeth(&p1, dir.dir, lag, &stencils, sense, pd, vp);
+                let e = self.teeth(&p1, dir.dir, lag, &stencils, sense, pd, vp, advance);
                 if e.cut {
                     fig.max_chip_m = fig.max_chip_m.max(e.h_max);
                     fig.chip_sum_m += e.h_sum;
@@ -1039,7 +1050,16 @@ impl CuttingProcess {
     #[cfg(test)]
     fn tooth_forces(&self, p: &[f64; 3], phase: f64, lag: f64, sense: f64) -> Teeth {
         let (s, c) = phase.sin_cos();
-        self.teeth(p, (c, s), lag, &[None; REGEN_PERIODS], sense, 0.0, [0.0; 2])
+        self.teeth(
+            p,
+            (c, s),
+            lag,
+            &[None; REGEN_PERIODS],
+            sense,
+            0.0,
+            [0.0; 2],
+            None,
+        )
     }
 
     /// The tooth sum (see [`CuttingProcess::tooth_forces`]). `pd = C/V_c` and `vel`
@@ -1056,6 +1076,7 @@ impl CuttingProcess {
         sense: f64,
         pd: f64,
         vel: [f64; 2],
+        advance: Option<[f64; 2]>,
     ) -> Teeth {
         let mut dj = [[0.0; 2]; REGEN_PERIODS];
         for (j, d) in dj.iter_mut().enumerate() {
@@ -1066,8 +1087,7 @@ impl CuttingProcess {
             *d = [p[0] - old[0], p[1] - old[1]];
         }
         let d = dj[0];
-        let d_norm = (d[0] * d[0] + d[1] * d[1]).sqrt();
-        let inv_d = if d_norm > 0.0 { 1.0 / d_norm } else { 0.0 };
+        let u = advance.unwrap_or_else(|| advance_direction(d));
         let (cp, sp) = self.pitch;
         let (mut c, mut s) = dir;
         let mut e = Teeth::default();
@@ -1079,9 +1099,9 @@ impl CuttingProcess {
                 h = h.min(chip_thickness(*dd, c, s));
             }
             if h > 0.0 && h >= self.p.min_chip_m {
-                let b = self
-                    .engagement
-                    .depth(&self.stock, p[0], p[1], p[2], c, s, h1 * inv_d);
+                let b =
+                    self.engagement
+                        .depth(&self.stock, p[0], p[1], p[2], c, s, c * u[0] + s * u[1]);
                 if b > 0.0 {
                     let ft = tooth_force(&self.p.material, b, h, c, s, sense, self.p.axial_force);
                     e.f[0] += ft[0];
@@ -1185,6 +1205,16 @@ fn wrap_angle(theta: f64) -> f64 {
     } else {
         theta.rem_euclid(TAU)
     }
+}
+
+/// `d/|d|` (XY), or 0 for `d = 0`: the direction of the tool's advance over a
+/// tooth period, whose dot product with a tooth's radial direction is the
+/// engagement's `cos α` ([`engagement`]).
+#[inline(always)]
+fn advance_direction(d: [f64; 2]) -> [f64; 2] {
+    let n = (d[0] * d[0] + d[1] * d[1]).sqrt();
+    let inv = if n > 0.0 { 1.0 / n } else { 0.0 };
+    [d[0] * inv, d[1] * inv]
 }
 
 /// The squared lateral force below which `hypot` is surely below `limit`

@@ -588,7 +588,7 @@ MACHINE_SCHEMA: dict[str, dict[str, Param]] = {
             "max(chatter_threshold_m, this × f_z). Regenerative chatter grows until the teeth "
             "leave the cut, so it reaches the order of the chip (0.18–0.74 f_z at 1.25× the "
             "lobes' critical depth in the 19 lobe-agreement cases, ≤ 0.065 f_z at 0.8×); a "
-            "stable cut's forced residue where its engagement drifts stays ≤ 0.084 f_z on the "
+            "stable cut's forced residue where its engagement drifts stays ≤ 0.098 f_z on the "
             "samples (cutting/monitor.rs). 0: the absolute threshold alone"),
     },
     "spindle": {

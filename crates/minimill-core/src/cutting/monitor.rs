@@ -51,12 +51,14 @@
 //! semi-discretization's critical depth `A_nh` is 0.18–0.74 `f_z`, at 0.8×
 //! at most 0.065 `f_z`. A stable cut on the default tool still leaves a
 //! non-harmonic residue where its engagement drifts (the edge force's step at
-//! a zero-chip entry moving along an arc, a corner, a helix), 0.02–0.084 `f_z`
-//! on the samples, at the mode (its 14th tooth-passing harmonic sits on it at
+//! a zero-chip entry moving along an arc, a corner, a helix), 0.02–0.098 `f_z`
+//! on the samples' worst windows (arcs.nc 0.098, pocket.nc 0.092: single windows
+//! at an entry, which move with the sub-step by ±20 %; at 81 sub-steps a tick
+//! ≤ 0.088), at the mode (its 14th tooth-passing harmonic sits on it at
 //! the lobe crest): a bounded forced response, not a growing self-excited
 //! vibration, and no mark on the surface beyond the feed marks. The default
-//! `feed_ratio` 1/8 lies between the two with a factor ≈ 1.45 on either side
-//! (0.178/0.125, 0.125/0.084). A window above `threshold` but below the level
+//! `feed_ratio` 1/8 lies between the two with a factor ≈ 1.4 above it and
+//! ≈ 1.3 below (0.178/0.125, 0.125/0.098). A window above `threshold` but below the level
 //! is reported (its RMS and level) and not called chatter.
 
 use super::spectrum::Fft;

@@ -1,4 +1,4 @@
-"""A job without cutting runs its X axis on a second thread (the core's axis passes,
+"""A job without cutting runs its X and Z axes on a second thread (the core's axis passes,
 ``crates/minimill-core/src/job/axis_pass.rs``); ``MINIMILL_THREADS=1`` in the
 environment when the job starts keeps it on one (the serial tick). The two give the
 same report and signals to the bit, on the samples and on the three presets' drives.

@@ -213,7 +213,7 @@ def simulate_job(
     """Three axes (x, y, z) following (n, 3) C-contiguous references, in chunks of ~0.1 s
     (~2 s without cutting) simulated with the GIL released; Ctrl-C raises
     KeyboardInterrupt, `progress(fraction)` is called between chunks. Without cutting the
-    axes run on two threads (X beside Y and Z; ``MINIMILL_THREADS=1`` in the environment
+    axes run on two threads (X and Z beside Y; ``MINIMILL_THREADS=1`` in the environment
     when the job starts: one thread), with the same results to the bit. With ``cutting`` (the machine's ``tool``, ``material``,
     ``stock`` and ``cutting`` sections, and optionally ``cutters``, see
     :func:`minimill.job.cutting_config`) and ``spindle_rpm`` (one signed value per

@@ -284,7 +284,7 @@ _CONTEXT: dict[str, Any] = {}
 def _set_context(machine: dict[str, Any], target: dict[str, Any]) -> None:
     _CONTEXT.update(machine=machine, target=target)
     # The pool's processes fill the CPUs already: each job on one thread (a job without
-    # cutting would otherwise run its X axis on a second one, `_core.simulate_job`).
+    # cutting would otherwise run its X and Z axes on a second one, `_core.simulate_job`).
     os.environ["MINIMILL_THREADS"] = "1"
 
 

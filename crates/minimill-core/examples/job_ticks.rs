@@ -7,7 +7,9 @@
 //! `Machine.axis_dict`. The axes follow the sinusoidal ±20 mm back-and-forth
 //! moves of that script (0.5, 0.65, 0.8 Hz around mid-travel), recording every
 //! 1000th tick, in chunks of 10 000 ticks as `run_job` feeds them. Prints the
-//! median and every run, in ns per axis-tick.
+//! median and every run, in ns per axis-tick, of the wall time and of the CPU
+//! time of all the process's threads (the job runs X and Z on a second thread
+//! unless `MINIMILL_THREADS=1`).
 
 use minimill_core::job::{JobChunk, JobSim};
 use minimill_core::params::AxisParams;
@@ -104,12 +106,18 @@ fn main() {
     }
 }
 
-/// Time this thread has spent on a CPU, ns (`/proc/thread-self/schedstat`,
-/// first field; 0 where there is no such file): the figure that the other
-/// processes of a loaded machine do not inflate by taking the CPU away.
+/// Time the process's threads now alive have spent on a CPU, ns (the first
+/// field of each `/proc/self/task/*/schedstat`; 0 where there are none): the
+/// figure that the other processes of a loaded machine do not inflate by
+/// taking the CPU away. Taken while the job lives, it holds the job's
+/// second thread too (`JobSim`'s axes on two threads; `MINIMILL_THREADS=1`
+/// keeps one).
 fn cpu_ns() -> u64 {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .ok()
-        .and_then(|s| s.split_whitespace().next()?.parse().ok())
-        .unwrap_or(0)
+    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else {
+        return 0;
+    };
+    tasks
+        .filter_map(|t| std::fs::read_to_string(t.ok()?.path().join("schedstat")).ok())
+        .filter_map(|s| s.split_whitespace().next()?.parse::<u64>().ok())
+        .sum()
 }

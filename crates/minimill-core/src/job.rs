@@ -12,8 +12,8 @@
 //! divergence ends the run early: later chunks are ignored.
 //!
 //! Without cutting the axes are independent until the contour error, so a
-//! chunk of [`PARALLEL_MIN_TICKS`] ticks or more runs axis by axis, X on a
-//! second thread beside Y and Z (`job/axis_pass.rs`), with the results of the
+//! chunk of [`PARALLEL_MIN_TICKS`] ticks or more runs axis by axis, X and Z
+//! on a second thread beside Y (`job/axis_pass.rs`), with the results of the
 //! serial tick to the bit; `MINIMILL_THREADS=1` in the environment when the
 //! job starts, or [`JobSim::set_axis_threads`], keeps it on one thread. With
 //! cutting the tool couples the axes at every tick: the serial tick.
@@ -178,6 +178,13 @@ pub struct JobSim {
     /// Without cutting, chunks of at least this many ticks run axis by axis
     /// on two threads ([`axis_pass`]); `usize::MAX`: always the serial tick.
     parallel_from: usize,
+    /// Whether a chunk whose helper came late ([`helper::Joined::late`]: a
+    /// loaded machine) sends the next ones to the serial tick for a while
+    /// (not when a test forces the passes).
+    back_off: bool,
+    /// Chunks left to run on the serial tick, and the late chunks in a row.
+    serial_for: u32,
+    late_in_a_row: u32,
     /// The axes' buffers for that.
     passes: [AxisPass; 3],
     /// The second thread (started by the first chunk that uses it).
@@ -401,6 +408,9 @@ impl JobSim {
             } else {
                 usize::MAX
             },
+            back_off: true,
+            serial_for: 0,
+            late_in_a_row: 0,
             passes: Default::default(),
             helper: None,
         })
@@ -536,9 +546,19 @@ impl JobSim {
         }
         self.check_chunk(c)?;
         let start = self.k;
-        if self.cutting.is_none() && c.len() >= self.parallel_from {
-            self.axis_passes(c);
+        if self.cutting.is_none() && c.len() >= self.parallel_from && self.serial_for == 0 {
+            let late = self.axis_passes(c);
+            if self.back_off {
+                // Late helpers in a row: the next 2, 4, 8, 16 chunks serial.
+                self.late_in_a_row = if late {
+                    (self.late_in_a_row + 1).min(4)
+                } else {
+                    0
+                };
+                self.serial_for = if late { 1 << self.late_in_a_row } else { 0 };
+            }
         } else {
+            self.serial_for = self.serial_for.saturating_sub(1);
             self.ticks_dispatch(c);
         }
         Ok(self.k - start)
@@ -557,22 +577,30 @@ impl JobSim {
 
     /// Whether chunks without cutting may run their axes on two threads
     /// (from [`PARALLEL_MIN_TICKS`] ticks on; by default yes unless
-    /// `MINIMILL_THREADS=1` or one CPU). Either way the results are the same
-    /// to the bit.
+    /// `MINIMILL_THREADS=1` or one CPU). When the second thread comes late
+    /// (a loaded machine: it had not started when the first was done, or the
+    /// first waited for it longer than half its own work), the next 2, 4, 8
+    /// or 16 chunks (late chunks in a row) run on one thread, the cheaper way
+    /// there. Either way the results are the same to the bit.
     pub fn set_axis_threads(&mut self, on: bool) {
         self.parallel_from = if on { PARALLEL_MIN_TICKS } else { usize::MAX };
+        self.back_off = true;
     }
 
-    /// As [`JobSim::set_axis_threads`], from chunks of `ticks` on (≥ 1).
+    /// Every chunk without cutting of `ticks` (≥ 1) or more on two threads,
+    /// late second thread or not (for tests and measurements).
     pub fn set_axis_threads_from(&mut self, ticks: usize) {
         self.parallel_from = ticks.max(1);
+        self.back_off = false;
+        self.serial_for = 0;
     }
 
-    /// A checked chunk without cutting, axis by axis ([`axis_pass`]): X on a
-    /// second thread, Y and Z on this one, then the contour error and the
+    /// A checked chunk without cutting, axis by axis ([`axis_pass`]): X and Z
+    /// on a second thread, Y on this one, then the contour error and the
     /// recording tick by tick, up to the end of the chunk or the tick in which
-    /// an axis stopped the job.
-    fn axis_passes(&mut self, c: &JobChunk<'_>) {
+    /// an axis stopped the job. True when the second thread came late
+    /// ([`helper::Joined::late`]).
+    fn axis_passes(&mut self, c: &JobChunk<'_>) -> bool {
         let inputs = AxisInputs {
             ref_pos: c.ref_pos,
             ref_vel: c.ref_vel,
@@ -593,56 +621,54 @@ impl JobSim {
         }
         let Some(helper) = &self.helper else {
             // No second thread to be had: the serial tick.
-            return self.ticks_dispatch(c);
+            self.ticks_dispatch(c);
+            return true;
         };
-        {
-            // X's state moves to the helper's stack and back (≈ 3 kB): beside Y's
-            // in the job, or on this thread's stack, the two threads' stores
-            // could share cache lines (false sharing).
-            let x = (
-                self.axes.remove(0),
-                self.metrics[0].clone(),
-                self.limit_cycle[0].clone(),
-            );
+        let joined = {
+            // The axes' states move out of the job and back (≈ 3 kB each): X's
+            // and Z's to the helper's stack, Y's to this one's, so that the
+            // two threads' stores never share a cache line (false sharing).
+            let mut out = self.axes.drain(..);
+            let mut take = |a: usize| {
+                let sim = out.next().expect("three axes");
+                (sim, self.metrics[a].clone(), self.limit_cycle[a].clone())
+            };
+            let (x, mut y, z) = (take(0), take(1), take(2));
+            drop(out);
             let mut back = None;
             let [px, py, pz] = &mut self.passes;
-            let [sy, sz] = self.axes.as_mut_slice() else {
-                unreachable!("three axes")
-            };
-            let [_, my, mz] = &mut self.metrics;
-            let [_, ly, lz] = &mut self.limit_cycle;
             let (lim, inputs, back_ref) = (&lim, &inputs, &mut back);
-            helper.join(
+            let joined = helper.join(
                 move || {
-                    let mut x = x;
-                    let (sim, metrics, limit_cycle) = (&mut x.0, &mut x.1, &mut x.2);
+                    let (mut x, mut z) = (x, z);
+                    let (sx, mx, lx) = (&mut x.0, &mut x.1, &mut x.2);
+                    let (sz, mz, lz) = (&mut z.0, &mut z.1, &mut z.2);
+                    #[rustfmt::skip]
+                    let st = [
+                        AxisState { sim: sx, metrics: mx, limit_cycle: lx },
+                        AxisState { sim: sz, metrics: mz, limit_cycle: lz },
+                    ];
+                    pass([px, pz], st, [&lim[0], &lim[2]], inputs);
+                    *back_ref = Some((x, z));
+                },
+                || {
+                    let (sim, metrics, limit_cycle) = (&mut y.0, &mut y.1, &mut y.2);
                     let st = AxisState {
                         sim,
                         metrics,
                         limit_cycle,
                     };
-                    pass([px], [st], [&lim[0]], inputs);
-                    *back_ref = Some(x);
-                },
-                || {
-                    let y = AxisState {
-                        sim: sy,
-                        metrics: my,
-                        limit_cycle: ly,
-                    };
-                    let z = AxisState {
-                        sim: sz,
-                        metrics: mz,
-                        limit_cycle: lz,
-                    };
-                    pass([py, pz], [y, z], [&lim[1], &lim[2]], inputs);
+                    pass([py], [st], [&lim[1]], inputs);
                 },
             );
-            let x = back.expect("the X pass ran");
-            self.axes.insert(0, x.0);
-            self.metrics[0] = x.1;
-            self.limit_cycle[0] = x.2;
-        }
+            let (x, z) = back.expect("the X and Z pass ran");
+            for (a, (sim, metrics, limit_cycle)) in [x, y, z].into_iter().enumerate() {
+                self.axes.push(sim);
+                self.metrics[a] = metrics;
+                self.limit_cycle[a] = limit_cycle;
+            }
+            joined
+        };
         let n = c.len();
         let end = self
             .passes
@@ -681,6 +707,7 @@ impl JobSim {
             self.stopped = true;
         }
         self.passes = passes;
+        joined.late()
     }
 
     /// The ticks of a checked chunk, until the chunk ends or a fault stops the run.

@@ -1,7 +1,11 @@
 //! A job without cutting, axis by axis: the axes run through the whole
-//! chunk in passes of their own — X on a second thread, Y and Z together on
+//! chunk in passes of their own — X and Z together on a second thread, Y on
 //! the calling one — and one serial pass then takes the contour error, its
-//! maximum and the recording tick by tick.
+//! maximum and the recording tick by tick on the calling thread. (Measured on
+//! the six-minute raster, where X moves and Y and Z mostly stand: X alone
+//! beside Y, Z and the contour pass left the caller with twice the helper's
+//! work; X and Z beside Y and the contour pass are about even, and so they
+//! are when all three move.)
 //!
 //! Without cutting the axes do not act on each other: an axis's tick reads
 //! only its own state and its own setpoints, so its ticks are the same
@@ -27,7 +31,7 @@ use crate::oscillation::LimitCycle;
 
 /// Chunks shorter than this run the serial tick: below it the second
 /// thread's start (≈ 30–60 µs here) is not paid back (an axis-tick is
-/// ≈ 25–60 ns, so a 2000-tick chunk's X pass is ≈ 0.1 ms).
+/// ≈ 25–60 ns, so a 2000-tick chunk's pass of one axis is ≈ 0.1 ms).
 pub const PARALLEL_MIN_TICKS: usize = 2000;
 
 /// What one tick of one axis gave: what the serial pass (contour error,
@@ -489,8 +493,8 @@ mod tests {
     }
 
     /// X runs into its hard stop (on the second thread) while Y and Z run on;
-    /// then Z into its (on the calling thread) while X runs on; then X and Z
-    /// in the same tick (the serial order: x, then z).
+    /// then Y into its (on the calling thread) while X and Z run on; then X
+    /// and Y in the same tick (the serial order: x, then y).
     #[test]
     fn a_hard_stop_inside_a_chunk_ends_the_job_where_the_serial_tick_does() {
         let p = commissioned();
@@ -504,7 +508,7 @@ mod tests {
             m[a] = (0.1, 0.125, 0.05, 2.0, 0.05);
             m
         };
-        for a in [0, 2] {
+        for a in [0, 1] {
             let serial = check(&p3, &Plan::new(far(a), 8000));
             let f = serial.faults();
             assert_eq!(
@@ -515,10 +519,10 @@ mod tests {
             assert!(serial.ticks_done() > 8 && serial.ticks_done() < 2508);
         }
         let mut both = far(0);
-        both[2] = both[0];
+        both[1] = both[0];
         let serial = check(&p3, &Plan::new(both, 8000));
         let kinds: Vec<_> = serial.faults().iter().map(|f| (f.kind, f.axis)).collect();
-        assert_eq!(kinds, [(FaultKind::HardStop, 0), (FaultKind::HardStop, 2)]);
+        assert_eq!(kinds, [(FaultKind::HardStop, 0), (FaultKind::HardStop, 1)]);
     }
 
     /// Y's load drags its sled against a 0.5 V supply: the generated current

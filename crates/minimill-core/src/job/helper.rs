@@ -14,6 +14,7 @@
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
 /// The closure lent to the helper, its lifetime erased (see the module doc).
 struct Task(*mut (dyn FnMut() + Send + 'static));
@@ -47,6 +48,27 @@ impl Shared {
         // The lock is never held while user code runs, so it cannot be poisoned
         // by a panic in it; take it whatever.
         self.slot.lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
+/// How a [`Helper::join`] went.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Joined {
+    /// The helper had not started the closure when this thread's work was
+    /// done: this thread ran it after its own.
+    pub taken_back: bool,
+    /// How long this thread waited for the helper to finish.
+    pub waited: Duration,
+    /// How long this thread's own work took.
+    pub ran: Duration,
+}
+
+impl Joined {
+    /// Whether the helper came too late to pay: it had not started, or this
+    /// thread waited for it longer than half its own work took (the two
+    /// halves are about even when both threads have a CPU).
+    pub fn late(&self) -> bool {
+        self.taken_back || 2 * self.waited > self.ran
     }
 }
 
@@ -84,8 +106,9 @@ impl Helper {
 
     /// Run `a` on the helper thread and `b` on this one; `a` runs here after
     /// `b` if the helper has not started it by then. Returns when both have
-    /// run; a panic in either is resumed here after both have ended.
-    pub fn join<A: FnOnce() + Send, B: FnOnce()>(&self, a: A, b: B) {
+    /// run, saying whether the helper was late (see [`Joined`]); a panic in
+    /// either is resumed here after both have ended.
+    pub fn join<A: FnOnce() + Send, B: FnOnce()>(&self, a: A, b: B) -> Joined {
         let mut a = Some(a);
         let mut call = move || {
             if let Some(a) = a.take() {
@@ -102,13 +125,21 @@ impl Helper {
             *slot = Slot::Posted(Task(ptr));
         }
         self.shared.posted.notify_one();
+        let start = Instant::now();
         let here = catch_unwind(AssertUnwindSafe(b));
+        let ran = start.elapsed();
+        let mut joined = Joined {
+            taken_back: false,
+            waited: Duration::ZERO,
+            ran,
+        };
         let mut slot = self.shared.lock();
         let there = loop {
             match std::mem::replace(&mut *slot, Slot::Idle) {
                 Slot::Posted(_) => {
                     // Not started: take it back and run it here.
                     drop(slot);
+                    joined.taken_back = true;
                     break catch_unwind(AssertUnwindSafe(&mut call)).err();
                 }
                 Slot::Running => {
@@ -119,7 +150,10 @@ impl Helper {
                         .wait(slot)
                         .unwrap_or_else(|e| e.into_inner());
                 }
-                Slot::Done(p) => break p,
+                Slot::Done(p) => {
+                    joined.waited = start.elapsed() - ran;
+                    break p;
+                }
                 Slot::Idle | Slot::Quit => unreachable!("one closure at a time"),
             }
         };
@@ -129,6 +163,7 @@ impl Helper {
         if let Some(p) = there {
             resume_unwind(p);
         }
+        joined
     }
 }
 
@@ -197,5 +232,20 @@ mod tests {
         let mut x = 0;
         h.join(|| x = 7, || ());
         assert_eq!(x, 7);
+    }
+
+    /// Late: taken back, or waited for longer than half the caller's own work.
+    #[test]
+    fn late_is_taken_back_or_a_long_wait() {
+        let ms = std::time::Duration::from_millis;
+        let j = |taken_back, waited, ran| super::Joined {
+            taken_back,
+            waited: ms(waited),
+            ran: ms(ran),
+        };
+        assert!(j(true, 0, 10).late());
+        assert!(!j(false, 5, 10).late());
+        assert!(j(false, 6, 10).late());
+        assert!(!j(false, 0, 0).late());
     }
 }

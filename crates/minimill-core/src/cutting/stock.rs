@@ -100,6 +100,9 @@ struct SpanCache {
     /// The spans of the disk being removed, computed before its rows are
     /// lowered (then swapped into `rows`).
     fresh: Vec<(isize, isize)>,
+    /// The half-widths `√(r² − (y_j − y)²)` of a disk's rows, computed in a loop of
+    /// their own before the spans ([`Stock::spans_into`]).
+    half_widths: Vec<f64>,
     /// Centre `(x, y)`, radius and rows `j_lo..=j_hi` of that disk.
     key: Option<(f64, f64, f64, usize, usize)>,
 }
@@ -177,6 +180,7 @@ impl Stock {
             spans: SpanCache {
                 rows: vec![EMPTY_SPAN; ny],
                 fresh: vec![EMPTY_SPAN; ny],
+                half_widths: vec![0.0; ny],
                 key: None,
             },
         })
@@ -247,12 +251,24 @@ impl Stock {
     /// would be calls, and [`floor_int`]/[`ceil_int`] give the same integers without.
     #[inline(always)]
     fn row_span<const AVX: bool>(&self, j: usize, x: f64, y: f64, r: f64) -> (isize, isize) {
-        let yc = self.y0 + (j as f64 + 0.5) * self.cy;
-        let w2 = r * r - (yc - y) * (yc - y);
+        let w2 = self.row_w2(j, y, r);
         if w2 <= 0.0 {
             return EMPTY_SPAN;
         }
-        let w = w2.sqrt();
+        self.span_of_width::<AVX>(x, w2.sqrt())
+    }
+
+    /// `r² − (y_j − y)²` of row `j` (its centre `y_j`).
+    #[inline(always)]
+    fn row_w2(&self, j: usize, y: f64, r: f64) -> f64 {
+        let yc = self.y0 + (j as f64 + 0.5) * self.cy;
+        r * r - (yc - y) * (yc - y)
+    }
+
+    /// The cell span of a row whose chord has half-width `w` around `x` (see
+    /// [`Stock::row_span`]).
+    #[inline(always)]
+    fn span_of_width<const AVX: bool>(&self, x: f64, w: f64) -> (isize, isize) {
         let (u_lo, u_hi) = (
             (x - w - self.x0) * self.inv_cx - 0.5,
             (x + w - self.x0) * self.inv_cx - 0.5,
@@ -271,7 +287,7 @@ impl Stock {
     /// for its own, about 40 cycles).
     #[inline(always)]
     fn spans_into<const AVX: bool>(
-        &self,
+        &mut self,
         x: f64,
         y: f64,
         r: f64,
@@ -281,9 +297,25 @@ impl Stock {
         if j_lo > j_hi {
             return;
         }
-        for (j, o) in out[j_lo..=j_hi].iter_mut().enumerate() {
-            *o = self.row_span::<AVX>(j_lo + j, x, y, r);
+        // The square roots first, in a loop without branches (packed `sqrt` when the
+        // caller is compiled for AVX2: the same correctly rounded values), then the
+        // spans; `w2 ≤ 0` gives the empty span as in `row_span` (its `sqrt`, NaN, unread).
+        let mut widths = std::mem::take(&mut self.spans.half_widths);
+        for (j, w) in widths[j_lo..=j_hi].iter_mut().enumerate() {
+            *w = self.row_w2(j_lo + j, y, r).sqrt();
         }
+        for (j, (o, &w)) in out[j_lo..=j_hi]
+            .iter_mut()
+            .zip(&widths[j_lo..=j_hi])
+            .enumerate()
+        {
+            *o = if self.row_w2(j_lo + j, y, r) <= 0.0 {
+                EMPTY_SPAN
+            } else {
+                self.span_of_width::<AVX>(x, w)
+            };
+        }
+        self.spans.half_widths = widths;
     }
 
     /// Rows `j_lo..=j_hi` of the disk of radius `r` around `(x, y)`, or `None`

@@ -34,6 +34,10 @@ CASES = {
     "missing key": (_complete_without(["axes", "z", "coupling", "damping_nm_s_per_rad"]),
                     "axes.z.coupling.damping_nm_s_per_rad", "missing"),
     "missing section": (_complete_without(["recording"]), "recording", "missing"),
+    # A partial file without `extends:` (the first machine file a user writes): the error
+    # says how to make it partial, not only what is missing.
+    "partial without extends": ("stock: from_program\ntools:\n  4: {diameter_m: 0.002}\n",
+                                "servo", "start it with `extends: default`"),
     "wrong type": ("extends: default\naxes:\n  x:\n    motor: {inductance_h: fast}\n",
                    "axes.x.motor.inductance_h", "must be a number"),
     "not a mapping": ("extends: default\naxes:\n  x:\n    sled: 3\n", "axes.x.sled", "mapping"),

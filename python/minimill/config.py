@@ -849,6 +849,11 @@ def _merge_tools(given: Any, base: dict[str, Any] | None) -> dict[str, Any]:
     return dict(sorted(out.items(), key=lambda item: int(item[0])))
 
 
+#: Said with every section a whole machine file lacks: most files mean to change a few keys.
+_WHOLE_FILE_HINT = ("missing section (a machine file without `extends:` is a whole machine; "
+                    "start it with `extends: default` to give only what it changes)")
+
+
 def validate(given: Mapping[str, Any], base: dict[str, Any] | None = None) -> dict[str, Any]:
     """Validate a configuration mapping; with ``base``, missing keys come from it.
 
@@ -871,12 +876,12 @@ def validate(given: Mapping[str, Any], base: dict[str, Any] | None = None) -> di
         elif base is not None:
             out[section] = copy.deepcopy(base[section])
         else:
-            raise ConfigError(section, "missing section")
+            raise ConfigError(section, _WHOLE_FILE_HINT)
     out["tools"] = _merge_tools(given.get("tools"), base["tools"] if base else None)
     axes_given = given.get("axes")
     if axes_given is None:
         if base is None:
-            raise ConfigError("axes", "missing section")
+            raise ConfigError("axes", _WHOLE_FILE_HINT)
         axes_given = {}
     if not isinstance(axes_given, Mapping):
         raise ConfigError("axes", f"must be a mapping of x, y, z, got {axes_given!r}")
@@ -886,7 +891,7 @@ def validate(given: Mapping[str, Any], base: dict[str, Any] | None = None) -> di
     out["axes"] = {}
     for a in AXES:
         if a not in axes_given and base is None:
-            raise ConfigError(f"axes.{a}", "missing axis")
+            raise ConfigError(f"axes.{a}", _WHOLE_FILE_HINT.replace("section", "axis", 1))
         ag = axes_given.get(a, {})
         if not isinstance(ag, Mapping):
             raise ConfigError(f"axes.{a}", f"must be a mapping of sections, got {ag!r}")
@@ -902,7 +907,7 @@ def validate(given: Mapping[str, Any], base: dict[str, Any] | None = None) -> di
             elif b is not None:
                 axis_out[s] = copy.deepcopy(b)
             else:
-                raise ConfigError(f"axes.{a}.{s}", "missing section")
+                raise ConfigError(f"axes.{a}.{s}", _WHOLE_FILE_HINT)
         out["axes"][a] = axis_out
     _check_core(out)
     _check_cross(out)

@@ -131,15 +131,16 @@ def cutting_config(machine: Machine, program: Program | None = None) -> dict[str
     offset, as a part clamped where the program expects it) or sizes it from the
     program (``stock.from_program``, see :func:`minimill.placement.stock_work_mm`);
     the core takes it in machine coordinates: the faces plus the G54 offset.
-    ``cutters`` holds the program's cutters (:func:`minimill.cutters.cutter_set`;
-    ``tool`` is the first of them): the per-tick ``cutter`` of
-    ``JobSimulator.feed`` (:func:`move_columns`) indexes them.
+    ``cutters`` holds the program's cutters (:func:`minimill.cutters.cutter_set`; the first
+    is in the spindle at the start): the per-tick ``cutter`` of ``JobSimulator.feed``
+    (:func:`move_columns`) indexes them. ``tool`` stays the machine's own tool, the one whose
+    bending mode ``axes.*.compliance`` is: the core scales each cutter's mode from it by
+    the beam formulas (``Cutter::scaled_mode`` in ``cutting/tool.rs``).
     """
     cfg = machine.to_dict()
     out = {k: cfg[k] for k in ("tool", "material", "stock", "cutting", "drilling", "spindle")}
     # The program's cutters (minimill.cutters): the per-tick ``cutter`` indexes them.
     cutter_set = cutters.cutter_set(machine, program)
-    out["tool"] = cutter_set.sections[0]
     out["cutters"] = cutter_set.config()
     lo, hi = placement.stock_work_mm(machine, program)
     w = machine.work_offset_mm

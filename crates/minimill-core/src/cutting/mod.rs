@@ -399,6 +399,8 @@ pub struct CuttingProcess {
     /// The job's cutters ([`CuttingProcess::select`]); `p.tool` and `p.strength`
     /// are the active one's, and `broken_cutters` says which broke.
     cutters: Vec<Cutter>,
+    /// Per cutter, its modes at rest ([`Cutter::scaled_mode`], stepped by `delta`).
+    cutter_modes: Vec<[Option<ToolMode>; 3]>,
     active: usize,
     broken_cutters: Vec<bool>,
     /// Material removed by a tool change's flush, m³, counted in the next tick's line.
@@ -452,6 +454,9 @@ impl CuttingProcess {
     /// As [`CuttingProcess::with_rpm_range`] for a job that changes between
     /// `cutters` ([`CuttingProcess::select`]; the first is in the spindle at
     /// the start, in place of `p.tool` and `p.strength`, its tip at `start`).
+    /// `p.tool` and `p.strength` are the machine's own tool, the one whose
+    /// bending mode `compliance` is: each cutter's mode is scaled from it
+    /// ([`Cutter::scaled_mode`]).
     ///
     /// The sub-steps resolve the tooth period of the cutter with the most
     /// teeth at the fastest speed, and the delay line holds `REGEN_PERIODS`
@@ -482,6 +487,17 @@ impl CuttingProcess {
                 ));
             }
         }
+        // Each cutter bends by its own beam, scaled from the machine's tool
+        // (`p.tool`, whose mode `compliance` is): [`Cutter::scaled_mode`].
+        let reference = Cutter {
+            tool: p.tool,
+            strength: p.strength,
+            length_m: 0.0,
+        };
+        let cutter_compliance: Vec<[ComplianceParams; 3]> = cutters
+            .iter()
+            .map(|c| compliance.map(|m| c.scaled_mode(m, &reference)))
+            .collect();
         let p = &CuttingParams {
             tool: first.tool,
             strength: first.strength,
@@ -494,9 +510,10 @@ impl CuttingProcess {
         let ts = crate::closed_loop::check_rate(servo_rate_hz)?;
         range.validate()?;
         let (rpm_min, rpm_max) = (range.min_abs_nonzero, range.max_abs);
-        // The stiffest tool mode, Hz (its undamped natural frequency).
-        let f_mode = compliance
+        // The stiffest tool mode of any cutter, Hz (its undamped natural frequency).
+        let f_mode = cutter_compliance
             .iter()
+            .flatten()
             .filter(|c| c.model == ComplianceModel::Modal)
             .map(|c| (c.stiffness_n_per_m / c.mass_kg).sqrt() / (2.0 * PI))
             .fold(0.0, f64::max);
@@ -529,17 +546,17 @@ impl CuttingProcess {
         } else {
             8
         };
-        let mut modes = [None; 3];
-        for (i, c) in compliance.iter().enumerate() {
-            if c.model == ComplianceModel::Modal {
-                modes[i] = Some(ToolMode::new(
-                    c.mass_kg,
-                    c.stiffness_n_per_m,
-                    c.damping_n_s_per_m,
-                    delta,
-                ));
-            }
-        }
+        let cutter_modes: Vec<[Option<ToolMode>; 3]> = cutter_compliance
+            .iter()
+            .map(|axes| {
+                axes.each_ref().map(|c| {
+                    (c.model == ComplianceModel::Modal).then(|| {
+                        ToolMode::new(c.mass_kg, c.stiffness_n_per_m, c.damping_n_s_per_m, delta)
+                    })
+                })
+            })
+            .collect();
+        let modes = cutter_modes[0];
         let stock = Stock::new(&p.stock)?;
         let engagement = Engagement::new(&p.tool, &stock);
         let pitch = p.tool.pitch();
@@ -572,6 +589,7 @@ impl CuttingProcess {
             overload_line: None,
             broken: false,
             cutters: cutters.to_vec(),
+            cutter_modes,
             active: 0,
             broken_cutters: vec![false; cutters.len()],
             switch_removed_m3: 0.0,
@@ -606,11 +624,11 @@ impl CuttingProcess {
     /// travel) is done with its radius first (counted in the next tick's
     /// line), so that the map holds all it cut; the new tool starts its queue
     /// at its tip with a whole disk (the incremental sweep from the last
-    /// removal assumes one radius). Its geometry, teeth, strength and whether
-    /// it broke earlier in the job are its own from then on; the spindle angle,
-    /// the delay line of tool points and the tool-side modes (the machine's
-    /// `compliance`) carry over. An index past the set is ignored (the job
-    /// checks its chunks).
+    /// removal assumes one radius). Its geometry, teeth, strength, bending
+    /// mode ([`Cutter::scaled_mode`], at rest: a tool just put in the spindle
+    /// does not vibrate) and whether it broke earlier in the job are its own
+    /// from then on; the spindle angle and the delay line of tool points carry
+    /// over. An index past the set is ignored (the job checks its chunks).
     pub fn select(&mut self, i: usize, tip: [f64; 3]) {
         if i == self.active || i >= self.cutters.len() {
             return;
@@ -632,6 +650,8 @@ impl CuttingProcess {
         self.switch_removed_m3 += self.stock.removed_volume_m3() - before;
         self.broken_cutters[self.active] = self.broken;
         self.active = i;
+        self.modes = self.cutter_modes[i];
+        self.force_history = [[0.0; 3]; 2];
         let c = self.cutters[i];
         self.p.tool = c.tool;
         self.p.strength = c.strength;

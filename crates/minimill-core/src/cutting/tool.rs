@@ -12,6 +12,7 @@
 //! zeroth-order model unchanged).
 
 use crate::error::{Error, Result};
+use crate::params::{ComplianceModel, ComplianceParams};
 use std::f64::consts::PI;
 
 /// Tool geometry.
@@ -173,6 +174,43 @@ pub struct Cutter {
     pub length_m: f64,
 }
 
+impl Cutter {
+    /// This cutter's bending mode in one direction, given `mode`, the mode of
+    /// the machine's own tool `reference` (its `compliance` section: computed
+    /// from the beam formulas by default, or measured by a tap test).
+    ///
+    /// Both are clamped–free beams of their fluted section `d = 0.8 D` at
+    /// their stick-out `L`, in the same holder, so the ratios follow from the
+    /// beam alone and a measured mode of the machine's tool stays exact:
+    /// - stiffness at the tip `k = 3EI/L³`, `I = πd⁴/64`: `k'/k` is the ratio
+    ///   of [`ToolStrength::stiffness_n_per_m`];
+    /// - modal mass, Rayleigh's tip mass of the static deflection shape
+    ///   `m = (33/140) ρ A L`, `A = πd²/4`, the same carbide: `m'/m = (d'/d)² L'/L`;
+    /// - the damping ratio `ζ = c/(2√(km))` stays (the collet joint supplies
+    ///   most of it): `c' = c √(k'm'/(km))`.
+    ///
+    /// So `f_n ∝ √(k/m) ∝ d/L²`: a Ø2 mm tool at the Ø6 mm tool's 20 mm
+    /// bends at a third of its 11 kHz, with 1/81 of its stiffness. For the
+    /// reference itself every ratio is exactly 1 and the mode is `mode`, bit
+    /// for bit. A model other than `modal` is returned as it is.
+    pub fn scaled_mode(&self, mode: &ComplianceParams, reference: &Cutter) -> ComplianceParams {
+        if mode.model != ComplianceModel::Modal {
+            return mode.clone();
+        }
+        let k_ratio = self.strength.stiffness_n_per_m(&self.tool)
+            / reference.strength.stiffness_n_per_m(&reference.tool);
+        let (d, d_ref) = (self.tool.diameter_m, reference.tool.diameter_m);
+        let m_ratio =
+            (d * d * self.strength.stick_out_m) / (d_ref * d_ref * reference.strength.stick_out_m);
+        ComplianceParams {
+            model: mode.model,
+            stiffness_n_per_m: mode.stiffness_n_per_m * k_ratio,
+            damping_n_s_per_m: mode.damping_n_s_per_m * (k_ratio * m_ratio).sqrt(),
+            mass_kg: mode.mass_kg * m_ratio,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -205,6 +243,67 @@ mod tests {
             .unwrap_err()
             .to_string()
             .starts_with("tool.safety_factor: must be >= 1"));
+    }
+
+    #[test]
+    fn a_cutters_mode_scales_from_the_machine_tools_by_the_beam_formulas() {
+        let strength = ToolStrength {
+            stick_out_m: 0.02,
+            youngs_modulus_pa: 600e9,
+            rupture_strength_pa: 3.0e9,
+            safety_factor: 2.0,
+        };
+        let cutter = |d: f64, l: f64| Cutter {
+            tool: Tool::new(d, 2, 0.01).unwrap(),
+            strength: ToolStrength {
+                stick_out_m: l,
+                ..strength
+            },
+            length_m: 0.0,
+        };
+        // The default tool's mode (config.py): 3EI/L³, (33/140)ρAL, ζ = 0.02.
+        let (rho, zeta, e) = (14.5e3, 0.02, 600e9);
+        let beam = |d: f64, l: f64| {
+            let df = 0.8 * d;
+            let k = 3.0 * e * PI * df.powi(4) / 64.0 / l.powi(3);
+            let m = 33.0 / 140.0 * rho * PI * df * df / 4.0 * l;
+            (k, m, 2.0 * zeta * (k * m).sqrt())
+        };
+        let (k, m, c) = beam(6e-3, 0.02);
+        let mode = ComplianceParams {
+            model: ComplianceModel::Modal,
+            stiffness_n_per_m: k,
+            damping_n_s_per_m: c,
+            mass_kg: m,
+        };
+        let reference = cutter(6e-3, 0.02);
+        // The reference is its own mode, to the bit.
+        assert_eq!(reference.scaled_mode(&mode, &reference), mode);
+        // Other tools: the beam formulas evaluated for them, and f_n ∝ d/L².
+        for (d, l) in [(2e-3, 0.02), (3e-3, 0.012), (10e-3, 0.035), (6e-3, 0.03)] {
+            let s = cutter(d, l).scaled_mode(&mode, &reference);
+            let (k2, m2, c2) = beam(d, l);
+            for (got, want) in [
+                (s.stiffness_n_per_m, k2),
+                (s.mass_kg, m2),
+                (s.damping_n_s_per_m, c2),
+            ] {
+                assert!(
+                    (got - want).abs() < 1e-12 * want,
+                    "{d} {l}: {got} vs {want}"
+                );
+            }
+            let f = |k: f64, m: f64| (k / m).sqrt();
+            let ratio = f(s.stiffness_n_per_m, s.mass_kg) / f(k, m);
+            let want = (d / 6e-3) / (l / 0.02).powi(2);
+            assert!((ratio - want).abs() < 1e-12 * want, "{ratio} vs {want}");
+        }
+        // A rigid direction stays rigid.
+        let none = ComplianceParams {
+            model: ComplianceModel::None,
+            ..mode.clone()
+        };
+        assert_eq!(cutter(2e-3, 0.02).scaled_mode(&none, &reference), none);
     }
 
     #[test]

@@ -18,6 +18,7 @@ import json
 import math
 from pathlib import Path
 
+import pytest
 from minimill import chatter
 from minimill.config import Machine
 from minimill.job import run_job
@@ -196,3 +197,78 @@ def test_the_flank_contact_check_uses_the_cutter_that_chattered() -> None:
     # would be past it too, by twice as much; 0.75× that swing (0.9× the Ø10 mm limit) is within it.
     assert chatter_beyond_flank_contact({**chatter, "vibration_amplitude_um": 0.75 * amp_um},
                                         tool) is None
+
+
+def _slot(tmp_path: Path, depth_mm: float, rpm: float, tool: str = "") -> Path:
+    """A 46 mm full slot at ``rpm``, 0.04 mm/tooth (two teeth), ``depth_mm`` deep."""
+    job = tmp_path / f"slot_{depth_mm:g}_{rpm:g}.nc"
+    job.write_text(f"G21 G90 G17 G94\n{tool}S{rpm:g} M3\nG0 Z5\nG0 X-6 Y20\n"
+                   f"G0 Z{-depth_mm:.4f}\nG1 X40 F{rpm * 2 * 0.04:g}\nG0 Z5\nM5\nM2\n")
+    return job
+
+
+@pytest.mark.parametrize("over", [2.0, 3.3])
+def test_far_over_the_lobes_the_job_still_says_chatter(tmp_path: Path, over: float) -> None:
+    """Far above the lobes' limit the chatter is violent: at 3.3× the tool swings half a
+    millimetre and the sleds under 500 N, so the teeth lose contact for milliseconds again
+    and again. The monitor must still take its spectra through those gaps and call it
+    chatter (it once ended its window at every loss of contact and said "no chatter" over
+    a 515 N, 572 µm cut). The limit is the 2-DOF semi-discretization's, an independent
+    method."""
+    rpm = 21250.0
+    crit = _lobes_at(rpm)
+    rep = run_job(_slot(tmp_path, over * crit.depth_m * 1e3, rpm), Machine.default()).report
+    ch = rep["chatter"]
+    assert ch["detected"], (ch, rep["faults"])
+    assert ch["windows"] > 0
+    assert abs(ch["chatter_frequency_hz"] - crit.chatter_freq_hz) < 0.05 * crit.chatter_freq_hz
+
+
+def test_a_cut_too_short_for_a_window_is_not_called_chatter_free(tmp_path: Path) -> None:
+    """A 2 mm slot (6× the limit) breaks the default tool within 0.1 s of cutting, before
+    the monitor has one window: the report says chatter was not judged, not "no chatter"."""
+    job = run_job(_slot(tmp_path, 2.0, 21250.0), Machine.default())
+    rep = job.report
+    assert "tool_broken" in [f["kind"] for f in rep["faults"]]
+    ch = rep["chatter"]
+    assert ch["windows"] == 0 and not ch["detected"]
+    assert ch["note"] and ch["note"].startswith("chatter not judged"), ch
+    from rich.console import Console
+
+    from minimill.report import render_text
+
+    console = Console(width=200, record=True, color_system=None)
+    render_text(rep, console)
+    text = console.export_text()
+    assert "chatter not judged" in text and "no chatter" not in text
+
+
+def test_a_table_cutter_bends_by_its_own_beam(tmp_path: Path) -> None:
+    """A Ø8 mm cutter from the tool table (the machine's tool is the Ø6 mm one) bends by its
+    own beam: 3EI/L³ and Rayleigh's tip mass of its fluted section at the same 20 mm stick-out
+    (f_n ∝ d/L², 14.6 kHz against the Ø6 mm tool's 11.0). Its 2-DOF lobes — a machine whose
+    own tool is that Ø8 mm beam, written here from the formulas — decide the cut: at 0.75× of
+    their limit it does not chatter, at 1.3× it chatters at their frequency, not the Ø6 mm
+    mode's."""
+    d_tool, length, e, zeta = 0.008, 0.020, 600e9, 0.02
+    d = 0.8 * d_tool
+    k = 3 * e * math.pi * d**4 / 64 / length**3
+    m = 33 / 140 * RHO_CARBIDE * math.pi * d**2 / 4 * length
+    c = 2 * zeta * math.sqrt(k * m)
+    own = {f"axes.{a}.compliance.{key}": v for a in "xy"
+           for key, v in (("stiffness_n_per_m", k), ("mass_kg", m), ("damping_n_s_per_m", c))}
+    beam = Machine.default().with_values({"tool.diameter_m": d_tool, **own})
+    cfg = chatter.LobeConfig.from_machine(beam, "x", 1.0, "down")
+    rpm = 21250.0
+    crit = chatter.critical_point(cfg.modal, cfg.cut, rpm, modal_y=cfg.modal_y)
+    assert abs(cfg.modal.natural_freq_hz - 10.96e3 * 8 / 6) < 0.01 * 10.96e3 * 8 / 6
+    table = tmp_path / "m.yaml"
+    table.write_text("extends: default\ntools:\n"
+                     "  1: {diameter_m: 0.008, teeth: 2, flute_length_m: 0.015}\n")
+    machine = Machine.from_yaml(table)
+    quiet = run_job(_slot(tmp_path, 0.75 * crit.depth_m * 1e3, rpm, "T1 M6\n"), machine).report
+    assert not quiet["chatter"]["detected"] and quiet["chatter"]["windows"] > 0, quiet["chatter"]
+    loud = run_job(_slot(tmp_path, 1.3 * crit.depth_m * 1e3, rpm, "T1 M6\n"), machine).report
+    ch = loud["chatter"]
+    assert ch["detected"], ch
+    assert abs(ch["chatter_frequency_hz"] - crit.chatter_freq_hz) < 0.03 * crit.chatter_freq_hz

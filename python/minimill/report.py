@@ -96,6 +96,18 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
     cutting, chatter = _cutting_sections(raw.get("cutting"), lines, chatter_assessed(machine))
     if chatter is not None:
         chatter.update(_chatter_assessed(machine))
+        per_line = (raw.get("cutting") or {}).get("lines") or {}
+        side_cut = any(ct > dt for ct, dt in zip(per_line.get("cutting_time_s", []),
+                                                 per_line.get("drilling_time_s", []), strict=True))
+        if chatter["assessed"] and not chatter["windows"] and side_cut:
+            # Side cutting (beyond the time the tip only drilled), but never for one whole
+            # window (the tool broke, the cuts are short): no spectrum, so the monitor cannot
+            # say "no chatter".
+            window = machine.to_dict()["cutting"]["chatter_window_s"]
+            chatter["note"] = (
+                f"{NOT_JUDGED}: no cut lasted one monitor window ({window:g} s, "
+                "cutting.chatter_window_s), so no spectrum was taken; the lobes "
+                "(`minimill lobes`) judge such cuts")
     for f in (raw.get("cutting") or {}).get("faults", []):
         faults.append({"kind": f["kind"], "axis": None, "time_s": _finite(f.get("time_s")),
                        "line": int(f["line"]) if f.get("line") is not None else None,
@@ -205,6 +217,9 @@ def _chatter_assessed(machine: Machine) -> dict[str, Any]:
         "assess it")}
 
 
+#: How ``chatter.note`` begins when the monitor took no spectrum of a side cut.
+NOT_JUDGED = "chatter not judged"
+
 #: Primary clearance angle of a two-flute carbide end mill for aluminium, degrees (makers'
 #: catalogues give 8–14°): the flank meets the surface it just cut once the tool moves toward
 #: it faster than V_c·tan of this angle.
@@ -247,6 +262,11 @@ def _tool_on_line(program: Program, machine: Machine, line: int | None) -> dict[
 
     number = cutters.tool_at_lines(program).get(int(line)) if line is not None else None
     return cutters.section(machine, cutters.own_entry(program, number or 0))
+
+
+def _not_judged(chatter: dict[str, Any]) -> bool:
+    """Whether the tool cut sideways but the monitor took no spectrum (``chatter.note``)."""
+    return (chatter.get("note") or "").startswith(NOT_JUDGED)
 
 
 def chatter_warning(chatter: dict[str, Any]) -> str:
@@ -310,6 +330,8 @@ def _cutting_sections(c: dict[str, Any] | None, lines: list[str], assessed: bool
         "chatter_frequency_hz": _finite(ch.get("chatter_frequency_hz")),
         # The level the worst window's non-harmonic RMS was held against (m -> µm).
         "chatter_level_um": _finite(ch["level_m"] * 1e6),
+        # Spectra the monitor took (cutting.chatter_window_s each, half overlapping).
+        "windows": int(ch.get("windows", 0)),
     }
     # The ten worst lines of the per-line table (minimill.cutting_table, docs/INTERFACES.md).
     from minimill.cutting_table import LineTable
@@ -396,7 +418,9 @@ def render_text(report: dict[str, Any], console: Console | None = None) -> None:
                if ch["detected"] else (
                    "[green]no chatter[/] (non-harmonic "
                    f"{_cell(ch['nonharmonic_rms_um'], '.1f')} µm RMS, chatter level "
-                   f"{_cell(ch.get('chatter_level_um'), '.1f')} µm)")
+                   f"{_cell(ch.get('chatter_level_um'), '.1f')} µm)"
+                   if not _not_judged(ch) else
+                   "[yellow]chatter not judged[/] (no cut as long as one monitor window)")
                if ch.get("assessed", True)
                else "[yellow]chatter not assessed[/] (rigid tool)")
             + f", surface error {_cell(ch['surface_error_um'], '.2f')} µm")

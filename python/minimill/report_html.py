@@ -30,6 +30,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from minimill.report import NOT_JUDGED
+
 if TYPE_CHECKING:
     from minimill.run_folder import Run
 
@@ -417,7 +419,9 @@ def _summary_html(report: dict[str, Any]) -> str:
         assessed = ch.get("assessed", True)
         rows.append(("chatter", ("detected" if assessed else "drive vibration detected; tool "
                                  "chatter not assessed (rigid tool)") if ch["detected"]
-                     else "none" if assessed else "not assessed (rigid tool)"))
+                     else ("not judged (no cut as long as one monitor window)"
+                           if (ch.get("note") or "").startswith(NOT_JUDGED) else "none")
+                     if assessed else "not assessed (rigid tool)"))
     out = "".join(f"<tr><th>{k}</th><td>{v}</td></tr>" for k, v in rows)
     axes = report.get("axes", {})
     keys = [("max_following_error_um", "max err µm"), ("rms_following_error_um", "rms err µm"),

@@ -14,8 +14,10 @@
 //! The vibration `v` (tool point minus commanded point in XY, averaged over
 //! groups of sub-steps at four samples per period of the tool mode) is collected in windows of `W = 2^k ≥ window_s·f_s`
 //! samples advancing by `W/2`. In each window that lies entirely in the cut
-//! with a constant spindle speed, each channel is detrended (least squares
-//! line), Hann-windowed and transformed; with `P_k = Σ_channels |X_k|²`,
+//! with a constant spindle speed (and in the windows of a cut that keeps
+//! losing contact, against twice the level: [`Monitor::push`]), each channel
+//! is detrended (least squares line), Hann-windowed and transformed; with
+//! `P_k = Σ_channels |X_k|²`,
 //!
 //! ```text
 //! E_h  = Σ P_k over bins within 2.5 bins of some m·f_tp (m ≥ 1),
@@ -63,6 +65,20 @@
 
 use super::spectrum::Fft;
 use std::f64::consts::PI;
+
+/// Share of a window that may be out of the cut in an *interrupted* window:
+/// the longest loss of contact inside one cutting episode, and the most
+/// out-of-cut samples such a window holds ([`Monitor::push`]).
+pub const MAX_GAP_FRACTION: f64 = 0.25;
+
+/// An interrupted window (one holding losses of contact) is flagged only above
+/// this multiple of the chatter level. It also holds the steps of every exit
+/// and re-entry (the tool's static deflection let go and taken up again), a
+/// broadband residue a stable cut leaves too: on the samples' corners and
+/// step-overs at most 0.83 of the level (inch.nc, 3.5 µm against 4.3 µm),
+/// while the chatter these windows are for — violent enough to throw the
+/// tool out of the cut for milliseconds at a time — stands 10–100× above it.
+pub const INTERRUPTED_LEVEL_FACTOR: f64 = 2.0;
 
 /// Detector settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -121,10 +137,22 @@ pub struct Monitor {
     ring: Vec<(f64, f64, f64, i32)>,
     /// Feed per tooth of the samples in the ring, m (same index).
     ring_fz: Vec<f64>,
+    /// Whether each sample of the ring was in the cut (same index).
+    ring_cut: Vec<bool>,
     head: usize,
-    /// Samples since the current steady cutting episode began.
+    /// Samples in the cut in a row (the uninterrupted windows').
     run: usize,
     since_window: usize,
+    /// Samples since the current cutting episode began, losses of contact of
+    /// up to [`MAX_GAP_FRACTION`] of a window included (the interrupted windows').
+    episode: usize,
+    since_interrupted: usize,
+    /// Samples of the current episode in the ring that were out of the cut.
+    out_in_ring: usize,
+    /// Out-of-cut samples in a row at the end of the episode.
+    gap: usize,
+    /// As `prev_flag`, for the interrupted windows.
+    prev_flag_interrupted: Option<(f64, f64, i32)>,
     f_tp: f64,
     re: Vec<f64>,
     im: Vec<f64>,
@@ -160,9 +188,15 @@ impl Monitor {
             hann_power,
             ring: vec![(0.0, 0.0, 0.0, 0); n],
             ring_fz: vec![0.0; n],
+            ring_cut: vec![false; n],
             head: 0,
             run: 0,
             since_window: 0,
+            episode: 0,
+            since_interrupted: 0,
+            out_in_ring: 0,
+            gap: 0,
+            prev_flag_interrupted: None,
             f_tp: 0.0,
             re: vec![0.0; n],
             im: vec![0.0; n],
@@ -194,29 +228,84 @@ impl Monitor {
     }
 
     /// One sample: vibration `v` (m) at time `t` on `line`; `cutting` whether
-    /// a tooth was in the cut during the tick; `f_tp` the tooth-passing
-    /// frequency (Hz); `fz` the commanded feed per tooth (m).
+    /// a tooth was in the cut lately; `f_tp` the tooth-passing frequency (Hz);
+    /// `fz` the commanded feed per tooth (m).
+    ///
+    /// Two kinds of window. *Uninterrupted* ones lie wholly in the cut at one
+    /// speed: every `W/2` samples once `W` in a row were in the cut. And
+    /// *interrupted* ones, for chatter so violent that the tool keeps losing
+    /// contact (a 1.3 mm slot at 3.3× the lobes' limit on the default tool:
+    /// in the cut for ≈ 20 ms, out for 0.4–14 ms, again and again, so no
+    /// uninterrupted window ever fills and the detector once said "no
+    /// chatter" over 515 N and 572 µm): the vibration goes on through the
+    /// gaps, so an episode at one speed lasts until [`MAX_GAP_FRACTION`] of a
+    /// window passes out of the cut in a row, and every `W/2` samples a window
+    /// of it that ends in the cut and holds some, but at most that share of,
+    /// out-of-cut samples is analysed against [`INTERRUPTED_LEVEL_FACTOR`]
+    /// times the level. It counts only when flagged (else it changes nothing:
+    /// a cut that never loses contact is judged exactly as by the first kind
+    /// alone), and chatter is declared by two consecutive flagged windows of
+    /// either kind's own chain.
     #[inline]
     pub fn push(&mut self, t: f64, line: i32, v: [f64; 2], cutting: bool, f_tp: f64, fz: f64) {
-        if !cutting || f_tp <= 0.0 || (f_tp - self.f_tp).abs() > 1e-9 * f_tp {
+        let max_out = (self.n as f64 * MAX_GAP_FRACTION) as usize;
+        let speed_change = f_tp <= 0.0 || (f_tp - self.f_tp).abs() > 1e-9 * f_tp;
+        if !cutting || speed_change {
             self.run = 0;
             self.since_window = 0;
             self.prev_flag = None;
-            self.f_tp = if cutting { f_tp } else { 0.0 };
-            if !cutting {
+        }
+        if cutting {
+            if speed_change {
+                self.end_episode();
+                self.f_tp = f_tp;
+            }
+            self.gap = 0;
+        } else {
+            self.gap += 1;
+            if self.episode == 0 || self.gap > max_out || speed_change {
+                self.end_episode();
+                self.f_tp = 0.0;
                 return;
             }
         }
+        if self.episode >= self.n && !self.ring_cut[self.head] {
+            // The sample overwritten belongs to this episode.
+            self.out_in_ring -= 1;
+        }
         self.ring[self.head] = (v[0], v[1], t, line);
         self.ring_fz[self.head] = fz;
+        self.ring_cut[self.head] = cutting;
+        self.out_in_ring += usize::from(!cutting);
         // `n` is a power of two.
         self.head = (self.head + 1) & (self.n - 1);
-        self.run += 1;
-        self.since_window += 1;
+        self.episode += 1;
+        self.since_interrupted += 1;
+        if cutting {
+            self.run += 1;
+            self.since_window += 1;
+        }
         if self.run >= self.n && self.since_window >= self.n / 2 {
             self.since_window = 0;
-            self.analyse();
+            self.analyse(false);
+        } else if cutting
+            && self.episode >= self.n
+            && self.since_interrupted >= self.n / 2
+            && self.out_in_ring > 0
+            && self.out_in_ring <= max_out
+        {
+            self.since_interrupted = 0;
+            self.analyse(true);
         }
+    }
+
+    /// The cutting episode ends (out of the cut too long, or a new speed).
+    fn end_episode(&mut self) {
+        self.episode = 0;
+        self.since_interrupted = 0;
+        self.out_in_ring = 0;
+        self.gap = 0;
+        self.prev_flag_interrupted = None;
     }
 
     /// Detrend both channels of the ring (chronological), `x_k − a − b (k − k̄)`
@@ -267,7 +356,9 @@ impl Monitor {
         self.harmonic_of = self.f_tp;
     }
 
-    fn analyse(&mut self) {
+    /// Analyse the ring's window; `interrupted`: it holds losses of contact
+    /// ([`Monitor::push`]).
+    fn analyse(&mut self, interrupted: bool) {
         let n = self.n;
         let df = self.fs / n as f64;
         let peak2 = self.detrend_and_window();
@@ -307,7 +398,15 @@ impl Monitor {
         let fraction = if total > 0.0 { e_nh / total } else { 0.0 };
         let centre = self.ring[(self.head + n / 2) % n];
         let fz_mean = self.ring_fz.iter().sum::<f64>() / n as f64;
-        let level = self.p.threshold_m.max(self.p.feed_ratio * fz_mean);
+        let mut level = self.p.threshold_m.max(self.p.feed_ratio * fz_mean);
+        if interrupted {
+            level *= INTERRUPTED_LEVEL_FACTOR;
+            let flagged = e_nh > e_h && a_nh > level;
+            if !flagged {
+                self.prev_flag_interrupted = None;
+                return;
+            }
+        }
         let r = &mut self.report;
         r.windows += 1;
         if a_nh >= r.nonharmonic_rms_m || r.windows == 1 {
@@ -322,17 +421,22 @@ impl Monitor {
         }
         let flagged = e_nh > e_h && a_nh > level;
         self.windows.push((centre.3, a_nh, flagged));
+        let chain = if interrupted {
+            &mut self.prev_flag_interrupted
+        } else {
+            &mut self.prev_flag
+        };
         if flagged {
-            if let Some((a_prev, t_prev, line_prev)) = self.prev_flag {
+            if let Some((a_prev, t_prev, line_prev)) = *chain {
                 if !r.detected && a_nh >= 0.7 * a_prev {
                     r.detected = true;
                     r.start_time_s = Some(t_prev);
                     r.start_line = Some(line_prev);
                 }
             }
-            self.prev_flag = Some((a_nh, centre.2, centre.3));
+            *chain = Some((a_nh, centre.2, centre.3));
         } else {
-            self.prev_flag = None;
+            *chain = None;
         }
     }
 }
@@ -460,5 +564,65 @@ mod tests {
         assert!(loud.detected, "{loud:?}");
         // Without the feed scale the absolute threshold (0.5 µm) calls both.
         assert!(run_with(params(), 40e-6, tone(4.5e-6), 1.0).detected);
+    }
+
+    /// Feed `secs` of `signal(t)` at 5 kHz with the cut flag `cutting(t)`, 40 µm/tooth,
+    /// the level 1/8 of it (5 µm).
+    fn run_cut(
+        signal: impl Fn(f64) -> [f64; 2],
+        cutting: impl Fn(f64) -> bool,
+        secs: f64,
+    ) -> (ChatterReport, usize) {
+        let fs = 5000.0;
+        let p = MonitorParams {
+            feed_ratio: 0.125,
+            ..params()
+        };
+        let mut m = Monitor::new(p, fs);
+        let f_tp = 2.0 * 10_000.0 / 60.0;
+        for k in 0..(secs * fs) as usize {
+            let t = k as f64 / fs;
+            m.push(t, 10, signal(t), cutting(t), f_tp, 40e-6);
+        }
+        let mut n = 0;
+        m.take_windows(|_, _, _| n += 1);
+        (m.report().clone(), n)
+    }
+
+    fn orbit(a: f64) -> impl Fn(f64) -> [f64; 2] {
+        move |t: f64| {
+            let f = forced(t);
+            let w = 2.0 * PI * 900.0 * t;
+            [f[0] + a * w.sin(), f[1] + a * w.cos()]
+        }
+    }
+
+    /// Violent chatter loses contact again and again: in the cut for 20 ms, out
+    /// for 4 ms (a 1.3 mm slot at 3.3× the lobes' limit on the default tool).
+    /// No uninterrupted window fills, the interrupted ones find it.
+    #[test]
+    fn chatter_that_keeps_losing_contact_is_still_found() {
+        let bursty = |t: f64| (t * 1000.0) % 24.0 < 20.0;
+        let (r, windows) = run_cut(orbit(30e-6), bursty, 1.0);
+        assert!(r.detected, "{r:?}");
+        assert!(windows >= 15, "{windows}");
+        assert!((r.chatter_frequency_hz.unwrap() - 900.0).abs() < 5000.0 / 512.0);
+        assert!((r.level_m - 10e-6).abs() < 1e-12, "{}", r.level_m);
+        // Below twice the level (6.5 µm against 10) an interrupted window counts for
+        // nothing: no window, no verdict either way (the report says "not judged").
+        let (r, windows) = run_cut(orbit(6.5e-6), bursty, 1.0);
+        assert!(!r.detected && windows == 0 && r.windows == 0, "{r:?}");
+        // Uninterrupted, the same 6.5 µm is chatter (above the plain 5 µm level).
+        assert!(run_cut(orbit(6.5e-6), |_| true, 1.0).0.detected);
+        // A cut that ends (out for longer than a quarter window, 25.6 ms of
+        // 102.4) starts a new episode: 60 ms cuts with 40 ms of air never fill one.
+        let (r, windows) = run_cut(orbit(30e-6), |t| (t * 1000.0) % 100.0 < 60.0, 1.0);
+        assert!(!r.detected && windows == 0, "{r:?} {windows}");
+        // Out a third of the time in 8 ms gaps: more than a quarter of each window,
+        // none is analysed (the share is the bound).
+        assert_eq!(
+            run_cut(orbit(30e-6), |t| (t * 1000.0) % 24.0 < 16.0, 1.0).1,
+            0
+        );
     }
 }

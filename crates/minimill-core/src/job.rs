@@ -577,11 +577,10 @@ impl JobSim {
 
     /// Whether chunks without cutting may run their axes on two threads
     /// (from [`PARALLEL_MIN_TICKS`] ticks on; by default yes unless
-    /// `MINIMILL_THREADS=1` or one CPU). When the second thread comes late
+    /// `MINIMILL_THREADS=1` or one CPU). When the second thread does not pay
     /// (a loaded machine: it had not started when the first was done, or the
-    /// first waited for it longer than half its own work), the next 2, 4, 8
-    /// or 16 chunks (late chunks in a row) run on one thread, the cheaper way
-    /// there. Either way the results are the same to the bit.
+    /// two threads took turns on one CPU), the next 2, 4, 8 or 16 chunks (such
+    /// chunks in a row) run on one thread, the cheaper way there. Either way the results are the same to the bit.
     pub fn set_axis_threads(&mut self, on: bool) {
         self.parallel_from = if on { PARALLEL_MIN_TICKS } else { usize::MAX };
         self.back_off = true;

@@ -30,8 +30,8 @@ enum Slot {
     Posted(Task),
     /// The helper runs it.
     Running,
-    /// The helper ran it (`Some`: it panicked, with this payload).
-    Done(Option<Box<dyn std::any::Any + Send>>),
+    /// The helper ran it, in this long (`Some`: it panicked, with this payload).
+    Done(Duration, Option<Box<dyn std::any::Any + Send>>),
     Quit,
 }
 
@@ -57,18 +57,21 @@ pub(super) struct Joined {
     /// The helper had not started the closure when this thread's work was
     /// done: this thread ran it after its own.
     pub taken_back: bool,
-    /// How long this thread waited for the helper to finish.
-    pub waited: Duration,
     /// How long this thread's own work took.
     pub ran: Duration,
+    /// How long the helper's took (zero when taken back).
+    pub helper_ran: Duration,
+    /// From the post to both done.
+    pub wall: Duration,
 }
 
 impl Joined {
-    /// Whether the helper came too late to pay: it had not started, or this
-    /// thread waited for it longer than half its own work took (the two
-    /// halves are about even when both threads have a CPU).
+    /// Whether the second thread did not pay: the helper had not started,
+    /// or the two works did not overlap by a tenth of their sum — the two
+    /// threads took turns on one CPU (on a loaded machine the woken helper
+    /// may even take this thread's CPU until it is done).
     pub fn late(&self) -> bool {
-        self.taken_back || 2 * self.waited > self.ran
+        self.taken_back || 10 * self.wall.as_nanos() > 9 * (self.ran + self.helper_ran).as_nanos()
     }
 }
 
@@ -124,14 +127,16 @@ impl Helper {
             let mut slot = self.shared.lock();
             *slot = Slot::Posted(Task(ptr));
         }
+        let posted = Instant::now();
         self.shared.posted.notify_one();
         let start = Instant::now();
         let here = catch_unwind(AssertUnwindSafe(b));
         let ran = start.elapsed();
         let mut joined = Joined {
             taken_back: false,
-            waited: Duration::ZERO,
             ran,
+            helper_ran: Duration::ZERO,
+            wall: Duration::ZERO,
         };
         let mut slot = self.shared.lock();
         let there = loop {
@@ -150,13 +155,14 @@ impl Helper {
                         .wait(slot)
                         .unwrap_or_else(|e| e.into_inner());
                 }
-                Slot::Done(p) => {
-                    joined.waited = start.elapsed() - ran;
+                Slot::Done(took, p) => {
+                    joined.helper_ran = took;
                     break p;
                 }
                 Slot::Idle | Slot::Quit => unreachable!("one closure at a time"),
             }
         };
+        joined.wall = posted.elapsed();
         if let Err(p) = here {
             resume_unwind(p);
         }
@@ -177,9 +183,11 @@ fn work(s: &Shared) {
                 drop(slot);
                 // SAFETY: posted by `Helper::join`, which keeps the closure
                 // alive and does not touch it until the slot says `Done`.
+                let t0 = Instant::now();
                 let r = catch_unwind(AssertUnwindSafe(|| unsafe { (*f)() })).err();
+                let took = t0.elapsed();
                 slot = s.lock();
-                *slot = Slot::Done(r);
+                *slot = Slot::Done(took, r);
                 s.done.notify_one();
             }
             Slot::Quit => return,
@@ -234,18 +242,21 @@ mod tests {
         assert_eq!(x, 7);
     }
 
-    /// Late: taken back, or waited for longer than half the caller's own work.
+    /// Late: taken back, or the two works overlapped by less than a tenth
+    /// of their sum.
     #[test]
-    fn late_is_taken_back_or_a_long_wait() {
+    fn late_is_taken_back_or_no_overlap() {
         let ms = std::time::Duration::from_millis;
-        let j = |taken_back, waited, ran| super::Joined {
+        let j = |taken_back, ran, helper_ran, wall| super::Joined {
             taken_back,
-            waited: ms(waited),
             ran: ms(ran),
+            helper_ran: ms(helper_ran),
+            wall: ms(wall),
         };
-        assert!(j(true, 0, 10).late());
-        assert!(!j(false, 5, 10).late());
-        assert!(j(false, 6, 10).late());
-        assert!(!j(false, 0, 0).late());
+        assert!(j(true, 10, 0, 20).late());
+        assert!(!j(false, 4, 10, 11).late());
+        assert!(!j(false, 10, 10, 17).late());
+        assert!(j(false, 10, 10, 19).late());
+        assert!(j(false, 3, 9, 12).late());
     }
 }

@@ -14,7 +14,10 @@
    `cargo build --release -p minimill-core --example job_ticks`) on the
    machines' parameters written to a text file, wall and on-CPU time (the
    latter is what the other processes of a loaded machine do not inflate by
-   taking the CPU away); `--rust-bin PATH` adds another build of that example
+   taking the CPU away; the example runs with `MINIMILL_THREADS=1`, the serial
+   tick, so that its thread's CPU time is the whole job's — with the axes on
+   two threads, the default since b5afd14, it would count only Y and Z);
+   `--rust-bin PATH` adds another build of that example
    (e.g. of the commit before a change), run interleaved with this one;
    `--rust-only` times only that (no Python loop, no open loop).
 2. The open-loop case of tests/test_axis_open_loop.py (trapezoidal 0→24 V,
@@ -30,6 +33,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import math
+import os
 import platform
 import statistics
 import subprocess
@@ -114,7 +118,8 @@ def bench_rust(bins: list[Path], n: int, repeats: int) -> None:
             for _ in range(repeats):
                 for b in bins:
                     out = subprocess.run([str(b), str(f), str(n), "1"], check=True,
-                                         capture_output=True, text=True).stdout
+                                         capture_output=True, text=True,
+                                         env={**os.environ, "MINIMILL_THREADS": "1"}).stdout
                     for ln in out.splitlines():
                         what = "on-CPU" if "on-CPU" in ln else "wall"
                         runs.setdefault((b, what), []).append(float(ln.split()[1]))

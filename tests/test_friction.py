@@ -182,7 +182,8 @@ def test_stick_slip_matches_scipy_with_events(elastic: bool) -> None:
     """A slow voltage triangle (0 → 2 V → −2 V → 0 over 0.6 s): the axis
     sticks, breaks away, slows, sticks and reverses. The sled's path matches the
     hybrid reference within 10 nm over a ~3 mm travel (the located events are
-    within Ts/2¹² and the held Stribeck part within 2 % of Fs − Fc)."""
+    within Ts/2¹² and the Stribeck part is ramped over each step, within 10 %
+    of Fs − Fc: switching.rs's error bound)."""
     d = axis(elastic)
     t = np.arange(0.0, 0.6 + 1e-12, 2e-4)
     volt = np.interp(t, [0.0, 0.15, 0.45, 0.6], [0.0, 2.0, -2.0, 0.0])

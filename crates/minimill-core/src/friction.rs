@@ -117,8 +117,8 @@ const STRIBECK_CUTOFF: f64 = 40.0;
 /// `d = Fs − Fc > 0` (rounded as the formula rounds it). A sum `Fc + t` with
 /// `0 ≤ t < u/2` rounds to `Fc` (round to nearest). Take
 /// `z_c = ln(4d/u)`: for `z ≥ z_c` the exact `d·e^{−z} ≤ u/4`, and the
-/// computed product — `exp` within one ulp, the product rounded once, so a
-/// relative error below `3·2⁻⁵³` — stays below `u/2` with a factor 2 to spare
+/// computed product — [`exp_neg`] within 1.2 ulp, the product rounded once,
+/// so a relative error below `4·2⁻⁵³` — stays below `u/2` with a factor 2 to spare
 /// (≈ 0.69 in `z`, far above the rounding of `ln` and of `z` itself). The
 /// result is capped at [`STRIBECK_CUTOFF`] (the cutoff the law had before, so
 /// nothing is skipped that was not before or does not round away); `Fc = 0`
@@ -135,6 +135,110 @@ fn exact_cutoff(fc: f64, fs: f64) -> f64 {
     }
     let u = f64::from_bits(fc.to_bits() + 1) - fc;
     (4.0 * d / u).ln().min(STRIBECK_CUTOFF)
+}
+
+/// `2^(j/64)` for `j = 0..64`, correctly rounded (bits; computed to 60
+/// digits with Python's `decimal`).
+const EXP2_64THS: [u64; 64] = [
+    0x3ff0000000000000,
+    0x3ff02c9a3e778061,
+    0x3ff059b0d3158574,
+    0x3ff0874518759bc8,
+    0x3ff0b5586cf9890f,
+    0x3ff0e3ec32d3d1a2,
+    0x3ff11301d0125b51,
+    0x3ff1429aaea92de0,
+    0x3ff172b83c7d517b,
+    0x3ff1a35beb6fcb75,
+    0x3ff1d4873168b9aa,
+    0x3ff2063b88628cd6,
+    0x3ff2387a6e756238,
+    0x3ff26b4565e27cdd,
+    0x3ff29e9df51fdee1,
+    0x3ff2d285a6e4030b,
+    0x3ff306fe0a31b715,
+    0x3ff33c08b26416ff,
+    0x3ff371a7373aa9cb,
+    0x3ff3a7db34e59ff7,
+    0x3ff3dea64c123422,
+    0x3ff4160a21f72e2a,
+    0x3ff44e086061892d,
+    0x3ff486a2b5c13cd0,
+    0x3ff4bfdad5362a27,
+    0x3ff4f9b2769d2ca7,
+    0x3ff5342b569d4f82,
+    0x3ff56f4736b527da,
+    0x3ff5ab07dd485429,
+    0x3ff5e76f15ad2148,
+    0x3ff6247eb03a5585,
+    0x3ff6623882552225,
+    0x3ff6a09e667f3bcd,
+    0x3ff6dfb23c651a2f,
+    0x3ff71f75e8ec5f74,
+    0x3ff75feb564267c9,
+    0x3ff7a11473eb0187,
+    0x3ff7e2f336cf4e62,
+    0x3ff82589994cce13,
+    0x3ff868d99b4492ed,
+    0x3ff8ace5422aa0db,
+    0x3ff8f1ae99157736,
+    0x3ff93737b0cdc5e5,
+    0x3ff97d829fde4e50,
+    0x3ff9c49182a3f090,
+    0x3ffa0c667b5de565,
+    0x3ffa5503b23e255d,
+    0x3ffa9e6b5579fdbf,
+    0x3ffae89f995ad3ad,
+    0x3ffb33a2b84f15fb,
+    0x3ffb7f76f2fb5e47,
+    0x3ffbcc1e904bc1d2,
+    0x3ffc199bdd85529c,
+    0x3ffc67f12e57d14b,
+    0x3ffcb720dcef9069,
+    0x3ffd072d4a07897c,
+    0x3ffd5818dcfba487,
+    0x3ffda9e603db3285,
+    0x3ffdfc97337b9b5f,
+    0x3ffe502ee78b3ff6,
+    0x3ffea4afa2a490da,
+    0x3ffefa1bee615a27,
+    0x3fff50765b6e4540,
+    0x3fffa7c1819e90d8,
+];
+
+/// `e^{−z}` for `0 ≤ z ≤ 700` (the Stribeck part's `z ≤` [`STRIBECK_CUTOFF`]),
+/// within 1.2 ulp of the exact value: libm's `exp` without its call, its
+/// special cases (NaN, overflow, subnormal results) and its `errno` wrapper.
+///
+/// Range reduction by `ln 2/64`: `k = round(−z·64/ln 2)` (the `1.5·2⁵²`
+/// shift rounds to the nearest integer and leaves `k` in the low bits),
+/// `r = −z − k·ln 2/64` with `ln 2/64 = C_hi + C_lo`, `C_hi` of 32
+/// significant bits, so that `k·C_hi` (`|k| < 2¹⁴` for `z ≤ 700`) and the
+/// difference `−z − k·C_hi` (Sterbenz: the two are within a factor of 2, or
+/// `k = 0`) are exact and only `k·C_lo`, 10⁻¹¹ of `r`'s scale, rounds:
+/// `|r| ≤ ln 2/128 ≈ 0.00542` to within 10⁻¹⁹. Then
+/// `e^{−z} = 2^{⌊k/64⌋} · 2^{(k mod 64)/64} · e^r`: the power of two goes into
+/// the exponent bits of the table entry `t` (normal for `z ≤ 700`), and
+/// `e^r = 1 + p`, `p = r + r²(1/2 + r(1/6 + r(1/24 + r/120)))`, whose
+/// truncation is below `r⁶/720 ≤ 3.4·10⁻¹⁷` (0.15 ulp). The result `t + t·p`:
+/// `t` within 0.5 ulp, `t·p` (≤ 0.0055 t) rounded within 0.003 ulp, the
+/// sum within 0.5 ulp, `p`'s own rounding ≤ 0.01 ulp: 1.2 ulp in all. The test
+/// `exp_neg_within_two_ulps_of_libm` holds it within 2 ulp of `f64::exp`
+/// (itself within 1 ulp) on a dense grid.
+#[inline(always)]
+fn exp_neg(z: f64) -> f64 {
+    const SHIFT: f64 = 6755399441055744.0; // 1.5·2⁵²
+    const INV_C: f64 = 92.33248261689366; // 64/ln 2
+    const C_HI: f64 = 0.01083042469326756; // ln 2/64 to 32 bits (0x1.62e42feep-7)
+    const C_LO: f64 = 2.9815858269852933e-12; // ln 2/64 − C_HI
+    let kd = -z * INV_C + SHIFT;
+    let k = kd.to_bits().wrapping_sub(SHIFT.to_bits()) as i64;
+    let kf = kd - SHIFT;
+    let r = (-z - kf * C_HI) - kf * C_LO;
+    let p = r + r * r * (0.5 + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0))));
+    let t = EXP2_64THS[(k & 63) as usize].wrapping_add(((k >> 6) as u64) << 52);
+    let t = f64::from_bits(t);
+    t + t * p
 }
 
 /// One body's dry-friction law (see the module doc).
@@ -225,10 +329,23 @@ impl FrictionLaw {
     pub fn slip_magnitude(&self, v: f64) -> f64 {
         let z = v * v * self.inv_vs2;
         if z <= self.cutoff {
-            self.coulomb + (self.breakaway - self.coulomb) * (-z).exp()
+            self.coulomb + (self.breakaway - self.coulomb) * exp_neg(z)
         } else {
             self.coulomb
         }
+    }
+
+    /// [`FrictionLaw::slip_magnitude`] at `v`, from its value `s_near` at a
+    /// velocity `v_near` close by, to first order:
+    /// `S(v) ≈ S(v_n) + S'(v_n)(v − v_n)`, `S'(v) = −2v/vs² · (S(v) − Fc)`.
+    /// The remainder is `S''(ξ)(v − v_n)²/2` and `|S''| ≤ 2(Fs − Fc)/vs²`, so
+    /// the value is within `(Fs − Fc)·(v − v_n)²/vs²` of `S(v)` (the test
+    /// `slip_magnitude_near_within_its_bound` holds it so); the Stribeck
+    /// corrector's end (`v − v_n` the correction, ~10⁻³ vs) is within
+    /// 10⁻⁶ (Fs − Fc) this way, without a second exponential.
+    #[inline]
+    pub fn slip_magnitude_near(&self, v: f64, v_near: f64, s_near: f64) -> f64 {
+        s_near - 2.0 * v_near * self.inv_vs2 * (s_near - self.coulomb) * (v - v_near)
     }
 
     /// Whether the Stribeck curve varies with speed (`Fs > Fc`).
@@ -306,6 +423,55 @@ mod tests {
             );
         }
         assert!(tried > 30, "{tried}");
+    }
+
+    /// [`exp_neg`] within 2 ulp of libm's `exp(−z)` (its own bound 1.2 ulp
+    /// of the exact value, libm's < 1 ulp): on a grid of 4·10⁶ points over
+    /// [0, 40] (the Stribeck part's range), at every multiple of ln 2/128
+    /// (the ends of the reduced range) and its neighbours, and at 0 (exactly 1).
+    #[test]
+    fn exp_neg_within_two_ulps_of_libm() {
+        let ulp = |y: f64| f64::from_bits(y.to_bits() + 1) - y;
+        let check = |z: f64| {
+            let (got, want) = (exp_neg(z), (-z).exp());
+            assert!(
+                (got - want).abs() <= 2.0 * ulp(want),
+                "z {z}: {got:e} vs {want:e}"
+            );
+        };
+        assert_eq!(exp_neg(0.0), 1.0);
+        let n = 4_000_000;
+        for k in 0..=n {
+            check(40.0 * k as f64 / n as f64);
+        }
+        let c = std::f64::consts::LN_2 / 128.0;
+        for m in 0..(40.0 / c) as usize {
+            let z = m as f64 * c;
+            for d in [-2i64, -1, 0, 1, 2] {
+                check(f64::from_bits((z.to_bits() as i64 + d).max(0) as u64));
+            }
+        }
+    }
+
+    /// [`FrictionLaw::slip_magnitude_near`] within its bound
+    /// `(Fs − Fc)(v − v_n)²/vs²` of the formula (evaluated here with
+    /// `f64::exp`), plus rounding: for the default sled and motor laws, at
+    /// speeds over the whole Stribeck range and steps from 10⁻⁶ to 10⁻¹ vs.
+    #[test]
+    fn slip_magnitude_near_within_its_bound() {
+        for (fc, fs, vs) in [(10.0, 13.0, 2e-3), (0.012, 0.0156, 1.0)] {
+            let l = FrictionLaw::new(fc, fs, vs).unwrap();
+            let exact = |v: f64| fc + (fs - fc) * (-(v / vs) * (v / vs)).exp();
+            let mut rng = crate::rng::Rng::new(3);
+            for _ in 0..100_000 {
+                let vn = vs * 6.0 * rng.normal().abs().min(1.0) * rng.normal().signum();
+                let dv = vs * 10f64.powf(-1.0 - 5.0 * rng.normal().abs().min(1.0)) * rng.normal();
+                let got = l.slip_magnitude_near(vn + dv, vn, exact(vn));
+                let bound = (fs - fc) * (dv / vs) * (dv / vs) + 4.0 * f64::EPSILON * fs;
+                let err = (got - exact(vn + dv)).abs();
+                assert!(err <= bound, "v {vn} dv {dv}: {err:e} > {bound:e}");
+            }
+        }
     }
 
     #[test]

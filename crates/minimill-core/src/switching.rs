@@ -24,7 +24,7 @@
 //!   slips in the direction of the drive force, `−sign(F_hold)`;
 //! - the nut's relative coordinate `δ = xs − r θs` crossing a flank `±b/2`;
 //! - the Stribeck part of a slipping body's friction changing by more than
-//!   `STRIBECK_TOL` of `Fs − Fc` over the step.
+//!   `STRIBECK_TOL` of `Fs − Fc` over the step (the accuracy of its hold).
 //!
 //! Event location is dyadic bisection: the tick `h` is tried whole; a step
 //! with an event is retried in halves, down to `h/2^LEVELS`; a step without
@@ -38,11 +38,29 @@
 //!   (assuming the condition does not switch and switch back inside one
 //!   finest sub-step). Setting a stopping body's velocity to exactly 0 there
 //!   changes it by at most `|v̇|·h/2^LEVELS`.
-//! - Stribeck part: within a step it is held at the mean of its values at the
-//!   start and at the end of a first trial (a predictor–corrector, second
-//!   order in the step), and a step is accepted only if it changed by at most
-//!   `STRIBECK_TOL·(Fs − Fc)` from start to end (so, on a monotone stretch,
-//!   the held force is within half of that of the true one all along).
+//! - Stribeck part: within a step it is ramped linearly in time (the
+//!   first-order hold of Γ1's friction columns) from its value at the start
+//!   to its value at the end of a first trial that held the start value (a
+//!   predictor–corrector: the ramp is exact wherever the Stribeck force
+//!   changes linearly in time over the step, so its error is second order in
+//!   the step). A step is accepted only if the part changed by at most
+//!   `STRIBECK_TOL·(Fs − Fc)` (10 %) from start to end. Where the true part
+//!   is monotone over the step it lies between its end values, so the held
+//!   ramp is within `STRIBECK_TOL·(Fs − Fc) + |S(v₁) − S(ṽ₁)|` of it at
+//!   every instant (`ṽ₁` the trial's end velocity, `v₁` the step's; the
+//!   second term is the corrector's own change, a few 10⁻⁴ of the first on
+//!   the default drive): a force error of at most 0.1 (Fs − Fc) (0.3 N of the
+//!   default sled's 3 N hump), so an impulse error of at most `h` times that
+//!   per step. The test `stribeck_hold_within_its_bound` holds one tick's end
+//!   state to that against a reference of 1024 sub-steps with the law
+//!   evaluated along the way; in practice the error is second order:
+//!   scipy's hybrid solution (below) agrees within 3.6 / 4.2 nm (rigid /
+//!   elastic nut) where the mean of the ends held at a 2 % tolerance gave
+//!   2.7 / 3.2 nm.
+//! - The slip magnitude at a corrected step's end is taken to first order
+//!   from the trial's ([`FrictionLaw::slip_magnitude_near`], within
+//!   `(Fs − Fc)(v₁ − ṽ₁)²/vs²`), and the exponential is the crate's own
+//!   (within 1.2 ulp, [`crate::friction`]).
 //! - Outside the events the steps are exact to rounding.
 //!
 //! `tests/test_friction.py` checks the whole against scipy's `solve_ivp`
@@ -65,8 +83,11 @@ pub type DriveState = SVector<f64, ND>;
 /// Finest sub-step is `h / 2^LEVELS`.
 pub const LEVELS: usize = 12;
 /// Largest change of the held Stribeck part over an accepted step, as a
-/// fraction of `Fs − Fc`.
-pub const STRIBECK_TOL: f64 = 0.02;
+/// fraction of `Fs − Fc` (the module doc's error bound). 10 %: with the part
+/// ramped over the step (exact where it changes linearly) the near-reversal
+/// ticks of a servo axis, ≈ 2–3 % each, no longer take half-ticks, which a
+/// 2 % tolerance gave one tick in seventy.
+pub const STRIBECK_TOL: f64 = 0.1;
 const N_MODES: usize = 12;
 /// Both bodies stuck, the nut on its positive flank (the only contact
 /// without backlash): [`Drive::stuck_tick`]'s mode.
@@ -95,9 +116,12 @@ pub fn from_lanes(l: &Lanes) -> DriveState {
 pub fn to_lanes(x: &DriveState) -> Lanes {
     std::array::from_fn(|r| if r < ND { x[r] } else { 0.0 })
 }
-/// A map's columns: Φ's seven (0..7), Γ0's six (7..13), and Γ1's voltage and
-/// force columns (13, 14).
-const COLS: usize = ND + NU + 2;
+/// A map's columns: Φ's seven (0..7), Γ0's six (7..13), Γ1's voltage and
+/// force columns (13, 14), and Γ1's motor and sled friction columns
+/// ([`G1_FRICTION`], the Stribeck corrector's ramp).
+const COLS: usize = ND + NU + 4;
+/// Columns of Γ1's motor and sled friction inputs in a [`Map`].
+const G1_FRICTION: [usize; 2] = [ND + NU + 2, ND + NU + 3];
 
 /// Exact map of one (mode, sub-step length), by columns.
 #[derive(Debug, Clone)]
@@ -114,7 +138,9 @@ impl Map {
                     j if j < ND => d.phi[(r, j)],
                     j if j < ND + NU => d.gamma0[(r, j - ND)],
                     j if j == ND + NU => d.gamma1[(r, input::VOLTAGE)],
-                    _ => d.gamma1[(r, input::FORCE)],
+                    j if j == ND + NU + 1 => d.gamma1[(r, input::FORCE)],
+                    j if j == G1_FRICTION[0] => d.gamma1[(r, input::FRICTION_MOTOR)],
+                    _ => d.gamma1[(r, input::FRICTION_SLED)],
                 };
             }
         }
@@ -170,6 +196,21 @@ mod avx {
             _mm256_storeu_pd(out.as_mut_ptr().add(4), v[1]);
         }
         out
+    }
+
+    /// [`super::axpy`] on a padded state.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub(super) fn axpy_lanes(x: &mut Lanes, col: &[f64; 8], s: f64) {
+        // SAFETY: `x` holds eight f64.
+        let mut a = unsafe {
+            [
+                _mm256_loadu_pd(x.as_ptr()),
+                _mm256_loadu_pd(x.as_ptr().add(4)),
+            ]
+        };
+        axpy(&mut a, col, s);
+        *x = store(&a);
     }
 
     /// [`super::phi_x`].
@@ -328,6 +369,18 @@ fn phi_x_sel(avx: bool, m: &Map, x: &Lanes) -> Lanes {
         return unsafe { avx::phi_x(m, x) };
     }
     phi_x(m, x)
+}
+
+/// [`axpy`] on a padded state, as [`phi_x_sel`].
+#[inline(always)]
+#[cfg_attr(not(target_arch = "x86_64"), allow(unused_variables))]
+fn axpy_sel(avx: bool, x: &mut Lanes, col: &[f64; LANES], s: f64) {
+    #[cfg(target_arch = "x86_64")]
+    if avx {
+        // SAFETY: as in `phi_x_sel`.
+        return unsafe { avx::axpy_lanes(x, col, s) };
+    }
+    axpy(x, col, s)
 }
 
 /// [`finish_lanes`], as [`phi_x_sel`].
@@ -693,14 +746,17 @@ impl Drive {
     #[inline(always)]
     fn slips_both(&self, x: &Lanes) -> [f64; 2] {
         const ROWS: [usize; 2] = [idx::OMEGA_M, idx::V_SLED];
-        std::array::from_fn(|k| {
+        let slip = |k: usize| {
             let v = x[ROWS[k]];
             if self.slip_key[k] != v.to_bits() {
                 self.laws[k].slip_magnitude(v)
             } else {
                 self.slip_val[k]
             }
-        })
+        };
+        // Written out: `array::from_fn` around the inlined exponential is
+        // left as an out-of-line loop.
+        [slip(0), slip(1)]
     }
 
     /// Set the mode for a body at rest in `x` under inputs `v`, `f`, `load`:
@@ -741,24 +797,9 @@ impl Drive {
     }
 
     /// Whether the step to `x1` (inputs `u1` at its end) crosses a switching
-    /// condition, from slip magnitudes `s0` at its start; and the slip
-    /// magnitudes at `x1` (meaningful where there is no event).
-    #[inline(always)]
-    fn event(&self, x1: &DriveState, u1: &SVector<f64, NU>, s0: [f64; 2]) -> (bool, [f64; 2]) {
-        let s1 = [0, 1].map(|k| {
-            match (
-                [&self.motor, &self.sled][k],
-                [self.mode.motor_stuck, self.mode.sled_stuck][k],
-            ) {
-                (Some(l), false) => l.slip_magnitude(x1[[idx::OMEGA_M, idx::V_SLED][k]]),
-                _ => 0.0,
-            }
-        });
-        self.event_at(x1, u1, s0, s1)
-    }
-
-    /// [`Drive::event`] with the slip magnitudes `st` at `x1` given (those of
-    /// the slipping bodies with dry friction are used).
+    /// condition, from slip magnitudes `s0` at its start and `st` at `x1`
+    /// (those of the slipping bodies with dry friction are used); and the
+    /// slip magnitudes at `x1` (meaningful where there is no event).
     #[inline(always)]
     fn event_at(
         &self,
@@ -928,7 +969,6 @@ impl Drive {
     #[inline(always)]
     fn slipping_tick(&mut self, x: &mut Lanes, span: &Span) -> std::result::Result<(), [f64; 2]> {
         const ROWS: [usize; 2] = [idx::OMEGA_M, idx::V_SLED];
-        const COLS_F: [usize; 2] = [input::FRICTION_MOTOR, input::FRICTION_SLED];
         let laws = &self.laws;
         let dirs = [self.dir_motor, self.dir_sled];
         let s0 = self.slips_both(x);
@@ -937,27 +977,24 @@ impl Drive {
         let m = &*self.free;
         let px = phi_x_sel(self.avx, m, x);
         let trial = held_sel::<true>(self.avx, m, &px, &u);
-        let mut uc = u;
+        let mut x1 = trial;
         let mut again = false;
         let mut st = [0.0; 2];
         for k in 0..2 {
-            let (l, dir, col) = (&laws[k], dirs[k], COLS_F[k]);
-            st[k] = l.slip_magnitude(trial[ROWS[k]]);
-            // `st + uc·dir` of the general attempt: `uc = −dir·s0` and
-            // `dir = ±1`, so that is `st − s0` exactly.
-            if (st[k] - s0[k]).abs() > l.corrector_eps {
-                uc[col] = 0.5 * (uc[col] - dir * st[k]);
+            st[k] = laws[k].slip_magnitude(trial[ROWS[k]]);
+            let ds = st[k] - s0[k];
+            if ds.abs() > laws[k].corrector_eps {
+                // The corrector: the friction ramped over the step from its
+                // start value to its value at the trial's end (Γ1's column).
+                axpy_sel(self.avx, &mut x1, &m.c[G1_FRICTION[k]], -dirs[k] * ds);
                 again = true;
             }
         }
-        let (x1, s1) = if again {
-            let x1 = held_sel::<true>(self.avx, m, &px, &uc);
-            (
-                x1,
-                std::array::from_fn(|k| laws[k].slip_magnitude(x1[ROWS[k]])),
-            )
+        let s1 = if again {
+            let near = |k: usize| laws[k].slip_magnitude_near(x1[ROWS[k]], trial[ROWS[k]], st[k]);
+            [near(0), near(1)]
         } else {
-            (trial, st)
+            st
         };
         // [`Drive::event_at`] for two slipping bodies.
         for k in 0..2 {
@@ -1026,12 +1063,12 @@ impl Drive {
 
     /// One attempt at a sub-step of `level` from `x`: voltage `v[0] → v[1]`
     /// and force `f[0] → f[1]` over it, slip magnitudes `s0` at its start.
-    /// The trial step; where a slipping body's Stribeck part changed over it,
-    /// the step again with the mean of its start and end values held (second
-    /// order in the Stribeck part; `Φ x0` is the same); then the event check
-    /// at the end. The trial's slip magnitudes serve the event check when the
-    /// corrector did not run (same state), sparing the exponentials. `None`
-    /// if the map failed.
+    /// The trial step with the start's slip magnitudes held; where a
+    /// slipping body's Stribeck part changed over it, the corrector adds the
+    /// ramp from its start value to its value at the trial's end (Γ1's
+    /// friction column: second order in the Stribeck part), and the slip
+    /// magnitudes at the corrected end follow from the trial's to first
+    /// order; then the event check at the end. `None` if the map failed.
     #[inline(always)]
     fn attempt(
         &mut self,
@@ -1049,42 +1086,38 @@ impl Drive {
         let m = self.map(mode, level).ok()?;
         let (dv, df) = (v[1] - v[0], f[1] - f[0]);
         let px = phi_x_sel(avx, m, &to_lanes(x));
-        let trial = from_lanes(&finish_sel(avx, m, &px, &u, dv, df));
-        let mut uc = u;
+        let trial = finish_sel(avx, m, &px, &u, dv, df);
+        let mut x1 = trial;
         let mut again = false;
         let mut st = [0.0; 2];
         let bodies = [
-            (
-                motor,
-                mode.motor_stuck,
-                dm,
-                idx::OMEGA_M,
-                input::FRICTION_MOTOR,
-            ),
-            (sled, mode.sled_stuck, ds, idx::V_SLED, input::FRICTION_SLED),
+            (motor, mode.motor_stuck, dm, idx::OMEGA_M, G1_FRICTION[0]),
+            (sled, mode.sled_stuck, ds, idx::V_SLED, G1_FRICTION[1]),
         ];
-        for (k, (law, stuck, dir, row, col)) in bodies.into_iter().enumerate() {
+        for (k, &(law, stuck, dir, row, col)) in bodies.iter().enumerate() {
             if let (Some(l), false) = (law, stuck) {
                 st[k] = l.slip_magnitude(trial[row]);
-                if (st[k] + uc[col] * dir).abs() > l.corrector_eps {
-                    uc[col] = 0.5 * (uc[col] - dir * st[k]);
+                let ds = st[k] - s0[k];
+                if ds.abs() > l.corrector_eps {
+                    axpy_sel(avx, &mut x1, &m.c[col], -dir * ds);
                     again = true;
                 }
             }
         }
-        let x1 = if again {
-            from_lanes(&finish_sel(avx, m, &px, &uc, dv, df))
-        } else {
-            trial
-        };
+        if again {
+            // The slip magnitudes at the corrected end, to first order from
+            // the trial's ([`FrictionLaw::slip_magnitude_near`]).
+            for (k, &(law, stuck, _, row, _)) in bodies.iter().enumerate() {
+                if let (Some(l), false) = (law, stuck) {
+                    st[k] = l.slip_magnitude_near(x1[row], trial[row], st[k]);
+                }
+            }
+        }
+        let x1 = from_lanes(&x1);
         let mut u1 = u;
         u1[input::VOLTAGE] = v[1];
         u1[input::FORCE] = f[1];
-        let (event, s1) = if again {
-            self.event(&x1, &u1, s0)
-        } else {
-            self.event_at(&x1, &u1, s0, st)
-        };
+        let (event, s1) = self.event_at(&x1, &u1, s0, st);
         Some(Attempt { event, x1, u1, s1 })
     }
 
@@ -1127,10 +1160,11 @@ impl Drive {
                     }
                     *x = t.x1;
                     self.switch(x, &t.u1);
-                    s0 = [0, 1].map(|k| match [&self.motor, &self.sled][k] {
+                    let slip = |k: usize| match [&self.motor, &self.sled][k] {
                         Some(l) => l.slip_magnitude(x[[idx::OMEGA_M, idx::V_SLED][k]]),
                         None => 0.0,
-                    });
+                    };
+                    s0 = [slip(0), slip(1)];
                 } else {
                     *x = t.x1;
                     s0 = t.s1;
@@ -1294,6 +1328,108 @@ mod tests {
             assert_eq!(fast.switch_state(), general.switch_state(), "tick {k}");
         }
         assert!(free > 1000 && stuck > 1000, "free {free}, stuck {stuck}");
+    }
+
+    /// The Stribeck hold's error bound (module doc), against a reference that
+    /// shares no stepping with the drive: RK4 with 1024 steps per tick on
+    /// `ẋ = A x + B u(x)` of the free plant ([`Plant::with_mode`]), each
+    /// slipping body's friction `−dir·[Fc + (Fs − Fc)·exp(−v²/vs²)]`
+    /// evaluated at every stage (`f64::exp`). A drive with dry friction on
+    /// both bodies and an elastic nut runs under a slow voltage sine, so that
+    /// both bodies pass through their Stribeck ranges; every straight
+    /// slipping tick accepted whole with a Stribeck part in play is redone by
+    /// the reference from the same start. The end velocities and positions
+    /// lie within the bound's impulse: a force error of at most
+    /// `E = STRIBECK_TOL·(Fs − Fc) + |S(v₁) − S(ṽ₁)|` on each body, whose effect on
+    /// state `r` is at most `E·∫₀ʰ |(e^{A(h−s)} b_f)_r| ds` (the integral from
+    /// the exact sub-step maps). The measured error is printed; it is second
+    /// order, far inside the bound.
+    #[test]
+    fn stribeck_hold_within_its_bound() {
+        use super::{Drive, DriveState, Mode, STRIBECK_TOL};
+        use crate::discretize::Discrete;
+        use crate::plant::{idx, input, Plant};
+        let p = fixtures::dry_elastic_axis();
+        let h = 2e-4;
+        let pl = Plant::with_mode(&p, Mode::FREE);
+        let (a, b) = (
+            pl.a.fixed_view::<7, 7>(0, 0).into_owned(),
+            pl.b.fixed_view::<7, 6>(0, 0).into_owned(),
+        );
+        let laws = [p.friction.motor().unwrap(), p.friction.sled().unwrap()];
+        let vs = [
+            p.friction.motor_stribeck_velocity_rad_per_s,
+            p.friction.sled_stribeck_velocity_m_per_s,
+        ];
+        let rows = [idx::OMEGA_M, idx::V_SLED];
+        let cols = [input::FRICTION_MOTOR, input::FRICTION_SLED];
+        let slip = |k: usize, v: f64| {
+            let l = &laws[k];
+            l.coulomb + (l.breakaway - l.coulomb) * (-(v / vs[k]).powi(2)).exp()
+        };
+        // ∫₀ʰ |(e^{A(h−s)} b_f)_r| ds per body, from n exact sub-steps.
+        let n = 1024;
+        let sub = Discrete::new(&pl, h / n as f64).unwrap();
+        let phi = sub.phi.fixed_view::<7, 7>(0, 0).into_owned();
+        let kernel: Vec<DriveState> = (0..2)
+            .map(|k| {
+                let mut g = sub.gamma0.fixed_view::<7, 1>(0, cols[k]).into_owned();
+                let mut acc = DriveState::zeros();
+                for _ in 0..n {
+                    acc += g.abs();
+                    g = phi * g;
+                }
+                acc
+            })
+            .collect();
+        let mut d = Drive::new(&p, h).unwrap();
+        let mut x = DriveState::zeros();
+        d.settle_mode(&x, 0.0, 0.0, 0.0);
+        let (mut checked, mut worst) = (0, 0.0f64);
+        for tick in 0..12_000 {
+            let v = 3.0 * (2.0 * PI * 1.0 * tick as f64 * h).sin();
+            let (x0, mode0, extra0) = (x, d.mode(), d.extra_steps);
+            let dirs = [d.dir_motor, d.dir_sled];
+            d.advance(&mut x, v, v, 0.0, 0.0, 0.0);
+            let z = |k: usize, s: &DriveState| (s[rows[k]] / vs[k]).powi(2);
+            let in_band = (0..2).any(|k| z(k, &x0) < 30.0 || z(k, &x) < 30.0);
+            if mode0 != Mode::FREE || d.extra_steps != extra0 || !in_band || tick % 7 != 0 {
+                continue;
+            }
+            let f = |s: &DriveState| {
+                let mut u = nalgebra::SVector::<f64, 6>::zeros();
+                u[input::VOLTAGE] = v;
+                for k in 0..2 {
+                    u[cols[k]] = -dirs[k] * slip(k, s[rows[k]]);
+                }
+                a * s + b * u
+            };
+            let (mut y, dt) = (x0, h / n as f64);
+            for _ in 0..n {
+                let k1 = f(&y);
+                let k2 = f(&(y + k1 * (dt / 2.0)));
+                let k3 = f(&(y + k2 * (dt / 2.0)));
+                let k4 = f(&(y + k3 * dt));
+                y += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
+            }
+            // The corrector's own change |S(v₁) − S(ṽ₁)| is below 10⁻³ of the
+            // tolerance here (module doc); 1 % of it is allowed for.
+            let e: Vec<f64> = (0..2)
+                .map(|k| STRIBECK_TOL * (laws[k].breakaway - laws[k].coulomb) * 1.01)
+                .collect();
+            for r in [idx::THETA_M, idx::OMEGA_M, idx::X_SLED, idx::V_SLED] {
+                let bound = e[0] * kernel[0][r] + e[1] * kernel[1][r];
+                let err = (x[r] - y[r]).abs();
+                assert!(
+                    err <= bound + 1e-12 * y[r].abs(),
+                    "tick {tick}, state {r}: {err:e} > {bound:e}"
+                );
+                worst = worst.max(err / bound);
+            }
+            checked += 1;
+        }
+        println!("{checked} ticks, worst error / bound {worst:.2e}");
+        assert!(checked > 100, "{checked}");
     }
 
     /// [`super::HoldRow::exceeds_stuck`] answers `|hold(x, u)| > fs` as

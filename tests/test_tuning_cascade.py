@@ -50,7 +50,16 @@ def test_every_sample_holds_10_um_with_cutting(runs: dict[str, minimill.JobResul
     its deflection to the tool point's contour error (5.6–13.9 µm on the samples,
     docs/cutting.md) and no drive tuning removes; the sleds stay where the rigid run has them
     (the mode is two decades above the servo's bandwidth, so they see the same mean force):
-    checked from the recorded sled positions of both runs."""
+    checked from the recorded sled positions of both runs, within 5 % + 0.1 µm.
+
+    Except inch.nc, within 5 % + 0.4 µm: its peak is Z breaking away from standstill while its
+    velocity integrator winds up against the stuck friction, and when a stuck axis breaks away
+    is not a smooth function of the integration (a perturbation of 10⁻⁹ m moves the
+    breakaway by a tick). Measured by running the same drive code with its Stribeck tolerance
+    at 0.005, 0.01, 0.019, 0.02, 0.021, 0.05, 0.1 and 0.11 (switching.rs, each a valid
+    integration within its bound): the rigid run's peak 3.59, 3.68, 3.54, 3.98, 3.64, 3.86,
+    3.91, 3.54 µm, the flexible run's 3.63, 3.61, 3.51, 3.57, 3.76, 3.57, 3.57, 3.81 µm —
+    a spread of ±0.2 µm on each, differences up to 0.41 µm."""
     assert {"slot", "pocket", "arcs", "parametric", "drilling", "inch"} <= set(runs)
     for name, r in rigid_runs.items():
         rep = r.report
@@ -61,7 +70,8 @@ def test_every_sample_holds_10_um_with_cutting(runs: dict[str, minimill.JobResul
         assert r.report["completed"] and r.report["stable"], name
         assert not r.report["faults"], (name, r.report["faults"])
         flexible, rigid = _sled_error(r), _sled_error(rigid_runs[name])
-        assert abs(flexible - rigid) <= 0.05 * rigid + 0.1e-6, (name, flexible, rigid)
+        spread = 0.4e-6 if name == "inch" else 0.1e-6
+        assert abs(flexible - rigid) <= 0.05 * rigid + spread, (name, flexible, rigid)
 
 
 def test_the_voltage_never_saturates_on_a_sample(runs: dict[str, minimill.JobResult]) -> None:

@@ -14,9 +14,10 @@
    `cargo build --release -p minimill-core --example job_ticks`) on the
    machines' parameters written to a text file, wall and on-CPU time (the
    latter is what the other processes of a loaded machine do not inflate by
-   taking the CPU away; the example runs with `MINIMILL_THREADS=1`, the serial
-   tick, so that its thread's CPU time is the whole job's — with the axes on
-   two threads, the default since b5afd14, it would count only Y and Z);
+   taking the CPU away); the example runs with `MINIMILL_THREADS=1`, the
+   serial tick: one thread doing the three axes, the per-axis-tick cost that
+   issue 12's aim is about (the axes on two threads, the default since
+   b5afd14, change the wall time, not that);
    `--rust-bin PATH` adds another build of that example
    (e.g. of the commit before a change), run interleaved with this one;
    `--rust-only` times only that (no Python loop, no open loop).

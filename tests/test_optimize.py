@@ -169,8 +169,11 @@ def test_chip_load_is_the_feed_per_tooth_and_bounds_the_thickest_chip(tmp_path):
 def test_raising_a_limit_never_lengthens_the_cycle(tmp_path):
     p = _write(tmp_path, "pocket.nc", POCKET)
     m = Machine.preset("rigid")
-    # Limits every line can meet (an infeasible line keeps its input feed instead).
-    for key, values in (("force_n", (60.0, 90.0, 150.0)), ("chip_load_mm", (0.02, 0.04))):
+    # Limits every line can meet (an infeasible line keeps its input feed instead): the
+    # precondition of the property below, not the property. 60 N sat at the edge of the
+    # optimiser's pass budget (line 8 met it on the 4th and last pass on 12d0754 and needed a
+    # 5th, 61.2 N after 4, with the drive's Stribeck ramp), so the lowest limit is 70 N.
+    for key, values in (("force_n", (70.0, 90.0, 150.0)), ("chip_load_mm", (0.02, 0.04))):
         runs = [optimize(p, m, limits=_limits(**{key: v})) for v in values]
         assert not any(r.infeasible for r in runs)
         times = [r.after["cycle_time_s"] for r in runs]

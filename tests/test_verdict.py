@@ -411,3 +411,27 @@ def test_the_summary_names_whose_stability_it_states(slot_report: dict[str, Any]
     first = console.export_text().splitlines()[0]
     assert words in first and "(stable)" not in first
     assert words in _summary_html(rep)
+
+
+def test_a_model_range_fault_does_not_call_the_servo_loops_unstable(
+        slot_report: dict[str, Any]) -> None:
+    """A figure past the model's range sets ``stable`` false (no stability is claimed over
+    it), but the loops did not diverge: the bracket says the stability is not judged, and
+    only a divergence or a hard stop says the loops are NOT stable."""
+    from rich.console import Console
+
+    from minimill.report import render_text
+
+    rep = json.loads(json.dumps(slot_report))
+    rep["stable"] = False
+    rep["faults"] = [{"kind": "model_range", "axis": None, "time_s": 1.0, "line": 7,
+                      "message": "model left its valid range"}]
+    console = Console(width=200, record=True, color_system=None)
+    render_text(rep, console)
+    first = console.export_text().splitlines()[0]
+    assert "(servo loops not judged: model out of its range)" in first, first
+    rep["faults"].append({"kind": "divergence", "axis": 0, "time_s": 1.0, "line": 7,
+                          "message": "diverged"})
+    console = Console(width=200, record=True, color_system=None)
+    render_text(rep, console)
+    assert "(servo loops NOT stable)" in console.export_text().splitlines()[0]

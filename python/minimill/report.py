@@ -264,6 +264,22 @@ def _tool_on_line(program: Program, machine: Machine, line: int | None) -> dict[
     return cutters.section(machine, cutters.own_entry(program, number or 0))
 
 
+def servo_loops_text(report: dict[str, Any]) -> str:
+    """The bracket after the verdict: the report key ``stable``, the drives' own stability.
+    ``stable`` is false both when a loop diverged (or a sled hit its stop) and when a figure
+    left the model's range (``model_range``: the stability is then not claimed); only the
+    first says the loops are unstable."""
+    if report["stable"] is None:
+        return "not simulated"
+    if report["stable"]:
+        return "servo loops stable"
+    kinds = {f["kind"] for f in report.get("faults", [])}
+    if "model_range" in kinds and not kinds & {"divergence", "hard_stop"} \
+            and report.get("completed", True):
+        return "servo loops not judged: model out of its range"
+    return "servo loops NOT stable"
+
+
 def _not_judged(chatter: dict[str, Any]) -> bool:
     """Whether the tool cut sideways but the monitor took no spectrum (``chatter.note``)."""
     return (chatter.get("note") or "").startswith(NOT_JUDGED)
@@ -377,8 +393,9 @@ def render_text(report: dict[str, Any], console: Console | None = None) -> None:
     verdict = _VERDICT_STYLE.get(report.get("verdict", ""), str(report.get("verdict")))
     # The servo loops' stability (report key ``stable``), named so: beside a chatter warning a bare
     # "stable" reads as a verdict on the cut.
-    loop = {True: "servo loops stable", False: "[bold red]servo loops NOT stable[/]",
-            None: "not simulated"}[report["stable"]]
+    loop = servo_loops_text(report)
+    if report["stable"] is False and not loop.startswith("servo loops not judged"):
+        loop = f"[bold red]{loop}[/]"
     console.print(
         f"[bold]{report['program']}[/] on [bold]{report['machine']}[/] machine: {verdict} "
         f"({loop}), cycle time {_cell(report['cycle_time_s'], '.3f')} s "

@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from minimill.report import NOT_JUDGED
+from minimill.report import NOT_JUDGED, servo_loops_text
 
 if TYPE_CHECKING:
     from minimill.run_folder import Run
@@ -399,8 +399,7 @@ def _fmt(v: Any, digits: int = 4) -> str:
 
 def _summary_html(report: dict[str, Any]) -> str:
     cls = {"ok": "ok", "warnings": "warn", "faults": "fault"}.get(report.get("verdict", ""), "")
-    stable = {True: "servo loops stable", False: "servo loops NOT stable",
-              None: "not simulated"}[report.get("stable")]
+    stable = servo_loops_text(report)
     rows = [("verdict", f"<b class='{cls}'>{_fmt(report.get('verdict'))}</b> ({stable})"),
             ("cycle time", f"{_fmt(report.get('cycle_time_s'))} s (planned "
                            f"{_fmt(report.get('planned_cycle_time_s'))} s)"),

@@ -186,6 +186,11 @@ class JobDict(TypedDict):
     max_contour_error_m: float
     max_contour_error_time_s: float | None
     max_contour_error_line: int | None
+    #: The sleds' own largest contour error (the tool point less the cutting tool's
+    #: deflection), its time and line; None where the tool point is the sleds'.
+    max_drives_contour_error_m: float | None
+    max_drives_contour_error_time_s: float | None
+    max_drives_contour_error_line: int | None
     faults: list[FaultDict]
     #: None without cutting.
     cutting: CuttingDict | None

@@ -93,6 +93,14 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
     source = None
     if worst_line is not None and 0 < worst_line <= len(lines):
         source = lines[worst_line - 1].strip()
+    # The sleds' own contour error: the tool point less the cutting tool's bending. Without a
+    # cutting tool mode the tool point is the sleds', and the two figures are one.
+    drives_m = raw.get("max_drives_contour_error_m")
+    if drives_m is None:
+        drives_m, drives_line = raw["max_contour_error_m"], worst_line
+    else:
+        drives_line = raw.get("max_drives_contour_error_line")
+        drives_line = int(drives_line) if drives_line is not None and drives_line > 0 else None
     cutting, chatter = _cutting_sections(raw.get("cutting"), lines, chatter_assessed(machine))
     if chatter is not None:
         chatter.update(_chatter_assessed(machine))
@@ -150,6 +158,8 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
         "worst_line": worst_line,
         "worst_line_source": source,
         "worst_time_s": _finite(raw.get("max_contour_error_time_s")),
+        "drives_contour_error_um": _finite(drives_m * 1e6),
+        "drives_worst_line": drives_line,
         "moves": move_count(program),
         "events": _events(program),
         "axes": axes,
@@ -183,6 +193,8 @@ def no_motion_report(program: Program, machine: Machine) -> dict[str, Any]:
         "worst_line": None,
         "worst_line_source": None,
         "worst_time_s": None,
+        "drives_contour_error_um": None,
+        "drives_worst_line": None,
         "moves": n,
         "events": _events(program),
         "axes": {a: {**empty, "demagnetization_exceeded": False} for a in AXES},
@@ -262,6 +274,20 @@ def _tool_on_line(program: Program, machine: Machine, line: int | None) -> dict[
 
     number = cutters.tool_at_lines(program).get(int(line)) if line is not None else None
     return cutters.section(machine, cutters.own_entry(program, number or 0))
+
+
+def drives_contour_text(report: dict[str, Any]) -> str | None:
+    """The drives' share of the contour error, where the cutting tool's bending makes the tool
+    point's figure larger than the sleds' (None where they are one figure).
+
+    A commissioning engineer judges the servo by the sleds; the rest of the tool point's error is
+    the tool bending and ringing under the cutting force, which no drive tuning removes."""
+    tool, drives = report.get("max_contour_error_um"), report.get("drives_contour_error_um")
+    if tool is None or drives is None or not tool - drives >= 0.005:
+        return None
+    line = report.get("drives_worst_line")
+    return (f"  drives alone {drives:.2f} µm" + (f" at line {line}" if line else "")
+            + " (the sleds; the rest is the tool bending in the cut)")
 
 
 def servo_loops_text(report: dict[str, Any]) -> str:
@@ -404,6 +430,9 @@ def render_text(report: dict[str, Any], console: Console | None = None) -> None:
         f"max contour error [bold]{_cell(report['max_contour_error_um'], '.2f')} µm[/]"
         + (f" at line {report['worst_line']}: {report['worst_line_source'] or ''}"
            if report["worst_line"] else ""))
+    drives = drives_contour_text(report)
+    if drives:
+        console.print(drives)
     # No vertical rules, the box's one space between columns, cells of 8 characters at most:
     # 4 + 8·8 + 8 = 76 columns.
     table = Table(title="per axis", title_justify="left", box=box.SIMPLE_HEAD, show_edge=False,

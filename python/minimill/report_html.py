@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from minimill.report import NOT_JUDGED, servo_loops_text
+from minimill.report import NOT_JUDGED, drives_contour_text, servo_loops_text
 
 if TYPE_CHECKING:
     from minimill.run_folder import Run
@@ -405,7 +405,8 @@ def _summary_html(report: dict[str, Any]) -> str:
                            f"{_fmt(report.get('planned_cycle_time_s'))} s)"),
             ("max contour error", f"{_fmt(report.get('max_contour_error_um'))} µm"
              + (f" at line {report['worst_line']}: <code>{_fmt(report.get('worst_line_source'))}</code>"
-                if report.get("worst_line") else "")),
+                if report.get("worst_line") else "")
+             + (f"<br>{html.escape(d.strip())}" if (d := drives_contour_text(report)) else "")),
             ("moves", _fmt(report.get("moves")))]
     cut = report.get("cutting")
     if cut:

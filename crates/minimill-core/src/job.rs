@@ -170,6 +170,10 @@ pub struct JobSim {
     max_contour_error_m: f64,
     /// Time and source line of the largest contour error.
     max_contour_error_at: Option<(f64, i32)>,
+    /// The sleds' own contour error (the tool point less the tool's deflection) where a
+    /// cutting tool mode bends the tool: its maximum, time and line. `None` while the
+    /// tool point is the sleds' (no cutting), where it is the contour error itself.
+    max_drives_contour_error: Option<(f64, f64, i32)>,
     stopped: bool,
     /// The cutting process, if the machine cuts ([`JobSim::set_cutting`]).
     cutting: Option<crate::cutting::in_job::JobCutting>,
@@ -400,6 +404,7 @@ impl JobSim {
             recording,
             max_contour_error_m: 0.0,
             max_contour_error_at: None,
+            max_drives_contour_error: None,
             stopped: false,
             cutting: None,
             limit_cycle: std::array::from_fn(|_| crate::oscillation::LimitCycle::new(ts)),
@@ -744,6 +749,7 @@ impl JobSim {
             &c.ref_acc[3 * i..3 * i + 3],
         );
         let mut tool = [0.0; 3];
+        let mut sled = [0.0; 3];
         let mut cmd = [0.0; 3];
         let record = self.record_this_tick();
         // Cutting force over this tick from the sleds' present state; each axis feels Ft = −F.
@@ -770,6 +776,7 @@ impl JobSim {
             let finite = sim.is_finite();
             add_tick(&mut self.metrics[a], r, &s, next_current, self.ts);
             cmd[a] = r;
+            sled[a] = s.position;
             // With cutting, the tool-side mode is the cutting process's sub-stepped one.
             tool[a] = s.position + q_cut.map_or(s.mode_deflection, |q| q[a]);
             if record {
@@ -811,6 +818,15 @@ impl JobSim {
             } else if self.limit_cycle[a].update(k, r, s.voltage, s.saturated) {
                 self.fault(FaultKind::Divergence, a, t, line, limit_cycle_message(a));
                 self.stopped = true;
+            }
+        }
+        if q_cut.is_some() {
+            // The drives' share of the contour error: the sleds' distance to the path, what
+            // a stiffer tool would leave (the tool's bending is the cutting process's, not
+            // a servo's; issue 12's contour targets are the drives').
+            let e = self.path.distance(&sled, &cmd, c.path_index[i] as usize);
+            if self.max_drives_contour_error.is_none_or(|(m, _, _)| e > m) {
+                self.max_drives_contour_error = Some((e, t, line));
             }
         }
         self.end_tick(&tool, &cmd, c.path_index[i], t, line, record);
@@ -892,6 +908,13 @@ impl JobSim {
     /// Time of the last simulated tick, s.
     pub fn simulated_time_s(&self) -> f64 {
         self.k.saturating_sub(1) as f64 * self.ts
+    }
+
+    /// The sleds' own largest contour error, m, with its tick's time and source
+    /// line: the tool point less the cutting tool's deflection. `None` without
+    /// cutting, where the tool point is the sleds' ([`JobSim::max_contour_error`]).
+    pub fn max_drives_contour_error(&self) -> Option<(f64, f64, i32)> {
+        self.max_drives_contour_error
     }
 
     /// Per-axis metrics (x, y, z).

@@ -25,6 +25,12 @@ pub struct JobDict {
     max_contour_error_m: f64,
     max_contour_error_time_s: Option<f64>,
     max_contour_error_line: Option<i32>,
+    /// The sleds' own largest contour error with its time and line, where a cutting
+    /// tool mode bends the tool point away from them (`None`: the tool point is the
+    /// sleds', so the figures above are theirs).
+    max_drives_contour_error_m: Option<f64>,
+    max_drives_contour_error_time_s: Option<f64>,
+    max_drives_contour_error_line: Option<i32>,
     faults: Vec<FaultDict>,
     /// `None` without cutting.
     cutting: Option<CuttingDict>,
@@ -251,6 +257,7 @@ impl JobDict {
     /// The result of `sim` so far; its recording moves out (so, once).
     pub fn take(sim: &mut JobSim) -> Self {
         let (max_contour_error_m, at) = sim.max_contour_error();
+        let drives = sim.max_drives_contour_error();
         let stock = sim.stock().map(|v| StockDict {
             origin_m: v.origin_m,
             cell_m: v.cell_m,
@@ -269,6 +276,9 @@ impl JobDict {
             max_contour_error_m,
             max_contour_error_time_s: at.map(|(t, _)| t),
             max_contour_error_line: at.map(|(_, l)| l),
+            max_drives_contour_error_m: drives.map(|(e, _, _)| e),
+            max_drives_contour_error_time_s: drives.map(|(_, t, _)| t),
+            max_drives_contour_error_line: drives.map(|(_, _, l)| l),
             faults: sim.faults().iter().map(FaultDict::from).collect(),
             cutting: sim.cutting_summary().as_ref().map(CuttingDict::from),
             stock,

@@ -98,3 +98,15 @@ def test_without_a_tool_mode_the_two_figures_are_one(tmp_path) -> None:
     off = _run(tmp_path, Machine.default().with_values({"cutting.enabled": False}))
     assert off.report["drives_contour_error_um"] == off.report["max_contour_error_um"]
     assert off.report["drives_worst_line"] == off.report["worst_line"]
+
+
+def test_a_report_of_an_earlier_version_still_reads(flexible) -> None:
+    """Run folders written before these keys existed lack them; they are read, not refused."""
+    from minimill import report_schema
+
+    _machine, r = flexible
+    old = {k: v for k, v in r.report.items() if not k.startswith("drives_")}
+    report_schema.check(old)
+    del old["max_contour_error_um"]
+    with pytest.raises(ValueError, match="max_contour_error_um: missing"):
+        report_schema.check(old)

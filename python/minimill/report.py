@@ -287,7 +287,7 @@ def drives_contour_text(report: dict[str, Any]) -> str | None:
         return None
     line = report.get("drives_worst_line")
     return (f"  drives alone {drives:.2f} µm" + (f" at line {line}" if line else "")
-            + " (the sleds; the rest is the tool bending in the cut)")
+            + "; the rest is the tool bending in the cut")
 
 
 def servo_loops_text(report: dict[str, Any]) -> str:

@@ -144,6 +144,11 @@ def _type_ok(spec: str, v: Any) -> bool:
     return isinstance(v, str)
 
 
+#: Keys added after run folders were first written: a report.json of an earlier version may lack
+#: them (its run is still read; every reader takes them with ``.get``).
+ADDED_LATER = frozenset({"drives_contour_error_um", "drives_worst_line"})
+
+
 def check(obj: Any, schema: Any = SCHEMA, path: str = "") -> None:
     """Raise ``ValueError`` naming the first key that is missing or of the wrong type."""
     where = path or "the report"
@@ -157,6 +162,8 @@ def check(obj: Any, schema: Any = SCHEMA, path: str = "") -> None:
         for k, spec in schema.items():
             sub = f"{path}.{k}" if path else k
             if k not in obj:
+                if sub in ADDED_LATER:
+                    continue
                 raise ValueError(f"{sub}: missing")
             check(obj[k], spec, sub)
     elif isinstance(schema, ListOf):

@@ -140,7 +140,11 @@ class OWordRunner:
         if not self.frames:
             raise LineError(f"o{header.label} {keyword} reached without a call", header.col)
         frame = self.frames[-1]
-        if frame.label != header.label:
+        # `return` leaves the sub that is running whatever its label: LinuxCNC's own examples
+        # (nc_files/retval.ngc, m73-demo.ngc) label it with the enclosing if's number, and
+        # rs274 checks only that a sub is running (interp_read.cc, read_o). An `endsub` ends
+        # the definition, so it carries the sub's own label.
+        if keyword == "endsub" and frame.label != header.label:
             raise LineError(
                 f"o{header.label} {keyword} inside subroutine o{frame.label}", header.col
             )

@@ -116,3 +116,29 @@ def test_hitting_the_travel_end_is_a_hard_stop(tmp_path: Path, force_n: float, e
         assert actual_mm.max() > stop_hi_mm - 0.5
     assert np.all(np.isfinite(actual_mm))
     assert_clean_report(report)
+
+
+def test_a_crash_that_breaks_the_tool_is_not_called_an_unstable_loop(tmp_path: Path) -> None:
+    """Found on LinuxCNC's nc_files/3D_Chips.ngc (scaled to fit): a Ø6 mm tool driven 15 mm
+    deep into the stock's side at 1.4 mm a tooth takes kilonewtons in one tick and breaks. The
+    X drive, its setpoint standing still, bangs between the saturations for a few milliseconds
+    while it recovers; the limit-cycle detector used to call that an unstable loop and stop the
+    run. A stable loop recovers from a load step: the run goes on, the sled returns to its
+    setpoint, and the loops are not judged (the force left the model's range)."""
+    p = tmp_path / "crash.nc"
+    p.write_text("G21 G90 G54\nS1600 M3\nG0 X20 Y-5 Z5\nG0 Z-15\nG1 Y10 F4500\nG4 P0.5\nM2\n")
+    machine = Machine.default()
+    assert all(bode(machine, a).info["stable"] for a in "xyz")  # the loops are stable
+    result = run_job(p, machine)
+    report = result.report
+    kinds = [f["kind"] for f in report["faults"]]
+    assert "tool_broken" in kinds
+    assert "divergence" not in kinds and "hard_stop" not in kinds
+    assert report["completed"]
+    from minimill.report import servo_loops_text
+    assert servo_loops_text(report) == "servo loops not judged: model out of its range"
+    # The X sled, knocked away by the crash, is back on its setpoint at the end of the dwell.
+    s = result.signals
+    assert abs(s["commanded"][-1, 0] - s["actual"][-1, 0]) < 5e-6
+    assert np.max(np.abs(s["commanded"][:, 0] - s["actual"][:, 0])) > 1e-5  # it was knocked
+    assert_clean_report(report)

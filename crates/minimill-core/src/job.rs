@@ -797,6 +797,10 @@ impl JobSim {
                     demag_message(a, s.current, self.demag[a]),
                 );
             }
+            if q_cut.is_some() {
+                // A crash's load step is a settling transient, not a limit cycle.
+                self.limit_cycle[a].load(ft[a]);
+            }
             if !finite || !s.position.is_finite() || s.current.abs() > self.runaway_current[a] {
                 self.fault(
                     FaultKind::Divergence,

@@ -13,6 +13,17 @@
 //! The thresholds were checked on the samples (default, paper and 20 m/s²
 //! machines: no false call) and on unstable gains (kp 1e6 V/m, kd 1e4 V·s/m,
 //! an undamped drive: called within 0.1–0.3 s of the first standstill).
+//!
+//! The loop's other input is the load. A stable loop hit by a load step — a
+//! tool crashing into the stock side with kilonewtons, or breaking — bangs
+//! between the saturations for a few milliseconds while it recovers, with its
+//! setpoint standing still: that is a settling transient too, not a limit
+//! cycle. So a change of the external force by more than [`LOAD_STEP_N`] in a
+//! tick ([`LimitCycle::load`], called by the job while it cuts) restarts the
+//! standstill hold as a setpoint move does. While the tool cuts, the
+//! tick-mean force changes at every tick (the tooth passing), so the
+//! detector judges standstills of setpoint and load: the jobs without cutting
+//! and the ticks after the tool left the material.
 
 /// Standstill of the setpoint before saturation counts, s (settling time allowed).
 pub const HOLD_S: f64 = 0.2;
@@ -20,6 +31,10 @@ pub const HOLD_S: f64 = 0.2;
 pub const WINDOW_S: f64 = 0.1;
 /// Sign reversals of the saturated voltage within the window that make a limit cycle.
 pub const FLIPS: usize = 3;
+/// Change of the external force in one tick that counts as a load step, N. A crash or a
+/// broken tool changes it by 10²–10⁴ N; a load that stands still (no cut, a constant
+/// weight) by nothing at all; 1 N is far below the one and far above rounding.
+pub const LOAD_STEP_N: f64 = 1.0;
 
 /// Limit-cycle detector of one axis (no allocation; one call per tick).
 #[derive(Debug, Clone)]
@@ -34,6 +49,8 @@ pub struct LimitCycle {
     /// Ticks of the last `FLIPS` reversals (ring).
     flips: [usize; FLIPS],
     count: usize,
+    /// The external force of the last [`LimitCycle::load`], N.
+    prev_load: f64,
 }
 
 impl LimitCycle {
@@ -47,7 +64,20 @@ impl LimitCycle {
             sign: 0,
             flips: [0; FLIPS],
             count: 0,
+            prev_load: 0.0,
         }
+    }
+
+    /// The external force `f` (N) on the axis this tick: a step of more than
+    /// [`LOAD_STEP_N`] restarts the standstill hold, like a setpoint move.
+    #[inline]
+    pub fn load(&mut self, f: f64) {
+        if (f - self.prev_load).abs() > LOAD_STEP_N {
+            self.still = 0;
+            self.sign = 0;
+            self.count = 0;
+        }
+        self.prev_load = f;
     }
 
     /// Feed tick `k`: setpoint `r`, the voltage and whether it was clamped.
@@ -95,6 +125,40 @@ mod tests {
         });
         // Third reversal after the hold: ticks 1050, 1100, 1150.
         assert_eq!(hit, Some(1150));
+    }
+
+    #[test]
+    fn a_load_step_restarts_the_hold_and_a_standing_load_does_not() {
+        // Bang-bang for 5 ms after a 10 kN step at tick 2000 (a crash), the setpoint still
+        // since tick 0: a settling transient, not called. Without the step the same bang-bang
+        // is called at its third reversal.
+        let bang = |k: usize| (2000..2025).contains(&k);
+        let v = |k: usize| if (k / 5) % 2 == 0 { 24.0 } else { -24.0 };
+        let mut d = LimitCycle::new(TS);
+        for k in 0..5000 {
+            d.load(if k >= 2000 { 1.0e4 } else { 0.0 });
+            assert!(
+                !d.update(k, 0.01, v(k), bang(k)),
+                "after the step, tick {k}"
+            );
+        }
+        let mut d = LimitCycle::new(TS);
+        let hit = (0..5000).find(|&k| {
+            d.load(35.0); // a constant weight
+            d.update(k, 0.01, v(k), bang(k))
+        });
+        assert_eq!(hit, Some(2015));
+        // A sustained limit cycle after the load settled is still called, a hold later.
+        let mut d = LimitCycle::new(TS);
+        let hit = (0..5000).find(|&k| {
+            d.load(if k >= 2000 { 1.0e4 } else { 0.0 });
+            d.update(k, 0.01, v(k), k >= 2000)
+        });
+        let hold = (HOLD_S / TS).ceil() as usize;
+        assert!(
+            hit.is_some_and(|k| k > 2000 + hold && k <= 2000 + hold + 20),
+            "{hit:?}"
+        );
     }
 
     #[test]

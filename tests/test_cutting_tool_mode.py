@@ -241,6 +241,10 @@ def test_a_cut_too_short_for_a_window_is_not_called_chatter_free(tmp_path: Path)
     render_text(rep, console)
     text = console.export_text()
     assert "chatter not judged" in text and "no chatter" not in text
+    # Nor does any line or operation say "no" where no spectrum was taken.
+    assert all(op["chatter"] is None for op in rep["cutting"]["operations"])
+    assert all(r["chatter"] is None for r in rep["cutting"]["worst_lines"])
+    assert all(r["chatter"] is None for r in job.lines.rows)
 
 
 def test_a_table_cutter_bends_by_its_own_beam(tmp_path: Path) -> None:

@@ -28,7 +28,7 @@ from minimill.cutting_table import LineTable
 from minimill.planner.feed_limits import feed_clamp_warning
 from minimill.planner.sampling import CHUNK
 from minimill.program import Program
-from minimill.report import build_report, chatter_assessed
+from minimill.report import build_report, chatter_column_judged
 from minimill.results import Result, panels, plain
 
 if TYPE_CHECKING:
@@ -413,6 +413,7 @@ def run_job(
         report["warnings"].extend(more)
         report["verdict"] = verdict_of(report["faults"], report["warnings"])
     table = LineTable.from_core((raw.get("cutting") or {}).get("lines"), lines,
-                                chatter_assessed=chatter_assessed(machine))
+                                chatter_assessed=chatter_column_judged(machine,
+                                                                       report["chatter"]))
     return JobResult(report, signals, program, motion, machine, lines, table,
                      stock=raw.get("stock"))

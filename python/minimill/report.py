@@ -124,8 +124,11 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
         from minimill.cutting_table import LineTable, line_warnings
 
         cfg = machine.to_dict()
+        judged = chatter_column_judged(machine, chatter)
         table = LineTable.from_core((raw.get("cutting") or {}).get("lines"), lines,
-                                    chatter_assessed=chatter_assessed(machine))
+                                    chatter_assessed=judged)
+        if not judged:
+            cutting["worst_lines"] = table.worst(10)
         warnings += line_warnings(table, cfg["tool"], cfg["spindle"])
         # The per-line figures summed per operation (minimill.operations).
         cutting["operations"] = operations(table.rows, tool_at_lines(program),
@@ -304,6 +307,14 @@ def servo_loops_text(report: dict[str, Any]) -> str:
             and report.get("completed", True):
         return "servo loops not judged: model out of its range"
     return "servo loops NOT stable"
+
+
+def chatter_column_judged(machine: Machine, chatter: dict[str, Any] | None) -> bool:
+    """Whether the per-line and per-operation chatter column may say yes or no: the tool
+    carries a mode that can chatter, and the monitor took a spectrum. Where the tool cut
+    sideways but never for one window (``chatter.note`` "chatter not judged"), the column is
+    None ("-"), never a "no" over cuts that were not looked at."""
+    return chatter_assessed(machine) and not (chatter is not None and _not_judged(chatter))
 
 
 def _not_judged(chatter: dict[str, Any]) -> bool:

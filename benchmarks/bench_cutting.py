@@ -25,7 +25,10 @@ imports included; the bytecode cache warmed first), the three interleaved
 ``--repeats`` times; medians. It prints the real-time factor of the whole process
 and of ``run_job``, by wall time and by the process's CPU time (on a loaded machine
 the wall time includes waiting for a CPU), and each tool's CPU cost against
-cutting off.
+cutting off. ``--against DIR`` runs every tool on a second build as well
+(``PYTHONPATH=DIR``, e.g. a copy of main's ``python/`` with its built extension),
+interleaved with this one run by run, so both see the same load; ``--env KEY=VALUE``
+sets a variable in every child (``MINIMILL_THREADS=1``: one thread).
 """
 
 from __future__ import annotations
@@ -93,9 +96,11 @@ print(json.dumps({"cycle_time_s": res.report["cycle_time_s"], "import_s": t1 - t
 """
 
 
-def run_child(job: Path, pythonpath: str | None, overrides: dict[str, object]) -> dict[str, float]:
+def run_child(job: Path, pythonpath: str | None, overrides: dict[str, object],
+              extra_env: dict[str, str] | None = None) -> dict[str, float]:
     """One fresh process running ``CHILD`` on ``job`` (as ``bench_job.run_child``)."""
     env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env.update(extra_env or {})
     if pythonpath:
         env["PYTHONPATH"] = pythonpath
     t0 = time.perf_counter()
@@ -107,26 +112,30 @@ def run_child(job: Path, pythonpath: str | None, overrides: dict[str, object]) -
 
 
 def side_by_side(minutes: float, repeats: int, tools: list[str], pythonpath: str | None,
-                 as_json: bool) -> None:
+                 as_json: bool, against: str | None = None, env: dict[str, str] | None = None) -> None:
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from bench_job import raster_program
 
+    # (label, PYTHONPATH): this build, and with --against another build, run interleaved.
+    builds = [("this", pythonpath)] + ([("against", against)] if against else [])
     with tempfile.TemporaryDirectory() as tmp:
         job = Path(tmp) / f"raster_{minutes:g}min.nc"
         job.write_text(raster_program(minutes / 60.0))
         for tool in tools:  # warm the bytecode cache (not counted)
-            run_child(job, pythonpath, TOOLS[tool])
-        runs: dict[str, list[dict[str, float]]] = {t: [] for t in tools}
+            for _, path in builds:
+                run_child(job, path, TOOLS[tool], env)
+        runs: dict[tuple[str, str], list[dict[str, float]]] = {(b, t): [] for b, _ in builds for t in tools}
         for _ in range(repeats):
             for tool in tools:
-                runs[tool].append(run_child(job, pythonpath, TOOLS[tool]))
+                for b, path in builds:
+                    runs[(b, tool)].append(run_child(job, path, TOOLS[tool], env))
     rows = []
-    for tool in tools:
-        rs = runs[tool]
+    for (build, tool), rs in runs.items():
         cycle = float(rs[0]["cycle_time_s"])
         keys = ("process_s", "process_cpu_s", "run_job_s", "run_job_cpu_s", "import_s")
         med = {k: statistics.median(float(r[k]) for r in rs) for k in keys}
         rows.append({
+            "build": build,
             "tool": tool,
             "substeps_per_tick": rs[0]["substeps_per_tick"],
             "chatter": rs[0]["chatter"],
@@ -138,17 +147,17 @@ def side_by_side(minutes: float, repeats: int, tools: list[str], pythonpath: str
             "realtime_run_job_cpu": round(cycle / med["run_job_cpu_s"], 1),
             "runs_process_s": [round(float(r["process_s"]), 3) for r in rs],
         })
-    off = next((r for r in rows if r["tool"] == "off"), None)
     for r in rows:
+        off = next((o for o in rows if o["tool"] == "off" and o["build"] == r["build"]), None)
         if off is not None:
             r["process_cpu_vs_off"] = round(float(r["process_cpu_s"]) / float(off["process_cpu_s"]), 2)
     if as_json:
         print(json.dumps(rows, indent=2))
         return
-    print(f"{'tool':>9} {'sub-steps':>9} {'simulated':>10} {'process':>9} {'x':>7} {'CPU':>7} {'x':>7} "
+    print(f"{'build':>8} {'tool':>9} {'sub-steps':>9} {'simulated':>10} {'process':>9} {'x':>7} {'CPU':>7} {'x':>7} "
           f"{'run_job':>8} {'x':>7} {'CPU':>7} {'x':>7} {'CPU vs off':>10}")
     for r in rows:
-        print(f"{r['tool']:>9} {r['substeps_per_tick'] or '-':>9} {r['cycle_time_s']:>9.1f}s "
+        print(f"{r['build']:>8} {r['tool']:>9} {r['substeps_per_tick'] or '-':>9} {r['cycle_time_s']:>9.1f}s "
               f"{r['process_s']:>8.2f}s {r['realtime_process']:>6.1f}x {r['process_cpu_s']:>6.2f}s "
               f"{r['realtime_process_cpu']:>6.1f}x {r['run_job_s']:>7.2f}s {r['realtime_run_job']:>6.1f}x "
               f"{r['run_job_cpu_s']:>6.2f}s {r['realtime_run_job_cpu']:>6.1f}x {r.get('process_cpu_vs_off', ''):>10}")
@@ -166,6 +175,11 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3, help="--side-by-side runs per tool (median)")
     ap.add_argument("--tools", default="rigid,flexible,off", help="--side-by-side tools, of " + ",".join(TOOLS))
     ap.add_argument("--pythonpath", help="--side-by-side: PYTHONPATH of the children (another checkout)")
+    ap.add_argument("--against", metavar="DIR",
+                    help="--side-by-side: also run each tool with PYTHONPATH=DIR (another build, e.g. a copy "
+                         "of main's python/ with its built extension), interleaved with this one")
+    ap.add_argument("--env", action="append", default=[], metavar="KEY=VALUE",
+                    help="--side-by-side: set in every child's environment (e.g. MINIMILL_THREADS=1)")
     args = ap.parse_args()
     if args.side_by_side:
         tools = [t.strip() for t in args.tools.split(",") if t.strip()]
@@ -173,7 +187,10 @@ def main() -> None:
         if bad or not tools or args.repeats < 1 or not args.minutes > 0:
             ap.error(f"--tools must name some of {', '.join(TOOLS)} (got {args.tools!r}), "
                      "--repeats >= 1 and --minutes > 0")
-        side_by_side(args.minutes, args.repeats, tools, args.pythonpath, args.json)
+        if any("=" not in e for e in args.env):
+            ap.error(f"--env takes KEY=VALUE (got {args.env!r})")
+        env = dict(e.split("=", 1) for e in args.env)
+        side_by_side(args.minutes, args.repeats, tools, args.pythonpath, args.json, args.against, env)
         return
 
     machine = Machine.default().with_values({

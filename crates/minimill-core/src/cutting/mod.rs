@@ -49,7 +49,9 @@
 //!
 //! The vibration (tool point minus commanded point, averaged over groups of
 //! sub-steps at four samples per period of the tool mode, [`substeps`]) feeds
-//! the chatter detector ([`monitor`]).
+//! the chatter detector ([`monitor`]), whose analysis runs behind the tick on
+//! a worker thread when the process may have one ([`monitor_feed`]: the same
+//! samples in the same order, the same results to the bit).
 
 pub mod drilling;
 pub mod engagement;
@@ -58,6 +60,7 @@ pub mod in_job;
 pub mod lines;
 pub mod mode;
 pub mod monitor;
+pub mod monitor_feed;
 pub mod phasor;
 pub mod regeneration;
 pub mod spectrum;
@@ -72,6 +75,7 @@ use force::{cutting_speed, process_damping_force, tangential_force, tooth_force,
 use lines::{LineTable, TickFigures};
 use mode::ToolMode;
 use monitor::{ChatterReport, Monitor, MonitorParams};
+use monitor_feed::{FeedCell, MonitorFeed};
 use phasor::Phasor;
 use regeneration::{chip_thickness, History, Stencil};
 use std::f64::consts::PI;
@@ -358,7 +362,9 @@ pub struct CuttingProcess {
     engagement: Engagement,
     history: History,
     modes: [Option<ToolMode>; 3],
-    monitor: Monitor,
+    /// The chatter monitor, its analysis on a worker thread when the process may
+    /// have one ([`monitor_feed`]).
+    monitor: FeedCell,
     ts: f64,
     n_sub: usize,
     /// Sub-steps per chatter-monitor sample.
@@ -566,7 +572,10 @@ impl CuttingProcess {
             stock,
             history: History::new(capacity),
             modes,
-            monitor: Monitor::new(p.monitor, servo_rate_hz * per_sample as f64),
+            monitor: FeedCell::new(MonitorFeed::new(
+                Monitor::new(p.monitor, servo_rate_hz * per_sample as f64),
+                MonitorFeed::threads_by_default(),
+            )),
             ts,
             n_sub,
             group: n_sub / per_sample,
@@ -672,6 +681,14 @@ impl CuttingProcess {
         self.last_removed = None;
     }
 
+    /// Run the chatter monitor's analysis inline (`false`) or on a worker thread
+    /// (`true`, [`monitor_feed`]); before the first tick (later: ignored). By
+    /// default on a worker unless `MINIMILL_THREADS=1` or one CPU; the results
+    /// are the same either way.
+    pub fn set_monitor_thread(&mut self, on: bool) {
+        self.monitor.get_mut().set_threaded(on);
+    }
+
     /// Tool-side mode deflection per axis, m (0 for non-modal axes).
     #[inline]
     pub fn deflection(&self) -> [f64; 3] {
@@ -705,8 +722,16 @@ impl CuttingProcess {
     pub fn summary(&self) -> CuttingSummary {
         let mut s = self.summary.clone();
         s.removed_volume_m3 = self.stock.removed_volume_m3();
-        s.chatter = self.monitor.report().clone();
-        s.lines = self.lines.rows().to_vec();
+        // The windows the line table has not had yet ([`monitor_feed`]: with the
+        // analysis on a worker, all of them).
+        let mut lines = self.lines.clone();
+        s.chatter = self.monitor.sync(|report, windows| {
+            for &(l, a, flagged) in windows {
+                lines.add_window(l, a, flagged);
+            }
+            report.clone()
+        });
+        s.lines = lines.rows().to_vec();
         s
     }
 
@@ -944,7 +969,7 @@ impl CuttingProcess {
                 // periods (a chattering tool leaves the cut for part of each period).
                 let in_cut = spinning && tk - self.last_cut_t <= 2.0 * t_tooth;
                 let v = [v_sum[0] * inv_group, v_sum[1] * inv_group];
-                self.monitor.push(tk, line, v, in_cut, f_tp, fz);
+                self.monitor.get_mut().push(tk, line, v, in_cut, f_tp, fz);
                 v_sum = [0.0; 2];
             }
             self.phase = phase1;
@@ -971,6 +996,7 @@ impl CuttingProcess {
         }
         let lines = &mut self.lines;
         self.monitor
+            .get_mut()
             .take_windows(|l, a, flagged| lines.add_window(l, a, flagged));
         let removed_before = self.stock.removed_volume_m3();
         if !self.broken {
@@ -1046,11 +1072,6 @@ impl CuttingProcess {
                 self.p.strength.rupture_strength_pa * 1e-9,
             ),
         });
-    }
-
-    /// The per-line table so far.
-    pub fn lines(&self) -> &LineTable {
-        &self.lines
     }
 
     /// Force on the tool (N) of all teeth with the tool point at `p`, tooth 0

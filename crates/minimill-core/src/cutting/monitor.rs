@@ -222,6 +222,12 @@ impl Monitor {
         self.windows.clear();
     }
 
+    /// Windows analysed and not yet taken ([`Monitor::take_windows`]): (centre
+    /// line, non-harmonic RMS, flagged).
+    pub fn windows(&self) -> &[(i32, f64, bool)] {
+        &self.windows
+    }
+
     /// What has been found so far.
     pub fn report(&self) -> &ChatterReport {
         &self.report

@@ -522,6 +522,16 @@ fn job_cutting_chatter_agrees_with_the_lobes_with_process_damping() {
 /// axes `[x, y]` (X alone: the 1-DOF lobes; else the 2-DOF ones), process
 /// damping `c_pd` (N/m) in both: no chatter below, chatter above at the lobe's
 /// frequency (5 %), the swing bounded.
+/// `modal` as an axis's `compliance.model: modal` (m, k = mω², c = 2ζmω).
+fn modal_compliance(modal: &crate::chatter::ModalParams) -> ComplianceParams {
+    ComplianceParams {
+        model: ComplianceModel::Modal,
+        stiffness_n_per_m: modal.stiffness(),
+        damping_n_s_per_m: 2.0 * modal.damping_ratio * modal.omega_n() * modal.mass_kg,
+        mass_kg: modal.mass_kg,
+    }
+}
+
 fn lobes_agreement(
     modal: &crate::chatter::ModalParams,
     axes: [bool; 2],
@@ -531,12 +541,7 @@ fn lobes_agreement(
     c_pd: f64,
 ) {
     use crate::chatter::{critical_depth, CutParams, Milling, SdOptions, ToolModes};
-    let mode = ComplianceParams {
-        model: ComplianceModel::Modal,
-        stiffness_n_per_m: modal.stiffness(),
-        damping_n_s_per_m: 2.0 * modal.damping_ratio * modal.omega_n() * modal.mass_kg,
-        mass_kg: modal.mass_kg,
-    };
+    let mode = modal_compliance(modal);
     let rigid = rigid();
     let mut p = params(
         2,
@@ -786,4 +791,72 @@ fn force_past_the_rupture_load_breaks_the_tool() {
     let after: Vec<_> = run.iter().filter(|s| s.0 > t_break + 2e-4).collect();
     assert!(after.len() > 1000 && after.iter().all(|s| s.2 == [0.0; 3]));
     assert_eq!(c.stock().removed_volume_m3(), 0.0);
+}
+
+/// The chatter monitor's analysis on its worker thread ([`monitor_feed`]) gives
+/// the summary of the inline monitor to the bit — report, per-line windows,
+/// everything — on a chattering slot of the default tool (1.25× the
+/// semi-discretization's critical depth, 1.2 s: ≈ 26 batches, 12 windows, chatter
+/// declared), with summaries and a copy of the process taken mid-run (which
+/// must not change what comes after), over lines that change every 0.1 s.
+#[test]
+fn monitor_on_its_worker_gives_the_inline_summary_to_the_bit() {
+    use crate::chatter::{critical_depth, CutParams, Milling, SdOptions};
+    let modal = default_tool_mode();
+    let (kt, kr, rpm) = (767e6, 168.8e6, 21_200.0);
+    let mode = modal_compliance(&modal);
+    let r = rigid();
+    let mut p = params(2, shear_only(kt, kr), 40);
+    p.stock.max_m[0] = 0.1;
+    p.stock.min_m[2] = -0.01;
+    let cut = CutParams::new(2, kt, kr, 1.0, Milling::Down).unwrap();
+    let b = 1.25
+        * critical_depth(&modal, &cut, rpm, &SdOptions::default())
+            .unwrap()
+            .depth_m;
+    let fz = 1e-4f64.min(0.09 / (1.2 * 2.0 * rpm / 60.0));
+    let v = fz * 2.0 * rpm / 60.0;
+    let n = (1.2 * SERVO) as usize;
+    let run = |threaded: bool| {
+        let (x0, z) = (-0.004, 0.01 - b);
+        let mut cp =
+            CuttingProcess::new(&p, [&mode, &r, &r], SERVO, &vec![rpm; n], [x0, 0.0, z]).unwrap();
+        cp.set_monitor_thread(threaded);
+        let mut mid = Vec::new();
+        let mut copy = None;
+        // Tick `i`, on a line that changes every 500 ticks.
+        let step = |cp: &mut CuttingProcess, i: usize| {
+            let t = i as f64 / SERVO;
+            let (s, sv) = ([x0 + v * t, 0.0, z], [v, 0.0, 0.0]);
+            cp.tick(t, 3 + (i / 500) as i32, rpm, &s, &sv, &s, &sv);
+        };
+        for i in 0..n {
+            step(&mut cp, i);
+            if i % 1700 == 1699 {
+                mid.push(format!("{:?}", cp.summary()));
+            }
+            if i == 3000 {
+                copy = Some(cp.clone());
+            }
+        }
+        assert_eq!(cp.monitor.get_mut().has_worker(), threaded);
+        // The copy goes on from where it was taken, as the original did.
+        let mut c = copy.unwrap();
+        for i in 3001..n {
+            step(&mut c, i);
+        }
+        (cp.summary(), mid, format!("{:?}", c.summary()))
+    };
+    let (inline, inline_mid, inline_copy) = run(false);
+    let (worker, worker_mid, worker_copy) = run(true);
+    assert!(
+        inline.chatter.detected && inline.chatter.windows >= 10,
+        "{:?}",
+        inline.chatter
+    );
+    assert!(inline.lines.iter().filter(|l| l.chatter).count() >= 5);
+    assert_eq!(format!("{inline:?}"), format!("{worker:?}"));
+    assert_eq!(inline_mid, worker_mid);
+    assert_eq!(inline_copy, worker_copy);
+    assert_eq!(inline_copy, format!("{inline:?}"));
 }

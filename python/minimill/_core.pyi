@@ -219,7 +219,9 @@ def simulate_job(
     (~2 s without cutting) simulated with the GIL released; Ctrl-C raises
     KeyboardInterrupt, `progress(fraction)` is called between chunks. Without cutting the
     axes run on two threads (X and Z beside Y; ``MINIMILL_THREADS=1`` in the environment
-    when the job starts: one thread), with the same results to the bit. With ``cutting`` (the machine's ``tool``, ``material``,
+    when the job starts: one thread), with the same results to the bit; with cutting the
+    chatter monitor's analysis runs on a worker thread (the same switch, the same results).
+    With ``cutting`` (the machine's ``tool``, ``material``,
     ``stock`` and ``cutting`` sections, and optionally ``cutters``, see
     :func:`minimill.job.cutting_config`) and ``spindle_rpm`` (one signed value per
     sample), the cutting process runs too (the result's ``cutting``, ``stock`` and

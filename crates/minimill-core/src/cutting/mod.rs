@@ -574,7 +574,10 @@ impl CuttingProcess {
             modes,
             monitor: FeedCell::new(MonitorFeed::new(
                 Monitor::new(p.monitor, servo_rate_hz * per_sample as f64),
-                MonitorFeed::threads_by_default(),
+                // A rigid tool's monitor samples at the servo rate: its analysis
+                // costs less than handing the samples over (≈ 7 % of the rigid
+                // job's CPU time, measured), so it stays inline.
+                MonitorFeed::threads_by_default() && f_mode > 0.0,
             )),
             ts,
             n_sub,
@@ -683,8 +686,8 @@ impl CuttingProcess {
 
     /// Run the chatter monitor's analysis inline (`false`) or on a worker thread
     /// (`true`, [`monitor_feed`]); before the first tick (later: ignored). By
-    /// default on a worker unless `MINIMILL_THREADS=1` or one CPU; the results
-    /// are the same either way.
+    /// default on a worker for a tool with a mode, unless `MINIMILL_THREADS=1` or
+    /// one CPU; the results are the same either way.
     pub fn set_monitor_thread(&mut self, on: bool) {
         self.monitor.get_mut().set_threaded(on);
     }

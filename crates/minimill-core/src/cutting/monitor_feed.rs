@@ -22,8 +22,10 @@
 //! sample pushed so far; the job may go on ticking after it. The worker
 //! starts with the first full batch (a short run never starts one), and not at
 //! all when `MINIMILL_THREADS=1` is set or the process has one CPU (as the
-//! job's axis threads, `job.rs`): then the monitor runs inline, draining its
-//! windows into the line table tick by tick, as it always did.
+//! job's axis threads, `job.rs`), nor for a rigid tool (its monitor samples at
+//! the servo rate, an analysis cheaper than the handing over): then the monitor
+//! runs inline, draining its windows into the line table tick by tick, as it
+//! always did.
 
 use super::monitor::{ChatterReport, Monitor};
 use std::sync::mpsc::{channel, sync_channel, Receiver, Sender, SyncSender};

@@ -108,12 +108,31 @@ struct ClampedPi {
 
 impl ClampedPi {
     /// `feedforward` is added inside the clamp.
-    #[inline]
+    ///
+    /// Within the limit (the usual tick) the output is `u` itself, so the
+    /// clamp is taken only on the saturated branch: `clamp_sym(u, l) = u`
+    /// for `|u| ≤ l` (and for a NaN `u`, which fails the compare on either
+    /// side), so the result is the same to the bit, and the predicted branch
+    /// takes the clamp's compares off the chain from the error to the output.
+    #[inline(always)]
     fn update(&mut self, e: f64, feedforward: f64) -> (f64, bool) {
         let rest = self.kp * e + feedforward;
         let i_trial = self.integral + e * self.ts;
-        let mut u = rest + self.ki * i_trial;
-        if u.abs() > self.limit && u * e > 0.0 {
+        let u = rest + self.ki * i_trial;
+        if u.abs() > self.limit {
+            self.saturated(u, e, rest, i_trial)
+        } else {
+            self.integral = i_trial;
+            (u, false)
+        }
+    }
+
+    /// [`ClampedPi::update`] past the limit: the integrator holds if `u`
+    /// pushes further out (`u·e > 0`), and the output is clamped.
+    #[cold]
+    #[inline(never)]
+    fn saturated(&mut self, mut u: f64, e: f64, rest: f64, i_trial: f64) -> (f64, bool) {
+        if u * e > 0.0 {
             u = rest + self.ki * self.integral;
         } else {
             self.integral = i_trial;
@@ -139,6 +158,8 @@ pub struct Cascade {
     inv_ts: f64,
     /// Low-pass coefficient β of the speed estimate; 1 = unfiltered.
     beta: f64,
+    /// `β ≠ 1`.
+    filtered: bool,
     velocity: ClampedPi,
     current: ClampedPi,
     /// Previous encoder reading; `None` before the first tick.
@@ -163,6 +184,7 @@ impl Cascade {
             friction: Default::default(),
             inv_ts: 1.0 / ts,
             beta,
+            filtered: beta != 1.0,
             velocity: ClampedPi {
                 kp: p.kv,
                 ki: p.kiv,
@@ -190,7 +212,12 @@ impl Cascade {
         let y_prev = self.y_prev.unwrap_or(y);
         self.y_prev = Some(y);
         let v_raw = (y - y_prev) * self.inv_ts;
-        let v = self.v_prev + self.beta * (v_raw - self.v_prev);
+        // β = 1 (no speed filter) multiplies by one, exactly: skipped.
+        let v = if self.filtered {
+            self.v_prev + self.beta * (v_raw - self.v_prev)
+        } else {
+            self.v_prev + (v_raw - self.v_prev)
+        };
         self.v_prev = v;
         let v_ref = self.kp_pos * (r - y) + self.vff * r_dot;
         let (i_ref, _) = self

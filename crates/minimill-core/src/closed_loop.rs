@@ -85,6 +85,9 @@ pub struct AxisSim {
     x: Lanes,
     /// Mode states `[q, q̇]`.
     q: SVector<f64, 2>,
+    /// The mode's step from `q = 0` without force gives `q = +0` to the bit
+    /// (the tick then skips it).
+    mode_rest: bool,
     ts: f64,
 }
 
@@ -185,6 +188,11 @@ impl AxisSim {
                 Law::Cascade(c)
             }
         };
+        let mode_rest = mode.as_ref().is_some_and(|(phi, g, g1)| {
+            let z = SVector::<f64, 2>::zeros();
+            let q1 = mode_step(phi, g, g1, &z, 0.0, 0.0);
+            q1.iter().all(|v| v.to_bits() == 0)
+        });
         let x: DriveState = x9.fixed_rows::<ND>(0).into_owned();
         let mut drive = Drive::new(p, ts)?;
         drive.settle_mode(&x, v_hold, 0.0, p.sled.load_force_n);
@@ -197,6 +205,7 @@ impl AxisSim {
             law,
             x: to_lanes(&x),
             q: SVector::zeros(),
+            mode_rest,
             plant,
             ts,
         })
@@ -291,10 +300,30 @@ impl AxisSim {
         self.drive
             .advance_lanes(&mut self.x, voltage, voltage, f0, f1, self.load);
         if let Some((phi, g, g1)) = &self.mode {
-            self.q = phi * self.q + g * f0 + g1 * (f1 - f0);
+            // At rest without force (`q`, `f0`, `f1` all +0, the mode of a job
+            // without cutting) the update is skipped where it gives +0 again
+            // (`mode_rest`): the same arguments give the same result to the bit.
+            let zero =
+                (self.q[0].to_bits() | self.q[1].to_bits() | f0.to_bits() | f1.to_bits()) == 0;
+            if !(zero && self.mode_rest) {
+                self.q = mode_step(phi, g, g1, &self.q, f0, f1);
+            }
         }
         sample
     }
+}
+
+/// The tool-side mode over one tick: `q1 = Φ q + γ_F f0 + γ1_F (f1 − f0)`.
+#[inline(always)]
+fn mode_step(
+    phi: &SMatrix<f64, 2, 2>,
+    g: &SVector<f64, 2>,
+    g1: &SVector<f64, 2>,
+    q: &SVector<f64, 2>,
+    f0: f64,
+    f1: f64,
+) -> SVector<f64, 2> {
+    phi * q + g * f0 + g1 * (f1 - f0)
 }
 
 /// Per-tick record of a closed-loop run.

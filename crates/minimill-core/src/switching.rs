@@ -178,11 +178,47 @@ mod avx {
     #[inline]
     #[target_feature(enable = "avx")]
     fn axpy(acc: &mut [__m256d; 2], col: &[f64; 8], s: f64) {
+        let p = product(col, s);
+        for (a, p) in acc.iter_mut().zip(p) {
+            *a = _mm256_add_pd(*a, p);
+        }
+    }
+
+    /// `col · s` on the halves of a column.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    fn product(col: &[f64; 8], s: f64) -> [__m256d; 2] {
         let s = _mm256_set1_pd(s);
-        for (h, a) in acc.iter_mut().enumerate() {
-            // SAFETY: four f64 from `col[4h]` lie within the column.
-            let c = unsafe { _mm256_loadu_pd(col.as_ptr().add(4 * h)) };
-            *a = _mm256_add_pd(*a, _mm256_mul_pd(c, s));
+        // SAFETY: four f64 from `col[4h]` lie within the column.
+        std::array::from_fn(|h| unsafe {
+            _mm256_mul_pd(_mm256_loadu_pd(col.as_ptr().add(4 * h)), s)
+        })
+    }
+
+    /// [`super::InputSum`] on the halves of a column.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    fn sum_add(c: &mut Option<[__m256d; 2]>, col: &[f64; 8], s: f64) {
+        match c {
+            None => *c = Some(product(col, s)),
+            Some(a) => axpy(a, col, s),
+        }
+    }
+
+    /// `px + c` ([`super::InputSum::onto`]).
+    #[inline]
+    #[target_feature(enable = "avx")]
+    fn onto(px: &Lanes, c: Option<[__m256d; 2]>) -> [__m256d; 2] {
+        // SAFETY: `px` holds eight f64.
+        let p = unsafe {
+            [
+                _mm256_loadu_pd(px.as_ptr()),
+                _mm256_loadu_pd(px.as_ptr().add(4)),
+            ]
+        };
+        match c {
+            None => p,
+            Some(c) => [_mm256_add_pd(p[0], c[0]), _mm256_add_pd(p[1], c[1])],
         }
     }
 
@@ -228,39 +264,26 @@ mod avx {
     #[inline]
     #[target_feature(enable = "avx")]
     pub(super) fn held<const SLIP: bool>(m: &Map, px: &Lanes, u: &[f64; 5]) -> Lanes {
-        let mut c = [_mm256_setzero_pd(); 2];
+        let mut c = None;
         for (j, &uj) in u.iter().enumerate() {
             if super::held_input_taken::<SLIP>(j, uj) {
-                axpy(&mut c, &m.c[ND + j], uj);
+                sum_add(&mut c, &m.c[ND + j], uj);
             }
         }
-        // SAFETY: `px` holds eight f64.
-        let x1 = unsafe {
-            [
-                _mm256_add_pd(_mm256_loadu_pd(px.as_ptr()), c[0]),
-                _mm256_add_pd(_mm256_loadu_pd(px.as_ptr().add(4)), c[1]),
-            ]
-        };
-        store(&x1)
+        store(&onto(px, c))
     }
 
     /// [`super::finish_lanes`].
     #[inline]
     #[target_feature(enable = "avx")]
     pub(super) fn finish(m: &Map, px: &Lanes, u: &SVector<f64, NU>, dv: f64, df: f64) -> Lanes {
-        let mut c = [_mm256_setzero_pd(); 2];
+        let mut c = None;
         for j in 0..NU {
             if u[j] != 0.0 {
-                axpy(&mut c, &m.c[ND + j], u[j]);
+                sum_add(&mut c, &m.c[ND + j], u[j]);
             }
         }
-        // SAFETY: `px` holds eight f64.
-        let mut x1 = unsafe {
-            [
-                _mm256_add_pd(_mm256_loadu_pd(px.as_ptr()), c[0]),
-                _mm256_add_pd(_mm256_loadu_pd(px.as_ptr().add(4)), c[1]),
-            ]
-        };
+        let mut x1 = onto(px, c);
         if dv != 0.0 {
             axpy(&mut x1, &m.c[ND + NU], dv);
         }
@@ -300,13 +323,13 @@ fn phi_x(m: &Map, x0: &[f64]) -> [f64; LANES] {
 /// skipped, which changes at most the sign of a zero.
 #[inline(always)]
 fn finish_lanes(m: &Map, phi_x0: &[f64; LANES], u: &SVector<f64, NU>, dv: f64, df: f64) -> Lanes {
-    let mut c = [0.0; LANES];
+    let mut c = InputSum::EMPTY;
     for j in 0..NU {
         if u[j] != 0.0 {
-            axpy(&mut c, &m.c[ND + j], u[j]);
+            c.add(&m.c[ND + j], u[j]);
         }
     }
-    let mut x1: Lanes = std::array::from_fn(|r| phi_x0[r] + c[r]);
+    let mut x1 = c.onto(phi_x0);
     if dv != 0.0 {
         axpy(&mut x1, &m.c[ND + NU], dv);
     }
@@ -326,13 +349,49 @@ fn finish_lanes(m: &Map, phi_x0: &[f64; LANES], u: &SVector<f64, NU>, dv: f64, d
 /// bit.
 #[inline(always)]
 fn held_lanes<const SLIP: bool>(m: &Map, phi_x0: &[f64; LANES], u: &[f64; 5]) -> Lanes {
-    let mut c = [0.0; LANES];
+    let mut c = InputSum::EMPTY;
     for (j, &uj) in u.iter().enumerate() {
         if held_input_taken::<SLIP>(j, uj) {
-            axpy(&mut c, &m.c[ND + j], uj);
+            c.add(&m.c[ND + j], uj);
         }
     }
-    std::array::from_fn(|r| phi_x0[r] + c[r])
+    c.onto(phi_x0)
+}
+
+/// The inputs' part `c = Γ0 u` of a step, summed column by column in order
+/// from its first term (not from a zero: `0 + p` is `p` but for `p = −0`),
+/// and added to the state's part `Φ x0` at the end.
+///
+/// The same result to the bit as the sum from a zero: two sums of the same
+/// terms in the same order that differ only in their start value, `+0` or
+/// the first term, agree wherever a partial sum is nonzero (`0 + p = p` for
+/// `p ≠ 0`), so they can differ only in the sign of a zero. `Φ x0` is never
+/// `−0` ([`phi_x`] sums from `+0`, and a sum is `−0` only when both terms
+/// are), and `a + (±0) = a` for every `a ≠ −0`, so `Φ x0 + c` is the same
+/// either way; with no term at all it is `Φ x0 + 0 = Φ x0`. The start's add
+/// was on the chain from the voltage (the first input) to the end state.
+struct InputSum(Option<[f64; LANES]>);
+
+impl InputSum {
+    const EMPTY: InputSum = InputSum(None);
+
+    /// `c += col · s`.
+    #[inline(always)]
+    fn add(&mut self, col: &[f64; LANES], s: f64) {
+        match &mut self.0 {
+            None => self.0 = Some(std::array::from_fn(|r| col[r] * s)),
+            Some(a) => axpy(a, col, s),
+        }
+    }
+
+    /// `px + c`.
+    #[inline(always)]
+    fn onto(self, px: &[f64; LANES]) -> Lanes {
+        match self.0 {
+            None => *px,
+            Some(c) => std::array::from_fn(|r| px[r] + c[r]),
+        }
+    }
 }
 
 /// Whether [`held_lanes`] adds input `j` of value `uj`.
@@ -503,6 +562,8 @@ pub struct Drive {
     /// Whether anything can switch (dry friction or backlash).
     switching: bool,
     mode: Mode,
+    /// The path of the present mode ([`Drive::refresh_kind`]).
+    kind: TickKind,
     dir_motor: f64,
     dir_sled: f64,
     /// Sub-steps taken beyond one per tick (diagnostics).
@@ -569,6 +630,7 @@ impl Drive {
             r: p.screw_ratio(),
             switching: false,
             mode: Mode::FREE,
+            kind: TickKind::General,
             dir_motor: 1.0,
             dir_sled: 1.0,
             extra_steps: 0,
@@ -594,6 +656,7 @@ impl Drive {
                 BreakawayBand::of(s.breakaway, d.hold_sled[0].gain),
             ];
         }
+        d.refresh_kind();
         Ok(d)
     }
 
@@ -615,6 +678,7 @@ impl Drive {
     /// Take over [`Drive::switch_state`] of another drive of the same axis.
     pub fn set_switch_state(&mut self, s: (Mode, f64, f64)) {
         (self.mode, self.dir_motor, self.dir_sled) = s;
+        self.refresh_kind();
     }
 
     #[inline]
@@ -794,6 +858,7 @@ impl Drive {
                 };
             }
         }
+        self.refresh_kind();
     }
 
     /// Whether the step to `x1` (inputs `u1` at its end) crosses a switching
@@ -886,6 +951,7 @@ impl Drive {
                 }
             }
         }
+        self.refresh_kind();
     }
 
     /// Advance `x` over one tick: voltage `v0 → v1` and external force
@@ -900,42 +966,61 @@ impl Drive {
     /// [`Drive::advance`] of a padded state (see [`Lanes`]).
     #[inline(always)]
     pub fn advance_lanes(&mut self, x: &mut Lanes, v0: f64, v1: f64, f0: f64, f1: f64, load: f64) {
-        if !self.switching {
-            let u = self.inputs_lanes(x, v0, f0, load);
-            let m = &*self.free;
-            *x = self.finish_fast(m, &self.phi_x_fast(m, x), &u, v1 - v0, f1 - f0);
-            return;
-        }
+        let held = v1 == v0 && f1 == f0;
+        let straight = match self.kind {
+            TickKind::Linear => {
+                let u = self.inputs_lanes(x, v0, f0, load);
+                let m = &*self.free;
+                *x = self.finish_fast(m, &self.phi_x_fast(m, x), &u, v1 - v0, f1 - f0);
+                return;
+            }
+            TickKind::Slipping if held => {
+                let (va, fa) = held_inputs(v0, f0);
+                Some(self.slipping_tick(x, va, fa, load))
+            }
+            TickKind::Stuck if held => {
+                let (va, fa) = held_inputs(v0, f0);
+                self.stuck_tick(x, va, fa, load)
+            }
+            _ => None,
+        };
         let span = Span {
             v: [v0, v1],
             f: [f0, f1],
             load,
         };
-        if self.slip_fast && v1 == v0 && f1 == f0 {
-            let straight = if self.mode == Mode::FREE {
-                Some(self.slipping_tick(x, &span))
-            } else if self.mode == STUCK {
-                self.stuck_tick(x, &span)
-            } else {
-                None
-            };
-            if let Some(done) = straight {
-                if let Err(s0) = done {
-                    self.extra_steps += 1;
-                    let mut xd = from_lanes(x);
-                    let done = self.locate(&mut xd, &span, s0, 1);
-                    *x = to_lanes(&xd);
-                    if !done {
-                        return;
-                    }
+        match straight {
+            Some(Ok(())) => {}
+            Some(Err(s0)) => {
+                self.extra_steps += 1;
+                let mut xd = from_lanes(x);
+                let done = self.locate(&mut xd, &span, s0, 1);
+                *x = to_lanes(&xd);
+                if !done {
+                    return;
                 }
-                self.slip_key = [x[idx::OMEGA_M].to_bits(), x[idx::V_SLED].to_bits()];
+            }
+            None => {
+                let mut xd = from_lanes(x);
+                self.advance_modes(&mut xd, &span);
+                *x = to_lanes(&xd);
                 return;
             }
         }
-        let mut xd = from_lanes(x);
-        self.advance_modes(&mut xd, &span);
-        *x = to_lanes(&xd);
+        self.slip_key = [x[idx::OMEGA_M].to_bits(), x[idx::V_SLED].to_bits()];
+    }
+
+    /// The [`TickKind`] of the present mode (after every change of mode).
+    fn refresh_kind(&mut self) {
+        self.kind = if !self.switching {
+            TickKind::Linear
+        } else if self.slip_fast && self.mode == Mode::FREE {
+            TickKind::Slipping
+        } else if self.slip_fast && self.mode == STUCK {
+            TickKind::Stuck
+        } else {
+            TickKind::General
+        };
     }
 
     /// The ticks of [`Drive::advance_lanes`] outside its straight cases.
@@ -967,13 +1052,18 @@ impl Drive {
     /// `Err(s0)` (the slip magnitudes at the start) when the tick holds an
     /// event, the state unchanged.
     #[inline(always)]
-    fn slipping_tick(&mut self, x: &mut Lanes, span: &Span) -> std::result::Result<(), [f64; 2]> {
+    fn slipping_tick(
+        &mut self,
+        x: &mut Lanes,
+        va: f64,
+        fa: f64,
+        load: f64,
+    ) -> std::result::Result<(), [f64; 2]> {
         const ROWS: [usize; 2] = [idx::OMEGA_M, idx::V_SLED];
         let laws = &self.laws;
         let dirs = [self.dir_motor, self.dir_sled];
         let s0 = self.slips_both(x);
-        let (va, fa) = span.held();
-        let u = [va, fa, span.load, -dirs[0] * s0[0], -dirs[1] * s0[1]];
+        let u = [va, fa, load, -dirs[0] * s0[0], -dirs[1] * s0[1]];
         let m = &*self.free;
         let px = phi_x_sel(self.avx, m, x);
         let trial = held_sel::<true>(self.avx, m, &px, &u);
@@ -1022,22 +1112,23 @@ impl Drive {
     fn stuck_tick(
         &mut self,
         x: &mut Lanes,
-        span: &Span,
+        va: f64,
+        fa: f64,
+        load: f64,
     ) -> Option<std::result::Result<(), [f64; 2]>> {
         let m = self.maps[STUCK.index() * (LEVELS + 1)].as_deref()?;
         let s0 = self.slips_both(x);
-        let (va, fa) = span.held();
         let (vb, fb) = (va, fa);
         // [`Drive::inputs`]: no friction input of a stuck body, nut offset 0.
-        let u = [va, fa, span.load, 0.0, 0.0];
+        let u = [va, fa, load, 0.0, 0.0];
         let px = phi_x_sel(self.avx, m, x);
         let x1 = held_sel::<false>(self.avx, m, &px, &u);
         // [`Drive::event_at`] for two stuck bodies (contact index 0) at the
         // end inputs `[vb, fb, load, 0, 0, 0]`.
         let xd = from_lanes(&x1);
         let [bm, bs] = &self.stuck_bands;
-        if self.hold_motor[0].exceeds_stuck(&xd, vb, fb, span.load, bm)
-            || self.hold_sled[0].exceeds_stuck(&xd, vb, fb, span.load, bs)
+        if self.hold_motor[0].exceeds_stuck(&xd, vb, fb, load, bm)
+            || self.hold_sled[0].exceeds_stuck(&xd, vb, fb, load, bs)
         {
             return Some(Err(s0));
         }
@@ -1197,15 +1288,27 @@ impl Span {
     }
 }
 
-impl Span {
-    /// Voltage and force over a tick where both are constant (`v[1] = v[0]`,
-    /// `f[1] = f[0]`): [`Span::whole`]'s ends, `a + (a − a)·0` and
-    /// `a + (a − a)`, are `a + 0` for a finite `a` (`−0` becomes `+0`), and
-    /// the increments over the tick are 0.
-    #[inline(always)]
-    fn held(&self) -> (f64, f64) {
-        (self.v[0] + 0.0, self.f[0] + 0.0)
-    }
+/// Voltage and force over a tick where both are constant (`v1 = v0`,
+/// `f1 = f0`): [`Span::whole`]'s ends, `a + (a − a)·0` and `a + (a − a)`,
+/// are `a + 0` for a finite `a` (`−0` becomes `+0`), and the increments over
+/// the tick are 0.
+#[inline(always)]
+fn held_inputs(v0: f64, f0: f64) -> (f64, f64) {
+    (v0 + 0.0, f0 + 0.0)
+}
+
+/// Which of [`Drive::advance_lanes`]'s paths the present mode takes (kept by
+/// [`Drive::refresh_kind`] wherever the mode changes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum TickKind {
+    /// Nothing can switch: one exact step of the free map.
+    Linear,
+    /// Both bodies slipping on the straight path ([`Drive::slipping_tick`]).
+    Slipping,
+    /// Both bodies stuck on the straight path ([`Drive::stuck_tick`]).
+    Stuck,
+    /// Everything else ([`Drive::advance_modes`]).
+    General,
 }
 
 /// What one attempt at a sub-step found ([`Drive::attempt`]).

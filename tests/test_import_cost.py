@@ -3,8 +3,8 @@
 ``import minimill`` and ``run_job`` without text output must not load the
 modules a job does not need — rich (the text report), yaml (machine files),
 matplotlib and scipy (plots, analysis), minimill.dynamics (open_loop /
-step_response), minimill.chatter — since every whole-process run pays for
-them. Checked in a fresh interpreter; the lazy names still resolve."""
+step_response), minimill.chatter, the per-operation table (no cutting
+here) — since every whole-process run pays for them. Checked in a fresh interpreter; the lazy names still resolve."""
 
 from __future__ import annotations
 
@@ -20,7 +20,8 @@ import json, sys
 from minimill import Machine, run_job
 m = Machine.default().with_values({"cutting.enabled": False})
 run_job(sys.argv[1], m)
-heavy = ("rich", "yaml", "matplotlib", "scipy", "minimill.dynamics", "minimill.chatter")
+heavy = ("rich", "yaml", "matplotlib", "scipy", "minimill.dynamics", "minimill.chatter",
+         "minimill.operations")
 loaded = sorted(n for n in heavy if n in sys.modules)
 import minimill
 lazy_ok = callable(minimill.open_loop) and callable(minimill.step_response)

@@ -10,8 +10,6 @@ table").
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -122,6 +120,9 @@ class LineTable:
 
     def to_csv(self) -> str:
         """The table as CSV text, a header of ``name [unit]`` columns."""
+        import csv
+        import io
+
         out = io.StringIO()
         w = csv.writer(out, lineterminator="\n")
         w.writerow([f"{name} [{unit}]" if unit else name for name, unit in COLUMNS])

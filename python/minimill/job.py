@@ -12,12 +12,10 @@ result.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -32,6 +30,8 @@ from minimill.report import build_report, chatter_column_judged
 from minimill.results import Result, panels, plain
 
 if TYPE_CHECKING:
+    from pathlib import Path
+
     from matplotlib.figure import Figure
 
 #: Names of the recorded signals (all SI; arrays of shape (n,) or (n, 3)).
@@ -92,6 +92,8 @@ class JobResult(Result):
     def to_json(self, **kw: Any) -> str:
         """The report as JSON text (deterministic: sorted keys, fixed precision;
         ``kw`` to :func:`json.dumps`)."""
+        import json
+
         return json.dumps(self.to_dict(), **{"indent": 2, "sort_keys": True, "allow_nan": False,
                                              **kw}) + "\n"
 
@@ -115,6 +117,8 @@ class JobResult(Result):
         temporary folder beside ``out_dir``, renamed into place when complete; an
         existing run folder there is replaced whole. Returns the final paths.
         """
+        from pathlib import Path
+
         from minimill import run_folder
         from minimill.files import atomic_dir
 

@@ -13,7 +13,6 @@ from typing import TYPE_CHECKING, Any
 
 from minimill.config import AXES, Machine
 from minimill.cutters import tool_at_lines
-from minimill.operations import TEXT_COLUMNS, cycle_lines, operations, text_cells
 from minimill.planner.geometry import move_count
 from minimill.program import Program
 from minimill.verdict import assess
@@ -122,6 +121,7 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
                        "message": f.get("message", f["kind"])})
     if cutting is not None:
         from minimill.cutting_table import LineTable, line_warnings
+        from minimill.operations import cycle_lines, operations
 
         cfg = machine.to_dict()
         judged = chatter_column_judged(machine, chatter)
@@ -483,6 +483,8 @@ def render_text(report: dict[str, Any], console: Console | None = None) -> None:
             + f", surface error {_cell(ch['surface_error_um'], '.2f')} µm")
     ops = (cut or {}).get("operations") or []
     if cut and cut["cutting_time_s"] and ops:
+        from minimill.operations import TEXT_COLUMNS, text_cells
+
         # The columns' widths and the box's single spaces: 80 columns at most.
         table = Table(title="per operation", title_justify="left", box=box.SIMPLE_HEAD,
                       show_edge=False, pad_edge=False, padding=(0, 0))

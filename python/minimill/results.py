@@ -19,11 +19,9 @@ Every public result follows it: ``OpenLoopResult``, ``StepResponse``
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import os
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
@@ -31,6 +29,8 @@ import numpy as np
 from minimill import _core
 
 if TYPE_CHECKING:
+    from pathlib import Path
+
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
@@ -78,6 +78,8 @@ class Result:
     def to_json(self, **kw: Any) -> str:
         """:meth:`to_dict` as JSON text (``kw`` goes to :func:`json.dumps`;
         strict JSON: no NaN, which :meth:`to_dict` already maps to null)."""
+        import json
+
         return json.dumps(plain(self.to_dict()), **{"allow_nan": False, **kw})
 
 

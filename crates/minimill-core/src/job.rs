@@ -13,8 +13,9 @@
 //!
 //! Without cutting the axes are independent until the contour error, so a
 //! chunk of [`PARALLEL_MIN_TICKS`] ticks or more runs axis by axis, X and Z
-//! on a second thread beside Y (`job/axis_pass.rs`), with the results of the
-//! serial tick to the bit; `MINIMILL_THREADS=1` in the environment when the
+//! on a second thread beside Y and the contour error behind them on the
+//! calling thread (`job/axis_pass.rs`), with the results of the serial tick
+//! to the bit; `MINIMILL_THREADS=1` in the environment when the
 //! job starts, or [`JobSim::set_axis_threads`], keeps it on one thread. With
 //! cutting the tool couples the axes at every tick: the serial tick.
 //!
@@ -42,10 +43,15 @@ use crate::error::{Error, Result};
 use crate::metrics::AxisMetrics;
 use crate::params::AxisParams;
 pub use axis_pass::PARALLEL_MIN_TICKS;
-use axis_pass::{AxisInputs, AxisLimits, AxisPass, AxisState};
+use axis_pass::{AxisInputs, AxisLimits, AxisOut, AxisPass, AxisState, Progress, DONE};
 
 mod axis_pass;
 mod helper;
+
+/// How long the contour pass spins for the helper's next published ticks
+/// before it sleeps until the helper is done ([`JobSim::contour_behind`]):
+/// about ten publications of an idle helper (256 ticks of two axes, ≈ 25 µs).
+const SPIN_FOR: std::time::Duration = std::time::Duration::from_micros(250);
 
 /// Most recorded samples reserved before the run (≈ 1 h at 1 kHz, ~0.5 GB of signals).
 const RESERVE_MAX: usize = 4_000_000;
@@ -247,14 +253,15 @@ fn pass<const N: usize>(
     st: [AxisState<'_>; N],
     lim: [&AxisLimits; N],
     c: &AxisInputs<'_>,
+    progress: Option<&Progress>,
 ) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
-        unsafe { pass_avx2(p, st, lim, c) };
+        unsafe { pass_avx2(p, st, lim, c, progress) };
         return;
     }
-    axis_pass::run_group(p, st, lim, c);
+    axis_pass::run_group(p, st, lim, c, progress);
 }
 
 /// [`pass`] for AVX2.
@@ -268,8 +275,9 @@ unsafe fn pass_avx2<const N: usize>(
     st: [AxisState<'_>; N],
     lim: [&AxisLimits; N],
     c: &AxisInputs<'_>,
+    progress: Option<&Progress>,
 ) {
-    axis_pass::run_group(p, st, lim, c);
+    axis_pass::run_group(p, st, lim, c, progress);
 }
 
 /// One tick of an axis into its metrics: the state at the tick's start
@@ -600,10 +608,11 @@ impl JobSim {
     }
 
     /// A checked chunk without cutting, axis by axis ([`axis_pass`]): X and Z
-    /// on a second thread, Y on this one, then the contour error and the
-    /// recording tick by tick, up to the end of the chunk or the tick in which
-    /// an axis stopped the job. True when the second thread came late
-    /// ([`helper::Joined::late`]).
+    /// on a second thread, Y on this one, and on this one then the contour
+    /// error and the recording tick by tick behind the second thread's pass
+    /// ([`JobSim::contour_behind`]), up to the end of the chunk or the tick
+    /// in which an axis stopped the job. True when the second thread came
+    /// late ([`helper::Joined::late`]).
     fn axis_passes(&mut self, c: &JobChunk<'_>) -> bool {
         let inputs = AxisInputs {
             ref_pos: c.ref_pos,
@@ -623,95 +632,182 @@ impl JobSim {
         if self.helper.is_none() {
             self.helper = helper::Helper::start();
         }
-        let Some(helper) = &self.helper else {
+        let Some(helper) = self.helper.take() else {
             // No second thread to be had: the serial tick.
             self.ticks_dispatch(c);
             return true;
         };
-        let joined = {
-            // The axes' states move out of the job and back (≈ 3 kB each): X's
-            // and Z's to the helper's stack, Y's to this one's, so that the
-            // two threads' stores never share a cache line (false sharing).
-            let mut out = self.axes.drain(..);
-            let mut take = |a: usize| {
-                let sim = out.next().expect("three axes");
-                (sim, self.metrics[a].clone(), self.limit_cycle[a].clone())
-            };
-            let (x, mut y, z) = (take(0), take(1), take(2));
-            drop(out);
-            let mut back = None;
-            let [px, py, pz] = &mut self.passes;
-            let (lim, inputs, back_ref) = (&lim, &inputs, &mut back);
-            let joined = helper.join(
-                move || {
-                    let (mut x, mut z) = (x, z);
-                    let (sx, mx, lx) = (&mut x.0, &mut x.1, &mut x.2);
-                    let (sz, mz, lz) = (&mut z.0, &mut z.1, &mut z.2);
-                    #[rustfmt::skip]
-                    let st = [
-                        AxisState { sim: sx, metrics: mx, limit_cycle: lx },
-                        AxisState { sim: sz, metrics: mz, limit_cycle: lz },
-                    ];
-                    pass([px, pz], st, [&lim[0], &lim[2]], inputs);
-                    *back_ref = Some((x, z));
-                },
-                || {
-                    let (sim, metrics, limit_cycle) = (&mut y.0, &mut y.1, &mut y.2);
-                    let st = AxisState {
-                        sim,
-                        metrics,
-                        limit_cycle,
-                    };
-                    pass([py], [st], [&lim[1]], inputs);
-                },
-            );
-            let (x, z) = back.expect("the X and Z pass ran");
-            for (a, (sim, metrics, limit_cycle)) in [x, y, z].into_iter().enumerate() {
-                self.axes.push(sim);
-                self.metrics[a] = metrics;
-                self.limit_cycle[a] = limit_cycle;
-            }
-            joined
-        };
         let n = c.len();
-        let end = self
-            .passes
+        // Out of the job while the passes run (`Vec::new` does not allocate),
+        // with room for the whole chunk: X's and Z's outputs must not move
+        // while this thread reads them behind the helper.
+        let mut passes = std::mem::take(&mut self.passes);
+        for p in &mut passes {
+            p.out.clear();
+            p.out.reserve(n);
+        }
+        let (x_out, z_out) = (passes[0].out.as_ptr(), passes[2].out.as_ptr());
+        let progress = Progress::default();
+        // The axes' states move out of the job and back (≈ 3 kB each): X's
+        // and Z's to the helper's stack, Y's to this one's, so that the
+        // two threads' stores never share a cache line (false sharing).
+        let mut out = self.axes.drain(..);
+        let mut take = |a: usize| {
+            let sim = out.next().expect("three axes");
+            (sim, self.metrics[a].clone(), self.limit_cycle[a].clone())
+        };
+        let (x, mut y, z) = (take(0), take(1), take(2));
+        drop(out);
+        let mut back = None;
+        let [px, py, pz] = &mut passes;
+        let (lim_ref, inputs_ref, back_ref, progress_ref) = (&lim, &inputs, &mut back, &progress);
+        let joined = helper.join(
+            move || {
+                let (mut x, mut z) = (x, z);
+                let (sx, mx, lx) = (&mut x.0, &mut x.1, &mut x.2);
+                let (sz, mz, lz) = (&mut z.0, &mut z.1, &mut z.2);
+                #[rustfmt::skip]
+                let st = [
+                    AxisState { sim: sx, metrics: mx, limit_cycle: lx },
+                    AxisState { sim: sz, metrics: mz, limit_cycle: lz },
+                ];
+                pass(
+                    [px, pz],
+                    st,
+                    [&lim_ref[0], &lim_ref[2]],
+                    inputs_ref,
+                    Some(progress_ref),
+                );
+                *back_ref = Some((x, z));
+            },
+            |lent| {
+                let (sim, metrics, limit_cycle) = (&mut y.0, &mut y.1, &mut y.2);
+                let st = AxisState {
+                    sim,
+                    metrics,
+                    limit_cycle,
+                };
+                pass([py], [st], [&lim[1]], &inputs, None);
+                // X and Z not started yet: run them here first.
+                lent.take_back();
+                // SAFETY: `x_out` and `z_out` point into X's and Z's buffers,
+                // which hold room for the whole chunk (reserved above) and
+                // are only pushed to during the pass.
+                unsafe { self.contour_behind(c, &py.out, [x_out, z_out], &progress, lent) };
+            },
+        );
+        let (x, z) = back.expect("the X and Z pass ran");
+        for (a, (sim, metrics, limit_cycle)) in [x, y, z].into_iter().enumerate() {
+            self.axes.push(sim);
+            self.metrics[a] = metrics;
+            self.limit_cycle[a] = limit_cycle;
+        }
+        self.helper = Some(helper);
+        let end = passes
             .iter()
             .filter_map(|p| p.stop)
             .min()
             .map_or(n, |s| s + 1);
-        for ((p, m), l) in self.passes.iter_mut().zip(&mut self.metrics).zip(&lim) {
+        debug_assert_eq!(self.k, inputs.k0 + end, "the contour pass ran to the stop");
+        for ((p, m), l) in passes.iter_mut().zip(&mut self.metrics).zip(&lim) {
             p.truncate(m, l, &inputs, end);
         }
-        axis_pass::merge_faults(&self.passes, &mut self.faults);
-        // Out of the job while the ticks end (`Vec::new` does not allocate).
-        let passes = std::mem::take(&mut self.passes);
-        let [ox, oy, oz] = [0, 1, 2].map(|a| &passes[a].out[..end]);
-        for i in 0..end {
-            let k = self.k;
-            let t = k as f64 * self.ts;
-            let line = c.line[i];
-            let record = self.record_this_tick();
-            let cmd = [c.ref_pos[3 * i], c.ref_pos[3 * i + 1], c.ref_pos[3 * i + 2]];
-            let out = [&ox[i], &oy[i], &oz[i]];
-            if record {
-                let rec = &mut self.recording;
-                for (r, o) in cmd.iter().zip(out) {
-                    rec.commanded.push(*r);
-                    rec.actual.push(o.position);
-                    rec.encoder.push(o.encoder);
-                    rec.current.push(o.current);
-                    rec.voltage.push(o.voltage);
-                }
-            }
-            let tool = out.map(|o| o.tool);
-            self.end_tick(&tool, &cmd, c.path_index[i], t, line, record);
-        }
+        axis_pass::merge_faults(&passes, &mut self.faults);
         if passes.iter().any(|p| p.stop.is_some()) {
             self.stopped = true;
         }
         self.passes = passes;
         joined.late()
+    }
+
+    /// The contour error, its maximum and the recording of the chunk's ticks,
+    /// tick by tick, behind the helper's pass of X and Z: the ticks it has
+    /// published ([`Progress`]) and Y has run, to the first of their ends
+    /// (the tick in which an axis stopped the job, or the chunk's end). When
+    /// it catches up it spins; when the helper publishes nothing for
+    /// [`SPIN_FOR`] (ten of its publications: it lost its CPU on a loaded
+    /// machine) it sleeps until the helper is done and takes the rest then.
+    /// That waiting is not counted as its work ([`helper::Lent::waited`]).
+    ///
+    /// # Safety
+    /// `xz[0]` and `xz[1]` point to X's and Z's outputs for this chunk, whose
+    /// ticks below the published count are written and no longer change.
+    unsafe fn contour_behind(
+        &mut self,
+        c: &JobChunk<'_>,
+        oy: &[AxisOut],
+        xz: [*const AxisOut; 2],
+        progress: &Progress,
+        lent: &helper::Lent<'_>,
+    ) {
+        let y_end = oy.len();
+        let mut i = 0;
+        let mut waiting: Option<std::time::Instant> = None;
+        let mut spins = 0u32;
+        loop {
+            let v = progress.0.load(std::sync::atomic::Ordering::Acquire);
+            let (published, done) = (v & !DONE, v & DONE != 0);
+            let upto = published.min(y_end);
+            if upto > i {
+                if let Some(w) = waiting.take() {
+                    lent.waited(w.elapsed());
+                }
+                // SAFETY: the helper wrote ticks below `published` before
+                // storing it (Release, read with Acquire above) and writes only
+                // later ones from then on; the buffers do not move (caller).
+                let (ox, oz) = unsafe {
+                    (
+                        std::slice::from_raw_parts(xz[0], upto),
+                        std::slice::from_raw_parts(xz[1], upto),
+                    )
+                };
+                for j in i..upto {
+                    self.contour_tick(c, j, [&ox[j], &oy[j], &oz[j]]);
+                }
+                i = upto;
+                spins = 0;
+            }
+            if done || i >= y_end {
+                break;
+            }
+            if upto == i {
+                let since = *waiting.get_or_insert_with(std::time::Instant::now);
+                spins = spins.wrapping_add(1);
+                if spins.is_multiple_of(64) && since.elapsed() > SPIN_FOR {
+                    lent.waited(since.elapsed());
+                    waiting = None;
+                    lent.wait_for_helper();
+                } else {
+                    std::hint::spin_loop();
+                }
+            }
+        }
+        if let Some(w) = waiting {
+            lent.waited(w.elapsed());
+        }
+    }
+
+    /// Tick `i` of the chunk after the axis passes: the recording of the
+    /// three axes' outputs, then the contour error ([`JobSim::end_tick`]).
+    #[inline(always)]
+    fn contour_tick(&mut self, c: &JobChunk<'_>, i: usize, out: [&AxisOut; 3]) {
+        let k = self.k;
+        let t = k as f64 * self.ts;
+        let line = c.line[i];
+        let record = self.record_this_tick();
+        let cmd = [c.ref_pos[3 * i], c.ref_pos[3 * i + 1], c.ref_pos[3 * i + 2]];
+        if record {
+            let rec = &mut self.recording;
+            for (r, o) in cmd.iter().zip(out) {
+                rec.commanded.push(*r);
+                rec.actual.push(o.position);
+                rec.encoder.push(o.encoder);
+                rec.current.push(o.current);
+                rec.voltage.push(o.voltage);
+            }
+        }
+        let tool = out.map(|o| o.tool);
+        self.end_tick(&tool, &cmd, c.path_index[i], t, line, record);
     }
 
     /// The ticks of a checked chunk, until the chunk ends or a fault stops the run.

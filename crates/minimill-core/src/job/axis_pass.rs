@@ -1,11 +1,13 @@
 //! A job without cutting, axis by axis: the axes run through the whole
 //! chunk in passes of their own — X and Z together on a second thread, Y on
-//! the calling one — and one serial pass then takes the contour error, its
-//! maximum and the recording tick by tick on the calling thread. (Measured on
-//! the six-minute raster, where X moves and Y and Z mostly stand: X alone
-//! beside Y, Z and the contour pass left the caller with twice the helper's
-//! work; X and Z beside Y and the contour pass are about even, and so they
-//! are when all three move.)
+//! the calling one — and the calling thread then takes the contour error, its
+//! maximum and the recording tick by tick, right behind the second thread's
+//! pass (it publishes how far it has got, [`Progress`]), so that the contour
+//! pass overlaps X's and Z's instead of following them. (Measured on the
+//! six-minute raster, where X moves and Y and Z mostly stand: X alone beside
+//! Y, Z and the contour pass left the caller with twice the helper's work; X
+//! and Z beside Y and the contour pass are about even, and so they are when
+//! all three move.)
 //!
 //! Without cutting the axes do not act on each other: an axis's tick reads
 //! only its own state and its own setpoints, so its ticks are the same
@@ -28,13 +30,14 @@ use super::{Fault, FaultKind};
 use crate::closed_loop::AxisSim;
 use crate::metrics::AxisMetrics;
 use crate::oscillation::LimitCycle;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Chunks shorter than this run the serial tick: below it the second
 /// thread's start (≈ 30–60 µs here) is not paid back (an axis-tick is
 /// ≈ 25–60 ns, so a 2000-tick chunk's pass of one axis is ≈ 0.1 ms).
 pub const PARALLEL_MIN_TICKS: usize = 2000;
 
-/// What one tick of one axis gave: what the serial pass (contour error,
+/// What one tick of one axis gave: what the contour pass (contour error,
 /// recording) reads, and what a replay of the metrics needs.
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct AxisOut {
@@ -102,19 +105,39 @@ pub(super) struct AxisInputs<'c> {
     pub k0: usize,
 }
 
+/// How far a group's pass on the helper thread has got, for the contour
+/// pass that the calling thread runs behind it: the ticks whose outputs are
+/// written (stored with `Release` every [`PUBLISH_EVERY`] ticks), with
+/// [`DONE`] set once the pass has ended. Alone on its cache lines, so that
+/// the reader's polls do not slow the passes' stores.
+#[derive(Debug, Default)]
+#[repr(align(128))]
+pub(super) struct Progress(pub AtomicUsize);
+
+/// Set in [`Progress`] when the pass has ended (its count is then final).
+pub(super) const DONE: usize = 1 << (usize::BITS - 1);
+
+/// Ticks between two stores of [`Progress`] (≈ 10–20 µs of a pass).
+const PUBLISH_EVERY: usize = 256;
+
 /// Run a group of axes through the chunk (ticks `k0..k0 + len`), tick by
 /// tick in the group, to the chunk's end or to the end of the tick in which
 /// one of them hit a stopping fault. Two axes in one group overlap their
 /// chains of dependent operations in the CPU, as the serial tick's three do.
+/// With `progress`, the ticks done are published as the pass goes (their
+/// outputs are then complete in `passes[..].out`, which must hold room for
+/// the whole chunk so that it never moves while another thread reads it).
 #[inline(always)]
 pub(super) fn run_group<const N: usize>(
     mut passes: [&mut AxisPass; N],
     mut states: [AxisState<'_>; N],
     lims: [&AxisLimits; N],
     c: &AxisInputs<'_>,
+    progress: Option<&Progress>,
 ) {
     for (p, st) in passes.iter_mut().zip(&states) {
         p.begin(st.metrics);
+        debug_assert!(progress.is_none() || p.out.capacity() >= c.line.len());
     }
     for i in 0..c.line.len() {
         let mut stopped = false;
@@ -124,6 +147,14 @@ pub(super) fn run_group<const N: usize>(
         if stopped {
             break;
         }
+        if let Some(p) = progress {
+            if (i + 1).is_multiple_of(PUBLISH_EVERY) {
+                p.0.store(i + 1, Ordering::Release);
+            }
+        }
+    }
+    if let Some(p) = progress {
+        p.0.store(passes[0].out.len() | DONE, Ordering::Release);
     }
 }
 
@@ -465,6 +496,31 @@ mod tests {
         // The serial tick in chunks: the same again (no chunk runs the passes).
         assert_same(&serial, &run(p, plan, &[1, 7, 2500], None));
         serial
+    }
+
+    /// A second thread that never starts X and Z (a loaded machine at its
+    /// worst): the calling thread takes them back after Y, and the contour
+    /// pass then runs behind a finished pass — the same results again.
+    #[test]
+    fn a_helper_that_never_starts_gives_the_same_results() {
+        let p = commissioned();
+        let p3 = [p.clone(), p.clone(), p];
+        let plan = busy(8000);
+        let serial = run(&p3, &plan, &[usize::MAX], None);
+        let n = plan.line.len();
+        let x0 = [plan.pos[0], plan.pos[1], plan.pos[2]];
+        let mut sim = JobSim::new(&p3, RATE, &plan.path, n, 3, 11, x0).unwrap();
+        sim.set_axis_threads_from(1);
+        sim.helper = Some(super::super::helper::Helper::without_thread());
+        let chunk = plan.chunk();
+        let mut a = 0;
+        for size in [2500, 999, 4096, 405] {
+            let b = n.min(a + size);
+            sim.run_chunk(&chunk.slice(a, b)).unwrap();
+            a = b;
+        }
+        assert!(sim.passes.iter().all(|p| p.out.capacity() > 0));
+        assert_same(&serial, &sim);
     }
 
     /// X moves 40 mm and back, Y 10 mm later on, Z stands: moving and

@@ -23,7 +23,8 @@
 //!    with the force held, the force evaluated again at the predicted point
 //!    and the step corrected with the cubic through the last four force
 //!    samples (an explicit hold would add a spurious negative damping, see
-//!    [`mode`]); the spindle
+//!    [`mode`]); a sub-step in which a tooth enters or leaves the cut is done
+//!    again in finer mini-steps ([`substeps`], "Entries and exits"); the spindle
 //!    angle advances by `∓ 2π·rpm/60 · δ`, and tooth 0's direction
 //!    `(cos θ, sin θ)` with it by one complex multiplication, started from
 //!    `sin_cos θ` at each tick ([`phasor`]: within `6kε` after `k` sub-steps).
@@ -99,7 +100,13 @@ pub const REGEN_PERIODS: usize = 4;
 /// Most sub-steps per servo tick.
 pub const MAX_SUBSTEPS: usize = 4096;
 /// Sub-steps per vibration period of the stiffest tool mode (see [`substeps`]).
-pub const SUBSTEPS_PER_MODE_PERIOD: f64 = 12.0;
+pub const SUBSTEPS_PER_MODE_PERIOD: f64 = 8.0;
+/// Mini-steps of a sub-step in which a tooth enters or leaves the cut (see
+/// [`substeps`], "Entries and exits").
+pub const EVENT_SPLIT: usize = 4;
+/// Sub-steps after such a one that the modes step with the ramp instead of the
+/// cubic (whose four samples would straddle the force's jump).
+pub const RAMP_AFTER_EVENT: usize = 2;
 /// Chatter-monitor samples per vibration period of the stiffest tool mode.
 pub const MONITOR_SAMPLES_PER_MODE_PERIOD: f64 = 4.0;
 
@@ -116,16 +123,36 @@ pub const MONITOR_SAMPLES_PER_MODE_PERIOD: f64 = 4.0;
 /// and the torque stay the trapezoid of the samples. Two rules fix the sub-step `δ`:
 /// - `δ ≤ T/substeps_per_tooth` (the tooth's entry and exit and the delay line
 ///   resolve the tooth period `T`);
-/// - `δ ≤ 1/(12 f_n)`: the regenerative force oscillates at the chatter
+/// - `δ ≤ 1/(8 f_n)`: the regenerative force oscillates at the chatter
 ///   frequency `≈ f_n`; the cubic hold misses `e^{iωt}` over a step by
-///   `(19/720)(ωδ)⁴` in the mean (the ramp of before: `(ωδ)²/12`), and the mode
+///   `(19/720)(ωδ)⁴` in the mean (the ramp's: `(ωδ)²/12`), and the mode
 ///   fed the exact samples of a force within 5 % of its frequency settles within
-///   0.19 % in amplitude and 0.9 mrad in phase of the closed form at 12.3 steps
-///   per period (the ramp at 16: −1.4 %), a relative error of the cutting
+///   0.8 % in amplitude and 6.4 mrad in phase of the closed form at 8.2 steps
+///   per period (0.19 % and 0.9 mrad at 12.3), a relative error of the cutting
 ///   stiffness, so of the critical depth (the depth scales it); the cubic delay
-///   line adds at most `(9/16)(ωδ)⁴/24 = 0.16 %` there (its worst fractional lag).
-///   A Ø6 mm carbide end mill's mode (11 kHz) at 5 kHz servo: 27 sub-steps of
-///   7.4 µs per tick (36 of 5.6 µs with the ramp at 16 per period).
+///   line adds at most `(9/16)(ωδ)⁴/24 = 0.8 %` there (its worst fractional lag).
+///   A Ø6 mm carbide end mill's mode (11 kHz) at 5 kHz servo: 18 sub-steps of
+///   11.1 µs per tick.
+///
+/// # Entries and exits
+/// A tooth's force jumps where it enters or leaves the cut (the material's
+/// boundary, the chip's zero crossing with the edge force, the minimum chip):
+/// sampled at the sub-step ends, the jump is located to a sub-step, an impulse
+/// error of up to `|ΔF| δ/2` per event, first order in `δ` and broadband — it
+/// feeds the lightly damped mode at its resonance. That, not the hold, is what
+/// coarser sub-steps got wrong: at 18 sub-steps a tick with the jumps sampled,
+/// the samples' vibration came out 3–8 % above a converged run (81 a tick), at 27
+/// 2–10 % (non-harmonic RMS of the worst window: chatter_stable +10 %, parametric
+/// +17 %). So a sub-step whose set of cutting teeth differs at its two ends is done
+/// again as [`EVENT_SPLIT`] mini-steps (the ramp-held Heun step on maps of
+/// `δ/EVENT_SPLIT`, the teeth evaluated at each mini-step's end): the jump is then
+/// located to `δ/4`, its impulse error at most `|ΔF| δ/8`, and the next
+/// [`RAMP_AFTER_EVENT`] sub-steps hold the force as the ramp (the cubic through
+/// samples across a jump rings). At 18 sub-steps with the split, the samples'
+/// non-harmonic RMS lies within 0.5–2 % of the converged run on slot, chatter,
+/// chatter_stable, arcs, pocket, within 5–7 % on inch and parametric (single windows
+/// at an entry; 27 without the split: 1.6 % and 17 %); the convergence test
+/// against 72 sub-steps with the split is `tests/test_cutting_substeps.py`.
 ///
 /// The chatter monitor sees the vibration averaged over groups of sub-steps at
 /// `≥ 4 f_n` (the mode well inside its Nyquist band; the group mean attenuates
@@ -390,6 +417,11 @@ pub struct CuttingProcess {
     /// Time of the last tick in which a tooth cut, s.
     last_cut_t: f64,
     force: [f64; 3],
+    /// The modes' maps over a mini-step `δ/EVENT_SPLIT` (their state is `modes`'),
+    /// for the sub-steps in which a tooth enters or leaves ([`CuttingProcess::split`]).
+    fine: [Option<ToolMode>; 3],
+    /// Sub-steps left to step with the ramp after such a one (`RAMP_AFTER_EVENT`).
+    ramp_left: usize,
     /// The force on the tool at the two sub-step ends before the present one,
     /// `[F_{k−2}, F_{k−1}]`, N: the modes' cubic force hold ([`mode`]).
     force_history: [[f64; 3]; 2],
@@ -405,8 +437,10 @@ pub struct CuttingProcess {
     /// The job's cutters ([`CuttingProcess::select`]); `p.tool` and `p.strength`
     /// are the active one's, and `broken_cutters` says which broke.
     cutters: Vec<Cutter>,
-    /// Per cutter, its modes at rest ([`Cutter::scaled_mode`], stepped by `delta`).
+    /// Per cutter, its modes at rest ([`Cutter::scaled_mode`], stepped by `delta`),
+    /// and stepped by `delta / EVENT_SPLIT`.
     cutter_modes: Vec<[Option<ToolMode>; 3]>,
+    cutter_fine: Vec<[Option<ToolMode>; 3]>,
     active: usize,
     broken_cutters: Vec<bool>,
     /// Material removed by a tool change's flush, m³, counted in the next tick's line.
@@ -552,17 +586,21 @@ impl CuttingProcess {
         } else {
             8
         };
-        let cutter_modes: Vec<[Option<ToolMode>; 3]> = cutter_compliance
-            .iter()
-            .map(|axes| {
-                axes.each_ref().map(|c| {
-                    (c.model == ComplianceModel::Modal).then(|| {
-                        ToolMode::new(c.mass_kg, c.stiffness_n_per_m, c.damping_n_s_per_m, delta)
+        let modes_at = |step: f64| -> Vec<[Option<ToolMode>; 3]> {
+            cutter_compliance
+                .iter()
+                .map(|axes| {
+                    axes.each_ref().map(|c| {
+                        (c.model == ComplianceModel::Modal).then(|| {
+                            ToolMode::new(c.mass_kg, c.stiffness_n_per_m, c.damping_n_s_per_m, step)
+                        })
                     })
                 })
-            })
-            .collect();
-        let modes = cutter_modes[0];
+                .collect()
+        };
+        let cutter_modes = modes_at(delta);
+        let cutter_fine = modes_at(delta / EVENT_SPLIT as f64);
+        let (modes, fine) = (cutter_modes[0], cutter_fine[0]);
         let stock = Stock::new(&p.stock)?;
         let engagement = Engagement::new(&p.tool, &stock);
         let pitch = p.tool.pitch();
@@ -595,6 +633,8 @@ impl CuttingProcess {
             last_cut_t: f64::NEG_INFINITY,
             force: [0.0; 3],
             force_history: [[0.0; 3]; 2],
+            fine,
+            ramp_left: 0,
             lines: LineTable::default(),
             force_limit_n: p.strength.force_limit_n(&p.tool),
             force_check_sq: force_check_sq(p.strength.force_limit_n(&p.tool)),
@@ -602,6 +642,7 @@ impl CuttingProcess {
             broken: false,
             cutters: cutters.to_vec(),
             cutter_modes,
+            cutter_fine,
             active: 0,
             broken_cutters: vec![false; cutters.len()],
             switch_removed_m3: 0.0,
@@ -663,6 +704,8 @@ impl CuttingProcess {
         self.broken_cutters[self.active] = self.broken;
         self.active = i;
         self.modes = self.cutter_modes[i];
+        self.fine = self.cutter_fine[i];
+        self.ramp_left = 0;
         self.force_history = [[0.0; 3]; 2];
         let c = self.cutters[i];
         self.p.tool = c.tool;
@@ -776,6 +819,7 @@ impl CuttingProcess {
         let q0 = self.deflection();
         // Process damping's C/V_c ([`force::process_damping_force`]); 0: none.
         let flexible_xy = self.modes[0].is_some() || self.modes[1].is_some();
+        let flexible = flexible_xy || self.modes[2].is_some();
         let pd = if spinning && flexible_xy && self.p.material.process_damping_n_per_m > 0.0 {
             self.p.material.process_damping_n_per_m / cutting_speed(tool.diameter_m, rpm)
         } else {
@@ -841,12 +885,12 @@ impl CuttingProcess {
             self.turn = (dtheta, Phasor::step_of(dtheta));
         }
         let mut dir = Phasor::new(self.phase, self.turn.1);
-        let (mut f0, mut cut0, mut m0) = if near {
+        let (mut f0, mut cut0, mut m0, mut mask0) = if near {
             let v0 = self.deflection_velocity();
             let e = self.teeth(&p, dir.dir, lag, &stencils, sense, pd, v0, advance);
-            (e.f, e.cut, e.torque)
+            (e.f, e.cut, e.torque, e.mask)
         } else {
-            ([0.0; 3], false, 0.0)
+            ([0.0; 3], false, 0.0, 0)
         };
         // The first sub-step's Heun predictor (the force at the tick's start held);
         // each sub-step's corrector gives the next one's ([`ToolMode::step_cubic`]).
@@ -937,25 +981,64 @@ impl CuttingProcess {
             dir = dir.next();
             let p1 = point(tau + delta, &qp);
             self.history.push(p1);
-            let (f1, cut1, m1) = if near {
+            let (mut f1, cut1, mut m1, mask1) = if near {
                 let e = self.teeth(&p1, dir.dir, lag, &stencils, sense, pd, vp, advance);
                 if e.cut {
                     fig.max_chip_m = fig.max_chip_m.max(e.h_max);
                     fig.chip_sum_m += e.h_sum;
                     fig.chip_count += e.n_cut as u64;
                 }
-                (e.f, e.cut, e.torque)
+                (e.f, e.cut, e.torque, e.mask)
             } else {
-                ([0.0; 3], false, 0.0)
+                ([0.0; 3], false, 0.0, 0)
             };
-            m_sum += 0.5 * (m0 + m1);
-            for i in 0..3 {
-                if let Some(m) = &mut self.modes[i] {
-                    let base = m.cubic_base([f_hist[0][i], f_hist[1][i], f0[i]]);
-                    zp[i] = m.step_cubic(base, f1[i]);
-                    q[i] = m.deflection();
+            if mask1 != mask0 && flexible {
+                // A tooth entered or left the cut within the sub-step: its
+                // force's jump is located to a mini-step ([`substeps`]; a rigid
+                // tool has no mode to feel it, the drives take the tick's mean).
+                let step = Substep {
+                    sled,
+                    sled_vel,
+                    tau,
+                    dtheta,
+                    lag,
+                    sense,
+                    pd,
+                    advance,
+                };
+                let (fe, me, f_mean, m_mean) = self.split(&step, f0, m0);
+                (f1, m1) = (fe, me);
+                m_sum += m_mean;
+                for i in 0..3 {
+                    if let Some(m) = &self.modes[i] {
+                        zp[i] = m.peek_foh(f1[i], f1[i]);
+                        q[i] = m.deflection();
+                    }
+                    f_sum[i] += f_mean[i];
                 }
-                f_sum[i] += 0.5 * (f0[i] + f1[i]);
+                self.ramp_left = RAMP_AFTER_EVENT;
+            } else if self.ramp_left > 0 {
+                // The cubic's four samples would straddle the last jump: the ramp.
+                self.ramp_left -= 1;
+                m_sum += 0.5 * (m0 + m1);
+                for i in 0..3 {
+                    if let Some(m) = &mut self.modes[i] {
+                        m.z = m.advance(&m.z, f0[i], f1[i]);
+                        zp[i] = m.peek_foh(f1[i], f1[i]);
+                        q[i] = m.deflection();
+                    }
+                    f_sum[i] += 0.5 * (f0[i] + f1[i]);
+                }
+            } else {
+                m_sum += 0.5 * (m0 + m1);
+                for i in 0..3 {
+                    if let Some(m) = &mut self.modes[i] {
+                        let base = m.cubic_base([f_hist[0][i], f_hist[1][i], f0[i]]);
+                        zp[i] = m.step_cubic(base, f1[i]);
+                        q[i] = m.deflection();
+                    }
+                    f_sum[i] += 0.5 * (f0[i] + f1[i]);
+                }
             }
             f_hist = [f_hist[1], f0];
             p = point(tau + delta, &q);
@@ -979,6 +1062,7 @@ impl CuttingProcess {
             f0 = f1;
             cut0 = cut1;
             m0 = m1;
+            mask0 = mask1;
         }
         self.force_history = f_hist;
         let p_last = p;
@@ -1019,6 +1103,78 @@ impl CuttingProcess {
         self.torque_nm = fig.torque_nm;
         self.lines.add(line, self.ts, &fig);
         self.force
+    }
+
+    /// The sub-step from `step.tau` in which a tooth entered or left the cut, again
+    /// in `EVENT_SPLIT` mini-steps of the modes (Heun with the ramp: predicted with
+    /// the force held, the teeth at the predicted point, corrected), from the modes'
+    /// state at the sub-step's start and the force `f0` and torque `m0` there; the
+    /// modes are left at the sub-step's end. Returns the force and torque at the end
+    /// (at the last mini-step's predicted point, as a sub-step's), and the sub-step's
+    /// share of the tick's mean force and torque (the mini-steps' trapezoids, `/n`
+    /// as a sub-step's `(f0 + f1)/2`). The delay line holds the sub-step's predicted
+    /// end point as its newest sample: a mini-step `i` of `n` reads it `lag + (n − i)/n`
+    /// back. The chip statistics stay the sub-step end's.
+    #[inline(never)]
+    fn split(&mut self, step: &Substep, f0: [f64; 3], m0: f64) -> ([f64; 3], f64, [f64; 3], f64) {
+        let n = EVENT_SPLIT;
+        let h = 1.0 / n as f64;
+        let mut z = [nalgebra::Vector2::zeros(); 3];
+        for (zi, m) in z.iter_mut().zip(&self.modes) {
+            if let Some(m) = m {
+                *zi = m.z;
+            }
+        }
+        let (mut f, mut torque) = (f0, m0);
+        let (mut f_mean, mut m_mean) = ([0.0; 3], 0.0);
+        for i in 1..=n {
+            let tau = step.tau + i as f64 * h * self.delta;
+            let (mut q, mut v) = ([0.0; 3], [0.0; 2]);
+            for a in 0..3 {
+                if let Some(m) = &self.fine[a] {
+                    let zp = m.advance(&z[a], f[a], f[a]);
+                    q[a] = zp[0];
+                    if a < 2 {
+                        v[a] = zp[1];
+                    }
+                }
+            }
+            let p = [
+                step.sled[0] + step.sled_vel[0] * tau + q[0],
+                step.sled[1] + step.sled_vel[1] * tau + q[1],
+                step.sled[2] + step.sled_vel[2] * tau + q[2],
+            ];
+            let (s, c) = (self.phase + step.dtheta * i as f64 * h).sin_cos();
+            let back = (n - i) as f64 * h;
+            let mut stencils = [None; REGEN_PERIODS];
+            for (j, st) in stencils.iter_mut().enumerate() {
+                *st = self.history.stencil(step.lag * (j + 1) as f64 + back);
+            }
+            let e = self.teeth(
+                &p,
+                (c, s),
+                step.lag,
+                &stencils,
+                step.sense,
+                step.pd,
+                v,
+                step.advance,
+            );
+            for a in 0..3 {
+                if let Some(m) = &self.fine[a] {
+                    z[a] = m.advance(&z[a], f[a], e.f[a]);
+                }
+                f_mean[a] += 0.5 * h * (f[a] + e.f[a]);
+            }
+            m_mean += 0.5 * h * (torque + e.torque);
+            (f, torque) = (e.f, e.torque);
+        }
+        for (m, zi) in self.modes.iter_mut().zip(z) {
+            if let Some(m) = m {
+                m.z = zi;
+            }
+        }
+        (f, torque, f_mean, m_mean)
     }
 
     /// The fault `tool_overload`: the lateral force `f` (N) at `t` on `line`
@@ -1136,7 +1292,7 @@ impl CuttingProcess {
         let (mut c, mut s) = dir;
         let mut e = Teeth::default();
         let radius = self.p.tool.radius();
-        for _ in 0..self.p.tool.teeth {
+        for j in 0..self.p.tool.teeth {
             let h1 = chip_thickness(d, c, s);
             let mut h = h1;
             for dd in &dj[1..] {
@@ -1163,6 +1319,7 @@ impl CuttingProcess {
                         e.n_cut += 1;
                     }
                     e.cut = true;
+                    e.mask |= 1u64 << j;
                 }
             }
             // Next tooth: rotate (c, s) by the pitch.
@@ -1218,6 +1375,21 @@ impl CuttingProcess {
     }
 }
 
+/// What [`CuttingProcess::split`] needs of the tick and the sub-step: the sleds'
+/// position (m) and velocity (m/s) at the tick's start, the sub-step's start `tau`
+/// (s into the tick), the spindle's turn per sub-step, the tooth period in
+/// sub-steps, the sense of rotation, process damping's `C/V_c` and the held advance.
+struct Substep<'a> {
+    sled: &'a [f64; 3],
+    sled_vel: &'a [f64; 3],
+    tau: f64,
+    dtheta: f64,
+    lag: f64,
+    sense: f64,
+    pd: f64,
+    advance: Option<[f64; 2]>,
+}
+
 /// What the teeth do at one instant.
 #[derive(Debug, Clone, Copy, Default)]
 struct Teeth {
@@ -1231,6 +1403,9 @@ struct Teeth {
     h_max: f64,
     h_sum: f64,
     n_cut: u32,
+    /// Which teeth feel a force (bit `j` for tooth `j`): a change from one
+    /// sub-step end to the next is a tooth entering or leaving the cut.
+    mask: u64,
 }
 
 /// `θ` in `[0, 2π)`: `θ.rem_euclid(2π)` to the bit, without the `fmod` call for

@@ -57,12 +57,14 @@
 //! is the cutting stiffness times the displacement, so the amplitude error is that of
 //! the cutting stiffness the mode feels, hence of the critical depth; a phase lag `ε`
 //! of that force is a negative damping `ε k_c/ω` (`< 1 %` of the tool's own damping
-//! at 12.3 steps per period and `k_c = 0.3 k`). The job takes 12 steps per period
-//! (`SUBSTEPS_PER_MODE_PERIOD`): at 8.2 the samples' near-resonant forced vibration
-//! came out ≈ 5 % above a converged run (81 sub-steps) — not from the hold: a hold
-//! fitted to be exact at the mode's frequency (basis `1, s, cos ω_f t, sin ω_f t`)
-//! gave the same; the Heun predictor's held force and the cubic delay line at 8
-//! samples per period (`0.8 %` at the mode) are what is left at that step.
+//! at 12.3 steps per period and `k_c = 0.3 k`). The job takes 8 steps per period
+//! (`SUBSTEPS_PER_MODE_PERIOD`): there the samples' near-resonant forced vibration
+//! came out ≈ 5 % above a converged run (81 sub-steps) — not from the hold (a hold
+//! fitted to be exact at the mode's frequency, basis `1, s, cos ω_f t, sin ω_f t`,
+//! gave the same) but from the force's jumps at the teeth's entries and exits
+//! located only to a sub-step; the cutting process now splits the sub-steps that
+//! hold one (`cutting::substeps`, "Entries and exits"), with the ramp-held step of
+//! [`ToolMode::advance`] on the finer maps.
 
 use crate::discretize::foh_blocks;
 use nalgebra::{DMatrix, Matrix2, Vector2};
@@ -263,10 +265,11 @@ mod tests {
 
     /// The mode driven by the exact samples of `F = e^{iλt}` (real and imaginary
     /// parts as two runs) through the cubic hold settles on the closed-form steady
-    /// response `e^{iλt}/(k − mλ² + icλ)` to the stated error, at the default tool's
-    /// 27 sub-steps per 200 µs tick (12.3 per period of its 10.96 kHz mode), at 16
-    /// per period and at 18 sub-steps per tick (8.2 per period), for `λ` at the mode and 5 % either side; and the ramp (the
-    /// trapezoid) falls short by its `(λδ)²/12` there.
+    /// response `e^{iλt}/(k − mλ² + icλ)` to the stated error, at 27 sub-steps per
+    /// 200 µs tick (12.3 per period of the default tool's 10.96 kHz mode), at 16 per
+    /// period and at the default tool's 18 sub-steps per tick (8.2 per period), for `λ`
+    /// at the mode and 5 % either side; and the ramp (the trapezoid) falls short by its
+    /// `(λδ)²/12` there.
     #[test]
     fn cubic_hold_matches_the_closed_form_steady_response() {
         let (k, m, zeta): (f64, f64, f64) = (5.863e6, 1.237e-3, 0.02);

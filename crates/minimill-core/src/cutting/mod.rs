@@ -1114,7 +1114,9 @@ impl CuttingProcess {
     /// share of the tick's mean force and torque (the mini-steps' trapezoids, `/n`
     /// as a sub-step's `(f0 + f1)/2`). The delay line holds the sub-step's predicted
     /// end point as its newest sample: a mini-step `i` of `n` reads it `lag + (n − i)/n`
-    /// back. The chip statistics stay the sub-step end's.
+    /// back (until the line reaches that far back, in a job's first tooth periods, at
+    /// the sub-step end's lag, as [`CuttingProcess::teeth`] without a stencil). The
+    /// chip statistics stay the sub-step end's.
     #[inline(never)]
     fn split(&mut self, step: &Substep, f0: [f64; 3], m0: f64) -> ([f64; 3], f64, [f64; 3], f64) {
         let n = EVENT_SPLIT;

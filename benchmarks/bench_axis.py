@@ -20,13 +20,19 @@
    b5afd14, change the wall time, not that);
    `--rust-bin PATH` adds another build of that example
    (e.g. of the commit before a change), run interleaved with this one;
-   `--rust-only` times only that (no Python loop, no open loop).
+   `--rust-only` times only that (no Python loop, no open loop);
+   `--standing yz` adds the commissioned default with those axes standing
+   at mid-travel (at rest, stuck in static friction, as Y and Z stand
+   between a raster's rows; the example's fourth argument, which builds of
+   it before session 9 ignore: build an older commit with this example to
+   compare).
 2. The open-loop case of tests/test_axis_open_loop.py (trapezoidal 0→24 V,
    0→50 N pulse, 0.3 s on a 0.1 ms grid): `minimill.open_loop` against scipy
    `solve_ivp` (DOP853, rtol 1e-9, atol 1e-12, restarted at the input kinks).
 
 Medians of repeated runs. Usage:
 python benchmarks/bench_axis.py [--ticks N] [--rust] [--rust-bin PATH ...] [--rust-only] [--repeats K]
+                                [--standing AXES]
 """
 
 from __future__ import annotations
@@ -106,19 +112,23 @@ def params_text(machine: Machine) -> str:
     return "\n".join(lines) + "\n"
 
 
-def bench_rust(bins: list[Path], n: int, repeats: int) -> None:
-    """Time the `job_ticks` example builds `bins` on every machine, interleaved, medians."""
+def bench_rust(bins: list[Path], n: int, repeats: int, standing: str = "") -> None:
+    """Time the `job_ticks` example builds `bins` on every machine, interleaved, medians
+    (and on the default with the axes `standing` at rest, if any)."""
     with tempfile.TemporaryDirectory() as tmp:
         files = {}
         for name, machine in variants().items():
             f = Path(tmp) / f"{len(files)}.txt"
             f.write_text(params_text(machine))
-            files[name] = f
-        for name, f in files.items():
+            files[name] = (f, "")
+        if standing:
+            first = next(iter(variants()))
+            files[f"{first}, {standing.upper()} standing"] = (files[first][0], standing)
+        for name, (f, still) in files.items():
             runs: dict[tuple[Path, str], list[float]] = {}
             for _ in range(repeats):
                 for b in bins:
-                    out = subprocess.run([str(b), str(f), str(n), "1"], check=True,
+                    out = subprocess.run([str(b), str(f), str(n), "1", still], check=True,
                                          capture_output=True, text=True,
                                          env={**os.environ, "MINIMILL_THREADS": "1"}).stdout
                     for ln in out.splitlines():
@@ -194,6 +204,8 @@ def main() -> None:
     ap.add_argument("--rust-only", action="store_true",
                     help="time only the job_ticks builds (implies --rust)")
     ap.add_argument("--repeats", type=int, default=5, help="interleaved runs of each job_ticks build")
+    ap.add_argument("--standing", default="", metavar="AXES",
+                    help="also time the default with these axes standing at rest (e.g. yz)")
     args = ap.parse_args()
     cpu = next((ln.split(":", 1)[1].strip() for ln in subprocess.run(
         ["lscpu"], check=False, capture_output=True, text=True).stdout.splitlines() if ln.startswith("Model name")),
@@ -208,7 +220,7 @@ def main() -> None:
         subprocess.run(["cargo", "build", "--release", "-q", "-p", "minimill-core", "--example",
                         "job_ticks"], check=True, cwd=root)
         bench_rust([*args.rust_bin, root / "target" / "release" / "examples" / "job_ticks"], n,
-                   args.repeats)
+                   args.repeats, args.standing)
         if args.rust_only:
             return
     # Interleaved, so that each median's samples see the same load.

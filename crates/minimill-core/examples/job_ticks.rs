@@ -1,12 +1,14 @@
 //! The pure Rust loop of a three-axis job, timed without Python: ns per
 //! axis-tick of [`JobSim::run_chunk`] on the machine given as text.
 //!
-//! Usage: `job_ticks PARAMS.txt [TICKS] [REPEATS]`. `PARAMS.txt` holds one
+//! Usage: `job_ticks PARAMS.txt [TICKS] [REPEATS] [STANDING]`. `PARAMS.txt` holds one
 //! `axis.key.path = value` line per parameter (`x.motor.resistance_ohm = 1.33`,
 //! `servo_rate_hz = 5000`), as `benchmarks/bench_axis.py` writes it from
 //! `Machine.axis_dict`. The axes follow the sinusoidal ±20 mm back-and-forth
 //! moves of that script (0.5, 0.65, 0.8 Hz around mid-travel), recording every
-//! 1000th tick, in chunks of 10 000 ticks as `run_job` feeds them. Prints the
+//! 1000th tick, in chunks of 10 000 ticks as `run_job` feeds them; the axes
+//! named in `STANDING` (e.g. `yz`) stand at mid-travel instead, as the axes
+//! between a raster's rows do (at rest, stuck in static friction). Prints the
 //! median and every run, in ns per axis-tick, of the wall time and of the CPU
 //! time of all the process's threads (the job runs X and Z on a second thread
 //! unless `MINIMILL_THREADS=1`).
@@ -21,6 +23,7 @@ fn main() {
     let text = std::fs::read_to_string(&args[1]).expect("read the parameter file");
     let n: usize = args.get(2).map_or(2_000_000, |s| s.parse().expect("ticks"));
     let repeats: usize = args.get(3).map_or(5, |s| s.parse().expect("repeats"));
+    let standing = args.get(4).cloned().unwrap_or_default();
     let mut tree = Node::map();
     let mut rate = 5000.0;
     for line in text.lines().filter(|l| !l.trim().is_empty()) {
@@ -54,6 +57,10 @@ fn main() {
     for k in 0..n {
         let t = k as f64 / rate;
         for a in 0..3 {
+            if standing.contains(["x", "y", "z"][a]) {
+                (pos[3 * k + a], vel[3 * k + a], acc[3 * k + a]) = (mid[a], 0.0, 0.0);
+                continue;
+            }
             let (s, c) = (w[a] * t).sin_cos();
             pos[3 * k + a] = mid[a] + 0.02 * s;
             vel[3 * k + a] = 0.02 * w[a] * c;

@@ -497,7 +497,7 @@ impl HoldRow {
     ///   the roundings of `lo`, `hi` and the quotient); only between the two
     ///   is the division done. A NaN `acc` fails both tests and the
     ///   division's compare, as before.
-    #[inline(always)]
+    #[cfg(test)]
     fn exceeds_stuck(
         &self,
         x: &DriveState,
@@ -512,12 +512,85 @@ impl HoldRow {
         bu += b[input::FORCE] * f;
         bu += b[input::LOAD] * load;
         let acc = (self.a.dot(x) + bu).abs();
+        Self::decide(acc, self.gain, lim)
+    }
+
+    /// [`HoldRow::exceeds_stuck`]'s decision from the holding sum `|acc|`.
+    #[inline(always)]
+    fn decide(acc: f64, gain: f64, lim: &BreakawayBand) -> bool {
         if acc <= lim.lo {
             false
         } else if acc >= lim.hi {
             true
         } else {
-            acc / self.gain.abs() > lim.fs
+            acc / gain.abs() > lim.fs
+        }
+    }
+}
+
+/// The holding sums `|acc|` of [`HoldRow::exceeds_stuck`] for the motor and
+/// the sled (contact index 0) side by side, lane 0 the motor's, lane 1 the
+/// sled's: each lane the same operations in the same order, so the same
+/// values to the bit. nalgebra's `dot` of two 7-vectors is
+/// `((0 + a₀x₀) + a₁x₁) + … + a₆x₆` (its eight-wide loop does not run below
+/// eight rows and leaves `0`), the inputs' sum `((0 + b_V v) + b_F f) +
+/// b_L load`, then `|dot + bu|`.
+#[derive(Debug, Clone, Copy)]
+struct StuckPair {
+    /// `[a_motor[j], a_sled[j]]` for each state `j`.
+    a: [[f64; 2]; ND],
+    /// `[b_motor[j], b_sled[j]]` for the voltage, the force and the load.
+    b: [[f64; 2]; 3],
+}
+
+impl StuckPair {
+    fn of(m: &HoldRow, s: &HoldRow) -> Self {
+        StuckPair {
+            a: std::array::from_fn(|j| [m.a[j], s.a[j]]),
+            b: [input::VOLTAGE, input::FORCE, input::LOAD].map(|j| [m.b[j], s.b[j]]),
+        }
+    }
+
+    /// `[|acc_motor|, |acc_sled|]` at state `x` (padded) for inputs `v`, `f`, `load`.
+    #[inline(always)]
+    fn sums(&self, x: &Lanes, v: f64, f: f64, load: f64) -> [f64; 2] {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{
+                _mm_add_pd, _mm_and_pd, _mm_castsi128_pd, _mm_loadu_pd, _mm_mul_pd,
+                _mm_set1_epi64x, _mm_set1_pd, _mm_setzero_pd, _mm_storeu_pd,
+            };
+            // SAFETY: SSE2 is part of x86_64; every load reads two f64 of a
+            // `[f64; 2]`, the store writes two into `out`.
+            unsafe {
+                let mut dot = _mm_setzero_pd();
+                for (j, a) in self.a.iter().enumerate() {
+                    dot = _mm_add_pd(dot, _mm_mul_pd(_mm_loadu_pd(a.as_ptr()), _mm_set1_pd(x[j])));
+                }
+                let mut bu = _mm_setzero_pd();
+                for (b, u) in self.b.iter().zip([v, f, load]) {
+                    bu = _mm_add_pd(bu, _mm_mul_pd(_mm_loadu_pd(b.as_ptr()), _mm_set1_pd(u)));
+                }
+                let abs = _mm_castsi128_pd(_mm_set1_epi64x(i64::MAX));
+                let acc = _mm_and_pd(_mm_add_pd(dot, bu), abs);
+                let mut out = [0.0; 2];
+                _mm_storeu_pd(out.as_mut_ptr(), acc);
+                out
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            std::array::from_fn(|k| {
+                let mut dot = 0.0;
+                for (j, a) in self.a.iter().enumerate() {
+                    dot += a[k] * x[j];
+                }
+                let mut bu = 0.0;
+                for (b, u) in self.b.iter().zip([v, f, load]) {
+                    bu += b[k] * u;
+                }
+                (dot + bu).abs()
+            })
         }
     }
 }
@@ -578,9 +651,15 @@ pub struct Drive {
     slip_fast: bool,
     /// `[motor, sled]` laws where `slip_fast` (zero laws otherwise).
     laws: [FrictionLaw; 2],
+    /// Both laws' corrector threshold is within their tolerance (so a step
+    /// without a corrector cannot pass the tolerance; true for every law with
+    /// `Fs − Fc ≥ 10⁻¹¹ Fs`).
+    eps_within_tol: bool,
     /// `[motor, sled]` breakaway bands of [`Drive::stuck_tick`]'s event check
     /// (contact index 0; meaningful where `slip_fast`).
     stuck_bands: [BreakawayBand; 2],
+    /// The two holding rows of [`Drive::stuck_tick`]'s event check, paired.
+    stuck_pair: StuckPair,
     /// The whole tick's map of [`Mode::FREE`] (that of `maps[0]`).
     free: Box<Map>,
     /// The straight steps use [`avx`] (the CPU has AVX).
@@ -639,7 +718,12 @@ impl Drive {
             slip_val: [0.0; 2],
             slip_fast: false,
             laws: [FrictionLaw::ZERO; 2],
+            eps_within_tol: false,
             stuck_bands: [BreakawayBand::of(0.0, 1.0); 2],
+            stuck_pair: StuckPair {
+                a: [[0.0; 2]; ND],
+                b: [[0.0; 2]; 3],
+            },
             free: Box::new(Map {
                 c: [[0.0; LANES]; COLS],
             }),
@@ -651,6 +735,8 @@ impl Drive {
         if let (Some(m), Some(s)) = (d.motor, d.sled) {
             d.slip_fast = d.half_backlash == 0.0 && !d.lead_error;
             d.laws = [m, s];
+            d.eps_within_tol = d.laws.iter().all(|l| l.corrector_eps <= l.tolerance);
+            d.stuck_pair = StuckPair::of(&d.hold_motor[0], &d.hold_sled[0]);
             d.stuck_bands = [
                 BreakawayBand::of(m.breakaway, d.hold_motor[0].gain),
                 BreakawayBand::of(s.breakaway, d.hold_sled[0].gain),
@@ -974,13 +1060,21 @@ impl Drive {
                 *x = self.finish_fast(m, &self.phi_x_fast(m, x), &u, v1 - v0, f1 - f0);
                 return;
             }
-            TickKind::Slipping if held => {
+            TickKind::Slipping { avx: true } if held => {
                 let (va, fa) = held_inputs(v0, f0);
-                Some(self.slipping_tick(x, va, fa, load))
+                Some(self.slipping_tick::<true>(x, va, fa, load))
             }
-            TickKind::Stuck if held => {
+            TickKind::Slipping { avx: false } if held => {
                 let (va, fa) = held_inputs(v0, f0);
-                self.stuck_tick(x, va, fa, load)
+                Some(self.slipping_tick::<false>(x, va, fa, load))
+            }
+            TickKind::Stuck { avx: true } if held => {
+                let (va, fa) = held_inputs(v0, f0);
+                self.stuck_tick::<true>(x, va, fa, load)
+            }
+            TickKind::Stuck { avx: false } if held => {
+                let (va, fa) = held_inputs(v0, f0);
+                self.stuck_tick::<false>(x, va, fa, load)
             }
             _ => None,
         };
@@ -1015,9 +1109,9 @@ impl Drive {
         self.kind = if !self.switching {
             TickKind::Linear
         } else if self.slip_fast && self.mode == Mode::FREE {
-            TickKind::Slipping
+            TickKind::Slipping { avx: self.avx }
         } else if self.slip_fast && self.mode == STUCK {
-            TickKind::Stuck
+            TickKind::Stuck { avx: self.avx }
         } else {
             TickKind::General
         };
@@ -1052,7 +1146,7 @@ impl Drive {
     /// `Err(s0)` (the slip magnitudes at the start) when the tick holds an
     /// event, the state unchanged.
     #[inline(always)]
-    fn slipping_tick(
+    fn slipping_tick<const AVX: bool>(
         &mut self,
         x: &mut Lanes,
         va: f64,
@@ -1065,8 +1159,9 @@ impl Drive {
         let s0 = self.slips_both(x);
         let u = [va, fa, load, -dirs[0] * s0[0], -dirs[1] * s0[1]];
         let m = &*self.free;
-        let px = phi_x_sel(self.avx, m, x);
-        let trial = held_sel::<true>(self.avx, m, &px, &u);
+        // `AVX` is the kind's, set only where the CPU has AVX.
+        let px = phi_x_sel(AVX, m, x);
+        let trial = held_sel::<true>(AVX, m, &px, &u);
         let mut x1 = trial;
         let mut again = false;
         let mut st = [0.0; 2];
@@ -1076,23 +1171,34 @@ impl Drive {
             if ds.abs() > laws[k].corrector_eps {
                 // The corrector: the friction ramped over the step from its
                 // start value to its value at the trial's end (Γ1's column).
-                axpy_sel(self.avx, &mut x1, &m.c[G1_FRICTION[k]], -dirs[k] * ds);
+                axpy_sel(AVX, &mut x1, &m.c[G1_FRICTION[k]], -dirs[k] * ds);
                 again = true;
             }
         }
+        // [`Drive::event_at`] for two slipping bodies: a velocity that changed
+        // sign, or a Stribeck part that changed by more than the tolerance.
         let s1 = if again {
             let near = |k: usize| laws[k].slip_magnitude_near(x1[ROWS[k]], trial[ROWS[k]], st[k]);
-            [near(0), near(1)]
+            let s1 = [near(0), near(1)];
+            for k in 0..2 {
+                if dirs[k] * x1[ROWS[k]] < 0.0 || (s1[k] - s0[k]).abs() > laws[k].tolerance {
+                    return Err(s0);
+                }
+            }
+            s1
         } else {
+            // Without a corrector `s1 = st`, and `|st − s0| ≤ corrector_eps`
+            // (a NaN fails both compares alike); where that is within the
+            // tolerance (`eps_within_tol`) the tolerance cannot be passed.
+            for k in 0..2 {
+                if dirs[k] * x1[ROWS[k]] < 0.0
+                    || (!self.eps_within_tol && (st[k] - s0[k]).abs() > laws[k].tolerance)
+                {
+                    return Err(s0);
+                }
+            }
             st
         };
-        // [`Drive::event_at`] for two slipping bodies.
-        for k in 0..2 {
-            let l = &laws[k];
-            if dirs[k] * x1[ROWS[k]] < 0.0 || (s1[k] - s0[k]).abs() > l.tolerance {
-                return Err(s0);
-            }
-        }
         *x = x1;
         self.slip_val = s1;
         Ok(())
@@ -1109,7 +1215,7 @@ impl Drive {
     /// it); `Some(Err(s0))` when the tick holds an event (a breakaway), the
     /// state unchanged.
     #[inline(always)]
-    fn stuck_tick(
+    fn stuck_tick<const AVX: bool>(
         &mut self,
         x: &mut Lanes,
         va: f64,
@@ -1121,14 +1227,18 @@ impl Drive {
         let (vb, fb) = (va, fa);
         // [`Drive::inputs`]: no friction input of a stuck body, nut offset 0.
         let u = [va, fa, load, 0.0, 0.0];
-        let px = phi_x_sel(self.avx, m, x);
-        let x1 = held_sel::<false>(self.avx, m, &px, &u);
+        // `AVX` is the kind's, set only where the CPU has AVX.
+        let px = phi_x_sel(AVX, m, x);
+        let x1 = held_sel::<false>(AVX, m, &px, &u);
         // [`Drive::event_at`] for two stuck bodies (contact index 0) at the
         // end inputs `[vb, fb, load, 0, 0, 0]`.
-        let xd = from_lanes(&x1);
         let [bm, bs] = &self.stuck_bands;
-        if self.hold_motor[0].exceeds_stuck(&xd, vb, fb, load, bm)
-            || self.hold_sled[0].exceeds_stuck(&xd, vb, fb, load, bs)
+        let acc = self.stuck_pair.sums(&x1, vb, fb, load);
+        // Both within their bands' lower edge (the standing axis's tick): no
+        // breakaway, as [`HoldRow::exceeds_stuck`] finds first thing.
+        if !(acc[0] <= bm.lo && acc[1] <= bs.lo)
+            && (HoldRow::decide(acc[0], self.hold_motor[0].gain, bm)
+                || HoldRow::decide(acc[1], self.hold_sled[0].gain, bs))
         {
             return Some(Err(s0));
         }
@@ -1303,10 +1413,11 @@ fn held_inputs(v0: f64, f0: f64) -> (f64, f64) {
 enum TickKind {
     /// Nothing can switch: one exact step of the free map.
     Linear,
-    /// Both bodies slipping on the straight path ([`Drive::slipping_tick`]).
-    Slipping,
-    /// Both bodies stuck on the straight path ([`Drive::stuck_tick`]).
-    Stuck,
+    /// Both bodies slipping on the straight path ([`Drive::slipping_tick`]),
+    /// its products on AVX where the CPU has it (the same results to the bit).
+    Slipping { avx: bool },
+    /// Both bodies stuck on the straight path ([`Drive::stuck_tick`]), as above.
+    Stuck { avx: bool },
     /// Everything else ([`Drive::advance_modes`]).
     General,
 }
@@ -1539,10 +1650,11 @@ mod tests {
     /// `hold` does, to the bit: on random states and inputs of every sign and
     /// scale, and on states scaled so that the holding force lies within ±60
     /// ulps of breakaway (where the band leaves the decision to the division),
-    /// for both bodies' rows of the default-like drive.
+    /// for both bodies' rows of the default-like drive; and so do the paired
+    /// sums of [`super::StuckPair`] that `stuck_tick` decides from.
     #[test]
     fn stuck_breakaway_check_equals_the_holding_force() {
-        use super::{BreakawayBand, Drive, DriveState, NU};
+        use super::{to_lanes, BreakawayBand, Drive, DriveState, HoldRow, NU};
         use crate::plant::input;
         let d = Drive::new(&fixtures::dry_elastic_axis(), 2e-4).unwrap();
         let mut rng = crate::rng::Rng::new(5);
@@ -1551,10 +1663,13 @@ mod tests {
         for _ in 0..4000 {
             let x0 = DriveState::from_fn(|_, _| draw());
             let (v0, f0, load0) = (draw(), draw(), draw());
-            for (row, fric, fs) in [
+            for (k, (row, fric, fs)) in [
                 (&d.hold_motor[0], input::FRICTION_MOTOR, d.laws[0].breakaway),
                 (&d.hold_sled[0], input::FRICTION_SLED, d.laws[1].breakaway),
-            ] {
+            ]
+            .into_iter()
+            .enumerate()
+            {
                 let band = BreakawayBand::of(fs, row.gain);
                 let u_of = |c: f64| {
                     nalgebra::SVector::<f64, NU>::from([c * v0, c * f0, c * load0, 0.0, 0.0, 0.0])
@@ -1571,6 +1686,12 @@ mod tests {
                     let want = row.hold(&x, &u, fric).abs() > fs;
                     let got = row.exceeds_stuck(&x, u[0], u[1], u[2], &band);
                     assert_eq!(got, want, "scale {c}");
+                    let pair = d.stuck_pair.sums(&to_lanes(&x), u[0], u[1], u[2])[k];
+                    assert_eq!(
+                        HoldRow::decide(pair, row.gain, &band),
+                        want,
+                        "pair, scale {c}"
+                    );
                     let acc = row.hold(&x, &u, fric).abs() * row.gain.abs();
                     near += (acc > band.lo && acc < band.hi) as usize;
                     over += want as usize;

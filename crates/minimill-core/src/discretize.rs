@@ -28,6 +28,8 @@
 use crate::error::{Error, Result};
 use crate::plant::{Input, Plant, State, NU, NX};
 use nalgebra::{DMatrix, SMatrix};
+use std::collections::HashMap;
+use std::sync::{Mutex, OnceLock};
 
 /// `(Φ, Γ0, Γ1)` of `ẋ = A x + B u` over an interval `h` with a first-order
 /// hold on `u` (see the module documentation): the one Van Loan exponential
@@ -81,8 +83,23 @@ pub struct Discrete {
     pub gamma1: SMatrix<f64, NX, NU>,
 }
 
+/// Discretizations computed so far in this process, by the bits of `(h, A, B)`
+/// ([`Discrete::new`]): the exponential is a deterministic function of those
+/// bits, so a kept map is the one a new computation would give, to the bit.
+/// Each job builds its axes' maps (one per switching mode and sub-step level
+/// on first use, ≈ 150 exponentials of 21 × 21 for three axes, ≈ 12 ms); the
+/// next job on the same machine in the process (a sweep, an optimisation, the
+/// tests) takes them from here. At most [`CACHE_MAX`] are kept (≈ 2.7 kB
+/// each); when full the cache starts over.
+static CACHE: OnceLock<Mutex<HashMap<Vec<u64>, Discrete>>> = OnceLock::new();
+
+/// Entries of [`CACHE`] before it is emptied.
+const CACHE_MAX: usize = 1024;
+
 impl Discrete {
-    /// Discretize `plant` over an interval of length `h` (> 0, finite).
+    /// Discretize `plant` over an interval of length `h` (> 0, finite); a
+    /// discretization of the same `(h, A, B)` made before in the process is
+    /// reused ([`CACHE`]).
     pub fn new(plant: &Plant, h: f64) -> Result<Self> {
         if !(h.is_finite() && h > 0.0) {
             return Err(Error::input(
@@ -90,6 +107,29 @@ impl Discrete {
                 format!("interval must be finite and > 0, got {h}"),
             ));
         }
+        let key: Vec<u64> = std::iter::once(h)
+            .chain(plant.a.iter().copied())
+            .chain(plant.b.iter().copied())
+            .map(f64::to_bits)
+            .collect();
+        let cache = CACHE.get_or_init(Default::default);
+        // A panic elsewhere while holding the lock leaves the map whole
+        // (inserts and clears only): take it as it is.
+        let lock = || cache.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(d) = lock().get(&key) {
+            return Ok(d.clone());
+        }
+        let d = Self::compute(plant, h)?;
+        let mut c = lock();
+        if c.len() >= CACHE_MAX {
+            c.clear();
+        }
+        c.insert(key, d.clone());
+        Ok(d)
+    }
+
+    /// [`Discrete::new`] without the cache.
+    fn compute(plant: &Plant, h: f64) -> Result<Self> {
         let (phi, gamma0, gamma1) = foh_blocks(
             &DMatrix::from_column_slice(NX, NX, plant.a.as_slice()),
             &DMatrix::from_column_slice(NX, NU, plant.b.as_slice()),
@@ -165,6 +205,37 @@ mod tests {
         let pl = Plant::new(&fixtures::axis());
         for h in [1e30, 1.0 / 1.401298464324817e-45, f64::MAX] {
             assert!(Discrete::new(&pl, h).is_err(), "h = {h}");
+        }
+    }
+
+    /// A discretization taken from the cache is the one computed afresh, to
+    /// the bit (every mode of the default-like drive, three intervals).
+    #[test]
+    fn cached_discretization_equals_a_fresh_one() {
+        use crate::plant::{Contact, Mode};
+        let p = fixtures::dry_elastic_axis();
+        let bits = |d: &Discrete| {
+            let m = [d.phi.as_slice(), d.gamma0.as_slice(), d.gamma1.as_slice()];
+            m.concat().iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        };
+        for motor_stuck in [false, true] {
+            for sled_stuck in [false, true] {
+                let mode = Mode {
+                    motor_stuck,
+                    sled_stuck,
+                    contact: Contact::Positive,
+                };
+                let pl = Plant::with_mode(&p, mode);
+                for h in [2e-4, 1e-4, 2e-4 / 4096.0] {
+                    let fresh = Discrete::compute(&pl, h).unwrap();
+                    let (first, again) = (
+                        Discrete::new(&pl, h).unwrap(),
+                        Discrete::new(&pl, h).unwrap(),
+                    );
+                    assert_eq!(bits(&first), bits(&fresh));
+                    assert_eq!(bits(&again), bits(&fresh));
+                }
+            }
         }
     }
 

@@ -47,6 +47,8 @@ use axis_pass::{AxisInputs, AxisLimits, AxisOut, AxisPass, AxisState, Progress, 
 
 mod axis_pass;
 mod helper;
+mod plan_feed;
+pub use plan_feed::PlanFeed;
 
 /// How long the contour pass spins for the helper's next published ticks
 /// before it sleeps until the helper is done ([`JobSim::contour_behind`]):
@@ -477,13 +479,8 @@ impl JobSim {
         self.cutting.as_ref().map(|c| c.process.summary())
     }
 
-    /// Check a chunk for the next ticks: consistent lengths, finite setpoints,
-    /// path segments of the path, the spindle speed (with cutting) within the
-    /// declared range, and no more ticks than the job has left. Row and
-    /// sample numbers in the errors count from the job's first tick.
-    pub fn check_chunk(&self, c: &JobChunk<'_>) -> Result<()> {
-        let n = c.len();
-        let k0 = self.k;
+    /// Whether `n` more ticks fit in the job (an error naming `ref_pos` if not).
+    pub fn check_room(&self, n: usize) -> Result<()> {
         if n > self.n - self.k {
             return Err(Error::input(
                 "ref_pos",
@@ -493,6 +490,17 @@ impl JobSim {
                 ),
             ));
         }
+        Ok(())
+    }
+
+    /// Check a chunk for the next ticks: consistent lengths, finite setpoints,
+    /// path segments of the path, the spindle speed (with cutting) within the
+    /// declared range, and no more ticks than the job has left. Row and
+    /// sample numbers in the errors count from the job's first tick.
+    pub fn check_chunk(&self, c: &JobChunk<'_>) -> Result<()> {
+        let n = c.len();
+        let k0 = self.k;
+        self.check_room(n)?;
         check_xyz("ref_pos", c.ref_pos, n, k0)?;
         check_xyz("ref_vel", c.ref_vel, n, k0)?;
         check_xyz("ref_acc", c.ref_acc, n, k0)?;
@@ -554,13 +562,25 @@ impl JobSim {
     /// Check the chunk ([`JobSim::check_chunk`]) and advance through it;
     /// returns how many ticks ran (fewer, or 0, once a fault stopped the run).
     pub fn run_chunk(&mut self, c: &JobChunk<'_>) -> Result<usize> {
+        self.run_chunk_idle(c, &mut || false)
+    }
+
+    /// [`JobSim::run_chunk`], calling `idle` while this thread waits for the
+    /// second thread's pass (not at all on the serial tick) until it returns
+    /// false: work of the caller's that fills those waits
+    /// ([`PlanFeed`]: sampling the next chunk).
+    pub fn run_chunk_idle(
+        &mut self,
+        c: &JobChunk<'_>,
+        idle: &mut dyn FnMut() -> bool,
+    ) -> Result<usize> {
         if self.stopped {
             return Ok(0);
         }
         self.check_chunk(c)?;
         let start = self.k;
         if self.cutting.is_none() && c.len() >= self.parallel_from && self.serial_for == 0 {
-            let late = self.axis_passes(c);
+            let late = self.axis_passes(c, idle);
             if self.back_off {
                 // Late helpers in a row: the next 2, 4, 8, 16 chunks serial.
                 self.late_in_a_row = if late {
@@ -613,7 +633,7 @@ impl JobSim {
     /// ([`JobSim::contour_behind`]), up to the end of the chunk or the tick
     /// in which an axis stopped the job. True when the second thread came
     /// late ([`helper::Joined::late`]).
-    fn axis_passes(&mut self, c: &JobChunk<'_>) -> bool {
+    fn axis_passes(&mut self, c: &JobChunk<'_>, idle: &mut dyn FnMut() -> bool) -> bool {
         let inputs = AxisInputs {
             ref_pos: c.ref_pos,
             ref_vel: c.ref_vel,
@@ -693,7 +713,7 @@ impl JobSim {
                 // SAFETY: `x_out` and `z_out` point into X's and Z's buffers,
                 // which hold room for the whole chunk (reserved above) and
                 // are only pushed to during the pass.
-                unsafe { self.contour_behind(c, &py.out, [x_out, z_out], &progress, lent) };
+                unsafe { self.contour_behind(c, &py.out, [x_out, z_out], &progress, lent, idle) };
             },
         );
         let (x, z) = back.expect("the X and Z pass ran");
@@ -724,7 +744,8 @@ impl JobSim {
     /// tick by tick, behind the helper's pass of X and Z: the ticks it has
     /// published ([`Progress`]) and Y has run, to the first of their ends
     /// (the tick in which an axis stopped the job, or the chunk's end). When
-    /// it catches up it spins; when the helper publishes nothing for
+    /// it catches up it does the caller's `idle` work while there is some
+    /// ([`JobSim::run_chunk_idle`]), then spins; when the helper publishes nothing for
     /// [`SPIN_FOR`] (ten of its publications: it lost its CPU on a loaded
     /// machine) it sleeps until the helper is done and takes the rest then.
     /// That waiting is not counted as its work ([`helper::Lent::waited`]).
@@ -739,11 +760,13 @@ impl JobSim {
         xz: [*const AxisOut; 2],
         progress: &Progress,
         lent: &helper::Lent<'_>,
+        idle: &mut dyn FnMut() -> bool,
     ) {
         let y_end = oy.len();
         let mut i = 0;
         let mut waiting: Option<std::time::Instant> = None;
         let mut spins = 0u32;
+        let mut more_idle = true;
         loop {
             let v = progress.0.load(std::sync::atomic::Ordering::Acquire);
             let (published, done) = (v & !DONE, v & DONE != 0);
@@ -772,6 +795,10 @@ impl JobSim {
             }
             if upto == i {
                 let since = *waiting.get_or_insert_with(std::time::Instant::now);
+                if more_idle {
+                    more_idle = idle();
+                    continue;
+                }
                 spins = spins.wrapping_add(1);
                 if spins.is_multiple_of(64) && since.elapsed() > SPIN_FOR {
                     lent.waited(since.elapsed());

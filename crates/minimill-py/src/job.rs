@@ -14,7 +14,7 @@ use crate::job_out::JobDict;
 use crate::motion::MotionSampler;
 use crate::read::{axis_params, to_py_err};
 use minimill_core::cutting::RpmRange;
-use minimill_core::job::{JobChunk, JobSim, AXES};
+use minimill_core::job::{JobChunk, JobSim, PlanFeed, AXES};
 use minimill_core::params::AxisParams;
 use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -218,11 +218,94 @@ fn gather<T: Copy>(name: &str, per_move: &[T], moves: &[i32]) -> PyResult<Vec<T>
         .collect()
 }
 
+impl JobSimulator {
+    /// `feed_plan` without cutting: the core's [`PlanFeed`] samples the ticks
+    /// (and the next chunk ahead, while it waits for its second thread) and
+    /// runs them in one GIL-free call (a chunk of 2 s at most, as `feed`'s
+    /// sub-chunks); the per-move columns, which only cutting reads, are
+    /// checked to cover the ticks' moves, as `gather` does.
+    fn feed_plan_ahead(
+        &mut self,
+        py: Python<'_>,
+        sampler: PyRef<'_, MotionSampler>,
+        start: AnyInt,
+        stop: AnyInt,
+        spindle_rpm: &Option<PyReadonlyArray1<'_, f64>>,
+        cutter: &Option<PyReadonlyArray1<'_, i32>>,
+    ) -> PyResult<usize> {
+        let (start, stop) = sampler.range(start, stop)?;
+        if self.sim.finished() && start == stop {
+            return Ok(0);
+        }
+        // As `feed_sim`'s check of the whole chunk before any of it runs.
+        self.sim
+            .check_room(stop - start)
+            .map_err(crate::read::machine_err)?;
+        let sampler = sampler.into_pyobject(py)?;
+        if self.fed_by.as_ref().map(|s| s.as_ptr()) != Some(sampler.as_ptr()) {
+            // Another plan: nothing sampled ahead is of use.
+            self.plan_feed = PlanFeed::default();
+            self.fed_by = Some(sampler.clone().unbind());
+        }
+        if let Some(c) = cutter {
+            ints("cutter", c)?;
+        }
+        let columns = [
+            ("spindle_rpm", spindle_rpm.as_ref().map(|a| a.len())),
+            ("cutter", cutter.as_ref().map(|a| a.len())),
+        ];
+        let moves = |mi: &[i32]| -> minimill_core::error::Result<()> {
+            for (name, len) in columns {
+                let Some(len) = len else { continue };
+                if let Some(&k) = mi
+                    .iter()
+                    .find(|&&k| usize::try_from(k).map_or(true, |k| k >= len))
+                {
+                    return Err(minimill_core::error::Error::input(
+                        name,
+                        format!("has {len} moves, the plan samples move {k}"),
+                    ));
+                }
+            }
+            Ok(())
+        };
+        // As `feed_sim`: at most 2 s of simulated time per GIL-free run, with
+        // Ctrl-C answered between them.
+        let sub = ((2.0 / self.sim.period()).ceil() as usize).max(1);
+        let inner = &sampler.get().inner;
+        let mut ran = 0;
+        let mut a = start;
+        while a < stop && !self.sim.finished() {
+            let b = stop.min(a + sub);
+            let (sim, feed) = (&mut self.sim, &mut self.plan_feed);
+            let out = py.allow_threads(|| {
+                catch_unwind(AssertUnwindSafe(|| feed.feed(sim, inner, a, b, moves)))
+            });
+            match out {
+                Ok(Ok(n)) => ran += n,
+                Ok(Err(e)) => return Err(crate::read::machine_err(e)),
+                Err(_) => {
+                    return Err(PyRuntimeError::new_err(
+                        "minimill internal error (panic in the core); please report it",
+                    ))
+                }
+            }
+            a = b;
+            py.check_signals()?;
+        }
+        Ok(ran)
+    }
+}
+
 /// A job simulation fed the planner's setpoints chunk by chunk.
 #[pyclass(module = "minimill._core")]
 pub struct JobSimulator {
     sim: JobSim,
     taken: bool,
+    /// `feed_plan`'s buffers without cutting (the core samples the next chunk
+    /// ahead in them), and the sampler they were filled from.
+    plan_feed: PlanFeed,
+    fed_by: Option<Py<MotionSampler>>,
 }
 
 #[pymethods]
@@ -262,7 +345,12 @@ impl JobSimulator {
             range,
             None,
         )?;
-        Ok(JobSimulator { sim, taken: false })
+        Ok(JobSimulator {
+            sim,
+            taken: false,
+            plan_feed: PlanFeed::default(),
+            fed_by: None,
+        })
     }
 
     /// Simulate the next `len(line)` ticks; returns how many ran (fewer once a
@@ -300,6 +388,8 @@ impl JobSimulator {
 
     /// Simulate ticks `start ≤ k < stop` of a motion plan, sampled by the core
     /// (`MotionSampler`) into this call's buffers: no setpoint arrays in Python.
+    /// Without cutting the core's `PlanFeed` keeps the buffers and samples the
+    /// next chunk of the same length while it waits for its second thread.
     /// `spindle_rpm` and `cutter` are per program move (indexed by each tick's
     /// move). Returns the ticks run, as `feed`.
     #[pyo3(signature = (sampler, start, stop, spindle_rpm = None, cutter = None))]
@@ -316,6 +406,9 @@ impl JobSimulator {
             return Err(PyRuntimeError::new_err(
                 "feed_plan: the result was already taken",
             ));
+        }
+        if !self.sim.has_cutting() {
+            return self.feed_plan_ahead(py, sampler, start, stop, &spindle_rpm, &cutter);
         }
         let ticks = sampler.ticks(py, start, stop)?;
         let rpm = match &spindle_rpm {

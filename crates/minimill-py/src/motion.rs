@@ -220,9 +220,9 @@ pub(crate) struct Ticks {
 }
 
 impl MotionSampler {
-    /// Ticks `start ≤ k < stop` (stop clamped to the plan's end), sampled with
-    /// the GIL released; a bad range is a `ValueError` naming the argument.
-    pub(crate) fn ticks(&self, py: Python<'_>, start: AnyInt, stop: AnyInt) -> PyResult<Ticks> {
+    /// `start..stop` as ticks of the plan (stop clamped to its end, at most
+    /// `MAX_TICKS` of them); a bad range is a `ValueError` naming the argument.
+    pub(crate) fn range(&self, start: AnyInt, stop: AnyInt) -> PyResult<(usize, usize)> {
         let n = self.inner.n_samples();
         let start = start.to_usize().filter(|&a| a <= n).ok_or_else(|| {
             PyValueError::new_err(format!("start: must be in [0, {n}], got {start}"))
@@ -238,6 +238,14 @@ impl MotionSampler {
                 "stop: at most {MAX_TICKS} ticks a call, got {m} (sample in pieces)"
             )));
         }
+        Ok((start, stop))
+    }
+
+    /// Ticks `start ≤ k < stop` (stop clamped to the plan's end), sampled with
+    /// the GIL released; a bad range is a `ValueError` naming the argument.
+    pub(crate) fn ticks(&self, py: Python<'_>, start: AnyInt, stop: AnyInt) -> PyResult<Ticks> {
+        let (start, stop) = self.range(start, stop)?;
+        let m = stop - start;
         let mut b = Ticks {
             t: vec![0.0; m],
             pos: vec![0.0; 3 * m],

@@ -947,16 +947,22 @@ impl JobSim {
                 self.stopped = true;
             }
         }
-        if q_cut.is_some() {
+        let e_tool = self.end_tick(&tool, &cmd, c.path_index[i], t, line, record);
+        if let Some(q) = q_cut {
             // The drives' share of the contour error: the sleds' distance to the path, what
             // a stiffer tool would leave (the tool's bending is the cutting process's, not
-            // a servo's; issue 12's contour targets are the drives').
-            let e = self.path.distance(&sled, &cmd, c.path_index[i] as usize);
+            // a servo's; issue 12's contour targets are the drives'). Where the tool is not
+            // bent (a rigid tool, a mode at rest) the sleds are the tool point: the same
+            // distance, not taken twice.
+            let e = if q == [0.0; 3] {
+                e_tool
+            } else {
+                self.path.distance(&sled, &cmd, c.path_index[i] as usize)
+            };
             if self.max_drives_contour_error.is_none_or(|(m, _, _)| e > m) {
                 self.max_drives_contour_error = Some((e, t, line));
             }
         }
-        self.end_tick(&tool, &cmd, c.path_index[i], t, line, record);
     }
 
     /// Whether this tick is recorded (`k mod record_every == 0`, counted down).
@@ -983,7 +989,7 @@ impl JobSim {
         t: f64,
         line: i32,
         record: bool,
-    ) {
+    ) -> f64 {
         let e = self.path.distance(tool, cmd, j as usize);
         if e > self.max_contour_error_m || self.max_contour_error_at.is_none() {
             self.max_contour_error_m = e;
@@ -995,6 +1001,7 @@ impl JobSim {
             self.recording.line.push(line);
         }
         self.k += 1;
+        e
     }
 
     fn fault(&mut self, kind: FaultKind, axis: usize, time_s: f64, line: i32, message: String) {

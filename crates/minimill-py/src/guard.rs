@@ -2,7 +2,8 @@
 //! core errors mapped to `ValueError`, and numpy inputs read without copies
 //! when they are contiguous.
 
-use crate::read::to_py_err;
+use crate::read::{machine_err, to_py_err};
+use minimill_core::Error;
 use minimill_core::Result;
 use numpy::PyReadonlyArray1;
 use pyo3::exceptions::{PyOverflowError, PyRuntimeError, PyValueError};
@@ -18,9 +19,26 @@ pub fn without_gil<T: Send>(
     axis: &str,
     f: impl FnOnce() -> Result<T> + Send,
 ) -> PyResult<T> {
+    guarded(py, f, |e| to_py_err(e, axis))
+}
+
+/// As [`without_gil`], for a machine-level computation (a job): the error's key
+/// paths are the machine file's.
+pub fn without_gil_machine<T: Send>(
+    py: Python<'_>,
+    f: impl FnOnce() -> Result<T> + Send,
+) -> PyResult<T> {
+    guarded(py, f, machine_err)
+}
+
+fn guarded<T: Send>(
+    py: Python<'_>,
+    f: impl FnOnce() -> Result<T> + Send,
+    to_err: impl FnOnce(Error) -> PyErr,
+) -> PyResult<T> {
     match py.allow_threads(|| catch_unwind(AssertUnwindSafe(f))) {
         Ok(Ok(v)) => Ok(v),
-        Ok(Err(e)) => Err(to_py_err(e, axis)),
+        Ok(Err(e)) => Err(to_err(e)),
         Err(_) => Err(PyRuntimeError::new_err(
             "minimill internal error (panic in the core); please report it",
         )),

@@ -9,7 +9,7 @@
 //!
 //! The result is [`crate::job_out::JobDict`] (`_core.pyi`: `JobDict`).
 
-use crate::guard::{seed as check_seed, AnyInt};
+use crate::guard::{seed as check_seed, without_gil_machine, AnyInt};
 use crate::job_out::JobDict;
 use crate::motion::MotionSampler;
 use crate::read::{axis_params, to_py_err};
@@ -20,7 +20,6 @@ use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// A C-contiguous (n, 3) float array as a flat row-major slice.
 fn rows3<'a>(name: &str, a: &'a PyReadonlyArray2<'_, f64>) -> PyResult<&'a [f64]> {
@@ -181,16 +180,7 @@ fn feed_sim(
     while a < chunk.len() && !sim.finished() {
         let b = chunk.len().min(a + sub);
         let part = chunk.slice(a, b);
-        let out = py.allow_threads(|| catch_unwind(AssertUnwindSafe(|| sim.run_chunk(&part))));
-        match out {
-            Ok(Ok(n)) => ran += n,
-            Ok(Err(e)) => return Err(crate::read::machine_err(e)),
-            Err(_) => {
-                return Err(PyRuntimeError::new_err(
-                    "minimill internal error (panic in the core); please report it",
-                ))
-            }
-        }
+        ran += without_gil_machine(py, || sim.run_chunk(&part))?;
         a = b;
         py.check_signals()?;
         if let Some(cb) = progress {
@@ -278,18 +268,7 @@ impl JobSimulator {
         while a < stop && !self.sim.finished() {
             let b = stop.min(a + sub);
             let (sim, feed) = (&mut self.sim, &mut self.plan_feed);
-            let out = py.allow_threads(|| {
-                catch_unwind(AssertUnwindSafe(|| feed.feed(sim, inner, a, b, moves)))
-            });
-            match out {
-                Ok(Ok(n)) => ran += n,
-                Ok(Err(e)) => return Err(crate::read::machine_err(e)),
-                Err(_) => {
-                    return Err(PyRuntimeError::new_err(
-                        "minimill internal error (panic in the core); please report it",
-                    ))
-                }
-            }
+            ran += without_gil_machine(py, || feed.feed(sim, inner, a, b, moves))?;
             a = b;
             py.check_signals()?;
         }

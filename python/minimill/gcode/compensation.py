@@ -36,7 +36,6 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from minimill.gcode.blocks import Block
 from minimill.gcode.errors import LineError
 from minimill.gcode.moves import MoveState
 from minimill.gcode.state import PLANES, ModalState
@@ -107,7 +106,7 @@ def _inside(side: int, turn: int) -> bool:
 class CutterComp:
     """The compensation mode, the tool's compensated position and the queue of moves."""
 
-    __slots__ = ("arc_not_allowed", "block", "cur", "endpoint", "endpoint_valid",
+    __slots__ = ("arc_not_allowed", "col", "cur", "endpoint", "endpoint_valid",
                  "firstmove", "queue", "radius", "side", "state", "write")
 
     def __init__(self, state: ModalState, write: HeldWriter) -> None:
@@ -126,19 +125,8 @@ class CutterComp:
         #: start of the queued moves, for the gouge checks of a shortened move
         self.endpoint = (0.0, 0.0)
         self.endpoint_valid = False
-        #: the block being run (its column is looked up only for an error)
-        self.block: Block | None = None
-
-    @property
-    def col(self) -> int:
-        """Column for an error of the block being run: its first axis word, else its G code."""
-        block = self.block
-        if block is None:
-            return 1
-        for letter in ("X", "Y", "Z", "@", "^"):
-            if letter in block.words:
-                return block.col(letter)
-        return block.code_col(-1, "G", -1)
+        #: column for errors of the block being run
+        self.col = 1
 
     @property
     def active(self) -> bool:

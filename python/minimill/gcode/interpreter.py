@@ -367,7 +367,6 @@ class Interpreter:
         self._run_motion(block, motion, motion_code, g53)
         # 26: stops (they write out the compensated moves waiting for a corner)
         if m_codes and (0 in m_codes or 1 in m_codes or 2 in m_codes or 30 in m_codes):
-            self.comp.block = block
             self.comp.flush()
             if 2 in m_codes or 30 in m_codes:
                 self.comp.side = 0
@@ -510,7 +509,7 @@ class Interpreter:
         comp = self.comp
         col = block.code_col(-1, "G", code)
         if code == 400:
-            comp.block = block
+            comp.col = col
             comp.turn_off()
             return
         name = "G" + format_code(code)
@@ -872,7 +871,7 @@ class Interpreter:
         comp = self.comp
         emitter = self.emitter
         s = self.state
-        comp.block = block
+        comp.col = _first_axis_col(block) if _has_axes(block) else block.code_col(-1, "G", motion)
         if motion in (20, 30):
             if comp.arc_not_allowed:
                 raise LineError("the move after G40 must be straight: an arc cannot leave "

@@ -173,16 +173,6 @@ class _ObjectEmitter(MotionEmitter):
         )
         super().emit(kind, end, line, feed, center, turns, dwell, exact_stop)
 
-    def emit_held(self, kind, end, line, feed, center, turns, dwell, state):  # type: ignore[no-untyped-def]
-        # a move cutter compensation held back: it starts where the last one ended
-        start = self.objects[-1].end if self.objects else self.table.start
-        self.objects.append(
-            make_move(kind, start, (end[0], end[1], end[2]), line, feed, center, state.plane,
-                      turns, dwell, state.spindle_rpm, state.tool, state.coolant,
-                      state.exact_stop, state.blend_tolerance_mm)
-        )
-        super().emit_held(kind, end, line, feed, center, turns, dwell, state)
-
 
 class _ObjectInterpreter(Interpreter):
     """The interpreter with `_ObjectEmitter` (general path only)."""

@@ -15,8 +15,8 @@ from minimill.gcode.errors import LineError
 from minimill.gcode.expressions import ParameterSource, ValueReader
 from minimill.gcode.lexer import PLAIN_WORD, NormalizedLine, column_of_word
 
-#: Letters that start a word we understand (E only with M66, D only with G41/G42).
-WORD_LETTERS = frozenset("defghijklmnpqrstxyz")
+#: Letters that start a word we understand (E only with M66, see the interpreter).
+WORD_LETTERS = frozenset("efghijklmnpqrstxyz")
 #: Letters of features a three-axis mill does not have, with the reason.
 REFUSED_LETTERS = {
     "a": "A axis word: this machine has only X, Y and Z",
@@ -25,6 +25,7 @@ REFUSED_LETTERS = {
     "u": "U axis word: this machine has only X, Y and Z",
     "v": "V axis word: this machine has only X, Y and Z",
     "w": "W axis word: this machine has only X, Y and Z",
+    "d": "D word (cutter radius compensation) is not supported",
     "$": "$ word (spindle selection) is not supported: the machine has one spindle",
 }
 O_KEYWORDS = (

@@ -42,7 +42,7 @@ G_GROUP.update(
     }
 )
 G_GROUP.update(
-    {400: 7, 410: 7, 411: 7, 420: 7, 421: 7, 430: 8, 490: 8, 980: 10, 990: 10, 610: 13, 611: 13, 640: 13, 970: 14}
+    {400: 7, 430: 8, 490: 8, 980: 10, 990: 10, 610: 13, 611: 13, 640: 13, 970: 14}
 )
 G_GROUP.update({code: 12 for code in (540, 550, 560, 570, 580, 590, 591, 592, 593)})
 AXIS_USERS = {100, 280, 300, 920}
@@ -59,6 +59,10 @@ REFUSED_G: dict[int, str] = {
     **{
         code: "G38.x probing is not supported: the simulator has no probe"
         for code in (382, 383, 384, 385)
+    },
+    **{
+        code: "cutter radius compensation (G41/G42) is not supported"
+        for code in (410, 411, 420, 421)
     },
     431: "G43.1 dynamic tool length is not supported: use G43 H with the tool table",
     432: "G43.2 additional tool length is not supported",

@@ -43,7 +43,6 @@ from minimill.gcode.codes import (
     format_code,
     m_code_refusal,
 )
-from minimill.gcode.compensation import LEFT, RIGHT, CutterComp
 from minimill.gcode.control_flow import ControlFlow, analyse
 from minimill.gcode.errors import GCodeError, LineError
 from minimill.gcode.fast_path import MESSAGE, run_cam_lines
@@ -121,10 +120,7 @@ class Interpreter:
         self.table = MoveTable(initial_position_mm)
         self.program = TableProgram(source=source, table=self.table)
         self.emitter = MotionEmitter(self.state, self.table)
-        # (through self.emitter at call time: a test may replace the emitter)
-        self.comp = CutterComp(self.state, lambda *move: self.emitter.emit_held(*move))
-        system = SystemParameters(self.state, lambda: self.line_no,
-                                  lambda: self.comp.side != 0)
+        system = SystemParameters(self.state, lambda: self.line_no)
         self.params = Parameters(system.read, system.write, system.read_named)
         #: the line being executed (1-based)
         self.line_no = 0
@@ -165,7 +161,7 @@ class Interpreter:
         fast = self.fast_path
         external = len(lines)  # subroutine files' lines are appended from here
         while (index < end or external <= index < len(lines)) and not self.ended:
-            if fast and index < end and not (self.comp.side or self.comp.arc_not_allowed):
+            if fast and index < end:
                 index = run_cam_lines(lines, index, end, self.emitter)
                 if index >= end:
                     break
@@ -193,14 +189,6 @@ class Interpreter:
                 raise self._located(error, index) from None
             self._sync_state()
             index += 1
-        if self.comp.queue:
-            # the program ran out with compensated moves waiting for their corner
-            held = sum(1 for q in self.comp.queue if q.kind != "dwell")
-            self.program.warnings.append(
-                f"the program ends with cutter radius compensation on (no G40, M2 or M30): "
-                f"its last {held} compensated move(s) are kept as they stand; LinuxCNC's rs274 "
-                "drops them")
-            self.comp.flush()
         if self._needs_closing_percent and not self.ended:
             raise GCodeError(
                 f"the program opens with '%' (line {self._first_line}) but has no closing '%' "
@@ -365,12 +353,7 @@ class Interpreter:
             self._non_modal(block, non_modal, _has_axes(block))
         # 25: motion
         self._run_motion(block, motion, motion_code, g53)
-        # 26: stops (they write out the compensated moves waiting for a corner)
-        if m_codes and (0 in m_codes or 1 in m_codes or 2 in m_codes or 30 in m_codes):
-            self.comp.flush()
-            if 2 in m_codes or 30 in m_codes:
-                self.comp.side = 0
-                self.comp.firstmove = True
+        # 26: stops
         if m_codes and (0 in m_codes or 1 in m_codes):
             kind = "pause" if 0 in m_codes else "optional_pause"
             self._event(kind, "M0" if 0 in m_codes else "M1", block)
@@ -434,9 +417,6 @@ class Interpreter:
         """M6 / M61 tool change, M3/M4/M5 spindle, M7/M8/M9 coolant."""
         s = self.state
         if 6 in m_codes:
-            if self.comp.side:
-                raise LineError("cannot change tools with cutter radius compensation on "
-                                "(G40 first)", block.code_col(-1, "M", 6))
             s.tool = s.selected_tool
             s.spindle_dir = 0  # LinuxCNC stops the spindle for a tool change
             self.tools.load(s.tool)
@@ -466,31 +446,17 @@ class Interpreter:
         seconds = block.words["P"]
         if seconds < 0.0:
             raise LineError(f"negative dwell time P{seconds:g}", block.col("P"))
-        if self.comp.displaced:
-            self.comp.dwell(seconds, block.line)
-            return
         self.emitter.emit("dwell", self.state.pos, block.line, None, dwell=seconds)
 
     def _set_modes(self, block: Block, groups: dict[int, int]) -> None:
         """Plane, units, tool length, coordinate system, path, distance and retract modes."""
         s = self.state
         if 2 in groups:
-            if self.comp.side and (groups[2] != s.plane or groups[2] == 190):
-                raise LineError("cannot change the plane with cutter radius compensation on "
-                                "(G40 first)", block.code_col(-1, "G", groups[2]))
             s.plane = groups[2]
         if 6 in groups:
             s.units = MM_PER_INCH if groups[6] == 200 else 1.0
         if 6 in groups and self._units_line is None:
             self._units_line = block.line
-        if 7 in groups:
-            self._cutter_comp(block, groups[7])
-        if self.comp.side:
-            for group, what in ((8, "the tool length offset"), (12, "the coordinate system"),
-                                (13, "the path control mode"), (10, "the canned cycle retract mode")):
-                if group in groups:
-                    raise LineError(f"cannot change {what} with cutter radius compensation on "
-                                    "(G40 first)", block.code_col(-1, "G", groups[group]))
         if 8 in groups:
             self._tool_length(block, groups[8])
         if 12 in groups:
@@ -503,52 +469,6 @@ class Interpreter:
             s.arc_absolute = groups[4] == 901
         if 10 in groups:
             s.retract_r_plane = groups[10] == 990
-
-    def _cutter_comp(self, block: Block, code: int) -> None:
-        """G40 off; G41/G42 [D tool] (the table's diameter) or G41.1/G42.1 D diameter on."""
-        comp = self.comp
-        col = block.code_col(-1, "G", code)
-        if code == 400:
-            comp.col = col
-            comp.turn_off()
-            return
-        name = "G" + format_code(code)
-        s = self.state
-        if s.plane not in (170, 180):
-            raise LineError(f"{name}: cutter radius compensation works only in the XY plane "
-                            "(G17) or the XZ plane (G18)", col)
-        if comp.side:
-            raise LineError(f"{name}: cutter radius compensation is already on (G40 first)",
-                            col)
-        words = block.words
-        if code in (411, 421):
-            if "D" not in words:
-                raise LineError(f"{name} needs a D word (the tool diameter)", col)
-            if "L" in words:
-                raise LineError(f"{name} L (lathe tool orientation) is not supported on a mill",
-                                block.col("L"))
-            diameter = words["D"] * s.units
-        else:
-            number = 0
-            if "D" in words:
-                value = words["D"]
-                if abs(value - round(value)) > 0.0001:
-                    raise LineError(f"{name} D must be a tool number (a whole number), got "
-                                    f"D{value:g}", block.col("D"))
-                number = round(value)
-                if number < 0:
-                    raise LineError(f"{name} D must be a tool number >= 0, got D{number}",
-                                    block.col("D"))
-            if number == 0:
-                # no D or D0: the tool in the spindle (LinuxCNC's pocket 0)
-                entry = self.tools.spindle
-            else:
-                entry = self.tools.tools.get(number)
-                if entry is None:
-                    raise LineError(f"{name} D{number}: tool {number} is not in the tool table",
-                                    block.col("D"))
-            diameter = 0.0 if entry is None or entry.diameter_mm is None else entry.diameter_mm
-        comp.turn_on(LEFT if code in (410, 411) else RIGHT, diameter)
 
     def _tool_length(self, block: Block, code: int) -> None:
         s = self.state
@@ -592,8 +512,6 @@ class Interpreter:
     def _non_modal(self, block: Block, code: int, has_axes: bool) -> None:
         s = self.state
         words = block.words
-        if self.comp.side:
-            self._non_modal_comp_check(block, code)
         if code == 100:
             self._g10(block)
         elif code in (280, 300):
@@ -616,23 +534,6 @@ class Interpreter:
             s.g92 = [0.0, 0.0, 0.0]
         elif code == 923:
             s.g92 = list(s.g92_saved)
-
-    def _non_modal_comp_check(self, block: Block, code: int) -> None:
-        """G28/G30, G28.1/G30.1, G92 and G10 of the active system: refused with comp on."""
-        what = None
-        if code in (280, 300):
-            what = f"G{format_code(code)} (a move to a stored position) cannot be used"
-        elif code in (281, 301):
-            what = f"G{format_code(code)} cannot store a position"
-        elif code in (920, 921, 922, 923):
-            what = "cannot change the G92 offsets"
-        elif code == 100 and block.words.get("L") in (2.0, 20.0):
-            p = block.words.get("P", -1.0)
-            if p == 0.0 or p == self.state.cs + 1:
-                what = "cannot change the active coordinate system's offsets"
-        if what is not None:
-            raise LineError(f"{what} with cutter radius compensation on (G40 first)",
-                            block.code_col(-1, "G", code))
 
     def _go_home(self, block: Block, stored: list[float], has_axes: bool) -> None:
         """G28/G30: rapid to the intermediate point, then to the stored position."""
@@ -742,11 +643,6 @@ class Interpreter:
             if code in m_codes:
                 self._event(coolant[code][0], f"M{code}", block, coolant[code][1])
         words = block.words
-        if self.comp.side:
-            for code in (62, 63, 64, 65, 66):
-                if code in m_codes:
-                    raise LineError(f"M{code} cannot be used with cutter radius compensation "
-                                    "on (G40 first)", block.code_col(-1, "M", code))
         for code in (62, 63, 64, 65):
             if code in m_codes:
                 state = "on" if code in (62, 64) else "off"
@@ -847,9 +743,6 @@ class Interpreter:
         if motion < 0 or motion == 800:
             return
         if motion in CYCLES:
-            if self.comp.side:
-                raise LineError("canned cycles cannot run with cutter radius compensation on "
-                                "(G40 first)", block.code_col(-1, "G", motion))
             if s.inverse_time:
                 raise LineError(
                     "canned cycles cannot run in inverse time feed mode (G93)",
@@ -859,54 +752,10 @@ class Interpreter:
             s.motion = motion
             return
         s.motion = motion
-        if self.comp.side or self.comp.arc_not_allowed:
-            self._comp_motion(block, motion, g53)
-        elif motion in (0, 10):
+        if motion in (0, 10):
             self.emitter.straight(block, motion, g53)
         else:
             self.emitter.arc(block, motion, self.emitter.end_point(block, g53))
-
-    def _comp_motion(self, block: Block, motion: int, g53: bool) -> None:
-        """A move with cutter radius compensation on (or the first one after G40)."""
-        comp = self.comp
-        emitter = self.emitter
-        s = self.state
-        comp.col = _first_axis_col(block) if _has_axes(block) else block.code_col(-1, "G", motion)
-        if motion in (20, 30):
-            if comp.arc_not_allowed:
-                raise LineError("the move after G40 must be straight: an arc cannot leave "
-                                "cutter radius compensation", block.code_col(-1, "G", motion))
-            end = emitter.end_point(block, g53)
-            if not comp.active:
-                emitter.arc(block, motion, end)
-                return
-            center, turns, feed = emitter.arc_geometry(block, motion, end)
-            radius_word = block.words["R"] * s.units if "R" in block.words else None
-            comp.arc(motion, end, center, turns if motion == 30 else -turns, feed,
-                     radius_word, block.line)
-            return
-        exit_move = comp.arc_not_allowed
-        comp.arc_not_allowed = False
-        if not comp.active and not exit_move:
-            emitter.straight(block, motion, g53)
-            return
-        if g53 and comp.active:
-            raise LineError("G53 cannot be used with cutter radius compensation on",
-                            block.code_col(-1, "G", 530))
-        end = emitter.end_point(block, g53)
-        move_feed: float | None = None
-        if motion == 10:
-            pos = s.pos
-            length = ((end[0] - pos[0]) ** 2 + (end[1] - pos[1]) ** 2
-                      + (end[2] - pos[2]) ** 2) ** 0.5
-            move_feed = emitter.feed_for(length, block, "G1")
-        if comp.active:
-            comp.straight(motion == 0, end, block.line, move_feed)
-            return
-        # the move after G40: from where the compensated tool stopped to the programmed end
-        emitter.emit_held("rapid" if motion == 0 else "feed", (end[0], end[1], end[2]),
-                          block.line, move_feed, None, 1, 0.0, s.move_state())
-        s.pos = [end[0], end[1], end[2]]
 
 
 # --------------------------------------------------------------- block checks
@@ -1034,13 +883,10 @@ def _check_word_usage(
         motion in (730, 830) or groups.get(13) == 640 or m_codes & {61, 66}
     ):
         raise LineError("Q word with no G73, G83, G64, M61 or M66 to use it", block.col("Q"))
-    if "L" in words and not (cycle or non_modal == 100 or 66 in m_codes
-                             or groups.get(7) in (411, 421)):
+    if "L" in words and not (cycle or non_modal == 100 or 66 in m_codes):
         raise LineError("L word with no G10, M66 or canned cycle to use it", block.col("L"))
     if "E" in words and 66 not in m_codes:
         raise LineError("E word with no M66 to use it", block.col("E"))
-    if "D" in words and groups.get(7, 400) == 400:
-        raise LineError("D word with no G41, G42, G41.1 or G42.1 to use it", block.col("D"))
     if "H" in words and groups.get(8) != 430:
         raise LineError("H word with no G43 to use it", block.col("H"))
     if non_modal == 100 and "L" not in words:

@@ -17,7 +17,7 @@ import math
 
 from minimill.gcode.blocks import Block
 from minimill.gcode.errors import LineError
-from minimill.gcode.moves import MoveState, MoveTable
+from minimill.gcode.moves import MoveTable
 from minimill.gcode.state import PLANES, ModalState
 from minimill.program import MoveKind, Vec3
 
@@ -69,27 +69,6 @@ class MotionEmitter:
         self.table.set_state(self.state.move_state(exact_stop))
         self.table.append(kind, end_tuple, line, feed, center, turns, dwell)
         self.state.pos = [end_tuple[0], end_tuple[1], end_tuple[2]]
-
-    def emit_held(
-        self,
-        kind: MoveKind,
-        end: Vec3,
-        line: int,
-        feed: float | None,
-        center: Vec3 | None,
-        turns: int,
-        dwell: float,
-        state: MoveState,
-    ) -> None:
-        """Append a move cutter compensation held back, in the modal ``state`` it was
-        programmed in; the programmed position (`ModalState.pos`) does not move."""
-        limit = COORDINATE_LIMIT
-        if not (-limit < end[0] < limit and -limit < end[1] < limit and -limit < end[2] < limit):
-            raise LineError(
-                f"coordinate out of range (|value| must stay below {limit:g} mm)", 1
-            )
-        self.table.set_state(state)
-        self.table.append(kind, end, line, feed, center, turns, dwell)
 
     def feed_for(self, length_mm: float, block: Block, what: str) -> float:
         """Feed of a feed move, mm/min (G93 converts inverse time with the length)."""
@@ -167,15 +146,6 @@ class MotionEmitter:
 
     def arc(self, block: Block, motion: int, end: list[float]) -> None:
         """G2 (``motion`` 20) or G3 (30) from the current position to ``end`` (mm)."""
-        center, turns, feed = self.arc_geometry(block, motion, end)
-        kind: MoveKind = "arc_cw" if motion == 20 else "arc_ccw"
-        self.emit(kind, end, block.line, feed, center=center, turns=turns)
-
-    def arc_geometry(
-        self, block: Block, motion: int, end: list[float]
-    ) -> tuple[Vec3, int, float]:
-        """Centre (mm; its normal coordinate the start's), turns and feed of an arc
-        from the current position to ``end``, with LinuxCNC's checks."""
         s = self.state
         words = block.words
         name, a1, a2, normal = PLANES[s.plane]
@@ -209,7 +179,11 @@ class MotionEmitter:
         ) + 2 * math.pi * (turns - 1)
         length = math.hypot(radius_mm * angle, end[normal] - start[normal])
         feed = self.feed_for(length, block, code)
-        return (center[0], center[1], center[2]), turns, feed
+        kind: MoveKind = "arc_cw" if motion == 20 else "arc_ccw"
+        self.emit(
+            kind, end, block.line, feed, center=(center[0], center[1], center[2]),
+            turns=turns,
+        )
 
     def _center_from_radius(
         self, block: Block, motion: int, end: list[float], a1: int, a2: int

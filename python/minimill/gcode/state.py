@@ -135,15 +135,12 @@ class ModalState:
 class SystemParameters:
     """The modal state seen as LinuxCNC's system parameters (values in program units)."""
 
-    __slots__ = ("comp_on", "current_line", "state")
+    __slots__ = ("current_line", "state")
 
-    def __init__(self, state: ModalState, current_line: Callable[[], int],
-                 comp_on: Callable[[], bool] = lambda: False) -> None:
+    def __init__(self, state: ModalState, current_line: Callable[[], int]) -> None:
         self.state = state
         #: the line being executed (``#<_line>``)
         self.current_line = current_line
-        #: whether cutter radius compensation is on (5420-5428 cannot be read then)
-        self.comp_on = comp_on
 
     def read(self, number: int) -> float | None:
         """Value of system parameter ``number``, or None if it is not one."""
@@ -169,9 +166,6 @@ class SystemParameters:
         if 5401 <= number <= 5409:
             return s.tool_z / u if number == 5403 else 0.0
         if 5420 <= number <= 5428:
-            if self.comp_on():
-                raise LineError(f"#{number} (the current position) cannot be read with cutter "
-                                "radius compensation on, as in LinuxCNC", 1)
             return s.program_coord(number - 5420) if number <= 5422 else 0.0
         return None
 

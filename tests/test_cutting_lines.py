@@ -74,3 +74,39 @@ def test_lines_csv_is_written_with_the_table(tmp_path) -> None:
     assert "peak_power_w [W]" in rows[0] and "mrr_mm3_per_s [mm³/s]" in rows[0]
     worst = res.report["cutting"]["worst_lines"]
     assert 1 <= len(worst) <= 10 and worst[0]["line"] in (5, 6, 7)
+
+
+def test_chatter_column_claims_nothing_where_no_window_looked() -> None:
+    """The chatter column says yes/no only over lines a detector window spanned.
+
+    Independent facts used: a rapid removes nothing and is never inside a window (the
+    monitor analyses only samples in the cut); a 40 mm slot at 450 mm/min lasts 5.3 s,
+    many 0.1 s windows; a job whose tool only drills never makes a peripheral chip, so the
+    monitor of the lateral mode takes no spectrum and the report must not say "no chatter".
+    """
+    from minimill.report import NOT_JUDGED, render_text
+    from rich.console import Console
+
+    m = Machine.default()
+    text = (f"G21 G90 G17 G94\nS{RPM:.0f} M3\nG0 X-5 Y25 Z2\nG1 Z-0.5 F200\n"
+            f"G1 X40 F{FEED}\nG0 Z5\nG0 X70\nM5\nM2\n")
+    prog = parse_gcode(text, work_offset_mm=m.work_offset_mm, initial_position_mm=m.home_mm)
+    rows = {r["line"]: r for r in run_job(prog, m).lines.rows}
+    assert isinstance(rows[5]["chatter"], bool) and rows[5]["chatter_rms_um"] is not None
+    for rapid in (3, 6, 7):
+        assert rows[rapid]["chatter"] is None and rows[rapid]["chatter_rms_um"] is None
+
+    drill = ("G21 G90 G17 G94\nS8000 M3\nG0 X20 Y20 Z5\nG98 G81 X20 Y20 Z-3 R1 F150\n"
+             "G80\nG0 Z10\nM5\nM2\n")
+    prog = parse_gcode(drill, work_offset_mm=m.work_offset_mm, initial_position_mm=m.home_mm)
+    res = run_job(prog, m)
+    ch = res.report["chatter"]
+    assert res.report["cutting"]["removed_volume_mm3"] > 0 and ch["windows"] == 0
+    assert ch["note"].startswith(NOT_JUDGED) and not ch["detected"]
+    assert all(op["chatter"] is None for op in res.report["cutting"]["operations"])
+    assert all(r["chatter"] is None for r in res.lines.rows)
+    console = Console(width=200, record=True, force_terminal=False)
+    render_text(res.report, console)
+    out = console.export_text()
+    assert "chatter not judged (the tool cut only with its end edges)" in out
+    assert "no chatter" not in out

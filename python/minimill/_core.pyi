@@ -129,6 +129,7 @@ class LinesDict(TypedDict):
     removed_volume_m3: list[float]
     chatter_rms_m: list[float]
     chatter: list[bool]
+    chatter_judged: list[bool]
     drilling_time_s: list[float]
     thrust_impulse_ns: list[float]
     min_rpm: list[float]

@@ -53,7 +53,8 @@ class LineTable:
 
     ``rows`` are dicts keyed by :data:`COLUMNS` (report units: mm, µm, N, W, J, s).
     ``chatter`` is None on every row when the job could not assess chatter (a rigid
-    tool: report ``chatter.assessed`` false), never a "no" the model cannot claim.
+    tool: report ``chatter.assessed`` false), and on a row no detector window looked at
+    (``chatter_rms_um`` too): never a "no" the model cannot claim.
     """
 
     rows: list[dict[str, Any]]
@@ -75,6 +76,8 @@ class LineTable:
             removed = float(lines["removed_volume_m3"][i]) * 1e9
             energy = float(lines["energy_j"][i])
             drill_t = float(lines["drilling_time_s"][i])
+            # Run folders of earlier versions lack the column: every line was "judged" then.
+            judged = bool(lines["chatter_judged"][i]) if "chatter_judged" in lines else True
             src = source_lines[line - 1].strip() if 0 < line <= len(source_lines) else ""
             rows.append({
                 "line": line,
@@ -94,8 +97,11 @@ class LineTable:
                 "peak_power_w": _r(float(lines["peak_power_w"][i])),
                 "mean_power_w": _r(energy / cut_t if cut_t > 0 else 0.0),
                 "energy_j": _r(energy),
-                "chatter": bool(lines["chatter"][i]) if chatter_assessed else None,
-                "chatter_rms_um": _r(float(lines["chatter_rms_m"][i]) * 1e6),
+                # None where no detector window looked at the line (a rapid, a cut too
+                # short or too interrupted for a spectrum), as for a rigid tool.
+                "chatter": (bool(lines["chatter"][i])
+                            if chatter_assessed and judged else None),
+                "chatter_rms_um": _r(float(lines["chatter_rms_m"][i]) * 1e6) if judged else None,
                 # End cutting (drilling, plunges): its time and mean thrust over it.
                 "drilling_time_s": _r(drill_t),
                 "mean_thrust_n": _r(float(lines["thrust_impulse_ns"][i]) / drill_t

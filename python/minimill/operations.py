@@ -102,9 +102,10 @@ def operations(line_rows: list[dict[str, Any]], tool_at_line: dict[int, int],
         cut = op["cutting_time_s"]
         op["mrr_mm3_per_s"] = _r(op["removed_volume_mm3"] / cut if cut > 0 else 0.0)
         op["mean_power_w"] = _r(op["energy_j"] / cut if cut > 0 else 0.0)
-        # None when the job could not assess chatter (rigid tool: the rows' column is None).
-        op["chatter"] = (None if any(r["chatter"] is None for r in rows)
-                         else any(bool(r["chatter"]) for r in rows))
+        # Over the lines a detector window judged; None when none was (a rigid tool, a
+        # drilling operation, cuts too short for a window: the rows' column is None).
+        judged = [bool(r["chatter"]) for r in rows if r["chatter"] is not None]
+        op["chatter"] = any(judged) if judged else None
         out.append(op)
     return Operations(out)
 

@@ -106,15 +106,23 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
         per_line = (raw.get("cutting") or {}).get("lines") or {}
         side_cut = any(ct > dt for ct, dt in zip(per_line.get("cutting_time_s", []),
                                                  per_line.get("drilling_time_s", []), strict=True))
+        cut_any = any(ct > 0 for ct in per_line.get("cutting_time_s", []))
         if chatter["assessed"] and not chatter["windows"] and side_cut:
             # Side cutting (beyond the time the tip only drilled), but never for one whole
             # window (the tool broke, the cuts are short): no spectrum, so the monitor cannot
             # say "no chatter".
             window = machine.to_dict()["cutting"]["chatter_window_s"]
             chatter["note"] = (
-                f"{NOT_JUDGED}: no cut lasted one monitor window ({window:g} s, "
+                f"{NOT_JUDGED}: {NO_WINDOW}: no cut lasted one monitor window ({window:g} s, "
                 "cutting.chatter_window_s), so no spectrum was taken; the lobes "
                 "(`minimill lobes`) judge such cuts")
+        elif chatter["assessed"] and not chatter["windows"] and cut_any:
+            # Only the end edges cut (drilling, plunges): the monitor watches the lateral
+            # tool mode fed back through a peripheral chip, which such a job never makes.
+            chatter["note"] = (
+                f"{NOT_JUDGED}: {END_CUT_ONLY} (drilling, plunges), and the model's chatter "
+                "is the lateral bending mode fed back through a peripheral chip; drilling's "
+                "torsional–axial chatter is not modelled")
     for f in (raw.get("cutting") or {}).get("faults", []):
         faults.append({"kind": f["kind"], "axis": None, "time_s": _finite(f.get("time_s")),
                        "line": int(f["line"]) if f.get("line") is not None else None,
@@ -232,8 +240,17 @@ def _chatter_assessed(machine: Machine) -> dict[str, Any]:
         "assess it")}
 
 
-#: How ``chatter.note`` begins when the monitor took no spectrum of a side cut.
+#: How ``chatter.note`` begins when the monitor took no spectrum of the job's cuts, then one
+#: of the reasons below (the text and HTML reports print the reason).
 NOT_JUDGED = "chatter not judged"
+NO_WINDOW = "no cut as long as one monitor window"
+END_CUT_ONLY = "the tool cut only with its end edges"
+
+
+def not_judged_reason(chatter: dict[str, Any]) -> str:
+    """The short reason of a ``chatter.note`` that says chatter was not judged."""
+    note = chatter.get("note") or ""
+    return END_CUT_ONLY if note.startswith(f"{NOT_JUDGED}: {END_CUT_ONLY}") else NO_WINDOW
 
 #: Primary clearance angle of a two-flute carbide end mill for aluminium, degrees (makers'
 #: catalogues give 8–14°): the flank meets the surface it just cut once the tool moves toward
@@ -477,7 +494,7 @@ def render_text(report: dict[str, Any], console: Console | None = None) -> None:
                    f"{_cell(ch['nonharmonic_rms_um'], '.1f')} µm RMS, chatter level "
                    f"{_cell(ch.get('chatter_level_um'), '.1f')} µm)"
                    if not _not_judged(ch) else
-                   "[yellow]chatter not judged[/] (no cut as long as one monitor window)")
+                   f"[yellow]chatter not judged[/] ({not_judged_reason(ch)})")
                if ch.get("assessed", True)
                else "[yellow]chatter not assessed[/] (rigid tool)")
             + f", surface error {_cell(ch['surface_error_um'], '.2f')} µm")

@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from minimill.report import NOT_JUDGED, drives_contour_text, servo_loops_text
+from minimill.report import NOT_JUDGED, drives_contour_text, not_judged_reason, servo_loops_text
 
 if TYPE_CHECKING:
     from minimill.run_folder import Run
@@ -419,7 +419,7 @@ def _summary_html(report: dict[str, Any]) -> str:
         assessed = ch.get("assessed", True)
         rows.append(("chatter", ("detected" if assessed else "drive vibration detected; tool "
                                  "chatter not assessed (rigid tool)") if ch["detected"]
-                     else ("not judged (no cut as long as one monitor window)"
+                     else (f"not judged ({not_judged_reason(ch)})"
                            if (ch.get("note") or "").startswith(NOT_JUDGED) else "none")
                      if assessed else "not assessed (rigid tool)"))
     out = "".join(f"<tr><th>{k}</th><td>{v}</td></tr>" for k, v in rows)

@@ -117,6 +117,8 @@ pub struct LinesDict {
     removed_volume_m3: Vec<f64>,
     chatter_rms_m: Vec<f64>,
     chatter: Vec<bool>,
+    /// Whether a chatter window looked at the line (else `chatter` says nothing).
+    chatter_judged: Vec<bool>,
     drilling_time_s: Vec<f64>,
     thrust_impulse_ns: Vec<f64>,
     min_rpm: Vec<f64>,
@@ -225,6 +227,7 @@ impl From<&[LineStats]> for LinesDict {
             removed_volume_m3: col(|r| r.removed_volume_m3),
             chatter_rms_m: col(|r| r.chatter_rms_m),
             chatter: rows.iter().map(|r| r.chatter).collect(),
+            chatter_judged: rows.iter().map(|r| r.chatter_judged()).collect(),
             drilling_time_s: col(|r| r.drilling_time_s),
             thrust_impulse_ns: col(|r| r.thrust_impulse_ns),
             min_rpm: col(|r| r.min_rpm),

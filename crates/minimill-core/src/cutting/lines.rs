@@ -17,9 +17,15 @@
 //!   the tooth-passing frequency), averaged over the cutting ticks;
 //! - removed volume: what the height map lost during the line's ticks.
 //!
-//! The chatter column comes from the detector's windows ([`super::monitor`]):
-//! the largest non-harmonic RMS of a window centred on the line and whether
-//! a window there was flagged.
+//! The chatter column comes from the detector's windows ([`super::monitor`],
+//! [`LineWindow`]): the largest non-harmonic RMS of a window centred on the line
+//! and whether a window there was flagged. A line with no window centred on it
+//! (shorter than the windows' spacing, half a window) takes the windows that span
+//! it; a line that no window spans was not looked at, and its chatter is not
+//! judged ([`LineStats::chatter_judged`]; the report's column shows "-", never a
+//! "no" over vibration nobody analysed).
+
+use super::monitor::LineWindow;
 
 /// One line's figures (SI).
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -50,10 +56,18 @@ pub struct LineStats {
     pub energy_j: f64,
     /// Material removed, m³.
     pub removed_volume_m3: f64,
-    /// Largest non-harmonic RMS vibration of a detector window centred on the line, m.
+    /// Largest non-harmonic RMS vibration of a detector window centred on the line
+    /// (of one spanning it, where none is centred on it), m.
     pub chatter_rms_m: f64,
-    /// Whether a detector window centred on the line was flagged as chatter.
+    /// Whether such a window was flagged as chatter.
     pub chatter: bool,
+    /// Windows centred on the line.
+    pub chatter_windows_centred: u32,
+    /// Windows spanning the line but centred elsewhere, with their largest RMS (m)
+    /// and whether one was flagged: the verdict while no window is centred on it.
+    pub chatter_windows_spanning: u32,
+    pub spanning_rms_m: f64,
+    pub spanning_chatter: bool,
     /// Time the tool's end edges cut (drilling, plunges), s.
     pub drilling_time_s: f64,
     /// Thrust of the end edges integrated over that time, N·s (mean = / drilling time).
@@ -70,6 +84,11 @@ impl LineStats {
         } else {
             0.0
         }
+    }
+
+    /// Whether a detector window looked at the line (one centred on it or spanning it).
+    pub fn chatter_judged(&self) -> bool {
+        self.chatter_windows_centred + self.chatter_windows_spanning > 0
     }
 
     /// Mean commanded feed per tooth while cutting, m.
@@ -202,12 +221,27 @@ impl LineTable {
         }
     }
 
-    /// A detector window centred on `line` with non-harmonic RMS `rms`, flagged or not.
-    pub fn add_window(&mut self, line: i32, rms: f64, flagged: bool) {
-        let r = self.row(line);
+    /// A detector window's verdict on a line it spans ([`LineWindow`]): windows
+    /// centred on the line decide its chatter column; until one does, the windows
+    /// that span it.
+    pub fn add_window(&mut self, w: &LineWindow) {
+        let r = self.row(w.line);
         let s = &mut self.rows[r];
-        s.chatter_rms_m = s.chatter_rms_m.max(rms);
-        s.chatter |= flagged;
+        if w.centred {
+            if s.chatter_windows_centred == 0 {
+                (s.chatter_rms_m, s.chatter) = (0.0, false);
+            }
+            s.chatter_windows_centred += 1;
+            s.chatter_rms_m = s.chatter_rms_m.max(w.rms_m);
+            s.chatter |= w.flagged;
+        } else {
+            s.chatter_windows_spanning += 1;
+            s.spanning_rms_m = s.spanning_rms_m.max(w.rms_m);
+            s.spanning_chatter |= w.flagged;
+            if s.chatter_windows_centred == 0 {
+                (s.chatter_rms_m, s.chatter) = (s.spanning_rms_m, s.spanning_chatter);
+            }
+        }
     }
 
     /// The rows, in order of first appearance.
@@ -219,6 +253,34 @@ impl LineTable {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn window(line: i32, rms_m: f64, flagged: bool, centred: bool) -> LineWindow {
+        LineWindow {
+            line,
+            rms_m,
+            flagged,
+            centred,
+        }
+    }
+
+    #[test]
+    fn centred_windows_decide_and_spanning_ones_fill_in() {
+        let mut t = LineTable::default();
+        for l in [1, 2, 3] {
+            t.add(l, 2e-4, &TickFigures::default());
+        }
+        // Line 1: spanned by a flagged window, then a quiet one is centred on it.
+        t.add_window(&window(1, 5e-6, true, false));
+        t.add_window(&window(1, 1e-6, false, true));
+        // Line 2: only spanned (shorter than the windows' spacing).
+        t.add_window(&window(2, 3e-6, true, false));
+        t.add_window(&window(2, 2e-6, false, false));
+        let r = t.rows();
+        assert!(!r[0].chatter && r[0].chatter_rms_m == 1e-6 && r[0].chatter_judged());
+        assert!(r[1].chatter && r[1].chatter_rms_m == 3e-6 && r[1].chatter_judged());
+        // Line 3: no window looked at it.
+        assert!(!r[2].chatter_judged() && !r[2].chatter && r[2].chatter_rms_m == 0.0);
+    }
 
     #[test]
     fn ticks_accumulate_per_line() {
@@ -242,7 +304,7 @@ mod tests {
         }
         t.add(3, 2e-4, &TickFigures::default());
         t.add(7, 2e-4, &TickFigures::default());
-        t.add_window(7, 1e-6, true);
+        t.add_window(&window(7, 1e-6, true, true));
         let r = t.rows();
         assert_eq!(r.len(), 2);
         assert_eq!((r[0].line, r[1].line), (7, 3));

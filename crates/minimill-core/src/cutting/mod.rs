@@ -772,8 +772,8 @@ impl CuttingProcess {
         // analysis on a worker, all of them).
         let mut lines = self.lines.clone();
         s.chatter = self.monitor.sync(|report, windows| {
-            for &(l, a, flagged) in windows {
-                lines.add_window(l, a, flagged);
+            for w in windows {
+                lines.add_window(w);
             }
             report.clone()
         });
@@ -1082,9 +1082,7 @@ impl CuttingProcess {
             self.summary.cutting_time_s += self.ts;
         }
         let lines = &mut self.lines;
-        self.monitor
-            .get_mut()
-            .take_windows(|l, a, flagged| lines.add_window(l, a, flagged));
+        self.monitor.get_mut().take_windows(|w| lines.add_window(w));
         let removed_before = self.stock.removed_volume_m3();
         if !self.broken {
             self.remove_material(t, line, rpm, &p_last);

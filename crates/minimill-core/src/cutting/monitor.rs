@@ -165,8 +165,24 @@ pub struct Monitor {
     /// Non-harmonic amplitude of the previous window if it was flagged, with its centre (t, line).
     prev_flag: Option<(f64, f64, i32)>,
     report: ChatterReport,
-    /// Windows analysed since the last [`Monitor::take_windows`]: (centre line, non-harmonic RMS, flagged).
-    windows: Vec<(i32, f64, bool)>,
+    /// Windows analysed since the last [`Monitor::take_windows`], one entry per
+    /// source line each spans ([`LineWindow`]).
+    windows: Vec<LineWindow>,
+}
+
+/// One analysed window's verdict on one source line it spans: the window's
+/// non-harmonic RMS and whether it was flagged, and whether its centre lies on the
+/// line. The per-line table ([`super::lines`]) judges a line by the windows centred
+/// on it and, where none is (a line shorter than the windows' spacing, `W/2`), by
+/// the windows that span it; a line no window spans is not judged.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LineWindow {
+    pub line: i32,
+    /// Non-harmonic RMS vibration of the window, m.
+    pub rms_m: f64,
+    pub flagged: bool,
+    /// Whether the window's centre sample is on `line`.
+    pub centred: bool,
 }
 
 impl Monitor {
@@ -215,16 +231,16 @@ impl Monitor {
     }
 
     /// Windows analysed since the last call, for the per-line table (drains them).
-    pub fn take_windows(&mut self, mut f: impl FnMut(i32, f64, bool)) {
-        for &(line, a, flagged) in &self.windows {
-            f(line, a, flagged);
+    pub fn take_windows(&mut self, mut f: impl FnMut(&LineWindow)) {
+        for w in &self.windows {
+            f(w);
         }
         self.windows.clear();
     }
 
-    /// Windows analysed and not yet taken ([`Monitor::take_windows`]): (centre
-    /// line, non-harmonic RMS, flagged).
-    pub fn windows(&self) -> &[(i32, f64, bool)] {
+    /// Windows analysed and not yet taken ([`Monitor::take_windows`]), one entry
+    /// per line each spans.
+    pub fn windows(&self) -> &[LineWindow] {
         &self.windows
     }
 
@@ -349,6 +365,30 @@ impl Monitor {
         peak2
     }
 
+    /// The window's verdict for each line it spans ([`LineWindow`]): the centre's
+    /// line, then every other line in the ring's order (a line met again after
+    /// another, in a loop, comes twice; the table keeps the largest RMS and ORs the
+    /// flags, so that changes nothing).
+    fn push_window_lines(&mut self, centre_line: i32, rms_m: f64, flagged: bool) {
+        let w = |line: i32, centred: bool| LineWindow {
+            line,
+            rms_m,
+            flagged,
+            centred,
+        };
+        self.windows.push(w(centre_line, true));
+        let (newer, older) = self.ring.split_at(self.head);
+        let mut last = centre_line;
+        for s in older.iter().chain(newer) {
+            if s.3 != last {
+                last = s.3;
+                if last != centre_line {
+                    self.windows.push(w(last, false));
+                }
+            }
+        }
+    }
+
     /// The bins within 2.5 bins of a harmonic `m·f_tp`, `m ≥ 1` (for `f_tp`).
     fn mark_harmonics(&mut self, df: f64) {
         if self.harmonic_of.to_bits() == self.f_tp.to_bits() {
@@ -426,7 +466,6 @@ impl Monitor {
             r.feed_per_tooth_m = fz_mean;
         }
         let flagged = e_nh > e_h && a_nh > level;
-        self.windows.push((centre.3, a_nh, flagged));
         let chain = if interrupted {
             &mut self.prev_flag_interrupted
         } else {
@@ -444,6 +483,7 @@ impl Monitor {
         } else {
             *chain = None;
         }
+        self.push_window_lines(centre.3, a_nh, flagged);
     }
 }
 
@@ -488,6 +528,43 @@ mod tests {
             5e-6 * (w * t).sin() + 2e-6 * (2.0 * w * t).cos() + 20e-6,
             3e-6 * (3.0 * w * t).sin() + 1e-3 * t,
         ]
+    }
+
+    /// Each analysed window reports its centre sample's line once as centred and
+    /// every other line among its `n` samples as spanning: checked against the
+    /// sample indices of the window (the last `n` pushed when it was analysed).
+    #[test]
+    fn windows_report_their_centre_line_and_the_lines_they_span() {
+        let fs = 5000.0;
+        let mut m = Monitor::new(params(), fs);
+        let n = m.window_len();
+        let f_tp = 2.0 * 10_000.0 / 60.0;
+        let line_of = |k: usize| 100 + (k / 37) as i32;
+        let mut windows = 0;
+        for k in 0..2500 {
+            let t = k as f64 / fs;
+            m.push(t, line_of(k), forced(t), true, f_tp, 0.0);
+            let mut got = Vec::new();
+            m.take_windows(|w| got.push(*w));
+            if got.is_empty() {
+                continue;
+            }
+            windows += 1;
+            let first = k + 1 - n;
+            let centred: Vec<i32> = got.iter().filter(|w| w.centred).map(|w| w.line).collect();
+            assert_eq!(
+                centred,
+                vec![line_of(first + n / 2)],
+                "window ending at {k}"
+            );
+            let mut spanned: Vec<i32> = got.iter().map(|w| w.line).collect();
+            spanned.sort_unstable();
+            let mut expected: Vec<i32> = (first..=k).map(line_of).collect();
+            expected.dedup();
+            assert_eq!(spanned, expected, "window ending at {k}");
+            assert!(got.iter().all(|w| w.rms_m == got[0].rms_m && !w.flagged));
+        }
+        assert!(windows >= 5, "{windows} windows");
     }
 
     #[test]
@@ -591,7 +668,7 @@ mod tests {
             m.push(t, 10, signal(t), cutting(t), f_tp, 40e-6);
         }
         let mut n = 0;
-        m.take_windows(|_, _, _| n += 1);
+        m.take_windows(|w| n += w.centred as usize);
         (m.report().clone(), n)
     }
 

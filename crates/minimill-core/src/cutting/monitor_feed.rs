@@ -27,7 +27,7 @@
 //! runs inline, draining its windows into the line table tick by tick, as it
 //! always did.
 
-use super::monitor::{ChatterReport, Monitor};
+use super::monitor::{ChatterReport, LineWindow, Monitor};
 use std::sync::mpsc::{channel, sync_channel, Receiver, Sender, SyncSender};
 use std::sync::{Arc, Mutex, PoisonError};
 use std::thread::JoinHandle;
@@ -251,7 +251,7 @@ impl MonitorFeed {
     /// Windows analysed since the last call, for the per-line table, inline; with
     /// batches they are added when the summary is taken ([`MonitorFeed::sync`]).
     #[inline]
-    pub fn take_windows(&mut self, f: impl FnMut(i32, f64, bool)) {
+    pub fn take_windows(&mut self, f: impl FnMut(&LineWindow)) {
         if !self.threaded {
             if let Some(m) = &mut self.monitor {
                 m.take_windows(f);
@@ -263,7 +263,7 @@ impl MonitorFeed {
     /// windows the line table has not had yet: all of them when batched (each
     /// call gets them all again, so a summary taken mid-job leaves them for the
     /// next one), none inline (the tick drained them).
-    pub fn sync<R>(&mut self, f: impl FnOnce(&ChatterReport, &[(i32, f64, bool)]) -> R) -> R {
+    pub fn sync<R>(&mut self, f: impl FnOnce(&ChatterReport, &[LineWindow]) -> R) -> R {
         if self.worker.is_some() {
             if !self.batch.is_empty() {
                 self.send_batch();
@@ -328,7 +328,7 @@ impl FeedCell {
     }
 
     /// [`MonitorFeed::sync`] through a shared reference.
-    pub fn sync<R>(&self, f: impl FnOnce(&ChatterReport, &[(i32, f64, bool)]) -> R) -> R {
+    pub fn sync<R>(&self, f: impl FnOnce(&ChatterReport, &[LineWindow]) -> R) -> R {
         self.0
             .lock()
             .unwrap_or_else(PoisonError::into_inner)

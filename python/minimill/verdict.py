@@ -48,6 +48,19 @@ def lateral_force_ceiling_n(diameter_m: float, flute_length_m: float) -> float:
     return CARBIDE_RUPTURE_PA * math.pi * diameter_m**3 / (32.0 * flute_length_m)
 
 
+def thickest_chip(cutting: dict[str, Any]) -> tuple[float | None, int | None]:
+    """The report's thickest uncut chip (µm, the operations' ``max_chip_um``) and the
+    line of the worst line that holds it (``None`` when no listed line does)."""
+    chips = [op.get("max_chip_um") for op in cutting.get("operations") or []]
+    chips = [c for c in chips if c is not None]
+    if not chips:
+        return None, None
+    chip = max(chips)
+    lines = [w.get("line") for w in cutting.get("worst_lines") or []
+             if w.get("max_chip_um") == chip]
+    return chip, (lines[0] if lines else None)
+
+
 def _fault(figure: str, value: float, unit: str, bound: float, why: str) -> dict[str, Any]:
     return {
         "kind": MODEL_RANGE,
@@ -104,6 +117,14 @@ def plausibility(report: dict[str, Any], machine: Machine) -> list[dict[str, Any
                               "the tool radius: a tool swinging further leaves the cut on every "
                               "swing, outside the chip-thickness law of eq. (13)"))
         cut = report.get("cutting") or {}
+        chip, line = thickest_chip(cut)
+        if chip is not None and chip > radius_um:
+            out.append({**_fault("cutting.operations.max_chip_um", chip, "µm", radius_um,
+                                 "the tool radius: a chip that thick is wider than an end "
+                                 "mill's flutes are deep, so the tool's body meets the "
+                                 "material, outside the chip-thickness law of eqs. (12)-(13); "
+                                 "its forces, torque and power are not a cut's"),
+                        "line": line})
         ceiling = lateral_force_ceiling_n(tool["diameter_m"], tool["flute_length_m"])
         for a in ("x", "y"):
             f = (cut.get("peak_force_n") or {}).get(a)

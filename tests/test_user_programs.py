@@ -8,13 +8,16 @@ LinuxCNC's ``rs274`` (its canonical calls, committed as ``.canon`` fixtures in
 from __future__ import annotations
 
 import json
+import re
+import shutil
 from pathlib import Path
 from typing import Any
 
 import pytest
+from test_gcode_conformance import oracle
 
 import minimill
-from minimill import Machine, verdict
+from minimill import Machine, parse_gcode_file, verdict
 from minimill.report import servo_loops_text
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -80,3 +83,119 @@ def test_the_chip_ceiling_is_the_radius(crawl_report: dict[str, Any]) -> None:
         rep["cutting"]["operations"][0]["max_chip_um"] = factor * radius_um
         found = verdict.plausibility(rep, machine)
         assert [f["figure"] for f in found] == ["cutting.operations.max_chip_um"] * faults
+
+
+# -- feed moves with the spindle stopped ---------------------------------------------------------
+
+_CALL = re.compile(r"^\s*\d+\s+N\S*\s+([A-Z_]+)\((.*)\)\s*$")
+_FEEDS = ("feed", "arc_cw", "arc_ccw")
+
+
+def _rs274_stopped_feeds(canon: str) -> tuple[list[bool], int]:
+    """Per move of rs274's canonical output (STRAIGHT_TRAVERSE, STRAIGHT_FEED, ARC_FEED,
+    DWELL: the moves `oracle.canon_moves` makes), whether it feeds with the spindle stopped:
+    after STOP_SPINDLE_TURNING, before any START_SPINDLE_*, or at SET_SPINDLE_SPEED 0; and
+    how many of those come after the first START_SPINDLE_* (the program stopped it)."""
+    on = started = False
+    speed, out, after_start = 0.0, [], 0
+    for raw in canon.splitlines():
+        call = _CALL.match(raw)
+        if call is None:
+            continue
+        name, args = call.groups()
+        if name.startswith("START_SPINDLE_"):
+            on = started = True
+        elif name == "STOP_SPINDLE_TURNING":
+            on = False
+        elif name == "SET_SPINDLE_SPEED":
+            speed = float(args.split(",")[-1])
+        elif name in ("STRAIGHT_TRAVERSE", "DWELL"):
+            out.append(False)
+        elif name in ("STRAIGHT_FEED", "ARC_FEED"):
+            out.append(not on or speed == 0.0)
+            after_start += out[-1] and started
+    return out, after_start
+
+
+def _accepted_programs() -> list[Path]:
+    programs = [*oracle.all_programs(),
+                *sorted(p for p in CORPUS.iterdir() if p.suffix in (".ngc", ".nc", ".tap",
+                                                                       ".gcode"))]
+    return [p for p in programs
+            if oracle.canon_moves(oracle.fixture_path(p).read_text()).error is None]
+
+
+@pytest.mark.parametrize("program", _accepted_programs(), ids=lambda p: p.name)
+def test_the_stopped_spindle_warning_names_the_moves_rs274_feeds_stopped(program: Path) -> None:
+    """Every accepted case, sample and corpus program: the feed moves we read with the
+    spindle stopped are those rs274 feeds after STOP_SPINDLE_TURNING (M5, and M6: LinuxCNC
+    stops the spindle at a tool change) or before any START_SPINDLE_*, and the warning counts
+    exactly those after the program first started it (none: no warning)."""
+    canon = oracle.fixture_path(program).read_text()
+    theirs, stopped_by_program = _rs274_stopped_feeds(canon)
+    result = parse_gcode_file(program, work_offset_mm=oracle.work_offset_mm(program),
+                              tool_table=oracle.tool_table_mm(), subroutine_path=[oracle.SUBS],
+                              **oracle.stored_positions_mm(program))
+    ours = [m.kind in _FEEDS and m.spindle_rpm == 0.0 for m in result.moves]
+    assert len(ours) == len(theirs)
+    mismatch = [(m.line, o, t) for m, o, t in zip(result.moves, ours, theirs, strict=True)
+                if o != t]
+    assert not mismatch, mismatch[:5]
+    warned = [w for w in result.warnings if w.startswith("the spindle is stopped")]
+    if not stopped_by_program:
+        assert warned == []
+    else:
+        assert len(warned) == 1
+        assert warned[0].startswith(f"the spindle is stopped on {stopped_by_program} feed moves")
+
+
+def test_m3_before_m6_names_the_m6() -> None:
+    """camotics_tpl_m6_spindle.gcode starts the spindle (line 4) and then changes the tool
+    (line 5), as CAMotics' own examples do; rs274 stops the spindle at the M6 and never starts
+    it again, so every feed runs stopped: the warning says the M6 did it and how to fix it."""
+    program = CORPUS / "camotics_tpl_m6_spindle.gcode"
+    lines = program.read_text().splitlines()
+    assert lines[3] == "M3 S12000" and lines[4] == "M6 T1"
+    canon = program.with_suffix(".canon").read_text()
+    calls = [c.group(1) for c in map(_CALL.match, canon.splitlines()) if c]
+    assert calls.index("STOP_SPINDLE_TURNING") == calls.index("CHANGE_TOOL") - 1
+    assert "START_SPINDLE_CLOCKWISE" not in calls[calls.index("CHANGE_TOOL"):]
+    warned = [w for w in parse_gcode_file(program).warnings if "spindle is stopped" in w]
+    assert len(warned) == 1 and "M6 at line 5 stopped it" in warned[0]
+    assert "M3/M4 after the M6" in warned[0]
+
+
+_STOPS = """G21 G90 G17
+M3 S8000
+G0 X0 Y0 Z1
+G1 Z-1 F300
+G1 X10
+M5
+G1 X20
+M3
+G1 X30
+S0
+G1 X40
+S9000
+G1 X50
+M5
+M3 S0
+G1 X60
+M2
+"""
+
+
+@pytest.mark.skipif(shutil.which("rs274") is None, reason="rs274 (linuxcnc-uspace) not installed")
+def test_each_cause_of_a_stopped_spindle_as_rs274_stops_it(tmp_path: Path) -> None:
+    """M5 (line 6), S0 (line 10) and M3 at speed 0 (line 15) after the spindle ran: the moves
+    rs274 feeds stopped are ours, and the warning names each run's block."""
+    program = tmp_path / "stops.ngc"
+    program.write_text(_STOPS)
+    theirs, by_program = _rs274_stopped_feeds(oracle.run_rs274(program))
+    result = parse_gcode_file(program, tool_table=oracle.tool_table_mm())
+    assert [m.kind in _FEEDS and m.spindle_rpm == 0.0 for m in result.moves] == theirs
+    assert by_program == 3
+    (warned,) = [w for w in result.warnings if "spindle is stopped" in w]
+    assert warned.startswith("the spindle is stopped on 3 feed moves: line 7 (1 move; M5 at "
+                             "line 6 stopped it); line 11 (1 move; S0 at line 10 stopped it); "
+                             "line 16 (1 move; M3/M4 at line 15 at speed 0")

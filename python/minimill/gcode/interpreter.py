@@ -51,6 +51,7 @@ from minimill.gcode.motion import MM_PER_INCH, MotionEmitter
 from minimill.gcode.moves import MoveTable, TableProgram
 from minimill.gcode.owords import MAX_CALL_DEPTH, Frame, OWordRunner
 from minimill.gcode.parameters import Parameters
+from minimill.gcode.spindle import SpindleStops, stopped_feed_warning
 from minimill.gcode.state import COORDINATE_SYSTEMS, ModalState, SystemParameters
 from minimill.gcode.tools import ToolTable
 from minimill.program import Event, Program, Tool, Vec3
@@ -142,6 +143,8 @@ class Interpreter:
         self._contexts: dict[int, tuple[dict[str, object], bool]] = {}
         #: lines of subroutine files appended after the program: (first index, path)
         self._files: list[tuple[int, str]] = []
+        #: the blocks that stopped the spindle (M5, M6, S0, ...), for the stopped-feed warning
+        self.spindle_stops = SpindleStops()
         self.owords.on_return = self._on_return
         self.owords.find_sub = self._load_sub_file
 
@@ -222,6 +225,9 @@ class Interpreter:
                     f"{name} (gcode.default_units; --units {other} if the program is in "
                     f"{'inches' if other == 'inch' else 'millimetres'})"
                 )
+        stopped = stopped_feed_warning(self.table, self.spindle_stops)
+        if stopped is not None:
+            program.warnings.append(stopped)
         program.warnings.extend(self.tools.warnings())
         program.tools = dict(self.tools.tools)
 
@@ -401,6 +407,8 @@ class Interpreter:
             value = words["S"]
             if value < 0.0:
                 raise LineError(f"negative spindle speed: S{value:g}", block.col("S"))
+            if value == 0.0 and s.speed != 0.0 and s.spindle_dir:
+                self.spindle_stops.add(len(self.table), block.line, "S0")
             s.speed = value
         if "T" in words:
             value = words["T"]
@@ -418,6 +426,8 @@ class Interpreter:
         s = self.state
         if 6 in m_codes:
             s.tool = s.selected_tool
+            if s.spindle_dir:
+                self.spindle_stops.add(len(self.table), block.line, "M6")
             s.spindle_dir = 0  # LinuxCNC stops the spindle for a tool change
             self.tools.load(s.tool)
             self._event("tool_change", "M6", block, f"T{s.tool}")
@@ -426,11 +436,13 @@ class Interpreter:
                 raise LineError("M61 needs a Q word (the tool number)", 1)
             s.tool = int(block.words["Q"])
             self._event("tool_change", "M61", block, f"T{s.tool} (number only)")
-        if 3 in m_codes:
-            s.spindle_dir = 1
-        elif 4 in m_codes:
-            s.spindle_dir = -1
+        if 3 in m_codes or 4 in m_codes:
+            s.spindle_dir = 1 if 3 in m_codes else -1
+            if s.speed == 0.0:
+                self.spindle_stops.add(len(self.table), block.line, "M3")
         elif 5 in m_codes:
+            if s.spindle_dir:
+                self.spindle_stops.add(len(self.table), block.line, "M5")
             s.spindle_dir = 0
         if 7 in m_codes:
             s.mist = True
@@ -677,6 +689,7 @@ class Interpreter:
                                 block.code_col(-1, "M", 72))
             for name, value in context[0].items():
                 setattr(s, name, value)
+            self.spindle_stops.add(len(self.table), block.line, "M72")
             kind = "restore_state"
         self._event(kind, f"M{code}", block)
 

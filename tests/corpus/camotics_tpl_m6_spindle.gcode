@@ -1,0 +1,32 @@
+G21
+(File: '/home/user/cnc/bracket/bracket.tpl')
+F500
+M3 S12000
+M6 T1
+G0 Z3
+G0 X-12
+G1 Z-1
+G1 X0 Y-12
+G1 X12 Y0
+G1 X0 Y12
+G1 X-12 Y0
+G1 X-11.5
+G1 Y-11.5
+G1 X11.5
+G1 Y11.5
+G1 X-11.5
+G1 Y0
+G1 Z-2
+G1 X0 Y-12
+G1 X12 Y0
+G1 X0 Y12
+G1 X-12 Y0
+G0 Z3
+G0 X-6 Y-6
+G1 Z-1.5
+G1 X6
+G1 Y6
+G1 X-6
+G1 Y-6
+G0 Z3
+M2

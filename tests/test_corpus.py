@@ -90,13 +90,40 @@ def test_against_live_rs274(program: Path) -> None:
 
 #: Accepted programs that do not run with --fit today: file -> what is missing, whose.
 NOT_YET_FIT: dict[str, str] = {}
+#: Accepted programs that no work offset can place, and must say so: file -> the reason.
+UNPLACEABLE = {"camotics_g10l2_g55.nc": "sets its own work offsets"}
 
 
 def _accepted() -> list[pytest.param]:  # type: ignore[valid-type]
-    """The programs rs274 accepts (its committed output has no ERROR line)."""
-    accepted = [p for p in PROGRAMS
-                if oracle.canon_moves(p.with_suffix(".canon").read_text()).error is None]
+    """The programs rs274 accepts (its committed output has no ERROR line) that --fit places."""
+    accepted = [p for p in PROGRAMS if p.name not in UNPLACEABLE
+                and oracle.canon_moves(p.with_suffix(".canon").read_text()).error is None]
     return _cases(accepted, NOT_YET_FIT)
+
+
+def test_a_program_that_sets_its_own_work_offsets_is_refused_by_fit_naming_them() -> None:
+    """camotics_g10l2_g55.nc zeroes G54 and G55 itself (G10 L2 P1/P2 X0 Y0 Z0, as
+    CAMotics' own CAM output does) and cuts about its origin: rs274's moves reach machine
+    X -23.6 mm whatever the offset it started with, below the travel's 0. --fit cannot place
+    that; session 9's message called those moves "machine-coordinate moves (G53, G28/G30)",
+    which the program has none of. It names the G10 lines now."""
+    from minimill import Machine
+    from minimill.placement import PlacementError, place
+
+    program = CORPUS / "camotics_g10l2_g55.nc"
+    theirs = oracle.canon_moves(program.with_suffix(".canon").read_text())
+    assert theirs.error is None
+    assert min(m.end[0] for m in theirs.moves) == pytest.approx(-23.6, abs=1e-4)
+    lines = program.read_text().splitlines()
+    g10 = [n for n, text in enumerate(lines, 1) if text.startswith("G10 L2")]
+    assert g10 == [6, 7, 10]
+    for how in ({"fit": True}, {"work_offset_mm": (55.0, 55.0, -50.0)}):
+        with pytest.raises(PlacementError) as caught:
+            place(program, Machine.default(), **how)  # type: ignore[arg-type]
+        message = str(caught.value)
+        assert UNPLACEABLE[program.name] in message and "lines 6, 7, 10" in message
+        assert "G53" not in message and "-23.6..23.6" in message
+        assert lines[caught.value.line - 1].startswith(("X-23.6", "G01 X-23.6", "G03X-23.6"))
 
 
 @pytest.mark.parametrize("program", _accepted())

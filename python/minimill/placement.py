@@ -20,6 +20,7 @@ the offset (the *floating* extents) is what ``--fit`` places.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -38,6 +39,14 @@ _PROBE_MM = np.array([1.0, 2.0, 3.0])
 _FOLLOW_TOL_MM = 1e-6
 _QUADRANTS = (0.0, 0.5 * math.pi, math.pi, 1.5 * math.pi)
 _PLANE_AXES = {"XY": (0, 1), "XZ": (2, 0), "YZ": (1, 2)}
+#: Comments of a G-code line (``( ... )`` and ``;`` to the end).
+_COMMENT = re.compile(r"\([^)]*\)|;.*")
+#: A G10 L2 / L20 block once comments and blanks are gone: it writes a work offset.
+_G10_L2 = re.compile(r"G0*10(?![\d.]).*L0*20?(?![\d.])|L0*20?(?![\d.]).*G0*10(?![\d.])")
+#: An L2 or L20 word anywhere in a text (blanks allowed inside it, as in any word).
+_ANY_L2 = re.compile(r"[lL][\s0]*2")
+#: The words that make a move stay in machine coordinates.
+_MACHINE_WORDS = re.compile(r"G0*(53|28|30)(?![\d])")
 
 
 class PlacementError(ValueError):
@@ -106,6 +115,10 @@ class Extents:
     cut_max: np.ndarray
     lines: np.ndarray
     fixed_lines: np.ndarray | None = None
+    #: the program's lines that write work offsets (G10 L2/L20), 1-based
+    offset_lines: tuple[int, ...] = ()
+    #: the program's lines that move in machine coordinates (G53, G28, G30), 1-based
+    machine_lines: tuple[int, ...] = ()
 
     def machine(self, offset_mm: Any) -> tuple[np.ndarray, np.ndarray]:
         """Machine-coordinate extents at work offset ``offset_mm``: the floating
@@ -217,8 +230,29 @@ def program_extents(text: str | bytes, parse: Any, options: Mapping[str, Any]) -
                 fixed[:, ax]))]
     cut_lo = np.where(cutting[:, None], work_lo, np.nan)
     cut_hi = np.where(cutting[:, None], work_hi, np.nan)
+    offset_lines, machine_lines = _offset_and_machine_lines(text)
     return Extents(nanmin(work_lo), nanmax(work_hi), nanmin(fixed), nanmax(fixed),
-                   nanmin(cut_lo), nanmax(cut_hi), lines, fixed_lines)
+                   nanmin(cut_lo), nanmax(cut_hi), lines, fixed_lines, offset_lines,
+                   machine_lines)
+
+
+def _offset_and_machine_lines(text: str | bytes) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """The lines (1-based) that write work offsets (G10 L2/L20) and those that move in
+    machine coordinates (G53, G28, G30), found in the text: what makes a move stay where
+    it is whatever the work offset (the program read once already, so it is valid)."""
+    if isinstance(text, bytes):
+        text = text.decode("utf-8", "replace")
+    offsets: list[int] = []
+    machine: list[int] = []
+    if not _ANY_L2.search(text):  # no G10 L2/L20 anywhere: nothing to name (the usual case)
+        return (), ()
+    for number, raw in enumerate(text.splitlines(), 1):
+        words = "".join(_COMMENT.sub("", raw).split()).upper()
+        if _G10_L2.search(words):
+            offsets.append(number)
+        elif _MACHINE_WORDS.search(words):
+            machine.append(number)
+    return tuple(offsets), tuple(machine)
 
 
 def _span_text(ext: Extents, frame: Frame, offset: np.ndarray | None) -> str:
@@ -277,6 +311,15 @@ def _check_fixed(ext: Extents, frame: Frame) -> None:
             line = None
             if ext.fixed_lines is not None:
                 line = int(ext.fixed_lines[i, 0 if below else 1]) or None
+            if ext.offset_lines and line is not None and line not in ext.machine_lines:
+                raise PlacementError(
+                    f"the program sets its own work offsets (G10 L2/L20 on line"
+                    f"{'s' if len(ext.offset_lines) > 1 else ''} "
+                    f"{_lines_text(list(ext.offset_lines), 3)}), so its moves stay where it "
+                    f"puts them whatever --fit or --work-offset say: they reach "
+                    f"{a.upper()} {lo:g}..{hi:g} mm (line {line}) in machine coordinates, "
+                    f"outside the travel {frame.travel_text(i)} mm; remove those G10 lines "
+                    "(or give them this machine's offset) to place the program", line)
             raise PlacementError(
                 f"the program's machine-coordinate moves (G53, G28/G30) reach {a.upper()} "
                 f"{lo:g}..{hi:g} mm" + (f" (line {line})" if line else "") + ", outside the "

@@ -26,7 +26,8 @@ SUFFIXES = {".ngc", ".nc", ".tap", ".gcode"}
 
 
 #: Short names of the hand-written programs' formats (SOURCES.md's ``Generator:`` says more).
-_BY_HAND = {"estlcam10": "Estlcam 10", "estlcam11": "Estlcam 11",
+_BY_HAND = {"camotics_tpl": "CAMotics TPL", "camotics_g10l2": "CAMotics CAM",
+            "estlcam10": "Estlcam 10", "estlcam11": "Estlcam 11",
             "fusion_grbl": "Fusion 360 grbl post", "fusion_linuxcnc": "Fusion 360 LinuxCNC post",
             "fusion_mpcnc": "Fusion 360 MPCNC post", "vcarve": "VCarve Mach3 post"}
 
@@ -57,6 +58,7 @@ def run(program: Path, machine_file: Path | None) -> tuple[str, str, str]:
 
 def main() -> None:
     from minimill import GCodeError
+    from minimill.placement import PlacementError
 
     rows = ["| program | generator | lines | verdict (`--fit`) | max contour error µm | "
             "cycle time s |", "|---|---|---|---|---|---|"]
@@ -74,7 +76,12 @@ def main() -> None:
             rows.append(f"| {program.name} | {gen} | {n} | {outcome} | – | – |")
             continue
         started = time.perf_counter()
-        verdict, ce, cycle = run(program, None)
+        try:
+            verdict, ce, cycle = run(program, None)
+        except PlacementError as e:
+            reason = str(e).split(" (", 1)[0].replace("the program ", "")
+            rows.append(f"| {program.name} | {gen} | {n} | not placed: {reason} | – | – |")
+            continue
         rows.append(f"| {program.name} | {gen} | {n} | {verdict} | {ce} | {cycle} |")
         if program.name.startswith("freecad_") and tools.exists():
             verdict, ce, cycle = run(program, tools)

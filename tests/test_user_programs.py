@@ -199,3 +199,39 @@ def test_each_cause_of_a_stopped_spindle_as_rs274_stops_it(tmp_path: Path) -> No
     assert warned.startswith("the spindle is stopped on 3 feed moves: line 7 (1 move; M5 at "
                              "line 6 stopped it); line 11 (1 move; S0 at line 10 stopped it); "
                              "line 16 (1 move; M3/M4 at line 15 at speed 0")
+
+
+# -- dwells that read as milliseconds ------------------------------------------------------------
+
+_DWELLS = """G21 G90
+M3 S12000
+G4 P1000 (spindle run-up, written in milliseconds as Marlin reads G4 P)
+G0 X5 Y5 Z1
+G82 X5 Y5 Z-1 R1 P500 F100
+X10
+G80
+G4 P2
+G0 Z10
+M30
+"""
+
+
+@pytest.mark.skipif(shutil.which("rs274") is None, reason="rs274 (linuxcnc-uspace) not installed")
+def test_dwells_past_a_minute_are_named_with_the_seconds_rs274_dwells(tmp_path: Path) -> None:
+    """rs274 dwells P seconds (DWELL(1000.0000), DWELL(500.0000) twice, DWELL(2.0000)): the
+    three past 60 s are named with their lines, the 2 s one is not."""
+    from minimill.gcode.dwell import LONG_DWELL_S
+
+    program = tmp_path / "dwells.ngc"
+    program.write_text(_DWELLS)
+    canon = oracle.run_rs274(program)
+    theirs = [float(c.group(2)) for c in map(_CALL.match, canon.splitlines())
+              if c and c.group(1) == "DWELL"]
+    assert theirs == [1000.0, 500.0, 500.0, 2.0]
+    result = parse_gcode_file(program)
+    ours = [(m.line, m.dwell_s) for m in result.moves if m.kind == "dwell"]
+    assert [s for _line, s in ours] == theirs
+    (warned,) = [w for w in result.warnings if "dwell" in w]
+    named = [f"line {line} ({s:g} s)" for line, s in ours if s > LONG_DWELL_S]
+    assert warned.startswith(f"3 dwells longer than {LONG_DWELL_S:g} s: " + ", ".join(named))
+    assert "line 8" not in warned

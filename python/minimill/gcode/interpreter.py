@@ -44,6 +44,7 @@ from minimill.gcode.codes import (
     m_code_refusal,
 )
 from minimill.gcode.control_flow import ControlFlow, analyse
+from minimill.gcode.dwell import long_dwell_warning
 from minimill.gcode.errors import GCodeError, LineError
 from minimill.gcode.fast_path import MESSAGE, run_cam_lines
 from minimill.gcode.lexer import PLAIN_LINE, NormalizedLine, normalize_line
@@ -225,9 +226,10 @@ class Interpreter:
                     f"{name} (gcode.default_units; --units {other} if the program is in "
                     f"{'inches' if other == 'inch' else 'millimetres'})"
                 )
-        stopped = stopped_feed_warning(self.table, self.spindle_stops)
-        if stopped is not None:
-            program.warnings.append(stopped)
+        for check in (stopped_feed_warning(self.table, self.spindle_stops),
+                      long_dwell_warning(self.table)):
+            if check is not None:
+                program.warnings.append(check)
         program.warnings.extend(self.tools.warnings())
         program.tools = dict(self.tools.tools)
 

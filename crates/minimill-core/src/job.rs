@@ -250,7 +250,7 @@ fn check_xyz(name: &str, a: &[f64], n: usize, first: usize) -> Result<()> {
 /// A group of axes' pass ([`axis_pass::run_group`]), compiled for AVX2
 /// where the CPU has it as the serial ticks are ([`JobSim::ticks_avx2`]: the
 /// same operations).
-fn pass<const N: usize>(
+fn pass<const N: usize, const BEHIND: bool>(
     p: [&mut AxisPass; N],
     st: [AxisState<'_>; N],
     lim: [&AxisLimits; N],
@@ -260,10 +260,10 @@ fn pass<const N: usize>(
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
-        unsafe { pass_avx2(p, st, lim, c, progress) };
+        unsafe { pass_avx2::<N, BEHIND>(p, st, lim, c, progress) };
         return;
     }
-    axis_pass::run_group(p, st, lim, c, progress);
+    axis_pass::run_group::<N, BEHIND>(p, st, lim, c, progress);
 }
 
 /// [`pass`] for AVX2.
@@ -272,14 +272,14 @@ fn pass<const N: usize>(
 /// The CPU must support AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn pass_avx2<const N: usize>(
+unsafe fn pass_avx2<const N: usize, const BEHIND: bool>(
     p: [&mut AxisPass; N],
     st: [AxisState<'_>; N],
     lim: [&AxisLimits; N],
     c: &AxisInputs<'_>,
     progress: Option<&Progress>,
 ) {
-    axis_pass::run_group(p, st, lim, c, progress);
+    axis_pass::run_group::<N, BEHIND>(p, st, lim, c, progress);
 }
 
 /// One tick of an axis into its metrics: the state at the tick's start
@@ -628,8 +628,10 @@ impl JobSim {
     }
 
     /// A checked chunk without cutting, axis by axis ([`axis_pass`]): X and Z
-    /// on a second thread, Y on this one, and on this one then the contour
-    /// error and the recording tick by tick behind the second thread's pass
+    /// on a second thread, Y on this one, and on this one then X's and Z's
+    /// metrics, the contour error and the recording tick by tick behind the
+    /// second thread's pass (the helper's pass is the longer one: what the
+    /// calling thread can take off it shortens the chunk)
     /// ([`JobSim::contour_behind`]), up to the end of the chunk or the tick
     /// in which an axis stopped the job. True when the second thread came
     /// late ([`helper::Joined::late`]).
@@ -691,7 +693,8 @@ impl JobSim {
                     AxisState { sim: sx, metrics: mx, limit_cycle: lx },
                     AxisState { sim: sz, metrics: mz, limit_cycle: lz },
                 ];
-                pass(
+                // X's and Z's metrics are the contour pass's to take (`BEHIND`).
+                pass::<2, true>(
                     [px, pz],
                     st,
                     [&lim_ref[0], &lim_ref[2]],
@@ -707,7 +710,7 @@ impl JobSim {
                     metrics,
                     limit_cycle,
                 };
-                pass([py], [st], [&lim[1]], &inputs, None);
+                pass::<1, false>([py], [st], [&lim[1]], &inputs, None);
                 // X and Z not started yet: run them here first.
                 lent.take_back();
                 // SAFETY: `x_out` and `z_out` point into X's and Z's buffers,
@@ -719,7 +722,11 @@ impl JobSim {
         let (x, z) = back.expect("the X and Z pass ran");
         for (a, (sim, metrics, limit_cycle)) in [x, y, z].into_iter().enumerate() {
             self.axes.push(sim);
-            self.metrics[a] = metrics;
+            if a == 1 {
+                // X's and Z's the contour pass took (their copies on the
+                // helper are as they were at the chunk's start).
+                self.metrics[a] = metrics;
+            }
             self.limit_cycle[a] = limit_cycle;
         }
         self.helper = Some(helper);
@@ -814,8 +821,10 @@ impl JobSim {
         }
     }
 
-    /// Tick `i` of the chunk after the axis passes: the recording of the
-    /// three axes' outputs, then the contour error ([`JobSim::end_tick`]).
+    /// Tick `i` of the chunk after the axis passes: X's and Z's metrics (the
+    /// operations the serial tick does, from the pass's outputs: the helper
+    /// left them here, [`axis_pass::run_group`]'s `BEHIND`), the recording of
+    /// the three axes' outputs, then the contour error ([`JobSim::end_tick`]).
     #[inline(always)]
     fn contour_tick(&mut self, c: &JobChunk<'_>, i: usize, out: [&AxisOut; 3]) {
         let k = self.k;
@@ -823,6 +832,9 @@ impl JobSim {
         let line = c.line[i];
         let record = self.record_this_tick();
         let cmd = [c.ref_pos[3 * i], c.ref_pos[3 * i + 1], c.ref_pos[3 * i + 2]];
+        for a in [0, 2] {
+            out[a].add_to(&mut self.metrics[a], cmd[a], self.ts, self.demag[a], t);
+        }
         if record {
             let rec = &mut self.recording;
             for (r, o) in cmd.iter().zip(out) {

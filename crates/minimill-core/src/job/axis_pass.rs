@@ -7,7 +7,12 @@
 //! six-minute raster, where X moves and Y and Z mostly stand: X alone beside
 //! Y, Z and the contour pass left the caller with twice the helper's work; X
 //! and Z beside Y and the contour pass are about even, and so they are when
-//! all three move.)
+//! all three move.) The helper's pass is still the longer one, so X's and Z's
+//! metrics (sums and maxima over the ticks) are added in the contour pass
+//! from the outputs the helper writes anyway ([`run_group`]'s `BEHIND`): the
+//! same additions in the same order, on the caller's spare time (session 10:
+//! the pure Rust loop with Y and Z standing 27.0 → 25.6 ns per axis-tick wall,
+//! medians of 25 interleaved runs).
 //!
 //! Without cutting the axes do not act on each other: an axis's tick reads
 //! only its own state and its own setpoints, so its ticks are the same
@@ -54,6 +59,26 @@ pub(super) struct AxisOut {
     /// Tool point: sled plus tool-side mode, m.
     pub tool: f64,
     pub saturated: bool,
+}
+
+impl AxisOut {
+    /// This tick (at `t`, setpoint `r`) into the axis's metrics, as the
+    /// serial tick adds it, with the time the current first passed `demag`.
+    #[inline(always)]
+    pub fn add_to(&self, m: &mut AxisMetrics, r: f64, ts: f64, demag: f64, t: f64) {
+        m.add(
+            r - self.position,
+            r - self.encoder,
+            self.current,
+            self.next_current,
+            self.voltage,
+            self.saturated,
+            ts,
+        );
+        if self.current.abs() > demag && m.demagnetization_time_s.is_none() {
+            m.demagnetization_time_s = Some(t);
+        }
+    }
 }
 
 /// One axis's limits and the constants its pass needs.
@@ -127,8 +152,17 @@ const PUBLISH_EVERY: usize = 256;
 /// With `progress`, the ticks done are published as the pass goes (their
 /// outputs are then complete in `passes[..].out`, which must hold room for
 /// the whole chunk so that it never moves while another thread reads it).
+///
+/// With `BEHIND` the group leaves its axes' metrics to the reader behind it
+/// (the contour pass, [`JobSim::contour_behind`](super::JobSim)): each tick's
+/// [`AxisOut`] holds every operand of [`AxisMetrics::add`], so that pass adds
+/// the same ticks in the same order (the results are the same to the bit) and
+/// the helper's critical path loses the additions. `states[..].metrics` is
+/// then the metrics as they were at the chunk's start; of it the pass reads
+/// only whether the demagnetization current was already reached
+/// (`demagnetization_time_s`), which it keeps up as the reader does.
 #[inline(always)]
-pub(super) fn run_group<const N: usize>(
+pub(super) fn run_group<const N: usize, const BEHIND: bool>(
     mut passes: [&mut AxisPass; N],
     mut states: [AxisState<'_>; N],
     lims: [&AxisLimits; N],
@@ -142,7 +176,7 @@ pub(super) fn run_group<const N: usize>(
     for i in 0..c.line.len() {
         let mut stopped = false;
         for j in 0..N {
-            stopped |= passes[j].tick(&mut states[j], lims[j], c, i);
+            stopped |= passes[j].tick::<BEHIND>(&mut states[j], lims[j], c, i);
         }
         if stopped {
             break;
@@ -168,10 +202,11 @@ impl AxisPass {
 
     /// Tick `i` of the chunk for one axis: exactly the operations of the
     /// serial tick for this axis without cutting (the tick, the metrics, the
-    /// current-limit, divergence, hard-stop and limit-cycle checks). True
-    /// when the axis stopped the job.
+    /// current-limit, divergence, hard-stop and limit-cycle checks; with
+    /// `BEHIND` the metrics but for their demagnetization time are left to the
+    /// reader, see [`run_group`]). True when the axis stopped the job.
     #[inline(always)]
-    fn tick(
+    fn tick<const BEHIND: bool>(
         &mut self,
         st: &mut AxisState<'_>,
         lim: &AxisLimits,
@@ -189,7 +224,9 @@ impl AxisPass {
             .tick(r, c.ref_vel[3 * i + a], c.ref_acc[3 * i + a], 0.0, 0.0);
         let next_current = st.sim.current();
         let finite = st.sim.is_finite();
-        super::add_tick(st.metrics, r, &s, next_current, ts);
+        if !BEHIND {
+            super::add_tick(st.metrics, r, &s, next_current, ts);
+        }
         self.out.push(AxisOut {
             position: s.position,
             encoder: s.position_encoder,
@@ -272,19 +309,8 @@ impl AxisPass {
         let a = lim.axis;
         metrics.clone_from(&self.metrics_before);
         for (i, o) in self.out[..end].iter().enumerate() {
-            let r = c.ref_pos[3 * i + a];
-            metrics.add(
-                r - o.position,
-                r - o.encoder,
-                o.current,
-                o.next_current,
-                o.voltage,
-                o.saturated,
-                lim.ts,
-            );
-            if o.current.abs() > lim.demag && metrics.demagnetization_time_s.is_none() {
-                metrics.demagnetization_time_s = Some((c.k0 + i) as f64 * lim.ts);
-            }
+            let t = (c.k0 + i) as f64 * lim.ts;
+            o.add_to(metrics, c.ref_pos[3 * i + a], lim.ts, lim.demag, t);
         }
         self.out.truncate(end);
         self.faults.retain(|(i, _)| *i < end);

@@ -97,6 +97,9 @@ pub const MAX_HISTORY: usize = 1 << 21;
 /// Tooth periods of surface memory (multiple regeneration, [`regeneration`]):
 /// the chip is cut from the surface the last `REGEN_PERIODS` teeth left.
 pub const REGEN_PERIODS: usize = 4;
+/// Sub-steps a tick from which the tick reads its delays ahead in one pass
+/// ([`History::read_ahead`]) rather than sub-step by sub-step.
+const READ_AHEAD_FROM: usize = 8;
 /// Most sub-steps per servo tick.
 pub const MAX_SUBSTEPS: usize = 4096;
 /// Sub-steps per vibration period of the stiffest tool mode (see [`substeps`]).
@@ -422,6 +425,10 @@ pub struct CuttingProcess {
     fine: [Option<ToolMode>; 3],
     /// Sub-steps left to step with the ramp after such a one (`RAMP_AFTER_EVENT`).
     ramp_left: usize,
+    /// The delay line's X and Y at `lag·j` read ahead for the tick's sub-step ends
+    /// ([`History::read_ahead`]): `ahead[(2j + c)(n + 1) + i]` for coordinate `c`
+    /// after `i` pushes.
+    ahead: Vec<f64>,
     /// The force on the tool at the two sub-step ends before the present one,
     /// `[F_{k−2}, F_{k−1}]`, N: the modes' cubic force hold ([`mode`]).
     force_history: [[f64; 3]; 2],
@@ -633,6 +640,7 @@ impl CuttingProcess {
             last_cut_t: f64::NEG_INFINITY,
             force: [0.0; 3],
             force_history: [[0.0; 3]; 2],
+            ahead: vec![0.0; 2 * REGEN_PERIODS * (n_sub + 1)],
             fine,
             ramp_left: 0,
             lines: LineTable::default(),
@@ -862,17 +870,36 @@ impl CuttingProcess {
         for (j, s) in stencils.iter_mut().enumerate() {
             *s = self.history.stencil(lag * (j + 1) as f64);
         }
+        // When every stencil reaches past the tick's sub-steps, the samples they
+        // read are all in the line already: read them for the whole tick at once,
+        // in one pass along the line (off the sub-steps' path; the teeth read them
+        // only near the stock). A few sub-steps a tick (a rigid tool's 3) do not
+        // pay for the pass: measured 5 % slower with it, 18 a tick 5–8 % faster.
+        let n1 = self.n_sub + 1;
+        let ahead = near
+            && self.n_sub >= READ_AHEAD_FROM
+            && stencils
+                .iter()
+                .all(|s| s.is_some_and(|s| s.back() >= self.n_sub));
+        if ahead {
+            for (j, s) in stencils.iter().enumerate() {
+                if let Some(s) = s {
+                    let (x, y) = self.ahead[2 * j * n1..(2 * j + 2) * n1].split_at_mut(n1);
+                    self.history.read_ahead(s, self.n_sub, x, y);
+                }
+            }
+        }
+        let old0 = if near {
+            self.delays_at(ahead, 0, lag, &stencils)
+        } else {
+            [[0.0; 2]; REGEN_PERIODS]
+        };
         // The probe's engagement angle α ([`engagement`]) against the tool's advance
         // over the last tooth period as it stands at the tick's start, held over the
         // tick: it then does not wait for each sub-step's `|Δp|` (a square root and a
-        // division on the sub-step's chain of dependent operations, `tick`).
-        let advance = {
-            let old = match &stencils[0] {
-                Some(s) => self.history.read(s),
-                None => self.history.delayed(lag),
-            };
-            Some(advance_direction([p[0] - old[0], p[1] - old[1]]))
-        };
+        // division on the sub-step's chain of dependent operations, `tick`). Only the
+        // teeth read it (near the stock).
+        let advance = Some(advance_direction([p[0] - old0[0][0], p[1] - old0[0][1]]));
         let mut fig = TickFigures::default();
         // End cutting over the tick from the tip's state at its start ([`drilling`]).
         let end = match (&self.drilling, near) {
@@ -887,7 +914,7 @@ impl CuttingProcess {
         let mut dir = Phasor::new(self.phase, self.turn.1);
         let (mut f0, mut cut0, mut m0, mut mask0) = if near {
             let v0 = self.deflection_velocity();
-            let e = self.teeth(&p, dir.dir, lag, &stencils, sense, pd, v0, advance);
+            let e = self.teeth(&p, dir.dir, &old0, sense, pd, v0, advance);
             (e.f, e.cut, e.torque, e.mask)
         } else {
             ([0.0; 3], false, 0.0, 0)
@@ -982,7 +1009,8 @@ impl CuttingProcess {
             let p1 = point(tau + delta, &qp);
             self.history.push(p1);
             let (mut f1, cut1, mut m1, mask1) = if near {
-                let e = self.teeth(&p1, dir.dir, lag, &stencils, sense, pd, vp, advance);
+                let old = self.delays_at(ahead, k + 1, lag, &stencils);
+                let e = self.teeth(&p1, dir.dir, &old, sense, pd, vp, advance);
                 if e.cut {
                     fig.max_chip_m = fig.max_chip_m.max(e.h_max);
                     fig.chip_sum_m += e.h_sum;
@@ -1146,20 +1174,15 @@ impl CuttingProcess {
             ];
             let (s, c) = (self.phase + step.dtheta * i as f64 * h).sin_cos();
             let back = (n - i) as f64 * h;
-            let mut stencils = [None; REGEN_PERIODS];
-            for (j, st) in stencils.iter_mut().enumerate() {
-                *st = self.history.stencil(step.lag * (j + 1) as f64 + back);
-            }
-            let e = self.teeth(
-                &p,
-                (c, s),
-                step.lag,
-                &stencils,
-                step.sense,
-                step.pd,
-                v,
-                step.advance,
-            );
+            let old = std::array::from_fn(|j| {
+                let lag = step.lag * (j + 1) as f64 + back;
+                let o = match self.history.stencil(lag) {
+                    Some(st) => self.history.read(&st),
+                    None => self.history.delayed(step.lag * (j + 1) as f64),
+                };
+                [o[0], o[1]]
+            });
+            let e = self.teeth(&p, (c, s), &old, step.sense, step.pd, v, step.advance);
             for a in 0..3 {
                 if let Some(m) = &self.fine[a] {
                     z[a] = m.advance(&z[a], f[a], e.f[a]);
@@ -1237,9 +1260,6 @@ impl CuttingProcess {
     /// in the direction `(cos θ, sin θ)` = `dir`, the tooth period `lag` sub-steps;
     /// and whether a tooth cut.
     ///
-    /// `stencils` are the delay line's at `lag·j` ([`History::stencil`]; `None`:
-    /// interpolate afresh).
-    ///
     /// Multiple regeneration: the tooth at `n` cuts the surface the earlier
     /// teeth left, i.e. the outermost of their passes in the direction `n`:
     /// `h = min_{j=1..J} [p(t) − p(t − jT)] · n` ([`chip_thickness`] with the
@@ -1253,8 +1273,7 @@ impl CuttingProcess {
         self.teeth(
             p,
             (c, s),
-            lag,
-            &[None; REGEN_PERIODS],
+            &self.delays(lag, &[None; REGEN_PERIODS]),
             sense,
             0.0,
             [0.0; 2],
@@ -1262,30 +1281,62 @@ impl CuttingProcess {
         )
     }
 
-    /// The tooth sum (see [`CuttingProcess::tooth_forces`]). `pd = C/V_c` and `vel`
-    /// (the tool mode's velocity in X, Y) add each cutting tooth's process
-    /// damping ([`process_damping_force`]; `pd = 0`: none).
+    /// The tool point's XY `lag·j` sub-steps ago, `j = 1..=REGEN_PERIODS`, from the
+    /// delay line's `stencils` at those lags ([`History::stencil`]; `None`: interpolate
+    /// afresh).
+    #[inline(always)]
+    fn delays(
+        &self,
+        lag: f64,
+        stencils: &[Option<Stencil>; REGEN_PERIODS],
+    ) -> [[f64; 2]; REGEN_PERIODS] {
+        std::array::from_fn(|j| {
+            let o = match &stencils[j] {
+                Some(s) => self.history.read(s),
+                None => self.history.delayed(lag * (j + 1) as f64),
+            };
+            [o[0], o[1]]
+        })
+    }
+
+    /// The tool point's XY one to `REGEN_PERIODS` tooth periods before the tick's
+    /// sub-step end `i` (0: its start): read ahead for the tick (`ahead`,
+    /// [`History::read_ahead`]) or from the `stencils` ([`CuttingProcess::delays`]).
+    #[inline(always)]
+    fn delays_at(
+        &self,
+        ahead: bool,
+        i: usize,
+        lag: f64,
+        stencils: &[Option<Stencil>; REGEN_PERIODS],
+    ) -> [[f64; 2]; REGEN_PERIODS] {
+        if ahead {
+            let n1 = self.n_sub + 1;
+            let a = &self.ahead[..2 * REGEN_PERIODS * n1];
+            std::array::from_fn(|j| [a[2 * j * n1 + i], a[(2 * j + 1) * n1 + i]])
+        } else {
+            self.delays(lag, stencils)
+        }
+    }
+
+    /// The tooth sum (see [`CuttingProcess::tooth_forces`]) with the tool point's XY
+    /// one to `REGEN_PERIODS` tooth periods ago at `old` ([`CuttingProcess::delays`]).
+    /// `pd = C/V_c` and `vel` (the tool mode's velocity in X, Y) add each cutting
+    /// tooth's process damping ([`process_damping_force`]; `pd = 0`: none).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn teeth(
         &self,
         p: &[f64; 3],
         dir: (f64, f64),
-        lag: f64,
-        stencils: &[Option<Stencil>; REGEN_PERIODS],
+        old: &[[f64; 2]; REGEN_PERIODS],
         sense: f64,
         pd: f64,
         vel: [f64; 2],
         advance: Option<[f64; 2]>,
     ) -> Teeth {
-        let mut dj = [[0.0; 2]; REGEN_PERIODS];
-        for (j, d) in dj.iter_mut().enumerate() {
-            let old = match &stencils[j] {
-                Some(s) => self.history.read(s),
-                None => self.history.delayed(lag * (j + 1) as f64),
-            };
-            *d = [p[0] - old[0], p[1] - old[1]];
-        }
+        let dj: [[f64; 2]; REGEN_PERIODS] =
+            std::array::from_fn(|j| [p[0] - old[j][0], p[1] - old[j][1]]);
         let d = dj[0];
         let u = advance.unwrap_or_else(|| advance_direction(d));
         let (cp, sp) = self.pitch;
@@ -1294,9 +1345,13 @@ impl CuttingProcess {
         let radius = self.p.tool.radius();
         for j in 0..self.p.tool.teeth {
             let h1 = chip_thickness(d, c, s);
+            // The chip is at most the last period's: below the minimum there, the
+            // earlier periods cannot make it cut (a NaN falls through to the minimum).
             let mut h = h1;
-            for dd in &dj[1..] {
-                h = h.min(chip_thickness(*dd, c, s));
+            if !(h1 <= 0.0 || h1 < self.p.min_chip_m) {
+                for dd in &dj[1..] {
+                    h = h.min(chip_thickness(*dd, c, s));
+                }
             }
             if h > 0.0 && h >= self.p.min_chip_m {
                 let b =

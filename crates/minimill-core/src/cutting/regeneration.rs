@@ -36,10 +36,13 @@ pub fn chip_thickness(dp: [f64; 2], cos_t: f64, sin_t: f64) -> f64 {
     dp[0] * cos_t + dp[1] * sin_t
 }
 
-/// Ring buffer of past tool-point positions at a fixed sub-step.
+/// Ring buffer of past tool-point positions at a fixed sub-step, one array per
+/// coordinate (a tick's delayed reads run along the arrays, [`History::read_ahead`]).
 #[derive(Debug, Clone)]
 pub struct History {
-    buf: Vec<[f64; 3]>,
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+    zs: Vec<f64>,
     /// Index of the newest sample.
     head: usize,
     /// Number of valid samples (≤ capacity).
@@ -51,7 +54,9 @@ impl History {
     pub fn new(capacity: usize) -> Self {
         let capacity = capacity.max(4);
         History {
-            buf: vec![[0.0; 3]; capacity],
+            xs: vec![0.0; capacity],
+            ys: vec![0.0; capacity],
+            zs: vec![0.0; capacity],
             head: capacity - 1,
             len: 0,
         }
@@ -59,18 +64,18 @@ impl History {
 
     /// Capacity in samples.
     pub fn capacity(&self) -> usize {
-        self.buf.len()
+        self.xs.len()
     }
 
     /// Append the newest sample.
     #[inline]
     pub fn push(&mut self, p: [f64; 3]) {
         self.head += 1;
-        if self.head == self.buf.len() {
+        if self.head == self.xs.len() {
             self.head = 0;
         }
-        self.buf[self.head] = p;
-        if self.len < self.buf.len() {
+        self.replace_newest(p);
+        if self.len < self.xs.len() {
             self.len += 1;
         }
     }
@@ -78,18 +83,27 @@ impl History {
     /// Overwrite the newest sample (a corrected value for the same instant).
     #[inline]
     pub fn replace_newest(&mut self, p: [f64; 3]) {
-        self.buf[self.head] = p;
+        let i = self.head;
+        self.xs[i] = p[0];
+        self.ys[i] = p[1];
+        self.zs[i] = p[2];
+    }
+
+    /// Ring index of the sample `k` steps back (0 = newest), `k < capacity`.
+    #[inline]
+    fn index_back(&self, k: usize) -> usize {
+        if k <= self.head {
+            self.head - k
+        } else {
+            self.head + self.xs.len() - k
+        }
     }
 
     /// Sample `k` steps back (0 = newest), `k < len`.
     #[inline]
-    fn back(&self, k: usize) -> &[f64; 3] {
-        let i = if k <= self.head {
-            self.head - k
-        } else {
-            self.head + self.buf.len() - k
-        };
-        &self.buf[i]
+    fn back(&self, k: usize) -> [f64; 3] {
+        let i = self.index_back(k);
+        [self.xs[i], self.ys[i], self.zs[i]]
     }
 
     /// The position `lag` sub-steps ago (real, ≥ 0), cubic Lagrange through
@@ -103,7 +117,7 @@ impl History {
         let lag = lag.clamp(0.0, oldest);
         if self.len < 4 {
             let k = lag.round() as usize;
-            return *self.back(k);
+            return self.back(k);
         }
         self.read(&Stencil::at(lag, self.len))
     }
@@ -128,29 +142,54 @@ impl History {
     #[inline]
     pub fn read(&self, s: &Stencil) -> [f64; 3] {
         let [w0, w1, w2, w3] = s.w;
-        let m = s.m;
-        // The four samples lie side by side in the ring unless they straddle its
-        // end: one index and one slice instead of four wrapped lookups.
-        let cap = self.buf.len();
-        let i3 = if m + 3 <= self.head {
-            self.head - m - 3
-        } else {
-            self.head + cap - m - 3
+        // The four samples `m + 3, …, m` back lie side by side in the ring unless
+        // they straddle its end: one index and a slice instead of four wrapped lookups.
+        let i3 = self.index_back(s.m + 3);
+        let lerp = |v: &[f64]| -> f64 {
+            match v.get(i3..i3 + 4) {
+                Some([d, c, b, a]) => w0 * a + w1 * b + w2 * c + w3 * d,
+                _ => {
+                    let at = |q: usize| v[self.index_back(s.m + q)];
+                    w0 * at(0) + w1 * at(1) + w2 * at(2) + w3 * at(3)
+                }
+            }
         };
-        let (a, b, c, d) = match self.buf.get(i3..i3 + 4) {
-            Some([d, c, b, a]) => (a, b, c, d),
-            _ => (
-                self.back(m),
-                self.back(m + 1),
-                self.back(m + 2),
-                self.back(m + 3),
-            ),
-        };
-        let mut out = [0.0; 3];
-        for i in 0..3 {
-            out[i] = w0 * a[i] + w1 * b[i] + w2 * c[i] + w3 * d[i];
+        [lerp(&self.xs), lerp(&self.ys), lerp(&self.zs)]
+    }
+
+    /// What [`History::read`] of `s` gives in X and Y now and after each of the next
+    /// `n` pushes, into `x[i]`, `y[i]` (`i = 0..=n` pushes; both at least `n + 1`
+    /// long), when every sample those reads take is in the buffer already — the
+    /// stencil reaches `n` or more samples back (`s.back() ≥ n`): then the pushes do
+    /// not change what they read (the ring keeps `capacity − 1 ≥ m + 3` samples
+    /// behind the newest). The same products and sums in the same order as `read`,
+    /// so the same numbers to the bit; one pass along the arrays (it vectorises)
+    /// instead of one stencil per sub-step on the sub-step's own path.
+    #[inline(always)]
+    pub fn read_ahead(&self, s: &Stencil, n: usize, x: &mut [f64], y: &mut [f64]) {
+        debug_assert!(s.m >= n && x.len() > n && y.len() > n);
+        let [w0, w1, w2, w3] = s.w;
+        // After `i` pushes the stencil's oldest sample is the ring's `i3 + i`.
+        let i3 = self.index_back(s.m + 3);
+        let cap = self.xs.len();
+        for (src, out) in [(&self.xs, &mut *x), (&self.ys, &mut *y)] {
+            let out = &mut out[..=n];
+            if let Some(v) = src.get(i3..i3 + n + 4) {
+                let (d, c, b, a) = (&v[..=n], &v[1..n + 2], &v[2..n + 3], &v[3..n + 4]);
+                for (i, o) in out.iter_mut().enumerate() {
+                    *o = w0 * a[i] + w1 * b[i] + w2 * c[i] + w3 * d[i];
+                }
+            } else {
+                // Straddling the ring's end (once per turn of the ring).
+                let at = |k: usize| {
+                    let i = i3 + k;
+                    src[if i >= cap { i - cap } else { i }]
+                };
+                for (i, o) in out.iter_mut().enumerate() {
+                    *o = w0 * at(i + 3) + w1 * at(i + 2) + w2 * at(i + 1) + w3 * at(i);
+                }
+            }
         }
-        out
     }
 }
 
@@ -163,6 +202,12 @@ pub struct Stencil {
 }
 
 impl Stencil {
+    /// How many samples back its newest sample lies (`m`).
+    #[inline]
+    pub fn back(&self) -> usize {
+        self.m
+    }
+
     /// For `lag ∈ [0, len − 1]` in a buffer of `len ≥ 4` samples.
     #[inline]
     fn at(lag: f64, len: usize) -> Self {
@@ -240,5 +285,45 @@ mod tests {
                 assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "lag {lag} at {k}");
             }
         }
+    }
+
+    /// `read_ahead` gives what `read` gives after each of the next `n` pushes, to the
+    /// bit, for stencils reaching `n` samples back or more, with and without the
+    /// samples straddling the ring's end.
+    #[test]
+    fn read_ahead_equals_read_after_the_pushes() {
+        let sample = |k: usize| {
+            let t = k as f64 * 1e-4;
+            [(700.0 * t).sin(), (300.0 * t).cos(), t * t]
+        };
+        let mut h = History::new(50);
+        let n = 6;
+        let mut k = 0;
+        let mut checked = 0;
+        for start in 0..120 {
+            while k < start {
+                h.push(sample(k));
+                k += 1;
+            }
+            for lag in [7.0, 7.5, 20.25, 45.9] {
+                let Some(s) = h.stencil(lag) else { continue };
+                if s.back() < n {
+                    continue;
+                }
+                let (mut x, mut y) = ([0.0; 7], [0.0; 7]);
+                h.read_ahead(&s, n, &mut x, &mut y);
+                let mut g = h.clone();
+                for i in 0..=n {
+                    let r = g.read(&s);
+                    assert_eq!(
+                        (x[i].to_bits(), y[i].to_bits()),
+                        (r[0].to_bits(), r[1].to_bits())
+                    );
+                    g.push(sample(1000 + i));
+                }
+                checked += 1;
+            }
+        }
+        assert!(checked > 300);
     }
 }

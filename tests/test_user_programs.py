@@ -235,3 +235,31 @@ def test_dwells_past_a_minute_are_named_with_the_seconds_rs274_dwells(tmp_path: 
     named = [f"line {line} ({s:g} s)" for line, s in ours if s > LONG_DWELL_S]
     assert warned.startswith(f"3 dwells longer than {LONG_DWELL_S:g} s: " + ", ".join(named))
     assert "line 8" not in warned
+
+
+#: A drilling-only job: no chatter window looks at its lines (the tool cuts with its end edges).
+DRILL = "G21 G90\nM3 S10000\nG0 X10 Y10 Z2\nG81 X10 Y10 Z-3 R1 F200\nX20\nG80\nG0 Z5\nM5\nM30\n"
+
+
+def test_a_run_folder_whose_worst_lines_no_window_judged_reads_back(tmp_path: Path) -> None:
+    """A G81 job's worst lines were looked at by no chatter window, so the per-line table
+    gives them ``chatter`` and ``chatter_rms_um`` None ("-"). The report schema took None
+    only for ``chatter``: ``minimill report DIR`` refused the folder ``simulate --out DIR``
+    had just written ("not a minimill report: cutting.worst_lines[0].chatter_rms_um:
+    expected number, got NoneType None"; found on CAMotics' scorpion.nc on a router)."""
+    from typer.testing import CliRunner
+
+    from minimill import report_schema, run_folder
+    from minimill.cli import app
+
+    program = tmp_path / "drill.nc"
+    program.write_text(DRILL)
+    runner = CliRunner()
+    run = runner.invoke(app, ["simulate", str(program), "--out", str(tmp_path / "run")])
+    assert run.exit_code == 0, run.output
+    report = json.loads((tmp_path / "run" / "report.json").read_text())
+    unjudged = [w for w in report["cutting"]["worst_lines"] if w["chatter_rms_um"] is None]
+    assert unjudged and all(w["chatter"] is None for w in unjudged)
+    report_schema.check(report)
+    # what `minimill report DIR` reads first (the HTML it then rebuilds costs ~17 s of CPU)
+    assert run_folder.load(tmp_path / "run").report == report

@@ -77,8 +77,10 @@ class OneOf:
 
 
 # The ten worst rows of the per-line table (minimill.cutting_table).
+# ``chatter`` and ``chatter_rms_um`` are None on a line no detector window looked at.
 _CUTTING["worst_lines"] = ListOf({name: ("int" if name == "line" else STR if name == "source"
-                                         else BOOL_OR_NULL if name == "chatter" else NUM)
+                                         else BOOL_OR_NULL if name == "chatter"
+                                         else NUM_OR_NULL if name == "chatter_rms_um" else NUM)
                                   for name, _ in LINE_COLUMNS})
 
 # The per-operation figures (minimill.operations).

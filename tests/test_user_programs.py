@@ -263,3 +263,48 @@ def test_a_run_folder_whose_worst_lines_no_window_judged_reads_back(tmp_path: Pa
     report_schema.check(report)
     # what `minimill report DIR` reads first (the HTML it then rebuilds costs ~17 s of CPU)
     assert run_folder.load(tmp_path / "run").report == report
+
+
+# -- dense paths are judged as the cut they make -------------------------------------------------
+
+_SLOT8K = "G21 G90 G17 G94 G54\nS8000 M3\nG0 Z5\nG0 X-5 Y20\nG0 Z-0.3\nF6000\n{cut}G0 Z5\nM5\nM2\n"
+
+
+def _warnings_of(tmp_path: Path, name: str, cut: str) -> tuple[list[str], list[dict[str, Any]]]:
+    path = tmp_path / name
+    path.write_text(_SLOT8K.format(cut=cut))
+    result = minimill.run_job(path, Machine.default())
+    return result.report["warnings"], result.lines.rows
+
+
+def test_a_dense_path_gets_the_chip_load_warning_of_the_line_it_replaces(tmp_path: Path) -> None:
+    """slot.nc's 0.3 mm slot at F6000 and 8000 rpm: F/(n·z) = 6000/(8000·2) = 0.375 mm a
+    tooth, five times the tool's 0.076. As one line it warned; as 350 segments of 0.2 mm
+    (what 3D and adaptive CAM paths are made of) it did not, because each segment cuts
+    for less than the 10 ms a line needed (a graze filter): the segments' own feed per
+    tooth (the planner slows the dense path: 0.08-0.16 mm) is past the limit on every one."""
+    from minimill.cutting_table import MIN_JUDGED_CUT_S
+
+    one, _ = _warnings_of(tmp_path, "one.nc", "G1 X65\n")
+    dense, rows = _warnings_of(tmp_path, "dense.nc",
+                               "".join(f"G1 X{-5 + 0.2 * (i + 1):.1f}\n" for i in range(350)))
+    assert 6000 / (8000 * 2) > Machine.default().to_dict()["tool"]["chip_load_max_m"] * 1e3
+    chip = "chip load above the tool's recommended 0.076 mm/tooth"
+    assert [w for w in one if w.startswith(chip)]
+    (warned,) = [w for w in dense if w.startswith(chip)]
+    over = [r for r in rows if r["feed_per_tooth_mm"] > 0.076]
+    assert over and all(r["cutting_time_s"] < MIN_JUDGED_CUT_S for r in over)
+    listed = ", ".join(f"{r['line']} ({r['feed_per_tooth_mm']:.4g})" for r in over[:5])
+    assert warned == f"{chip} on line {listed} and {len(over) - 5} more"
+    # the segments where the path enters and leaves the stock cut slivers of the one cut
+    assert not [w for w in dense if "the edge rubs" in w]
+
+
+def test_a_graze_is_not_judged_a_run_of_short_lines_is() -> None:
+    """`judged_runs` over hand-made rows: 2 ms alone (a graze) is skipped, 3 + 4 + 5 ms in a
+    row (12 ms) are judged, a line with no cutting ends a run."""
+    from minimill.cutting_table import judged_runs
+
+    times = [0.002, 0.0, 0.003, 0.004, 0.005, 0.0, 0.011]
+    rows = [{"line": i + 1, "cutting_time_s": t} for i, t in enumerate(times)]
+    assert [[r["line"] for r in run] for run in judged_runs(rows)] == [[3, 4, 5], [7]]

@@ -140,11 +140,58 @@ class LineTable:
         return {"columns": [name for name, _ in COLUMNS], "rows": self.rows}
 
 
+#: A run of consecutive cutting lines is judged when it cut this long together, s: a graze
+#: of a few servo ticks says nothing about the cut, 10 ms (8 tooth passes of a two-flute
+#: tool at 24 000 rpm) does.
+MIN_JUDGED_CUT_S = 0.01
+
+
+def judged_runs(rows: list[dict[str, Any]]) -> list[list[dict[str, Any]]]:
+    """The runs of consecutive cutting rows (no line without cutting between them) that cut
+    at least `MIN_JUDGED_CUT_S` together: what the per-line warnings judge. A dense path
+    cuts a few ms per line (0.2 mm segments at 3 m/min: 4 ms): its lines are one cut,
+    judged as the one long line they replace would be; an isolated graze is not."""
+    out: list[list[dict[str, Any]]] = []
+    run: list[dict[str, Any]] = []
+    run_s = 0.0
+    for r in [*rows, None]:
+        if r is not None and r["cutting_time_s"] > 0:
+            run.append(r)
+            run_s += r["cutting_time_s"]
+            continue
+        if run_s >= MIN_JUDGED_CUT_S:
+            out.append(run)
+        run, run_s = [], 0.0
+    return out
+
+
+def _judge(r: dict[str, Any], hi: float, lo: float, rubs: bool, p_rated: float,
+           t_rated: float, kinds: dict[str, list[str]]) -> None:
+    """One judged row's chip-load, rubbing (``rubs``: its run's) and spindle warnings."""
+    ln = r["line"]
+    if r["feed_per_tooth_mm"] > hi:
+        kinds.setdefault(f"chip load above the tool's recommended {hi:.4g} mm/tooth", []
+                         ).append(f"{ln} ({r['feed_per_tooth_mm']:.4g})")
+    elif rubs:
+        kinds.setdefault(f"thickest chip below {lo * 1e3:.3g} µm: the edge rubs (raise the "
+                         "feed per tooth)", []).append(f"{ln} ({r['max_chip_um']:.3g} µm)")
+    if r["peak_torque_nm"] > t_rated:
+        kinds.setdefault(f"spindle torque above the rated {t_rated:.3g} N·m", []
+                         ).append(f"{ln} ({r['peak_torque_nm']:.3g} N·m)")
+    elif r["peak_power_w"] > p_rated:
+        kinds.setdefault(f"cutting power above the spindle's rated {p_rated:.4g} W", []
+                         ).append(f"{ln} ({r['peak_power_w']:.4g} W)")
+
+
 def line_warnings(table: LineTable, tool: dict[str, Any], spindle: dict[str, Any]) -> list[str]:
     """Warnings a process engineer acts on, one per kind listing the lines:
 
+    The lines judged are those of `judged_runs` (a dense path is judged as the line it
+    replaces, a graze of a few ticks is not).
+
     - chip load: the commanded feed per tooth above ``tool.chip_load_max_m``, or the
-      thickest chip a tooth really cut below ``tool.chip_load_min_m`` (a low radial
+      thickest chip a tooth really cut below ``tool.chip_load_min_m`` (on a line shorter
+      than `MIN_JUDGED_CUT_S`, the thickest of its run; a low radial
       immersion thins the chip below the feed per tooth; the edge then rubs instead of
       shearing: heat, wear, poor finish);
     - spindle: a line's peak torque ``Σ F_T R`` above the rated torque
@@ -155,21 +202,15 @@ def line_warnings(table: LineTable, tool: dict[str, Any], spindle: dict[str, Any
     p_rated = spindle["rated_power_w"]
     t_rated = p_rated / (spindle["rated_speed_rpm"] * 2 * math.pi / 60)
     kinds: dict[str, list[str]] = {}
-    # Lines that cut for at least 10 ms (a graze of a few ticks says nothing about the cut).
-    for r in (r for r in table.cutting_rows() if r["cutting_time_s"] >= 0.01):
-        ln = r["line"]
-        if r["feed_per_tooth_mm"] > hi:
-            kinds.setdefault(f"chip load above the tool's recommended {hi:.4g} mm/tooth", []
-                             ).append(f"{ln} ({r['feed_per_tooth_mm']:.4g})")
-        elif r["max_chip_um"] * 1e-3 < lo:
-            kinds.setdefault(f"thickest chip below {lo * 1e3:.3g} µm: the edge rubs (raise the "
-                             "feed per tooth)", []).append(f"{ln} ({r['max_chip_um']:.3g} µm)")
-        if r["peak_torque_nm"] > t_rated:
-            kinds.setdefault(f"spindle torque above the rated {t_rated:.3g} N·m", []
-                             ).append(f"{ln} ({r['peak_torque_nm']:.3g} N·m)")
-        elif r["peak_power_w"] > p_rated:
-            kinds.setdefault(f"cutting power above the spindle's rated {p_rated:.4g} W", []
-                             ).append(f"{ln} ({r['peak_power_w']:.4g} W)")
+    for run in judged_runs(table.rows):
+        # A line that cut 10 ms on its own is judged by its own chip; a shorter one by its
+        # run's thickest: where a dense path enters or leaves the stock its segments cut
+        # slivers of the one cut, they do not rub on their own.
+        run_rubs = max(r["max_chip_um"] for r in run) * 1e-3 < lo
+        for r in run:
+            rubs = r["max_chip_um"] * 1e-3 < lo and (
+                run_rubs or r["cutting_time_s"] >= MIN_JUDGED_CUT_S)
+            _judge(r, hi, lo, rubs, p_rated, t_rated, kinds)
     out = []
     for what, where in kinds.items():
         more = f" and {len(where) - 5} more" if len(where) > 5 else ""

@@ -69,6 +69,7 @@ def test_the_corpus_covers_what_cam_writes() -> None:
     assert having(r"^G0?[23] .*Z-?\d.* [IJ]-?\d"), "a helical entry"
     assert having(r"\(Post Processor: PathScripts\.post\.grbl_post\)"), "FreeCAD's grbl post"
     assert having(r"Estlcam"), "Estlcam"
+    assert having(r"^O\d+ \("), "a Fanuc-style program number line"
     assert [n for n in texts if not re.search(r"G2[01]", texts[n])], "a program without G20/G21"
 
 

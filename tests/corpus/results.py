@@ -28,7 +28,7 @@ SUFFIXES = {".ngc", ".nc", ".tap", ".gcode"}
 #: Short names of the hand-written programs' formats (SOURCES.md's ``Generator:`` says more).
 _BY_HAND = {"camotics_tpl": "CAMotics TPL", "camotics_g10l2": "CAMotics CAM",
             "estlcam10": "Estlcam 10", "estlcam11": "Estlcam 11",
-            "fusion_grbl": "Fusion 360 grbl post", "fusion_linuxcnc": "Fusion 360 LinuxCNC post",
+            "fusion_fanuc": "Fusion 360 Fanuc post", "fusion_grbl": "Fusion 360 grbl post", "fusion_linuxcnc": "Fusion 360 LinuxCNC post",
             "fusion_mpcnc": "Fusion 360 MPCNC post", "vcarve": "VCarve Mach3 post"}
 
 

@@ -157,7 +157,9 @@ def _second_col(raw: str, letter: str) -> int:
 
 
 def read_oword_header(norm: NormalizedLine) -> OWordHeader | None:
-    """The label and keyword of an O-word line, or None for other lines."""
+    """The label and keyword of an O-word line, or None for other lines. A label with
+    nothing after it (comments aside) has the keyword ``""``: a program number, which
+    LinuxCNC's interpreter skips, comments and all."""
     text = norm.text
     if not text.startswith("o"):
         return None
@@ -175,6 +177,9 @@ def read_oword_header(norm: NormalizedLine) -> OWordHeader | None:
         if pos == start:
             raise LineError("O-word needs a number or a <name>", norm.col(0))
         label = str(int(text[start:pos]))
+    if pos == len(text):
+        # a program number alone ("O1001 (PART)", Fanuc-style posts): rs274 ignores the line
+        return OWordHeader(label, "", norm.col(0), pos)
     for keyword in O_KEYWORDS:
         if text.startswith(keyword, pos):
             return OWordHeader(label, keyword, norm.col(0), pos + len(keyword))

@@ -140,6 +140,8 @@ class Interpreter:
         self._needs_closing_percent = False
         #: line of the first G20/G21 (None: none yet)
         self._units_line: int | None = None
+        #: lines that are a program number alone ("O1001 (PART)"): skipped, as rs274 does
+        self.program_numbers: set[int] = set()
         #: M70/M73 contexts by call depth: (saved settings, restore at return)
         self._contexts: dict[int, tuple[dict[str, object], bool]] = {}
         #: lines of subroutine files appended after the program: (first index, path)
@@ -175,6 +177,9 @@ class Interpreter:
                 if index in headers:
                     index = self._run_oword(index)
                     self._sync_state()
+                    continue
+                if index in self.program_numbers:  # "O1001": rs274 skips the line
+                    index += 1
                     continue
                 if plain_fullmatch(raw):
                     block = read_plain_block(raw, self.line_no)
@@ -261,7 +266,10 @@ class Interpreter:
             except LineError as error:
                 raise GCodeError(error.message, i + 1, error.col, self.source) from None
             if header is not None:
-                self.headers[i] = header
+                if header.keyword:
+                    self.headers[i] = header
+                else:
+                    self.program_numbers.add(i)
         flow = analyse(self.headers, self.source)
         self.flow = self.owords.flow = flow
 
@@ -731,7 +739,10 @@ class Interpreter:
             except LineError as error:
                 raise GCodeError(error.message, i + 1, error.col, path) from None
             if header is not None:
-                headers[i] = header
+                if header.keyword:
+                    headers[i] = header
+                else:
+                    self.program_numbers.add(start + i)
         flow = analyse(headers, path)
         if label not in flow.subs:
             raise LineError(f"{path} does not define o{label} sub", col)

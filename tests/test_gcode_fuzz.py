@@ -51,7 +51,9 @@ def _error(text: str | bytes, **options: object) -> GCodeError:
         ("G0 X[SQRT[-4]]\n", 1, 6, "SQRT"),
         ("G0 X[LN[0]]\n", 1, 6, "LN"),
         ("G0 X[EXP[1000]]\n", 1, 6, "overflow"),
-        ("G0 X" + "9" * 400 + "\n", 1, 1, "finite"),
+        # 404 characters: rs274 refuses the line before its number ("Command too long"); a
+        # number too big for a float needs 309 digits, more than a line holds
+        ("G0 X" + "9" * 400 + "\n", 1, 1, "command too long"),
         ("o1 while [1]\no1 endwhile\n", 2, 1, "runaway"),
         ("o1 endwhile\n", 1, 1, "without a matching"),
         ("o2 sub\nG0 X1\n", 1, 1, "never closed"),

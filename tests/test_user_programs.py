@@ -308,3 +308,31 @@ def test_a_graze_is_not_judged_a_run_of_short_lines_is() -> None:
     times = [0.002, 0.0, 0.003, 0.004, 0.005, 0.0, 0.011]
     rows = [{"line": i + 1, "cutting_time_s": t} for i, t in enumerate(times)]
     assert [[r["line"] for r in run] for run in judged_runs(rows)] == [[3, 4, 5], [7]]
+
+
+# -- lines LinuxCNC finds too long ---------------------------------------------------------------
+
+
+@pytest.mark.skipif(shutil.which("rs274") is None, reason="rs274 (linuxcnc-uspace) not installed")
+@pytest.mark.parametrize("ending", ["\n", "\r\n"], ids=["lf", "crlf"])
+@pytest.mark.parametrize("chars", [250, 251, 252, 253, 300])
+@pytest.mark.parametrize("line", ["({})", "G1 X1 F100 ({})"], ids=["comment", "move"])
+def test_a_line_too_long_for_linuxcnc_is_refused_where_rs274_refuses_it(
+        tmp_path: Path, ending: str, chars: int, line: str) -> None:
+    """A CAM comment carrying a long file path, say: rs274 reads 252 characters of a line
+    (a CRLF line's CR among them) and refuses a longer one ("Command too long"); minimill
+    accepted any length. Both now refuse the same lines, at that line."""
+    body = line.format("x" * (chars - len(line.format(""))))
+    assert len(body) == chars
+    program = tmp_path / "long.ngc"
+    program.write_bytes(ending.join(["G21 G90", body, "G0 X2", "M2", ""]).encode())
+    theirs = oracle.canon_moves(oracle.run_rs274(program))
+    assert (theirs.error is not None) == (chars + len(ending) - 1 > 252)  # rs274's rule
+    if theirs.error is None:
+        assert len(parse_gcode_file(program).moves) == len(theirs.moves)
+        return
+    assert theirs.error == "Command too long"
+    with pytest.raises(minimill.GCodeError) as caught:
+        parse_gcode_file(program)
+    assert caught.value.line == 2 and "Command too long" in caught.value.message
+    assert body.startswith(theirs.error_line.strip())

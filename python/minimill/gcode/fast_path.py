@@ -17,6 +17,7 @@ import re
 
 from minimill.gcode.blocks import Block
 from minimill.gcode.errors import LineError
+from minimill.gcode.lexer import MAX_LINE_CHARS
 from minimill.gcode.motion import COORDINATE_LIMIT, MotionEmitter
 
 _NUMBER = r"([-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+))"
@@ -29,9 +30,9 @@ _CAM_LINE = re.compile(
     r"(?:\(([^()]*)\)[ \t]*|;(.*))?"
 )
 _CAM_MOTION = {"0": 0, "1": 10, "2": 20, "3": 30}
-#: Lines longer than this go to the general path (only there can a number be so
-#: long that float() makes it infinite, which the general path refuses).
-_FAST_LINE_CHARS = 300
+#: Lines longer than this go to the general path: it refuses the lines LinuxCNC finds too
+#: long (`MAX_LINE_CHARS`, a CRLF line's CR counting: one less here).
+_FAST_LINE_CHARS = MAX_LINE_CHARS - 1
 #: A comment the general path must see: ``(MSG, ...)``, ``(DEBUG, ...)``, ``(PRINT, ...)``.
 MESSAGE = re.compile(r"\s*(msg|debug|print)\s*,(.*)", re.IGNORECASE | re.DOTALL)
 

@@ -47,7 +47,13 @@ from minimill.gcode.control_flow import ControlFlow, analyse
 from minimill.gcode.dwell import long_dwell_warning
 from minimill.gcode.errors import GCodeError, LineError
 from minimill.gcode.fast_path import MESSAGE, run_cam_lines
-from minimill.gcode.lexer import PLAIN_LINE, NormalizedLine, normalize_line
+from minimill.gcode.lexer import (
+    MAX_LINE_CHARS,
+    PLAIN_LINE,
+    NormalizedLine,
+    long_lines,
+    normalize_line,
+)
 from minimill.gcode.motion import MM_PER_INCH, MotionEmitter
 from minimill.gcode.moves import MoveTable, TableProgram
 from minimill.gcode.owords import MAX_CALL_DEPTH, Frame, OWordRunner
@@ -103,6 +109,8 @@ class Interpreter:
     ) -> None:
         self.source = source
         self.lines = text.splitlines()
+        #: lines LinuxCNC refuses as too long (see `MAX_LINE_CHARS`), refused when reached
+        self.long_lines = long_lines(self.lines, "\r\n" in text)
         self.tools = ToolTable(_tool_entries(tool_table))
         self.max_iterations = int(max_iterations)
         if default_units not in UNITS_MM:
@@ -174,6 +182,10 @@ class Interpreter:
             raw = lines[index]
             self.line_no = index + 1 if index < external else self._call_line()
             try:
+                if index in self.long_lines:
+                    raise LineError(
+                        f"line of {len(raw) + self.long_lines[index]} characters: LinuxCNC reads "
+                        f"at most {MAX_LINE_CHARS} (rs274: Command too long)", MAX_LINE_CHARS + 1)
                 if index in headers:
                     index = self._run_oword(index)
                     self._sync_state()
@@ -731,6 +743,7 @@ class Interpreter:
         start = len(self.lines)
         lines = text.splitlines()
         self.lines.extend(lines)
+        self.long_lines.update({start + i: cr for i, cr in long_lines(lines, "\r\n" in text).items()})
         self._files.append((start, path))
         headers: dict[int, OWordHeader] = {}
         for i in range(len(lines)):

@@ -16,6 +16,20 @@ from dataclasses import dataclass, field
 
 from minimill.gcode.errors import LineError
 
+#: The longest line LinuxCNC's interpreter reads, characters (a CR of a CRLF line counts, the
+#: LF does not): its buffer is LINELEN = 256 bytes; rs274 2.9 reads 252 and refuses 253 with
+#: "Command too long" (measured on the Debian package, with LF and CRLF line ends).
+MAX_LINE_CHARS = 252
+
+
+def long_lines(lines: list[str], crlf: bool) -> dict[int, int]:
+    """Index -> 1 (a CRLF line's CR) or 0 of the lines longer than `MAX_LINE_CHARS`."""
+    limit = MAX_LINE_CHARS - crlf
+    if not lines or max(map(len, lines)) <= limit:
+        return {}
+    return {i: int(crlf) for i, line in enumerate(lines) if len(line) > limit}
+
+
 #: A line made only of words ``<letter><number>`` (no O-words, comments,
 #: parameters, expressions): the fast path.
 PLAIN_LINE = re.compile(

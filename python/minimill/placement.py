@@ -550,5 +550,5 @@ def stock_warnings(program: Program, machine: Any) -> list[str]:
         return []
     lines = sorted({m.line for m, a in zip(moves, air, strict=True) if a})
     return [f"{int(air.sum())} of {int(below.sum())} cutting moves below the stock's top run "
-            f"outside the stock (lines {_lines_text(lines)}): they cut air and leave the stock "
+            f"outside the stock (line{'s' if len(lines) > 1 else ''} {_lines_text(lines)}): they cut air and leave the stock "
             f"uncut there; {where} (stock: from_program sizes it from the program)"]

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from test_gcode_conformance import oracle
+from test_gcode_conformance import _compare, oracle
 
 import minimill
 from minimill import Machine, parse_gcode_file, verdict
@@ -336,3 +336,39 @@ def test_a_line_too_long_for_linuxcnc_is_refused_where_rs274_refuses_it(
         parse_gcode_file(program)
     assert caught.value.line == 2 and "Command too long" in caught.value.message
     assert body.startswith(theirs.error_line.strip())
+
+
+# -- a comment does not join the pieces of a word ------------------------------------------------
+
+_COMMENTS = {
+    "between_words": "G0 X1 (c)Y2", "after_word": "G0 X1(c) Y2", "two": "G0 X1 (a)(b) Y2",
+    "first": "(c) G0 X1", "then_semicolon": "G0 X1 (c) ; d", "program_number": "O1001 (PART)",
+    "in_number": "G0 X1(c)2", "in_number_blanks": "G0 X1 (old) 2", "in_decimals": "G0 X1.(c)5",
+    "after_letter": "G0 X(c)1", "after_g": "G(c)0 X1", "after_sign": "G0 X-(c)1",
+    "after_hash": "G0 X#(c)1", "in_expression": "G0 X[1(c)+2]", "before_equals": "#1(c)=5",
+    "after_equals": "#1=(c)5", "in_line_number": "N1(c)0 G0 X1",
+    "o_word": "o100 sub\no100 endsub\no100 (c) call",
+}
+
+
+@pytest.mark.skipif(shutil.which("rs274") is None, reason="rs274 (linuxcnc-uspace) not installed")
+@pytest.mark.parametrize("line", list(_COMMENTS.values()), ids=list(_COMMENTS))
+def test_a_comment_inside_a_word_is_refused_where_rs274_refuses_it(tmp_path: Path,
+                                                                    line: str) -> None:
+    """Blanks are squeezed out of words, comments are not: rs274 reads ``X1 (old) 2`` as
+    X1 then a bad character '2', where minimill read X12 (and ``X#(c)1`` as X0). Each line:
+    both accept it with the same moves, or both refuse it on that line."""
+    program = tmp_path / "c.ngc"
+    program.write_text(f"G21\n{line}\nG0 X3\nM2\n")
+    _compare(program, oracle.canon_moves(oracle.run_rs274(program)))
+
+
+@pytest.mark.skipif(shutil.which("rs274") is None, reason="rs274 (linuxcnc-uspace) not installed")
+@pytest.mark.parametrize("q", ["0", "1", "1.5", "2", "4", "-1"])
+def test_m61_takes_the_tools_rs274_takes(tmp_path: Path, q: str) -> None:
+    """LinuxCNC's nc_files/offsets.ngc sets the tool with ``M61 Q#<n>`` up to Q4: rs274
+    refuses a Q its tool table does not list ("Requested tool 4 not found") and a negative
+    one, as it refuses such a T word; minimill took any Q."""
+    program = tmp_path / "m61.ngc"
+    program.write_text(f"G21\nM61 Q{q}\nG43\nG0 Z1\nM2\n")
+    _compare(program, oracle.canon_moves(oracle.run_rs274(program)))

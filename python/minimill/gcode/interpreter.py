@@ -456,7 +456,13 @@ class Interpreter:
         if 61 in m_codes:
             if "Q" not in block.words:
                 raise LineError("M61 needs a Q word (the tool number)", 1)
-            s.tool = int(block.words["Q"])
+            q = block.words["Q"]
+            if q < 0.0:
+                raise LineError(f"M61 needs a non-negative Q (the tool number), got Q{q:g}",
+                                block.col("Q"))
+            if not self.tools.check_select(int(q), block.line):
+                raise LineError(f"tool Q{int(q)} of M61 is not in the tool table", block.col("Q"))
+            s.tool = int(q)
             self._event("tool_change", "M61", block, f"T{s.tool} (number only)")
         if 3 in m_codes or 4 in m_codes:
             s.spindle_dir = 1 if 3 in m_codes else -1

@@ -61,6 +61,38 @@ class NormalizedLine:
         return self.cols[-1] + 1
 
 
+def _check_comment_place(text: list[str], raw: str, after: int, col: int) -> None:
+    """Refuse a ``( )`` comment that splits a word, as rs274 does: it reads a comment as an
+    item of its own, so what comes before must be complete (a letter still waiting for its
+    value, a sign, ``#`` or ``=``, an open ``[``) and what follows must start a new item (not
+    more digits of the number before). Blanks are squeezed out of words, comments are not:
+    ``X1 (old) 2`` is not X12."""
+    if not text:
+        return
+    k = after
+    while k < len(raw) and raw[k] in " \t\r\n":
+        k += 1
+    if k >= len(raw) or raw[k] in "(;":
+        return
+    prev, nxt = text[-1], raw[k]
+    if text.count("[") > text.count("]"):
+        raise LineError("a comment inside an expression: rs274 refuses it (Unknown operation)",
+                        col)
+    if prev.isalpha() or prev in "+-#=":
+        raise LineError(f"a comment after '{prev}' splits the word: its value must come "
+                        "before the comment (rs274: bad number format)", col)
+    label = "".join(text).lower()
+    if label[:1] == "o" and (label[1:].isdigit() or (label[1:2] == "<" and label[-1] == ">")):
+        raise LineError("a comment between an O-word's label and its keyword (rs274: "
+                        "Unexpected character after O-word)", col)
+    if (prev.isdigit() or prev == ".") and nxt == "=":
+        raise LineError("a comment between a parameter and its '=' (rs274: Equal sign missing "
+                        "in parameter setting)", col)
+    if (prev.isdigit() or prev == ".") and (nxt.isdigit() or nxt == "."):
+        raise LineError(f"a comment inside a number: '{nxt}' after it does not start a word "
+                        f"(rs274: Bad character '{nxt}' used)", k + 1)
+
+
 def normalize_line(raw: str) -> NormalizedLine:
     """Cut comments out of ``raw`` and squeeze the rest.
 
@@ -84,6 +116,7 @@ def normalize_line(raw: str) -> NormalizedLine:
                     "nested comment: '(' inside a comment", i + 2 + body.index("(")
                 )
             comments.append((body, i + 1))
+            _check_comment_place(text, raw, close + 1, i + 1)
             i = close + 1
             continue
         if ch == ";":

@@ -372,3 +372,45 @@ def test_m61_takes_the_tools_rs274_takes(tmp_path: Path, q: str) -> None:
     program = tmp_path / "m61.ngc"
     program.write_text(f"G21\nM61 Q{q}\nG43\nG0 Z1\nM2\n")
     _compare(program, oracle.canon_moves(oracle.run_rs274(program)))
+
+
+# -- optimize never calls limits held over a crash or an unmet limit -----------------------------
+
+#: 'M3' without an S word (Inkscape gcodetools' default header): the spindle runs at 0 rpm.
+_S0 = "G21\nM3\nG0 X17 Y25 Z5\nG1 Z-0.5 F100\nG1 X27 F400\nG0 Z5\nM2\n"
+
+
+def test_optimize_keeps_the_feeds_of_a_program_whose_spindle_never_turns(tmp_path: Path) -> None:
+    """At 0 rpm no tooth cuts, so every line looked like air: optimize set them to the
+    machine's 15 m/min, printed '+81.6 % saved' and 'limits held yes' over a verifying run
+    that faults spindle_off_in_cut. The feeds are kept now, and limits_held is false: the
+    verifying report has the fault."""
+    from minimill.optimize import optimize
+    from minimill.placement import place
+
+    program = tmp_path / "s0.nc"
+    program.write_text(_S0)
+    placed = place(program, Machine.default(), fit=True)
+    res = optimize(program, placed.machine)
+    assert res.changes == []
+    assert res.program_text.count("F100") == 1 and res.program_text.count("F400") == 1
+    kinds = [f["kind"] for f in res.after["faults"]]
+    assert "spindle_off_in_cut" in kinds and not res.limits_held
+    assert res.notes and "spindle stopped" in res.notes[0]
+
+
+def test_optimize_never_says_limits_held_over_lines_that_cannot_meet_them() -> None:
+    """fusion_fanuc_onumber.nc chatters on every feed (1.5 mm full slots on the Ø6 mm tool):
+    the optimised program's worst chip load is past the 0.076 mm limit on the lines
+    reported infeasible, and limits_held said yes (it left those lines out)."""
+    from minimill.optimize import optimize
+    from minimill.placement import place
+
+    program = CORPUS / "fusion_fanuc_onumber.nc"
+    placed = place(program, Machine.default(), fit=True)
+    res = optimize(program, placed.machine)
+    assert res.infeasible
+    worst = res.after["worst"]["chip_load_mm"]
+    assert worst["value"] > res.limits["chip_load_mm"]
+    assert worst["input_line"] in {ln for i in res.infeasible for ln in i["lines"]}
+    assert not res.limits_held and res.to_dict()["limits_held"] is False

@@ -859,7 +859,8 @@ def optimize_cmd(
         typer.echo(result.to_json(), nl=False)
         return
     b, a = result.before, result.after
-    typer.echo(f"optimize --method {result.method}: {result.simulations} simulations in "
+    plural = "s" if result.simulations != 1 else ""
+    typer.echo(f"optimize --method {result.method}: {result.simulations} simulation{plural} in "
                f"{result.timings_s['total']:.1f} s, wrote {target}")
     typer.echo(f"{'':22s} {'input':>12s} {'optimised':>12s} {'limit':>10s}")
     typer.echo(f"{'cycle time [s]':22s} {b['cycle_time_s']:12.3f} {a['cycle_time_s']:12.3f} "
@@ -874,6 +875,11 @@ def optimize_cmd(
                    f"{(f'{lim:.4g}' if lim is not None else '-'):>10s}")
     typer.echo(f"{'chatter lines':22s} {len(b['chatter_lines']):12d} {len(a['chatter_lines']):12d}")
     typer.echo(f"{'limits held':22s} {'':>12s} {'yes' if result.limits_held else 'NO':>12s}")
+    for f in a.get("faults", []):
+        where = f" (line {f['line']})" if f.get("line") else ""
+        typer.echo(f"verifying run: fault {f['kind']}{where}: {f['message']}")
+    for note in result.notes:
+        typer.echo(f"note: {note}")
     for c in result.changes[:5]:
         pieces = c.get("pieces")
         new_f = (" / ".join(f"F{p['feed_mm_min']:g}" for p in pieces) + f" ({len(pieces)} pieces)"

@@ -597,12 +597,14 @@ class OptimizeResult(Result):
 
     @property
     def limits_held(self) -> bool:
-        """Every limit holds on the optimised program's cutting lines, except on the
-        lines reported infeasible (within :data:`KEEP_FRACTION`)."""
-        bad = {i["line"] for i in self.infeasible}
+        """Every limit holds on every cutting line of the optimised program (within
+        :data:`KEEP_FRACTION`), no line was reported infeasible and its verifying
+        simulation has no fault. A line that cannot meet a limit at any feed keeps the
+        program over it, and a faulted run (a crash, a broken tool) holds nothing."""
+        if self.infeasible or self.after.get("faults"):
+            return False
         return all(v["value"] <= self.limits[k] * (1 + KEEP_FRACTION)
-                   for k, v in self.after["worst_feasible"].items()
-                   if k in self.limits and v.get("input_line") not in bad)
+                   for k, v in self.after["worst"].items() if k in self.limits)
 
     def to_dict(self) -> dict[str, Any]:
         """The result as plain JSON-ready data (feeds mm/min, times s, report units)."""
@@ -662,6 +664,9 @@ def summary(result: JobResult, meas: Mapping[int, LineMeasure],
         "worst": worst,
         "worst_feasible": feas,
         "chatter_lines": sorted(m.line for m in meas.values() if m.chatter),
+        # the run's faults (kind, line, message): a program that crashes holds no limit
+        "faults": [{"kind": f["kind"], "line": f.get("line"), "message": f["message"]}
+                   for f in result.report.get("faults", [])],
     }
 
 
@@ -1054,8 +1059,13 @@ def optimize(
     dia_mm = float(machine.to_dict()["tool"]["diameter_m"]) * 1e3
     law = EdgeLaw.of(machine)
     units: list[_Unit] = []
+    # Feed moves at a stopped spindle: no chip, so they look like air, but a cut there is a
+    # crash (the job's spindle_off_in_cut fault); their feeds are not the optimiser's to set.
+    stopped = {m.line for m in base.program.moves
+               if m.kind in _FEED_KINDS and m.spindle_rpm == 0.0}
     if method == "curvature":
-        plan = {ln: [Piece(1.0, f)] for ln, f in _curvature_feeds(base, cap, machine).items()}
+        plan = {ln: [Piece(1.0, f)] for ln, f in _curvature_feeds(base, cap, machine).items()
+                if ln not in stopped}
     else:
         cands = _split_candidates(base, src_lines, dia_mm) if can_split else {}
         order, sample_lines, starts = _sorted_samples(base)
@@ -1066,7 +1076,8 @@ def optimize(
             feed0 = meas0[members[0]].feed
             unit = _Unit(members, Piece(1.0, feed0), feed0, [(feed0, values)])
             if not cutting:
-                unit.piece.feed = cap
+                # air runs at the machine's speed; a feed at a stopped spindle keeps its feed
+                unit.piece.feed = feed0 if stopped.intersection(members) else cap
             elif chatter:
                 unit.infeasible = ("chatter at every feed: the axial depth is beyond the "
                                    "stability lobe at this spindle speed")
@@ -1236,5 +1247,12 @@ def optimize(
     total = time.perf_counter() - t_start
     timings = {"total": round(total, 3), "simulation": round(t_sim, 3),
                "search": round(total - t_sim, 3)}
+    notes = []
+    if stopped:
+        kept = sorted(stopped)
+        shown = ", ".join(str(ln) for ln in kept[:5]) + (
+            f" and {len(kept) - 5} more" if len(kept) > 5 else "")
+        notes.append(f"line{'s' if len(kept) > 1 else ''} {shown} feed with the spindle "
+                     "stopped: their feeds are kept (a cut there is a crash, not air)")
     return OptimizeResult(method, out_text, lim, before, after, changes, infeasible, sims,
-                          cap, min_feed, split_lines, timings)
+                          cap, min_feed, split_lines, timings, notes)

@@ -152,6 +152,22 @@ def test_spindle_off_in_the_stock_is_a_fault_and_no_nan() -> None:
     assert res.report["cutting"]["peak_force_n"] == {"x": 0.0, "y": 0.0, "z": 0.0}
 
 
+def test_a_stopped_tool_grazing_the_stocks_top_is_not_a_crash() -> None:
+    """A rapid across the stock's face at Z0 with the spindle stopped (LinuxCNC's
+    nc_files/3dtest.ngc lettering moves at z0): the tool dips into the face only by the
+    Z drive's following error, a few micrometres, below the 5 µm a flat end mill only skims
+    (cutting.FLOOR_SKIM_M), so it is no crash; 0.1 mm deep, the same move is one."""
+    m = machine(**{"cutting.substeps_per_tooth": 40})
+    graze = run("G21 G90 G17 G94\nG0 X-5 Y25 Z1\nG0 Z0\nG0 X40\nM2\n", m)
+    dip_um = (m.work_offset_mm[2] * 1e-3 - graze.signals["actual"][:, 2].min()) * 1e6
+    assert 0.0 < dip_um < 5.0, dip_um  # it did touch, by less than a skim
+    assert graze.report["cutting"]["removed_volume_mm3"] > 0
+    assert not [f for f in graze.report["faults"] if f["kind"] == "spindle_off_in_cut"]
+    deep = run("G21 G90 G17 G94\nG0 X-5 Y25 Z1\nG0 Z-0.1\nG0 X40\nM2\n", m)
+    faults = [f for f in deep.report["faults"] if f["kind"] == "spindle_off_in_cut"]
+    assert len(faults) == 1 and faults[0]["line"] == 4
+
+
 @pytest.mark.parametrize(("key", "value", "message"), [
     ("tool.teeth", 0, "tool.teeth: must be > 0"),
     ("tool.teeth", -2, "tool.teeth: must be > 0"),

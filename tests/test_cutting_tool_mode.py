@@ -276,3 +276,25 @@ def test_a_table_cutter_bends_by_its_own_beam(tmp_path: Path) -> None:
     ch = loud["chatter"]
     assert ch["detected"], ch
     assert abs(ch["chatter_frequency_hz"] - crit.chatter_freq_hz) < 0.03 * crit.chatter_freq_hz
+
+
+def test_a_changed_tool_with_the_default_mode_is_named() -> None:
+    """The machine's tool made Ø3 mm with the tool mode left at the Ø6 mm default: the job
+    would chatter and deflect as the Ø6 mm tool, so a warning names the mismatch and gives
+    the Ø3 mm beam's values, 3EI/L³ with I = π(0.8D)⁴/64 at L = 20 mm (written here); with
+    the mode set (a tap test's, or those values) or the default tool, nothing is said."""
+    from minimill import cutters
+    from minimill.gcode import parse_gcode
+
+    prog = parse_gcode("G21 G90\nS20000 M3\nG0 X5 Y5 Z1\nG1 Z-0.2 F300\nG1 X20\nM2\n")
+    d, length, e = 0.003, 0.020, 600e9
+    k = 3 * e * math.pi * (0.8 * d) ** 4 / 64 / length**3
+    small = Machine.default().with_values({"tool.diameter_m": d})
+    said = [w for w in cutters.warnings(prog, small) if "bending mode" in w]
+    assert len(said) == 1, said
+    assert f"{k * 1e-6:.3g} N/µm" in said[0] and f"stiffness_n_per_m: {k:.4g}" in said[0]
+    tapped = small.with_values({f"axes.{a}.compliance.stiffness_n_per_m": 0.5e6 for a in "xy"})
+    assert not [w for w in cutters.warnings(prog, tapped) if "bending mode" in w]
+    assert not [w for w in cutters.warnings(prog, Machine.default()) if "bending mode" in w]
+    assert not [w for w in cutters.warnings(prog, Machine.preset("rigid").with_values(
+        {"tool.diameter_m": d})) if "bending mode" in w]

@@ -172,11 +172,25 @@ class Param:
 # The default tool's bending mode (compliance.* of X and Y): a Ø6 mm carbide end mill,
 # 20 mm out of the collet, as a clamped–free beam of its fluted section (d = 0.8 D).
 _TOOL_D, _TOOL_L, _TOOL_E, _TOOL_RHO, _TOOL_ZETA = 0.006, 0.020, 600e9, 14.5e3, 0.02
-# k = 3EI/L³ with I = πd⁴/64 (tip load on a cantilever).
-_TOOL_K = round(3 * _TOOL_E * math.pi * (0.8 * _TOOL_D) ** 4 / 64 / _TOOL_L ** 3, -2)
-# Rayleigh: the static deflection shape gives a tip mass of 33/140 of the beam's mass.
-_TOOL_M = round(33 / 140 * _TOOL_RHO * math.pi * (0.8 * _TOOL_D) ** 2 / 4 * _TOOL_L, 7)
-# c = 2ζ√(km).
+
+
+def tool_bending_mode(diameter_m: float, stick_out_m: float,
+                      youngs_modulus_pa: float = _TOOL_E) -> tuple[float, float, float]:
+    """``(k N/m, m kg, c N·s/m)`` of an end mill's first bending mode at its tip: a
+    clamped–free beam of its fluted section (equivalent diameter ``d = 0.8 D``, Kops & Vo),
+    ``k = 3EI/L³`` with ``I = πd⁴/64`` (tip load on a cantilever); Rayleigh's tip mass
+    ``(33/140)·ρAL`` of the static deflection shape, ``ρ = 14.5 g/cm³`` (WC–10 % Co);
+    ``c = 2ζ√(km)`` with ``ζ = 0.02``. The default ``compliance`` of X and Y is this of the
+    default tool; a tap test of the real tool in its holder is better where there is one."""
+    d = 0.8 * diameter_m
+    k = 3 * youngs_modulus_pa * math.pi * d ** 4 / 64 / stick_out_m ** 3
+    m = 33 / 140 * _TOOL_RHO * math.pi * d ** 2 / 4 * stick_out_m
+    return k, m, 2 * _TOOL_ZETA * math.sqrt(k * m)
+
+
+_TOOL_K = round(tool_bending_mode(_TOOL_D, _TOOL_L)[0], -2)
+_TOOL_M = round(tool_bending_mode(_TOOL_D, _TOOL_L)[1], 7)
+# c = 2ζ√(km) of the rounded k and m.
 _TOOL_C = round(2 * _TOOL_ZETA * math.sqrt(_TOOL_K * _TOOL_M), 3)
 
 

@@ -32,6 +32,7 @@ that changes a tool's diameter or length mid-program applies to the whole job.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -178,9 +179,55 @@ def _machine_name(machine: Machine) -> str:
 
 
 def warnings(program: Program, machine: Machine) -> list[str]:
-    """What the cutters of a program with a tool table assume: a cutting tool of the
-    table without a diameter cuts as the machine's tool; a ``.tbl`` entry (no teeth,
-    no flute length) takes the machine tool's."""
+    """What the cutters assume: a cutting tool of the table without a diameter cuts as the
+    machine's tool; a ``.tbl`` entry (no teeth, no flute length) takes the machine tool's;
+    and where a cutting tool is not the tool the configured bending mode describes
+    (:func:`tool_mode_warnings`)."""
+    return _table_warnings(program, machine) + tool_mode_warnings(program, machine)
+
+
+def tool_mode_warnings(program: Program, machine: Machine) -> list[str]:
+    """Where the machine's tool is not the tool its configured bending mode describes.
+
+    The machine tool's mode (``axes.x|y.compliance``, modal) defaults to the default tool's
+    beam (:func:`minimill.config.tool_bending_mode`); a table cutter's mode is scaled from it
+    by the two beams (the core's ``Cutter::scaled_mode``). A user who changes
+    ``tool.diameter_m`` or ``tool.stick_out_m`` and leaves the mode at that default would
+    otherwise see the chatter and deflection of a tool they are not using, without a word
+    (and every table cutter's mode scaled from it)."""
+    from minimill.config import AXIS_SCHEMA, tool_bending_mode
+
+    cfg = machine.to_dict()
+    if not cfg["cutting"]["enabled"]:
+        return []
+    modal = [a for a in ("x", "y") if machine.axis_dict(a)["compliance"]["model"] == "modal"]
+    if not modal:
+        return []
+    tool = cfg["tool"]
+    out = []
+    keys = ("stiffness_n_per_m", "mass_kg", "damping_n_s_per_m")
+    comp = machine.axis_dict(modal[0])["compliance"]
+    default = all(comp[k] == AXIS_SCHEMA["compliance"][k].default for k in keys)
+    k_own, m_own, c_own = tool_bending_mode(tool["diameter_m"], tool["stick_out_m"],
+                                            tool["youngs_modulus_pa"])
+    if default and abs(k_own / comp["stiffness_n_per_m"] - 1) > 1e-3:
+        f_cfg = math.sqrt(comp["stiffness_n_per_m"] / comp["mass_kg"]) / (2 * math.pi)
+        f_own = math.sqrt(k_own / m_own) / (2 * math.pi)
+        axes = " and ".join(f"axes.{a}.compliance" for a in modal)
+        out.append(
+            f"the tool's bending mode ({axes}) is still the default tool's (Ø6 mm at 20 mm "
+            f"stick-out: {comp['stiffness_n_per_m'] * 1e-6:.3g} N/µm, {f_cfg / 1e3:.3g} kHz), "
+            f"but the machine's tool is Ø{tool['diameter_m'] * 1e3:g} mm at "
+            f"{tool['stick_out_m'] * 1e3:g} mm stick-out: as a beam (3EI/L³) it has "
+            f"{k_own * 1e-6:.3g} N/µm at {f_own / 1e3:.3g} kHz, so the chatter and deflection "
+            "simulated are another tool's; set stiffness_n_per_m: "
+            f"{k_own:.4g}, mass_kg: {m_own:.4g}, damping_n_s_per_m: {c_own:.4g} there (the "
+            "beam model of config.tool_bending_mode) or a tap test's values")
+    return out
+
+
+def _table_warnings(program: Program, machine: Machine) -> list[str]:
+    """The tool table's entries without a diameter, or without teeth and flute length."""
     if not program.tools:
         return []
     out = []

@@ -45,7 +45,9 @@
 //! At the end of the tick the tool removes the material under its disk
 //! from the height map, two cells of travel behind the tool (so that the
 //! teeth read the uncut material at the periphery, see [`engagement`]); the
-//! last two cells of a job's travel stay unremoved. A stopped spindle that removes material is the fault
+//! last two cells of a job's travel stay unremoved. A stopped spindle whose tool goes into the
+//! material (deeper on average than [`FLOOR_SKIM_M`] over what it swept since it stopped; a
+//! graze of the stock's top by the servo's micrometres is not) is the fault
 //! `spindle_off_in_cut`: the tool crashes into the stock.
 //!
 //! The vibration (tool point minus commanded point, averaged over groups of
@@ -415,6 +417,10 @@ pub struct CuttingProcess {
     /// Where the map was last lowered.
     last_removed: Option<[f64; 3]>,
     crashing: bool,
+    /// While the spindle stands: the volume the tool removed, m³, and the area its disk
+    /// swept over the map, m² (the `spindle_off_in_cut` test, [`CuttingProcess::remove_material`]).
+    off_removed_m3: f64,
+    off_swept_m2: f64,
     /// Whether the delay line holds the present instant already.
     started: bool,
     /// Time of the last tick in which a tooth cut, s.
@@ -636,6 +642,8 @@ impl CuttingProcess {
             pending_head: 0,
             last_removed: None,
             crashing: false,
+            off_removed_m3: 0.0,
+            off_swept_m2: 0.0,
             started: false,
             last_cut_t: f64::NEG_INFINITY,
             force: [0.0; 3],
@@ -1394,9 +1402,16 @@ impl CuttingProcess {
         if !(0..3).any(|i| (p[i] - newest[i]).abs() > quarter) {
             return;
         }
-        let mut removed = 0.0;
+        let (mut removed, mut swept) = (0.0, 0.0);
+        let radius = self.p.tool.radius();
         if self.pending_len == LAG_SLOTS {
             let q = self.pending[self.pending_head];
+            // The disk's sweep from where the map was last lowered: 2R·|Δxy|, or the
+            // disk itself the first time.
+            swept = match self.last_removed {
+                Some(prev) => 2.0 * radius * (q[0] - prev[0]).hypot(q[1] - prev[1]),
+                None => PI * radius * radius,
+            };
             removed = match self.last_removed {
                 Some(prev) => {
                     self.stock
@@ -1412,16 +1427,29 @@ impl CuttingProcess {
         }
         self.pending[(self.pending_head + self.pending_len) % LAG_SLOTS] = *p;
         self.pending_len += 1;
-        let crash = rpm == 0.0 && removed > 0.0;
+        // A stopped tool that goes into the stock crashes. One that only grazes its top (a
+        // rapid at Z0 on the stock's face dips by the Z drive's micrometres of following
+        // error) scrapes it: the test is the mean depth of what the tool removed over the
+        // area its disk swept since the spindle stopped (plus one disk, for a plunge),
+        // against FLOOR_SKIM_M, the depth below which a flat end mill only skims a floor.
+        if rpm == 0.0 {
+            self.off_removed_m3 += removed;
+            self.off_swept_m2 += swept;
+        } else {
+            (self.off_removed_m3, self.off_swept_m2) = (0.0, 0.0);
+        }
+        let crash = rpm == 0.0
+            && removed > 0.0
+            && self.off_removed_m3 > FLOOR_SKIM_M * (self.off_swept_m2 + PI * radius * radius);
         if crash && !self.crashing && self.summary.faults.len() < 100 {
             self.summary.faults.push(CutFault {
                 kind: "spindle_off_in_cut",
                 time_s: t,
                 line,
                 message: format!(
-                    "the spindle is stopped while the tool moves into the stock (removing {:.3} mm³): \
-                     the tool crashes into the workpiece",
-                    removed * 1e9
+                    "the spindle is stopped while the tool moves into the stock (removing {:.3} mm³ \
+                     since it stopped): the tool crashes into the workpiece",
+                    self.off_removed_m3 * 1e9
                 ),
             });
         }

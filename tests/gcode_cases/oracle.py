@@ -128,6 +128,9 @@ def run_rs274(program: Path) -> str:
             shutil.copy(source_var, copy)
             args += ["-v", str(copy)]
         args += ["-g", str(program)]
+        # rs274 keeps its tool table in $HOME/.tool.mmap, truncated and mapped at start:
+        # two runs sharing a HOME crash each other with SIGBUS (exit -7), e.g. two test
+        # suites at once. Each run gets its own HOME.
         done = subprocess.run(
             args,
             stdin=subprocess.DEVNULL,
@@ -135,6 +138,7 @@ def run_rs274(program: Path) -> str:
             text=True,
             timeout=60,
             cwd=tmp,
+            env={**os.environ, "HOME": tmp},
             check=False,
         )
     text = done.stdout

@@ -435,3 +435,33 @@ def test_a_model_range_fault_does_not_call_the_servo_loops_unstable(
     console = Console(width=200, record=True, color_system=None)
     render_text(rep, console)
     assert "(servo loops NOT stable)" in console.export_text().splitlines()[0]
+
+
+def test_no_chatter_is_withdrawn_where_a_figure_left_the_model(tmp_path: Path) -> None:
+    """A quiet slot (many monitor windows, none flagged) and then a crash 15 mm deep into the
+    stock's side at 1.4 mm a tooth: the lateral force passes the rupture load of a solid
+    carbide rod of the tool's diameter (σ π D³ / 32 L = 7.1 kN), so the cut left the force law
+    the monitor's vibration comes from. The report must not say "no chatter" over it: the
+    summary says chatter was not judged, and no operation or line says "no"."""
+    from rich.console import Console
+
+    from minimill import run_job
+    from minimill.report import NOT_JUDGED, render_text
+
+    p = tmp_path / "quiet_then_crash.nc"
+    p.write_text("G21 G90 G54\nS23400 M3\nG0 X-5 Y25 Z2\nG1 Z-0.3 F300\nG1 X40 F900\nG0 Z5\n"
+                 "S1600\nG0 X20 Y-5\nG0 Z-15\nG1 Y10 F4500\nG4 P0.5\nM2\n")
+    res = run_job(p, Machine.default())
+    rep = res.report
+    ceiling = 5e9 * math.pi * 0.006**3 / (32 * 0.015)
+    assert max(rep["cutting"]["peak_force_n"]["x"], rep["cutting"]["peak_force_n"]["y"]) > ceiling
+    assert "model_range" in [f["kind"] for f in rep["faults"]]
+    ch = rep["chatter"]
+    assert ch["windows"] >= 10 and not ch["detected"]
+    assert ch["note"].startswith(f"{NOT_JUDGED}: model out of its range")
+    assert all(op["chatter"] is None for op in rep["cutting"]["operations"])
+    assert all(r["chatter"] is None for r in res.lines.rows)
+    console = Console(width=200, record=True, color_system=None)
+    render_text(rep, console)
+    text = console.export_text()
+    assert "chatter not judged (model out of its range)" in text and "no chatter" not in text

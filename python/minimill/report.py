@@ -15,7 +15,7 @@ from minimill.config import AXES, Machine
 from minimill.cutters import tool_at_lines
 from minimill.planner.geometry import move_count
 from minimill.program import Program
-from minimill.verdict import assess
+from minimill.verdict import MODEL_RANGE, assess
 
 if TYPE_CHECKING:
     from rich.console import Console
@@ -153,7 +153,7 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
         warnings.append(f"the axes were not within {tol:g} µm of the program's end point "
                         f"{machine.to_dict()['servo']['settle_timeout_s']:g} s after it")
     stable = completed and not any(f["kind"] in ("divergence", "hard_stop") for f in faults)
-    return assess({
+    return _chatter_out_of_range(assess({
         "program": program.source,
         "machine": machine.name,
         "servo_rate_hz": machine.servo_rate_hz,
@@ -176,7 +176,30 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
         "axes": axes,
         "cutting": cutting,
         "chatter": chatter,
-    }, machine)
+    }, machine))
+
+
+def _chatter_out_of_range(report: dict[str, Any]) -> dict[str, Any]:
+    """A quiet monitor's "no chatter" withdrawn where a figure left the model's range.
+
+    A ``model_range`` fault (``minimill.verdict``) says some figure no real machine produces
+    (kilonewtons from a 6 mm tool, a chip thicker than the tool): the cut was outside the force
+    and chip laws the monitor's vibration comes from, so its silence claims nothing. The summary
+    then says "chatter not judged (model out of its range)", and the per-operation and per-line
+    columns are None (``-``). A detected chatter stays reported (its figures are upper bounds:
+    ``chatter_beyond_flank_contact``)."""
+    ch = report.get("chatter")
+    if not ch or ch["detected"] or not ch.get("assessed", True) or _not_judged(ch):
+        return report
+    out = [f for f in report["faults"] if f["kind"] == MODEL_RANGE]
+    if not out:
+        return report
+    ch["note"] = (f"{NOT_JUDGED}: {OUT_OF_RANGE}: {out[0]['message']}; the monitor's vibration "
+                  "comes from the force and chip laws that figure left")
+    cut = report.get("cutting") or {}
+    for row in [*cut.get("operations", []), *cut.get("worst_lines", [])]:
+        row["chatter"] = None
+    return report
 
 
 def no_motion_report(program: Program, machine: Machine) -> dict[str, Any]:
@@ -245,12 +268,16 @@ def _chatter_assessed(machine: Machine) -> dict[str, Any]:
 NOT_JUDGED = "chatter not judged"
 NO_WINDOW = "no cut as long as one monitor window"
 END_CUT_ONLY = "the tool cut only with its end edges"
+OUT_OF_RANGE = "model out of its range"
 
 
 def not_judged_reason(chatter: dict[str, Any]) -> str:
     """The short reason of a ``chatter.note`` that says chatter was not judged."""
     note = chatter.get("note") or ""
-    return END_CUT_ONLY if note.startswith(f"{NOT_JUDGED}: {END_CUT_ONLY}") else NO_WINDOW
+    for reason in (END_CUT_ONLY, OUT_OF_RANGE):
+        if note.startswith(f"{NOT_JUDGED}: {reason}"):
+            return reason
+    return NO_WINDOW
 
 #: Primary clearance angle of a two-flute carbide end mill for aluminium, degrees (makers'
 #: catalogues give 8–14°): the flank meets the surface it just cut once the tool moves toward

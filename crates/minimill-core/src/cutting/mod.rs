@@ -46,8 +46,8 @@
 //! from the height map, two cells of travel behind the tool (so that the
 //! teeth read the uncut material at the periphery, see [`engagement`]); the
 //! last two cells of a job's travel stay unremoved. A stopped spindle whose tool goes into the
-//! material (deeper on average than [`FLOOR_SKIM_M`] over what it swept since it stopped; a
-//! graze of the stock's top by the servo's micrometres is not) is the fault
+//! material deeper than [`FLOOR_SKIM_M`] (at its leading edge, or on average over what it swept
+//! since it stopped; a graze of the stock's top by the servo's micrometres is not) is the fault
 //! `spindle_off_in_cut`: the tool crashes into the stock.
 //!
 //! The vibration (tool point minus commanded point, averaged over groups of
@@ -1402,16 +1402,32 @@ impl CuttingProcess {
         if !(0..3).any(|i| (p[i] - newest[i]).abs() > quarter) {
             return;
         }
-        let (mut removed, mut swept) = (0.0, 0.0);
+        let (mut removed, mut swept, mut lead_depth) = (0.0, 0.0, 0.0);
         let radius = self.p.tool.radius();
         if self.pending_len == LAG_SLOTS {
             let q = self.pending[self.pending_head];
-            // The disk's sweep from where the map was last lowered: 2R·|Δxy|, or the
-            // disk itself the first time.
-            swept = match self.last_removed {
-                Some(prev) => 2.0 * radius * (q[0] - prev[0]).hypot(q[1] - prev[1]),
-                None => PI * radius * radius,
-            };
+            if rpm == 0.0 {
+                // The disk's sweep from where the map was last lowered: 2R·|Δxy|, or the
+                // disk itself the first time; and how far below the material its leading
+                // cell (half a cell inside the disk, ahead along the move; the centre for a
+                // plunge) the tip goes.
+                let (mut lead, mut d) = ([q[0], q[1]], 0.0);
+                swept = match self.last_removed {
+                    Some(prev) => {
+                        d = (q[0] - prev[0]).hypot(q[1] - prev[1]);
+                        2.0 * radius * d
+                    }
+                    None => PI * radius * radius,
+                };
+                if let (Some(prev), true) = (self.last_removed, d > 0.0) {
+                    let reach = (radius - 0.5 * self.stock.cell()).max(0.0) / d;
+                    lead = [
+                        q[0] + (q[0] - prev[0]) * reach,
+                        q[1] + (q[1] - prev[1]) * reach,
+                    ];
+                }
+                lead_depth = self.stock.top_at(lead[0], lead[1]) - q[2];
+            }
             removed = match self.last_removed {
                 Some(prev) => {
                     self.stock
@@ -1429,9 +1445,11 @@ impl CuttingProcess {
         self.pending_len += 1;
         // A stopped tool that goes into the stock crashes. One that only grazes its top (a
         // rapid at Z0 on the stock's face dips by the Z drive's micrometres of following
-        // error) scrapes it: the test is the mean depth of what the tool removed over the
-        // area its disk swept since the spindle stopped (plus one disk, for a plunge),
-        // against FLOOR_SKIM_M, the depth below which a flat end mill only skims a floor.
+        // error) scrapes it. Against FLOOR_SKIM_M, the depth below which a flat end mill
+        // only skims a floor: the tip's depth under the material at the disk's leading cell
+        // (a tool driven into a face or a floor, at once), or the mean depth of what it
+        // removed over the area its disk swept since the spindle stopped, plus one disk (a
+        // tool scraping along a wall beside its path, whose leading cell is in air).
         if rpm == 0.0 {
             self.off_removed_m3 += removed;
             self.off_swept_m2 += swept;
@@ -1440,7 +1458,8 @@ impl CuttingProcess {
         }
         let crash = rpm == 0.0
             && removed > 0.0
-            && self.off_removed_m3 > FLOOR_SKIM_M * (self.off_swept_m2 + PI * radius * radius);
+            && (lead_depth > FLOOR_SKIM_M
+                || self.off_removed_m3 > FLOOR_SKIM_M * (self.off_swept_m2 + PI * radius * radius));
         if crash && !self.crashing && self.summary.faults.len() < 100 {
             self.summary.faults.push(CutFault {
                 kind: "spindle_off_in_cut",

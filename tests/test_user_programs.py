@@ -414,3 +414,18 @@ def test_optimize_never_says_limits_held_over_lines_that_cannot_meet_them() -> N
     assert worst["value"] > res.limits["chip_load_mm"]
     assert worst["input_line"] in {ln for i in res.infeasible for ln in i["lines"]}
     assert not res.limits_held and res.to_dict()["limits_held"] is False
+
+
+@pytest.mark.skipif(shutil.which("rs274") is None, reason="rs274 (linuxcnc-uspace) not installed")
+def test_a_byte_order_mark_is_refused_as_rs274_refuses_it_and_named(tmp_path: Path) -> None:
+    """A program saved by a Windows editor with a UTF-8 byte-order mark: rs274 refuses its
+    first line ("Bad character '\\357' used"); so do we, saying what the character is."""
+    program = tmp_path / "bom.nc"
+    program.write_bytes(b"\xef\xbb\xbfG21 G90\nG0 X1\nM2\n")
+    theirs = oracle.canon_moves(oracle.run_rs274(program))
+    assert theirs.error is not None and "Bad character" in theirs.error
+    _compare(program, theirs)
+    with pytest.raises(minimill.GCodeError) as caught:
+        parse_gcode_file(program)
+    assert (caught.value.line, caught.value.col) == (1, 1)
+    assert "byte-order mark" in caught.value.message

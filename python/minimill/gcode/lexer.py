@@ -126,6 +126,10 @@ def normalize_line(raw: str) -> NormalizedLine:
             i += 1
             continue
         code = ord(ch)
+        if code == 0xFEFF:
+            raise LineError("a byte-order mark (U+FEFF, what some Windows editors put first): "
+                            "LinuxCNC refuses it as a bad character too; save the file "
+                            "without it", i + 1)
         if code < 32 or code > 126:
             raise LineError(
                 f"bad character {ch!r} (code {code:#x}) outside a comment", i + 1

@@ -429,3 +429,26 @@ def test_a_byte_order_mark_is_refused_as_rs274_refuses_it_and_named(tmp_path: Pa
         parse_gcode_file(program)
     assert (caught.value.line, caught.value.col) == (1, 1)
     assert "byte-order mark" in caught.value.message
+
+
+def test_optimize_says_within_the_tolerance_where_a_figure_passes_its_limit(tmp_path: Path) -> None:
+    """The optimize table printed 'limits held yes' beside an optimised chip load above its
+    limit (pocket.nc: 0.0768 against 0.076 mm, within the 2 % tolerance). The verdict cell
+    now says so exactly when a printed optimised figure is over its printed limit."""
+    from typer.testing import CliRunner
+
+    from minimill.cli import app
+
+    out = tmp_path / "pocket.opt.nc"
+    res = CliRunner().invoke(app, ["optimize", str(ROOT / "gcode_samples" / "pocket.nc"),
+                                   "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    rows = {}
+    for line in res.output.splitlines():
+        m = re.match(r"(\w+)\s+(\S+) L\d+\s+(\S+) L\d+\s+(\S+)$", line)
+        if m:
+            rows[m.group(1)] = (float(m.group(3)), float(m.group(4)))
+    assert rows, res.output
+    over = any(value > limit for value, limit in rows.values())
+    held = next(ln for ln in res.output.splitlines() if ln.startswith("limits held"))
+    assert ("within 2 %" in held) == over and "yes" in held, held

@@ -874,7 +874,11 @@ def optimize_cmd(
         typer.echo(f"{k:22s} {cell[0]:>12s} {cell[1]:>12s} "
                    f"{(f'{lim:.4g}' if lim is not None else '-'):>10s}")
     typer.echo(f"{'chatter lines':22s} {len(b['chatter_lines']):12d} {len(a['chatter_lines']):12d}")
-    typer.echo(f"{'limits held':22s} {'':>12s} {'yes' if result.limits_held else 'NO':>12s}")
+    # A "yes" beside an optimised figure over its limit says that it is within the tolerance.
+    over = any(w["value"] > result.limits[k] for k, w in a["worst"].items() if k in result.limits)
+    held = (f"yes (within {100 * opt.KEEP_FRACTION:g} %)" if over else "yes") \
+        if result.limits_held else "NO"
+    typer.echo(f"{'limits held':22s} {'':>12s} {held:>12s}")
     for f in a.get("faults", []):
         where = f" (line {f['line']})" if f.get("line") else ""
         typer.echo(f"verifying run: fault {f['kind']}{where}: {f['message']}")

@@ -443,3 +443,28 @@ def test_ci_installs_the_browser() -> None:
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(subprocess.call([sys.executable, "-m", "pytest", "-q", __file__]))
+
+
+def test_a_drilling_only_job_draws_no_lobes(tmp_path: Path) -> None:
+    """The lobes are peripheral milling's: a canned cycle's lines drill, and their depth is a
+    hole's, not a side cut's axial depth. A G81-only job has no diagram (its semi-
+    discretization at the drill's 6000 rpm took 16 s of the report), while a slot of the same
+    job is still drawn at its speed."""
+    from minimill import run_job
+
+    drill = ("G21 G90 G17 G94\nS6000 M3\nG0 X20 Y20 Z5\nG98 G81 X20 Y20 Z-3 R1 F150\nX30\n"
+             "G80\nG0 Z10\nM5\nM2\n")
+    p = tmp_path / "drill.nc"
+    p.write_text(drill)
+    out = tmp_path / "drill_run"
+    run_job(p, Machine.default()).save(out, plots=False)
+    run = run_folder.load(out)
+    assert max(run.scene["line_depth_m"]) > 2e-3  # the holes were drilled 3 mm deep
+    assert report_html.lobes_figure(run) is None
+    both = drill.replace("G0 Z10\n", "G0 Z2\nS23400\nG0 X-5 Y40\nG1 Z-0.3 F300\nG1 X30 F900\n"
+                         "G0 Z10\n")
+    p.write_text(both)
+    out2 = tmp_path / "both_run"
+    run_job(p, Machine.default()).save(out2, plots=False)
+    fig = report_html.lobes_figure(run_folder.load(out2))
+    assert fig is not None and set(fig["data"][1]["x"]) == {23400.0}

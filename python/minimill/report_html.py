@@ -295,7 +295,13 @@ def lobes_figure(run: Run) -> dict[str, Any] | None:
         return None
     depth = np.asarray(run.scene["line_depth_m"]) * 1e3
     rpm = np.asarray(run.scene["line_rpm"])
-    cut = (depth > 0) & (rpm > 0)
+    # A canned cycle's lines drill: their depth is a hole's, not a side cut's axial depth, and
+    # the lobes (peripheral milling) say nothing of them. A drilling-only job has no diagram
+    # (and no semi-discretization at a drill's low speed, seconds of the report's time).
+    ops = (run.report.get("cutting") or {}).get("operations") or []
+    drilled = [n for op in ops if op.get("kind") == "drilling"
+               for n in range(int(op["first_line"]), int(op["last_line"]) + 1)]
+    cut = (depth > 0) & (rpm > 0) & ~np.isin(np.asarray(run.scene["line_number"]), drilled)
     if not cut.any():
         return None
     from minimill import chatter

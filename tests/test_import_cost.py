@@ -9,9 +9,12 @@ here) — since every whole-process run pays for them. Checked in a fresh interp
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -35,3 +38,53 @@ def test_a_job_run_loads_no_optional_module() -> None:
     out = json.loads(r.stdout.strip().splitlines()[-1])
     assert out["loaded"] == []
     assert out["lazy_ok"]
+
+
+# Threads of this process after the import, and what the environment says: the
+# kernel's count (/proc/self/task), not minimill's, so the check is independent.
+THREADS = r"""
+import json, os, sys
+{pre}
+import minimill
+print(json.dumps({{"threads": len(os.listdir("/proc/self/task")),
+                   "env": os.environ.get("OPENBLAS_NUM_THREADS")}}))
+"""
+
+
+BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")
+
+
+def _clean_env(**env: str) -> dict[str, str]:
+    return {**{k: v for k, v in os.environ.items() if k not in BLAS_THREADS}, **env}
+
+
+def _threads_after_import(pre: str = "", **env: str) -> dict:
+    r = subprocess.run([sys.executable, "-c", THREADS.format(pre=pre)], capture_output=True, text=True,
+                       timeout=120, check=True, env=_clean_env(**env))
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def _skip_unless_numpy_alone_starts_threads() -> None:
+    if not os.path.isdir("/proc/self/task"):
+        pytest.skip("needs Linux's /proc")
+    r = subprocess.run([sys.executable, "-c", "import os, numpy; print(len(os.listdir('/proc/self/task')))"],
+                       capture_output=True, text=True, timeout=120, check=True, env=_clean_env())
+    if int(r.stdout.strip()) <= 1:
+        pytest.skip("this numpy starts no BLAS threads here (one CPU, or not OpenBLAS)")
+
+
+def test_import_minimill_starts_no_blas_threads_and_leaves_the_environment() -> None:
+    """numpy's OpenBLAS would start a worker per extra CPU that spins ≈ 0.1 s;
+    minimill loads it with one thread and takes its variable out again."""
+    _skip_unless_numpy_alone_starts_threads()
+    out = _threads_after_import()
+    assert out == {"threads": 1, "env": None}
+
+
+def test_a_users_blas_thread_count_is_kept() -> None:
+    _skip_unless_numpy_alone_starts_threads()
+    # The user's own count: OpenBLAS starts that many threads (the caller's included).
+    assert _threads_after_import(OPENBLAS_NUM_THREADS="2") == {"threads": 2, "env": "2"}
+    assert _threads_after_import(OMP_NUM_THREADS="2")["threads"] == 2
+    # numpy imported before minimill: left as numpy loaded it.
+    assert _threads_after_import(pre="import numpy")["threads"] > 1

@@ -4,13 +4,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-# numpy first, before anything else the package imports: its OpenBLAS starts a
-# worker thread per extra CPU when it loads, which then spins (sched_yield) for
-# about 2**28 TSC cycles (≈ 0.1 s) waiting for work before it sleeps. Loaded
-# first, that spin falls on the rest of the imports and the job's parsing and
-# planning (one thread), not on a job's two simulation threads (BENCHMARKS.md,
-# the whole-process section). numpy's configuration is left as the user has it.
-import numpy  # noqa: F401  (isort: skip)
+# numpy first, with one BLAS thread unless the user chose a number (_blas.py's doc).
+import minimill._blas  # noqa: F401  (isort: skip)
 
 from minimill._core import __version__
 from minimill.config import ConfigError, Machine

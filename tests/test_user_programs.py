@@ -91,13 +91,13 @@ _CALL = re.compile(r"^\s*\d+\s+N\S*\s+([A-Z_]+)\((.*)\)\s*$")
 _FEEDS = ("feed", "arc_cw", "arc_ccw")
 
 
-def _rs274_stopped_feeds(canon: str) -> tuple[list[bool], int]:
+def _rs274_spindle(canon: str) -> list[tuple[str, float, bool, bool]]:
     """Per move of rs274's canonical output (STRAIGHT_TRAVERSE, STRAIGHT_FEED, ARC_FEED,
-    DWELL: the moves `oracle.canon_moves` makes), whether it feeds with the spindle stopped:
-    after STOP_SPINDLE_TURNING, before any START_SPINDLE_*, or at SET_SPINDLE_SPEED 0; and
-    how many of those come after the first START_SPINDLE_* (the program stopped it)."""
+    DWELL: the moves `oracle.canon_moves` makes): its call, the speed SET_SPINDLE_SPEED last
+    set, whether the spindle turns (after a START_SPINDLE_*, not after STOP_SPINDLE_TURNING)
+    and whether the program ever started it."""
     on = started = False
-    speed, out, after_start = 0.0, [], 0
+    speed, out = 0.0, []
     for raw in canon.splitlines():
         call = _CALL.match(raw)
         if call is None:
@@ -109,11 +109,19 @@ def _rs274_stopped_feeds(canon: str) -> tuple[list[bool], int]:
             on = False
         elif name == "SET_SPINDLE_SPEED":
             speed = float(args.split(",")[-1])
-        elif name in ("STRAIGHT_TRAVERSE", "DWELL"):
-            out.append(False)
-        elif name in ("STRAIGHT_FEED", "ARC_FEED"):
-            out.append(not on or speed == 0.0)
-            after_start += out[-1] and started
+        elif name in ("STRAIGHT_TRAVERSE", "DWELL", "STRAIGHT_FEED", "ARC_FEED"):
+            out.append((name, speed, on, started))
+    return out
+
+
+def _rs274_stopped_feeds(canon: str) -> tuple[list[bool], int]:
+    """Per move of rs274's canonical output, whether it feeds with the spindle stopped:
+    after STOP_SPINDLE_TURNING, before any START_SPINDLE_*, or at SET_SPINDLE_SPEED 0; and
+    how many of those come after the first START_SPINDLE_* (the program stopped it)."""
+    moves = _rs274_spindle(canon)
+    out = [name in ("STRAIGHT_FEED", "ARC_FEED") and (not on or speed == 0.0)
+           for name, speed, on, _started in moves]
+    after_start = sum(stopped and move[3] for stopped, move in zip(out, moves, strict=True))
     return out, after_start
 
 
@@ -452,3 +460,134 @@ def test_optimize_says_within_the_tolerance_where_a_figure_passes_its_limit(tmp_
     over = any(value > limit for value, limit in rows.values())
     held = next(ln for ln in res.output.splitlines() if ln.startswith("limits held"))
     assert ("within 2 %" in held) == over and "yes" in held, held
+
+
+# -- an S word above the spindle's rated speed ---------------------------------------------------
+
+#: S24000 (line 2) and M4 S30000 (line 8) above a 10 000 rpm spindle (a Taig's or a Sherline's
+#: top speed); S9000 and S10000 within it; S24000 on line 13 with the spindle stopped.
+_OVERSPEED = """G21 G90
+S24000 M3
+G0 X10 Y10 Z1
+G1 Z-0.3 F300
+G1 X30 F1200
+S9000
+G1 Y20
+M4 S30000
+G1 X10
+S10000
+G1 Y10
+M5
+S24000
+G0 Z5
+M2
+"""
+
+
+@pytest.mark.skipif(shutil.which("rs274") is None, reason="rs274 (linuxcnc-uspace) not installed")
+def test_an_s_word_above_the_spindles_rated_speed_is_named(tmp_path: Path) -> None:
+    """A program written for a 24 000 rpm router spindle run on a 10 000 rpm one: nothing
+    said so (the job simulated S24000 on a spindle that cannot turn it). The warning names
+    the S words a move runs after (lines 2 and 8, not line 13's with the spindle stopped),
+    counts the moves rs274 runs at a speed above 10 000 rpm, and gives the chip's factor
+    30 000 / 10 000 = 3."""
+    from minimill.gcode.spindle import overspeed_warning
+
+    rated = 10000.0
+    program = tmp_path / "overspeed.ngc"
+    program.write_text(_OVERSPEED)
+    theirs = [(name, speed if on else 0.0)
+              for name, speed, on, _started in _rs274_spindle(oracle.run_rs274(program))]
+    over = [name for name, speed in theirs if speed > rated]
+    assert len(over) == 4 and over.count("STRAIGHT_FEED") == 3
+    parsed = parse_gcode_file(program)
+    assert [abs(m.spindle_rpm) for m in parsed.moves] == [speed for _name, speed in theirs]
+    warned = overspeed_warning(parsed, rated)
+    assert warned is not None
+    assert warned.startswith("spindle speed above the spindle's rated 10000 rpm "
+                             "(spindle.rated_speed_rpm, the top of its range): S24000 (line 2), "
+                             "S30000 (line 8); 4 moves (3 feeds, lines 3-9) run faster")
+    assert f"chips up to {30000 / rated:.3g} times thicker" in warned
+    assert overspeed_warning(parsed, 30000.0) is None  # at the rated speed: within it
+    # the job's report carries it; the default machine's 24 000 rpm spindle warns of S30000 only
+    machine = Machine.default().with_values({"work_offset_m.x": 0.03, "work_offset_m.y": 0.03,
+                                             "work_offset_m.z": -0.05,
+                                             "spindle.rated_speed_rpm": rated})
+    report = minimill.run_job(program, machine).report
+    assert warned in report["warnings"]
+    default = parse_gcode_file(program)
+    assert overspeed_warning(default, 24000.0).startswith(  # type: ignore[union-attr]
+        "spindle speed above the spindle's rated 24000 rpm (spindle.rated_speed_rpm, the top "
+        "of its range): S30000 (line 8); 1 move (1 feed, line 9) runs faster")
+
+
+def test_no_sample_asks_more_than_the_default_spindle() -> None:
+    """The samples cut at 23 400 rpm and the corpus at most 24 000: within the default
+    spindle's 24 000 rpm, so none is warned about."""
+    from minimill.gcode.spindle import overspeed_warning
+
+    rated = Machine.default().to_dict()["spindle"]["rated_speed_rpm"]
+    for program in sorted((ROOT / "gcode_samples").glob("*.nc")):
+        assert overspeed_warning(parse_gcode_file(program), rated) is None, program.name
+
+
+# -- line ends: LF alone ends a line, as in LinuxCNC ---------------------------------------------
+
+_ENDS = {
+    "cr_in_line": "G21\nG0 X1\rY2\nG0 X3\nM2\n",
+    "cr_then_error": "G21\nG0 X1\rY2\nG0 X3\nG1 X4\nM2\n",  # G1 with no feed: line 4
+    "crcrlf": "G21\r\r\nG0 X1 Y2\r\r\nG0 X3\r\r\nM2\r\r\n",
+    "form_feed": "G21\nG0 X1\fY2\nG0 X3\nM2\n",
+    "vertical_tab": "G21\nG0 X1\vY2\nG0 X3\nM2\n",
+    "file_separator": "G21\nG0 X1\x1cY2\nG0 X3\nM2\n",
+    "next_line": "G21\nG0 X1\x85Y2\nG0 X3\nM2\n",
+    "line_separator": "G21\nG0 X1\u2028Y2\nG0 X3\nM2\n",
+    "form_feed_comment": "G21\n(page\f2)\nG0 X3\nG1 X4\nM2\n",
+    "cr_only_one_line": "G21 G0 X1 Y2 M2\r",
+}
+
+
+@pytest.mark.skipif(shutil.which("rs274") is None, reason="rs274 (linuxcnc-uspace) not installed")
+@pytest.mark.parametrize("text", list(_ENDS.values()), ids=list(_ENDS))
+def test_only_lf_ends_a_line_as_in_rs274(tmp_path: Path, text: str) -> None:
+    """str.splitlines ended a line at a CR, a form feed, a vertical tab, U+0085 and the
+    Unicode line separators, where LinuxCNC ends it at LF alone (a CR is a blank to it, the
+    rest bad characters): minimill read ``G0 X1<CR>Y2`` as two moves and numbered every
+    later line one too far. Each program: both accept it with the same moves, or both
+    refuse it on the same line."""
+    program = tmp_path / "ends.ngc"
+    program.write_bytes(text.encode())
+    theirs = oracle.canon_moves(oracle.run_rs274(program))
+    if theirs.error is None:
+        moves = parse_gcode_file(program).moves
+        assert [(m.kind, m.end) for m in moves] == [(t.kind, t.end) for t in theirs.moves]
+        return
+    with pytest.raises(minimill.GCodeError) as caught:
+        parse_gcode_file(program)
+    assert theirs.error is not None and theirs.error_line is not None
+    # rs274 echoes the line it refused; the oracle reads that echo with str.splitlines, so
+    # of a line with a form feed it keeps the part after it
+    ours = text.split("\n")[caught.value.line - 1]
+    assert ours.strip().endswith(theirs.error_line.strip()), (theirs.error, caught.value.message)
+    if theirs.error.startswith("Bad character"):
+        assert caught.value.message.startswith("bad character")
+
+
+@pytest.mark.skipif(shutil.which("rs274") is None, reason="rs274 (linuxcnc-uspace) not installed")
+def test_a_file_with_cr_line_ends_is_refused_naming_them(tmp_path: Path) -> None:
+    """An old Mac file (CR line ends): rs274 reads it as one line and refuses it ("Two g
+    codes used from same modal group": G21 G90 G0 G1 in one block); minimill read it as
+    five lines and ran it. It is refused now, on line 1 at the first CR, naming the line
+    ends and the fix."""
+    program = tmp_path / "mac.ngc"
+    program.write_bytes(b"G21\rG90\rG0 X1 Y2\rG1 X5 F100\rM2\r")
+    theirs = oracle.canon_moves(oracle.run_rs274(program))
+    assert theirs.error == "Two g codes used from same modal group"
+    with pytest.raises(minimill.GCodeError) as caught:
+        parse_gcode_file(program)
+    assert (caught.value.line, caught.value.col) == (1, 4)
+    assert caught.value.message.startswith("the lines end in CR alone (classic Mac OS line "
+                                           "ends): LinuxCNC reads a CR as a blank, so these 5 "
+                                           "lines are one line to it")
+    assert "convert the line ends to LF" in caught.value.message
+

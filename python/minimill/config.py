@@ -609,8 +609,10 @@ MACHINE_SCHEMA: dict[str, dict[str, Param]] = {
         "rated_power_w": Param(800.0, "W", "an 800 W ER11/ER16 air- or water-cooled spindle, "
                                "the usual one on desktop mills (makers' data: 800 W at 24 000 "
                                "rpm, 400 Hz VFD); a line cutting with more: a warning"),
-        "rated_speed_rpm": Param(24000.0, "rpm", "its rated speed: below it the VFD gives the "
-                                 "rated torque P/ω = 0.32 N·m, above it the rated power"),
+        "rated_speed_rpm": Param(24000.0, "rpm", "its rated speed, the top of its range (the "
+                                 "400 Hz of a two-pole VFD spindle: 24 000 rpm): below it the "
+                                 "VFD gives the rated torque P/ω = 0.32 N·m; an S word above "
+                                 "it is a warning naming its line (a drive runs no faster)"),
         "speed_drop_at_rated_torque_rpm": Param(
             0.0, "rpm", "speed the spindle loses at its rated torque: the slope of the "
             "speed–torque line n = S − drop·M/M_rated of a DC/BLDC spindle without a speed loop "

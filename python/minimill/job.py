@@ -219,6 +219,7 @@ def load_program(source: str | os.PathLike[str] | Program, machine: Machine,
     if isinstance(source, Program):
         return source, []
     from minimill.gcode import parse_gcode
+    from minimill.gcode.lexer import source_lines
 
     path = os.fspath(source)
     with open(path, "rb") as f:
@@ -226,7 +227,7 @@ def load_program(source: str | os.PathLike[str] | Program, machine: Machine,
     text = raw.decode("utf-8", errors="surrogateescape")
     options = {**placement.parse_options(machine), **gcode_options}
     program = parse_gcode(text, source=path, **options)
-    return program, text.splitlines()
+    return program, source_lines(text)
 
 
 def _feed_args(part: Any, per_move: dict[str, np.ndarray]

@@ -62,6 +62,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from minimill.config import Machine
+from minimill.gcode.lexer import source_lines
 from minimill.job import JobResult, run_job
 from minimill.results import Result, plain
 
@@ -482,7 +483,7 @@ def rewrite(text: str, result: JobResult, plan: Mapping[int, list[Piece]],
     and, for every output line that is (a piece of) an input line, its
     ``(input line, piece index)``.
     """
-    lines = text.splitlines()
+    lines = source_lines(text)
     inch = _is_inch(lines)
     scale = 25.4 if inch else 1.0
     set_on: dict[int, float] = {}
@@ -1043,7 +1044,7 @@ def optimize(
         raise OptimizeError(f"--min-feed {min_feed} must be in (0, {cap:g}] mm/min")
     path = Path(job)
     text = path.read_bytes().decode("utf-8", errors="surrogateescape")
-    src_lines = text.splitlines()
+    src_lines = source_lines(text)
     can_split = _check_rewritable(src_lines) and split and method == "physics"
     t0 = time.perf_counter()
     base = run_job(path, machine, gcode_options=gcode_options)

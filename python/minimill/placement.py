@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from minimill import cutters
+from minimill.gcode.lexer import source_lines
 from minimill.program import Move, Program
 
 AXES = ("x", "y", "z")
@@ -246,7 +247,7 @@ def _offset_and_machine_lines(text: str | bytes) -> tuple[tuple[int, ...], tuple
     machine: list[int] = []
     if not _ANY_L2.search(text):  # no G10 L2/L20 anywhere: nothing to name (the usual case)
         return (), ()
-    for number, raw in enumerate(text.splitlines(), 1):
+    for number, raw in enumerate(source_lines(text), 1):
         words = "".join(_COMMENT.sub("", raw).split()).upper()
         if _G10_L2.search(words):
             offsets.append(number)

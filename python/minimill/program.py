@@ -180,6 +180,9 @@ class Program:
     #: The tool table as the program left it (G10 L1/L10/L11 included), by tool number;
     #: empty when no table was given. Each move's ``tool`` is a key of it (or 0).
     tools: dict[int, Tool] = field(default_factory=dict)
+    #: The S words that changed the programmed spindle speed, in order: (line, rpm, the
+    #: index of the first move after it).
+    speed_words: list[tuple[int, float, int]] = field(default_factory=list)
 
     def move_count(self) -> int:
         """The number of moves."""

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 from minimill.config import AXES, Machine
 from minimill.cutters import tool_at_lines
+from minimill.gcode.spindle import overspeed_warning
 from minimill.planner.geometry import move_count
 from minimill.program import Program
 from minimill.verdict import MODEL_RANGE, assess
@@ -66,6 +67,9 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
     lines = lines or []
     axes: dict[str, dict[str, Any]] = {}
     warnings: list[str] = list(program.warnings)  # what the interpreter assumed or ignored
+    overspeed = overspeed_warning(program, machine.to_dict()["spindle"]["rated_speed_rpm"])
+    if overspeed is not None:
+        warnings.append(overspeed)
     simulated_s = raw.get("simulated_time_s", raw.get("cycle_time_s"))
     for i, a in enumerate(AXES):
         m = raw["axes"][i]

@@ -51,8 +51,10 @@ from minimill.gcode.lexer import (
     MAX_LINE_CHARS,
     PLAIN_LINE,
     NormalizedLine,
+    cr_only_line_ends,
     long_lines,
     normalize_line,
+    source_lines,
 )
 from minimill.gcode.motion import MM_PER_INCH, MotionEmitter
 from minimill.gcode.moves import MoveTable, TableProgram
@@ -108,7 +110,8 @@ class Interpreter:
         g30_position_mm: Vec3 = (0.0, 0.0, 0.0),
     ) -> None:
         self.source = source
-        self.lines = text.splitlines()
+        _refuse_cr_only(text, source)
+        self.lines = source_lines(text)
         #: lines LinuxCNC refuses as too long (see `MAX_LINE_CHARS`), refused when reached
         self.long_lines = long_lines(self.lines, "\r\n" in text)
         self.tools = ToolTable(_tool_entries(tool_table))
@@ -431,6 +434,8 @@ class Interpreter:
                 raise LineError(f"negative spindle speed: S{value:g}", block.col("S"))
             if value == 0.0 and s.speed != 0.0 and s.spindle_dir:
                 self.spindle_stops.add(len(self.table), block.line, "S0")
+            if value != s.speed:
+                self.program.speed_words.append((block.line, value, len(self.table)))
             s.speed = value
         if "T" in words:
             value = words["T"]
@@ -746,8 +751,9 @@ class Interpreter:
             return None
         with open(path, "rb") as handle:
             text = handle.read().decode("utf-8", errors="surrogateescape")
+        _refuse_cr_only(text, path)
         start = len(self.lines)
-        lines = text.splitlines()
+        lines = source_lines(text)
         self.lines.extend(lines)
         self.long_lines.update({start + i: cr for i, cr in long_lines(lines, "\r\n" in text).items()})
         self._files.append((start, path))
@@ -889,6 +895,18 @@ def _merge_flow(flow: ControlFlow, other: ControlFlow, offset: int) -> None:
     flow.if_chain.update({k + offset: [v + offset for v in chain]
                           for k, chain in other.if_chain.items()})
     flow.do_tails.update(i + offset for i in other.do_tails)
+
+
+def _refuse_cr_only(text: str, source: str) -> None:
+    """A file whose lines end in CR alone is refused: LinuxCNC reads it as one line."""
+    found = cr_only_line_ends(text)
+    if found is not None:
+        lines, col = found
+        raise GCodeError(
+            f"the lines end in CR alone (classic Mac OS line ends): LinuxCNC reads a CR as a "
+            f"blank, so these {lines} lines are one line to it (rs274 runs them as one block "
+            "or refuses it); convert the line ends to LF, e.g. tr '\\r' '\\n' < IN > OUT",
+            1, col, source)
 
 
 def _tool_entries(table: Mapping[int, float | Tool] | None) -> dict[int, Tool] | None:

@@ -22,6 +22,30 @@ from minimill.gcode.errors import LineError
 MAX_LINE_CHARS = 252
 
 
+def source_lines(text: str) -> list[str]:
+    """The program's lines as LinuxCNC reads them: ended by LF alone, the CR of a CRLF end
+    dropped. Any other CR stays in its line, where it is a blank (rs274 reads
+    ``G0 X1<CR>Y2`` as one move to X1 Y2); form feed, vertical tab and Unicode line
+    separators stay too, as the bad characters rs274 calls them (``str.splitlines``
+    ends a line at each, which numbered every later line one too far)."""
+    lines = text.split("\n")
+    if lines[-1] == "":
+        lines.pop()  # the LF that ends the last line
+    return [line[:-1] if line.endswith("\r") else line for line in lines]
+
+
+def cr_only_line_ends(text: str) -> tuple[int, int] | None:
+    """``(lines, column of the first CR)`` when the text's lines end in CR alone (classic
+    Mac OS files: no LF anywhere, two or more CR-separated lines with words), else None.
+    LinuxCNC reads a CR as a blank, so such a file is one line to it."""
+    if "\n" in text or "\r" not in text:
+        return None
+    lines = [line for line in text.split("\r") if line.strip(" \t")]
+    if len(lines) < 2:
+        return None
+    return len(lines), text.index("\r") + 1
+
+
 def long_lines(lines: list[str], crlf: bool) -> dict[int, int]:
     """Index -> 1 (a CRLF line's CR) or 0 of the lines longer than `MAX_LINE_CHARS`."""
     limit = MAX_LINE_CHARS - crlf

@@ -265,13 +265,14 @@ class TableProgram(Program):
         warnings: list[str] | None = None,
         events: list[Event] | None = None,
         tools: dict[int, Tool] | None = None,
+        speed_words: list[tuple[int, float, int]] | None = None,
         *,
         table: MoveTable | None = None,
     ) -> None:
         Program.__init__(
             self, [] if moves is None else moves, [] if messages is None else messages, source,
             [] if warnings is None else warnings, [] if events is None else events,
-            {} if tools is None else tools,
+            {} if tools is None else tools, [] if speed_words is None else speed_words,
         )
         self._table: MoveTable | None = table
 

@@ -11,16 +11,21 @@ restore) with the move count at the time, and `stopped_feed_warning` names the
 feed moves that run stopped and, for each run of them, the block that stopped
 it. A program that never starts the spindle is not warned about here (snippets
 and plotter programs do not): the job's ``spindle_off_in_cut`` fault names a
-cut it makes.
+cut it makes. `overspeed_warning` names the S words above the machine's spindle's
+rated speed (the job's report gives it).
 """
 
 from __future__ import annotations
 
 import bisect
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from minimill.gcode.moves import KIND_CODE, MoveTable
+
+if TYPE_CHECKING:
+    from minimill.program import Program
 
 #: Kind codes of the moves that feed (G1, G2/G3 and the feed legs of canned cycles).
 _FEEDS = (KIND_CODE["feed"], KIND_CODE["arc_cw"], KIND_CODE["arc_ccw"])
@@ -86,3 +91,48 @@ def stopped_feed_warning(table: MoveTable, stops: SpindleStops) -> str | None:
     more = f" and {len(starts) - _SHOWN} more runs" if len(starts) > _SHOWN else ""
     return (f"the spindle is stopped on {len(index)} feed moves: {'; '.join(parts)}{more}; "
             "a cut there crashes the tool into the stock")
+
+
+def overspeed_warning(program: Program, rated_rpm: float) -> str | None:
+    """The warning naming the S words that ask the spindle for more than its rated speed
+    ``rated_rpm`` (``spindle.rated_speed_rpm``, the top of its range) and the moves that
+    run at them, or None. The job simulates the speed as programmed; a spindle drive runs
+    no faster than its top speed (a VFD stops at its top frequency, LinuxCNC clamps S to
+    the spindle's ``MAX_FORWARD_VELOCITY``), so a real cut there takes thicker chips."""
+    rpm = np.abs(program.state_column("spindle_rpm").astype(float))
+    over = rpm > rated_rpm * (1.0 + 1e-9)
+    if not over.any():
+        return None
+    columns = program.columns()
+    index = np.flatnonzero(over)
+    # the S words after which a move runs too fast, by speed
+    bounds = [first for _line, _value, first in program.speed_words[1:]] + [len(rpm)]
+    at: dict[float, list[int]] = {}
+    for (line, value, first), stop in zip(program.speed_words, bounds, strict=True):
+        if over[first:stop].any():
+            at.setdefault(value, []).append(line)
+    for k in index:  # a speed no S word set (a Program built by hand): its first move
+        at.setdefault(float(rpm[k]), [int(columns.line[k])])
+    words = []
+    for speed, s_lines in sorted(at.items()):
+        more = f" and {len(s_lines) - _SHOWN} more" if len(s_lines) > _SHOWN else ""
+        shown = ", ".join(map(str, s_lines[:_SHOWN]))
+        words.append(f"S{speed:g} (line{'s' if len(s_lines) > 1 else ''} {shown}{more})")
+    speeds = sorted(at)
+    lines = columns.line[index]
+    feeds = int(np.isin(columns.code[index], _FEEDS).sum())
+    span = (f"line {lines.min()}" if lines.min() == lines.max()
+            else f"lines {lines.min()}-{lines.max()}")
+    top = max(speeds)
+    return (f"spindle speed above the spindle's rated {rated_rpm:g} rpm "
+            f"(spindle.rated_speed_rpm, the top of its range): {', '.join(words[:_SHOWN])}"
+            + (f" and {len(words) - _SHOWN} more speeds" if len(words) > _SHOWN else "")
+            + f"; {_count(len(index), 'move')} ({_count(feeds, 'feed')}, {span}) "
+            f"{'runs' if len(index) == 1 else 'run'} faster than the spindle turns. They are "
+            "simulated at the programmed speed; a spindle held to its "
+            f"{rated_rpm:g} rpm cuts them with chips up to {top / rated_rpm:.3g} times thicker "
+            "(lower the S word, or give the machine's spindle in the machine file)")
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"

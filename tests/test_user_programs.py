@@ -591,3 +591,62 @@ def test_a_file_with_cr_line_ends_is_refused_naming_them(tmp_path: Path) -> None
                                            "lines are one line to it")
     assert "convert the line ends to LF" in caught.value.message
 
+
+# -- a tool that breaks at its first contact -----------------------------------------------------
+
+#: The tool 5 mm down beside the stock, fed into its side at 6 m/min and 10 000 rpm: a feed per
+#: tooth of 6000 / (10 000 · 2) = 0.3 mm, four times the tool's 0.076, at 5 mm depth.
+_SIDE_CRASH = "G21 G90\nM3 S10000\nG0 X-10 Y10 Z-5\nG1 X40 F6000\nG0 Z5\nM5\nM30\n"
+
+
+def test_a_tool_broken_at_its_first_contact_says_how_long_it_cut(tmp_path: Path) -> None:
+    """The summary read "cutting 0.00 s, removed 3.6 mm³": the tool cut for 2.6 ms before
+    it broke, printed to 0.01 s. It prints milliseconds below 0.1 s now, and where the tool
+    broke. The volume is one the cutting time can remove: the tool sweeps at most its
+    diameter times the depth times the distance fed while it cut (F · t)."""
+    from rich.console import Console
+
+    from minimill.report import render_text
+
+    program = tmp_path / "side.nc"
+    program.write_text(_SIDE_CRASH)
+    machine = Machine.default().with_values(
+        {"work_offset_m.x": 0.03, "work_offset_m.y": 0.04, "work_offset_m.z": -0.05})
+    report = minimill.run_job(program, machine).report
+    cut = report["cutting"]
+    t, removed = cut["cutting_time_s"], cut["removed_volume_mm3"]
+    assert 0 < t < 0.005 and removed > 0  # "0.00 s" beside a volume, as it was printed
+    (broken,) = [f for f in report["faults"] if f["kind"] == "tool_broken"]
+    assert broken["line"] == 4
+    diameter_mm = machine.to_dict()["tool"]["diameter_m"] * 1e3
+    assert removed <= diameter_mm * 5.0 * (6000 / 60 * t)
+    console = Console(width=200, record=True)
+    render_text(report, console)
+    assert f"cutting {t * 1e3:.3g} ms (the tool broke on line 4), removed {removed:.1f} mm³" \
+        in console.export_text()
+
+
+# -- optimize's exit status says whether the limits held -------------------------------------
+
+
+def test_optimize_exits_1_when_the_limits_are_not_held(tmp_path: Path) -> None:
+    """A script could not tell a failed optimisation from a good one: `minimill optimize`
+    exited 0 over "limits held NO". The spindle-off program's verifying run faults
+    (spindle_off_in_cut, a crash): the text and the JSON say the limits are not held, the
+    program is written all the same, and the exit status is 1 (2 stays bad input)."""
+    from typer.testing import CliRunner
+
+    from minimill.cli import app
+
+    program = tmp_path / "s0.nc"
+    program.write_text(_S0)
+    out = tmp_path / "s0.opt.nc"
+    text = CliRunner().invoke(app, ["optimize", str(program), "--fit", "--out", str(out)])
+    assert text.exit_code == 1, text.output
+    held = next(ln for ln in text.output.splitlines() if ln.startswith("limits held"))
+    assert held.split()[-1] == "NO" and "spindle_off_in_cut" in text.output
+    assert out.read_text().count("F100") == 1
+    as_json = CliRunner().invoke(app, ["optimize", str(program), "--fit", "--out", str(out),
+                                       "--json"])
+    assert as_json.exit_code == 1
+    assert json.loads(as_json.stdout)["limits_held"] is False

@@ -829,7 +829,12 @@ def optimize_cmd(
                              "simulate --fit) and print the work offset used."),
 ) -> None:
     """Choose each line's feed from the physics (chip, force, power, contour error),
-    write the rewritten program and verify it by simulation (docs/optimize.md)."""
+    write the rewritten program and verify it by simulation (docs/optimize.md).
+
+    Exit status: 0 when the verifying run held every limit ("limits held yes"); 1 when it
+    did not (a line over a limit, a line no feed brings under one, a fault such as a broken
+    tool: "limits held NO"), the rewritten program written all the same; 2 for bad input.
+    """
     from minimill import optimize as opt
     from minimill.files import write_text
 
@@ -857,6 +862,8 @@ def optimize_cmd(
         write_text(target, result.program_text)
     if as_json:
         typer.echo(result.to_json(), nl=False)
+        if not result.limits_held:
+            raise typer.Exit(1)
         return
     b, a = result.before, result.after
     plural = "s" if result.simulations != 1 else ""
@@ -893,6 +900,8 @@ def optimize_cmd(
         lines = i.get("lines") or [i["line"]]
         more = f" (lines {lines[0]}-{lines[-1]}, one run)" if len(lines) > 1 else ""
         typer.echo(f"{job}:{i['line']}: cannot meet the limits{more}: {i['reason']}")
+    if not result.limits_held:
+        raise typer.Exit(1)
 
 
 def main() -> None:

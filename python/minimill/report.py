@@ -442,6 +442,19 @@ def _cutting_sections(c: dict[str, Any] | None, lines: list[str], assessed: bool
     return cutting, chatter
 
 
+def cutting_time_text(report: dict[str, Any]) -> str:
+    """The job's time in the cut for the summary: seconds, or milliseconds below 0.1 s (a
+    tool that broke at its first contact cut for a few ticks, which "0.00 s" beside the
+    volume it removed contradicted), and the line where the tool broke, if it did."""
+    t = report["cutting"]["cutting_time_s"]
+    text = f"{_cell(t, '.2f')} s" if t is None or t >= 0.1 else f"{t * 1e3:.3g} ms"
+    broken = [f for f in report["faults"] if f["kind"] == "tool_broken"]
+    if broken:
+        at = f" on line {broken[0]['line']}" if broken[0].get("line") is not None else ""
+        text += f" (the tool broke{at})"
+    return text
+
+
 def _cell(v: Any, fmt: str) -> str:
     """A figure for the text table, 8 characters at most (past that in scientific
     notation, -1.2e+12) so that the table keeps to 80 columns whatever the figures."""
@@ -512,7 +525,7 @@ def render_text(report: dict[str, Any], console: Console | None = None) -> None:
         assert ch is not None  # _cutting_sections builds both sections or neither
         pk = cut["peak_force_n"]
         console.print(
-            f"cutting {_cell(cut['cutting_time_s'], '.2f')} s, removed "
+            f"cutting {cutting_time_text(report)}, removed "
             f"{_cell(cut['removed_volume_mm3'], '.1f')} mm³, peak force X/Y/Z "
             f"{_cell(pk['x'], '.1f')}/{_cell(pk['y'], '.1f')}/{_cell(pk['z'], '.1f')} N; "
             + ((("[bold red]chatter[/]" if ch.get("assessed", True) else "[yellow]drive "

@@ -650,3 +650,51 @@ def test_optimize_exits_1_when_the_limits_are_not_held(tmp_path: Path) -> None:
                                        "--json"])
     assert as_json.exit_code == 1
     assert json.loads(as_json.stdout)["limits_held"] is False
+
+
+# -- a rapid into the stock ----------------------------------------------------------------------
+
+#: G0 Z-5 at X10 Y10: 5 mm into the default stock block (X0..60 Y0..50 Z-20..0, work).
+_G0_PLUNGE = "G21 G90\nM3 S10000\nG0 X10 Y10 Z1\nG0 Z-5\nG0 Z5\nM5\nM30\n"
+#: A peck drilling written as G1/G0 (Fusion 360's MPCNC post: no canned cycles): each G0
+#: goes up (a chip break, a retract) or down into the hole drilled already (Z-10 of Z-12).
+_G0_PECKS = ("G21 G90\nM3 S5000\nG0 Z3\nX20 Y20\nZ1\nG1 Z-3 F300\nG0 Z-2\nG1 Z-6\nG0 Z-5\n"
+             "G1 Z-12\nG0 Z3\nZ-10\nG1 Z-13 F300\nG0 Z3\nM5\nM2\n")
+
+
+def _job(tmp_path: Path, name: str, text: str, machine: Machine | None = None) -> dict[str, Any]:
+    path = tmp_path / name
+    path.write_text(text)
+    machine = (machine or Machine.default()).with_values(
+        {"work_offset_m.x": 0.03, "work_offset_m.y": 0.04, "work_offset_m.z": -0.05})
+    return minimill.run_job(path, machine).report
+
+
+def test_a_rapid_into_the_stock_is_named(tmp_path: Path) -> None:
+    """A G0 plunge 5 mm into the stock (a clearance height below the stock top, a Z offset
+    too low: a crash on any machine) reported only a chip-load and a torque warning, as if
+    it had been a cut. The line is named now. The geometry says it is in the stock: its
+    end lies inside the stock block of the machine's `stock` section."""
+    stock = Machine.default().to_dict()["stock"]
+    end_mm = (10.0, 10.0, -5.0)
+    assert all(1e3 * stock[f"{a}_min_m"] < v < 1e3 * stock[f"{a}_max_m"]
+               for a, v in zip("xyz", end_mm, strict=True))
+    report = _job(tmp_path, "g0.nc", _G0_PLUNGE)
+    (warned,) = [w for w in report["warnings"] if w.startswith("rapid moves (G0) cut")]
+    assert warned.startswith("rapid moves (G0) cut the stock on line 4 (")
+    assert "line 5" not in warned and ", 5 (" not in warned  # the G0 Z5 retract is not named
+
+
+@pytest.mark.parametrize("case", ["pecks", "paper_lag"])
+def test_rapids_that_cut_nothing_are_not_named(tmp_path: Path, case: str) -> None:
+    """No warning where no G0 enters material: the G1/G0 pecks rapid only up or down
+    into the hole already drilled; slot.nc on the paper's gains trails by 30 mm, so its
+    tool still cuts while the G0 Z5 retract's line runs (a lag, not a rapid cut)."""
+    if case == "pecks":
+        report = _job(tmp_path, "pecks.nc", _G0_PECKS)
+        assert report["cutting"]["removed_volume_mm3"] > 0
+    else:
+        report = minimill.run_job(ROOT / "gcode_samples" / "slot.nc",
+                                  Machine.preset("paper")).report
+        assert report["axes"]["x"]["max_following_error_um"] > 1e4
+    assert not [w for w in report["warnings"] if w.startswith("rapid moves (G0)")]

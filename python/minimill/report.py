@@ -16,7 +16,7 @@ from minimill.cutters import tool_at_lines
 from minimill.gcode.spindle import overspeed_warning
 from minimill.planner.geometry import move_count
 from minimill.program import Program
-from minimill.verdict import MODEL_RANGE, assess
+from minimill.verdict import MODEL_RANGE, assess, rapid_cut_warning
 
 if TYPE_CHECKING:
     from rich.console import Console
@@ -142,6 +142,9 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
         if not judged:
             cutting["worst_lines"] = table.worst(10)
         warnings += line_warnings(table, cfg["tool"], cfg["spindle"])
+        rapid = rapid_cut_warning(table.rows, program)
+        if rapid is not None:
+            warnings.append(rapid)
         # The per-line figures summed per operation (minimill.operations).
         cutting["operations"] = operations(table.rows, tool_at_lines(program),
                                            cycle_lines(program)).rows

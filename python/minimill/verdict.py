@@ -20,7 +20,10 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
+
 from minimill.config import AXES, Machine
+from minimill.program import KIND_CODES, Program
 
 #: Kind of the fault a figure beyond its physical ceiling raises.
 MODEL_RANGE = "model_range"
@@ -133,6 +136,41 @@ def plausibility(report: dict[str, Any], machine: Machine) -> list[dict[str, Any
                                   f"a solid carbide rod of the tool's {tool['diameter_m'] * 1e3:g} mm "
                                   "diameter breaks there"))
     return out
+
+
+#: Rapid lines named in the warning; the rest are counted.
+_SHOWN = 5
+
+
+def rapid_cut_warning(rows: list[dict[str, Any]], program: Program) -> str | None:
+    """The warning naming the lines whose moves are all rapids (G0, no canned cycle) on
+    which a tooth cut (``cutting_time_s`` > 0 in the per-line table ``rows``), or None.
+
+    A G0 runs at the machine's traverse rate whatever the material: no CAM program cuts
+    with one, so a rapid in the stock is a crash on the machine (a clearance or retract
+    height below the stock top, a work offset's Z too low), whatever the simulated
+    forces say. A straight retract (up in Z, no X or Y) is not named: the tool leaves
+    the cut there, and what cuts on its line is the sleds still catching up with the
+    line before (a drive that trails by millimetres, the paper's gains).
+    """
+    if not rows or program.move_count() == 0:
+        return None
+    cols = program.columns()
+    line = np.asarray(cols.line)
+    rapid = cols.code == KIND_CODES["rapid"]
+    step = np.asarray(cols.end) - np.asarray(cols.start)
+    retract = (step[:, 2] > 0) & (np.abs(step[:, :2]).max(axis=1) == 0)
+    only_rapid = set(line[rapid & ~retract].tolist()) - set(line[~rapid | retract].tolist())
+    hits = [r for r in rows if r["line"] in only_rapid and r["cutting_time_s"] > 0]
+    if not hits:
+        return None
+    named = ", ".join(f"{r['line']} ({r['cutting_time_s']:.3g} s in the cut, "
+                      f"{r['removed_volume_mm3']:.3g} mm³)" for r in hits[:_SHOWN])
+    more = f" and {len(hits) - _SHOWN} more" if len(hits) > _SHOWN else ""
+    return (f"rapid moves (G0) cut the stock on line {named}{more}: a G0 runs at the "
+            "traverse rate, so on the machine this is a crash (check the clearance and "
+            "retract heights against the stock top, and the work offset's Z: program Z0 on "
+            "the stock top)")
 
 
 def verdict_of(faults: list[Any], warnings: list[Any]) -> str:

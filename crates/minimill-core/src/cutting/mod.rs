@@ -99,9 +99,6 @@ pub const MAX_HISTORY: usize = 1 << 21;
 /// Tooth periods of surface memory (multiple regeneration, [`regeneration`]):
 /// the chip is cut from the surface the last `REGEN_PERIODS` teeth left.
 pub const REGEN_PERIODS: usize = 4;
-/// Sub-steps a tick from which the tick reads its delays ahead in one pass
-/// ([`History::read_ahead`]) rather than sub-step by sub-step.
-const READ_AHEAD_FROM: usize = 8;
 /// Most sub-steps per servo tick.
 pub const MAX_SUBSTEPS: usize = 4096;
 /// Sub-steps per vibration period of the stiffest tool mode (see [`substeps`]).
@@ -432,7 +429,7 @@ pub struct CuttingProcess {
     /// Sub-steps left to step with the ramp after such a one (`RAMP_AFTER_EVENT`).
     ramp_left: usize,
     /// The delay line's X and Y at `lag·j` read ahead for the tick's sub-step ends
-    /// ([`History::read_ahead`]): `ahead[(2j + c)(n + 1) + i]` for coordinate `c`
+    /// ([`History::read_ahead`]): `ahead[2(j(n + 1) + i) + c]` for coordinate `c`
     /// after `i` pushes.
     ahead: Vec<f64>,
     /// The force on the tool at the two sub-step ends before the present one,
@@ -881,19 +878,19 @@ impl CuttingProcess {
         // When every stencil reaches past the tick's sub-steps, the samples they
         // read are all in the line already: read them for the whole tick at once,
         // in one pass along the line (off the sub-steps' path; the teeth read them
-        // only near the stock). A few sub-steps a tick (a rigid tool's 3) do not
-        // pay for the pass: measured 5 % slower with it, 18 a tick 5–8 % faster.
+        // only near the stock). At any number of sub-steps: a rigid tool's 3 as
+        // fast as the per-sub-step reads of the line before b79c22b, 18 a tick
+        // 5–8 % faster than those (`examples/cut_ticks`, BENCHMARKS.md session 11).
         let n1 = self.n_sub + 1;
         let ahead = near
-            && self.n_sub >= READ_AHEAD_FROM
             && stencils
                 .iter()
                 .all(|s| s.is_some_and(|s| s.back() >= self.n_sub));
         if ahead {
             for (j, s) in stencils.iter().enumerate() {
                 if let Some(s) = s {
-                    let (x, y) = self.ahead[2 * j * n1..(2 * j + 2) * n1].split_at_mut(n1);
-                    self.history.read_ahead(s, self.n_sub, x, y);
+                    let xy = &mut self.ahead[2 * j * n1..(2 * j + 2) * n1];
+                    self.history.read_ahead(s, self.n_sub, xy);
                 }
             }
         }
@@ -1184,11 +1181,10 @@ impl CuttingProcess {
             let back = (n - i) as f64 * h;
             let old = std::array::from_fn(|j| {
                 let lag = step.lag * (j + 1) as f64 + back;
-                let o = match self.history.stencil(lag) {
+                match self.history.stencil(lag) {
                     Some(st) => self.history.read(&st),
                     None => self.history.delayed(step.lag * (j + 1) as f64),
-                };
-                [o[0], o[1]]
+                }
             });
             let e = self.teeth(&p, (c, s), &old, step.sense, step.pd, v, step.advance);
             for a in 0..3 {
@@ -1298,12 +1294,9 @@ impl CuttingProcess {
         lag: f64,
         stencils: &[Option<Stencil>; REGEN_PERIODS],
     ) -> [[f64; 2]; REGEN_PERIODS] {
-        std::array::from_fn(|j| {
-            let o = match &stencils[j] {
-                Some(s) => self.history.read(s),
-                None => self.history.delayed(lag * (j + 1) as f64),
-            };
-            [o[0], o[1]]
+        std::array::from_fn(|j| match &stencils[j] {
+            Some(s) => self.history.read(s),
+            None => self.history.delayed(lag * (j + 1) as f64),
         })
     }
 
@@ -1321,7 +1314,7 @@ impl CuttingProcess {
         if ahead {
             let n1 = self.n_sub + 1;
             let a = &self.ahead[..2 * REGEN_PERIODS * n1];
-            std::array::from_fn(|j| [a[2 * j * n1 + i], a[(2 * j + 1) * n1 + i]])
+            std::array::from_fn(|j| [a[2 * (j * n1 + i)], a[2 * (j * n1 + i) + 1]])
         } else {
             self.delays(lag, stencils)
         }

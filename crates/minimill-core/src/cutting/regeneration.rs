@@ -36,13 +36,13 @@ pub fn chip_thickness(dp: [f64; 2], cos_t: f64, sin_t: f64) -> f64 {
     dp[0] * cos_t + dp[1] * sin_t
 }
 
-/// Ring buffer of past tool-point positions at a fixed sub-step, one array per
-/// coordinate (a tick's delayed reads run along the arrays, [`History::read_ahead`]).
+/// Ring buffer of past tool-point positions at a fixed sub-step: their X and Y side by
+/// side (`xy[2i]`, `xy[2i + 1]`), the only coordinates the chips read. A stencil's four
+/// samples are then eight neighbouring numbers (a sub-step's [`History::read`]), and a
+/// tick's delayed reads run along the one array ([`History::read_ahead`]).
 #[derive(Debug, Clone)]
 pub struct History {
-    xs: Vec<f64>,
-    ys: Vec<f64>,
-    zs: Vec<f64>,
+    xy: Vec<f64>,
     /// Index of the newest sample.
     head: usize,
     /// Number of valid samples (≤ capacity).
@@ -54,9 +54,7 @@ impl History {
     pub fn new(capacity: usize) -> Self {
         let capacity = capacity.max(4);
         History {
-            xs: vec![0.0; capacity],
-            ys: vec![0.0; capacity],
-            zs: vec![0.0; capacity],
+            xy: vec![0.0; 2 * capacity],
             head: capacity - 1,
             len: 0,
         }
@@ -64,18 +62,18 @@ impl History {
 
     /// Capacity in samples.
     pub fn capacity(&self) -> usize {
-        self.xs.len()
+        self.xy.len() / 2
     }
 
-    /// Append the newest sample.
+    /// Append the newest sample (its Z is not kept).
     #[inline]
     pub fn push(&mut self, p: [f64; 3]) {
         self.head += 1;
-        if self.head == self.xs.len() {
+        if self.head == self.capacity() {
             self.head = 0;
         }
         self.replace_newest(p);
-        if self.len < self.xs.len() {
+        if self.len < self.capacity() {
             self.len += 1;
         }
     }
@@ -83,10 +81,9 @@ impl History {
     /// Overwrite the newest sample (a corrected value for the same instant).
     #[inline]
     pub fn replace_newest(&mut self, p: [f64; 3]) {
-        let i = self.head;
-        self.xs[i] = p[0];
-        self.ys[i] = p[1];
-        self.zs[i] = p[2];
+        let i = 2 * self.head;
+        self.xy[i] = p[0];
+        self.xy[i + 1] = p[1];
     }
 
     /// Ring index of the sample `k` steps back (0 = newest), `k < capacity`.
@@ -95,23 +92,23 @@ impl History {
         if k <= self.head {
             self.head - k
         } else {
-            self.head + self.xs.len() - k
+            self.head + self.capacity() - k
         }
     }
 
     /// Sample `k` steps back (0 = newest), `k < len`.
     #[inline]
-    fn back(&self, k: usize) -> [f64; 3] {
-        let i = self.index_back(k);
-        [self.xs[i], self.ys[i], self.zs[i]]
+    fn back(&self, k: usize) -> [f64; 2] {
+        let i = 2 * self.index_back(k);
+        [self.xy[i], self.xy[i + 1]]
     }
 
-    /// The position `lag` sub-steps ago (real, ≥ 0), cubic Lagrange through
+    /// The position's XY `lag` sub-steps ago (real, ≥ 0), cubic Lagrange through
     /// the four samples around it; clamped to the oldest sample.
     #[inline]
-    pub fn delayed(&self, lag: f64) -> [f64; 3] {
+    pub fn delayed(&self, lag: f64) -> [f64; 2] {
         if self.len == 0 {
-            return [0.0; 3];
+            return [0.0; 2];
         }
         let oldest = (self.len - 1) as f64;
         let lag = lag.clamp(0.0, oldest);
@@ -138,56 +135,56 @@ impl History {
         ok.then(|| Stencil::at(lag, self.len))
     }
 
-    /// The interpolated position at `s` (see [`History::stencil`]).
+    /// The interpolated XY at `s` (see [`History::stencil`]).
     #[inline]
-    pub fn read(&self, s: &Stencil) -> [f64; 3] {
+    pub fn read(&self, s: &Stencil) -> [f64; 2] {
         let [w0, w1, w2, w3] = s.w;
         // The four samples `m + 3, …, m` back lie side by side in the ring unless
         // they straddle its end: one index and a slice instead of four wrapped lookups.
-        let i3 = self.index_back(s.m + 3);
-        let lerp = |v: &[f64]| -> f64 {
-            match v.get(i3..i3 + 4) {
-                Some([d, c, b, a]) => w0 * a + w1 * b + w2 * c + w3 * d,
-                _ => {
-                    let at = |q: usize| v[self.index_back(s.m + q)];
-                    w0 * at(0) + w1 * at(1) + w2 * at(2) + w3 * at(3)
-                }
+        let i3 = 2 * self.index_back(s.m + 3);
+        match self.xy.get(i3..i3 + 8) {
+            Some([dx, dy, cx, cy, bx, by, ax, ay]) => [
+                w0 * ax + w1 * bx + w2 * cx + w3 * dx,
+                w0 * ay + w1 * by + w2 * cy + w3 * dy,
+            ],
+            _ => {
+                let [a, b, c, d] = [0, 1, 2, 3].map(|q| self.back(s.m + q));
+                std::array::from_fn(|k| w0 * a[k] + w1 * b[k] + w2 * c[k] + w3 * d[k])
             }
-        };
-        [lerp(&self.xs), lerp(&self.ys), lerp(&self.zs)]
+        }
     }
 
-    /// What [`History::read`] of `s` gives in X and Y now and after each of the next
-    /// `n` pushes, into `x[i]`, `y[i]` (`i = 0..=n` pushes; both at least `n + 1`
-    /// long), when every sample those reads take is in the buffer already — the
-    /// stencil reaches `n` or more samples back (`s.back() ≥ n`): then the pushes do
-    /// not change what they read (the ring keeps `capacity − 1 ≥ m + 3` samples
-    /// behind the newest). The same products and sums in the same order as `read`,
-    /// so the same numbers to the bit; one pass along the arrays (it vectorises)
-    /// instead of one stencil per sub-step on the sub-step's own path.
+    /// What [`History::read`] of `s` gives now and after each of the next `n` pushes,
+    /// X and Y side by side: `xy[2i]`, `xy[2i + 1]` after `i = 0..=n` pushes (`xy` at
+    /// least `2(n + 1)` long), when every sample those reads take is in the buffer
+    /// already — the stencil reaches `n` or more samples back (`s.back() ≥ n`): then
+    /// the pushes do not change what they read (the ring keeps `capacity − 1 ≥ m + 3`
+    /// samples behind the newest). The same products and sums in the same order as
+    /// `read`, so the same numbers to the bit; one pass along the array (it
+    /// vectorises) instead of one stencil per sub-step on the sub-step's own path.
     #[inline(always)]
-    pub fn read_ahead(&self, s: &Stencil, n: usize, x: &mut [f64], y: &mut [f64]) {
-        debug_assert!(s.m >= n && x.len() > n && y.len() > n);
+    pub fn read_ahead(&self, s: &Stencil, n: usize, xy: &mut [f64]) {
+        debug_assert!(s.m >= n && xy.len() >= 2 * (n + 1));
         let [w0, w1, w2, w3] = s.w;
         // After `i` pushes the stencil's oldest sample is the ring's `i3 + i`.
         let i3 = self.index_back(s.m + 3);
-        let cap = self.xs.len();
-        for (src, out) in [(&self.xs, &mut *x), (&self.ys, &mut *y)] {
-            let out = &mut out[..=n];
-            if let Some(v) = src.get(i3..i3 + n + 4) {
-                let (d, c, b, a) = (&v[..=n], &v[1..n + 2], &v[2..n + 3], &v[3..n + 4]);
-                for (i, o) in out.iter_mut().enumerate() {
-                    *o = w0 * a[i] + w1 * b[i] + w2 * c[i] + w3 * d[i];
-                }
-            } else {
-                // Straddling the ring's end (once per turn of the ring).
-                let at = |k: usize| {
-                    let i = i3 + k;
-                    src[if i >= cap { i - cap } else { i }]
-                };
-                for (i, o) in out.iter_mut().enumerate() {
-                    *o = w0 * at(i + 3) + w1 * at(i + 2) + w2 * at(i + 1) + w3 * at(i);
-                }
+        let out = &mut xy[..2 * (n + 1)];
+        let len = out.len();
+        if let Some(v) = self.xy.get(2 * i3..2 * i3 + len + 6) {
+            let (d, c, b, a) = (&v[..len], &v[2..len + 2], &v[4..len + 4], &v[6..len + 6]);
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = w0 * a[i] + w1 * b[i] + w2 * c[i] + w3 * d[i];
+            }
+        } else {
+            // Straddling the ring's end (once per turn of the ring).
+            let cap = self.capacity();
+            let at = |k: usize, c: usize| {
+                let i = i3 + k;
+                self.xy[2 * (if i >= cap { i - cap } else { i }) + c]
+            };
+            for (i, o) in out.iter_mut().enumerate() {
+                let (k, c) = (i / 2, i % 2);
+                *o = w0 * at(k + 3, c) + w1 * at(k + 2, c) + w2 * at(k + 1, c) + w3 * at(k, c);
             }
         }
     }
@@ -237,11 +234,12 @@ mod tests {
     fn delayed_sinusoid_within_cubic_bound() {
         let (f, dt) = (922.0, 75e-6);
         let w = 2.0 * std::f64::consts::PI * f;
-        let mut h = History::new(200);
+        let (mut h, mut line) = (History::new(200), History::new(200));
         let n = 500;
         for k in 0..n {
             let t = k as f64 * dt;
-            h.push([(w * t).sin(), (w * t).cos(), t]);
+            h.push([(w * t).sin(), (w * t).cos(), 0.0]);
+            line.push([t, 1.0 - 2.0 * t, 0.0]);
         }
         let t_now = (n - 1) as f64 * dt;
         let bound = 4.0 * (w * dt).powi(4) / 24.0;
@@ -256,10 +254,11 @@ mod tests {
             );
             assert!((p[1] - (w * t).cos()).abs() < bound);
             // Linear functions are reproduced exactly.
-            assert!((p[2] - t).abs() < 1e-15);
+            let l = line.delayed(lag);
+            assert!((l[0] - t).abs() < 1e-15 && (l[1] - (1.0 - 2.0 * t)).abs() < 1e-15);
         }
         // Beyond the buffer: the oldest sample.
-        assert_eq!(h.delayed(1e9)[2], h.delayed(199.0)[2]);
+        assert_eq!(line.delayed(1e9)[0], line.delayed(199.0)[0]);
     }
 
     /// A stencil taken once reads what `delayed` interpolates afresh, to the
@@ -310,13 +309,13 @@ mod tests {
                 if s.back() < n {
                     continue;
                 }
-                let (mut x, mut y) = ([0.0; 7], [0.0; 7]);
-                h.read_ahead(&s, n, &mut x, &mut y);
+                let mut xy = [0.0; 14];
+                h.read_ahead(&s, n, &mut xy);
                 let mut g = h.clone();
                 for i in 0..=n {
                     let r = g.read(&s);
                     assert_eq!(
-                        (x[i].to_bits(), y[i].to_bits()),
+                        (xy[2 * i].to_bits(), xy[2 * i + 1].to_bits()),
                         (r[0].to_bits(), r[1].to_bits())
                     );
                     g.push(sample(1000 + i));

@@ -698,3 +698,45 @@ def test_rapids_that_cut_nothing_are_not_named(tmp_path: Path, case: str) -> Non
                                   Machine.preset("paper")).report
         assert report["axes"]["x"]["max_following_error_um"] > 1e4
     assert not [w for w in report["warnings"] if w.startswith("rapid moves (G0)")]
+
+
+# -- a feed per tooth below the thinnest chip an edge cuts ---------------------------------------
+
+#: Into the stock's side, 0.3 mm deep, 5 mm at S24000 on the two-flute tool: F20 is
+#: 20 / (24 000 · 2) = 0.42 µm a tooth, F60 1.25 µm, either side of the 1 µm minimum chip.
+_RUB = "G21 G90\nM3 S24000\nG0 X-3.5 Y10 Z1\nG0 Z-0.3\nG1 X1.5 F{feed}\nG0 Z5\nM5\nM2\n"
+
+
+@pytest.mark.parametrize("feed", [20, 60])
+def test_a_feed_below_the_minimum_chip_is_named_and_never_called_a_quiet_cut(
+        tmp_path: Path, feed: int) -> None:
+    """Inkscape's gcodetools wrote F5 at S4000 (0.625 µm a tooth): the tool went through
+    179 mm³ of stock and the summary printed no cutting line, no warning, and "no chatter".
+    Below cutting.min_chip_thickness_m no tooth cuts, the material goes with no force: now
+    the summary says "cutting 0 s (no tooth cut a chip)", chatter is not judged, and a
+    warning names the line with F/(n·z). Above the minimum (F60) the tool cuts, unnamed."""
+    from rich.console import Console
+
+    from minimill.report import render_text
+
+    machine = Machine.default()
+    h_min_um = machine.to_dict()["cutting"]["min_chip_thickness_m"] * 1e6
+    fz_um = feed / (24000 * 2) * 1e3
+    report = _job(tmp_path, "rub.nc", _RUB.format(feed=feed))
+    cut = report["cutting"]
+    assert cut["removed_volume_mm3"] > 0
+    warned = [w for w in report["warnings"] if w.startswith("feed per tooth below")]
+    console = Console(width=200, record=True)
+    render_text(report, console)
+    text = console.export_text()
+    if fz_um >= h_min_um:
+        assert cut["cutting_time_s"] > 0 and not warned
+        return
+    assert cut["cutting_time_s"] == 0 and max(cut["peak_force_n"].values()) == 0
+    (one,) = warned
+    assert one.startswith(f"feed per tooth below the {h_min_um:g} µm chip an edge cuts "
+                          f"(cutting.min_chip_thickness_m) through the stock on line 5 (F{feed} "
+                          f"at S24000, 2 teeth: {fz_um / 1e3:.3g} mm a tooth;")
+    assert f"cutting 0 s (no tooth cut a chip), removed {cut['removed_volume_mm3']:.1f} mm³" \
+        in text
+    assert "no chatter" not in text and "chatter not judged (no tooth cut a chip)" in text

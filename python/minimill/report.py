@@ -16,7 +16,7 @@ from minimill.cutters import tool_at_lines
 from minimill.gcode.spindle import overspeed_warning
 from minimill.planner.geometry import move_count
 from minimill.program import Program
-from minimill.verdict import MODEL_RANGE, assess, rapid_cut_warning
+from minimill.verdict import MODEL_RANGE, assess, rapid_cut_warning, uncut_passage_warning
 
 if TYPE_CHECKING:
     from rich.console import Console
@@ -127,6 +127,11 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
                 f"{NOT_JUDGED}: {END_CUT_ONLY} (drilling, plunges), and the model's chatter "
                 "is the lateral bending mode fed back through a peripheral chip; drilling's "
                 "torsional–axial chatter is not modelled")
+        elif chatter["assessed"] and not cut_any and (raw.get("cutting") or {}).get(
+                "removed_volume_m3"):
+            # The tool went through stock, but every chip was thinner than an edge cuts.
+            chatter["note"] = (f"{NOT_JUDGED}: {NO_CHIP} (every chip was thinner than "
+                               "cutting.min_chip_thickness_m), so nothing fed the tool's mode")
     for f in (raw.get("cutting") or {}).get("faults", []):
         faults.append({"kind": f["kind"], "axis": None, "time_s": _finite(f.get("time_s")),
                        "line": int(f["line"]) if f.get("line") is not None else None,
@@ -142,9 +147,10 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
         if not judged:
             cutting["worst_lines"] = table.worst(10)
         warnings += line_warnings(table, cfg["tool"], cfg["spindle"])
-        rapid = rapid_cut_warning(table.rows, program)
-        if rapid is not None:
-            warnings.append(rapid)
+        for check in (rapid_cut_warning(table.rows, program),
+                      uncut_passage_warning(table.rows, program, machine)):
+            if check is not None:
+                warnings.append(check)
         # The per-line figures summed per operation (minimill.operations).
         cutting["operations"] = operations(table.rows, tool_at_lines(program),
                                            cycle_lines(program)).rows
@@ -275,13 +281,14 @@ def _chatter_assessed(machine: Machine) -> dict[str, Any]:
 NOT_JUDGED = "chatter not judged"
 NO_WINDOW = "no cut as long as one monitor window"
 END_CUT_ONLY = "the tool cut only with its end edges"
+NO_CHIP = "no tooth cut a chip"
 OUT_OF_RANGE = "model out of its range"
 
 
 def not_judged_reason(chatter: dict[str, Any]) -> str:
     """The short reason of a ``chatter.note`` that says chatter was not judged."""
     note = chatter.get("note") or ""
-    for reason in (END_CUT_ONLY, OUT_OF_RANGE):
+    for reason in (END_CUT_ONLY, OUT_OF_RANGE, NO_CHIP):
         if note.startswith(f"{NOT_JUDGED}: {reason}"):
             return reason
     return NO_WINDOW
@@ -448,8 +455,11 @@ def _cutting_sections(c: dict[str, Any] | None, lines: list[str], assessed: bool
 def cutting_time_text(report: dict[str, Any]) -> str:
     """The job's time in the cut for the summary: seconds, or milliseconds below 0.1 s (a
     tool that broke at its first contact cut for a few ticks, which "0.00 s" beside the
-    volume it removed contradicted), and the line where the tool broke, if it did."""
+    volume it removed contradicted), and the line where the tool broke, if it did; where
+    stock went but no tooth cut (chips thinner than an edge cuts), it says so."""
     t = report["cutting"]["cutting_time_s"]
+    if t == 0:  # material went, but no tooth cut a chip (a feed per tooth below the thinnest)
+        return f"0 s ({NO_CHIP})"
     text = f"{_cell(t, '.2f')} s" if t is None or t >= 0.1 else f"{t * 1e3:.3g} ms"
     broken = [f for f in report["faults"] if f["kind"] == "tool_broken"]
     if broken:
@@ -524,7 +534,7 @@ def render_text(report: dict[str, Any], console: Console | None = None) -> None:
         table.add_row(a.upper(), *cells)
     console.print(table)
     cut, ch = report.get("cutting"), report.get("chatter")
-    if cut and cut["cutting_time_s"]:
+    if cut and (cut["cutting_time_s"] or cut["removed_volume_mm3"]):
         assert ch is not None  # _cutting_sections builds both sections or neither
         pk = cut["peak_force_n"]
         console.print(

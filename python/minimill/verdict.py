@@ -173,6 +173,46 @@ def rapid_cut_warning(rows: list[dict[str, Any]], program: Program) -> str | Non
             "the stock top)")
 
 
+def uncut_passage_warning(rows: list[dict[str, Any]], program: Program,
+                          machine: Machine) -> str | None:
+    """The warning naming the lines where the tool went through stock (``removed_volume_mm3``
+    > 0 in the per-line table ``rows``) at a programmed feed per tooth ``F/(n·z)`` thinner
+    than the thinnest chip an edge cuts (``cutting.min_chip_thickness_m``), or None. The
+    model removes that material with no force (a tooth cuts only where the sleds' jitter
+    thickens its chip past the minimum, or nowhere: the summary then showed no cut at
+    all); on the machine the edge rubs (ploughs) there and burns."""
+    from minimill import cutters
+
+    h_min_mm = float(machine.to_dict()["cutting"]["min_chip_thickness_m"]) * 1e3
+    passed = {r["line"]: r for r in rows if r["removed_volume_mm3"] > 0}
+    if not passed or h_min_mm <= 0:
+        return None
+    cols = program.columns()
+    line = np.asarray(cols.line)
+    rpm = np.abs(program.state_column("spindle_rpm").astype(float))
+    feed = np.asarray(cols.feed, dtype=float)
+    tools = cutters.tool_at_lines(program)
+    named = []
+    for number, row in passed.items():
+        at = (line == number) & (rpm > 0) & np.isfinite(feed)
+        if not at.any():
+            continue  # a rapid, or a stopped spindle (the spindle_off_in_cut fault)
+        f, n = float(feed[at].max()), float(rpm[at].max())
+        teeth = cutters.section(machine, cutters.own_entry(program, tools.get(number) or 0))["teeth"]
+        fz = f / (n * teeth)
+        if fz < h_min_mm:
+            named.append(f"{number} (F{f:g} at S{n:g}, {teeth} teeth: {fz:.3g} mm a tooth; "
+                         f"{row['removed_volume_mm3']:.3g} mm³ passed)")
+    if not named:
+        return None
+    more = f" and {len(named) - _SHOWN} more" if len(named) > _SHOWN else ""
+    return (f"feed per tooth below the {h_min_mm * 1e3:g} µm chip an edge cuts "
+            f"(cutting.min_chip_thickness_m) through the stock on line "
+            f"{', '.join(named[:_SHOWN])}{more}: the programmed chip is too thin to cut (a tooth "
+            "cuts only where vibration thickens it), so the model removes that material with "
+            "little or no force; on the machine the edge rubs and burns (raise the feed)")
+
+
 def verdict_of(faults: list[Any], warnings: list[Any]) -> str:
     """``faults``, ``warnings`` or ``ok``."""
     return "faults" if faults else "warnings" if warnings else "ok"

@@ -740,3 +740,42 @@ def test_a_feed_below_the_minimum_chip_is_named_and_never_called_a_quiet_cut(
     assert f"cutting 0 s (no tooth cut a chip), removed {cut['removed_volume_mm3']:.1f} mm³" \
         in text
     assert "no chatter" not in text and "chatter not judged (no tooth cut a chip)" in text
+
+
+# -- GRBL's system commands ----------------------------------------------------------------------
+
+_GRBL = ["$H", "$X", "$J=G91 X1 F100", "$$", "$#", "$G", "$I", "$N", "$C", "$SLP", "$RST=*",
+         "$100=250", "$h"]
+
+
+@pytest.mark.skipif(shutil.which("rs274") is None, reason="rs274 (linuxcnc-uspace) not installed")
+@pytest.mark.parametrize("command", _GRBL)
+def test_a_grbl_system_command_is_refused_as_one(tmp_path: Path, command: str) -> None:
+    """Programs made for GRBL machines (Estlcam's and others') start or end with `$H`
+    (homing) or `$X` (unlock). rs274 refuses the line (its messages vary: "Unknown word
+    where unary operation could be", "Bad character '='" ...); minimill refused it too, but
+    as "$ word (spindle selection) is not supported: the machine has one spindle", which
+    sends the user looking for a spindle. Both refuse that line; ours names GRBL."""
+    program = tmp_path / "grbl.ngc"
+    program.write_text(f"G21 G90\n{command}\nG0 X1\nM2\n")
+    theirs = oracle.canon_moves(oracle.run_rs274(program))
+    assert theirs.error is not None and theirs.error_line.strip() == command  # type: ignore[union-attr]
+    with pytest.raises(minimill.GCodeError) as caught:
+        parse_gcode_file(program)
+    assert (caught.value.line, caught.value.col) == (2, 1)
+    assert caught.value.message.startswith(f"{command!r} is a GRBL system command")
+    assert "remove it" in caught.value.message
+
+
+@pytest.mark.skipif(shutil.which("rs274") is None, reason="rs274 (linuxcnc-uspace) not installed")
+@pytest.mark.parametrize("line", ["M3 $1 S1000", "$0"])
+def test_linuxcncs_spindle_select_word_keeps_its_own_refusal(tmp_path: Path, line: str) -> None:
+    """`$` with a number is LinuxCNC's spindle-select word: rs274 refuses these two
+    ("Invalid spindle ($) number", "$ (spindle selection) word with no M3 ..."), and so
+    does minimill, by the word's own name (not as a GRBL command)."""
+    program = tmp_path / "spindle.ngc"
+    program.write_text(f"G21 G90\n{line}\nG0 X1\nM2\n")
+    assert "spindle" in (oracle.canon_moves(oracle.run_rs274(program)).error or "")
+    with pytest.raises(minimill.GCodeError) as caught:
+        parse_gcode_file(program)
+    assert caught.value.message.startswith("$ word (spindle selection)")

@@ -9,6 +9,7 @@ everything else (comments, parameters, expressions, O-words, polar words).
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 
 from minimill.gcode.errors import LineError
@@ -28,6 +29,27 @@ REFUSED_LETTERS = {
     "d": "D word (cutter radius compensation) is not supported",
     "$": "$ word (spindle selection) is not supported: the machine has one spindle",
 }
+#: GRBL's system commands by the character after the ``$`` (its "$" command list): a
+#: GRBL sender runs them, a G-code interpreter does not.
+GRBL_COMMANDS = {"h": "homing", "x": "alarm unlock", "j": "jog", "$": "settings",
+                 "#": "parameters", "g": "parser state", "i": "build info",
+                 "n": "startup blocks", "c": "check mode", "s": "sleep", "r": "reset"}
+
+
+#: Where a GRBL system command starts in a normalised line: ``$`` and a command letter,
+#: ``$$``, ``$#``, or a setting ``$100=250`` (LinuxCNC's ``$`` takes a number alone).
+GRBL_COMMAND = re.compile(r"\$(?:[a-z$#]|\d+=)")
+
+
+def grbl_command_message(command: str) -> str:
+    """The refusal of a GRBL system command line (``$H``, ``$X``, ``$J=...``, ``$100=250``)."""
+    second = command[1:2].lower()
+    name = GRBL_COMMANDS.get(second, "settings" if second.isdigit() else "a system command")
+    return (f"{command!r} is a GRBL system command ({name}), not G-code: LinuxCNC refuses "
+            "it (rs274 reads '$' as its spindle-select word); a GRBL sender runs such a line "
+            "itself, so remove it from the program")
+
+
 O_KEYWORDS = (
     "endsub",
     "endwhile",
@@ -246,6 +268,8 @@ def read_block(
                 words[upper] = value
                 cols[upper] = col
             continue
+        if ch == "$" and GRBL_COMMAND.match(text, start):
+            raise LineError(grbl_command_message(raw[col - 1:].strip()), col)
         if ch in REFUSED_LETTERS:
             raise LineError(REFUSED_LETTERS[ch], col)
         if ch == "o":

@@ -779,3 +779,32 @@ def test_linuxcncs_spindle_select_word_keeps_its_own_refusal(tmp_path: Path, lin
     with pytest.raises(minimill.GCodeError) as caught:
         parse_gcode_file(program)
     assert caught.value.message.startswith("$ word (spindle selection)")
+
+
+# -- a T word that no M6 loads -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("m6", [False, True], ids=["grbl_post", "with_m6"])
+def test_a_tool_selected_but_never_loaded_is_named(tmp_path: Path, m6: bool) -> None:
+    """Fusion 360's grbl post writes `T1` without `M6` (GRBL ignores both; the operator
+    changes the tool). With T1 in the tool table (a machine file's `tools:` giving the
+    program's Ø1.4 mm cutter, found on shooshx/led_floor's 1024_block_14bit.nc), the job
+    cut with the machine's Ø6 mm tool, as LinuxCNC does, and said nothing: the removed volume
+    was the Ø6 mm's. rs274 selects T1 and never changes the tool (no CHANGE_TOOL); the
+    warning says so, naming the T word. With an M6 there is a change and no warning."""
+    text = (CORPUS / "fusion_grbl.nc").read_text()
+    assert text.splitlines()[7] == "T1"
+    program = tmp_path / "grbl.nc"
+    program.write_text(text.replace("\nT1\n", "\nT1 M6\n", 1) if m6 else text)
+    calls = [c.group(1) for c in map(_CALL.match, oracle.run_rs274(program).splitlines()) if c]
+    assert "SELECT_TOOL" in calls and ("CHANGE_TOOL" in calls) == m6
+    result = parse_gcode_file(program, tool_table=oracle.tool_table_mm())
+    assert {m.tool for m in result.moves} == ({1} if m6 else {0})
+    warned = [w for w in result.warnings if "never loaded" in w]
+    if m6:
+        assert warned == []
+    else:
+        assert warned == ["T1 (line 8) selected but never loaded: the program has no M6, so the "
+                          "spindle keeps tool 0, as in LinuxCNC, and every cut uses the "
+                          "machine's tool, not the table's (put M6 after the T word, or make "
+                          "the machine's tool the one the operator puts in)"]

@@ -468,6 +468,7 @@ class Interpreter:
             if not self.tools.check_select(int(q), block.line):
                 raise LineError(f"tool Q{int(q)} of M61 is not in the tool table", block.col("Q"))
             s.tool = int(q)
+            self.tools.changed = True
             self._event("tool_change", "M61", block, f"T{s.tool} (number only)")
         if 3 in m_codes or 4 in m_codes:
             s.spindle_dir = 1 if 3 in m_codes else -1

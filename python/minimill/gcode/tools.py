@@ -117,16 +117,23 @@ class ToolTable:
         self.spindle: Tool | None = None
         #: ``(line, T word)`` of the T words read without a table
         self.ignored: list[tuple[int, int]] = []
+        #: ``(line, T word)`` of the table's tools the program selected (T0 aside)
+        self.selected: list[tuple[int, int]] = []
+        #: whether an M6 or M61 ever put a tool in the spindle
+        self.changed = False
 
     def check_select(self, number: int, line: int) -> bool:
         """Whether ``T<number>`` may be selected (remembering it when there is no table)."""
         if not self.given:
             self.ignored.append((line, number))
             return True
+        if number in self.tools:
+            self.selected.append((line, number))
         return number == 0 or number in self.tools
 
     def load(self, number: int) -> None:
         """M6 of tool ``number``: its entry goes into the spindle (T0 leaves it as it was)."""
+        self.changed = True
         entry = self.tools.get(number)
         if entry is not None:
             self.spindle = entry
@@ -162,8 +169,22 @@ class ToolTable:
         """
         named = [(line, t) for line, t in self.ignored if t != 0]
         if not named:
-            return []
+            return self._never_changed()
         shown = ", ".join(f"T{t} (line {line})" for line, t in named[:6])
         more = f" and {len(named) - 6} more" if len(named) > 6 else ""
         return [f"no tool table: {shown}{more} ignored; every cut uses the machine's tool "
                 "(give --tool-table FILE or tools: in the machine file)"]
+
+    def _never_changed(self) -> list[str]:
+        """The warning about table tools a program selects with T but never loads: with
+        no M6 (nor M61) anywhere, LinuxCNC keeps tool 0 in the spindle, so every cut is
+        the machine's tool, whatever the T words and the table say (posts for GRBL, which
+        ignores T and M6, write T alone: the operator changes the tool by hand)."""
+        if self.changed or not self.selected:
+            return []
+        shown = ", ".join(f"T{t} (line {line})" for line, t in self.selected[:6])
+        more = f" and {len(self.selected) - 6} more" if len(self.selected) > 6 else ""
+        return [f"{shown}{more} selected but never loaded: the program has no M6, so the "
+                "spindle keeps tool 0, as in LinuxCNC, and every cut uses the machine's tool, "
+                "not the table's (put M6 after the T word, or make the machine's tool the one "
+                "the operator puts in)"]

@@ -710,7 +710,8 @@ _RUB = "G21 G90\nM3 S24000\nG0 X-3.5 Y10 Z1\nG0 Z-0.3\nG1 X1.5 F{feed}\nG0 Z5\nM
 @pytest.mark.parametrize("feed", [20, 60])
 def test_a_feed_below_the_minimum_chip_is_named_and_never_called_a_quiet_cut(
         tmp_path: Path, feed: int) -> None:
-    """Inkscape's gcodetools wrote F5 at S4000 (0.625 µm a tooth): the tool went through
+    """A "(File built with GCodeTools)" program (a C# generator's output, found in the code
+    corpus) feeds F5 at S4000 (0.625 µm a tooth): the tool went through
     179 mm³ of stock and the summary printed no cutting line, no warning, and "no chatter".
     Below cutting.min_chip_thickness_m no tooth cuts, the material goes with no force: now
     the summary says "cutting 0 s (no tooth cut a chip)", chatter is not judged, and a

@@ -809,3 +809,29 @@ def test_a_tool_selected_but_never_loaded_is_named(tmp_path: Path, m6: bool) -> 
                           "spindle keeps tool 0, as in LinuxCNC, and every cut uses the "
                           "machine's tool, not the table's (put M6 after the T word, or make "
                           "the machine's tool the one the operator puts in)"]
+
+
+def test_optimize_does_not_call_the_lines_after_a_broken_tool_air(tmp_path: Path) -> None:
+    """The tool breaks on line 4 (fed 5 mm deep into the stock's side at F6000, as
+    `_SIDE_CRASH`); line 5 then feeds 20 mm through the stock at F300. A broken tool cuts
+    nothing, so line 5 looked like air and optimize gave it the machine's 15 m/min (an
+    Estlcam engraving on a Ø3 mm tool did the same). It starts from its input feed now, with
+    a note; the verifying run decides the rest. Geometry: line 5's path, X20 from Y10 to
+    Y30 at Z-5, lies inside the stock block (X0..60, Y0..50, Z-20..0)."""
+    from minimill.optimize import machine_max_feed, optimize
+
+    program = tmp_path / "side2.nc"
+    program.write_text(_SIDE_CRASH.replace("G1 X40 F6000\n", "G1 X20 F6000\nG1 Y30 F300\n"))
+    machine = Machine.default().with_values(
+        {"work_offset_m.x": 0.03, "work_offset_m.y": 0.04, "work_offset_m.z": -0.05})
+    stock = machine.to_dict()["stock"]
+    assert 1e3 * stock["x_max_m"] > 20 and 1e3 * stock["y_max_m"] > 30
+    assert 1e3 * stock["z_min_m"] < -5 < 1e3 * stock["z_max_m"]
+    res = optimize(program, machine)
+    assert any(f["kind"] == "tool_broken" and f["line"] == 4 for f in res.before["faults"])
+    cap = machine_max_feed(machine)
+    line5 = [c for c in res.changes if c["line"] == 5]
+    assert not line5 or line5[0]["new_mm_min"] < cap, line5
+    assert any(n.startswith("the tool broke on line 4 in the input's simulation: line 5")
+               for n in res.notes), res.notes
+    assert not res.limits_held

@@ -217,6 +217,19 @@ def _sorted_samples(result: JobResult) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return order, lines, np.append(starts, sig_line.size)
 
 
+def _lines_after_break(result: JobResult) -> tuple[int | None, set[int]]:
+    """The line where the job's tool broke (its first ``tool_broken`` fault) and the source
+    lines recorded after the break (none when no tool broke)."""
+    broken = [f for f in result.report["faults"] if f["kind"] == "tool_broken"
+              and f.get("time_s") is not None]
+    if not broken:
+        return None, set()
+    t = np.asarray(result.signals.get("t", np.zeros(0)), dtype=float)
+    sig_line = np.asarray(result.signals.get("line", np.zeros(0)), dtype=np.int64)
+    after = sig_line[t > float(broken[0]["time_s"])]
+    return broken[0].get("line"), {int(ln) for ln in np.unique(after) if ln > 0}
+
+
 def measure(result: JobResult) -> dict[int, LineMeasure]:
     """Per-line feed, engagement and limit metrics of a simulated job (O(samples))."""
     feeds: dict[int, float] = {}
@@ -1064,6 +1077,11 @@ def optimize(
     # crash (the job's spindle_off_in_cut fault); their feeds are not the optimiser's to set.
     stopped = {m.line for m in base.program.moves
                if m.kind in _FEED_KINDS and m.spindle_rpm == 0.0}
+    # Lines run after the tool broke in the input's simulation cut nothing there either: what
+    # they would cut with a whole tool is not known, so they are not air (a broken tool's
+    # job ran at 15 m/min from its break on).
+    broken = _lines_after_break(base)
+    kept_broken: set[int] = set()
     if method == "curvature":
         plan = {ln: [Piece(1.0, f)] for ln, f in _curvature_feeds(base, cap, machine).items()
                 if ln not in stopped}
@@ -1077,8 +1095,12 @@ def optimize(
             feed0 = meas0[members[0]].feed
             unit = _Unit(members, Piece(1.0, feed0), feed0, [(feed0, values)])
             if not cutting:
-                # air runs at the machine's speed; a feed at a stopped spindle keeps its feed
-                unit.piece.feed = feed0 if stopped.intersection(members) else cap
+                # air runs at the machine's speed; a feed at a stopped spindle, or after the
+                # tool broke, keeps its feed
+                after_break = broken[1].intersection(members)
+                kept_broken |= after_break
+                unit.piece.feed = (feed0 if stopped.intersection(members) or after_break
+                                   else cap)
             elif chatter:
                 unit.infeasible = ("chatter at every feed: the axial depth is beyond the "
                                    "stability lobe at this spindle speed")
@@ -1255,5 +1277,15 @@ def optimize(
             f" and {len(kept) - 5} more" if len(kept) > 5 else "")
         notes.append(f"line{'s' if len(kept) > 1 else ''} {shown} feed with the spindle "
                      "stopped: their feeds are kept (a cut there is a crash, not air)")
+    kept_after = sorted(kept_broken)
+    if kept_after:
+        shown = ", ".join(str(ln) for ln in kept_after[:5]) + (
+            f" and {len(kept_after) - 5} more" if len(kept_after) > 5 else "")
+        notes.append(f"the tool broke on line {broken[0]} in the input's simulation: "
+                     + (f"lines {shown} after it cut nothing there, so they start from their "
+                        "input feeds" if len(kept_after) > 1 else f"line {shown} after it cut "
+                        "nothing there, so it starts from its input feed")
+                     + f", not the machine's {cap:g} mm/min (what a whole tool cuts there is "
+                     "not known)")
     return OptimizeResult(method, out_text, lim, before, after, changes, infeasible, sims,
                           cap, min_feed, split_lines, timings, notes)

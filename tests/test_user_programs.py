@@ -835,3 +835,56 @@ def test_optimize_does_not_call_the_lines_after_a_broken_tool_air(tmp_path: Path
     assert any(n.startswith("the tool broke on line 4 in the input's simulation: line 5")
                for n in res.notes), res.notes
     assert not res.limits_held
+
+
+# -- UTF-16 files and NUL bytes ------------------------------------------------------------------
+
+
+def _rs274_bytes(tmp_path: Path, data: bytes) -> str:
+    """rs274's stderr and stdout for a program given as bytes (the oracle reads text)."""
+    import os
+    import subprocess
+
+    program = tmp_path / "bytes.ngc"
+    program.write_bytes(data)
+    done = subprocess.run(["rs274", "-t", str(oracle.TOOL_TABLE), "-g", str(program)],
+                          stdin=subprocess.DEVNULL, capture_output=True, text=True,
+                          errors="replace", timeout=60, cwd=tmp_path,
+                          env={**os.environ, "HOME": str(tmp_path)}, check=False)
+    return done.stderr + done.stdout
+
+
+@pytest.mark.skipif(shutil.which("rs274") is None, reason="rs274 (linuxcnc-uspace) not installed")
+@pytest.mark.parametrize("encoding", ["utf-16-le", "utf-16-be"])
+def test_a_utf16_file_is_refused_naming_its_encoding(tmp_path: Path, encoding: str) -> None:
+    """Windows Notepad's "Unicode" is UTF-16: rs274 reads bytes and refuses the byte-order
+    mark's first byte ("Bad character '\\377' used", big-endian '\\376'); minimill said "bad
+    character '\\udcff' (code 0xdcff)". It names the encoding now, at line 1."""
+    text = "G21\nG0 X1\nM2\n"
+    data = "\ufeff".encode(encoding) + text.encode(encoding)
+    theirs = _rs274_bytes(tmp_path, data)
+    assert f"Bad character '\\{'377' if encoding.endswith('le') else '376'}' used" in theirs
+    program = tmp_path / "u16.ngc"
+    program.write_bytes(data)
+    with pytest.raises(minimill.GCodeError) as caught:
+        parse_gcode_file(program)
+    assert (caught.value.line, caught.value.col) == (1, 1)
+    mark = "FF FE, little-endian" if encoding.endswith("le") else "FE FF, big-endian"
+    assert caught.value.message.startswith(f"the file is UTF-16 (byte-order mark {mark}")
+    assert "save it as UTF-8 or ASCII" in caught.value.message
+
+
+@pytest.mark.skipif(shutil.which("rs274") is None, reason="rs274 (linuxcnc-uspace) not installed")
+def test_a_nul_byte_is_refused_naming_what_linuxcnc_would_drop(tmp_path: Path) -> None:
+    """rs274 ends a line at a NUL byte: `G0 X1<NUL>Y5` moves to X1 and drops Y5 without a
+    word. minimill refuses the line, saying what LinuxCNC would drop."""
+    program = tmp_path / "nul.ngc"
+    program.write_bytes(b"G21\nG0 X1\x00Y5\nM2\n")
+    theirs = oracle.canon_moves(oracle.run_rs274(program))
+    assert theirs.error is None and [m.end for m in theirs.moves] == [(1.0, 0.0, 0.0)]
+    with pytest.raises(minimill.GCodeError) as caught:
+        parse_gcode_file(program)
+    assert (caught.value.line, caught.value.col) == (2, 6)
+    assert caught.value.message.startswith("bad character '\\x00' (a NUL byte) outside a "
+                                           "comment: LinuxCNC ends the line there and drops "
+                                           "the rest of it ('Y5')")

@@ -55,6 +55,7 @@ from minimill.gcode.lexer import (
     long_lines,
     normalize_line,
     source_lines,
+    utf16_mark,
 )
 from minimill.gcode.motion import MM_PER_INCH, MotionEmitter
 from minimill.gcode.moves import MoveTable, TableProgram
@@ -899,7 +900,14 @@ def _merge_flow(flow: ControlFlow, other: ControlFlow, offset: int) -> None:
 
 
 def _refuse_cr_only(text: str, source: str) -> None:
-    """A file whose lines end in CR alone is refused: LinuxCNC reads it as one line."""
+    """A UTF-16 file, and a file whose lines end in CR alone, are refused: LinuxCNC reads
+    bytes, so to it the first is bad characters and NUL bytes, the second one line."""
+    mark = utf16_mark(text)
+    if mark is not None:
+        raise GCodeError(
+            f"the file is UTF-16 (byte-order mark {mark}: Windows Notepad's \"Unicode\"): "
+            "LinuxCNC reads bytes and refuses it (rs274: Bad character '\\377', or '\\376' "
+            "big-endian: the mark's first byte); save it as UTF-8 or ASCII", 1, 1, source)
     found = cr_only_line_ends(text)
     if found is not None:
         lines, col = found

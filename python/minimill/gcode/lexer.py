@@ -34,6 +34,17 @@ def source_lines(text: str) -> list[str]:
     return [line[:-1] if line.endswith("\r") else line for line in lines]
 
 
+#: The byte-order marks of UTF-16 as a file's first two bytes read as UTF-8 with
+#: ``surrogateescape`` (FF FE little-endian, FE FF big-endian).
+UTF16_MARKS = {chr(0xDCFF) + chr(0xDCFE): "FF FE, little-endian",
+               chr(0xDCFE) + chr(0xDCFF): "FE FF, big-endian"}
+
+
+def utf16_mark(text: str) -> str | None:
+    """The UTF-16 byte-order mark the text starts with (as `UTF16_MARKS` names it), or None."""
+    return UTF16_MARKS.get(text[:2])
+
+
 def cr_only_line_ends(text: str) -> tuple[int, int] | None:
     """``(lines, column of the first CR)`` when the text's lines end in CR alone (classic
     Mac OS files: no LF anywhere, two or more CR-separated lines with words), else None.
@@ -154,6 +165,12 @@ def normalize_line(raw: str) -> NormalizedLine:
             raise LineError("a byte-order mark (U+FEFF, what some Windows editors put first): "
                             "LinuxCNC refuses it as a bad character too; save the file "
                             "without it", i + 1)
+        if code == 0:
+            rest = raw[i + 1:].strip()
+            raise LineError("bad character '\\x00' (a NUL byte) outside a comment: LinuxCNC "
+                            "ends the line there" + (f" and drops the rest of it ({rest!r})" if rest else "")
+                            + "; NUL bytes between all the characters mean a UTF-16 file: "
+                            "save it as UTF-8 or ASCII", i + 1)
         if code < 32 or code > 126:
             raise LineError(
                 f"bad character {ch!r} (code {code:#x}) outside a comment", i + 1

@@ -19,6 +19,7 @@ G_GROUP.update(
         281: 0,
         300: 0,
         301: 0,
+        520: 0,
         530: 0,
         920: 0,
         921: 0,
@@ -45,7 +46,7 @@ G_GROUP.update(
     {400: 7, 430: 8, 490: 8, 980: 10, 990: 10, 610: 13, 611: 13, 640: 13, 970: 14}
 )
 G_GROUP.update({code: 12 for code in (540, 550, 560, 570, 580, 590, 591, 592, 593)})
-AXIS_USERS = {100, 280, 300, 920}
+AXIS_USERS = {100, 280, 300, 520, 920}
 REFUSED_G: dict[int, str] = {
     **{
         code: "G5.x splines (NURBS, cubic, quadratic) are not supported"
@@ -81,7 +82,6 @@ REFUSED_G: dict[int, str] = {
         code: "lathe finishing cycles (G70-G72) are not for a mill"
         for code in (700, 710, 711, 720, 721)
     },
-    520: "G52 local offsets are not supported: use G92 or G10 L2",
 }
 M_GROUP = {
     0: 4,

@@ -574,6 +574,15 @@ class Interpreter:
                     base = s.g5x[s.cs][axis] + (s.tool_z if axis == 2 else 0.0)
                     s.g92[axis] = s.pos[axis] - base - words[letter] * s.units
             s.g92_saved = list(s.g92)
+        elif code == 520:
+            # G52: the local offset, LinuxCNC's G92 register set to the words' values (in the
+            # units in force, G90 or G91 alike); axes without a word keep theirs.
+            if not any(letter in words for letter in _AXES):
+                raise LineError("G52 needs at least one axis word", block.code_col(-1, "G", 520))
+            for axis, letter in enumerate(_AXES):
+                if letter in words:
+                    s.g92[axis] = words[letter] * s.units
+            s.g92_saved = list(s.g92)
         elif code == 921:
             s.g92 = [0.0, 0.0, 0.0]
             s.g92_saved = [0.0, 0.0, 0.0]

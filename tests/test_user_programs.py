@@ -91,12 +91,13 @@ _CALL = re.compile(r"^\s*\d+\s+N\S*\s+([A-Z_]+)\((.*)\)\s*$")
 _FEEDS = ("feed", "arc_cw", "arc_ccw")
 
 
-def _rs274_spindle(canon: str) -> list[tuple[str, float, bool, bool]]:
+def _rs274_spindle(canon: str) -> list[tuple[str, float, int, bool]]:
     """Per move of rs274's canonical output (STRAIGHT_TRAVERSE, STRAIGHT_FEED, ARC_FEED,
     DWELL: the moves `oracle.canon_moves` makes): its call, the speed SET_SPINDLE_SPEED last
-    set, whether the spindle turns (after a START_SPINDLE_*, not after STOP_SPINDLE_TURNING)
-    and whether the program ever started it."""
-    on = started = False
+    set, how the spindle turns (1 after START_SPINDLE_CLOCKWISE, -1 after
+    START_SPINDLE_COUNTERCLOCKWISE, 0 after STOP_SPINDLE_TURNING or before either) and
+    whether the program ever started it."""
+    on, started = 0, False
     speed, out = 0.0, []
     for raw in canon.splitlines():
         call = _CALL.match(raw)
@@ -104,9 +105,9 @@ def _rs274_spindle(canon: str) -> list[tuple[str, float, bool, bool]]:
             continue
         name, args = call.groups()
         if name.startswith("START_SPINDLE_"):
-            on = started = True
+            on, started = (-1 if name.endswith("COUNTERCLOCKWISE") else 1), True
         elif name == "STOP_SPINDLE_TURNING":
-            on = False
+            on = 0
         elif name == "SET_SPINDLE_SPEED":
             speed = float(args.split(",")[-1])
         elif name in ("STRAIGHT_TRAVERSE", "DWELL", "STRAIGHT_FEED", "ARC_FEED"):
@@ -888,3 +889,28 @@ def test_a_nul_byte_is_refused_naming_what_linuxcnc_would_drop(tmp_path: Path) -
     assert caught.value.message.startswith("bad character '\\x00' (a NUL byte) outside a "
                                            "comment: LinuxCNC ends the line there and drops "
                                            "the rest of it ('Y5')")
+
+
+# -- a spindle turning counter-clockwise ---------------------------------------------------------
+
+
+@pytest.mark.skipif(shutil.which("rs274") is None, reason="rs274 (linuxcnc-uspace) not installed")
+def test_feeds_with_the_spindle_in_reverse_are_named(tmp_path: Path) -> None:
+    """M4 turns the spindle counter-clockwise: the core turns the teeth the other way and
+    cuts as a left-hand cutter would, where the usual right-hand end mill rubs. Nothing said
+    so. The warning names the M4 and counts the feed moves rs274 makes after
+    START_SPINDLE_COUNTERCLOCKWISE (and not those after its M3)."""
+    program = tmp_path / "m4.ngc"
+    program.write_text("G21 G90\nM4 S10000\nG0 X0 Y0 Z1\nG1 Z-1 F100\nG1 X5\nM3\n"
+                       "G1 X10\nM2\n")
+    moves = _rs274_spindle(oracle.run_rs274(program))
+    reverse = [name for name, _speed, on, _started in moves
+               if on < 0 and name in ("STRAIGHT_FEED", "ARC_FEED")]
+    assert len(reverse) == 2 and any(on > 0 for *_, on, _s in moves)
+    parsed = parse_gcode_file(program)
+    assert [m.spindle_rpm < 0 for m in parsed.moves] == [on < 0 for *_, on, _s in moves]
+    (warned,) = [w for w in parsed.warnings if "counter-clockwise" in w]
+    assert warned.startswith("the spindle turns counter-clockwise (M4 at line 2) on 2 feed "
+                             "moves (lines 4-5): the simulation cuts them as a left-hand cutter")
+    assert not [w for w in parse_gcode_file(CORPUS / "fusion_grbl.nc").warnings
+                if "counter-clockwise" in w]

@@ -61,7 +61,7 @@ from minimill.gcode.motion import MM_PER_INCH, MotionEmitter
 from minimill.gcode.moves import MoveTable, TableProgram
 from minimill.gcode.owords import MAX_CALL_DEPTH, Frame, OWordRunner
 from minimill.gcode.parameters import Parameters
-from minimill.gcode.spindle import SpindleStops, stopped_feed_warning
+from minimill.gcode.spindle import SpindleStops, reverse_warning, stopped_feed_warning
 from minimill.gcode.state import COORDINATE_SYSTEMS, ModalState, SystemParameters
 from minimill.gcode.tools import ToolTable
 from minimill.program import Event, Program, Tool, Vec3
@@ -160,6 +160,8 @@ class Interpreter:
         self._files: list[tuple[int, str]] = []
         #: the blocks that stopped the spindle (M5, M6, S0, ...), for the stopped-feed warning
         self.spindle_stops = SpindleStops()
+        #: lines of the M4 words (the spindle turned counter-clockwise)
+        self.m4_lines: list[int] = []
         self.owords.on_return = self._on_return
         self.owords.find_sub = self._load_sub_file
 
@@ -248,6 +250,7 @@ class Interpreter:
                     f"{'inches' if other == 'inch' else 'millimetres'})"
                 )
         for check in (stopped_feed_warning(self.table, self.spindle_stops),
+                      reverse_warning(self.table, self.m4_lines),
                       long_dwell_warning(self.table)):
             if check is not None:
                 program.warnings.append(check)
@@ -473,6 +476,8 @@ class Interpreter:
             self._event("tool_change", "M61", block, f"T{s.tool} (number only)")
         if 3 in m_codes or 4 in m_codes:
             s.spindle_dir = 1 if 3 in m_codes else -1
+            if 4 in m_codes:
+                self.m4_lines.append(block.line)
             if s.speed == 0.0:
                 self.spindle_stops.add(len(self.table), block.line, "M3")
         elif 5 in m_codes:

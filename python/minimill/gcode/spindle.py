@@ -93,6 +93,31 @@ def stopped_feed_warning(table: MoveTable, stops: SpindleStops) -> str | None:
             "a cut there crashes the tool into the stock")
 
 
+def reverse_warning(table: MoveTable, m4_lines: list[int]) -> str | None:
+    """The warning naming the feed moves run with the spindle counter-clockwise (M4, at
+    lines ``m4_lines``), or None. The core turns the teeth the other way for them, so they
+    are cut as by a left-hand cutter; the usual end mill is right-hand cut and does not
+    cut in reverse (it rubs), so a program's M4 is a post or typing error more often than
+    a left-hand tool."""
+    if not len(table):
+        return None
+    run_of, states = table.states()
+    rpm = np.array([state.spindle_rpm for state in states], dtype=float)[run_of]
+    records = table.columns()
+    index = np.flatnonzero((rpm < 0.0) & np.isin(records[:, 0], _FEEDS))
+    if not index.size:
+        return None
+    lo, hi = int(records[index, 5].min()), int(records[index, 5].max())
+    span = f"line {lo}" if lo == hi else f"lines {lo}-{hi}"
+    where = (f"M4 at line {m4_lines[0]}" if len(m4_lines) == 1 else
+             f"M4 at lines {', '.join(map(str, m4_lines[:_SHOWN]))}"
+             + (f" and {len(m4_lines) - _SHOWN} more" if len(m4_lines) > _SHOWN else "")
+             if m4_lines else "a restored state (M72)")
+    return (f"the spindle turns counter-clockwise ({where}) on {_count(int(index.size), 'feed move')} "
+            f"({span}): the simulation cuts them as a left-hand cutter would; a right-hand end "
+            "mill, the usual one, does not cut in reverse but rubs (M3 turns it clockwise)")
+
+
 def overspeed_warning(program: Program, rated_rpm: float) -> str | None:
     """The warning naming the S words that ask the spindle for more than its rated speed
     ``rated_rpm`` (``spindle.rated_speed_rpm``, the top of its range) and the moves that

@@ -138,7 +138,9 @@ def test_m_codes_are_listed_as_events_with_their_lines() -> None:
     assert [m.coolant for m in program.moves if m.line == 8] == ["both"]
 
 
-@pytest.mark.parametrize("code", ["M60", "M19", "M50 P1", "M67 E0 Q1", "M100"])
+#: (M50-M53 and M67/M68 run since session 11, as rs274 runs them: tests/gcode_cases/
+#: mcodes_overrides_analog.ngc.)
+@pytest.mark.parametrize("code", ["M60", "M19", "M100"])
 def test_what_a_three_axis_mill_cannot_do_stays_refused(code: str) -> None:
     with pytest.raises(GCodeError) as caught:
         parse_gcode(f"G21\nG0 X1\n{code}\n")

@@ -102,7 +102,8 @@ class Event:
             ``coolant_mist``/``coolant_flood``/``coolant_off`` (M7/M8/M9),
             ``output_on``/``output_off`` (M62/M64, M63/M65; ``detail`` names the
             output), ``wait_input`` (M66: no inputs are wired, so it returns at
-            once or after its timeout), ``save_state``/``invalidate_state``/
+            once or after its timeout), ``analog_output`` (M67/M68: ``detail`` names
+            the output and its value), ``save_state``/``invalidate_state``/
             ``restore_state``/``save_state_autorestore`` (M70/M71/M72/M73),
             ``tool_change`` (M6, M61).
         line: 1-based source line.

@@ -97,6 +97,12 @@ M_GROUP = {
     6: 6,
     48: 9,
     49: 9,
+    # feed / spindle override, adaptive feed and feed stop controls (LinuxCNC's group 9):
+    # no override, input or HAL pin is wired here, so they change nothing the job runs
+    50: 9,
+    51: 9,
+    52: 9,
+    53: 9,
     61: 6,
     # digital outputs and the input wait (LinuxCNC's group 5)
     62: 5,
@@ -104,6 +110,9 @@ M_GROUP = {
     64: 5,
     65: 5,
     66: 5,
+    # analog outputs, synchronized with motion and immediate (events)
+    67: 5,
+    68: 5,
     # modal state save / invalidate / restore / save with autorestore
     70: 10,
     71: 10,
@@ -113,13 +122,7 @@ M_GROUP = {
 #: M codes LinuxCNC knows that this simulator does not run, with the reason.
 UNSUPPORTED_M: dict[int, str] = {
     60: "M60 pallet change: this machine has no pallet changer",
-    67: "M67 analog output synchronized with motion is not supported",
-    68: "M68 analog output is not supported",
     19: "M19 spindle orientation is not supported",
-    50: "M50 feed override control is not supported",
-    51: "M51 spindle speed override control is not supported",
-    52: "M52 adaptive feed control is not supported",
-    53: "M53 feed stop control is not supported",
 }
 
 

@@ -710,6 +710,12 @@ class Interpreter:
                 timing = "synchronized with motion" if code in (62, 63) else "immediately"
                 self._event(f"output_{state}", f"M{code}", block,
                             f"P{words['P']:g}, {timing}")
+        for code in (67, 68):
+            if code in m_codes:
+                timing = "synchronized with motion" if code == 67 else "immediately"
+                value = f"Q{words['Q']:g}" if "Q" in words else "no Q"
+                self._event("analog_output", f"M{code}", block,
+                            f"E{words['E']:g} {value}, {timing}")
         if 66 in m_codes:
             which = f"P{words['P']:g}" if "P" in words else f"E{words['E']:g}"
             mode = int(words.get("L", 0.0))
@@ -890,6 +896,10 @@ def _check_m_words(block: Block, m_codes: list[int]) -> None:
         if code in m_codes and "P" not in words:
             raise LineError(f"M{code} needs a P word (the output number)",
                             block.code_col(-1, "M", code))
+    for code in (67, 68):
+        if code in m_codes and words.get("E", -1.0) < 0.0:
+            raise LineError(f"M{code} needs an E word >= 0 (the analog output number)",
+                            block.col("E") if "E" in words else block.code_col(-1, "M", code))
     if 66 in m_codes:
         if "P" not in words and "E" not in words:
             raise LineError("M66 needs a P (digital) or E (analog) input number",
@@ -960,19 +970,20 @@ def _check_word_usage(
     m_codes = {code for code, _ in block.m}
     if "P" in words and not (
         arc or motion in (820, 890) or non_modal in (40, 100) or groups.get(13) == 640
-        or m_codes & {62, 63, 64, 65, 66}
+        or m_codes & {50, 51, 52, 53, 62, 63, 64, 65, 66}
     ):
         raise LineError(
             "P word with no G4, G10, G64, G82, G89 or arc to use it", block.col("P")
         )
     if "Q" in words and not (
-        motion in (730, 830) or groups.get(13) == 640 or m_codes & {61, 66}
+        motion in (730, 830) or groups.get(13) == 640 or m_codes & {61, 66, 67, 68}
     ):
-        raise LineError("Q word with no G73, G83, G64, M61 or M66 to use it", block.col("Q"))
+        raise LineError("Q word with no G73, G83, G64, M61, M66, M67 or M68 to use it",
+                        block.col("Q"))
     if "L" in words and not (cycle or non_modal == 100 or 66 in m_codes):
         raise LineError("L word with no G10, M66 or canned cycle to use it", block.col("L"))
-    if "E" in words and 66 not in m_codes:
-        raise LineError("E word with no M66 to use it", block.col("E"))
+    if "E" in words and not m_codes & {66, 67, 68}:
+        raise LineError("E word with no M66, M67 or M68 to use it", block.col("E"))
     if "H" in words and groups.get(8) != 430:
         raise LineError("H word with no G43 to use it", block.col("H"))
     if non_modal == 100 and "L" not in words:

@@ -188,27 +188,39 @@ def uncut_passage_warning(rows: list[dict[str, Any]], program: Program,
     if not passed or h_min_mm <= 0:
         return None
     cols = program.columns()
-    line = np.asarray(cols.line)
     rpm = np.abs(program.state_column("spindle_rpm").astype(float))
     feed = np.asarray(cols.feed, dtype=float)
+    # Per line, its fastest feed and spindle speed over the feed moves at a turning spindle
+    # (rapids and moves at a stopped spindle, the spindle_off_in_cut fault's, have none).
+    fed = (rpm > 0) & np.isfinite(feed)
+    lines, at = np.unique(np.asarray(cols.line)[fed], return_inverse=True)
+    top_feed, top_rpm = np.zeros(lines.size), np.zeros(lines.size)
+    np.maximum.at(top_feed, at, feed[fed])
+    np.maximum.at(top_rpm, at, rpm[fed])
+    row_of = {int(ln): k for k, ln in enumerate(lines)}
     tools = cutters.tool_at_lines(program)
-    named = []
+    teeth_of: dict[int, int] = {}
+    named: list[tuple[int, float, float, int, float, float]] = []
     for number, row in passed.items():
-        at = (line == number) & (rpm > 0) & np.isfinite(feed)
-        if not at.any():
-            continue  # a rapid, or a stopped spindle (the spindle_off_in_cut fault)
-        f, n = float(feed[at].max()), float(rpm[at].max())
-        teeth = cutters.section(machine, cutters.own_entry(program, tools.get(number) or 0))["teeth"]
+        k = row_of.get(number)
+        if k is None:
+            continue
+        f, n = float(top_feed[k]), float(top_rpm[k])
+        tool = tools.get(number) or 0
+        if tool not in teeth_of:
+            teeth_of[tool] = int(cutters.section(machine, cutters.own_entry(program, tool))["teeth"])
+        teeth = teeth_of[tool]
         fz = f / (n * teeth)
         if fz < h_min_mm:
-            named.append(f"{number} (F{f:g} at S{n:g}, {teeth} teeth: {fz:.3g} mm a tooth; "
-                         f"{row['removed_volume_mm3']:.3g} mm³ passed)")
+            named.append((number, f, n, teeth, fz, row["removed_volume_mm3"]))
     if not named:
         return None
     more = f" and {len(named) - _SHOWN} more" if len(named) > _SHOWN else ""
+    shown = ", ".join(f"{number} (F{f:g} at S{n:g}, {teeth} teeth: {fz:.3g} mm a tooth; "
+                      f"{v:.3g} mm³ passed)" for number, f, n, teeth, fz, v in named[:_SHOWN])
     return (f"feed per tooth below the {h_min_mm * 1e3:g} µm chip an edge cuts "
             f"(cutting.min_chip_thickness_m) through the stock on line "
-            f"{', '.join(named[:_SHOWN])}{more}: the programmed chip is too thin to cut (a tooth "
+            f"{shown}{more}: the programmed chip is too thin to cut (a tooth "
             "cuts only where vibration thickens it), so the model removes that material with "
             "little or no force; on the machine the edge rubs and burns (raise the feed)")
 

@@ -20,12 +20,11 @@
 //! Build: `cargo build --release -p minimill-core --example cut_ticks` (≈ 30 s after a
 //! change to the core, against ≈ 6 min for the Python extension).
 
-use minimill_core::cutting::force::Material;
-use minimill_core::cutting::monitor::MonitorParams;
 use minimill_core::cutting::stock::{Stock, StockParams};
-use minimill_core::cutting::tool::{Tool, ToolStrength};
 use minimill_core::cutting::{CuttingParams, CuttingProcess};
 use minimill_core::params::{ComplianceModel, ComplianceParams};
+
+mod shared;
 
 const SERVO_HZ: f64 = 5000.0;
 const RPM: f64 = 10_000.0;
@@ -44,45 +43,7 @@ fn stock() -> StockParams {
 }
 
 fn params() -> CuttingParams {
-    CuttingParams {
-        tool: Tool::new(6e-3, 2, 0.015).expect("tool"),
-        material: Material {
-            kt_n_per_m2: 767e6,
-            kr_n_per_m2: 168.8e6,
-            ka_n_per_m2: 222e6,
-            edge_kte_n_per_m: 27.7e3,
-            edge_kre_n_per_m: 26.6e3,
-            edge_kae_n_per_m: 700.0,
-            process_damping_n_per_m: 0.0,
-        },
-        stock: stock(),
-        substeps_per_tooth: 40,
-        strength: ToolStrength {
-            stick_out_m: 0.02,
-            youngs_modulus_pa: 600e9,
-            rupture_strength_pa: 3e9,
-            safety_factor: 2.0,
-        },
-        axial_force: true,
-        min_chip_m: 1e-6,
-        monitor: MonitorParams {
-            window_s: 0.1,
-            threshold_m: 5e-7,
-            min_frequency_hz: 300.0,
-            feed_ratio: 0.125,
-        },
-        drilling: None,
-        spindle: None,
-    }
-}
-
-/// CPU time of the calling thread, ns.
-fn thread_cpu_ns() -> f64 {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").expect("schedstat");
-    s.split_whitespace()
-        .next()
-        .and_then(|v| v.parse().ok())
-        .expect("schedstat's first field")
+    shared::cutting_params(stock())
 }
 
 fn main() {
@@ -125,9 +86,9 @@ fn tick_run(modal: bool, ticks: usize) -> f64 {
     let xy = if modal { &mode } else { &rigid };
     let mut c = CuttingProcess::new(&params(), [xy, xy, &rigid], SERVO_HZ, &[RPM], start())
         .expect("cutting process");
-    let c0 = thread_cpu_ns();
+    let c0 = shared::thread_cpu_ns() as f64;
     let forces = run(&mut c, ticks);
-    let ns = (thread_cpu_ns() - c0) / ticks as f64;
+    let ns = (shared::thread_cpu_ns() as f64 - c0) / ticks as f64;
     let s = c.summary();
     eprintln!(
         "{} sub-steps a tick, removed {:.3} mm³, chatter {}, vibration {:.2} µm; \
@@ -204,7 +165,7 @@ fn removal_run() -> f64 {
     let mut prev = [0.0, 0.005, z];
     st.remove_disk(prev[0], prev[1], r, z);
     let (mut seed, mut calls) = (0u64, 0usize);
-    let c0 = thread_cpu_ns();
+    let c0 = shared::thread_cpu_ns() as f64;
     for row in 0..4 {
         let y0 = 0.005 + row as f64 * STEP_OVER;
         let mut x = 0.0;
@@ -220,7 +181,7 @@ fn removal_run() -> f64 {
             calls += 1;
         }
     }
-    let ns = (thread_cpu_ns() - c0) / calls as f64;
+    let ns = (shared::thread_cpu_ns() as f64 - c0) / calls as f64;
     let hash = st.view().top_m.iter().fold(0u64, |h, t| {
         h.wrapping_mul(31).wrapping_add(u64::from(t.to_bits()))
     });

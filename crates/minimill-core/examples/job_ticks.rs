@@ -14,9 +14,9 @@
 //! unless `MINIMILL_THREADS=1`).
 
 use minimill_core::job::{JobChunk, JobSim};
-use minimill_core::params::AxisParams;
-use minimill_core::tree::{from_node, Node};
 use std::time::Instant;
+
+mod shared;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -24,27 +24,7 @@ fn main() {
     let n: usize = args.get(2).map_or(2_000_000, |s| s.parse().expect("ticks"));
     let repeats: usize = args.get(3).map_or(5, |s| s.parse().expect("repeats"));
     let standing = args.get(4).cloned().unwrap_or_default();
-    let mut tree = Node::map();
-    let mut rate = 5000.0;
-    for line in text.lines().filter(|l| !l.trim().is_empty()) {
-        let (k, v) = line.split_once('=').expect("key = value");
-        let (k, v) = (k.trim(), v.trim());
-        if k == "servo_rate_hz" {
-            rate = v.parse().expect("servo_rate_hz");
-        } else {
-            tree.insert(k, Node::parse(v));
-        }
-    }
-    let axis = |a: &str| -> AxisParams {
-        let mut sub = Node::map();
-        for (path, node) in tree.leaves() {
-            if let Some(rest) = path.strip_prefix(&format!("{a}.")) {
-                sub.insert(rest, node.clone());
-            }
-        }
-        from_node(&sub).unwrap_or_else(|e| panic!("axis {a}: {}", e.describe("")))
-    };
-    let params = [axis("x"), axis("y"), axis("z")];
+    let (params, rate) = shared::axes(&text);
     let mid: Vec<f64> = params
         .iter()
         .map(|p| 0.5 * (p.sled.min_limit_m + p.sled.max_limit_m))
@@ -79,7 +59,7 @@ fn main() {
     for _ in 0..repeats {
         let mut sim = JobSim::new(&params, rate, &path, n, 1000, 0, [pos[0], pos[1], pos[2]])
             .unwrap_or_else(|(a, e)| panic!("axis {a}: {e}"));
-        let (t0, c0) = (Instant::now(), cpu_ns());
+        let (t0, c0) = (Instant::now(), shared::cpu_ns());
         let mut k = 0;
         while k < n {
             let b = (k + 10_000).min(n);
@@ -96,35 +76,15 @@ fn main() {
             k = b;
         }
         let dt = t0.elapsed().as_secs_f64();
-        let dc = (cpu_ns() - c0) as f64 * 1e-9;
+        let dc = (shared::cpu_ns() - c0) as f64 * 1e-9;
         assert!(sim.completed(), "{:?}", sim.faults());
         runs.push(dt / (3 * n) as f64 * 1e9);
         cpu.push(dc / (3 * n) as f64 * 1e9);
     }
-    for (what, v) in [("wall", runs), ("on-CPU", cpu)] {
-        let mut sorted = v.clone();
-        sorted.sort_by(f64::total_cmp);
-        let v: Vec<String> = v.iter().map(|r| format!("{r:.1}")).collect();
-        println!(
-            "job_ticks: {:.1} ns per axis-tick {what} (median of {repeats}; runs {})",
-            sorted[repeats / 2],
-            v.join(", ")
-        );
-    }
-}
-
-/// Time the process's threads now alive have spent on a CPU, ns (the first
-/// field of each `/proc/self/task/*/schedstat`; 0 where there are none): the
-/// figure that the other processes of a loaded machine do not inflate by
-/// taking the CPU away. Taken while the job lives, it holds the job's
-/// second thread too (`JobSim`'s axes on two threads; `MINIMILL_THREADS=1`
-/// keeps one).
-fn cpu_ns() -> u64 {
-    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else {
-        return 0;
-    };
-    tasks
-        .filter_map(|t| std::fs::read_to_string(t.ok()?.path().join("schedstat")).ok())
-        .filter_map(|s| s.split_whitespace().next()?.parse::<u64>().ok())
-        .sum()
+    shared::print_medians(
+        "job_ticks",
+        "ns per axis-tick",
+        1,
+        vec![("wall", runs), ("on-CPU", cpu)],
+    );
 }

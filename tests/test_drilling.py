@@ -66,12 +66,19 @@ def test_g81_mean_thrust_torque_and_power_match_sandvik(point_deg: float | None)
     assert abs(row["mean_power_w"] - power) < 0.02 * power, (row["mean_power_w"], power)
     # The peaks: the thrust's step at the entry slows the Z drive (the sled lags, then
     # its loop catches up past the commanded feed), so the peak torque and thrust are the
-    # formulas at the sled's fastest feed into the hole, read from the recorded positions.
+    # formulas at the sled's largest feed per revolution into the hole: N times its descent
+    # over a tooth period (what the edge before left, docs/drilling.md), read from the
+    # recorded positions (1 kHz; the tooth period, 60/(2·6000) = 5 ms, is 5 samples).
     sig = res.signals
+    teeth = cfg["tool"]["teeth"]
+    lag = round(60.0 / (teeth * RPM) / float(sig["t"][1] - sig["t"][0]))
+    z = sig["actual"][:, 2] * 1e3  # mm
+    descent = np.zeros_like(z)
+    descent[lag:] = z[:-lag] - z[lag:]
     drilling = sig["cutting_force"][:, 2] != 0
-    vz = -np.gradient(sig["actual"][:, 2], sig["t"])[drilling] * 60e3  # mm/min, down
+    fn_pk = teeth * float(descent[drilling].max())  # mm/r
     ff_pk, torque_pk, _ = sandvik(dr["kc1_n_per_m2"] * 1e-6, dr["mc"], dr["point_angle_deg"],
-                                  cfg["tool"]["teeth"], D, float(vz.max()) / RPM, RPM)
+                                  teeth, D, fn_pk, RPM)
     assert abs(row["peak_torque_nm"] - torque_pk) < 0.03 * torque_pk, (row, torque_pk, torque)
     # Z's peak force is the thrust, X and Y see none.
     pk = res.report["cutting"]["peak_force_n"]
@@ -168,3 +175,37 @@ def test_the_drilling_tool_is_the_cutter_in_the_spindle() -> None:
     assert abs(row["mean_thrust_n"] - ff) < 0.02 * ff, (row["mean_thrust_n"], ff)
     vol = math.pi * 2.0 ** 2 * DEPTH
     assert abs(row["removed_volume_mm3"] - vol) < 0.01 * vol, (row["removed_volume_mm3"], vol)
+
+
+def test_a_ramp_at_a_low_spindle_speed_thrusts_its_descent_not_the_z_drives_vibration() -> None:
+    """A ramp 0.2 mm down over 24 mm at F762 S1000 with the rigid tool (a CamBam-style
+    entry; 0.38 mm a tooth sideways): the end edges cut the ramp's descent, 762·(0.2/24)
+    = 6.35 mm/min, 6.35 µm a revolution — Sandvik's feed force ≈ 32 N. The Z drive
+    vibrates under the heavy lateral cut; read as a feed from its speed, that vibration
+    gave 2.7 kN of thrust, a 1.16 mm chip and 8.2 N·m for single ticks. The peak Z force
+    stays within the flat cut's (the milling model's axial force alone, same path at
+    Z-0.2) plus twice the ramp's catalogue thrust, and the torque under the spindle's
+    rating (the flat cut's torque plus the ramp's catalogue torque)."""
+    m = Machine.default().with_values({"axes.x.compliance.model": "none",
+                                       "axes.y.compliance.model": "none",
+                                       "work_offset_m.x": 0.030, "work_offset_m.y": 0.040,
+                                       "work_offset_m.z": -0.050})
+    cfg = m.to_dict()
+    dr = cfg["drilling"]
+    head = "G21 G90\nM3 S1000\nG0 X-4 Y10 Z1\n"
+    ramp = head + "G1 Z0 F254\nG1 X20 Z-0.2 F762\nG0 Z5\nM5\nM2\n"
+    flat = head + "G1 Z-0.2 F254\nG1 X20 F762\nG0 Z5\nM5\nM2\n"
+    kw = dict(work_offset_mm=m.work_offset_mm, initial_position_mm=m.home_mm)
+    r_ramp = run_job(parse_gcode(ramp, **kw), m)
+    r_flat = run_job(parse_gcode(flat, **kw), m)
+    fn = 762.0 * 0.2 / 24.0 / 1000.0  # mm a revolution
+    ff, mc, _ = sandvik(dr["kc1_n_per_m2"] * 1e-6, dr["mc"], dr["point_angle_deg"],
+                        cfg["tool"]["teeth"], D, fn, 1000.0)
+    line = {r["line"]: r for r in r_ramp.lines.rows}[5]
+    flat_line = {r["line"]: r for r in r_flat.lines.rows}[5]
+    assert 25.0 < ff < 40.0, ff
+    assert line["peak_force_z_n"] <= flat_line["peak_force_z_n"] + 2.0 * ff, (line, ff)
+    assert line["peak_torque_nm"] <= flat_line["peak_torque_nm"] + 2.0 * mc, (line, mc)
+    sp = cfg["spindle"]  # rated torque: rated power over the rated speed's ω
+    assert line["peak_torque_nm"] < sp["rated_power_w"] / (sp["rated_speed_rpm"] * math.pi / 30), line
+    assert not any("torque" in w for w in r_ramp.report["warnings"]), r_ramp.report["warnings"]

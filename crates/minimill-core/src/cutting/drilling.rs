@@ -68,11 +68,29 @@
 //! entry the job simulates): its diameter, its teeth as the edges `N` and the
 //! point angle `drilling.point_angle_deg` (180° for the default end mill, a
 //! drill's 118–140° otherwise). No move is marked: whenever the tool tip
-//! advances down its axis (`v_z < 0`) with the spindle turning and material
-//! under the tip, the end edges cut — the feed legs of every canned cycle, a
-//! G1 plunge, the vertical part of a ramp. The peripheral (milling) model and
-//! its axial force `K_A` (the helix's pull) act on the lateral chip; this one
-//! on the axial chip: a pure plunge has only the latter, a ramp both.
+//! has gone down its axis with the spindle turning and material under the
+//! tip, the end edges cut — the feed legs of every canned cycle, a G1 plunge,
+//! the vertical part of a ramp. The peripheral (milling) model and its axial
+//! force `K_A` (the helix's pull) act on the lateral chip; this one on the
+//! axial chip: a pure plunge has only the latter, a ramp both.
+//!
+//! # The feed per revolution is what the previous edge left
+//! Each edge cuts the material between the bottom the edge before it left,
+//! one tooth period `T = 60/(N·n)` ago, and where it is now: the chip of an
+//! edge is the tip's descent over that period, `z(t − T) − z(t)`, and the feed
+//! per revolution the model takes is `f = N (z(t − T) − z(t))` ([`TipHeights`]:
+//! the tip's height at every servo tick, read at the lag `T` by linear
+//! interpolation between ticks). For a steady feed `v` that is `f = 60 v/n`,
+//! the catalogue's feed per revolution, exactly. It is not `60 v/n` with the
+//! tip's instantaneous speed: the Z drive's vibration under a cut (µm at
+//! hundreds of Hz, so tens of mm/s) read as a feed at a low spindle speed
+//! gave a chip of a millimetre and kilonewtons of thrust for single ticks
+//! (a ramp at S1000: 2.7 kN against the few N of its 3 µm descent a tooth),
+//! which the edge cannot take — it cuts only what the edge before it left,
+//! at most the vibration's peak-to-peak. (Single regeneration: the bottom is
+//! the last edge's, not the lowest of all earlier edges'; the height map's
+//! material check under the tip keeps an edge out of a hole it has already
+//! cut deeper.)
 
 use super::stock::Stock;
 use crate::error::{Error, Result};
@@ -176,8 +194,79 @@ pub fn end_cut(p: &DrillingParams, d: f64, teeth: u32, f: f64, rings: &[f64; RIN
     }
 }
 
-/// The end-cutting model of a job's cutter: its geometry and the sample
-/// offsets at which the tip's engagement is read from the height map.
+/// Most servo ticks [`TipHeights`] holds (≈ 13 s at 5 kHz: a tooth period
+/// of one edge at 4.6 rpm); a longer period is read from the oldest height.
+pub const MAX_TIP_HEIGHTS: usize = 1 << 16;
+
+/// The tip's height at each of the last servo ticks, m (a ring): the end
+/// edges' chip is the descent since the edge before ([`Drilling::feed_per_rev`]).
+#[derive(Debug, Clone)]
+pub struct TipHeights {
+    z: Vec<f64>,
+    /// Index of the newest height.
+    newest: usize,
+    /// Heights held (≤ `z.len()`).
+    len: usize,
+}
+
+impl TipHeights {
+    /// Room for `ticks` heights (at least 2, at most [`MAX_TIP_HEIGHTS`]).
+    pub fn new(ticks: usize) -> Self {
+        TipHeights {
+            z: vec![0.0; ticks.clamp(2, MAX_TIP_HEIGHTS)],
+            newest: 0,
+            len: 0,
+        }
+    }
+
+    /// This tick's height (once a tick, at its start).
+    #[inline]
+    pub fn push(&mut self, z: f64) {
+        self.newest = if self.newest + 1 == self.z.len() {
+            0
+        } else {
+            self.newest + 1
+        };
+        self.z[self.newest] = z;
+        self.len = (self.len + 1).min(self.z.len());
+    }
+
+    /// The height `j` ticks before the newest (`j < len`).
+    #[inline]
+    fn back(&self, j: usize) -> f64 {
+        let n = self.z.len();
+        self.z[(self.newest + n - j) % n]
+    }
+
+    /// The descent from `lag` ticks ago (fractional, ≥ 0) to the newest height,
+    /// m: linear between the ticks. Where the ring does not reach back that far
+    /// (the first ticks of a cutter), the descent over what it holds, scaled to
+    /// `lag` (the mean speed over that time); 0 with fewer than two heights.
+    #[inline]
+    pub fn descent(&self, lag: f64) -> f64 {
+        if self.len < 2 || !(lag > 0.0) {
+            return 0.0;
+        }
+        let now = self.back(0);
+        let reach = (self.len - 1) as f64;
+        if lag > reach {
+            return (self.back(self.len - 1) - now) * lag / reach;
+        }
+        let j = lag.floor();
+        let w = lag - j;
+        let j = j as usize;
+        let then = if w == 0.0 {
+            self.back(j)
+        } else {
+            self.back(j) + w * (self.back(j + 1) - self.back(j))
+        };
+        then - now
+    }
+}
+
+/// The end-cutting model of a job's cutter: its geometry, the sample
+/// offsets at which the tip's engagement is read from the height map, and
+/// the tip's recent heights.
 #[derive(Debug, Clone)]
 pub struct Drilling {
     p: DrillingParams,
@@ -187,24 +276,69 @@ pub struct Drilling {
     min_chip_m: f64,
     /// (dx, dy) of each ring's samples, m.
     offsets: [[(f64, f64); RING_SAMPLES]; RINGS],
+    /// The servo tick, s.
+    ts: f64,
+    heights: TipHeights,
 }
 
 impl Drilling {
     /// The model for a cutter of diameter `diameter_m` with `teeth` end edges
     /// that cut no chip thinner than `min_chip_m` (as the periphery: a thinner
     /// chip ploughs over the edge radius; it also keeps the Z servo's µm of
-    /// hunting over a bottom already cut out of the thrust).
-    pub fn new(p: &DrillingParams, diameter_m: f64, teeth: u32, min_chip_m: f64) -> Result<Self> {
+    /// hunting over a bottom already cut out of the thrust), in a job of servo
+    /// tick `ts` (s) whose longest tooth period is `tooth_period_max` (s).
+    pub fn new(
+        p: &DrillingParams,
+        diameter_m: f64,
+        teeth: u32,
+        min_chip_m: f64,
+        ts: f64,
+        tooth_period_max: f64,
+    ) -> Result<Self> {
         p.validate()?;
-        Ok(Self::build(p, diameter_m, teeth, min_chip_m))
+        if !(ts.is_finite() && ts > 0.0) {
+            return Err(Error::input(
+                "servo.rate_hz",
+                format!("tick must be > 0 s, got {ts}"),
+            ));
+        }
+        let ticks = if tooth_period_max.is_finite() && tooth_period_max > 0.0 {
+            (tooth_period_max / ts).ceil().min(MAX_TIP_HEIGHTS as f64) as usize + 2
+        } else {
+            2
+        };
+        Ok(Self::build(
+            p,
+            diameter_m,
+            teeth,
+            min_chip_m,
+            ts,
+            TipHeights::new(ticks),
+        ))
     }
 
-    /// The same model for another cutter (a tool change): its diameter and end edges.
+    /// The same model for another cutter (a tool change): its diameter and end
+    /// edges, and no heights yet (its tip is another point).
     pub fn for_cutter(&self, diameter_m: f64, teeth: u32) -> Self {
-        Self::build(&self.p, diameter_m, teeth, self.min_chip_m)
+        let heights = TipHeights::new(self.heights.z.len());
+        Self::build(
+            &self.p,
+            diameter_m,
+            teeth,
+            self.min_chip_m,
+            self.ts,
+            heights,
+        )
     }
 
-    fn build(p: &DrillingParams, diameter_m: f64, teeth: u32, min_chip_m: f64) -> Self {
+    fn build(
+        p: &DrillingParams,
+        diameter_m: f64,
+        teeth: u32,
+        min_chip_m: f64,
+        ts: f64,
+        heights: TipHeights,
+    ) -> Self {
         let r = 0.5 * diameter_m;
         let mut offsets = [[(0.0, 0.0); RING_SAMPLES]; RINGS];
         for (k, ring) in offsets.iter_mut().enumerate() {
@@ -222,7 +356,28 @@ impl Drilling {
             teeth,
             min_chip_m,
             offsets,
+            ts,
+            heights,
         }
+    }
+
+    /// The tip's height at this tick's start, m (once every tick, cutting or not).
+    #[inline]
+    pub fn record(&mut self, tip_z: f64) {
+        self.heights.push(tip_z);
+    }
+
+    /// The feed per revolution the end edges cut at `rpm`, m: `N` times the
+    /// tip's descent over the last tooth period `60/(N·|rpm|)` (the module's
+    /// doc); 0 with the spindle standing.
+    #[inline]
+    pub fn feed_per_rev(&self, rpm: f64) -> f64 {
+        if rpm == 0.0 || !rpm.is_finite() {
+            return 0.0;
+        }
+        let n = self.teeth.max(1) as f64;
+        let lag = 60.0 / (n * rpm.abs()) / self.ts;
+        n * self.heights.descent(lag)
     }
 
     /// The coefficients.
@@ -230,16 +385,16 @@ impl Drilling {
         &self.p
     }
 
-    /// The load on the tool whose tip is at `tip` (m) moving down its axis at
-    /// `v_down` (m/s, > 0 into the work) with the spindle at `rpm`: each ring
-    /// cuts over the fraction of its samples where the stock's top is above
-    /// the tip. Zero when the tool does not feed down or the spindle stands.
+    /// The load on the tool whose tip is at `tip` (m) feeding `f` (m) a
+    /// revolution down its axis (> 0 into the work; [`Drilling::feed_per_rev`])
+    /// with the spindle at `rpm`: each ring cuts over the fraction of its
+    /// samples where the stock's top is above the tip. Zero when the tool does
+    /// not feed down, its chip is under the minimum, or the spindle stands.
     #[inline]
-    pub fn load(&self, stock: &Stock, tip: &[f64; 3], v_down: f64, rpm: f64) -> EndCut {
-        if v_down.is_nan() || v_down <= 0.0 || rpm == 0.0 {
+    pub fn load(&self, stock: &Stock, tip: &[f64; 3], f: f64, rpm: f64) -> EndCut {
+        if f.is_nan() || f <= 0.0 || rpm == 0.0 {
             return EndCut::default();
         }
-        let f = v_down * 60.0 / rpm.abs();
         if f / self.teeth.max(1) as f64 * self.p.sin_kr() < self.min_chip_m {
             return EndCut::default();
         }
@@ -353,37 +508,110 @@ mod tests {
         })
         .unwrap();
         let p = al();
-        let dr = Drilling::new(&p, 6e-3, 2, 1e-6).unwrap();
-        let (rpm, v) = (6000.0, 200.0 / 60.0 * 1e-3); // F200 S6000
-        let full = end_cut(&p, 6e-3, 2, v * 60.0 / rpm, &[1.0; RINGS]);
-        let e = dr.load(&stock, &[0.01, 0.01, -0.001], v, rpm);
+        let dr = Drilling::new(&p, 6e-3, 2, 1e-6, 2e-4, 0.01).unwrap();
+        let rpm = 6000.0;
+        let f = 200.0 / rpm * 1e-3; // F200 S6000: mm a revolution
+        let full = end_cut(&p, 6e-3, 2, f, &[1.0; RINGS]);
+        let e = dr.load(&stock, &[0.01, 0.01, -0.001], f, rpm);
         assert_eq!(e, full);
         assert_eq!(
-            dr.load(&stock, &[0.01, 0.01, -0.001], -v, rpm),
+            dr.load(&stock, &[0.01, 0.01, -0.001], -f, rpm),
             EndCut::default()
         );
         assert_eq!(
-            dr.load(&stock, &[0.01, 0.01, -0.001], v, 0.0),
+            dr.load(&stock, &[0.01, 0.01, -0.001], f, 0.0),
             EndCut::default()
         );
-        // A chip under the minimum (µm/s of servo hunting) ploughs: nothing.
+        // A chip under the minimum (µm of servo hunting) ploughs: nothing.
         assert_eq!(
-            dr.load(&stock, &[0.01, 0.01, -0.001], 1e-5, rpm),
+            dr.load(&stock, &[0.01, 0.01, -0.001], 1e-6, rpm),
             EndCut::default()
         );
         stock.remove_disk(0.01, 0.01, 3.2e-3, -0.002);
         assert_eq!(
-            dr.load(&stock, &[0.01, 0.01, -0.0015], v, rpm),
+            dr.load(&stock, &[0.01, 0.01, -0.0015], f, rpm),
             EndCut::default()
         );
         // Centred on the block's X = 0 face: half of every ring over material.
-        let e = dr.load(&stock, &[0.0, 0.015, -0.001], v, rpm);
+        let e = dr.load(&stock, &[0.0, 0.015, -0.001], f, rpm);
         assert!((e.thrust_n - 0.5 * full.thrust_n).abs() < 1e-9 * full.thrust_n);
         // Another cutter (a tool change): Ø4 mm, 3 edges.
         let e = dr
             .for_cutter(4e-3, 3)
-            .load(&stock, &[0.015, 0.005, -0.001], v, rpm);
-        assert_eq!(e, end_cut(&p, 4e-3, 3, v * 60.0 / rpm, &[1.0; RINGS]));
+            .load(&stock, &[0.015, 0.005, -0.001], f, rpm);
+        assert_eq!(e, end_cut(&p, 4e-3, 3, f, &[1.0; RINGS]));
+    }
+
+    /// A steady descent at `v` (m/s) gives the catalogue's feed per revolution
+    /// `60 v/n` whatever the tooth period's fraction of a tick; a vibration
+    /// gives at most `N` times its peak-to-peak, not `60 v̂/n` of its speed.
+    #[test]
+    fn feed_per_rev_is_the_descent_over_a_tooth_period() {
+        let ts = 2e-4;
+        for (rpm, teeth) in [(6000.0, 2u32), (1000.0, 2), (7321.0, 3), (24000.0, 4)] {
+            let mut dr =
+                Drilling::new(&al(), 6e-3, teeth, 1e-6, ts, 60.0 / (teeth as f64 * rpm)).unwrap();
+            let v = 3.3e-3; // F200
+            for k in 0..400 {
+                dr.record(-v * k as f64 * ts);
+            }
+            let f = dr.feed_per_rev(rpm);
+            let want = 60.0 * v / rpm;
+            assert!(
+                (f - want).abs() < 1e-12 * want.max(1e-9),
+                "{rpm} {teeth}: {f} vs {want}"
+            );
+            assert_eq!(dr.feed_per_rev(0.0), 0.0);
+            assert!((dr.feed_per_rev(-rpm) - want).abs() < 1e-12 * want);
+        }
+        // The Z drive vibrating ±2 µm at 716.7 Hz about a standing tip, S1000, two
+        // edges (tooth period 30 ms = 150 ticks, 21.5 vibration periods): its speed
+        // peaks at 9.0 mm/s, a "feed" of 0.54 mm a revolution read from the speed;
+        // the descent over a tooth period is at most the 4 µm peak-to-peak (reached
+        // here, half a period apart), so f ≤ 8 µm.
+        let (a, w, rpm) = (2e-6, 2.0 * PI * 716.7, 1000.0);
+        let mut dr = Drilling::new(&al(), 6e-3, 2, 1e-6, ts, 0.03).unwrap();
+        let mut worst: f64 = 0.0;
+        for k in 0..2000 {
+            let t = k as f64 * ts;
+            dr.record(a * (w * t).sin());
+            if k > 200 {
+                worst = worst.max(dr.feed_per_rev(rpm));
+            }
+        }
+        assert!(worst <= 2.0 * 2.0 * a * (1.0 + 1e-12), "{worst}");
+        assert!(worst > 2.0 * a, "{worst}"); // it does see the vibration
+        assert!(60.0 * a * w / rpm > 0.5e-3);
+    }
+
+    /// The first ticks of a cutter: with fewer heights than a tooth period the
+    /// descent over what the ring holds, scaled to the period (the mean speed);
+    /// none with one height. A tool change starts the ring again.
+    #[test]
+    fn a_short_ring_scales_its_descent() {
+        let (ts, rpm) = (2e-4, 1000.0); // two edges: 150 ticks a tooth
+        let mut dr = Drilling::new(&al(), 6e-3, 2, 1e-6, ts, 0.03).unwrap();
+        assert_eq!(dr.feed_per_rev(rpm), 0.0);
+        dr.record(0.0);
+        assert_eq!(dr.feed_per_rev(rpm), 0.0);
+        let v = 1e-3;
+        for k in 1..11 {
+            dr.record(-v * k as f64 * ts);
+        }
+        let want = 60.0 * v / rpm;
+        assert!((dr.feed_per_rev(rpm) - want).abs() < 1e-12 * want);
+        let other = dr.for_cutter(4e-3, 3);
+        assert_eq!(other.feed_per_rev(rpm), 0.0);
+        // A period longer than the ring holds (held to MAX_TIP_HEIGHTS ticks):
+        // the oldest height, scaled.
+        let mut slow = Drilling::new(&al(), 6e-3, 1, 1e-6, ts, 1e9).unwrap();
+        assert_eq!(slow.heights.z.len(), MAX_TIP_HEIGHTS);
+        for k in 0..MAX_TIP_HEIGHTS + 10 {
+            slow.record(-v * k as f64 * ts);
+        }
+        let rpm = 0.1; // 600 s a revolution
+        let want = 60.0 * v / rpm;
+        assert!((slow.feed_per_rev(rpm) - want).abs() < 1e-9 * want);
     }
 
     #[test]

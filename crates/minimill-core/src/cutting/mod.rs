@@ -662,7 +662,23 @@ impl CuttingProcess {
             torque_nm: 0.0,
             drilling: p
                 .drilling
-                .map(|d| drilling::Drilling::new(&d, p.tool.diameter_m, p.tool.teeth, p.min_chip_m))
+                .map(|d| {
+                    // The longest tooth period the job turns (its fewest edges at its
+                    // slowest, drooping, speed): how far back the tip's heights reach.
+                    let period = if slowest > 0.0 && slowest.is_finite() {
+                        fewest_teeth.tooth_period(slowest)
+                    } else {
+                        0.0
+                    };
+                    drilling::Drilling::new(
+                        &d,
+                        p.tool.diameter_m,
+                        p.tool.teeth,
+                        p.min_chip_m,
+                        ts,
+                        period,
+                    )
+                })
                 .transpose()?,
             summary: CuttingSummary {
                 substep_s: delta,
@@ -907,9 +923,18 @@ impl CuttingProcess {
         let advance = Some(advance_direction([p[0] - old0[0][0], p[1] - old0[0][1]]));
         let mut fig = TickFigures::default();
         // End cutting over the tick from the tip's state at its start ([`drilling`]).
-        let end = match (&self.drilling, near) {
-            (Some(d), true) => d.load(&self.stock, &p, -sled_vel[2], rpm),
-            _ => drilling::EndCut::default(),
+        // The tip's height is kept every tick: the edges' feed is its descent
+        // since the edge before ([`drilling::Drilling::feed_per_rev`]).
+        let end = match &mut self.drilling {
+            Some(d) => {
+                d.record(p[2]);
+                if near {
+                    d.load(&self.stock, &p, d.feed_per_rev(rpm), rpm)
+                } else {
+                    drilling::EndCut::default()
+                }
+            }
+            None => drilling::EndCut::default(),
         };
         // Tooth 0's direction: from the spindle angle at the tick's start, then
         // rotated by Δθ per sub-step ([`phasor`]: within 6kε after k sub-steps).

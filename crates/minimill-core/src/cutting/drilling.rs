@@ -244,7 +244,7 @@ impl TipHeights {
     /// `lag` (the mean speed over that time); 0 with fewer than two heights.
     #[inline]
     pub fn descent(&self, lag: f64) -> f64 {
-        if self.len < 2 || !(lag > 0.0) {
+        if self.len < 2 || lag.is_nan() || lag <= 0.0 {
             return 0.0;
         }
         let now = self.back(0);

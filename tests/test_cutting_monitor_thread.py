@@ -1,7 +1,8 @@
 """A job with cutting runs the chatter monitor's analysis on a worker thread
 (``crates/minimill-core/src/cutting/monitor_feed.rs``): the tick hands it the vibration
-samples in batches, and the summary waits for it. ``MINIMILL_THREADS=1`` keeps the
-monitor inline. The two give the same report, signals, per-line table and stock map to
+samples in batches, and the summary waits for it; and the height map's removal on another
+(``cutting/stock/behind.rs``: the tick's probes read what the inline removal leaves).
+``MINIMILL_THREADS=1`` keeps both inline. The two give the same report, signals, per-line table and stock map to
 the bit: on the chattering sample (chatter declared, windows flagged on its lines) and
 on the pocket and slot samples (stable cuts, windows on many lines)."""
 

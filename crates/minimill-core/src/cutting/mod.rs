@@ -45,7 +45,10 @@
 //! At the end of the tick the tool removes the material under its disk
 //! from the height map, two cells of travel behind the tool (so that the
 //! teeth read the uncut material at the periphery, see [`engagement`]); the
-//! last two cells of a job's travel stay unremoved. A stopped spindle whose tool goes into the
+//! last two cells of a job's travel stay unremoved. The removal runs behind the tick on a
+//! worker thread when the process may have one ([`stock`]'s `behind`: every probe of the map
+//! reads what the inline removal would have left, so the same results to the bit; the
+//! removed volume joins the line table when the worker gives it back). A stopped spindle whose tool goes into the
 //! material deeper than [`FLOOR_SKIM_M`] (at its leading edge, or on average over what it swept
 //! since it stopped; a graze of the stock's top by the servo's micrometres is not) is the fault
 //! `spindle_off_in_cut`: the tool crashes into the stock.
@@ -611,7 +614,16 @@ impl CuttingProcess {
         let cutter_modes = modes_at(delta);
         let cutter_fine = modes_at(delta / EVENT_SPLIT as f64);
         let (modes, fine) = (cutter_modes[0], cutter_fine[0]);
-        let stock = Stock::new(&p.stock)?;
+        let mut stock = Stock::new(&p.stock)?;
+        // The removal behind the tick on a worker of its own ([`stock`]'s `behind`: the
+        // same map, volumes and forces to the bit), unless one CPU or MINIMILL_THREADS=1,
+        // for a tool with a mode. A rigid tool's tick is short, and the worker's cost
+        // (its wake-ups, the map's cache lines moving between the cores: ≈ 20 % more CPU
+        // for the process) outweighed it: the six-minute raster's wall time 1.55–2.90 s
+        // against 1.65–3.38 s inline, slower in 4 of 6 side-by-side runs.
+        if MonitorFeed::threads_by_default() && f_mode > 0.0 {
+            stock.set_behind(true);
+        }
         let engagement = Engagement::new(&p.tool, &stock);
         let pitch = p.tool.pitch();
         Ok(CuttingProcess {
@@ -715,6 +727,9 @@ impl CuttingProcess {
         if i == self.active || i >= self.cutters.len() {
             return;
         }
+        // The worker's removals first, their volumes into their lines.
+        self.stock.settle();
+        self.take_removed();
         let before = self.stock.removed_volume_m3();
         let radius = self.p.tool.radius();
         while self.pending_len > 0 {
@@ -764,6 +779,15 @@ impl CuttingProcess {
         self.monitor.get_mut().set_threaded(on);
     }
 
+    /// Lower the height map on a worker thread behind the tick (`true`, [`stock`]'s
+    /// `behind`) or inline (`false`); by default behind unless `MINIMILL_THREADS=1` or
+    /// one CPU. The results are the same either way. Returns whether it is behind.
+    pub fn set_removal_thread(&mut self, on: bool) -> bool {
+        self.stock.settle();
+        self.take_removed();
+        self.stock.set_behind(on)
+    }
+
     /// Tool-side mode deflection per axis, m (0 for non-modal axes).
     #[inline]
     pub fn deflection(&self) -> [f64; 3] {
@@ -805,6 +829,17 @@ impl CuttingProcess {
                 lines.add_window(w);
             }
             report.clone()
+        });
+        // The removals' volumes the tick has not had back yet ([`stock`]'s `behind`).
+        self.stock.peek_removed(|l, d| {
+            lines.add(
+                l,
+                0.0,
+                &TickFigures {
+                    removed_m3: d,
+                    ..Default::default()
+                },
+            )
         });
         s.lines = lines.rows().to_vec();
         s
@@ -1141,13 +1176,28 @@ impl CuttingProcess {
         }
         let lines = &mut self.lines;
         self.monitor.get_mut().take_windows(|w| lines.add_window(w));
-        let removed_before = self.stock.removed_volume_m3();
-        if !self.broken {
-            self.remove_material(t, line, rpm, &p_last);
-        }
         fig.cut = cut;
-        fig.removed_m3 = self.stock.removed_volume_m3() - removed_before
-            + std::mem::take(&mut self.switch_removed_m3);
+        if self.broken {
+            // Nothing removed: the inline `after − before` is 0.
+            fig.removed_m3 = 0.0 + std::mem::take(&mut self.switch_removed_m3);
+        } else if self.stock.is_behind()
+            && self.switch_removed_m3 == 0.0
+            && (rpm != 0.0 || !self.removal_may_touch(p_last))
+        {
+            // Behind the tick ([`stock`]'s `behind`): the volume joins the line's row
+            // when the worker gives it back (the inline tick adds `Δ + 0.0` here).
+            self.remove_material(t, line, rpm, &p_last, true);
+            fig.removed_m3 = 0.0;
+        } else {
+            // At once: the stopped spindle's crash check needs the volume, a tool
+            // change's flush joins it. What the worker did first goes first.
+            self.stock.settle();
+            self.take_removed();
+            let removed_before = self.stock.removed_volume_m3();
+            self.remove_material(t, line, rpm, &p_last, false);
+            fig.removed_m3 = self.stock.removed_volume_m3() - removed_before
+                + std::mem::take(&mut self.switch_removed_m3);
+        }
         if cut {
             let v = (ref_vel[0] * ref_vel[0] + ref_vel[1] * ref_vel[1] + ref_vel[2] * ref_vel[2])
                 .sqrt();
@@ -1411,10 +1461,43 @@ impl CuttingProcess {
         e
     }
 
+    /// Whether the removal [`CuttingProcess::remove_material`] would do for the tool
+    /// point `p` may touch the block (a stopped spindle's may then be a crash).
+    #[inline]
+    fn removal_may_touch(&self, p: [f64; 3]) -> bool {
+        let newest = self.pending[(self.pending_head + self.pending_len - 1) % LAG_SLOTS];
+        let quarter = 0.25 * self.stock.cell();
+        if !(0..3).any(|i| (p[i] - newest[i]).abs() > quarter) || self.pending_len < LAG_SLOTS {
+            return false;
+        }
+        let q = self.pending[self.pending_head];
+        self.stock.may_touch(q[0], q[1], self.p.tool.radius(), q[2])
+    }
+
+    /// The volumes the removal's worker gave back, into their lines' rows.
+    fn take_removed(&mut self) {
+        let lines = &mut self.lines;
+        self.stock.take_removed(|l, d| {
+            lines.add(
+                l,
+                0.0,
+                &TickFigures {
+                    removed_m3: d,
+                    ..Default::default()
+                },
+            )
+        });
+    }
+
     /// Queue the tool point once it has moved a quarter cell; lower the map
     /// under the queued point `LAG_CELLS` cells back (see [`engagement`]).
     /// A stopped spindle that removes material is a crash.
-    fn remove_material(&mut self, t: f64, line: i32, rpm: f64, p: &[f64; 3]) {
+    ///
+    /// `behind`: the disk goes to the removal's worker ([`Stock::queue_removal`]), its
+    /// volume to the line table when the worker gives it back
+    /// ([`CuttingProcess::take_removed`]); only with the spindle turning (then the
+    /// volume is not read here) or a disk that misses the block (whose volume is 0).
+    fn remove_material(&mut self, t: f64, line: i32, rpm: f64, p: &[f64; 3], behind: bool) {
         let quarter = 0.25 * self.stock.cell();
         let newest = self.pending[(self.pending_head + self.pending_len - 1) % LAG_SLOTS];
         if !(0..3).any(|i| (p[i] - newest[i]).abs() > quarter) {
@@ -1446,12 +1529,17 @@ impl CuttingProcess {
                 }
                 lead_depth = self.stock.top_at(lead[0], lead[1]) - q[2];
             }
-            removed = match self.last_removed {
-                Some(prev) => {
+            removed = match (behind, self.last_removed) {
+                (true, prev) => {
+                    self.stock.queue_removal(prev, q, radius, line);
+                    self.take_removed();
+                    0.0
+                }
+                (false, Some(prev)) => {
                     self.stock
                         .remove_disk_after(prev, q[0], q[1], self.p.tool.radius(), q[2])
                 }
-                None => self
+                (false, None) => self
                     .stock
                     .remove_disk(q[0], q[1], self.p.tool.radius(), q[2]),
             };

@@ -9,8 +9,16 @@
 //!
 //! Heights are `f32` (7.5 nm resolution at 70 mm, far below any cut depth) to
 //! keep the map small and cache-friendly; everything else is `f64`.
+//!
+//! The removal may run behind the cutting tick on a worker thread, with every
+//! read of the map the same to the bit as when it runs inline ([`behind`]).
 
 use crate::error::{Error, Result};
+use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
+use std::sync::Arc;
+
+mod behind;
+use behind::Remote;
 
 /// Most cells a height map may have (64 MB of `f32`).
 pub const MAX_CELLS: usize = 16 << 20;
@@ -42,9 +50,9 @@ pub struct HeightMapView<'a> {
     pub top_m: &'a [f32],
 }
 
-/// The height map.
-#[derive(Debug, Clone)]
-pub struct Stock {
+/// The block's grid: where the cells are (no heights).
+#[derive(Debug, Clone, Copy)]
+struct Grid {
     x0: f64,
     y0: f64,
     /// Cell size along X and Y (the block is an exact multiple of each).
@@ -56,9 +64,44 @@ pub struct Stock {
     ny: usize,
     z_min: f64,
     z_max: f64,
-    top: Vec<f32>,
-    removed_m3: f64,
+}
+
+/// The height map.
+pub struct Stock {
+    g: Grid,
+    /// Cell tops (`f32` bits), row-major; shared with the removal's worker when
+    /// there is one ([`behind`]).
+    cells: Arc<[AtomicU32]>,
+    engine: Engine,
+    /// The lowest tip (`f32`, as the cells) of the removals handed to the worker whose
+    /// end the tick has not seen (`+∞`: none): a probe reading a cell at or below it
+    /// reads what the inline removal would have left ([`behind`]).
+    pend_min: f32,
+    /// The box `[x_lo, x_hi, y_lo, y_hi]` of their centres and the square of their largest
+    /// radius plus a margin: a cell whose centre is farther from the box is in no
+    /// pending disk.
+    pend_box: [f64; 5],
+    /// Volumes of removals done behind, not yet taken, that no worker holds (a copy's
+    /// or after the worker stopped; [`Stock::take_removed`] gives them first).
+    ready: Vec<(i32, f64)>,
+    /// How late the worker takes each batch (0; tests: a worker that falls behind).
+    delay: std::time::Duration,
+}
+
+/// Who lowers the map.
+enum Engine {
+    /// The caller's thread, at once.
+    Inline(Remover),
+    /// A worker thread, behind the tick ([`behind`]).
+    Behind(Box<Remote>),
+}
+
+/// What a removal keeps between calls: the last disk's row spans and the
+/// removed volume.
+#[derive(Debug, Clone)]
+struct Remover {
     spans: SpanCache,
+    removed_m3: f64,
 }
 
 /// Partial sums of a removal's `Δtop` ([`Lanes`]).
@@ -90,7 +133,7 @@ impl Lanes {
 /// The empty row span (what a row outside a disk gives the crescent test).
 const EMPTY_SPAN: (isize, isize) = (isize::MAX, isize::MIN);
 
-/// The row spans of the last disk removed ([`Stock::remove_disk_after`] reads
+/// The row spans of the last disk removed ([`Remover::remove_disk_after_in`] reads
 /// them as the previous disk's instead of computing them again: the same
 /// function of the same numbers, so the same spans).
 #[derive(Debug, Clone)]
@@ -101,13 +144,22 @@ struct SpanCache {
     /// lowered (then swapped into `rows`).
     fresh: Vec<(isize, isize)>,
     /// The half-widths `√(r² − (y_j − y)²)` of a disk's rows, computed in a loop of
-    /// their own before the spans ([`Stock::spans_into`]).
+    /// their own before the spans ([`Remover::spans_into`]).
     half_widths: Vec<f64>,
     /// Centre `(x, y)`, radius and rows `j_lo..=j_hi` of that disk.
     key: Option<(f64, f64, f64, usize, usize)>,
 }
 
 impl SpanCache {
+    fn new(ny: usize) -> Self {
+        SpanCache {
+            rows: vec![EMPTY_SPAN; ny],
+            fresh: vec![EMPTY_SPAN; ny],
+            half_widths: vec![0.0; ny],
+            key: None,
+        }
+    }
+
     /// The rows kept for the disk at `(x, y)` of radius `r`, if they are that
     /// disk's; forgets the key either way (the caller overwrites rows).
     #[inline(always)]
@@ -124,8 +176,371 @@ impl SpanCache {
     }
 }
 
+/// The cells a removal lowers: the map's own (`Plain`, the only thread that
+/// touches it) or shared with a thread that reads it meanwhile (`Shared`, relaxed
+/// atomic loads and stores: the same values, in a scalar loop).
+trait Cells {
+    /// Lower cells `a..=b` (indices into the map) to `zf` (`z_new` in f64), adding
+    /// each cell's Δtop to the partial sums `dz` ([`Lanes`]: cell `k` of each run
+    /// of eight from `a` into sum `k`, the last few into sum 0).
+    fn lower(&mut self, a: usize, b: usize, zf: f32, z_new: f64, dz: &mut Lanes);
+}
+
+struct Plain<'a>(&'a mut [f32]);
+
+struct Shared<'a>(&'a [AtomicU32]);
+
+impl Cells for Plain<'_> {
+    #[inline(always)]
+    fn lower(&mut self, a: usize, b: usize, zf: f32, z_new: f64, dz: &mut Lanes) {
+        let cells = &mut self.0[a..=b];
+        let mut chunks = cells.chunks_exact_mut(LANES);
+        for c in &mut chunks {
+            for (t, acc) in c.iter_mut().zip(dz.0.iter_mut()) {
+                let hit = *t > zf;
+                *acc += if hit { *t as f64 - z_new } else { 0.0 };
+                *t = if hit { zf } else { *t };
+            }
+        }
+        for t in chunks.into_remainder() {
+            if *t > zf {
+                dz.0[0] += *t as f64 - z_new;
+                *t = zf;
+            }
+        }
+    }
+}
+
+impl Cells for Shared<'_> {
+    #[inline(always)]
+    fn lower(&mut self, a: usize, b: usize, zf: f32, z_new: f64, dz: &mut Lanes) {
+        // Eight loads, the comparisons and sums on the copies (vectorised as `Plain`'s),
+        // then the stores of the cells that were above.
+        let mut chunks = self.0[a..=b].chunks_exact(LANES);
+        for c in &mut chunks {
+            let t: [f32; LANES] = std::array::from_fn(|k| f32::from_bits(c[k].load(Relaxed)));
+            let mut any = false;
+            for (&t, acc) in t.iter().zip(dz.0.iter_mut()) {
+                let hit = t > zf;
+                *acc += if hit { t as f64 - z_new } else { 0.0 };
+                any |= hit;
+            }
+            if any {
+                for (cell, &t) in c.iter().zip(&t) {
+                    if t > zf {
+                        cell.store(zf.to_bits(), Relaxed);
+                    }
+                }
+            }
+        }
+        for c in chunks.remainder() {
+            let t = f32::from_bits(c.load(Relaxed));
+            if t > zf {
+                dz.0[0] += t as f64 - z_new;
+                c.store(zf.to_bits(), Relaxed);
+            }
+        }
+    }
+}
+
+impl Grid {
+    /// Whether a disk of radius `r` around `(x, y)` with its tip at `z` can
+    /// touch material at all (bounding-box test; cheap reject for air moves).
+    #[inline(always)]
+    fn may_touch(&self, x: f64, y: f64, r: f64, z: f64) -> bool {
+        z < self.z_max
+            && x + r > self.x0
+            && x - r < self.x0 + self.nx as f64 * self.cx
+            && y + r > self.y0
+            && y - r < self.y0 + self.ny as f64 * self.cy
+    }
+
+    /// The cell `(i, j)` containing `(x, y)`, if inside the block.
+    #[inline(always)]
+    fn cell_of(&self, x: f64, y: f64) -> Option<(usize, usize)> {
+        let u = (x - self.x0) * self.inv_cx;
+        let v = (y - self.y0) * self.inv_cy;
+        if u < 0.0 || v < 0.0 {
+            return None;
+        }
+        let (i, j) = (u as usize, v as usize);
+        (i < self.nx && j < self.ny).then_some((i, j))
+    }
+
+    /// The cell span `(lo, hi)` of row `j` of the disk of radius `r` around
+    /// `(x, y)` (clamped to the map; `lo > hi` when empty): the cells whose centre
+    /// is inside it, `|x_i − x| < √(r² − (y_j − y)²)`.
+    ///
+    /// `AVX`: the caller is compiled for AVX2 (so SSE4.1's `roundsd`): the floor and
+    /// ceiling are then `f64::floor`/`ceil`, one instruction each; otherwise they
+    /// would be calls, and [`floor_int`]/[`ceil_int`] give the same integers without.
+    #[inline(always)]
+    fn row_span<const AVX: bool>(&self, j: usize, x: f64, y: f64, r: f64) -> (isize, isize) {
+        let w2 = self.row_w2(j, y, r);
+        if w2 <= 0.0 {
+            return EMPTY_SPAN;
+        }
+        self.span_of_width::<AVX>(x, w2.sqrt())
+    }
+
+    /// `r² − (y_j − y)²` of row `j` (its centre `y_j`).
+    #[inline(always)]
+    fn row_w2(&self, j: usize, y: f64, r: f64) -> f64 {
+        let yc = self.y0 + (j as f64 + 0.5) * self.cy;
+        r * r - (yc - y) * (yc - y)
+    }
+
+    /// The cell span of a row whose chord has half-width `w` around `x` (see
+    /// [`Grid::row_span`]).
+    #[inline(always)]
+    fn span_of_width<const AVX: bool>(&self, x: f64, w: f64) -> (isize, isize) {
+        let (u_lo, u_hi) = (
+            (x - w - self.x0) * self.inv_cx - 0.5,
+            (x + w - self.x0) * self.inv_cx - 0.5,
+        );
+        let (lo, hi) = if AVX {
+            (u_lo.ceil() as isize, u_hi.floor() as isize)
+        } else {
+            (ceil_int(u_lo), floor_int(u_hi))
+        };
+        (lo.max(0), hi.min(self.nx as isize - 1))
+    }
+
+    /// Rows `j_lo..=j_hi` of the disk of radius `r` around `(x, y)`, or `None`
+    /// when it misses the map's rows.
+    #[inline(always)]
+    fn disk_rows(&self, y: f64, r: f64) -> Option<(usize, usize)> {
+        let j_lo = ceil((y - r - self.y0) * self.inv_cy - 0.5).max(0.0) as usize;
+        let j_hi = floor((y + r - self.y0) * self.inv_cy - 0.5);
+        if j_hi < 0.0 {
+            return None;
+        }
+        Some((j_lo, (j_hi as usize).min(self.ny - 1)))
+    }
+
+    /// Whether [`Remover::remove_disk_in`] of the disk of radius `r` around `q`
+    /// (its tip at `q[2]`) lowers cell `(i, j)` (when the cell is above the tip): the
+    /// same tests on the same numbers.
+    #[inline(always)]
+    fn covers(&self, q: &[f64; 3], r: f64, i: usize, j: usize) -> bool {
+        if !self.may_touch(q[0], q[1], r, q[2]) {
+            return false;
+        }
+        match self.disk_rows(q[1], r) {
+            Some((lo, hi)) if (lo..=hi).contains(&j) => {
+                let (a, b) = self.row_span::<false>(j, q[0], q[1], r);
+                (a..=b).contains(&(i as isize))
+            }
+            _ => false,
+        }
+    }
+}
+
+impl Remover {
+    /// [`Grid::row_span`] of rows `j_lo..=j_hi` into `out[j]`: a loop of its own,
+    /// whose rows do not depend on each other, so that the processor overlaps
+    /// their `sqrt` and conversions (inside the lowering loop each row waited
+    /// for its own, about 40 cycles).
+    #[inline(always)]
+    fn spans_into<const AVX: bool>(
+        &mut self,
+        g: &Grid,
+        x: f64,
+        y: f64,
+        r: f64,
+        (j_lo, j_hi): (usize, usize),
+        out: &mut [(isize, isize)],
+    ) {
+        if j_lo > j_hi {
+            return;
+        }
+        // The square roots first, in a loop without branches (packed `sqrt` when the
+        // caller is compiled for AVX2: the same correctly rounded values), then the
+        // spans; `w2 ≤ 0` gives the empty span as in `row_span` (its `sqrt`, NaN, unread).
+        let mut widths = std::mem::take(&mut self.spans.half_widths);
+        for (j, w) in widths[j_lo..=j_hi].iter_mut().enumerate() {
+            *w = g.row_w2(j_lo + j, y, r).sqrt();
+        }
+        for (j, (o, &w)) in out[j_lo..=j_hi]
+            .iter_mut()
+            .zip(&widths[j_lo..=j_hi])
+            .enumerate()
+        {
+            *o = if g.row_w2(j_lo + j, y, r) <= 0.0 {
+                EMPTY_SPAN
+            } else {
+                g.span_of_width::<AVX>(x, w)
+            };
+        }
+        self.spans.half_widths = widths;
+    }
+
+    /// Lower the cells `lo..=hi` of row `j` ([`Cells::lower`]).
+    #[inline(always)]
+    fn lower<C: Cells>(
+        g: &Grid,
+        cells: &mut C,
+        j: usize,
+        (lo, hi): (isize, isize),
+        zf: f32,
+        z_new: f64,
+        dz: &mut Lanes,
+    ) {
+        if lo > hi {
+            return;
+        }
+        let row = j * g.nx;
+        cells.lower(row + lo as usize, row + hi as usize, zf, z_new, dz);
+    }
+
+    /// [`Stock::remove_disk_after`] on `cells`.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn remove_disk_after_in<const AVX: bool, C: Cells>(
+        &mut self,
+        g: &Grid,
+        cells: &mut C,
+        prev: [f64; 3],
+        x: f64,
+        y: f64,
+        r: f64,
+        z: f64,
+    ) -> f64 {
+        if z < prev[2] || !g.may_touch(x, y, r, z) {
+            return self.remove_disk_in::<AVX, C>(g, cells, x, y, r, z);
+        }
+        let cached = self.spans.take_for(prev[0], prev[1], r);
+        let Some((j_lo, j_hi)) = g.disk_rows(y, r) else {
+            return 0.0;
+        };
+        let z_new = z.max(g.z_min);
+        let zf = z_new as f32;
+        let mut dz = Lanes::default();
+        let mut fresh = std::mem::take(&mut self.spans.fresh);
+        self.spans_into::<AVX>(g, x, y, r, (j_lo, j_hi), &mut fresh);
+        for (j, &(a, b)) in fresh.iter().enumerate().take(j_hi + 1).skip(j_lo) {
+            let old = match cached {
+                Some((c_lo, c_hi)) if (c_lo..=c_hi).contains(&j) => self.spans.rows[j],
+                _ => g.row_span::<AVX>(j, prev[0], prev[1], r),
+            };
+            if a > b {
+                continue;
+            }
+            let (oa, ob) = old;
+            if oa > ob {
+                // No old span in this row: the two parts below would be the whole
+                // row and then the same cells again, already lowered.
+                Self::lower(g, cells, j, (a, b), zf, z_new, &mut dz);
+                continue;
+            }
+            Self::lower(g, cells, j, (a, b.min(oa - 1)), zf, z_new, &mut dz);
+            Self::lower(g, cells, j, (a.max(ob + 1), b), zf, z_new, &mut dz);
+        }
+        // The new disk's spans are the cache now (rows j_lo..=j_hi, as the key says).
+        self.spans.fresh = std::mem::replace(&mut self.spans.rows, fresh);
+        self.spans.keep(x, y, r, j_lo, j_hi);
+        let v = dz.sum() * g.cx * g.cy;
+        self.removed_m3 += v;
+        v
+    }
+
+    /// [`Stock::remove_disk`] on `cells`.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn remove_disk_in<const AVX: bool, C: Cells>(
+        &mut self,
+        g: &Grid,
+        cells: &mut C,
+        x: f64,
+        y: f64,
+        r: f64,
+        z: f64,
+    ) -> f64 {
+        self.spans.key = None;
+        if !g.may_touch(x, y, r, z) {
+            return 0.0;
+        }
+        let Some((j_lo, j_hi)) = g.disk_rows(y, r) else {
+            return 0.0;
+        };
+        let z_new = z.max(g.z_min);
+        let zf = z_new as f32;
+        let mut dz = Lanes::default();
+        let mut rows = std::mem::take(&mut self.spans.rows);
+        self.spans_into::<AVX>(g, x, y, r, (j_lo, j_hi), &mut rows);
+        for (j, span) in rows.iter().enumerate().take(j_hi + 1).skip(j_lo) {
+            Self::lower(g, cells, j, *span, zf, z_new, &mut dz);
+        }
+        self.spans.rows = rows;
+        self.spans.keep(x, y, r, j_lo, j_hi);
+        let v = dz.sum() * g.cx * g.cy;
+        self.removed_m3 += v;
+        v
+    }
+
+    /// A removal at `q` with radius `r`, after one at `prev` ([`Stock::remove_disk_after`])
+    /// or the first ([`Stock::remove_disk`]), compiled for AVX2 where the CPU has it.
+    #[inline(always)]
+    fn remove<C: Cells>(
+        &mut self,
+        g: &Grid,
+        cells: &mut C,
+        prev: Option<[f64; 3]>,
+        q: [f64; 3],
+        r: f64,
+    ) -> f64 {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.remove_avx2(g, cells, prev, q, r) };
+        }
+        self.remove_in::<false, C>(g, cells, prev, q, r)
+    }
+
+    /// [`Remover::remove`] compiled for AVX2: the same operations in the same order
+    /// (no fused multiply–add), so the same map and volume to the bit, with wider
+    /// vectors for the lowering and one instruction per floor/ceil of the row spans.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn remove_avx2<C: Cells>(
+        &mut self,
+        g: &Grid,
+        cells: &mut C,
+        prev: Option<[f64; 3]>,
+        q: [f64; 3],
+        r: f64,
+    ) -> f64 {
+        self.remove_in::<true, C>(g, cells, prev, q, r)
+    }
+
+    #[inline(always)]
+    fn remove_in<const AVX: bool, C: Cells>(
+        &mut self,
+        g: &Grid,
+        cells: &mut C,
+        prev: Option<[f64; 3]>,
+        q: [f64; 3],
+        r: f64,
+    ) -> f64 {
+        match prev {
+            Some(p) => self.remove_disk_after_in::<AVX, C>(g, cells, p, q[0], q[1], r, q[2]),
+            None => self.remove_disk_in::<AVX, C>(g, cells, q[0], q[1], r, q[2]),
+        }
+    }
+}
+
+/// The map's cells as `f32`, exclusively.
+fn plain(cells: &mut [AtomicU32]) -> &mut [f32] {
+    // SAFETY: `AtomicU32` has the size and bit validity of `u32` (so of `f32`) and
+    // at least its alignment; the exclusive borrow means no other access meanwhile.
+    unsafe { std::slice::from_raw_parts_mut(cells.as_mut_ptr().cast::<f32>(), cells.len()) }
+}
+
 impl Stock {
-    /// Validated, full (uncut) block. Errors name `stock.<key>`.
+    /// Validated, full (uncut) block, its removal inline. Errors name `stock.<key>`.
     pub fn new(p: &StockParams) -> Result<Self> {
         const AXES: [&str; 3] = ["x", "y", "z"];
         for (k, axis) in AXES.iter().enumerate() {
@@ -164,195 +579,112 @@ impl Stock {
         let (nx, ny) = (nx as usize, ny as usize);
         let cx = (p.max_m[0] - p.min_m[0]) / nx as f64;
         let cy = (p.max_m[1] - p.min_m[1]) / ny as f64;
+        let top = (p.max_m[2] as f32).to_bits();
         Ok(Stock {
-            x0: p.min_m[0],
-            y0: p.min_m[1],
-            cx,
-            cy,
-            inv_cx: 1.0 / cx,
-            inv_cy: 1.0 / cy,
-            nx,
-            ny,
-            z_min: p.min_m[2],
-            z_max: p.max_m[2],
-            top: vec![p.max_m[2] as f32; nx * ny],
-            removed_m3: 0.0,
-            spans: SpanCache {
-                rows: vec![EMPTY_SPAN; ny],
-                fresh: vec![EMPTY_SPAN; ny],
-                half_widths: vec![0.0; ny],
-                key: None,
+            g: Grid {
+                x0: p.min_m[0],
+                y0: p.min_m[1],
+                cx,
+                cy,
+                inv_cx: 1.0 / cx,
+                inv_cy: 1.0 / cy,
+                nx,
+                ny,
+                z_min: p.min_m[2],
+                z_max: p.max_m[2],
             },
+            cells: (0..nx * ny).map(|_| AtomicU32::new(top)).collect(),
+            engine: Engine::Inline(Remover {
+                spans: SpanCache::new(ny),
+                removed_m3: 0.0,
+            }),
+            pend_min: f32::INFINITY,
+            pend_box: [0.0; 5],
+            ready: Vec::new(),
+            delay: std::time::Duration::ZERO,
         })
     }
 
     /// Larger of the two cell sizes, m.
     #[inline]
     pub fn cell(&self) -> f64 {
-        self.cx.max(self.cy)
+        self.g.cx.max(self.g.cy)
     }
 
     /// Top of the block before any cut, m.
     #[inline]
     pub fn z_max(&self) -> f64 {
-        self.z_max
+        self.g.z_max
     }
 
-    /// The height map as it stands: grid, origin, cell sizes and the cell tops.
+    /// The height map as it stands (every removal so far done): grid, origin,
+    /// cell sizes and the cell tops.
     pub fn view(&self) -> HeightMapView<'_> {
+        self.settle_shared();
+        // SAFETY: as `plain`'s; no thread writes the cells while the view lives: the
+        // worker has done every removal handed to it (`settle_shared`, whose answers
+        // order its writes before this), and a new one needs `&mut self`.
+        let top_m = unsafe {
+            std::slice::from_raw_parts(self.cells.as_ptr().cast::<f32>(), self.cells.len())
+        };
         HeightMapView {
-            nx: self.nx,
-            ny: self.ny,
-            origin_m: [self.x0, self.y0],
-            cell_m: [self.cx, self.cy],
-            top_m: &self.top,
+            nx: self.g.nx,
+            ny: self.g.ny,
+            origin_m: [self.g.x0, self.g.y0],
+            cell_m: [self.g.cx, self.g.cy],
+            top_m,
         }
     }
 
-    /// Total volume removed so far, m³.
-    #[inline]
+    /// Total volume removed so far (every removal done), m³.
     pub fn removed_volume_m3(&self) -> f64 {
-        self.removed_m3
+        match &self.engine {
+            Engine::Inline(r) => r.removed_m3,
+            Engine::Behind(w) => w.removed_m3(),
+        }
     }
 
     /// Height of the material at `(x, y)` (the cell containing it), m;
-    /// `−∞` outside the block (no material there).
-    #[inline]
+    /// `−∞` outside the block (no material there). With removals behind the tick,
+    /// what the map holds once they are done ([`behind`]).
+    #[inline(always)]
     pub fn top_at(&self, x: f64, y: f64) -> f64 {
-        let u = (x - self.x0) * self.inv_cx;
-        let v = (y - self.y0) * self.inv_cy;
-        if u < 0.0 || v < 0.0 {
+        let Some((i, j)) = self.g.cell_of(x, y) else {
             return f64::NEG_INFINITY;
+        };
+        let t = f32::from_bits(self.cells[j * self.g.nx + i].load(Relaxed));
+        if t > self.pend_min && self.near_pending(i, j) {
+            return self.pending_top(i, j, t) as f64;
         }
-        let (i, j) = (u as usize, v as usize);
-        if i >= self.nx || j >= self.ny {
-            return f64::NEG_INFINITY;
+        t as f64
+    }
+
+    /// Whether cell `(i, j)`'s centre is within the largest pending radius (and a margin)
+    /// of the box of the pending disks' centres ([`behind`]).
+    #[inline(always)]
+    fn near_pending(&self, i: usize, j: usize) -> bool {
+        let b = &self.pend_box;
+        let xc = self.g.x0 + (i as f64 + 0.5) * self.g.cx;
+        let yc = self.g.y0 + (j as f64 + 0.5) * self.g.cy;
+        let dx = (b[0] - xc).max(xc - b[1]).max(0.0);
+        let dy = (b[2] - yc).max(yc - b[3]).max(0.0);
+        dx * dx + dy * dy <= b[4]
+    }
+
+    /// [`Stock::top_at`] of cell `(i, j)` read as `t` above the lowest pending tip.
+    #[inline(never)]
+    fn pending_top(&self, i: usize, j: usize, t: f32) -> f32 {
+        match &self.engine {
+            Engine::Behind(w) => w.top(&self.g, i, j, t),
+            Engine::Inline(_) => t,
         }
-        self.top[j * self.nx + i] as f64
     }
 
     /// Whether a disk of radius `r` around `(x, y)` with its tip at `z` can
     /// touch material at all (bounding-box test; cheap reject for air moves).
     #[inline]
     pub fn may_touch(&self, x: f64, y: f64, r: f64, z: f64) -> bool {
-        z < self.z_max
-            && x + r > self.x0
-            && x - r < self.x0 + self.nx as f64 * self.cx
-            && y + r > self.y0
-            && y - r < self.y0 + self.ny as f64 * self.cy
-    }
-
-    /// The cell span `(lo, hi)` of row `j` of the disk of radius `r` around
-    /// `(x, y)` (clamped to the map; `lo > hi` when empty): the cells whose centre
-    /// is inside it, `|x_i − x| < √(r² − (y_j − y)²)`.
-    ///
-    /// `AVX`: the caller is compiled for AVX2 (so SSE4.1's `roundsd`): the floor and
-    /// ceiling are then `f64::floor`/`ceil`, one instruction each; otherwise they
-    /// would be calls, and [`floor_int`]/[`ceil_int`] give the same integers without.
-    #[inline(always)]
-    fn row_span<const AVX: bool>(&self, j: usize, x: f64, y: f64, r: f64) -> (isize, isize) {
-        let w2 = self.row_w2(j, y, r);
-        if w2 <= 0.0 {
-            return EMPTY_SPAN;
-        }
-        self.span_of_width::<AVX>(x, w2.sqrt())
-    }
-
-    /// `r² − (y_j − y)²` of row `j` (its centre `y_j`).
-    #[inline(always)]
-    fn row_w2(&self, j: usize, y: f64, r: f64) -> f64 {
-        let yc = self.y0 + (j as f64 + 0.5) * self.cy;
-        r * r - (yc - y) * (yc - y)
-    }
-
-    /// The cell span of a row whose chord has half-width `w` around `x` (see
-    /// [`Stock::row_span`]).
-    #[inline(always)]
-    fn span_of_width<const AVX: bool>(&self, x: f64, w: f64) -> (isize, isize) {
-        let (u_lo, u_hi) = (
-            (x - w - self.x0) * self.inv_cx - 0.5,
-            (x + w - self.x0) * self.inv_cx - 0.5,
-        );
-        let (lo, hi) = if AVX {
-            (u_lo.ceil() as isize, u_hi.floor() as isize)
-        } else {
-            (ceil_int(u_lo), floor_int(u_hi))
-        };
-        (lo.max(0), hi.min(self.nx as isize - 1))
-    }
-
-    /// [`Stock::row_span`] of rows `j_lo..=j_hi` into `out[j]`: a loop of its own,
-    /// whose rows do not depend on each other, so that the processor overlaps
-    /// their `sqrt` and conversions (inside the lowering loop each row waited
-    /// for its own, about 40 cycles).
-    #[inline(always)]
-    fn spans_into<const AVX: bool>(
-        &mut self,
-        x: f64,
-        y: f64,
-        r: f64,
-        (j_lo, j_hi): (usize, usize),
-        out: &mut [(isize, isize)],
-    ) {
-        if j_lo > j_hi {
-            return;
-        }
-        // The square roots first, in a loop without branches (packed `sqrt` when the
-        // caller is compiled for AVX2: the same correctly rounded values), then the
-        // spans; `w2 ≤ 0` gives the empty span as in `row_span` (its `sqrt`, NaN, unread).
-        let mut widths = std::mem::take(&mut self.spans.half_widths);
-        for (j, w) in widths[j_lo..=j_hi].iter_mut().enumerate() {
-            *w = self.row_w2(j_lo + j, y, r).sqrt();
-        }
-        for (j, (o, &w)) in out[j_lo..=j_hi]
-            .iter_mut()
-            .zip(&widths[j_lo..=j_hi])
-            .enumerate()
-        {
-            *o = if self.row_w2(j_lo + j, y, r) <= 0.0 {
-                EMPTY_SPAN
-            } else {
-                self.span_of_width::<AVX>(x, w)
-            };
-        }
-        self.spans.half_widths = widths;
-    }
-
-    /// Rows `j_lo..=j_hi` of the disk of radius `r` around `(x, y)`, or `None`
-    /// when it misses the map's rows.
-    #[inline(always)]
-    fn disk_rows(&self, y: f64, r: f64) -> Option<(usize, usize)> {
-        let j_lo = ceil((y - r - self.y0) * self.inv_cy - 0.5).max(0.0) as usize;
-        let j_hi = floor((y + r - self.y0) * self.inv_cy - 0.5);
-        if j_hi < 0.0 {
-            return None;
-        }
-        Some((j_lo, (j_hi as usize).min(self.ny - 1)))
-    }
-
-    /// Lower the cells `lo..=hi` of row `j` to `zf` (`z_new` in f64), adding
-    /// each cell's Δtop to the partial sums `dz` ([`Lanes`]).
-    #[inline(always)]
-    fn lower(&mut self, j: usize, (lo, hi): (isize, isize), zf: f32, z_new: f64, dz: &mut Lanes) {
-        if lo > hi {
-            return;
-        }
-        let row = j * self.nx;
-        let cells = &mut self.top[row + lo as usize..=row + hi as usize];
-        let mut chunks = cells.chunks_exact_mut(LANES);
-        for c in &mut chunks {
-            for (t, acc) in c.iter_mut().zip(dz.0.iter_mut()) {
-                let hit = *t > zf;
-                *acc += if hit { *t as f64 - z_new } else { 0.0 };
-                *t = if hit { zf } else { *t };
-            }
-        }
-        for t in chunks.into_remainder() {
-            if *t > zf {
-                dz.0[0] += *t as f64 - z_new;
-                *t = zf;
-            }
-        }
+        self.g.may_touch(x, y, r, z)
     }
 
     /// [`Stock::remove_disk`] after a removal at `prev` (x, y, z) with the same
@@ -361,90 +693,9 @@ impl Stock {
     /// (the crescent swept since) are visited. Same result, a fraction of the cost.
     /// The old disk's row spans are those the last removal computed when it was
     /// at `prev` (kept, [`SpanCache`]), so each row's span is computed once.
+    /// At once, after what the worker has (if any).
     pub fn remove_disk_after(&mut self, prev: [f64; 3], x: f64, y: f64, r: f64, z: f64) -> f64 {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2, checked just above.
-            return unsafe { self.remove_disk_after_avx2(prev, x, y, r, z) };
-        }
-        self.remove_disk_after_in::<false>(prev, x, y, r, z)
-    }
-
-    /// [`Stock::remove_disk_after`] compiled for AVX2: the same operations in the
-    /// same order (no fused multiply–add), so the same map and volume to the bit,
-    /// with wider vectors for the lowering and one instruction per floor/ceil of
-    /// the row spans (`row_span`).
-    ///
-    /// # Safety
-    /// The CPU must support AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn remove_disk_after_avx2(
-        &mut self,
-        prev: [f64; 3],
-        x: f64,
-        y: f64,
-        r: f64,
-        z: f64,
-    ) -> f64 {
-        self.remove_disk_after_in::<true>(prev, x, y, r, z)
-    }
-
-    /// [`Stock::remove_disk`] compiled for AVX2 (see [`Stock::remove_disk_after_avx2`]).
-    ///
-    /// # Safety
-    /// The CPU must support AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn remove_disk_avx2(&mut self, x: f64, y: f64, r: f64, z: f64) -> f64 {
-        self.remove_disk_in::<true>(x, y, r, z)
-    }
-
-    #[inline(always)]
-    fn remove_disk_after_in<const AVX: bool>(
-        &mut self,
-        prev: [f64; 3],
-        x: f64,
-        y: f64,
-        r: f64,
-        z: f64,
-    ) -> f64 {
-        if z < prev[2] || !self.may_touch(x, y, r, z) {
-            return self.remove_disk_in::<AVX>(x, y, r, z);
-        }
-        let cached = self.spans.take_for(prev[0], prev[1], r);
-        let Some((j_lo, j_hi)) = self.disk_rows(y, r) else {
-            return 0.0;
-        };
-        let z_new = z.max(self.z_min);
-        let zf = z_new as f32;
-        let mut dz = Lanes::default();
-        let mut fresh = std::mem::take(&mut self.spans.fresh);
-        self.spans_into::<AVX>(x, y, r, (j_lo, j_hi), &mut fresh);
-        for (j, &(a, b)) in fresh.iter().enumerate().take(j_hi + 1).skip(j_lo) {
-            let old = match cached {
-                Some((c_lo, c_hi)) if (c_lo..=c_hi).contains(&j) => self.spans.rows[j],
-                _ => self.row_span::<AVX>(j, prev[0], prev[1], r),
-            };
-            if a > b {
-                continue;
-            }
-            let (oa, ob) = old;
-            if oa > ob {
-                // No old span in this row: the two parts below would be the whole
-                // row and then the same cells again, already lowered.
-                self.lower(j, (a, b), zf, z_new, &mut dz);
-                continue;
-            }
-            self.lower(j, (a, b.min(oa - 1)), zf, z_new, &mut dz);
-            self.lower(j, (a.max(ob + 1), b), zf, z_new, &mut dz);
-        }
-        // The new disk's spans are the cache now (rows j_lo..=j_hi, as the key says).
-        self.spans.fresh = std::mem::replace(&mut self.spans.rows, fresh);
-        self.spans.keep(x, y, r, j_lo, j_hi);
-        let v = dz.sum() * self.cx * self.cy;
-        self.removed_m3 += v;
-        v
+        self.remove_now(Some(prev), [x, y, z], r)
     }
 
     /// Lower to `z` every cell whose centre is inside the disk of radius `r`
@@ -452,38 +703,163 @@ impl Stock {
     ///
     /// Row `j` (centre `y_j`) crosses the disk over `|x − x_c| < √(r² − (y_j − y_c)²)`,
     /// so only the cells of that span are visited: the cost is the disk's
-    /// area in cells, with no allocation.
+    /// area in cells, with no allocation. At once, after what the worker has (if any).
     pub fn remove_disk(&mut self, x: f64, y: f64, r: f64, z: f64) -> f64 {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2, checked just above.
-            return unsafe { self.remove_disk_avx2(x, y, r, z) };
-        }
-        self.remove_disk_in::<false>(x, y, r, z)
+        self.remove_now(None, [x, y, z], r)
     }
 
-    #[inline(always)]
-    fn remove_disk_in<const AVX: bool>(&mut self, x: f64, y: f64, r: f64, z: f64) -> f64 {
-        self.spans.key = None;
-        if !self.may_touch(x, y, r, z) {
-            return 0.0;
+    fn remove_now(&mut self, prev: Option<[f64; 3]>, q: [f64; 3], r: f64) -> f64 {
+        let g = self.g;
+        match &mut self.engine {
+            Engine::Inline(rem) => match Arc::get_mut(&mut self.cells) {
+                Some(cells) => rem.remove(&g, &mut Plain(plain(cells)), prev, q, r),
+                None => rem.remove(&g, &mut Shared(&self.cells), prev, q, r),
+            },
+            Engine::Behind(w) => {
+                let v = w.remove_now(&g, &self.cells, prev, q, r);
+                self.pend_min = f32::INFINITY;
+                v
+            }
         }
-        let Some((j_lo, j_hi)) = self.disk_rows(y, r) else {
-            return 0.0;
+    }
+
+    /// Whether removals go to a worker ([`Stock::queue_removal`]).
+    #[inline]
+    pub fn is_behind(&self) -> bool {
+        matches!(self.engine, Engine::Behind(_))
+    }
+
+    /// Removals on a worker thread from now on (`true`, [`behind`]) or inline; `false`
+    /// when no thread can be had. The map and volume are the same either way.
+    pub fn set_behind(&mut self, on: bool) -> bool {
+        match (on, &mut self.engine) {
+            (true, Engine::Inline(rem)) => {
+                if let Some(w) = Remote::start(self.g, rem.clone(), &self.cells, self.delay) {
+                    self.engine = Engine::Behind(Box::new(w));
+                }
+            }
+            (false, Engine::Behind(w)) => {
+                let (rem, results) = w.stop();
+                self.ready.extend(results);
+                self.engine = Engine::Inline(rem);
+                self.pend_min = f32::INFINITY;
+            }
+            _ => {}
+        }
+        self.is_behind()
+    }
+
+    /// [`Stock::set_behind`] with a worker that takes each batch `delay` late (tests:
+    /// many removals pending while the map is read).
+    #[cfg(test)]
+    pub(crate) fn set_behind_late(&mut self, delay: std::time::Duration) -> bool {
+        self.set_behind(false);
+        self.delay = delay;
+        self.set_behind(true)
+    }
+
+    /// The removal of [`Stock::remove_disk_after`] (`prev`) or [`Stock::remove_disk`]
+    /// (`None`) at `q` with radius `r`, handed to the worker ([`behind`]); its volume
+    /// comes back with `tag` through [`Stock::take_removed`]. Inline (no worker): done
+    /// now, and its volume is returned.
+    #[inline]
+    pub fn queue_removal(
+        &mut self,
+        prev: Option<[f64; 3]>,
+        q: [f64; 3],
+        r: f64,
+        tag: i32,
+    ) -> Option<f64> {
+        match &mut self.engine {
+            Engine::Inline(_) => Some(self.remove_now(prev, q, r)),
+            Engine::Behind(w) => {
+                let zf = q[2].max(self.g.z_min) as f32;
+                w.queue(prev, q, r, tag, zf);
+                (self.pend_min, self.pend_box) = w.pending_bounds();
+                None
+            }
+        }
+    }
+
+    /// The volumes of the removals done behind since the last call, in order, with
+    /// their tags: each the total removed after it minus the total before it, m³.
+    #[inline]
+    pub fn take_removed(&mut self, mut f: impl FnMut(i32, f64)) {
+        for (tag, d) in self.ready.drain(..) {
+            f(tag, d);
+        }
+        if let Engine::Behind(w) = &mut self.engine {
+            w.take(f);
+            (self.pend_min, self.pend_box) = w.pending_bounds();
+        }
+    }
+
+    /// Every removal handed over done; then what [`Stock::take_removed`] would give,
+    /// without taking it (for a summary through `&self`).
+    pub fn peek_removed(&self, mut f: impl FnMut(i32, f64)) {
+        for &(tag, d) in &self.ready {
+            f(tag, d);
+        }
+        if let Engine::Behind(w) = &self.engine {
+            w.peek(f);
+        }
+    }
+
+    /// Wait until the worker has done every removal handed to it; their volumes are
+    /// then all there for [`Stock::take_removed`].
+    pub fn settle(&mut self) {
+        self.settle_shared();
+    }
+
+    /// Wait until the worker has done every removal handed to it (through `&self`).
+    fn settle_shared(&self) {
+        if let Engine::Behind(w) = &self.engine {
+            w.settle_shared();
+        }
+    }
+}
+
+impl Clone for Stock {
+    /// A copy of the map as it stands (every removal done), with a worker of its own
+    /// if this one has one, and the volumes this one has not given yet.
+    fn clone(&self) -> Self {
+        self.settle_shared();
+        let cells: Arc<[AtomicU32]> = self
+            .cells
+            .iter()
+            .map(|c| AtomicU32::new(c.load(Relaxed)))
+            .collect();
+        let mut ready = self.ready.clone();
+        let engine = match &self.engine {
+            Engine::Inline(r) => Engine::Inline(r.clone()),
+            Engine::Behind(w) => {
+                let (rem, results) = w.snapshot();
+                ready.extend(results);
+                match Remote::start(self.g, rem.clone(), &cells, self.delay) {
+                    Some(c) => Engine::Behind(Box::new(c)),
+                    None => Engine::Inline(rem),
+                }
+            }
         };
-        let z_new = z.max(self.z_min);
-        let zf = z_new as f32;
-        let mut dz = Lanes::default();
-        let mut rows = std::mem::take(&mut self.spans.rows);
-        self.spans_into::<AVX>(x, y, r, (j_lo, j_hi), &mut rows);
-        for (j, span) in rows.iter().enumerate().take(j_hi + 1).skip(j_lo) {
-            self.lower(j, *span, zf, z_new, &mut dz);
+        Stock {
+            g: self.g,
+            cells,
+            engine,
+            pend_min: f32::INFINITY,
+            pend_box: [0.0; 5],
+            ready,
+            delay: self.delay,
         }
-        self.spans.rows = rows;
-        self.spans.keep(x, y, r, j_lo, j_hi);
-        let v = dz.sum() * self.cx * self.cy;
-        self.removed_m3 += v;
-        v
+    }
+}
+
+impl std::fmt::Debug for Stock {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Stock")
+            .field("grid", &self.g)
+            .field("behind", &self.is_behind())
+            .field("removed_m3", &self.removed_volume_m3())
+            .finish()
     }
 }
 
@@ -658,7 +1034,7 @@ mod tests {
             b.remove_disk_after(prev, p[0], p[1], r, p[2]);
             prev = p;
         }
-        assert_eq!(a.top, b.top);
+        assert_eq!(a.view().top_m, b.view().top_m);
         assert!((a.removed_volume_m3() - b.removed_volume_m3()).abs() < 1e-15);
     }
 
@@ -686,11 +1062,12 @@ mod tests {
             }
             prev = p;
         }
-        let area = s.cx * s.cy;
+        let area = s.g.cx * s.g.cy;
         let lost: f64 = s
-            .top
+            .view()
+            .top_m
             .iter()
-            .map(|t| (s.z_max as f32 as f64 - *t as f64) * area)
+            .map(|t| (s.g.z_max as f32 as f64 - *t as f64) * area)
             .sum();
         let v = s.removed_volume_m3();
         assert!(lost > 1e-7, "{lost}");
@@ -739,18 +1116,15 @@ mod tests {
                 5e-3 + 4e-3 * (1.3 * t).sin(),
                 8e-3 - 1e-4 * t + 2e-6 * (91.0 * t).cos(),
             ];
-            let (va, vb) = match prev {
-                Some(q) => (
-                    a.remove_disk_after_in::<false>(q, p[0], p[1], r, p[2]),
-                    // SAFETY: the CPU has AVX2, checked above.
-                    unsafe { b.remove_disk_after_avx2(q, p[0], p[1], r, p[2]) },
-                ),
-                None => (
-                    a.remove_disk_in::<false>(p[0], p[1], r, p[2]),
-                    // SAFETY: as above.
-                    unsafe { b.remove_disk_avx2(p[0], p[1], r, p[2]) },
-                ),
+            let g = a.g;
+            let (Engine::Inline(ra), Engine::Inline(rb)) = (&mut a.engine, &mut b.engine) else {
+                unreachable!("a new stock removes inline")
             };
+            let ca = Arc::get_mut(&mut a.cells).unwrap();
+            let cb = Arc::get_mut(&mut b.cells).unwrap();
+            let va = ra.remove_in::<false, _>(&g, &mut Plain(plain(ca)), prev, p, r);
+            // SAFETY: the CPU has AVX2, checked above.
+            let vb = unsafe { rb.remove_avx2(&g, &mut Plain(plain(cb)), prev, p, r) };
             assert_eq!(va.to_bits(), vb.to_bits(), "removal {k}");
             prev = Some(p);
         }
@@ -760,9 +1134,127 @@ mod tests {
             b.removed_volume_m3().to_bits()
         );
         assert!(a
-            .top
+            .view()
+            .top_m
             .iter()
-            .zip(&b.top)
+            .zip(b.view().top_m)
             .all(|(x, y)| x.to_bits() == y.to_bits()));
+    }
+    /// The raw cell under `(x, y)` (what the worker has done so far), if inside.
+    fn raw(s: &Stock, x: f64, y: f64) -> Option<f32> {
+        let (i, j) = s.g.cell_of(x, y)?;
+        Some(f32::from_bits(s.cells[j * s.g.nx + i].load(Relaxed)))
+    }
+
+    /// Removals behind the caller on a worker that falls behind (each batch 0.4 ms
+    /// late, so dozens pend): at every step, every read of the map (`top_at` at points
+    /// around the newest disk, inside the pending disks, on their rims and outside)
+    /// gives the bits the inline removal leaves, although the cells themselves are
+    /// not yet lowered (counted: the test is not vacuous); after the last, the same map,
+    /// total volume and per-removal volumes `total after − total before`. The path:
+    /// side milling with the tip wandering by micrometres (crescents and whole disks),
+    /// a ramp down and up, a plunge in place, a jump, a second tool's radius.
+    #[test]
+    fn removal_behind_reads_as_inline_to_the_bit() {
+        let (mut a, mut b) = (block(), block());
+        assert!(b.set_behind_late(std::time::Duration::from_micros(400)));
+        let mut path = Vec::new();
+        for k in 0..600 {
+            let t = k as f64;
+            let x = 2e-3 + 1.25e-5 * t;
+            let y = 6e-3 + 1e-6 * (0.7 * t).sin();
+            let z = 8e-3 + 1e-6 * (1.3 * t).cos() - if k > 300 { 4e-6 * (t - 300.0) } else { 0.0 };
+            path.push(([x, y, z], 3e-3, k == 0));
+        }
+        let last = path.last().unwrap().0;
+        for k in 0..200 {
+            // Ramp back up along Y, then a plunge in place.
+            let t = k as f64;
+            path.push((
+                [last[0], last[1] + 1.25e-5 * t, last[2] + 2e-6 * t],
+                3e-3,
+                false,
+            ));
+        }
+        let last = path.last().unwrap().0;
+        for k in 0..100 {
+            path.push(([last[0], last[1], last[2] - 2e-5 * k as f64], 3e-3, false));
+        }
+        for k in 0..300 {
+            // Another tool (a whole disk first), across the earlier cuts.
+            let t = k as f64;
+            let p = [
+                0.03 - 5e-5 * t,
+                4e-3 + 3e-5 * t,
+                7.5e-3 + 1e-6 * (0.3 * t).sin(),
+            ];
+            path.push((p, 2e-3, k == 0));
+        }
+        let (mut prev, mut volumes, mut seed) = (None, Vec::new(), 7u64);
+        let mut corrected = 0;
+        for (k, &(q, r, first)) in path.iter().enumerate() {
+            if first {
+                prev = None;
+            }
+            let before = a.removed_volume_m3();
+            match prev {
+                Some(p) => a.remove_disk_after(p, q[0], q[1], r, q[2]),
+                None => a.remove_disk(q[0], q[1], r, q[2]),
+            };
+            volumes.push((k as i32, a.removed_volume_m3() - before));
+            assert_eq!(b.queue_removal(prev, q, r, k as i32), None);
+            prev = Some(q);
+            for _ in 0..64 {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
+                let w = (seed.rotate_left(29) >> 11) as f64 / (1u64 << 53) as f64;
+                let (x, y) = (q[0] + (u - 0.6) * 4.0 * r, q[1] + (w - 0.5) * 3.0 * r);
+                let (ta, tb) = (a.top_at(x, y), b.top_at(x, y));
+                assert_eq!(ta.to_bits(), tb.to_bits(), "removal {k} at ({x}, {y})");
+                if raw(&b, x, y).is_some_and(|t| (t as f64) > tb) {
+                    corrected += 1;
+                }
+            }
+        }
+        assert!(corrected > 1000, "{corrected} reads corrected");
+        let mut got = Vec::new();
+        b.settle();
+        b.take_removed(|tag, d| got.push((tag, d)));
+        assert_eq!(got.len(), volumes.len());
+        for (g, v) in got.iter().zip(&volumes) {
+            assert_eq!(
+                (g.0, g.1.to_bits()),
+                (v.0, v.1.to_bits()),
+                "volume of removal {}",
+                v.0
+            );
+        }
+        assert!(a.removed_volume_m3() > 1e-8);
+        assert_eq!(
+            a.removed_volume_m3().to_bits(),
+            b.removed_volume_m3().to_bits()
+        );
+        let same = a
+            .view()
+            .top_m
+            .iter()
+            .zip(b.view().top_m)
+            .all(|(x, y)| x.to_bits() == y.to_bits());
+        assert!(same, "the maps differ");
+        // A copy goes on as the original, and back inline.
+        let mut c = b.clone();
+        assert!(c.is_behind());
+        assert!(!c.set_behind(false));
+        for s in [&mut a, &mut b, &mut c] {
+            s.remove_disk_after(path.last().unwrap().0, 0.02, 0.01, 2e-3, 7e-3);
+        }
+        assert_eq!(a.view().top_m, c.view().top_m);
+        assert_eq!(b.view().top_m, c.view().top_m);
+        assert_eq!(
+            a.removed_volume_m3().to_bits(),
+            c.removed_volume_m3().to_bits()
+        );
     }
 }

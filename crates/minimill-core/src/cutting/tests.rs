@@ -860,3 +860,153 @@ fn monitor_on_its_worker_gives_the_inline_summary_to_the_bit() {
     assert_eq!(inline_copy, worker_copy);
     assert_eq!(inline_copy, format!("{inline:?}"));
 }
+
+/// The removal behind the tick on a worker that falls behind (each batch of
+/// removals 0.3 ms late, so many pend while the teeth probe the map) gives the
+/// inline process's results to the bit: every tick's force, the summary (line
+/// table with its removed volumes, faults, chatter report), the removed volume and
+/// the height map, and a copy taken mid-run goes on as the original. The run: the
+/// default tool's mode on X and Y with the end-cutting model, a slot, a step-over
+/// into the slot's wall, side milling back, a ramp, a plunge, a tool change to a
+/// Ø4 mm cutter and a slot with it, and the spindle stopped while the tool feeds
+/// into the stock (the `spindle_off_in_cut` crash, whose check needs the volume at
+/// once).
+#[test]
+fn removal_behind_the_tick_gives_the_inline_results_to_the_bit() {
+    let mode = modal_compliance(&default_tool_mode());
+    let r = rigid();
+    let aluminium = Material {
+        kt_n_per_m2: 767e6,
+        kr_n_per_m2: 168.8e6,
+        ka_n_per_m2: 222e6,
+        edge_kte_n_per_m: 27.7e3,
+        edge_kre_n_per_m: 26.6e3,
+        edge_kae_n_per_m: 700.0,
+        process_damping_n_per_m: 0.0,
+    };
+    let mut p = params(2, aluminium, 40);
+    p.axial_force = true;
+    p.min_chip_m = 1e-6;
+    p.stock.max_m[0] = 0.03;
+    p.drilling = Some(drilling::DrillingParams {
+        kc1_n_per_m2: 7e8,
+        mc: 0.25,
+        point_angle_deg: 180.0,
+    });
+    let strength = p.strength;
+    let cutters = [
+        Cutter {
+            tool: p.tool,
+            strength,
+            length_m: 0.0,
+        },
+        Cutter {
+            tool: Tool::new(4e-3, 3, 0.012).unwrap(),
+            strength: crate::cutting::tool::ToolStrength {
+                stick_out_m: 0.012,
+                ..strength
+            },
+            length_m: 0.0,
+        },
+    ];
+    let rpm = 10_000.0;
+    // Segments: end point (m), feed (m/s), spindle (rpm), cutter.
+    let top = 0.01;
+    let path: [([f64; 3], f64, f64, usize); 8] = [
+        ([-0.004, 0.0, top - 5e-4], 0.0, rpm, 0),
+        ([0.008, 0.0, top - 5e-4], 0.02, rpm, 0),
+        ([0.008, 0.002, top - 5e-4], 0.02, rpm, 0),
+        ([0.0, 0.002, top - 5e-4], 0.02, rpm, 0),
+        ([0.006, -0.001, top - 1e-3], 0.01, rpm, 0),
+        ([0.006, -0.001, top - 1.5e-3], 0.002, rpm, 0),
+        ([0.014, -0.001, top - 3e-4], 0.01, rpm, 1),
+        ([0.016, -0.001, top - 3e-4], 0.01, 0.0, 1),
+    ];
+    let run = |behind: bool| {
+        let start = path[0].0;
+        let mut c = CuttingProcess::with_cutters(
+            &p,
+            &cutters,
+            [&mode, &mode, &r],
+            SERVO,
+            RpmRange::of(&[rpm, 0.0]).unwrap(),
+            start,
+        )
+        .unwrap();
+        c.set_monitor_thread(false);
+        if behind {
+            assert!(c
+                .stock
+                .set_behind_late(std::time::Duration::from_micros(300)));
+        } else {
+            assert!(!c.set_removal_thread(false));
+        }
+        let (mut forces, mut copy, mut tick, mut line) = (Vec::new(), None, 0usize, 1);
+        let mut pos = start;
+        for &(end, feed, s, cutter) in &path[1..] {
+            if cutter != c.cutters().1 {
+                c.select(cutter, pos);
+            }
+            let d: Vec<f64> = (0..3).map(|i| end[i] - pos[i]).collect();
+            let len = d.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let n = (len / feed * SERVO).ceil() as usize;
+            let vel = [d[0] / len * feed, d[1] / len * feed, d[2] / len * feed];
+            let from = pos;
+            line += 1;
+            for k in 0..n {
+                let tau = k as f64 / SERVO;
+                pos = std::array::from_fn(|i| from[i] + vel[i] * tau);
+                let t = tick as f64 / SERVO;
+                let l = line * 10 + (k / 700) as i32;
+                forces.push(c.tick(t, l, s, &pos, &vel, &pos, &vel).map(f64::to_bits));
+                tick += 1;
+                if tick == 4000 {
+                    copy = Some((c.clone(), tick, pos));
+                }
+            }
+            pos = end;
+        }
+        assert_eq!(c.stock.is_behind(), behind);
+        let (copy, from_tick, _) = copy.unwrap();
+        (c, copy, from_tick, forces)
+    };
+    let (a, a_copy, _, fa) = run(false);
+    let (b, b_copy, _, fb) = run(true);
+    let sa = a.summary();
+    assert!(sa.removed_volume_m3 > 1e-8, "{}", sa.removed_volume_m3);
+    assert!(
+        sa.faults.iter().any(|f| f.kind == "spindle_off_in_cut"),
+        "{:?}",
+        sa.faults
+    );
+    assert!(
+        sa.lines
+            .iter()
+            .filter(|l| l.removed_volume_m3 > 0.0)
+            .count()
+            >= 8
+    );
+    assert!(sa.lines.iter().any(|l| l.drilling_time_s > 0.0));
+    assert_eq!(fa.len(), fb.len());
+    for (k, (x, y)) in fa.iter().zip(&fb).enumerate() {
+        assert_eq!(x, y, "tick {k}");
+    }
+    assert_eq!(format!("{sa:?}"), format!("{:?}", b.summary()));
+    assert_eq!(
+        sa.removed_volume_m3.to_bits(),
+        b.stock().removed_volume_m3().to_bits()
+    );
+    assert!(a
+        .stock()
+        .view()
+        .top_m
+        .iter()
+        .zip(b.stock().view().top_m)
+        .all(|(x, y)| x.to_bits() == y.to_bits()));
+    // The copies (taken mid-slot) hold the same state.
+    assert_eq!(
+        format!("{:?}", a_copy.summary()),
+        format!("{:?}", b_copy.summary())
+    );
+    assert_eq!(a_copy.stock().view().top_m, b_copy.stock().view().top_m);
+}

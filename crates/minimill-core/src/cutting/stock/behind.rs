@@ -1,0 +1,427 @@
+//! The height map's removal behind the cutting tick, on a worker thread, with
+//! every read of the map the same to the bit as inline.
+//!
+//! # What a removal does to the map
+//! A removal `k` at `q_k` with radius `r_k` lowers the cells of its disk `D_k` (the
+//! cells whose centre is inside it, as [`Grid::covers`] and the removal both compute
+//! them) to its tip `z_k = f32(max(q_k.z, z_min))`: `top ← min(top, z_k)`. The
+//! crescent-only removal ([`Stock::remove_disk_after`](super::Stock::remove_disk_after), `z_k ≥ z_{k−1}`) skips the
+//! cells of `D_{k−1}`, which the removal before left at or below `z_{k−1} ≤ z_k`, so
+//! `min(top, z_k)` would not move them either. By induction, after removals
+//! `1..=n` done in order, every cell holds
+//!
+//! ```text
+//! top(c) = min(top₀(c), min{ z_k : k ≤ n, c ∈ D_k }),
+//! ```
+//!
+//! a minimum, the same whichever of the removals are done first, and done twice
+//! the same as once.
+//!
+//! # Which cells a pending removal may lower
+//! Only cells of its disk `D_k`, and only those above its tip `z_k`. The tick hands
+//! removals over in order ([`BATCH`] at a time); the worker does them in order,
+//! with relaxed atomic loads and stores of the cells (the tick reads the map
+//! meanwhile), and sends back each batch's volumes. A removal is *pending* for the
+//! tick from the moment it is queued until the tick has received its batch's answer
+//! (the channel orders the worker's stores before the tick's loads after it).
+//!
+//! # What the tick's probes read
+//! Every read of the map in the tick — the teeth's engagement ([`super::super::engagement`]),
+//! the end edges' ([`super::super::drilling`]), and a stopped spindle's leading cell —
+//! goes through [`Stock::top_at`](super::Stock::top_at). The worker has done some prefix of the pending
+//! removals, so a cell reads `t = min(top₀, z_k over the done ones and a prefix of
+//! the pending ones covering it)`, between the inline value and the value before
+//! the pending ones. `top_at` returns `min(t, min{ z_k : k pending, c ∈ D_k })`,
+//! which by the formula above is exactly what the map holds when every removal
+//! queued so far is done, i.e. what the inline removal, done at the end of each
+//! tick, leaves for the next tick's probes: the same bits, whatever the worker's
+//! progress. The test costs one comparison when the cell is at or below every pending
+//! tip (`Stock::pend_min`: most cells behind the tool), then the distance of the
+//! cell's centre from the box of the pending centres against the largest radius
+//! (cells ahead of the tool, its uncut material), and only then the pending disks
+//! one by one.
+//!
+//! # What the tick waits for
+//! The volumes: a removal's, `Δ = total after − total before` (as the inline tick
+//! computes it), goes to the line table when its batch comes back
+//! ([`Stock::take_removed`](super::Stock::take_removed)), added on its line's row where the inline tick would
+//! have added it, with only zeros added there in between. The tick waits for the
+//! worker only where it needs a volume at once: a stopped spindle's removal that may
+//! touch the block (the `spindle_off_in_cut` check), a tool change's flush, a summary,
+//! a view of the map; and when [`QUEUE`] batches are queued already (the worker gets
+//! no CPU), which bounds the pending removals.
+
+use super::{Grid, Remover, Shared};
+use std::sync::atomic::AtomicU32;
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+/// Removals handed to the worker at a time (≈ 1500 ticks of the default tool at F600,
+/// 64 cells of travel). Waking the worker costs the tick a system call and the VM an
+/// inter-processor interrupt, and each batch the worker does takes the cache lines of
+/// the cells it lowered from the tick's core (the tick's probes read beside them), so
+/// fewer, larger batches: `run_job` on the six-minute raster, ticking thread's share of
+/// `perf` samples against main's inline removal, 16: −3 %, 64: −3 to −12 %, 256: −7 %;
+/// 1024: the probes' test over the pending disks costs 6 % of the samples.
+pub const BATCH: usize = 256;
+
+/// Batches handed over and not yet answered before the tick waits for the worker
+/// (bounds the pending removals to `(QUEUE + 1) BATCH` when the worker gets no CPU).
+pub const QUEUE: usize = 2;
+
+/// Margin of the box test on the pending centres, m: far above the rounding of the
+/// disks' spans (≈ 1e-17 m), far below a cell.
+const BOX_MARGIN_M: f64 = 1e-7;
+
+/// One removal handed over.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Req {
+    prev: Option<[f64; 3]>,
+    q: [f64; 3],
+    r: f64,
+    tag: i32,
+    /// The tip it lowers to, as the cells hold it.
+    zf: f32,
+}
+
+/// One removal's answer: its tag and `total after − total before`, m³.
+type Done = (i32, f64);
+
+/// The channels, behind a lock so that `&self` can wait for the worker.
+struct Io {
+    tx: Option<SyncSender<Vec<Req>>>,
+    rx: Receiver<Vec<Done>>,
+    /// Queued, not yet handed over.
+    unsent: Vec<Req>,
+    /// Batches handed over and not answered.
+    in_flight: usize,
+    /// Answers received, not yet taken ([`Remote::take`]).
+    results: Vec<Done>,
+    /// Removals answered so far.
+    answered: u64,
+}
+
+impl Io {
+    /// Hand the unsent removals over (`false`: the worker is gone).
+    fn send(&mut self) -> bool {
+        if self.unsent.is_empty() {
+            return true;
+        }
+        while self.in_flight >= QUEUE {
+            if !self.recv_one() {
+                return false;
+            }
+        }
+        let batch = std::mem::replace(&mut self.unsent, Vec::with_capacity(BATCH));
+        let ok = self.tx.as_ref().is_some_and(|tx| tx.send(batch).is_ok());
+        if ok {
+            self.in_flight += 1;
+        }
+        ok
+    }
+
+    /// Wait for one batch's answer.
+    fn recv_one(&mut self) -> bool {
+        match self.rx.recv() {
+            Ok(done) => {
+                self.answered += done.len() as u64;
+                self.results.extend_from_slice(&done);
+                self.in_flight -= 1;
+                true
+            }
+            Err(_) => false,
+        }
+    }
+
+    /// The answers already there, without waiting.
+    #[inline]
+    fn poll(&mut self) {
+        while self.in_flight > 0 {
+            match self.rx.try_recv() {
+                Ok(done) => {
+                    self.answered += done.len() as u64;
+                    self.results.extend_from_slice(&done);
+                    self.in_flight -= 1;
+                }
+                Err(_) => break,
+            }
+        }
+    }
+
+    /// Every removal queued so far done and answered.
+    fn settle(&mut self) {
+        let sent = self.send();
+        while sent && self.in_flight > 0 {
+            if !self.recv_one() {
+                break;
+            }
+        }
+    }
+}
+
+/// The worker and what the tick keeps of the removals it handed over.
+pub(super) struct Remote {
+    remover: Arc<Mutex<Remover>>,
+    io: Mutex<Io>,
+    /// Removals queued whose answer the tick has not received, oldest first; the
+    /// first is removal number `pruned`.
+    pending: Vec<Req>,
+    pruned: u64,
+    /// Box `[x_lo, x_hi, y_lo, y_hi]` of the pending centres and their largest radius.
+    bbox: [f64; 4],
+    r_max: f64,
+    /// Their lowest tip.
+    z_min: f32,
+    handle: Option<JoinHandle<()>>,
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+fn worker_loop(
+    rx: &Receiver<Vec<Req>>,
+    tx: &SyncSender<Vec<Done>>,
+    g: &Grid,
+    cells: &[AtomicU32],
+    remover: &Mutex<Remover>,
+    delay: Duration,
+) {
+    while let Ok(batch) = rx.recv() {
+        if !delay.is_zero() {
+            // A worker that falls behind (tests: removals pending over many probes).
+            std::thread::sleep(delay);
+        }
+        let mut done = Vec::with_capacity(batch.len());
+        let mut rem = lock(remover);
+        let mut shared = Shared(cells);
+        for q in &batch {
+            let before = rem.removed_m3;
+            rem.remove(g, &mut shared, q.prev, q.q, q.r);
+            done.push((q.tag, rem.removed_m3 - before));
+        }
+        drop(rem);
+        if tx.send(done).is_err() {
+            return;
+        }
+    }
+}
+
+impl Remote {
+    /// A worker for the map `cells` of grid `g`, removing with `remover` from now on,
+    /// each batch `delay` late.
+    pub(super) fn start(
+        g: Grid,
+        remover: Remover,
+        cells: &Arc<[AtomicU32]>,
+        delay: Duration,
+    ) -> Option<Self> {
+        let (tx, rx_w) = sync_channel::<Vec<Req>>(QUEUE);
+        let (tx_w, rx) = sync_channel::<Vec<Done>>(QUEUE + 1);
+        let remover = Arc::new(Mutex::new(remover));
+        let (shared, map) = (Arc::clone(&remover), Arc::clone(cells));
+        let handle = std::thread::Builder::new()
+            .name("minimill-removal".into())
+            .spawn(move || worker_loop(&rx_w, &tx_w, &g, &map, &shared, delay))
+            .ok()?;
+        Some(Remote {
+            remover,
+            io: Mutex::new(Io {
+                tx: Some(tx),
+                rx,
+                unsent: Vec::with_capacity(BATCH),
+                in_flight: 0,
+                results: Vec::new(),
+                answered: 0,
+            }),
+            pending: Vec::new(),
+            pruned: 0,
+            bbox: [0.0; 4],
+            r_max: 0.0,
+            z_min: f32::INFINITY,
+            handle: Some(handle),
+        })
+    }
+
+    /// The worker stopped after every removal handed to it; its remover and the
+    /// answers not yet taken.
+    pub(super) fn stop(&mut self) -> (Remover, Vec<Done>) {
+        let io = self.io.get_mut().unwrap_or_else(PoisonError::into_inner);
+        io.settle();
+        io.tx = None;
+        let results = std::mem::take(&mut io.results);
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+        self.pending.clear();
+        self.z_min = f32::INFINITY;
+        (lock(&self.remover).clone(), results)
+    }
+
+    /// Queue a removal (handed over with its batch).
+    #[inline]
+    pub(super) fn queue(&mut self, prev: Option<[f64; 3]>, q: [f64; 3], r: f64, tag: i32, zf: f32) {
+        let req = Req {
+            prev,
+            q,
+            r,
+            tag,
+            zf,
+        };
+        let io = self.io.get_mut().unwrap_or_else(PoisonError::into_inner);
+        io.unsent.push(req);
+        let full = io.unsent.len() >= BATCH;
+        if full && !io.send() {
+            // The worker is gone (it cannot fail on finite numbers; never seen).
+            io.unsent.clear();
+        }
+        io.poll();
+        let answered = io.answered;
+        if self.pending.is_empty() {
+            self.bbox = [q[0], q[0], q[1], q[1]];
+            self.r_max = r;
+            self.z_min = zf;
+        } else {
+            self.bbox = [
+                self.bbox[0].min(q[0]),
+                self.bbox[1].max(q[0]),
+                self.bbox[2].min(q[1]),
+                self.bbox[3].max(q[1]),
+            ];
+            self.r_max = self.r_max.max(r);
+            self.z_min = self.z_min.min(zf);
+        }
+        self.pending.push(req);
+        if answered > self.pruned {
+            self.prune(answered);
+        }
+    }
+
+    /// Forget the pending removals before number `answered` (their answers are in).
+    fn prune(&mut self, answered: u64) {
+        let n = ((answered - self.pruned) as usize).min(self.pending.len());
+        self.pending.drain(..n);
+        self.pruned += n as u64;
+        let (mut b, mut r, mut z) = (
+            [
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+            ],
+            0.0f64,
+            f32::INFINITY,
+        );
+        for p in &self.pending {
+            b = [
+                b[0].min(p.q[0]),
+                b[1].max(p.q[0]),
+                b[2].min(p.q[1]),
+                b[3].max(p.q[1]),
+            ];
+            r = r.max(p.r);
+            z = z.min(p.zf);
+        }
+        (self.bbox, self.r_max, self.z_min) = (b, r, z);
+    }
+
+    /// The lowest pending tip (`+∞`: none), and the box of the pending centres with
+    /// the square of the largest radius plus [`BOX_MARGIN_M`].
+    #[inline]
+    pub(super) fn pending_bounds(&self) -> (f32, [f64; 5]) {
+        let reach = self.r_max + BOX_MARGIN_M;
+        let b = self.bbox;
+        (self.z_min, [b[0], b[1], b[2], b[3], reach * reach])
+    }
+
+    /// Cell `(i, j)` read as `t` (above the lowest pending tip), as it stands once
+    /// every pending removal is done (see the module documentation).
+    /// (The caller checked the box of the pending centres: `Stock::near_pending`.) Each
+    /// pending disk is tested by its centre's distance first, with [`BOX_MARGIN_M`], then
+    /// as the removal computes its cells ([`Grid::covers`]).
+    pub(super) fn top(&self, g: &Grid, i: usize, j: usize, t: f32) -> f32 {
+        let xc = g.x0 + (i as f64 + 0.5) * g.cx;
+        let yc = g.y0 + (j as f64 + 0.5) * g.cy;
+        let mut t = t;
+        for p in &self.pending {
+            let (dx, dy, reach) = (xc - p.q[0], yc - p.q[1], p.r + BOX_MARGIN_M);
+            if p.zf < t && dx * dx + dy * dy <= reach * reach && g.covers(&p.q, p.r, i, j) {
+                t = p.zf;
+            }
+        }
+        t
+    }
+
+    /// The answers received so far, in order (waiting for none).
+    pub(super) fn take(&mut self, mut f: impl FnMut(i32, f64)) {
+        let io = self.io.get_mut().unwrap_or_else(PoisonError::into_inner);
+        io.poll();
+        for &(tag, d) in &io.results {
+            f(tag, d);
+        }
+        io.results.clear();
+        let answered = io.answered;
+        if answered > self.pruned {
+            self.prune(answered);
+        }
+    }
+
+    /// Every removal queued done; the answers not yet taken, left for [`Remote::take`].
+    pub(super) fn peek(&self, mut f: impl FnMut(i32, f64)) {
+        let mut io = lock(&self.io);
+        io.settle();
+        for &(tag, d) in &io.results {
+            f(tag, d);
+        }
+    }
+
+    /// Wait until every removal queued is done.
+    pub(super) fn settle_shared(&self) {
+        lock(&self.io).settle();
+    }
+
+    /// The total volume removed, every removal queued done, m³.
+    pub(super) fn removed_m3(&self) -> f64 {
+        self.settle_shared();
+        lock(&self.remover).removed_m3
+    }
+
+    /// A removal now, after every one queued (whose answers wait for [`Remote::take`]).
+    pub(super) fn remove_now(
+        &mut self,
+        g: &Grid,
+        cells: &[AtomicU32],
+        prev: Option<[f64; 3]>,
+        q: [f64; 3],
+        r: f64,
+    ) -> f64 {
+        let io = self.io.get_mut().unwrap_or_else(PoisonError::into_inner);
+        io.settle();
+        let answered = io.answered;
+        self.prune(answered);
+        let mut rem = lock(&self.remover);
+        rem.remove(g, &mut Shared(cells), prev, q, r)
+    }
+
+    /// The remover and the answers not yet taken, every removal queued done.
+    pub(super) fn snapshot(&self) -> (Remover, Vec<Done>) {
+        let mut io = lock(&self.io);
+        io.settle();
+        let results = io.results.clone();
+        drop(io);
+        (lock(&self.remover).clone(), results)
+    }
+}
+
+impl Drop for Remote {
+    fn drop(&mut self) {
+        if let Ok(io) = self.io.get_mut() {
+            io.tx = None;
+        }
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}

@@ -417,9 +417,8 @@ impl Remote {
 
 impl Drop for Remote {
     fn drop(&mut self) {
-        if let Ok(io) = self.io.get_mut() {
-            io.tx = None;
-        }
+        // Even from a poisoned lock: the worker ends only when its sender is gone.
+        self.io.get_mut().unwrap_or_else(PoisonError::into_inner).tx = None;
         if let Some(h) = self.handle.take() {
             let _ = h.join();
         }

@@ -1210,16 +1210,16 @@ mod tests {
             "x error {}",
             m[0].max_following_error_m
         );
-        for a in 1..3 {
+        for (a, ma) in m.iter().enumerate().skip(1) {
             assert!(
-                m[a].max_following_error_m <= 2.0 * count,
+                ma.max_following_error_m <= 2.0 * count,
                 "axis {a}: {}",
-                m[a].max_following_error_m
+                ma.max_following_error_m
             );
             assert!(
-                m[a].max_encoder_error_m <= 2.0 * count,
+                ma.max_encoder_error_m <= 2.0 * count,
                 "axis {a}: {}",
-                m[a].max_encoder_error_m
+                ma.max_encoder_error_m
             );
         }
         // The move lies along the path, so the contour error is the Y/Z

@@ -133,7 +133,13 @@ mod tests {
         // since tick 0: a settling transient, not called. Without the step the same bang-bang
         // is called at its third reversal.
         let bang = |k: usize| (2000..2025).contains(&k);
-        let v = |k: usize| if (k / 5) % 2 == 0 { 24.0 } else { -24.0 };
+        let v = |k: usize| {
+            if (k / 5).is_multiple_of(2) {
+                24.0
+            } else {
+                -24.0
+            }
+        };
         let mut d = LimitCycle::new(TS);
         for k in 0..5000 {
             d.load(if k >= 2000 { 1.0e4 } else { 0.0 });

@@ -98,8 +98,8 @@ fn mean_force(run: &[(f64, f64, [f64; 3])], x_a: f64, ticks: usize) -> [f64; 3] 
     let start = run.iter().position(|r| r.1 >= x_a).unwrap();
     let mut m = [0.0; 3];
     for r in &run[start..start + ticks] {
-        for i in 0..3 {
-            m[i] += r.2[i] / ticks as f64;
+        for (mi, fi) in m.iter_mut().zip(&r.2) {
+            *mi += fi / ticks as f64;
         }
     }
     m

@@ -289,7 +289,6 @@ mod tests {
                 feed(&mut f, a, b);
                 a = b;
             }
-            drop(feed);
             assert!(f.later.ahead.is_none(), "nothing ahead of the plan's end");
             assert_eq!(report(&j), expected, "threads {threads}");
         }

@@ -168,6 +168,9 @@ pub(super) struct Remote {
     /// Removals queued whose answer the tick has not received, oldest first; the
     /// first is removal number `pruned`.
     pending: Vec<Req>,
+    /// `lowest[k]`: the lowest tip of `pending[..=k]` (so a scan from the newest can
+    /// stop where the older ones cannot lower a cell further, [`Remote::top`]).
+    lowest: Vec<f32>,
     pruned: u64,
     /// Box `[x_lo, x_hi, y_lo, y_hi]` of the pending centres and their largest radius.
     bbox: [f64; 4],
@@ -237,6 +240,7 @@ impl Remote {
                 answered: 0,
             }),
             pending: Vec::new(),
+            lowest: Vec::new(),
             pruned: 0,
             bbox: [0.0; 4],
             r_max: 0.0,
@@ -256,6 +260,7 @@ impl Remote {
             let _ = h.join();
         }
         self.pending.clear();
+        self.lowest.clear();
         self.z_min = f32::INFINITY;
         (lock(&self.remover).clone(), results)
     }
@@ -294,6 +299,8 @@ impl Remote {
             self.z_min = self.z_min.min(zf);
         }
         self.pending.push(req);
+        self.lowest
+            .push(self.lowest.last().map_or(zf, |&z| z.min(zf)));
         if answered > self.pruned {
             self.prune(answered);
         }
@@ -303,6 +310,7 @@ impl Remote {
     fn prune(&mut self, answered: u64) {
         let n = ((answered - self.pruned) as usize).min(self.pending.len());
         self.pending.drain(..n);
+        self.lowest.clear();
         self.pruned += n as u64;
         let (mut b, mut r, mut z) = (
             [
@@ -315,6 +323,8 @@ impl Remote {
             f32::INFINITY,
         );
         for p in &self.pending {
+            self.lowest
+                .push(self.lowest.last().map_or(p.zf, |&z| z.min(p.zf)));
             b = [
                 b[0].min(p.q[0]),
                 b[1].max(p.q[0]),
@@ -341,14 +351,26 @@ impl Remote {
     /// (The caller checked the box of the pending centres: `Stock::near_pending`.) Each
     /// pending disk is tested by its centre's distance first, with [`BOX_MARGIN_M`], then
     /// as the removal computes its cells ([`Grid::covers`]).
+    ///
+    /// Newest first, and no further than an older one could lower the cell: once the
+    /// lowest tip of the older ones is not below the value so far, none of them can
+    /// change the minimum. A plunge or a drill queues disks over the same cells, each
+    /// lower than the one before: the newest that covers the cell decides, and the scan
+    /// ends there (a drilling tick reads 64 cells of the hole's face; scanning all the
+    /// disks pending, up to 768, for each made `drilling.nc` 6.4× slower with the worker
+    /// than without, session 12). The minimum is the same whatever the order.
     pub(super) fn top(&self, g: &Grid, i: usize, j: usize, t: f32) -> f32 {
         let xc = g.x0 + (i as f64 + 0.5) * g.cx;
         let yc = g.y0 + (j as f64 + 0.5) * g.cy;
         let mut t = t;
-        for p in &self.pending {
+        for k in (0..self.pending.len()).rev() {
+            let p = &self.pending[k];
             let (dx, dy, reach) = (xc - p.q[0], yc - p.q[1], p.r + BOX_MARGIN_M);
             if p.zf < t && dx * dx + dy * dy <= reach * reach && g.covers(&p.q, p.r, i, j) {
                 t = p.zf;
+            }
+            if k == 0 || self.lowest[k - 1] >= t {
+                break;
             }
         }
         t

@@ -352,9 +352,9 @@ impl Remote {
     /// pending disk is tested by its centre's distance first, with [`BOX_MARGIN_M`], then
     /// as the removal computes its cells ([`Grid::covers`]).
     ///
-    /// Newest first, and no further than an older one could lower the cell: once the
-    /// lowest tip of the older ones is not below the value so far, none of them can
-    /// change the minimum. A plunge or a drill queues disks over the same cells, each
+    /// Newest first, and no further than a disk could lower the cell: once the lowest
+    /// tip of the next disk and every older one is not below the value so far, none of
+    /// them can change the minimum. A plunge or a drill queues disks over the same cells, each
     /// lower than the one before: the newest that covers the cell decides, and the scan
     /// ends there (a drilling tick reads 64 cells of the hole's face; scanning all the
     /// disks pending, up to 768, for each made `drilling.nc` 6.4× slower with the worker
@@ -363,14 +363,14 @@ impl Remote {
         let xc = g.x0 + (i as f64 + 0.5) * g.cx;
         let yc = g.y0 + (j as f64 + 0.5) * g.cy;
         let mut t = t;
-        for k in (0..self.pending.len()).rev() {
-            let p = &self.pending[k];
+        for (p, &lowest) in self.pending.iter().rev().zip(self.lowest.iter().rev()) {
+            // `lowest`: the lowest tip of this disk and every older one.
+            if lowest >= t {
+                break;
+            }
             let (dx, dy, reach) = (xc - p.q[0], yc - p.q[1], p.r + BOX_MARGIN_M);
             if p.zf < t && dx * dx + dy * dy <= reach * reach && g.covers(&p.q, p.r, i, j) {
                 t = p.zf;
-            }
-            if k == 0 || self.lowest[k - 1] >= t {
-                break;
             }
         }
         t

@@ -769,18 +769,80 @@ def test_a_grbl_system_command_is_refused_as_one(tmp_path: Path, command: str) -
     assert "remove it" in caught.value.message
 
 
+# -- LinuxCNC's spindle-select word ------------------------------------------------------------
+
+SPINDLE_SELECT = ROOT / "tests" / "gcode_cases" / "spindle_select.ngc"
+
+
+def _spindle_select_check(canon: str) -> None:
+    """Our moves of `spindle_select.ngc` (M3/M4/M5/S with ``$0``, ``$ 0``, ``$[1 - 1]``,
+    ``$#<spindle>``, ``$-1``) turn the spindle as rs274's canonical calls do: per move,
+    SET_SPINDLE_SPEED's speed times START_SPINDLE_CLOCKWISE (+1) /
+    START_SPINDLE_COUNTERCLOCKWISE (-1) / STOP_SPINDLE_TURNING (0)."""
+    theirs = [speed * on for _name, speed, on, _started in _rs274_spindle(canon)]
+    ours = [move.spindle_rpm for move in parse_gcode_file(SPINDLE_SELECT).moves]
+    # what the fixture holds, read off rs274's calls by hand
+    assert theirs == [1000.0, 2000.0, 0.0, -1500.0, 0.0, 800.0, 1200.0]
+    assert ours == theirs
+    _compare(SPINDLE_SELECT, oracle.canon_moves(canon))
+
+
+def test_the_spindle_select_word_of_spindle_0_runs_as_in_rs274() -> None:
+    """`M3 $0 S1000` (LinuxCNC's posts write it; rs274 accepts it) was refused as "$ word
+    (spindle selection) is not supported". Spindle 0 is the machine's one spindle."""
+    _spindle_select_check(oracle.fixture_path(SPINDLE_SELECT).read_text())
+
+
 @pytest.mark.skipif(shutil.which("rs274") is None, reason="rs274 (linuxcnc-uspace) not installed")
-@pytest.mark.parametrize("line", ["M3 $1 S1000", "$0"])
-def test_linuxcncs_spindle_select_word_keeps_its_own_refusal(tmp_path: Path, line: str) -> None:
-    """`$` with a number is LinuxCNC's spindle-select word: rs274 refuses these two
-    ("Invalid spindle ($) number", "$ (spindle selection) word with no M3 ..."), and so
-    does minimill, by the word's own name (not as a GRBL command)."""
+def test_the_spindle_select_word_against_live_rs274() -> None:
+    _spindle_select_check(oracle.run_rs274(SPINDLE_SELECT))
+
+
+_SPINDLE_REFUSALS = [
+    # line, our column, our message (rs274 refuses each line too, message in the comment)
+    ("M3 $1 S1000", 4, "$1 selects spindle 1, but the machine has one spindle (spindle 0)"),
+    # rs274: "Spindle ($) number out of range in M3 Command"
+    ("M3 $2", 4, "$2 selects spindle 2, but the machine has one spindle (spindle 0)"),
+    ("S200 $1", 6, "$1 selects spindle 1, but the machine has one spindle (spindle 0)"),
+    ("M3 $-2 S1000", 4, "$-2 selects spindle -2, but the machine has one spindle (spindle 0)"),
+    # rs274: "$ (spindle selection) word with no M3, M4, M5, M19, M51, ... to use it"
+    ("$0", 1, "$ (spindle selection) word with no M3, M4, M5 or S word to use it"),
+    ("G1 X1 F100 $0", 12, "$ (spindle selection) word with no M3, M4, M5 or S word"),
+    ("G97 $0", 5, "$ (spindle selection) word with no M3, M4, M5 or S word"),
+    # rs274: "Multiple spindle choice ($) words on one line"
+    ("S100 M3 $0 $0", 12, "multiple $ (spindle selection) words on one line"),
+]
+
+
+@pytest.mark.parametrize(("line", "col", "message"), _SPINDLE_REFUSALS,
+                         ids=[r[0] for r in _SPINDLE_REFUSALS])
+def test_another_spindle_number_is_refused_at_its_word(
+        tmp_path: Path, line: str, col: int, message: str) -> None:
+    """Any spindle but 0 (or $-1, all spindles) is refused at the ``$`` word, naming the one
+    spindle; and so is a ``$`` that no M3/M4/M5/S uses. rs274 (one spindle) refuses each of
+    these lines; live when it is installed."""
     program = tmp_path / "spindle.ngc"
     program.write_text(f"G21 G90\n{line}\nG0 X1\nM2\n")
-    assert "spindle" in (oracle.canon_moves(oracle.run_rs274(program)).error or "")
     with pytest.raises(minimill.GCodeError) as caught:
         parse_gcode_file(program)
-    assert caught.value.message.startswith("$ word (spindle selection)")
+    assert (caught.value.line, caught.value.col) == (2, col)
+    assert caught.value.message.startswith(message)
+    if shutil.which("rs274") is not None:
+        theirs = oracle.canon_moves(oracle.run_rs274(program))
+        assert theirs.error is not None and theirs.error_line.strip() == line  # type: ignore[union-attr]
+
+
+def test_another_spindle_number_exits_2_on_the_cli(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from minimill.cli import app
+
+    program = tmp_path / "spindle.ngc"
+    program.write_text("G21 G90\nM3 $1 S1000\nG1 X1 F100\nM2\n")
+    result = CliRunner().invoke(app, ["gcode", str(program)])
+    assert result.exit_code == 2
+    assert f"{program}:2:4: error: $1 selects spindle 1" in result.output
+    assert "Traceback" not in result.output
 
 
 # -- a T word that no M6 loads -------------------------------------------------------------------

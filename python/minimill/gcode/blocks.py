@@ -27,7 +27,6 @@ REFUSED_LETTERS = {
     "v": "V axis word: this machine has only X, Y and Z",
     "w": "W axis word: this machine has only X, Y and Z",
     "d": "D word (cutter radius compensation) is not supported",
-    "$": "$ word (spindle selection) is not supported: the machine has one spindle",
 }
 #: GRBL's system commands by the character after the ``$`` (its "$" command list): a
 #: GRBL sender runs them, a G-code interpreter does not.
@@ -37,8 +36,9 @@ GRBL_COMMANDS = {"h": "homing", "x": "alarm unlock", "j": "jog", "$": "settings"
 
 
 #: Where a GRBL system command starts in a normalised line: ``$`` and a command letter,
-#: ``$$``, ``$#``, or a setting ``$100=250`` (LinuxCNC's ``$`` takes a number alone).
-GRBL_COMMAND = re.compile(r"\$(?:[a-z$#]|\d+=)")
+#: ``$$`` or ``$#`` alone, or a setting ``$100=250`` (LinuxCNC's ``$`` takes a number,
+#: ``$0`` or ``$#<spindle>``).
+GRBL_COMMAND = re.compile(r"\$(?:[a-z]|[$#]\Z|\d+=)")
 
 
 def grbl_command_message(command: str) -> str:
@@ -268,8 +268,16 @@ def read_block(
                 words[upper] = value
                 cols[upper] = col
             continue
-        if ch == "$" and GRBL_COMMAND.match(text, start):
-            raise LineError(grbl_command_message(raw[col - 1:].strip()), col)
+        if ch == "$":
+            if GRBL_COMMAND.match(text, start):
+                raise LineError(grbl_command_message(raw[col - 1:].strip()), col)
+            # LinuxCNC's spindle-select word: the interpreter checks its value and its use
+            reader.pos += 1
+            if "$" in words:
+                raise LineError("multiple $ (spindle selection) words on one line", col)
+            words["$"] = reader.real_value()
+            cols["$"] = col
+            continue
         if ch in REFUSED_LETTERS:
             raise LineError(REFUSED_LETTERS[ch], col)
         if ch == "o":

@@ -986,8 +986,26 @@ def _check_word_usage(
         raise LineError("E word with no M66, M67 or M68 to use it", block.col("E"))
     if "H" in words and groups.get(8) != 430:
         raise LineError("H word with no G43 to use it", block.col("H"))
+    if "$" in words:
+        _check_spindle_select(block, m_codes)
     if non_modal == 100 and "L" not in words:
         raise LineError("G10 needs an L word (L2 or L20)", block.code_col(-1, "G", 100))
+
+
+def _check_spindle_select(block: Block, m_codes: set[int]) -> None:
+    """LinuxCNC's ``$`` word selects the spindle of an M3, M4, M5 or S word. The machine
+    has one spindle: ``$0`` names it and ``$-1`` (LinuxCNC's "all spindles") means it too,
+    as in ``rs274`` with one spindle; any other number is refused."""
+    value = block.words["$"]
+    col = block.col("$")
+    if not (m_codes & {3, 4, 5} or "S" in block.words):
+        raise LineError("$ (spindle selection) word with no M3, M4, M5 or S word to use it",
+                        col)
+    if value != int(value):
+        raise LineError(f"spindle number must be an integer, got ${value:g}", col)
+    if value not in (0.0, -1.0):
+        raise LineError(f"${value:g} selects spindle {value:g}, but the machine has one "
+                        "spindle (spindle 0): write $0 or leave the $ word out", col)
 
 
 def _has_axes(block: Block) -> bool:

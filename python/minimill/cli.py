@@ -114,6 +114,9 @@ def simulate_cmd(
                                            "machine coordinates of the program zero)."),
     fit: bool = typer.Option(False, "--fit", help="Centre the program in the travel (program "
                              "Z0 = stock top) and print the work offset used."),
+    max_hours: float = typer.Option(24.0, "--max-hours", help="Refuse (exit 2, before "
+                                    "simulating) a program planned longer than this, h "
+                                    "(a slip such as F0.001 plans days); inf: no bound."),
 ) -> None:
     """Simulate a G-code job on the machine and report how accurately it follows it.
 
@@ -130,6 +133,8 @@ def simulate_cmd(
             checks = fo.parse(fail_on, report_schema.keys())
         except fo.FailOnError as e:
             _fail(f"error: {e}")
+    if not max_hours > 0.0:
+        _fail(f"error: --max-hours must be a number of hours above 0, got {max_hours:g}")
     options = _gcode_options(units, tool_table, subroutine_path)
     m = _placed(job, load_machine(machine, preset), work_offset, fit, quiet=as_json,
                 gcode_options=options)
@@ -138,7 +143,8 @@ def simulate_cmd(
         with _user_errors(target):
             check_out_dir(target)
     with _user_errors(job), _progress_bar(enabled=not as_json) as progress:
-        result = run_job(job, m, progress=progress, gcode_options=options)
+        result = run_job(job, m, progress=progress, gcode_options=options,
+                         max_hours=max_hours)
     if as_json:
         typer.echo(result.to_json(), nl=False)
     else:

@@ -339,6 +339,7 @@ def run_job(
     progress: Callable[[float], None] | None = None,
     chunk_s: float = 2.0,
     gcode_options: dict[str, Any] | None = None,
+    max_hours: float | None = None,
 ) -> JobResult:
     """Simulate a G-code job on a machine (the default machine when ``None``).
 
@@ -346,7 +347,8 @@ def run_job(
     time (at most 2¹⁷ ticks, 26 s at 5 kHz; the chunking does not change the
     results); ``progress(fraction)`` is
     called after every chunk. ``gcode_options`` go to the interpreter
-    (`load_program`).
+    (`load_program`). With ``max_hours``, a program whose planned cycle time is longer is
+    refused before it is simulated (:func:`minimill.cycle_bound.check_cycle_time`).
 
     Raises :class:`minimill.GCodeError` for a bad program, a planner error for a
     path that leaves the travel, :class:`minimill.ConfigError` for a bad
@@ -364,6 +366,10 @@ def run_job(
             # Say why in terms of the whole program: its extents, the travel, the fix.
             placement.explain_soft_limit(source, machine, gcode_options)
         raise
+    if max_hours is not None:
+        from minimill.cycle_bound import check_cycle_time
+
+        check_cycle_time(motion, max_hours, lines, program.source)
     clamped = feed_clamp_warning(motion)
     if clamped is not None and clamped not in program.warnings:
         program.warnings.append(clamped)

@@ -301,7 +301,9 @@ def test_a_dense_path_gets_the_chip_load_warning_of_the_line_it_replaces(tmp_pat
     chip = "chip load above the tool's recommended 0.076 mm/tooth"
     assert [w for w in one if w.startswith(chip)]
     (warned,) = [w for w in dense if w.startswith(chip)]
-    over = [r for r in rows if r["feed_per_tooth_mm"] > 0.076]
+    # judged: the lines that removed material (session 12: the segment where the tool leaves
+    # the stock's edge touches it 0.6 ms, removing nothing, and is no chip load)
+    over = [r for r in rows if r["feed_per_tooth_mm"] > 0.076 and r["removed_volume_mm3"] > 0]
     assert over and all(r["cutting_time_s"] < MIN_JUDGED_CUT_S for r in over)
     listed = ", ".join(f"{r['line']} ({r['feed_per_tooth_mm']:.4g})" for r in over[:5])
     assert warned == f"{chip} on line {listed} and {len(over) - 5} more"
@@ -317,6 +319,70 @@ def test_a_graze_is_not_judged_a_run_of_short_lines_is() -> None:
     times = [0.002, 0.0, 0.003, 0.004, 0.005, 0.0, 0.011]
     rows = [{"line": i + 1, "cutting_time_s": t} for i, t in enumerate(times)]
     assert [[r["line"] for r in run] for run in judged_runs(rows)] == [[3, 4, 5], [7]]
+
+
+# -- rapids and retracts are no chip load --------------------------------------------------------
+
+#: A slot at F800 (line 5), a G0 retract (6), a G0 into the stock (7: a crash), a G0 back
+#: out (8), a second slot at F400 (11) and a G1 retract at F4000 (12), all at S4000.
+RAPIDS_IN_CUT = ("G21 G90\nM3 S4000\nG0 X0 Y0 Z5\nG1 Z-2 F200\nG1 X20 F800\nG0 Z5\n"
+                 "G0 X10 Y2 Z-1\nG0 Z5\nG0 X30 Y10\nG1 Z-1 F200\nG1 X40 F400\n"
+                 "G1 Z5 F4000\nM5\nM2\n")
+
+
+def test_rapid_and_retract_lines_get_no_chip_load_warning(tmp_path: Path) -> None:
+    """Session 12: `G0 Z5` out of a slot was named "chip load above the tool's recommended
+    0.076 mm/tooth on line 6 (0.1611)": the sleds' rapid speed over n·z, on a line that
+    removed 0 mm³. Feed per tooth by hand, F/(S·z) at S4000 and 2 teeth: line 5 F800 is
+    0.1 mm (above 0.076: named), line 11 F400 0.05 mm (not), the G1 retract F4000 on line 12
+    0.5 mm (a retract: not judged); the G0 on line 7 goes into the stock and is named as the
+    crash it is, not as a chip load; the G0 retracts 6 and 8 are not named at all."""
+    from typer.testing import CliRunner
+
+    from minimill.cli import app
+
+    tool = Machine.default().to_dict()["tool"]
+    teeth, chip_max_mm = tool["teeth"], tool["chip_load_max_m"] * 1e3
+    assert teeth == 2 and chip_max_mm == pytest.approx(0.076)
+    assert 800 / (4000 * teeth) > chip_max_mm > 400 / (4000 * teeth)
+    assert 4000 / (4000 * teeth) > chip_max_mm
+    program = tmp_path / "rapids.nc"
+    program.write_text(RAPIDS_IN_CUT)
+    result = CliRunner().invoke(app, ["simulate", str(program), "--fit", "--json"])
+    assert result.exit_code in (0, 1), result.output
+    report = json.loads(result.output[result.output.index("{"):])
+    warnings = report["warnings"]
+    (chip,) = [w for w in warnings if w.startswith("chip load above")]
+    assert re.fullmatch(r"chip load above the tool's recommended 0\.076 mm/tooth on line "
+                        r"5 \(0\.09\d*\)", chip), chip
+    (crash,) = [w for w in warnings if w.startswith("rapid moves (G0) cut the stock")]
+    assert crash.startswith("rapid moves (G0) cut the stock on line 7 (")
+    for line in (6, 7, 8, 12):
+        assert not [w for w in warnings if re.search(rf"\bline[^:]*\b{line} \(", w)
+                    and "chip" in w.split(" on line")[0]], warnings
+
+
+def test_only_feed_lines_that_removed_material_are_judged() -> None:
+    """`judged_runs` with the programmed cut lines: line 2 (a G0, not among them) and line 4
+    (a feed line that removed nothing) end runs; 3 alone (6 ms) is a graze, 5 + 6 (12 ms)
+    are judged."""
+    from minimill.cutting_table import judged_runs
+
+    rows = [{"line": i + 1, "cutting_time_s": t, "removed_volume_mm3": v}
+            for i, (t, v) in enumerate([(0.02, 1.0), (0.02, 1.0), (0.006, 0.1), (0.02, 0.0),
+                                        (0.006, 0.1), (0.006, 0.1)])]
+    cut = {1, 3, 4, 5, 6}
+    assert [[r["line"] for r in run] for run in judged_runs(rows, cut)] == [[1], [5, 6]]
+    assert [[r["line"] for r in run] for run in judged_runs(rows)] == [[1, 2, 3, 4, 5, 6]]
+
+
+def test_programmed_cut_lines_are_the_feeds_that_are_no_straight_retract() -> None:
+    """G0 lines, `G1 Z5` straight up and dwells are not cut lines; a plunge, a slot, an arc,
+    a ramp up in Z and X, and a canned cycle's line (its feed goes down) are."""
+    program = minimill.parse_gcode(
+        "G21 G90\nG0 X0 Y0 Z5\nG1 Z-1 F100\nG1 X10\nG2 X20 I5\nG1 X25 Z0\nG1 Z5\n"
+        "G4 P1\nG0 X30\nG81 X40 Z-2 R1 F100\nG80\nM2\n")
+    assert verdict.programmed_cut_lines(program) == {3, 4, 5, 6, 10}
 
 
 # -- lines LinuxCNC finds too long ---------------------------------------------------------------

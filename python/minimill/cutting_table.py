@@ -11,6 +11,7 @@ table").
 from __future__ import annotations
 
 import math
+from collections.abc import Collection
 from dataclasses import dataclass
 from typing import Any
 
@@ -146,16 +147,21 @@ class LineTable:
 MIN_JUDGED_CUT_S = 0.01
 
 
-def judged_runs(rows: list[dict[str, Any]]) -> list[list[dict[str, Any]]]:
+def judged_runs(rows: list[dict[str, Any]], cut_lines: Collection[int] | None = None
+                ) -> list[list[dict[str, Any]]]:
     """The runs of consecutive cutting rows (no line without cutting between them) that cut
     at least `MIN_JUDGED_CUT_S` together: what the per-line warnings judge. A dense path
     cuts a few ms per line (0.2 mm segments at 3 m/min: 4 ms): its lines are one cut,
-    judged as the one long line they replace would be; an isolated graze is not."""
+    judged as the one long line they replace would be; an isolated graze is not. With
+    ``cut_lines`` (`minimill.verdict.programmed_cut_lines`: lines with a feed move that is
+    not a straight retract), a cutting row is one of those lines that removed material; the
+    rest (G0 lines, retracts) cut nothing as programmed and end a run."""
     out: list[list[dict[str, Any]]] = []
     run: list[dict[str, Any]] = []
     run_s = 0.0
     for r in [*rows, None]:
-        if r is not None and r["cutting_time_s"] > 0:
+        if r is not None and r["cutting_time_s"] > 0 and (
+                cut_lines is None or (r["line"] in cut_lines and r["removed_volume_mm3"] > 0)):
             run.append(r)
             run_s += r["cutting_time_s"]
             continue
@@ -183,11 +189,13 @@ def _judge(r: dict[str, Any], hi: float, lo: float, rubs: bool, p_rated: float,
                          ).append(f"{ln} ({r['peak_power_w']:.4g} W)")
 
 
-def line_warnings(table: LineTable, tool: dict[str, Any], spindle: dict[str, Any]) -> list[str]:
+def line_warnings(table: LineTable, tool: dict[str, Any], spindle: dict[str, Any],
+                  cut_lines: Collection[int] | None = None) -> list[str]:
     """Warnings a process engineer acts on, one per kind listing the lines:
 
     The lines judged are those of `judged_runs` (a dense path is judged as the line it
-    replaces, a graze of a few ticks is not).
+    replaces, a graze of a few ticks is not; with ``cut_lines``, only feed lines that
+    removed material: no G0 line, no straight retract).
 
     - chip load: the commanded feed per tooth above ``tool.chip_load_max_m``, or the
       thickest chip a tooth really cut below ``tool.chip_load_min_m`` (on a line shorter
@@ -202,7 +210,7 @@ def line_warnings(table: LineTable, tool: dict[str, Any], spindle: dict[str, Any
     p_rated = spindle["rated_power_w"]
     t_rated = p_rated / (spindle["rated_speed_rpm"] * 2 * math.pi / 60)
     kinds: dict[str, list[str]] = {}
-    for run in judged_runs(table.rows):
+    for run in judged_runs(table.rows, cut_lines):
         # A line that cut 10 ms on its own is judged by its own chip; a shorter one by its
         # run's thickest: where a dense path enters or leaves the stock its segments cut
         # slivers of the one cut, they do not rub on their own.

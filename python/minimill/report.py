@@ -16,7 +16,13 @@ from minimill.cutters import tool_at_lines
 from minimill.gcode.spindle import overspeed_warning
 from minimill.planner.geometry import move_count
 from minimill.program import Program
-from minimill.verdict import MODEL_RANGE, assess, rapid_cut_warning, uncut_passage_warning
+from minimill.verdict import (
+    MODEL_RANGE,
+    assess,
+    programmed_cut_lines,
+    rapid_cut_warning,
+    uncut_passage_warning,
+)
 
 if TYPE_CHECKING:
     from rich.console import Console
@@ -146,7 +152,8 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
                                     chatter_assessed=judged)
         if not judged:
             cutting["worst_lines"] = table.worst(10)
-        warnings += line_warnings(table, cfg["tool"], cfg["spindle"])
+        warnings += line_warnings(table, cfg["tool"], cfg["spindle"],
+                                  programmed_cut_lines(program))
         for check in (rapid_cut_warning(table.rows, program),
                       uncut_passage_warning(table.rows, program, machine)):
             if check is not None:

@@ -142,6 +142,28 @@ def plausibility(report: dict[str, Any], machine: Machine) -> list[dict[str, Any
 _SHOWN = 5
 
 
+def _straight_up(cols: Any) -> np.ndarray:
+    """Per move of ``cols`` (`Program.columns`), whether it goes straight up (Z up, no X or
+    Y): a retract, on which the tool leaves the cut it made."""
+    step = np.asarray(cols.end) - np.asarray(cols.start)
+    return (step[:, 2] > 0) & (np.abs(step[:, :2]).max(axis=1) == 0)
+
+
+def programmed_cut_lines(program: Program) -> set[int]:
+    """The lines with a move that can cut as programmed: a feed or an arc (G1, G2, G3, a
+    canned cycle's feed) that is not a straight retract. The per-line chip-load, rubbing and
+    spindle warnings judge these lines only: a G0 runs at the traverse rate (in the stock
+    `rapid_cut_warning` names it as the crash it is), and on a retract the tool rises out of
+    its cut (what cuts on such a line is the sleds still catching up with the line before,
+    judged on that line), so a feed per tooth of the rapid or the retract is no chip load."""
+    if program.move_count() == 0:
+        return set()
+    cols = program.columns()
+    feeds = ((cols.code == KIND_CODES["feed"]) | (cols.code == KIND_CODES["arc_cw"])
+             | (cols.code == KIND_CODES["arc_ccw"]))
+    return set(np.asarray(cols.line)[feeds & ~_straight_up(cols)].tolist())
+
+
 def rapid_cut_warning(rows: list[dict[str, Any]], program: Program) -> str | None:
     """The warning naming the lines whose moves are all rapids (G0, no canned cycle) on
     which a tooth cut (``cutting_time_s`` > 0 in the per-line table ``rows``), or None.
@@ -158,8 +180,7 @@ def rapid_cut_warning(rows: list[dict[str, Any]], program: Program) -> str | Non
     cols = program.columns()
     line = np.asarray(cols.line)
     rapid = cols.code == KIND_CODES["rapid"]
-    step = np.asarray(cols.end) - np.asarray(cols.start)
-    retract = (step[:, 2] > 0) & (np.abs(step[:, :2]).max(axis=1) == 0)
+    retract = _straight_up(cols)
     only_rapid = set(line[rapid & ~retract].tolist()) - set(line[~rapid | retract].tolist())
     hits = [r for r in rows if r["line"] in only_rapid and r["cutting_time_s"] > 0]
     if not hits:

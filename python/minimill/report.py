@@ -19,6 +19,8 @@ from minimill.program import Program
 from minimill.verdict import (
     MODEL_RANGE,
     assess,
+    cycle_rapid_cut_warning,
+    cycle_rapid_cuts,
     programmed_cut_lines,
     rapid_cut_warning,
     uncut_passage_warning,
@@ -152,9 +154,12 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
                                     chatter_assessed=judged)
         if not judged:
             cutting["worst_lines"] = table.worst(10)
+        # a cycle line whose rapid crashed is named as a crash, not judged as a cut
+        crashed = cycle_rapid_cuts(raw.get("signals") or {}, trajectory, program, machine)
         warnings += line_warnings(table, cfg["tool"], cfg["spindle"],
-                                  programmed_cut_lines(program))
+                                  programmed_cut_lines(program) - set(crashed))
         for check in (rapid_cut_warning(table.rows, program),
+                      cycle_rapid_cut_warning(crashed),
                       uncut_passage_warning(table.rows, program, machine)):
             if check is not None:
                 warnings.append(check)

@@ -194,6 +194,72 @@ def rapid_cut_warning(rows: list[dict[str, Any]], program: Program) -> str | Non
             "the stock top)")
 
 
+def cycle_rapid_cuts(signals: dict[str, Any], plan: Any, program: Program,
+                     machine: Machine) -> dict[int, tuple[float, float]]:
+    """The canned-cycle lines (G73, G81-G89: rapids and feeds on one line) whose rapids,
+    other than the straight retracts, ran with the tool in the stock: line -> (seconds in
+    the cut, how far below the stock top the deepest such rapid ended, mm).
+
+    `rapid_cut_warning` judges lines of rapids alone; a cycle's line also feeds, so its
+    per-line figures cannot tell the drilling from the rapid to R. The recorded
+    ``cutting_force`` (a tooth cut a chip over the recorded tick) inside the planned time of
+    each such rapid can: an R plane below the stock top (a Z0 set on the table, an R copied
+    from another job) rapids the drill into the material, and at G99 the moves between holes
+    at R run through it; on the machine both are crashes. An R below the stock top over a
+    pocket already cut is no crash and is not named."""
+    from minimill import placement
+    from minimill.operations import cycle_lines
+    from minimill.planner.geometry import KIND_DWELL
+
+    force, t = signals.get("cutting_force"), signals.get("t")
+    if force is None or t is None or len(t) < 2 or program.move_count() == 0:
+        return {}
+    cycles = cycle_lines(program)
+    geo, profiles = plan.geometry, plan.profiles
+    if not cycles or len(geo) == 0:
+        return {}
+    cols = program.columns()
+    index = np.asarray(geo.move_index, dtype=np.int64)
+    line = np.asarray(cols.line)[index]
+    judged = ((cols.code[index] == KIND_CODES["rapid"]) & ~_straight_up(cols)[index]
+              & np.isin(line, sorted(cycles)) & (np.asarray(geo.kind) != KIND_DWELL))
+    if not judged.any():
+        return {}
+    t = np.asarray(t, dtype=np.float64)
+    cutting = np.linalg.norm(np.asarray(force, dtype=np.float64), axis=1) > 0.0
+    counted = np.concatenate([[0], np.cumsum(cutting)])
+    start = np.searchsorted(t, np.asarray(profiles.t_start)[judged], side="left")
+    stop = np.searchsorted(t, np.asarray(profiles.t_end)[judged], side="left")
+    ticks = counted[stop] - counted[start]
+    if not ticks.any():
+        return {}
+    interval = float(t[1] - t[0])
+    top = float(placement.stock_work_mm(machine, program)[1][2]) + machine.work_offset_mm[2]
+    end_z = np.asarray(geo.p1)[judged, 2] * 1e3
+    hits: dict[int, tuple[float, float]] = {}
+    for number, n, z in zip(line[judged].tolist(), ticks.tolist(), end_z.tolist(), strict=True):
+        if n > 0:
+            seconds, depth = hits.get(number, (0.0, -math.inf))
+            hits[number] = (seconds + n * interval, max(depth, top - z))
+    return hits
+
+
+def cycle_rapid_cut_warning(hits: dict[int, tuple[float, float]]) -> str | None:
+    """The warning naming the lines of `cycle_rapid_cuts`, or None."""
+    if not hits:
+        return None
+    shown = ", ".join(
+        f"{number} ({seconds:.3g} s in the cut"
+        + (f", down to {depth:.3g} mm below the stock top" if depth > 0 else "") + ")"
+        for number, (seconds, depth) in list(hits.items())[:_SHOWN])
+    more = f" and {len(hits) - _SHOWN} more" if len(hits) > _SHOWN else ""
+    return (f"canned-cycle rapids cut the stock on line {shown}{more}: the rapid to the R "
+            "plane, or between holes at R (G99), runs in the material, so on the machine "
+            "this is a crash (put R above the stock top: an absolute Z in G90, measured from "
+            "the cycle's start Z in G91; check the work offset's Z: program Z0 on the stock "
+            "top)")
+
+
 def uncut_passage_warning(rows: list[dict[str, Any]], program: Program,
                           machine: Machine) -> str | None:
     """The warning naming the lines where the tool went through stock (``removed_volume_mm3``

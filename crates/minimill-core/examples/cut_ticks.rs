@@ -130,11 +130,15 @@ fn run_in(c: &mut CuttingProcess, ticks: usize) -> u64 {
     let [mut x, mut y, z] = start();
     let (mut dir, mut row_left, mut step_left) = (1.0, ROW, 0.0);
     for k in 0..ticks {
-        let vel = if step_left > 0.0 {
+        // Through memory: the register move that builds `[dir·FEED, 0]` here otherwise
+        // (VEX `vmovq xmm, xmm`, 66 0F D6) is one valgrind 3.19 cannot decode, and the
+        // instruction counts of `valgrind --tool=callgrind` are how a change to the tick
+        // is measured on a noisy machine.
+        let vel = std::hint::black_box(if step_left > 0.0 {
             [0.0, FEED, 0.0]
         } else {
             [dir * FEED, 0.0, 0.0]
-        };
+        });
         let pos = [x, y, z];
         let f = c.tick(k as f64 * ts, 1, RPM, &pos, &vel, &pos, &vel);
         for v in f {

@@ -431,10 +431,10 @@ pub struct CuttingProcess {
     fine: [Option<ToolMode>; 3],
     /// Sub-steps left to step with the ramp after such a one (`RAMP_AFTER_EVENT`).
     ramp_left: usize,
-    /// The delay line's X and Y at `lag·j` read ahead for the tick's sub-step ends
-    /// ([`History::read_ahead`]): `ahead[2(j(n + 1) + i) + c]` for coordinate `c`
-    /// after `i` pushes.
-    ahead: Vec<f64>,
+    /// The delay line's XY at `lag·(j + 1)` read ahead for the tick's sub-step ends
+    /// ([`History::read_ahead_rows`]): `ahead[i][j]` after `i` pushes, a sub-step's
+    /// delayed points side by side (one copy for its teeth).
+    ahead: Vec<[[f64; 2]; REGEN_PERIODS]>,
     /// The force on the tool at the two sub-step ends before the present one,
     /// `[F_{k−2}, F_{k−1}]`, N: the modes' cubic force hold ([`mode`]).
     force_history: [[f64; 3]; 2],
@@ -657,7 +657,7 @@ impl CuttingProcess {
             last_cut_t: f64::NEG_INFINITY,
             force: [0.0; 3],
             force_history: [[0.0; 3]; 2],
-            ahead: vec![0.0; 2 * REGEN_PERIODS * (n_sub + 1)],
+            ahead: vec![[[0.0; 2]; REGEN_PERIODS]; n_sub + 1],
             fine,
             ramp_left: 0,
             lines: LineTable::default(),
@@ -932,7 +932,6 @@ impl CuttingProcess {
         // only near the stock). At any number of sub-steps: a rigid tool's 3 as
         // fast as the per-sub-step reads of the line before b79c22b, 18 a tick
         // 5–8 % faster than those (`examples/cut_ticks`, BENCHMARKS.md session 11).
-        let n1 = self.n_sub + 1;
         let ahead = near
             && stencils
                 .iter()
@@ -940,8 +939,8 @@ impl CuttingProcess {
         if ahead {
             for (j, s) in stencils.iter().enumerate() {
                 if let Some(s) = s {
-                    let xy = &mut self.ahead[2 * j * n1..(2 * j + 2) * n1];
-                    self.history.read_ahead(s, self.n_sub, xy);
+                    self.history
+                        .read_ahead_rows(s, self.n_sub, &mut self.ahead, j);
                 }
             }
         }
@@ -1387,9 +1386,7 @@ impl CuttingProcess {
         stencils: &[Option<Stencil>; REGEN_PERIODS],
     ) -> [[f64; 2]; REGEN_PERIODS] {
         if ahead {
-            let n1 = self.n_sub + 1;
-            let a = &self.ahead[..2 * REGEN_PERIODS * n1];
-            std::array::from_fn(|j| [a[2 * (j * n1 + i)], a[2 * (j * n1 + i) + 1]])
+            self.ahead[i]
         } else {
             self.delays(lag, stencils)
         }

@@ -188,6 +188,59 @@ impl History {
             }
         }
     }
+
+    /// [`History::read_ahead`] into column `j` of rows of `J` points: `out[i][j]` is the
+    /// XY after `i = 0..=n` pushes (`out` at least `n + 1` rows long), so that a sub-step's
+    /// `J` delayed points lie side by side (one copy for the sub-step, where the layout
+    /// of `read_ahead` takes `J` strided pairs). The same products and sums in the same
+    /// order as [`History::read`], so the same numbers to the bit; two rows at a time
+    /// (four numbers along the array, they vectorise).
+    #[inline(always)]
+    pub fn read_ahead_rows<const J: usize>(
+        &self,
+        s: &Stencil,
+        n: usize,
+        out: &mut [[[f64; 2]; J]],
+        j: usize,
+    ) {
+        debug_assert!(s.m >= n && out.len() > n && j < J);
+        let [w0, w1, w2, w3] = s.w;
+        let i3 = self.index_back(s.m + 3);
+        let rows = &mut out[..n + 1];
+        if let Some(v) = self.xy.get(2 * i3..2 * i3 + 2 * (n + 1) + 6) {
+            // Row `i` reads `v[2i..2i + 8]`: the samples `d, c, b, a` (oldest first).
+            let mut pairs = rows.chunks_exact_mut(2);
+            let mut k = 0;
+            for r in &mut pairs {
+                let q: &[f64; 10] = v[k..k + 10].try_into().expect("ten samples");
+                let at = |o: usize| -> [f64; 4] { [q[o], q[o + 1], q[o + 2], q[o + 3]] };
+                let (a, b, c, d) = (at(6), at(4), at(2), at(0));
+                let o = [0, 1, 2, 3].map(|l| w0 * a[l] + w1 * b[l] + w2 * c[l] + w3 * d[l]);
+                r[0][j] = [o[0], o[1]];
+                r[1][j] = [o[2], o[3]];
+                k += 4;
+            }
+            for r in pairs.into_remainder() {
+                let q = &v[k..k + 8];
+                r[j] = [
+                    w0 * q[6] + w1 * q[4] + w2 * q[2] + w3 * q[0],
+                    w0 * q[7] + w1 * q[5] + w2 * q[3] + w3 * q[1],
+                ];
+            }
+        } else {
+            // Straddling the ring's end (once per turn of the ring).
+            let cap = self.capacity();
+            let at = |k: usize, c: usize| {
+                let i = i3 + k;
+                self.xy[2 * (if i >= cap { i - cap } else { i }) + c]
+            };
+            for (k, r) in rows.iter_mut().enumerate() {
+                r[j] = std::array::from_fn(|c| {
+                    w0 * at(k + 3, c) + w1 * at(k + 2, c) + w2 * at(k + 1, c) + w3 * at(k, c)
+                });
+            }
+        }
+    }
 }
 
 /// The cubic Lagrange stencil of [`History::delayed`]: samples `m .. m+3`
@@ -286,43 +339,56 @@ mod tests {
         }
     }
 
-    /// `read_ahead` gives what `read` gives after each of the next `n` pushes, to the
-    /// bit, for stencils reaching `n` samples back or more, with and without the
-    /// samples straddling the ring's end.
+    /// `read_ahead` (and `read_ahead_rows`, at an odd and an even number of rows) gives
+    /// what `read` gives after each of the next `n` pushes, to the bit, for stencils
+    /// reaching `n` samples back or more, with and without the samples straddling the
+    /// ring's end.
     #[test]
     fn read_ahead_equals_read_after_the_pushes() {
         let sample = |k: usize| {
             let t = k as f64 * 1e-4;
             [(700.0 * t).sin(), (300.0 * t).cos(), t * t]
         };
-        let mut h = History::new(50);
-        let n = 6;
-        let mut k = 0;
         let mut checked = 0;
-        for start in 0..120 {
-            while k < start {
-                h.push(sample(k));
-                k += 1;
-            }
-            for lag in [7.0, 7.5, 20.25, 45.9] {
-                let Some(s) = h.stencil(lag) else { continue };
-                if s.back() < n {
-                    continue;
+        for n in [5, 6] {
+            let mut h = History::new(50);
+            let mut k = 0;
+            for start in 0..120 {
+                while k < start {
+                    h.push(sample(k));
+                    k += 1;
                 }
-                let mut xy = [0.0; 14];
-                h.read_ahead(&s, n, &mut xy);
-                let mut g = h.clone();
-                for i in 0..=n {
-                    let r = g.read(&s);
-                    assert_eq!(
-                        (xy[2 * i].to_bits(), xy[2 * i + 1].to_bits()),
-                        (r[0].to_bits(), r[1].to_bits())
-                    );
-                    g.push(sample(1000 + i));
+                for lag in [7.0, 7.5, 20.25, 45.9] {
+                    let Some(s) = h.stencil(lag) else { continue };
+                    if s.back() < n {
+                        continue;
+                    }
+                    let mut xy = [0.0; 14];
+                    h.read_ahead(&s, n, &mut xy);
+                    // The rows' layout, in each column: the same numbers.
+                    for j in 0..3 {
+                        let mut rows = [[[f64::NAN; 2]; 3]; 7];
+                        h.read_ahead_rows(&s, n, &mut rows, j);
+                        for (i, r) in rows[..=n].iter().enumerate() {
+                            assert_eq!(
+                                (r[j][0].to_bits(), r[j][1].to_bits()),
+                                (xy[2 * i].to_bits(), xy[2 * i + 1].to_bits())
+                            );
+                        }
+                    }
+                    let mut g = h.clone();
+                    for i in 0..=n {
+                        let r = g.read(&s);
+                        assert_eq!(
+                            (xy[2 * i].to_bits(), xy[2 * i + 1].to_bits()),
+                            (r[0].to_bits(), r[1].to_bits())
+                        );
+                        g.push(sample(1000 + i));
+                    }
+                    checked += 1;
                 }
-                checked += 1;
             }
         }
-        assert!(checked > 300);
+        assert!(checked > 600);
     }
 }

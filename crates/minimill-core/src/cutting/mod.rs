@@ -435,6 +435,8 @@ pub struct CuttingProcess {
     /// ([`History::read_ahead_rows`]): `ahead[i][j]` after `i` pushes, a sub-step's
     /// delayed points side by side (one copy for its teeth).
     ahead: Vec<[[f64; 2]; REGEN_PERIODS]>,
+    /// The delay line's stencils at the lags the ticks read, kept while the lag holds.
+    stencils: Stencils,
     /// The force on the tool at the two sub-step ends before the present one,
     /// `[F_{k−2}, F_{k−1}]`, N: the modes' cubic force hold ([`mode`]).
     force_history: [[f64; 3]; 2],
@@ -658,6 +660,7 @@ impl CuttingProcess {
             force: [0.0; 3],
             force_history: [[0.0; 3]; 2],
             ahead: vec![[[0.0; 2]; REGEN_PERIODS]; n_sub + 1],
+            stencils: Stencils::at(f64::NAN),
             fine,
             ramp_left: 0,
             lines: LineTable::default(),
@@ -921,11 +924,17 @@ impl CuttingProcess {
             self.history.push(p);
             self.started = true;
         }
-        // The delays are read at fixed lags over the tick: their stencils once.
-        let mut stencils = [None; REGEN_PERIODS];
-        for (j, s) in stencils.iter_mut().enumerate() {
-            *s = self.history.stencil(lag * (j + 1) as f64);
+        // The delays are read at fixed lags over the tick: their stencils once, and
+        // kept for the next ticks at the same lag ([`Stencils`]).
+        if self.stencils.lag.to_bits() != lag.to_bits() {
+            self.stencils = Stencils::at(lag);
         }
+        for (j, s) in self.stencils.main.iter_mut().enumerate() {
+            if s.is_none() {
+                *s = self.history.stencil(lag * (j + 1) as f64);
+            }
+        }
+        let stencils = self.stencils.main;
         // When every stencil reaches past the tick's sub-steps, the samples they
         // read are all in the line already: read them for the whole tick at once,
         // in one pass along the line (off the sub-steps' path; the teeth read them
@@ -1072,9 +1081,13 @@ impl CuttingProcess {
             dir = dir.next();
             let p1 = point(tau + delta, &qp);
             self.history.push(p1);
+            let old1 = if near {
+                self.delays_at(ahead, k + 1, lag, &stencils)
+            } else {
+                [[0.0; 2]; REGEN_PERIODS]
+            };
             let (mut f1, cut1, mut m1, mask1) = if near {
-                let old = self.delays_at(ahead, k + 1, lag, &stencils);
-                let e = self.teeth(&p1, dir.dir, &old, sense, pd, vp, advance);
+                let e = self.teeth(&p1, dir.dir, &old1, sense, pd, vp, advance);
                 if e.cut {
                     fig.max_chip_m = fig.max_chip_m.max(e.h_max);
                     fig.chip_sum_m += e.h_sum;
@@ -1097,6 +1110,7 @@ impl CuttingProcess {
                     sense,
                     pd,
                     advance,
+                    old: &old1,
                 };
                 let (fe, me, f_mean, m_mean) = self.split(&step, f0, m0);
                 (f1, m1) = (fe, me);
@@ -1220,8 +1234,9 @@ impl CuttingProcess {
     /// as a sub-step's `(f0 + f1)/2`). The delay line holds the sub-step's predicted
     /// end point as its newest sample: a mini-step `i` of `n` reads it `lag + (n − i)/n`
     /// back (until the line reaches that far back, in a job's first tooth periods, at
-    /// the sub-step end's lag, as [`CuttingProcess::teeth`] without a stencil). The
-    /// chip statistics stay the sub-step end's.
+    /// the sub-step end's lag, as [`CuttingProcess::teeth`] without a stencil): the last
+    /// mini-step's are the sub-step end's (`step.old`), the others' stencils are kept
+    /// ([`Stencils`]). The chip statistics stay the sub-step end's.
     #[inline(never)]
     fn split(&mut self, step: &Substep, f0: [f64; 3], m0: f64) -> ([f64; 3], f64, [f64; 3], f64) {
         let n = EVENT_SPLIT;
@@ -1252,14 +1267,24 @@ impl CuttingProcess {
                 step.sled[2] + step.sled_vel[2] * tau + q[2],
             ];
             let (s, c) = (self.phase + step.dtheta * i as f64 * h).sin_cos();
-            let back = (n - i) as f64 * h;
-            let old = std::array::from_fn(|j| {
-                let lag = step.lag * (j + 1) as f64 + back;
-                match self.history.stencil(lag) {
-                    Some(st) => self.history.read(&st),
-                    None => self.history.delayed(step.lag * (j + 1) as f64),
-                }
-            });
+            // The last mini-step's delays are the sub-step end's (`lag·j + 0`, the same
+            // stencil or the same fallback); the others' stencils are kept ([`Stencils`]).
+            let old = if i == n {
+                *step.old
+            } else {
+                debug_assert_eq!(self.stencils.lag.to_bits(), step.lag.to_bits());
+                let back = (n - i) as f64 * h;
+                let (history, kept) = (&self.history, &mut self.stencils.mini[i - 1]);
+                std::array::from_fn(|j| {
+                    if kept[j].is_none() {
+                        kept[j] = history.stencil(step.lag * (j + 1) as f64 + back);
+                    }
+                    match &kept[j] {
+                        Some(st) => history.read(st),
+                        None => history.delayed(step.lag * (j + 1) as f64),
+                    }
+                })
+            };
             let e = self.teeth(&p, (c, s), &old, step.sense, step.pd, v, step.advance);
             for a in 0..3 {
                 if let Some(m) = &self.fine[a] {
@@ -1593,6 +1618,34 @@ struct Substep<'a> {
     sense: f64,
     pd: f64,
     advance: Option<[f64; 2]>,
+    /// The delays at the sub-step's end ([`CuttingProcess::delays_at`]).
+    old: &'a [[f64; 2]; REGEN_PERIODS],
+}
+
+/// The delay line's stencils ([`History::stencil`]) at the lags the ticks read while the
+/// tooth period is `lag` sub-steps: `main[j]` at `lag·(j + 1)` (the sub-step ends'),
+/// `mini[i − 1][j]` at `lag·(j + 1) + (n − i)/n` (the mini-steps `i < n` of
+/// [`CuttingProcess::split`]); `None`: not given (yet; asked again at the next use). A
+/// stencil the line gives once it gives at every later instant (the line only grows), so
+/// a kept one is the one computed afresh: the same numbers, with the floor and the
+/// weights computed once for the job's stretch at one speed instead of at every tick
+/// and split.
+#[derive(Debug, Clone, Copy)]
+struct Stencils {
+    lag: f64,
+    main: [Option<Stencil>; REGEN_PERIODS],
+    mini: [[Option<Stencil>; REGEN_PERIODS]; EVENT_SPLIT - 1],
+}
+
+impl Stencils {
+    /// None kept yet, for the lag `lag`.
+    fn at(lag: f64) -> Self {
+        Stencils {
+            lag,
+            main: [None; REGEN_PERIODS],
+            mini: [[None; REGEN_PERIODS]; EVENT_SPLIT - 1],
+        }
+    }
 }
 
 /// What the teeth do at one instant.

@@ -1237,8 +1237,41 @@ impl CuttingProcess {
     /// the sub-step end's lag, as [`CuttingProcess::teeth`] without a stencil): the last
     /// mini-step's are the sub-step end's (`step.old`), the others' stencils are kept
     /// ([`Stencils`]). The chip statistics stay the sub-step end's.
+    ///
+    /// Out of the tick's loop, so not compiled with it for AVX2 (the job's tick loop,
+    /// `examples/cut_ticks`): it is compiled for AVX2 itself where the CPU has it (the
+    /// same operations on the same numbers, no FMA: the same bits; its floors, the
+    /// probes' conversions in one instruction each).
     #[inline(never)]
     fn split(&mut self, step: &Substep, f0: [f64; 3], m0: f64) -> ([f64; 3], f64, [f64; 3], f64) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.split_avx2(step, f0, m0) };
+        }
+        self.split_in(step, f0, m0)
+    }
+
+    /// [`CuttingProcess::split`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn split_avx2(
+        &mut self,
+        step: &Substep,
+        f0: [f64; 3],
+        m0: f64,
+    ) -> ([f64; 3], f64, [f64; 3], f64) {
+        self.split_in(step, f0, m0)
+    }
+
+    /// [`CuttingProcess::split`]'s body.
+    #[inline(always)]
+    fn split_in(
+        &mut self,
+        step: &Substep,
+        f0: [f64; 3],
+        m0: f64,
+    ) -> ([f64; 3], f64, [f64; 3], f64) {
         let n = EVENT_SPLIT;
         let h = 1.0 / n as f64;
         let mut z = [nalgebra::Vector2::zeros(); 3];
@@ -1275,15 +1308,17 @@ impl CuttingProcess {
                 debug_assert_eq!(self.stencils.lag.to_bits(), step.lag.to_bits());
                 let back = (n - i) as f64 * h;
                 let (history, kept) = (&self.history, &mut self.stencils.mini[i - 1]);
-                std::array::from_fn(|j| {
-                    if kept[j].is_none() {
-                        kept[j] = history.stencil(step.lag * (j + 1) as f64 + back);
+                let mut old = [[0.0; 2]; REGEN_PERIODS];
+                for (j, (o, st)) in old.iter_mut().zip(kept).enumerate() {
+                    if st.is_none() {
+                        *st = history.stencil(step.lag * (j + 1) as f64 + back);
                     }
-                    match &kept[j] {
+                    *o = match st {
                         Some(st) => history.read(st),
                         None => history.delayed(step.lag * (j + 1) as f64),
-                    }
-                })
+                    };
+                }
+                old
             };
             let e = self.teeth(&p, (c, s), &old, step.sense, step.pd, v, step.advance);
             for a in 0..3 {

@@ -136,7 +136,7 @@ impl History {
     }
 
     /// The interpolated XY at `s` (see [`History::stencil`]).
-    #[inline]
+    #[inline(always)]
     pub fn read(&self, s: &Stencil) -> [f64; 2] {
         let [w0, w1, w2, w3] = s.w;
         // The four samples `m + 3, …, m` back lie side by side in the ring unless

@@ -263,7 +263,10 @@ impl Grid {
         if u < 0.0 || v < 0.0 {
             return None;
         }
-        let (i, j) = (u as usize, v as usize);
+        // Through i64: one conversion instruction and its saturation, where the one to
+        // usize takes two and a blend; the same cell (u, v ≥ 0 or NaN here: NaN gives 0
+        // either way, and a value past i64 gives i64::MAX, past the map as well).
+        let (i, j) = (u as i64 as usize, v as i64 as usize);
         (i < self.nx && j < self.ny).then_some((i, j))
     }
 
@@ -664,8 +667,10 @@ impl Stock {
     #[inline(always)]
     fn near_pending(&self, i: usize, j: usize) -> bool {
         let b = &self.pend_box;
-        let xc = self.g.x0 + (i as f64 + 0.5) * self.g.cx;
-        let yc = self.g.y0 + (j as f64 + 0.5) * self.g.cy;
+        // The indices are below the map's size (< 2²⁴): through i64, exactly the same
+        // numbers with one conversion instruction each.
+        let xc = self.g.x0 + (i as i64 as f64 + 0.5) * self.g.cx;
+        let yc = self.g.y0 + (j as i64 as f64 + 0.5) * self.g.cy;
         let dx = (b[0] - xc).max(xc - b[1]).max(0.0);
         let dy = (b[2] - yc).max(yc - b[3]).max(0.0);
         dx * dx + dy * dy <= b[4]

@@ -994,6 +994,7 @@ impl CuttingProcess {
         };
         // The first sub-step's Heun predictor (the force at the tick's start held);
         // each sub-step's corrector gives the next one's ([`ToolMode::step_cubic`]).
+        // Only a modal axis's is ever set: a rigid axis's stays 0.
         let mut zp = [nalgebra::Vector2::zeros(); 3];
         for i in 0..3 {
             if let Some(m) = &self.modes[i] {
@@ -1067,16 +1068,10 @@ impl CuttingProcess {
             }
             // Heun: the modes predicted with F0 held (`zp`), F1 evaluated there, the
             // step corrected with the cubic through the last four samples.
-            let mut qp = q;
-            let mut vp = [0.0; 2];
-            for i in 0..3 {
-                if self.modes[i].is_some() {
-                    qp[i] = zp[i][0];
-                    if i < 2 {
-                        vp[i] = zp[i][1];
-                    }
-                }
-            }
+            // The predicted deflection and velocity are the modal axes' `zp`; a rigid
+            // axis's `zp` stays 0, as its `q` does (the same numbers, no test per axis).
+            let qp = [zp[0][0], zp[1][0], zp[2][0]];
+            let vp = [zp[0][1], zp[1][1]];
             let phase1 = wrap_angle(self.phase + dtheta);
             dir = dir.next();
             let p1 = point(tau + delta, &qp);

@@ -1431,7 +1431,7 @@ impl CuttingProcess {
 
     /// The tool point's XY one to `REGEN_PERIODS` tooth periods before the tick's
     /// sub-step end `i` (0: its start): read ahead for the tick (`ahead`,
-    /// [`History::read_ahead`]) or from the `stencils` ([`CuttingProcess::delays`]).
+    /// [`History::read_ahead_rows`]) or from the `stencils` ([`CuttingProcess::delays`]).
     #[inline(always)]
     fn delays_at(
         &self,

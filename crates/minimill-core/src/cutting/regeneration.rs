@@ -68,22 +68,22 @@ impl History {
     /// Append the newest sample (its Z is not kept).
     #[inline]
     pub fn push(&mut self, p: [f64; 3]) {
-        self.head += 1;
-        if self.head == self.capacity() {
-            self.head = 0;
-        }
+        let cap = self.capacity();
+        self.head = if self.head + 1 == cap {
+            0
+        } else {
+            self.head + 1
+        };
         self.replace_newest(p);
-        if self.len < self.capacity() {
-            self.len += 1;
-        }
+        self.len += usize::from(self.len < cap);
     }
 
     /// Overwrite the newest sample (a corrected value for the same instant).
     #[inline]
     pub fn replace_newest(&mut self, p: [f64; 3]) {
+        // One bounds check for the pair (`head < capacity`).
         let i = 2 * self.head;
-        self.xy[i] = p[0];
-        self.xy[i + 1] = p[1];
+        self.xy[i..i + 2].copy_from_slice(&[p[0], p[1]]);
     }
 
     /// Ring index of the sample `k` steps back (0 = newest), `k < capacity`.

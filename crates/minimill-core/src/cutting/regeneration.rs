@@ -39,7 +39,7 @@ pub fn chip_thickness(dp: [f64; 2], cos_t: f64, sin_t: f64) -> f64 {
 /// Ring buffer of past tool-point positions at a fixed sub-step: their X and Y side by
 /// side (`xy[2i]`, `xy[2i + 1]`), the only coordinates the chips read. A stencil's four
 /// samples are then eight neighbouring numbers (a sub-step's [`History::read`]), and a
-/// tick's delayed reads run along the one array ([`History::read_ahead`]).
+/// tick's delayed reads run along the one array ([`History::read_ahead_rows`]).
 #[derive(Debug, Clone)]
 pub struct History {
     xy: Vec<f64>,
@@ -155,46 +155,14 @@ impl History {
     }
 
     /// What [`History::read`] of `s` gives now and after each of the next `n` pushes,
-    /// X and Y side by side: `xy[2i]`, `xy[2i + 1]` after `i = 0..=n` pushes (`xy` at
-    /// least `2(n + 1)` long), when every sample those reads take is in the buffer
-    /// already — the stencil reaches `n` or more samples back (`s.back() ≥ n`): then
-    /// the pushes do not change what they read (the ring keeps `capacity − 1 ≥ m + 3`
-    /// samples behind the newest). The same products and sums in the same order as
-    /// `read`, so the same numbers to the bit; one pass along the array (it
-    /// vectorises) instead of one stencil per sub-step on the sub-step's own path.
-    #[inline(always)]
-    pub fn read_ahead(&self, s: &Stencil, n: usize, xy: &mut [f64]) {
-        debug_assert!(s.m >= n && xy.len() >= 2 * (n + 1));
-        let [w0, w1, w2, w3] = s.w;
-        // After `i` pushes the stencil's oldest sample is the ring's `i3 + i`.
-        let i3 = self.index_back(s.m + 3);
-        let out = &mut xy[..2 * (n + 1)];
-        let len = out.len();
-        if let Some(v) = self.xy.get(2 * i3..2 * i3 + len + 6) {
-            let (d, c, b, a) = (&v[..len], &v[2..len + 2], &v[4..len + 4], &v[6..len + 6]);
-            for (i, o) in out.iter_mut().enumerate() {
-                *o = w0 * a[i] + w1 * b[i] + w2 * c[i] + w3 * d[i];
-            }
-        } else {
-            // Straddling the ring's end (once per turn of the ring).
-            let cap = self.capacity();
-            let at = |k: usize, c: usize| {
-                let i = i3 + k;
-                self.xy[2 * (if i >= cap { i - cap } else { i }) + c]
-            };
-            for (i, o) in out.iter_mut().enumerate() {
-                let (k, c) = (i / 2, i % 2);
-                *o = w0 * at(k + 3, c) + w1 * at(k + 2, c) + w2 * at(k + 1, c) + w3 * at(k, c);
-            }
-        }
-    }
-
-    /// [`History::read_ahead`] into column `j` of rows of `J` points: `out[i][j]` is the
-    /// XY after `i = 0..=n` pushes (`out` at least `n + 1` rows long), so that a sub-step's
-    /// `J` delayed points lie side by side (one copy for the sub-step, where the layout
-    /// of `read_ahead` takes `J` strided pairs). The same products and sums in the same
-    /// order as [`History::read`], so the same numbers to the bit; two rows at a time
-    /// (four numbers along the array, they vectorise).
+    /// into column `j` of rows of `J` points: `out[i][j]` is the XY after `i = 0..=n`
+    /// pushes (`out` at least `n + 1` rows long), so that a sub-step's `J` delayed points
+    /// lie side by side (one copy for the sub-step). Valid when every sample those reads
+    /// take is in the buffer already — the stencil reaches `n` or more samples back
+    /// (`s.back() ≥ n`): then the pushes do not change what they read (the ring keeps
+    /// `capacity − 1 ≥ m + 3` samples behind the newest). The same products and sums in
+    /// the same order as `read`, so the same numbers to the bit; one pass along the
+    /// array, two rows at a time (four numbers along it, they vectorise).
     #[inline(always)]
     pub fn read_ahead_rows<const J: usize>(
         &self,
@@ -339,7 +307,7 @@ mod tests {
         }
     }
 
-    /// `read_ahead` (and `read_ahead_rows`, at an odd and an even number of rows) gives
+    /// `read_ahead_rows` (at an odd and an even number of rows, in every column) gives
     /// what `read` gives after each of the next `n` pushes, to the bit, for stencils
     /// reaching `n` samples back or more, with and without the samples straddling the
     /// ring's end.
@@ -363,27 +331,20 @@ mod tests {
                     if s.back() < n {
                         continue;
                     }
-                    let mut xy = [0.0; 14];
-                    h.read_ahead(&s, n, &mut xy);
-                    // The rows' layout, in each column: the same numbers.
+                    // Each column of the rows' layout: what `read` gives after each push.
                     for j in 0..3 {
                         let mut rows = [[[f64::NAN; 2]; 3]; 7];
                         h.read_ahead_rows(&s, n, &mut rows, j);
+                        let mut g = h.clone();
                         for (i, r) in rows[..=n].iter().enumerate() {
+                            let want = g.read(&s);
                             assert_eq!(
                                 (r[j][0].to_bits(), r[j][1].to_bits()),
-                                (xy[2 * i].to_bits(), xy[2 * i + 1].to_bits())
+                                (want[0].to_bits(), want[1].to_bits()),
+                                "lag {lag}, n {n}, column {j}, after {i} pushes"
                             );
+                            g.push(sample(1000 + i));
                         }
-                    }
-                    let mut g = h.clone();
-                    for i in 0..=n {
-                        let r = g.read(&s);
-                        assert_eq!(
-                            (xy[2 * i].to_bits(), xy[2 * i + 1].to_bits()),
-                            (r[0].to_bits(), r[1].to_bits())
-                        );
-                        g.push(sample(1000 + i));
                     }
                     checked += 1;
                 }

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from minimill.gcode.errors import GCodeError
+from minimill.gcode.lexer import normalize_line
 from minimill.planner.geometry import KIND_ARC, KIND_DWELL
 
 #: The default bound on the planned cycle time, h (see the module's note).
@@ -33,18 +34,11 @@ def _hours(seconds: float) -> str:
 
 
 def _word_col(text: str, letter: str) -> int:
-    """1-based column of the first ``letter`` word outside comments in a source line, or 0."""
-    depth = 0
-    for i, ch in enumerate(text):
-        if ch == "(":
-            depth += 1
-        elif ch == ")":
-            depth = max(0, depth - 1)
-        elif ch == ";" and depth == 0:
-            break
-        elif depth == 0 and ch.upper() == letter:
-            return i + 1
-    return 0
+    """1-based column of the first ``letter`` word outside comments in a source line, or 0
+    (the interpreter's own comment rules: `normalize_line`; the line was read already)."""
+    norm = normalize_line(text)
+    at = norm.text.upper().find(letter)
+    return norm.col(at) if at >= 0 else 0
 
 
 def check_cycle_time(plan: Any, max_hours: float, lines: Sequence[str],

@@ -190,6 +190,20 @@ impl LineTable {
         r
     }
 
+    /// Add a removal's volume `d` (m³) to `line`'s row: the removal worker's answers,
+    /// which come back after their tick ([`super::stock`]'s `behind`).
+    #[inline]
+    pub fn add_removed(&mut self, line: i32, d: f64) {
+        self.add(
+            line,
+            0.0,
+            &TickFigures {
+                removed_m3: d,
+                ..Default::default()
+            },
+        );
+    }
+
     /// Add one tick of `ts` seconds on `line`.
     #[inline]
     pub fn add(&mut self, line: i32, ts: f64, f: &TickFigures) {

@@ -834,16 +834,7 @@ impl CuttingProcess {
             report.clone()
         });
         // The removals' volumes the tick has not had back yet ([`stock`]'s `behind`).
-        self.stock.peek_removed(|l, d| {
-            lines.add(
-                l,
-                0.0,
-                &TickFigures {
-                    removed_m3: d,
-                    ..Default::default()
-                },
-            )
-        });
+        self.stock.peek_removed(|l, d| lines.add_removed(l, d));
         s.lines = lines.rows().to_vec();
         s
     }
@@ -1529,16 +1520,7 @@ impl CuttingProcess {
     /// The volumes the removal's worker gave back, into their lines' rows.
     fn take_removed(&mut self) {
         let lines = &mut self.lines;
-        self.stock.take_removed(|l, d| {
-            lines.add(
-                l,
-                0.0,
-                &TickFigures {
-                    removed_m3: d,
-                    ..Default::default()
-                },
-            )
-        });
+        self.stock.take_removed(|l, d| lines.add_removed(l, d));
     }
 
     /// Queue the tool point once it has moved a quarter cell; lower the map

@@ -68,6 +68,7 @@ pub mod mode;
 pub mod monitor;
 pub mod monitor_feed;
 pub mod phasor;
+pub mod quiet;
 pub mod regeneration;
 pub mod spectrum;
 pub mod spindle;
@@ -407,6 +408,14 @@ pub struct CuttingProcess {
     /// The spindle's turn per sub-step `Δθ` and its `(cos Δθ, sin Δθ)` ([`phasor`]),
     /// computed again when `Δθ` changes.
     turn: (f64, (f64, f64)),
+    /// `(Δθ, (cos, sin) of the tick's turn n·Δθ)` ([`quiet`]), kept as `turn`.
+    tick_turn: (f64, (f64, f64)),
+    /// Whether a tick may skip the teeth ([`quiet`]) and step freely (`tick`'s free
+    /// tick); off only to check that they change nothing (tests).
+    skip_teeth: bool,
+    /// Ticks near the stock whose teeth were skipped ([`quiet`]), and free ticks.
+    quiet_ticks: u64,
+    free_ticks: u64,
     /// Tooth pitch rotation (cos Δ, sin Δ).
     pitch: (f64, f64),
     /// Tool points queued for removal (a quarter cell apart), oldest first:
@@ -647,6 +656,10 @@ impl CuttingProcess {
             delta,
             phase: 0.0,
             turn: (0.0, (1.0, 0.0)),
+            tick_turn: (0.0, (1.0, 0.0)),
+            skip_teeth: true,
+            quiet_ticks: 0,
+            free_ticks: 0,
             pitch: (pitch.cos(), pitch.sin()),
             pending: [start; LAG_SLOTS],
             pending_len: 1,
@@ -815,6 +828,19 @@ impl CuttingProcess {
         v
     }
 
+    /// Let ticks skip the teeth where none can cut and step freely where no force
+    /// acts (`true`, the default; the same results to the bit, [`quiet`]) or evaluate
+    /// every tick in full (`false`).
+    pub fn set_skip_teeth(&mut self, on: bool) {
+        self.skip_teeth = on;
+    }
+
+    /// Ticks near the stock whose teeth were skipped ([`quiet`]), and ticks stepped
+    /// freely (no tooth evaluated, no force in the modes' hold), so far.
+    pub fn skipped_ticks(&self) -> (u64, u64) {
+        (self.quiet_ticks, self.free_ticks)
+    }
+
     /// The height map.
     pub fn stock(&self) -> &Stock {
         &self.stock
@@ -891,6 +917,20 @@ impl CuttingProcess {
                 self.engagement.max_probe_radius() + 1e-3,
                 sled[2] + q0[2],
             );
+        // Tooth 0's direction: from the spindle angle at the tick's start, then
+        // rotated by Δθ per sub-step ([`phasor`]: within 6kε after k sub-steps).
+        if self.turn.0 != dtheta {
+            self.turn = (dtheta, Phasor::step_of(dtheta));
+        }
+        let mut dir = Phasor::new(self.phase, self.turn.1);
+        // Near the stock, but no tooth can reach material in this tick ([`quiet`]): the
+        // tick is stepped as one away from it (the same zeros from the teeth, the same
+        // modes, delay line and monitor samples), without the teeth and the delays.
+        let quiet = near
+            && self.skip_teeth
+            && self.force_history == [[0.0; 3]; 2]
+            && self.teeth_clear(sled, sled_vel, dtheta, dir.dir);
+        let near_teeth = near && !quiet;
         // Unit normal to the commanded feed in XY (for the surface error).
         let vn = (ref_vel[0] * ref_vel[0] + ref_vel[1] * ref_vel[1]).sqrt();
         let normal = if vn > 1e-9 {
@@ -932,7 +972,7 @@ impl CuttingProcess {
         // only near the stock). At any number of sub-steps: a rigid tool's 3 as
         // fast as the per-sub-step reads of the line before b79c22b, 18 a tick
         // 5–8 % faster than those (`examples/cut_ticks`, BENCHMARKS.md session 11).
-        let ahead = near
+        let ahead = near_teeth
             && stencils
                 .iter()
                 .all(|s| s.is_some_and(|s| s.back() >= self.n_sub));
@@ -944,7 +984,7 @@ impl CuttingProcess {
                 }
             }
         }
-        let old0 = if near {
+        let old0 = if near_teeth {
             self.delays_at(ahead, 0, lag, &stencils)
         } else {
             [[0.0; 2]; REGEN_PERIODS]
@@ -970,13 +1010,7 @@ impl CuttingProcess {
             }
             None => drilling::EndCut::default(),
         };
-        // Tooth 0's direction: from the spindle angle at the tick's start, then
-        // rotated by Δθ per sub-step ([`phasor`]: within 6kε after k sub-steps).
-        if self.turn.0 != dtheta {
-            self.turn = (dtheta, Phasor::step_of(dtheta));
-        }
-        let mut dir = Phasor::new(self.phase, self.turn.1);
-        let (mut f0, mut cut0, mut m0, mut mask0) = if near {
+        let (mut f0, mut cut0, mut m0, mut mask0) = if near_teeth {
             let v0 = self.deflection_velocity();
             let e = self.teeth(&p, dir.dir, &old0, sense, pd, v0, advance);
             (e.f, e.cut, e.torque, e.mask)
@@ -1013,7 +1047,42 @@ impl CuttingProcess {
         };
         // Sub-steps left in the monitor's group (`(k + 1) % group == 0` without a division).
         let mut group_left = self.group;
-        for k in 0..self.n_sub {
+        // The free tick: no tooth evaluated (away from the stock, or [`quiet`]) and no
+        // force in the modes' hold. Every force sample is then 0, so each sub-step's
+        // cubic corrector is `z ← Φz` and its Heun predictor the corrected state (the
+        // terms of `cubic_base`, `step_cubic` and `peek_foh` in the forces add zeros),
+        // and the predicted point the corrected one: the loop below with those zeros
+        // taken out, the same modes, delay line, monitor samples and angle.
+        let free = self.skip_teeth && !near_teeth && f_hist == [[0.0; 3]; 2];
+        self.quiet_ticks += u64::from(quiet);
+        self.free_ticks += u64::from(free);
+        if free {
+            self.ramp_left = self.ramp_left.saturating_sub(self.n_sub);
+            for k in 0..self.n_sub {
+                let tau = k as f64 * delta;
+                let tk = t + tau;
+                v_sum[0] += p[0] - reference[0] - ref_vel[0] * tau;
+                v_sum[1] += p[1] - reference[1] - ref_vel[1] * tau;
+                for (qi, m) in q.iter_mut().zip(&mut self.modes) {
+                    if let Some(m) = m {
+                        m.step_free();
+                        *qi = m.deflection();
+                    }
+                }
+                p = point(tau + delta, &q);
+                self.history.push(p);
+                group_left -= 1;
+                if group_left == 0 {
+                    group_left = self.group;
+                    let in_cut = spinning && tk - self.last_cut_t <= 2.0 * t_tooth;
+                    let v = [v_sum[0] * inv_group, v_sum[1] * inv_group];
+                    self.monitor.get_mut().push(tk, line, v, in_cut, f_tp, fz);
+                    v_sum = [0.0; 2];
+                }
+                self.phase = wrap_angle(self.phase + dtheta);
+            }
+        }
+        for k in 0..if free { 0 } else { self.n_sub } {
             let tau = k as f64 * delta;
             let tk = t + tau;
             let vib = [
@@ -1067,12 +1136,12 @@ impl CuttingProcess {
             dir = dir.next();
             let p1 = point(tau + delta, &qp);
             self.history.push(p1);
-            let old1 = if near {
+            let old1 = if near_teeth {
                 self.delays_at(ahead, k + 1, lag, &stencils)
             } else {
                 [[0.0; 2]; REGEN_PERIODS]
             };
-            let (mut f1, cut1, mut m1, mask1) = if near {
+            let (mut f1, cut1, mut m1, mask1) = if near_teeth {
                 let e = self.teeth(&p1, dir.dir, &old1, sense, pd, vp, advance);
                 if e.cut {
                     fig.max_chip_m = fig.max_chip_m.max(e.h_max);
@@ -1378,6 +1447,46 @@ impl CuttingProcess {
                 self.p.strength.rupture_strength_pa * 1e-9,
             ),
         });
+    }
+
+    /// Whether no tooth can reach material over the tick from the sleds at `sled`
+    /// moving at `sled_vel`, tooth 0 at `start` turning by `dtheta` a sub-step, with
+    /// no force in the modes' hold ([`quiet`]; the modes' free reach from their state).
+    #[inline(never)]
+    fn teeth_clear(
+        &mut self,
+        sled: &[f64; 3],
+        sled_vel: &[f64; 3],
+        dtheta: f64,
+        start: (f64, f64),
+    ) -> bool {
+        let ts = self.n_sub as f64 * self.delta;
+        let reach: [f64; 3] =
+            std::array::from_fn(|i| self.modes[i].as_ref().map_or(0.0, |m| m.free_reach()));
+        let ends: [(f64, f64); 3] = std::array::from_fn(|i| {
+            let (a, b) = (sled[i], sled[i] + sled_vel[i] * ts);
+            (a.min(b), a.max(b))
+        });
+        let sweep = self.n_sub as f64 * dtheta;
+        if self.tick_turn.0 != dtheta {
+            let (s, c) = sweep.sin_cos();
+            self.tick_turn = (dtheta, (c, s));
+        }
+        let t = quiet::TickSweep {
+            centre_lo: [ends[0].0 - reach[0], ends[1].0 - reach[1]],
+            centre_hi: [ends[0].1 + reach[0], ends[1].1 + reach[1]],
+            tip_low: ends[2].0 - reach[2],
+            start,
+            pitch: self.pitch,
+            teeth: self.p.tool.teeth,
+            sweep,
+            sweep_dir: self.tick_turn.1,
+            rho: (
+                self.engagement.probe_radius,
+                self.engagement.max_probe_radius(),
+            ),
+        };
+        quiet::teeth_clear(&self.stock, &t)
     }
 
     /// Force on the tool (N) of all teeth with the tool point at `p`, tooth 0

@@ -126,6 +126,9 @@ pub struct ToolMode {
     gamma0_minus_1: Vector2<f64>,
     c_sum: Vector2<f64>,
     d_next: Vector2<f64>,
+    /// `ω_n² = k/m`, 1/s², where the damping is not negative (the free motion's energy
+    /// does not grow); `NaN` otherwise ([`ToolMode::free_reach`]).
+    w2: f64,
     /// `[q, q̇]`, m and m/s.
     pub z: Vector2<f64>,
 }
@@ -146,6 +149,7 @@ impl ToolMode {
             gamma0_minus_1: gamma - gamma1,
             c_sum,
             d_next: phi * c_sum + gamma,
+            w2: if c >= 0.0 { k / m } else { f64::NAN },
             z: Vector2::zeros(),
         }
     }
@@ -166,6 +170,23 @@ impl ToolMode {
     #[inline]
     pub fn deflection(&self) -> f64 {
         self.z[0]
+    }
+
+    /// The farthest the deflection can go from 0 while no force acts, m: the free
+    /// damped mode's energy `½k q² + ½m q̇²` does not grow, so
+    /// `|q| ≤ √(q² + q̇²/ω_n²)` from now on (with a relative margin of 10⁻⁹ for the
+    /// rounding of the exact exponential's steps; `cutting::quiet`). `NaN` for a
+    /// negative damping (no such bound).
+    #[inline]
+    pub fn free_reach(&self) -> f64 {
+        let (q, v) = (self.z[0], self.z[1]);
+        (q * q + v * v / self.w2).sqrt() * (1.0 + 1e-9)
+    }
+
+    /// Advance one sub-step with no force: `z ← Φz`.
+    #[inline]
+    pub fn step_free(&mut self) {
+        self.z = self.phi * self.z;
     }
 
     /// Advance one sub-step with the force `f` (N) held.

@@ -18,7 +18,9 @@ use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 use std::sync::Arc;
 
 mod behind;
+mod tiles;
 use behind::Remote;
+pub use tiles::TILE;
 
 /// Most cells a height map may have (64 MB of `f32`).
 pub const MAX_CELLS: usize = 16 << 20;
@@ -64,13 +66,15 @@ struct Grid {
     ny: usize,
     z_min: f64,
     z_max: f64,
+    /// Tiles of [`TILE`] × [`TILE`] cells along X ([`tiles`]).
+    tiles_x: usize,
 }
 
 /// The height map.
 pub struct Stock {
     g: Grid,
-    /// Cell tops (`f32` bits), row-major; shared with the removal's worker when
-    /// there is one ([`behind`]).
+    /// Cell tops (`f32` bits), row-major, then the tiles' upper bounds ([`tiles`]),
+    /// row-major; shared with the removal's worker when there is one ([`behind`]).
     cells: Arc<[AtomicU32]>,
     engine: Engine,
     /// The lowest tip (`f32`, as the cells) of the removals handed to the worker whose
@@ -184,6 +188,8 @@ trait Cells {
     /// each cell's Δtop to the partial sums `dz` ([`Lanes`]: cell `k` of each run
     /// of eight from `a` into sum `k`, the last few into sum 0).
     fn lower(&mut self, a: usize, b: usize, zf: f32, z_new: f64, dz: &mut Lanes);
+    /// Lower the tile bound at index `k` of the map's array to `zf` if above ([`tiles`]).
+    fn lower_bound(&mut self, k: usize, zf: f32);
 }
 
 struct Plain<'a>(&'a mut [f32]);
@@ -207,6 +213,13 @@ impl Cells for Plain<'_> {
                 dz.0[0] += *t as f64 - z_new;
                 *t = zf;
             }
+        }
+    }
+
+    #[inline(always)]
+    fn lower_bound(&mut self, k: usize, zf: f32) {
+        if self.0[k] > zf {
+            self.0[k] = zf;
         }
     }
 }
@@ -239,6 +252,14 @@ impl Cells for Shared<'_> {
                 dz.0[0] += t as f64 - z_new;
                 c.store(zf.to_bits(), Relaxed);
             }
+        }
+    }
+
+    #[inline(always)]
+    fn lower_bound(&mut self, k: usize, zf: f32) {
+        let c = &self.0[k];
+        if f32::from_bits(c.load(Relaxed)) > zf {
+            c.store(zf.to_bits(), Relaxed);
         }
     }
 }
@@ -439,6 +460,7 @@ impl Remover {
             Self::lower(g, cells, j, (a, b.min(oa - 1)), zf, z_new, &mut dz);
             Self::lower(g, cells, j, (a.max(ob + 1), b), zf, z_new, &mut dz);
         }
+        g.lower_tiles(cells, &fresh, (j_lo, j_hi), zf);
         // The new disk's spans are the cache now (rows j_lo..=j_hi, as the key says).
         self.spans.fresh = std::mem::replace(&mut self.spans.rows, fresh);
         self.spans.keep(x, y, r, j_lo, j_hi);
@@ -474,6 +496,7 @@ impl Remover {
         for (j, span) in rows.iter().enumerate().take(j_hi + 1).skip(j_lo) {
             Self::lower(g, cells, j, *span, zf, z_new, &mut dz);
         }
+        g.lower_tiles(cells, &rows, (j_lo, j_hi), zf);
         self.spans.rows = rows;
         self.spans.keep(x, y, r, j_lo, j_hi);
         let v = dz.sum() * g.cx * g.cy;
@@ -580,6 +603,7 @@ impl Stock {
             ));
         }
         let (nx, ny) = (nx as usize, ny as usize);
+        let (tiles_x, tiles_y) = tiles::tile_counts(nx, ny);
         let cx = (p.max_m[0] - p.min_m[0]) / nx as f64;
         let cy = (p.max_m[1] - p.min_m[1]) / ny as f64;
         let top = (p.max_m[2] as f32).to_bits();
@@ -595,8 +619,12 @@ impl Stock {
                 ny,
                 z_min: p.min_m[2],
                 z_max: p.max_m[2],
+                tiles_x,
             },
-            cells: (0..nx * ny).map(|_| AtomicU32::new(top)).collect(),
+            // The cells and the tiles' bounds, all at the block's top.
+            cells: (0..nx * ny + tiles_x * tiles_y)
+                .map(|_| AtomicU32::new(top))
+                .collect(),
             engine: Engine::Inline(Remover {
                 spans: SpanCache::new(ny),
                 removed_m3: 0.0,
@@ -628,7 +656,7 @@ impl Stock {
         // worker has done every removal handed to it (`settle_shared`, whose answers
         // order its writes before this), and a new one needs `&mut self`.
         let top_m = unsafe {
-            std::slice::from_raw_parts(self.cells.as_ptr().cast::<f32>(), self.cells.len())
+            std::slice::from_raw_parts(self.cells.as_ptr().cast::<f32>(), self.g.nx * self.g.ny)
         };
         HeightMapView {
             nx: self.g.nx,
@@ -683,6 +711,19 @@ impl Stock {
             Engine::Behind(w) => w.top(&self.g, i, j, t),
             Engine::Inline(_) => t,
         }
+    }
+
+    /// Whether every cell that a point of the box `x ∈ [lo[0], hi[0]]`,
+    /// `y ∈ [lo[1], hi[1]]` falls in is at or below `z` (m), so [`Stock::top_at`] is
+    /// there: by the bounds of the map's tiles ([`tiles`], a few reads; `false` also
+    /// when not known, as for a NaN).
+    #[inline]
+    pub fn clear_below(&self, lo: [f64; 2], hi: [f64; 2], z: f64) -> bool {
+        // Negated: a NaN corner is not known to be clear.
+        if !(lo[0] <= hi[0] && lo[1] <= hi[1]) {
+            return false;
+        }
+        tiles::clear_below(&self.g, &self.cells, lo, hi, z)
     }
 
     /// Whether a disk of radius `r` around `(x, y)` with its tip at `z` can
@@ -1261,5 +1302,94 @@ mod tests {
             a.removed_volume_m3().to_bits(),
             c.removed_volume_m3().to_bits()
         );
+    }
+
+    /// The tiles' bounds ([`tiles`]) after a raster of crescent removals, plunges (full
+    /// disks below the last) and ramps, inline and behind: every tile's bound is at or
+    /// above each of its cells, a tile the last disk covers whole is at or below that
+    /// disk's tip (the bound falls where the tool has passed), and `clear_below` agrees
+    /// with a scan of the cells of its box wherever it says clear.
+    #[test]
+    fn tile_bounds_hold_every_cell_and_fall_where_the_tool_passed() {
+        for behind in [false, true] {
+            let mut s = Stock::new(&StockParams {
+                min_m: [0.0, 0.0, 0.0],
+                max_m: [0.0203, 0.0101, 0.01],
+                cell_m: 5e-5,
+            })
+            .unwrap();
+            s.set_behind(behind);
+            let r = 3e-3;
+            let mut prev: Option<[f64; 3]> = None;
+            let mut q = [0.0; 3];
+            for k in 0..4000 {
+                // Rows along X at 0.5 mm step-over; the tip wanders by ±2 µm, and
+                // every 500th removal plunges 0.1 mm deeper.
+                let row = k / 800;
+                let x = 0.001 + 1.25e-5 * (k % 800) as f64;
+                let x = if row % 2 == 0 { x } else { 0.0111 - x };
+                let z = 0.0097 - 1e-4 * (k / 500) as f64 + 2e-6 * (k as f64 * 0.37).sin();
+                q = [x, 0.003 + 5e-4 * row as f64, z];
+                s.queue_removal(prev, q, r, 0);
+                prev = Some(q);
+            }
+            s.settle();
+            let g = s.g;
+            let cell = |i: usize, j: usize| f32::from_bits(s.cells[j * g.nx + i].load(Relaxed));
+            let (tx, ty) = tiles::tile_counts(g.nx, g.ny);
+            let mut tight = 0;
+            for tj in 0..ty {
+                for ti in 0..tx {
+                    let m = f32::from_bits(s.cells[g.tile_index(ti, tj)].load(Relaxed));
+                    let (i0, j0) = (ti * TILE, tj * TILE);
+                    let (i1, j1) = ((i0 + TILE).min(g.nx), (j0 + TILE).min(g.ny));
+                    let mut top = f32::NEG_INFINITY;
+                    let mut all_in = true;
+                    for j in j0..j1 {
+                        for i in i0..i1 {
+                            top = top.max(cell(i, j));
+                            all_in &= g.covers(&q, r, i, j);
+                        }
+                    }
+                    assert!(
+                        m >= top,
+                        "tile ({ti}, {tj}): bound {m} below a cell at {top}"
+                    );
+                    if all_in {
+                        assert!(
+                            m <= q[2] as f32,
+                            "tile ({ti}, {tj}) under the last disk: {m}"
+                        );
+                        tight += 1;
+                    }
+                }
+            }
+            assert!(tight > 100, "{tight} tiles under the last disk");
+            // clear_below against the cells of its box, on boxes across the map.
+            let mut clear = 0;
+            for k in 0..2000 {
+                let (x, y) = (1e-5 * (k * 97 % 2030) as f64, 1e-5 * (k * 61 % 1010) as f64);
+                let (w, h) = (1e-5 * (k % 70) as f64, 1e-5 * (k % 45) as f64);
+                let z = 0.0093 + 1e-5 * (k % 40) as f64;
+                if s.clear_below([x, y], [x + w, y + h], z) {
+                    clear += 1;
+                    let mut yy = y;
+                    while yy <= y + h {
+                        let mut xx = x;
+                        while xx <= x + w {
+                            assert!(s.top_at(xx, yy) <= z, "({xx}, {yy}) above {z}");
+                            xx += 1e-5;
+                        }
+                        yy += 1e-5;
+                    }
+                }
+            }
+            assert!(clear > 200, "{clear} boxes clear");
+            assert!(!s.clear_below([f64::NAN, 0.0], [0.001, 0.001], 1.0));
+            assert!(
+                s.clear_below([-0.01, 0.0], [-0.005, 0.001], -1.0),
+                "outside the block"
+            );
+        }
     }
 }

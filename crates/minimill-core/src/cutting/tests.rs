@@ -1010,3 +1010,159 @@ fn removal_behind_the_tick_gives_the_inline_results_to_the_bit() {
     );
     assert_eq!(a_copy.stock().view().top_m, b_copy.stock().view().top_m);
 }
+
+/// Ticks whose teeth cannot reach material ([`quiet`]) and free ticks skip the teeth
+/// and the hold's zero terms; the results are those of every tick evaluated in full,
+/// to the bit: every tick's force, the summary (line table, chatter report, faults),
+/// the removed volume and the map — with the removal inline, and behind the tick on a
+/// worker that falls behind (which lowers the tiles' bounds late, so the same tick
+/// may be skipped or not: the results may not depend on it). The run is the
+/// six-minute benchmark's raster on the default tool's mode on X and Y, shortened: a
+/// slot, then rows at 0.5 mm step-over in alternate directions with the step-overs
+/// between them, the tip wandering ±1 µm about the programmed depth (the Z drive's
+/// following error, so that the floor an earlier row left lies now above, now below
+/// the tip), then a ramp out; the test checks that it is not vacuous (a third of the
+/// ticks skipped).
+#[test]
+fn skipped_teeth_give_the_full_tick_results_to_the_bit() {
+    let mode = modal_compliance(&default_tool_mode());
+    let r = rigid();
+    let aluminium = Material {
+        kt_n_per_m2: 767e6,
+        kr_n_per_m2: 168.8e6,
+        ka_n_per_m2: 222e6,
+        edge_kte_n_per_m: 27.7e3,
+        edge_kre_n_per_m: 26.6e3,
+        edge_kae_n_per_m: 700.0,
+        process_damping_n_per_m: 0.0,
+    };
+    let mut p = params(2, aluminium, 40);
+    p.axial_force = true;
+    p.min_chip_m = 1e-6;
+    let rpm = 10_000.0;
+    let z0 = 0.01 - 3e-4;
+    // Corners (x, y) of the raster, all at depth z0.
+    let mut corners = vec![[-0.004, -0.006]];
+    for row in 0..5 {
+        let y = -0.006 + 5e-4 * row as f64;
+        let (a, b) = if row % 2 == 0 {
+            (-0.004, 0.012)
+        } else {
+            (0.012, -0.004)
+        };
+        if row > 0 {
+            corners.push([a, y]);
+        }
+        corners.push([b, y]);
+    }
+    let run = |skip: bool, behind: bool| {
+        let start = [corners[0][0], corners[0][1], z0];
+        let mut c = CuttingProcess::new(&p, [&mode, &mode, &r], SERVO, &[rpm], start).unwrap();
+        c.set_monitor_thread(false);
+        c.set_skip_teeth(skip);
+        if behind {
+            assert!(c
+                .stock
+                .set_behind_late(std::time::Duration::from_micros(300)));
+        } else {
+            assert!(!c.set_removal_thread(false));
+        }
+        let (mut forces, mut tick) = (Vec::new(), 0usize);
+        let feed = 0.01;
+        let mut step = |c: &mut CuttingProcess, xy: [f64; 2], v: [f64; 2], line: i32| {
+            let t = tick as f64 / SERVO;
+            let w = 2.0 * PI * 7.0;
+            let pos = [xy[0], xy[1], z0 + 1e-6 * (w * t).sin()];
+            let vel = [v[0], v[1], 1e-6 * w * (w * t).cos()];
+            forces.push(
+                c.tick(t, line, rpm, &pos, &vel, &pos, &vel)
+                    .map(f64::to_bits),
+            );
+            tick += 1;
+        };
+        for (k, w) in corners.windows(2).enumerate() {
+            let d = [w[1][0] - w[0][0], w[1][1] - w[0][1]];
+            let len = d[0].hypot(d[1]);
+            let v = [d[0] / len * feed, d[1] / len * feed];
+            for i in 0..(len / feed * SERVO).ceil() as usize {
+                let tau = i as f64 / SERVO;
+                let xy = [w[0][0] + v[0] * tau, w[0][1] + v[1] * tau];
+                step(&mut c, xy, v, 10 + k as i32);
+            }
+        }
+        // A ramp up and out of the stock.
+        let last = *corners.last().unwrap();
+        for i in 0..3000 {
+            let tau = i as f64 / SERVO;
+            step(&mut c, [last[0] - feed * tau, last[1]], [-feed, 0.0], 99);
+        }
+        (c, forces)
+    };
+    let (full, f_full) = run(false, false);
+    let s_full = full.summary();
+    assert_eq!(full.skipped_ticks(), (0, 0));
+    assert!(
+        s_full.removed_volume_m3 > 1e-8,
+        "{}",
+        s_full.removed_volume_m3
+    );
+    for behind in [false, true] {
+        let (c, f) = run(true, behind);
+        let (quiet, free) = c.skipped_ticks();
+        let n = f.len() as u64;
+        // Every quiet tick is free (no force in the hold), and so are the ticks away
+        // from the stock.
+        assert!(
+            quiet > n / 3 && free >= quiet,
+            "{quiet} quiet, {free} free of {n} ticks"
+        );
+        assert_eq!(f.len(), f_full.len());
+        for (k, (x, y)) in f.iter().zip(&f_full).enumerate() {
+            assert_eq!(x, y, "tick {k} (behind: {behind})");
+        }
+        assert_eq!(format!("{s_full:?}"), format!("{:?}", c.summary()));
+        assert!(c
+            .stock()
+            .view()
+            .top_m
+            .iter()
+            .zip(full.stock().view().top_m)
+            .all(|(x, y)| x.to_bits() == y.to_bits()));
+    }
+}
+
+/// A free damped mode never goes beyond its reach `√(q² + q̇²/ω_n²)` (the bound the
+/// quiet ticks rest on, [`quiet`]): from states of every phase, over 200 periods of
+/// the exact sub-step map (a tick has 2.2), for the default tool's mode and for an
+/// undamped one (where the bound is reached: the amplitude of the exact free
+/// vibration, and the energy is conserved to rounding).
+#[test]
+fn a_free_mode_stays_within_its_reach() {
+    let m = default_tool_mode();
+    let (k, mass) = (m.stiffness(), m.mass_kg);
+    let w = (k / mass).sqrt();
+    for c in [2.0 * m.damping_ratio * w * mass, 0.0] {
+        let delta = 2.0 * PI / w / 8.2;
+        for start in 0..16 {
+            let a = start as f64 * PI / 8.0;
+            let mut md = mode::ToolMode::new(mass, k, c, delta);
+            md.z = nalgebra::Vector2::new(1e-5 * a.cos(), 1e-5 * w * a.sin());
+            let reach = md.free_reach();
+            assert!((reach - 1e-5).abs() < 1e-5 * 1e-8, "{reach}");
+            let mut top: f64 = 0.0;
+            for _ in 0..(200.0 * 8.2) as usize {
+                md.step_free();
+                top = top.max(md.deflection().abs());
+                // The energy does not grow beyond rounding (undamped: conserved), far
+                // inside the reach's margin of 1e-9 over 200 periods.
+                let grown = md.free_reach() / reach - 1.0;
+                assert!(grown < 1e-12, "the reach grew by {grown:e} (c = {c})");
+            }
+            assert!(top <= reach, "{top} > {reach}");
+            if c == 0.0 {
+                // Undamped: the samples come within (1 − cos(π/8.2)) of the amplitude.
+                assert!(top > reach * (PI / 8.2).cos(), "{top} vs {reach}");
+            }
+        }
+    }
+}

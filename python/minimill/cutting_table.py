@@ -201,7 +201,8 @@ def line_warnings(table: LineTable, tool: dict[str, Any], spindle: dict[str, Any
       thickest chip a tooth really cut below ``tool.chip_load_min_m`` (on a line shorter
       than `MIN_JUDGED_CUT_S`, the thickest of its run; a low radial
       immersion thins the chip below the feed per tooth; the edge then rubs instead of
-      shearing: heat, wear, poor finish);
+      shearing: heat, wear, poor finish); a line with no chip counted (thickest chip 0:
+      its teeth only skimmed, under 5 µm axially) is not said to rub;
     - spindle: a line's peak torque ``Σ F_T R`` above the rated torque
       ``P_rated/ω_rated``, or its peak power above the rated power (a VFD spindle
       gives constant torque below its rated speed, constant power above it).
@@ -213,10 +214,17 @@ def line_warnings(table: LineTable, tool: dict[str, Any], spindle: dict[str, Any
     for run in judged_runs(table.rows, cut_lines):
         # A line that cut 10 ms on its own is judged by its own chip; a shorter one by its
         # run's thickest: where a dense path enters or leaves the stock its segments cut
-        # slivers of the one cut, they do not rub on their own.
-        run_rubs = max(r["max_chip_um"] for r in run) * 1e-3 < lo
+        # slivers of the one cut, they do not rub on their own. A line whose thickest chip
+        # is 0 counted no chip at all: every tooth that touched the stock there engaged
+        # less than the core's FLOOR_SKIM_M (5 µm) axially (the tool's end following the
+        # floor a pass left, a wall already cut), so there is no chip to call too thin: it
+        # is not judged for rubbing, nor does it make its run's chip look thin. (A feed per
+        # tooth too thin to cut at all is `verdict.uncut_passage_warning`'s, by the
+        # programmed F/(S·z).)
+        chips = [r["max_chip_um"] for r in run if r["max_chip_um"] > 0]
+        run_rubs = bool(chips) and max(chips) * 1e-3 < lo
         for r in run:
-            rubs = r["max_chip_um"] * 1e-3 < lo and (
+            rubs = 0 < r["max_chip_um"] * 1e-3 < lo and (
                 run_rubs or r["cutting_time_s"] >= MIN_JUDGED_CUT_S)
             _judge(r, hi, lo, rubs, p_rated, t_rated, kinds)
     out = []

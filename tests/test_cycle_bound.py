@@ -7,6 +7,7 @@ below are hand-computed from the programs' words.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
@@ -97,3 +98,63 @@ def test_a_sample_simulates_with_the_default_bound(tmp_path: Path) -> None:
                                       "--json"])
     assert result.exit_code in (0, 1), result.output
     assert "planned cycle time" not in result.output
+
+
+# -- a plan of many hours under the bound is warned of before it runs (session 13) -----------
+
+def test_a_plan_of_16_7_h_is_warned_of_naming_its_line(tmp_path: Path) -> None:
+    """`G1 X80 F0.1` from X-20 (F0.1 slipped for F100): 100 mm / 0.1 mm/min = 1000 min =
+    16.7 h, under the 24 h bound (not refused) but over a third of it (8 h): warned of,
+    naming line 2 and its feed. A bound raised to 100 h (warning from 33.3 h) or none
+    (inf) gives no warning. Planned only: simulating 16.7 h takes minutes."""
+    from minimill.cycle_bound import LONG_FRACTION, long_cycle_warning
+
+    machine = Machine.default()
+    program, lines = load_program(
+        _write(tmp_path, "G21 G90 G0 X-20 Y0 Z5\nG1 X80 F0.1\nM2\n"), machine)
+    plan = plan_moves(program, machine)
+    hand_s = 100 / 0.1 * 60
+    assert hand_s <= plan.cycle_time_s < hand_s + 10.0  # the rapid before: seconds
+    check_cycle_time(plan, MAX_HOURS, lines, "p.nc")  # not refused
+    assert LONG_FRACTION * MAX_HOURS == pytest.approx(8.0)
+    assert long_cycle_warning(plan, MAX_HOURS, lines) == (
+        "the planned cycle time is 16.7 h, over 8 h (33 % of the 24 h --max-hours bound): "
+        "line 2 alone plans 16.7 h (100 mm of travel at F0.1 mm/min); if that feed (or "
+        "dwell) is a slip, check the F and P words and the units (G20/G21)")
+    assert long_cycle_warning(plan, 100.0, lines) is None
+    assert long_cycle_warning(plan, float("inf"), lines) is None
+
+
+def test_a_long_plan_is_warned_of_before_the_simulation_starts(tmp_path: Path) -> None:
+    """Through the CLI, the bound lowered so the run takes a second: `G1 X10 F40` plans
+    10 mm / 40 mm/min = 0.25 min = 15 s on line 2; ``--max-hours 0.01`` (36 s) refuses
+    nothing and warns above a third of it, 12 s. The warning is on stderr before the
+    report (the work offset of --fit is printed before the run, the report after it), is
+    in the report's warnings too, and the exit status is 0 (a warning, not a fault)."""
+    program = _write(tmp_path, "G21 G90 G0 X0 Y0 Z5\nG1 X10 F40\nM2\n")
+    hand_s = 10 / 40 * 60
+    assert 0.01 * 3600 / 3 < hand_s < 0.01 * 3600
+    result = CliRunner().invoke(app, ["simulate", str(program), "--fit", "--max-hours", "0.01"])
+    assert result.exit_code == 0, result.output
+    said = "line 2 alone plans 15 s (10 mm of travel at F40 mm/min)"
+    (warning,) = [w for w in result.stderr.splitlines() if w.startswith("warning: ")]
+    assert warning.startswith("warning: the planned cycle time is ") and said in warning
+    assert "over 12 s (33 % of the 0.01 h --max-hours bound)" in warning
+    total_s = float(warning.split("cycle time is ")[1].split(" s,")[0])
+    assert hand_s <= total_s < hand_s + 2.0  # plus the rapid to X0 Y0 Z5
+    assert result.output.index(said) < result.output.index("max contour error")
+    json_run = CliRunner().invoke(app, ["simulate", str(program), "--fit", "--json",
+                                        "--max-hours", "0.01"])
+    assert json_run.exit_code == 0, json_run.output
+    assert said in json_run.stderr
+    report = json.loads(json_run.stdout)
+    assert [w for w in report["warnings"] if said in w]
+
+
+def test_a_normal_program_gets_no_long_plan_warning(tmp_path: Path) -> None:
+    """The same 15 s program at the default 24 h bound (warning from 8 h): no word."""
+    program = _write(tmp_path, "G21 G90 G0 X0 Y0 Z5\nG1 X10 F40\nM2\n")
+    result = CliRunner().invoke(app, ["simulate", str(program), "--fit"])
+    assert result.exit_code == 0, result.output
+    assert "planned cycle time is" not in result.output
+    assert "alone plans" not in result.output

@@ -143,8 +143,11 @@ def simulate_cmd(
         with _user_errors(target):
             check_out_dir(target)
     with _user_errors(job), _progress_bar(enabled=not as_json) as progress:
+        # A warning known before the first tick (a plan of many hours) is printed then,
+        # on stderr as `parse`'s are, not only in the report at the end.
         result = run_job(job, m, progress=progress, gcode_options=options,
-                         max_hours=max_hours)
+                         max_hours=max_hours,
+                         notice=lambda w: typer.echo(f"warning: {w}", err=True))
     if as_json:
         typer.echo(result.to_json(), nl=False)
     else:

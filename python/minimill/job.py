@@ -340,6 +340,7 @@ def run_job(
     chunk_s: float = 2.0,
     gcode_options: dict[str, Any] | None = None,
     max_hours: float | None = None,
+    notice: Callable[[str], None] | None = None,
 ) -> JobResult:
     """Simulate a G-code job on a machine (the default machine when ``None``).
 
@@ -348,7 +349,10 @@ def run_job(
     results); ``progress(fraction)`` is
     called after every chunk. ``gcode_options`` go to the interpreter
     (`load_program`). With ``max_hours``, a program whose planned cycle time is longer is
-    refused before it is simulated (:func:`minimill.cycle_bound.check_cycle_time`).
+    refused before it is simulated (:func:`minimill.cycle_bound.check_cycle_time`); one
+    planned longer than a third of it gets a warning
+    (:func:`minimill.cycle_bound.long_cycle_warning`), in the report's warnings and, before
+    the simulation starts, through ``notice(text)`` (the CLI prints it on stderr).
 
     Raises :class:`minimill.GCodeError` for a bad program, a planner error for a
     path that leaves the travel, :class:`minimill.ConfigError` for a bad
@@ -367,9 +371,14 @@ def run_job(
             placement.explain_soft_limit(source, machine, gcode_options)
         raise
     if max_hours is not None:
-        from minimill.cycle_bound import check_cycle_time
+        from minimill.cycle_bound import check_cycle_time, long_cycle_warning
 
         check_cycle_time(motion, max_hours, lines, program.source)
+        long = long_cycle_warning(motion, max_hours, lines)
+        if long is not None and long not in program.warnings:
+            program.warnings.append(long)
+            if notice is not None:
+                notice(long)
     clamped = feed_clamp_warning(motion)
     if clamped is not None and clamped not in program.warnings:
         program.warnings.append(clamped)

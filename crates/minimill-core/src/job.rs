@@ -197,8 +197,12 @@ pub struct JobSim {
     /// Chunks left to run on the serial tick, and the late chunks in a row.
     serial_for: u32,
     late_in_a_row: u32,
-    /// The axes' buffers for that.
-    passes: [AxisPass; 3],
+    /// The axes' buffers for that, on the heap: `AxisPass` is aligned to 128 bytes, and
+    /// held inline it would make `JobSim` so aligned, which a Python object holding
+    /// one (`minimill._core.JobSimulator`, allocated 16-aligned by the interpreter)
+    /// does not honour — the compiler's aligned vector loads of `JobSim`'s fields
+    /// then fault (the cutting tick's, with the extension built in session 13).
+    passes: Box<[AxisPass; 3]>,
     /// The second thread (started by the first chunk that uses it).
     helper: Option<helper::Helper>,
 }
@@ -664,7 +668,7 @@ impl JobSim {
         // with room for the whole chunk: X's and Z's outputs must not move
         // while this thread reads them behind the helper.
         let mut passes = std::mem::take(&mut self.passes);
-        for p in &mut passes {
+        for p in passes.iter_mut() {
             p.out.clear();
             p.out.reserve(n);
         }
@@ -681,7 +685,7 @@ impl JobSim {
         let (x, mut y, z) = (take(0), take(1), take(2));
         drop(out);
         let mut back = None;
-        let [px, py, pz] = &mut passes;
+        let [px, py, pz] = &mut *passes;
         let (lim_ref, inputs_ref, back_ref, progress_ref) = (&lim, &inputs, &mut back, &progress);
         let joined = helper.join(
             move || {
@@ -1093,6 +1097,20 @@ impl JobSim {
 mod tests {
     use super::*;
     use crate::params::fixtures;
+
+    /// The Python binding holds a `JobSim` inside an object the interpreter allocates
+    /// 16-aligned (`PyObject_Malloc`); a stricter alignment (an over-aligned field held
+    /// inline, as `AxisPass`'s 128 was until session 13) lets the compiler use aligned
+    /// vector loads there that fault at random addresses.
+    #[test]
+    fn a_job_needs_no_more_than_the_interpreter_s_alignment() {
+        assert!(
+            std::mem::align_of::<JobSim>() <= 16,
+            "{}",
+            std::mem::align_of::<JobSim>()
+        );
+        assert!(std::mem::align_of::<crate::cutting::CuttingProcess>() <= 16);
+    }
 
     /// Tuned controller for the fixture axis (kp 40 V/mm, filtered D, feedforward).
     fn tuned() -> AxisParams {

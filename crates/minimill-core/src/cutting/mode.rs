@@ -126,9 +126,9 @@ pub struct ToolMode {
     gamma0_minus_1: Vector2<f64>,
     c_sum: Vector2<f64>,
     d_next: Vector2<f64>,
-    /// `ω_n² = k/m`, 1/s², where the damping is not negative (the free motion's energy
+    /// `1/ω_n² = m/k`, s², where the damping is not negative (the free motion's energy
     /// does not grow); `NaN` otherwise ([`ToolMode::free_reach`]).
-    w2: f64,
+    inv_w2: f64,
     /// `[q, q̇]`, m and m/s.
     pub z: Vector2<f64>,
 }
@@ -149,7 +149,7 @@ impl ToolMode {
             gamma0_minus_1: gamma - gamma1,
             c_sum,
             d_next: phi * c_sum + gamma,
-            w2: if c >= 0.0 { k / m } else { f64::NAN },
+            inv_w2: if c >= 0.0 { m / k } else { f64::NAN },
             z: Vector2::zeros(),
         }
     }
@@ -180,7 +180,7 @@ impl ToolMode {
     #[inline]
     pub fn free_reach(&self) -> f64 {
         let (q, v) = (self.z[0], self.z[1]);
-        (q * q + v * v / self.w2).sqrt() * (1.0 + 1e-9)
+        (q * q + v * v * self.inv_w2).sqrt() * (1.0 + 1e-9)
     }
 
     /// Advance one sub-step with no force: `z ← Φz`.

@@ -57,8 +57,11 @@ impl Grid {
         if !(u_hi >= 0.0 && u_lo < n as f64) {
             return None;
         }
-        let lo = if u_lo > 0.0 { u_lo as usize } else { 0 };
-        Some((lo, (u_hi as usize).min(n - 1)))
+        // Through i64 (one conversion instruction; the saturating one to usize takes
+        // more): `u_lo < n` and `u_hi ≥ 0` here, and a `u_hi` past i64 saturates there,
+        // past the map as well.
+        let lo = if u_lo > 0.0 { u_lo as i64 as usize } else { 0 };
+        Some((lo, (u_hi as i64 as usize).min(n - 1)))
     }
 
     /// After a removal that lowered (or found at or below `zf`) every cell of rows

@@ -281,12 +281,14 @@ impl Grid {
     fn cell_of(&self, x: f64, y: f64) -> Option<(usize, usize)> {
         let u = (x - self.x0) * self.inv_cx;
         let v = (y - self.y0) * self.inv_cy;
-        if u < 0.0 || v < 0.0 {
+        // Negated, so that a NaN point is outside too (no material: it cuts nothing, as
+        // `Stock::clear_below` and the quiet ticks take it, [`tiles`]); it read cell 0.
+        if !(u >= 0.0 && v >= 0.0) {
             return None;
         }
         // Through i64: one conversion instruction and its saturation, where the one to
-        // usize takes two and a blend; the same cell (u, v ≥ 0 or NaN here: NaN gives 0
-        // either way, and a value past i64 gives i64::MAX, past the map as well).
+        // usize takes two and a blend; the same cell (a value past i64 gives i64::MAX,
+        // past the map as well).
         let (i, j) = (u as i64 as usize, v as i64 as usize);
         (i < self.nx && j < self.ny).then_some((i, j))
     }

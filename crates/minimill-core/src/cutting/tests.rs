@@ -1021,8 +1021,10 @@ fn removal_behind_the_tick_gives_the_inline_results_to_the_bit() {
 /// slot, then rows at 0.5 mm step-over in alternate directions with the step-overs
 /// between them, the tip wandering ±1 µm about the programmed depth (the Z drive's
 /// following error, so that the floor an earlier row left lies now above, now below
-/// the tip), then a ramp out; the test checks that it is not vacuous (a third of the
-/// ticks skipped).
+/// the tip), then a ramp out; and once with one tool point NaN mid-raster (found in
+/// review: the full tick's probe read cell (0, 0) at a NaN radius, which no box holds;
+/// a NaN point is now outside the map). The test checks that it is not vacuous (a
+/// third of the ticks skipped).
 #[test]
 fn skipped_teeth_give_the_full_tick_results_to_the_bit() {
     let mode = modal_compliance(&default_tool_mode());
@@ -1055,7 +1057,7 @@ fn skipped_teeth_give_the_full_tick_results_to_the_bit() {
         }
         corners.push([b, y]);
     }
-    let run = |skip: bool, behind: bool| {
+    let run = |skip: bool, behind: bool, nan_at: usize| {
         let start = [corners[0][0], corners[0][1], z0];
         let mut c = CuttingProcess::new(&p, [&mode, &mode, &r], SERVO, &[rpm], start).unwrap();
         c.set_monitor_thread(false);
@@ -1072,7 +1074,13 @@ fn skipped_teeth_give_the_full_tick_results_to_the_bit() {
         let mut step = |c: &mut CuttingProcess, xy: [f64; 2], v: [f64; 2], line: i32| {
             let t = tick as f64 / SERVO;
             let w = 2.0 * PI * 7.0;
-            let pos = [xy[0], xy[1], z0 + 1e-6 * (w * t).sin()];
+            let mut pos = [xy[0], xy[1], z0 + 1e-6 * (w * t).sin()];
+            if tick == nan_at {
+                // One tool point not a number (a diverging drive, which the job stops
+                // at): it reaches the delay line, and a tooth period later the probe's
+                // radius; a NaN point is no material, skipped or not.
+                pos[0] = f64::NAN;
+            }
             let vel = [v[0], v[1], 1e-6 * w * (w * t).cos()];
             forces.push(
                 c.tick(t, line, rpm, &pos, &vel, &pos, &vel)
@@ -1098,16 +1106,16 @@ fn skipped_teeth_give_the_full_tick_results_to_the_bit() {
         }
         (c, forces)
     };
-    let (full, f_full) = run(false, false);
-    let s_full = full.summary();
-    assert_eq!(full.skipped_ticks(), (0, 0));
-    assert!(
-        s_full.removed_volume_m3 > 1e-8,
-        "{}",
-        s_full.removed_volume_m3
-    );
-    for behind in [false, true] {
-        let (c, f) = run(true, behind);
+    for (behind, nan_at) in [(false, usize::MAX), (true, usize::MAX), (false, 14_801)] {
+        let (full, f_full) = run(false, false, nan_at);
+        let s_full = full.summary();
+        assert_eq!(full.skipped_ticks(), (0, 0));
+        assert!(
+            s_full.removed_volume_m3 > 1e-8,
+            "{}",
+            s_full.removed_volume_m3
+        );
+        let (c, f) = run(true, behind, nan_at);
         let (quiet, free) = c.skipped_ticks();
         let n = f.len() as u64;
         // Every quiet tick is free (no force in the hold), and so are the ticks away

@@ -113,6 +113,8 @@ pub const EVENT_SPLIT: usize = 4;
 /// Sub-steps after such a one that the modes step with the ramp instead of the
 /// cubic (whose four samples would straddle the force's jump).
 pub const RAMP_AFTER_EVENT: usize = 2;
+/// Fewest sub-steps a tick at which a tick tests whether its teeth can cut ([`quiet`]).
+pub const QUIET_MIN_SUBSTEPS: usize = 6;
 /// Chatter-monitor samples per vibration period of the stiffest tool mode.
 pub const MONITOR_SAMPLES_PER_MODE_PERIOD: f64 = 4.0;
 
@@ -926,8 +928,13 @@ impl CuttingProcess {
         // Near the stock, but no tooth can reach material in this tick ([`quiet`]): the
         // tick is stepped as one away from it (the same zeros from the teeth, the same
         // modes, delay line and monitor samples), without the teeth and the delays.
+        // Only where the teeth would be evaluated at enough sub-steps to pay for the
+        // test (≈ 60 ns a tick): the default tool's 18 a tick, not the rigid tool's 3
+        // (two teeth at three sub-steps cost about as much; the six-minute raster ran
+        // 5 % slower with it, session 13).
         let quiet = near
             && self.skip_teeth
+            && self.n_sub >= QUIET_MIN_SUBSTEPS
             && self.force_history == [[0.0; 3]; 2]
             && self.teeth_clear(sled, sled_vel, dtheta, dir.dir);
         let near_teeth = near && !quiet;

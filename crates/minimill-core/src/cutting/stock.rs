@@ -106,6 +106,9 @@ enum Engine {
 struct Remover {
     spans: SpanCache,
     removed_m3: f64,
+    /// Where the tiles' bounds were last lowered: the disk's centre and tip
+    /// ([`Remover::lower_tiles`]).
+    tiles_from: Option<(f64, f64, f32)>,
 }
 
 /// Partial sums of a removal's `Δtop` ([`Lanes`]).
@@ -401,6 +404,34 @@ impl Remover {
         self.spans.half_widths = widths;
     }
 
+    /// The tiles' bounds under the disk just removed at `(x, y)` with its tip at `zf`,
+    /// whose row spans are `spans` ([`Grid::lower_tiles`]) — when the disk has moved a
+    /// quarter tile since the bounds were last lowered, or goes deeper. Any removal's
+    /// disk may lower them (its cells are all at or below its tip after it), so those
+    /// in between may be left out: the bounds stay bounds, a little less tight at the
+    /// disk's leading edge, and the removal's cost for them falls eightfold at the
+    /// tick's quarter-cell removals (≈ 6 % of the rigid tool's raster on the ticking
+    /// thread when every removal lowered them, session 13).
+    #[inline(always)]
+    fn lower_tiles<C: Cells>(
+        &mut self,
+        g: &Grid,
+        cells: &mut C,
+        spans: &[(isize, isize)],
+        rows: (usize, usize),
+        (x, y, zf): (f64, f64, f32),
+    ) {
+        let step = 0.25 * tiles::TILE as f64 * g.cx.min(g.cy);
+        let due = match self.tiles_from {
+            Some((x0, y0, z0)) => zf < z0 || (x - x0).abs() >= step || (y - y0).abs() >= step,
+            None => true,
+        };
+        if due {
+            g.lower_tiles(cells, spans, rows, zf);
+            self.tiles_from = Some((x, y, zf));
+        }
+    }
+
     /// Lower the cells `lo..=hi` of row `j` ([`Cells::lower`]).
     #[inline(always)]
     fn lower<C: Cells>(
@@ -462,7 +493,7 @@ impl Remover {
             Self::lower(g, cells, j, (a, b.min(oa - 1)), zf, z_new, &mut dz);
             Self::lower(g, cells, j, (a.max(ob + 1), b), zf, z_new, &mut dz);
         }
-        g.lower_tiles(cells, &fresh, (j_lo, j_hi), zf);
+        self.lower_tiles(g, cells, &fresh, (j_lo, j_hi), (x, y, zf));
         // The new disk's spans are the cache now (rows j_lo..=j_hi, as the key says).
         self.spans.fresh = std::mem::replace(&mut self.spans.rows, fresh);
         self.spans.keep(x, y, r, j_lo, j_hi);
@@ -498,7 +529,7 @@ impl Remover {
         for (j, span) in rows.iter().enumerate().take(j_hi + 1).skip(j_lo) {
             Self::lower(g, cells, j, *span, zf, z_new, &mut dz);
         }
-        g.lower_tiles(cells, &rows, (j_lo, j_hi), zf);
+        self.lower_tiles(g, cells, &rows, (j_lo, j_hi), (x, y, zf));
         self.spans.rows = rows;
         self.spans.keep(x, y, r, j_lo, j_hi);
         let v = dz.sum() * g.cx * g.cy;
@@ -630,6 +661,7 @@ impl Stock {
             engine: Engine::Inline(Remover {
                 spans: SpanCache::new(ny),
                 removed_m3: 0.0,
+                tiles_from: None,
             }),
             pend_min: f32::INFINITY,
             pend_box: [0.0; 5],
@@ -1335,6 +1367,10 @@ mod tests {
                 s.queue_removal(prev, q, r, 0);
                 prev = Some(q);
             }
+            // The last removal 10 µm deeper: its tiles are lowered (a removal between
+            // two that lower them may leave them, `Remover::lower_tiles`).
+            q[2] -= 1e-5;
+            s.queue_removal(prev, q, r, 0);
             s.settle();
             let g = s.g;
             let cell = |i: usize, j: usize| f32::from_bits(s.cells[j * g.nx + i].load(Relaxed));

@@ -1036,7 +1036,6 @@ impl CuttingProcess {
         let mut f_sum = [0.0; 3];
         let mut f_hist = self.force_history;
         let mut m_sum = 0.0;
-        let mut v_sum = [0.0; 2];
         let mut cut = false;
         let f_tp = tool.teeth as f64 * rpm.abs() / 60.0;
         let t_tooth = if spinning {
@@ -1044,7 +1043,6 @@ impl CuttingProcess {
         } else {
             0.0
         };
-        let inv_group = 1.0 / self.group as f64;
         // The commanded feed per tooth (the chatter monitor's level scales with it).
         let fz = if spinning {
             (ref_vel[0] * ref_vel[0] + ref_vel[1] * ref_vel[1] + ref_vel[2] * ref_vel[2]).sqrt()
@@ -1052,8 +1050,8 @@ impl CuttingProcess {
         } else {
             0.0
         };
-        // Sub-steps left in the monitor's group (`(k + 1) % group == 0` without a division).
-        let mut group_left = self.group;
+        // The chatter monitor's samples: the mean vibration of each group of sub-steps.
+        let mut group = SampleGroup::new(self.group);
         // The free tick: no tooth evaluated (away from the stock, or [`quiet`]) and no
         // force in the modes' hold. Every force sample is then 0, so each sub-step's
         // cubic corrector is `z ← Φz` and its Heun predictor the corrected state (the
@@ -1068,8 +1066,10 @@ impl CuttingProcess {
             for k in 0..self.n_sub {
                 let tau = k as f64 * delta;
                 let tk = t + tau;
-                v_sum[0] += p[0] - reference[0] - ref_vel[0] * tau;
-                v_sum[1] += p[1] - reference[1] - ref_vel[1] * tau;
+                group.add([
+                    p[0] - reference[0] - ref_vel[0] * tau,
+                    p[1] - reference[1] - ref_vel[1] * tau,
+                ]);
                 for (qi, m) in q.iter_mut().zip(&mut self.modes) {
                     if let Some(m) = m {
                         m.step_free();
@@ -1078,13 +1078,9 @@ impl CuttingProcess {
                 }
                 p = point(tau + delta, &q);
                 self.history.push(p);
-                group_left -= 1;
-                if group_left == 0 {
-                    group_left = self.group;
+                if let Some(v) = group.close() {
                     let in_cut = spinning && tk - self.last_cut_t <= 2.0 * t_tooth;
-                    let v = [v_sum[0] * inv_group, v_sum[1] * inv_group];
                     self.monitor.get_mut().push(tk, line, v, in_cut, f_tp, fz);
-                    v_sum = [0.0; 2];
                 }
                 self.phase = wrap_angle(self.phase + dtheta);
             }
@@ -1096,8 +1092,7 @@ impl CuttingProcess {
                 p[0] - reference[0] - ref_vel[0] * tau,
                 p[1] - reference[1] - ref_vel[1] * tau,
             ];
-            v_sum[0] += vib[0];
-            v_sum[1] += vib[1];
+            group.add(vib);
             if cut0 {
                 for (pk, f) in fig.peak_force_n.iter_mut().zip(&f0) {
                     *pk = pk.max(f.abs());
@@ -1215,16 +1210,12 @@ impl CuttingProcess {
             if cut0 {
                 self.last_cut_t = tk;
             }
-            group_left -= 1;
-            if group_left == 0 {
-                group_left = self.group;
-                // One chatter-monitor sample: the group's mean vibration. In the
-                // cut for the detector: a tooth cut within the last two tooth
-                // periods (a chattering tool leaves the cut for part of each period).
+            if let Some(v) = group.close() {
+                // One chatter-monitor sample. In the cut for the detector: a tooth cut
+                // within the last two tooth periods (a chattering tool leaves the cut
+                // for part of each period).
                 let in_cut = spinning && tk - self.last_cut_t <= 2.0 * t_tooth;
-                let v = [v_sum[0] * inv_group, v_sum[1] * inv_group];
                 self.monitor.get_mut().push(tk, line, v, in_cut, f_tp, fz);
-                v_sum = [0.0; 2];
             }
             self.phase = phase1;
             f0 = f1;
@@ -1730,6 +1721,47 @@ impl CuttingProcess {
         }
         // One fault per stop of the spindle.
         self.crashing = rpm == 0.0 && (self.crashing || crash);
+    }
+}
+
+/// The chatter monitor's sample of a group of sub-steps: their mean vibration, m.
+struct SampleGroup {
+    size: usize,
+    /// Sub-steps left in the group (`(k + 1) % size == 0` without a division).
+    left: usize,
+    sum: [f64; 2],
+    inv: f64,
+}
+
+impl SampleGroup {
+    #[inline(always)]
+    fn new(size: usize) -> Self {
+        SampleGroup {
+            size,
+            left: size,
+            sum: [0.0; 2],
+            inv: 1.0 / size as f64,
+        }
+    }
+
+    /// A sub-step's vibration into the group.
+    #[inline(always)]
+    fn add(&mut self, v: [f64; 2]) {
+        self.sum[0] += v[0];
+        self.sum[1] += v[1];
+    }
+
+    /// The end of a sub-step: the group's mean when it was the group's last.
+    #[inline(always)]
+    fn close(&mut self) -> Option<[f64; 2]> {
+        self.left -= 1;
+        if self.left > 0 {
+            return None;
+        }
+        self.left = self.size;
+        let mean = [self.sum[0] * self.inv, self.sum[1] * self.inv];
+        self.sum = [0.0; 2];
+        Some(mean)
     }
 }
 

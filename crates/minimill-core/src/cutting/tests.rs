@@ -48,6 +48,24 @@ fn params(teeth: i64, material: Material, substeps: u32) -> CuttingParams {
     }
 }
 
+/// The default machine's aluminium (shear and edge terms, axial force on) with its
+/// 1 µm minimum chip, on the two-flute tool of [`params`].
+fn aluminium_job() -> CuttingParams {
+    let aluminium = Material {
+        kt_n_per_m2: 767e6,
+        kr_n_per_m2: 168.8e6,
+        ka_n_per_m2: 222e6,
+        edge_kte_n_per_m: 27.7e3,
+        edge_kre_n_per_m: 26.6e3,
+        edge_kae_n_per_m: 700.0,
+        process_damping_n_per_m: 0.0,
+    };
+    let mut p = params(2, aluminium, 40);
+    p.axial_force = true;
+    p.min_chip_m = 1e-6;
+    p
+}
+
 fn shear_only(kt: f64, kr: f64) -> Material {
     Material {
         kt_n_per_m2: kt,
@@ -875,18 +893,7 @@ fn monitor_on_its_worker_gives_the_inline_summary_to_the_bit() {
 fn removal_behind_the_tick_gives_the_inline_results_to_the_bit() {
     let mode = modal_compliance(&default_tool_mode());
     let r = rigid();
-    let aluminium = Material {
-        kt_n_per_m2: 767e6,
-        kr_n_per_m2: 168.8e6,
-        ka_n_per_m2: 222e6,
-        edge_kte_n_per_m: 27.7e3,
-        edge_kre_n_per_m: 26.6e3,
-        edge_kae_n_per_m: 700.0,
-        process_damping_n_per_m: 0.0,
-    };
-    let mut p = params(2, aluminium, 40);
-    p.axial_force = true;
-    p.min_chip_m = 1e-6;
+    let mut p = aluminium_job();
     p.stock.max_m[0] = 0.03;
     p.drilling = Some(drilling::DrillingParams {
         kc1_n_per_m2: 7e8,
@@ -1029,18 +1036,7 @@ fn removal_behind_the_tick_gives_the_inline_results_to_the_bit() {
 fn skipped_teeth_give_the_full_tick_results_to_the_bit() {
     let mode = modal_compliance(&default_tool_mode());
     let r = rigid();
-    let aluminium = Material {
-        kt_n_per_m2: 767e6,
-        kr_n_per_m2: 168.8e6,
-        ka_n_per_m2: 222e6,
-        edge_kte_n_per_m: 27.7e3,
-        edge_kre_n_per_m: 26.6e3,
-        edge_kae_n_per_m: 700.0,
-        process_damping_n_per_m: 0.0,
-    };
-    let mut p = params(2, aluminium, 40);
-    p.axial_force = true;
-    p.min_chip_m = 1e-6;
+    let p = aluminium_job();
     let rpm = 10_000.0;
     let z0 = 0.01 - 3e-4;
     // Corners (x, y) of the raster, all at depth z0.

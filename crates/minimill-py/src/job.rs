@@ -287,6 +287,12 @@ pub struct JobSimulator {
     fed_by: Option<Py<MotionSampler>>,
 }
 
+// The interpreter allocates a Python object's storage 16-aligned (`PyObject_Malloc`):
+// a pyclass needing more would be misaligned, and aligned vector loads of its fields
+// fault (a JobSim holding 128-aligned buffers inline did, session 13).
+const _: () = assert!(std::mem::align_of::<JobSimulator>() <= 16);
+const _: () = assert!(std::mem::align_of::<crate::motion::MotionSampler>() <= 16);
+
 #[pymethods]
 impl JobSimulator {
     #[new]

@@ -32,9 +32,12 @@ use std::sync::mpsc::{channel, sync_channel, Receiver, Sender, SyncSender};
 use std::sync::{Arc, Mutex, PoisonError};
 use std::thread::JoinHandle;
 
-/// Samples per batch handed to the worker (≈ 230 ticks of the default tool's 9
-/// samples a tick; 80 kB, below the allocator's mmap threshold).
-pub const BATCH: usize = 2048;
+/// Samples per batch handed to the worker (≈ 910 ticks of the default tool's 9
+/// samples a tick; 393 kB, allocated once each: the worker gives them back). Each
+/// batch costs the tick a system call to wake the worker, ≈ 6 µs on this VM: at 2048
+/// samples that was 3 % of the ticking thread on the six-minute raster (session 13,
+/// `perf --call-graph dwarf`: `MonitorFeed::send_batch` → `SyncWaker::notify`).
+pub const BATCH: usize = 8192;
 
 /// Batches queued for the worker before the tick waits for it (bounds the memory
 /// when the worker gets no CPU).

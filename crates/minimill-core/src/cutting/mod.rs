@@ -1085,7 +1085,9 @@ impl CuttingProcess {
                 self.phase = wrap_angle(self.phase + dtheta);
             }
         }
-        for k in 0..if free { 0 } else { self.n_sub } {
+        // The full sub-steps (none in a free tick, stepped above).
+        let full_steps = if free { 0 } else { self.n_sub };
+        for k in 0..full_steps {
             let tau = k as f64 * delta;
             let tk = t + tau;
             let vib = [

@@ -753,10 +753,6 @@ impl Stock {
     /// when not known, as for a NaN).
     #[inline]
     pub fn clear_below(&self, lo: [f64; 2], hi: [f64; 2], z: f64) -> bool {
-        // Negated: a NaN corner is not known to be clear.
-        if !(lo[0] <= hi[0] && lo[1] <= hi[1]) {
-            return false;
-        }
         tiles::clear_below(&self.g, &self.cells, lo, hi, z)
     }
 

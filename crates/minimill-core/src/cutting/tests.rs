@@ -66,6 +66,18 @@ fn aluminium_job() -> CuttingParams {
     p
 }
 
+/// The removal behind the tick on a worker that takes each batch 0.3 ms late (so many
+/// removals pend while the teeth probe the map), or inline.
+fn removal_behind_late(c: &mut CuttingProcess, behind: bool) {
+    if behind {
+        assert!(c
+            .stock
+            .set_behind_late(std::time::Duration::from_micros(300)));
+    } else {
+        assert!(!c.set_removal_thread(false));
+    }
+}
+
 fn shear_only(kt: f64, kr: f64) -> Material {
     Material {
         kt_n_per_m2: kt,
@@ -941,13 +953,7 @@ fn removal_behind_the_tick_gives_the_inline_results_to_the_bit() {
         )
         .unwrap();
         c.set_monitor_thread(false);
-        if behind {
-            assert!(c
-                .stock
-                .set_behind_late(std::time::Duration::from_micros(300)));
-        } else {
-            assert!(!c.set_removal_thread(false));
-        }
+        removal_behind_late(&mut c, behind);
         let (mut forces, mut copy, mut tick, mut line) = (Vec::new(), None, 0usize, 1);
         let mut pos = start;
         for &(end, feed, s, cutter) in &path[1..] {
@@ -1058,13 +1064,7 @@ fn skipped_teeth_give_the_full_tick_results_to_the_bit() {
         let mut c = CuttingProcess::new(&p, [&mode, &mode, &r], SERVO, &[rpm], start).unwrap();
         c.set_monitor_thread(false);
         c.set_skip_teeth(skip);
-        if behind {
-            assert!(c
-                .stock
-                .set_behind_late(std::time::Duration::from_micros(300)));
-        } else {
-            assert!(!c.set_removal_thread(false));
-        }
+        removal_behind_late(&mut c, behind);
         let (mut forces, mut tick) = (Vec::new(), 0usize);
         let feed = 0.01;
         let mut step = |c: &mut CuttingProcess, xy: [f64; 2], v: [f64; 2], line: i32| {

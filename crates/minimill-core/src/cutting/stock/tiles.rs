@@ -46,15 +46,13 @@ impl Grid {
         self.nx * self.ny + tj * self.tiles_x + ti
     }
 
-    /// The cell range `(lo, hi)` along one axis that the coordinates `a ≤ b` fall in
-    /// (`u = (a − origin)/cell` as [`Grid::cell_of`]: below 0 or at `n` and above is
-    /// outside), clamped to the map; `None` when the whole range is outside, or for
-    /// a NaN.
+    /// The cell range `(lo, hi)` along one axis that the coordinates `a ≤ b` (not NaN)
+    /// fall in (`u = (a − origin)/cell` as [`Grid::cell_of`]: below 0 or at `n` and
+    /// above is outside), clamped to the map; `None` when the whole range is outside.
     #[inline(always)]
     fn axis_cells(a: f64, b: f64, origin: f64, inv: f64, n: usize) -> Option<(usize, usize)> {
         let (u_lo, u_hi) = ((a - origin) * inv, (b - origin) * inv);
-        // The negated tests let a NaN through to `None`.
-        if !(u_hi >= 0.0 && u_lo < n as f64) {
+        if u_hi < 0.0 || u_lo >= n as f64 {
             return None;
         }
         // Through i64 (one conversion instruction; the saturating one to usize takes
@@ -108,9 +106,14 @@ impl Grid {
 
 /// Whether every cell of `map` (grid `g`) that a point `(x, y)` with
 /// `x ∈ [lo[0], hi[0]]`, `y ∈ [lo[1], hi[1]]` falls in is at or below `z`, by the
-/// tiles' bounds (see the module documentation; `false` may also mean "not known").
+/// tiles' bounds (see the module documentation; `false` may also mean "not known", as
+/// for a NaN corner or height).
 #[inline]
 pub(super) fn clear_below(g: &Grid, map: &[AtomicU32], lo: [f64; 2], hi: [f64; 2], z: f64) -> bool {
+    // Negated, so that a NaN corner or height is not known to be clear.
+    if !(lo[0] <= hi[0] && lo[1] <= hi[1]) || z.is_nan() {
+        return false;
+    }
     let Some((i_lo, i_hi)) = Grid::axis_cells(lo[0], hi[0], g.x0, g.inv_cx, g.nx) else {
         return true;
     };
@@ -120,8 +123,8 @@ pub(super) fn clear_below(g: &Grid, map: &[AtomicU32], lo: [f64; 2], hi: [f64; 2
     for tj in j_lo / TILE..=j_hi / TILE {
         for ti in i_lo / TILE..=i_hi / TILE {
             let m = f32::from_bits(map[g.tile_index(ti, tj)].load(Relaxed));
-            // A NaN bound or height is not known to be clear.
-            if m.is_nan() || z.is_nan() || m as f64 > z {
+            // A NaN bound is not known to be clear.
+            if m.is_nan() || m as f64 > z {
                 return false;
             }
         }

@@ -925,26 +925,6 @@ impl CuttingProcess {
             self.turn = (dtheta, Phasor::step_of(dtheta));
         }
         let mut dir = Phasor::new(self.phase, self.turn.1);
-        // Near the stock, but no tooth can reach material in this tick ([`quiet`]): the
-        // tick is stepped as one away from it (the same zeros from the teeth, the same
-        // modes, delay line and monitor samples), without the teeth and the delays.
-        // Only where the teeth would be evaluated at enough sub-steps to pay for the
-        // test (≈ 60 ns a tick): the default tool's 18 a tick, not the rigid tool's 3
-        // (two teeth at three sub-steps cost about as much; the six-minute raster ran
-        // 5 % slower with it, session 13).
-        let quiet = near
-            && self.skip_teeth
-            && self.n_sub >= QUIET_MIN_SUBSTEPS
-            && self.force_history == [[0.0; 3]; 2]
-            && self.teeth_clear(sled, sled_vel, dtheta, dir.dir);
-        let near_teeth = near && !quiet;
-        // Unit normal to the commanded feed in XY (for the surface error).
-        let vn = (ref_vel[0] * ref_vel[0] + ref_vel[1] * ref_vel[1]).sqrt();
-        let normal = if vn > 1e-9 {
-            [-ref_vel[1] / vn, ref_vel[0] / vn]
-        } else {
-            [0.0, 0.0]
-        };
         let delta = self.delta;
         let point = |tau: f64, q: &[f64; 3]| -> [f64; 3] {
             [
@@ -963,7 +943,8 @@ impl CuttingProcess {
             self.started = true;
         }
         // The delays are read at fixed lags over the tick: their stencils once, and
-        // kept for the next ticks at the same lag ([`Stencils`]).
+        // kept for the next ticks at the same lag ([`Stencils`]); before [`quiet`],
+        // whose chip bound reads the line through them.
         if self.stencils.lag.to_bits() != lag.to_bits() {
             self.stencils = Stencils::at(lag);
         }
@@ -973,6 +954,26 @@ impl CuttingProcess {
             }
         }
         let stencils = self.stencils.main;
+        // Near the stock, but no tooth can reach material in this tick ([`quiet`]): the
+        // tick is stepped as one away from it (the same zeros from the teeth, the same
+        // modes, delay line and monitor samples), without the teeth and the delays.
+        // Only where the teeth would be evaluated at enough sub-steps to pay for the
+        // test (≈ 60 ns a tick): the default tool's 18 a tick, not the rigid tool's 3
+        // (two teeth at three sub-steps cost about as much; the six-minute raster ran
+        // 5 % slower with it, session 13).
+        let quiet = near
+            && self.skip_teeth
+            && self.n_sub >= QUIET_MIN_SUBSTEPS
+            && self.force_history == [[0.0; 3]; 2]
+            && self.teeth_clear(sled, sled_vel, dtheta, dir.dir, &stencils[0]);
+        let near_teeth = near && !quiet;
+        // Unit normal to the commanded feed in XY (for the surface error).
+        let vn = (ref_vel[0] * ref_vel[0] + ref_vel[1] * ref_vel[1]).sqrt();
+        let normal = if vn > 1e-9 {
+            [-ref_vel[1] / vn, ref_vel[0] / vn]
+        } else {
+            [0.0, 0.0]
+        };
         // When every stencil reaches past the tick's sub-steps, the samples they
         // read are all in the line already: read them for the whole tick at once,
         // in one pass along the line (off the sub-steps' path; the teeth read them
@@ -1451,7 +1452,8 @@ impl CuttingProcess {
 
     /// Whether no tooth can reach material over the tick from the sleds at `sled`
     /// moving at `sled_vel`, tooth 0 at `start` turning by `dtheta` a sub-step, with
-    /// no force in the modes' hold ([`quiet`]; the modes' free reach from their state).
+    /// no force in the modes' hold ([`quiet`]; the modes' free reach from their state),
+    /// or cut a chip (the delay line one tooth period back through `stencil`).
     #[inline(never)]
     fn teeth_clear(
         &mut self,
@@ -1459,6 +1461,7 @@ impl CuttingProcess {
         sled_vel: &[f64; 3],
         dtheta: f64,
         start: (f64, f64),
+        stencil: &Option<Stencil>,
     ) -> bool {
         let ts = self.n_sub as f64 * self.delta;
         let reach: [f64; 3] =
@@ -1486,7 +1489,19 @@ impl CuttingProcess {
                 self.engagement.max_probe_radius(),
             ),
         };
-        quiet::teeth_clear(&self.stock, &t)
+        // The delay line's reads one tooth period back over the tick, if they take only
+        // samples it holds already (as [`History::read_ahead_rows`]).
+        let (history, n_sub, min_chip) = (&self.history, self.n_sub, self.p.min_chip_m);
+        let chip = || {
+            let s = stencil.as_ref()?;
+            let (old_lo, old_hi) = history.delayed_box(s, n_sub, quiet::DELAY_MARGIN_M)?;
+            Some(quiet::ChipBound {
+                old_lo,
+                old_hi,
+                min_chip,
+            })
+        };
+        quiet::teeth_clear(&self.stock, &t, chip)
     }
 
     /// Force on the tool (N) of all teeth with the tool point at `p`, tooth 0

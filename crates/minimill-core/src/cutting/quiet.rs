@@ -25,6 +25,20 @@
 //! teeth would have given, the same to the bit; only the work is skipped (the teeth,
 //! the delay line's reads).
 //!
+//! # Or no chip
+//! A tooth carries force only where its chip is at least the minimum chip, too:
+//! `h = min_j [p(t) − p(t − jT)] · n(θ) ≥ h_min` (and `> 0`), and `h` is at most its
+//! first term ([`super::CuttingProcess::teeth`]). So a tooth whose first-period chip
+//! `h₁ = [p(t) − p(t − T)] · n(θ)` stays below `h_min` (or below 0 when `h_min = 0`)
+//! over the tick cuts nothing either, whatever its probe reads: the teeth at the back of
+//! a tool feeding past a wall it has cut, whose probe reads the uncut material beyond
+//! the wall (`h₁ = f_z n · u < 0` there). With `p` in the box above and the delayed
+//! point `p(t − T)` in the box of the delay line's reads over the tick
+//! ([`super::regeneration::History::delayed_box`]), `d = p − p(t − T)` lies in their
+//! difference box, and over the arc's box of `n` (below) `h₁ ≤ max(n_x d_x) + max(n_y
+//! d_y)` taken over the boxes' corners. A tooth is clear when either bound holds: the
+//! same induction over the sub-steps, the same zeros.
+//!
 //! # The arc's box
 //! Over a sweep `σ` (`|σ| < π/2`) from the direction `a` to `b`, the unit arc lies
 //! within `1 − cos(σ/2)` (its sagitta) of the chord `ab`, so inside the chord's box
@@ -41,6 +55,9 @@ const MARGIN_M: f64 = 1e-9;
 /// machine coordinate, ≈ 10⁻¹⁷ m), far below the following error that sets the tip
 /// against the floor an earlier pass left (which the margin must not hide).
 const TIP_MARGIN_M: f64 = 1e-12;
+/// Absolute margin on the delayed point's box, m: far above the rounding of a
+/// delay-line read (`≈ 4ε Λ` of a machine coordinate, 10⁻¹⁶ m), far below a µm chip.
+pub const DELAY_MARGIN_M: f64 = 1e-12;
 
 /// A tick's tool geometry for [`teeth_clear`].
 #[derive(Debug, Clone, Copy)]
@@ -62,10 +79,53 @@ pub struct TickSweep {
     pub rho: (f64, f64),
 }
 
+/// The delayed tool point's box over a tick and the minimum chip, for the chip bound
+/// of [`teeth_clear`] (see the module documentation).
+#[derive(Debug, Clone, Copy)]
+pub struct ChipBound {
+    /// The box of `p(t − T)`'s XY over the tick, m.
+    pub old_lo: [f64; 2],
+    pub old_hi: [f64; 2],
+    /// The minimum chip `h_min ≥ 0`, m.
+    pub min_chip: f64,
+}
+
+impl ChipBound {
+    /// Whether the first-period chip of a tooth whose direction lies in the box `ux × uy`
+    /// stays below the minimum over the tick, the tool point in `centre_lo..centre_hi`.
+    #[inline]
+    fn below(&self, ux: (f64, f64), uy: (f64, f64), t: &TickSweep) -> bool {
+        let d_lo = [
+            t.centre_lo[0] - self.old_hi[0] - MARGIN_M,
+            t.centre_lo[1] - self.old_hi[1] - MARGIN_M,
+        ];
+        let d_hi = [
+            t.centre_hi[0] - self.old_lo[0] + MARGIN_M,
+            t.centre_hi[1] - self.old_lo[1] + MARGIN_M,
+        ];
+        // The largest product of two intervals is at one of their corners.
+        let most =
+            |(a, b): (f64, f64), lo: f64, hi: f64| (a * lo).max(a * hi).max(b * lo).max(b * hi);
+        let h = most(ux, d_lo[0], d_hi[0]) + most(uy, d_lo[1], d_hi[1]) + MARGIN_M;
+        // `max` passes a NaN over: the inputs themselves must be finite.
+        let finite = [ux.0, ux.1, uy.0, uy.1, d_lo[0], d_lo[1], d_hi[0], d_hi[1]]
+            .iter()
+            .all(|v| v.is_finite());
+        finite && h < self.min_chip
+    }
+}
+
 /// Whether no tooth can read material above the tip anywhere on its arc over the
-/// tick (see the module documentation); `false` also when not known.
+/// tick, or cut a chip of the minimum there (`chip`: the delayed point's box, `None`
+/// if not known; see the module documentation); `false` also when not known.
 #[inline]
-pub fn teeth_clear(stock: &Stock, t: &TickSweep) -> bool {
+pub fn teeth_clear(
+    stock: &Stock,
+    t: &TickSweep,
+    mut chip: impl FnMut() -> Option<ChipBound>,
+) -> bool {
+    // The chip bound's delayed box, read once and only if a tooth needs it.
+    let mut bound: Option<Option<ChipBound>> = None;
     let (r0, r1) = t.rho;
     // The unit arc's half-box: the sagitta, or the whole circle.
     let full = t.sweep.abs() >= 0.5 * std::f64::consts::PI || t.sweep.is_nan();
@@ -97,10 +157,118 @@ pub fn teeth_clear(stock: &Stock, t: &TickSweep) -> bool {
             t.centre_hi[1] + sy.1 + MARGIN_M,
         ];
         if !stock.clear_below(lo, hi, t.tip_low - TIP_MARGIN_M) {
-            return false;
+            let b = *bound.get_or_insert_with(&mut chip);
+            if !b.is_some_and(|b| b.below(ux, uy, t)) {
+                return false;
+            }
         }
         let (pc, ps) = t.pitch;
         (c, s) = (c * pc - s * ps, s * pc + c * ps);
     }
     true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::stock::StockParams;
+    use super::*;
+
+    /// The chip bound against brute force: a one-tooth tool deep in a block (every
+    /// probe reads material, so only the chip can clear a tooth), feeding +X at 30 µm a
+    /// tooth period with ±0.5 µm of vibration now and then. Over every start angle, a
+    /// tick called clear has no direction on the tooth's arc and no pair of points in
+    /// the two boxes with a chip of the minimum (1 µm); and every tick whose largest chip
+    /// is 3 µm below the minimum is called clear (the boxes' corners cost ≤ 1 µm of
+    /// vibration across the feed and a 12° arc's sagitta 0.2 µm along it).
+    #[test]
+    fn a_tooth_without_a_chip_is_clear_and_only_then() {
+        let stock = Stock::new(&StockParams {
+            min_m: [-0.01, -0.01, -0.01],
+            max_m: [0.01, 0.01, 0.0],
+            cell_m: 5e-5,
+        })
+        .unwrap();
+        let (min_chip, fz, vib) = (1e-6, 30e-6, 0.5e-6);
+        let sweep = -12f64.to_radians();
+        let bound = ChipBound {
+            old_lo: [-fz - vib, -vib],
+            old_hi: [-fz + 2e-6 + vib, vib],
+            min_chip,
+        };
+        let (mut clear, mut not) = (0, 0);
+        for deg in 0..360 {
+            let a = (deg as f64).to_radians();
+            let t = TickSweep {
+                centre_lo: [-vib, -vib],
+                centre_hi: [2e-6 + vib, vib],
+                tip_low: -1e-3,
+                start: (a.cos(), a.sin()),
+                pitch: (-1.0, 0.0),
+                teeth: 1,
+                sweep,
+                sweep_dir: (sweep.cos(), sweep.sin()),
+                rho: (3e-3 + 2.5e-6, 3e-3 + 4e-5),
+            };
+            // The largest chip over the arc and the boxes' corners (the chip is linear in
+            // the points, so largest at a corner of their difference box).
+            let mut largest = f64::NEG_INFINITY;
+            for i in 0..=400 {
+                let th = a + sweep * i as f64 / 400.0;
+                for px in [t.centre_lo[0], t.centre_hi[0]] {
+                    for py in [t.centre_lo[1], t.centre_hi[1]] {
+                        for ox in [bound.old_lo[0], bound.old_hi[0]] {
+                            for oy in [bound.old_lo[1], bound.old_hi[1]] {
+                                let h = chip(px - ox, py - oy, th);
+                                largest = largest.max(h);
+                            }
+                        }
+                    }
+                }
+            }
+            let verdict = teeth_clear(&stock, &t, || Some(bound));
+            assert!(
+                !verdict || largest < min_chip,
+                "{deg}°: clear with a {largest:e} m chip"
+            );
+            assert!(
+                verdict || largest >= min_chip - 3e-6,
+                "{deg}°: {largest:e} m not clear"
+            );
+            // Without the delayed box (not known) nothing is clear in the block.
+            assert!(!teeth_clear(&stock, &t, || None));
+            if verdict {
+                clear += 1;
+            } else {
+                not += 1;
+            }
+        }
+        // The back half of the tool (≈ 180° of start angles, less the arc) is clear.
+        assert!(
+            (150..=200).contains(&clear) && not > 150,
+            "{clear} clear, {not} not"
+        );
+        // A NaN in the delayed box is not known to be clear.
+        let t = TickSweep {
+            centre_lo: [-vib, -vib],
+            centre_hi: [2e-6 + vib, vib],
+            tip_low: -1e-3,
+            start: (-1.0, 0.0),
+            pitch: (-1.0, 0.0),
+            teeth: 1,
+            sweep,
+            sweep_dir: (sweep.cos(), sweep.sin()),
+            rho: (3e-3, 3e-3 + 4e-5),
+        };
+        assert!(teeth_clear(&stock, &t, || Some(bound)));
+        let nan = ChipBound {
+            old_lo: [f64::NAN, -vib],
+            ..bound
+        };
+        assert!(!teeth_clear(&stock, &t, || Some(nan)));
+    }
+
+    /// Eq. (13)'s chip for the advance `(dx, dy)` and the tooth at `θ`.
+    fn chip(dx: f64, dy: f64, theta: f64) -> f64 {
+        dx * theta.cos() + dy * theta.sin()
+    }
 }

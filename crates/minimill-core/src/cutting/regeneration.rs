@@ -154,6 +154,51 @@ impl History {
         }
     }
 
+    /// A box `(lo, hi)` (XY, m) holding every value [`History::read`] of `s` gives now
+    /// and after each of the next `n` pushes, whatever those pushes are; `None` unless
+    /// the stencil reaches `n` or more samples back (`s.back() ≥ n`: then those reads
+    /// take only samples in the buffer already, the `n + 4` from `s.back() + 3` to
+    /// `s.back() − n` back) and they are finite.
+    ///
+    /// A read is `Σ wᵢ sᵢ` with `Σ wᵢ = 1` (Lagrange weights reproduce constants), so
+    /// about the centre `c` of the samples' box, of half-width `r`,
+    /// `|Σ wᵢ sᵢ − c| = |Σ wᵢ (sᵢ − c)| ≤ Λ r` with `Λ = Σ |wᵢ|` (≤ 1.25 between the
+    /// middle nodes: the cubic overshoots its samples by at most a quarter of their
+    /// spread). The box is that, widened by `margin` (m) for the rounding of the sums
+    /// and of the weights (≈ 10⁻¹⁶ of a coordinate; the caller's margin is far above).
+    #[inline]
+    pub fn delayed_box(&self, s: &Stencil, n: usize, margin: f64) -> Option<([f64; 2], [f64; 2])> {
+        if s.m < n {
+            return None;
+        }
+        let cap = self.capacity();
+        let first = self.index_back(s.m + 3);
+        let count = n + 4;
+        // The samples oldest first: up to the ring's end, then from its start.
+        let (tail, wrapped) = if first + count <= cap {
+            (&self.xy[2 * first..2 * (first + count)], &self.xy[..0])
+        } else {
+            (&self.xy[2 * first..], &self.xy[..2 * (first + count - cap)])
+        };
+        let mut b = SpanBox::default();
+        b.add(tail);
+        b.add(wrapped);
+        if !b.numbers {
+            return None;
+        }
+        let (lo, hi) = (b.lo, b.hi);
+        let lebesgue: f64 = s.w.iter().map(|w| w.abs()).sum();
+        let mut out = ([0.0; 2], [0.0; 2]);
+        for c in 0..2 {
+            let (mid, half) = (0.5 * (lo[c] + hi[c]), 0.5 * (hi[c] - lo[c]));
+            let reach = lebesgue * half + margin;
+            out.0[c] = mid - reach;
+            out.1[c] = mid + reach;
+        }
+        let finite = out.0.iter().chain(&out.1).all(|v| v.is_finite());
+        finite.then_some(out)
+    }
+
     /// What [`History::read`] of `s` gives now and after each of the next `n` pushes,
     /// into column `j` of rows of `J` points: `out[i][j]` is the XY after `i = 0..=n`
     /// pushes (`out` at least `n + 1` rows long), so that a sub-step's `J` delayed points
@@ -206,6 +251,41 @@ impl History {
                 r[j] = std::array::from_fn(|c| {
                     w0 * at(k + 3, c) + w1 * at(k + 2, c) + w2 * at(k + 1, c) + w3 * at(k, c)
                 });
+            }
+        }
+    }
+}
+
+/// The box of XY pairs `[x₀, y₀, x₁, y₁, …]` ([`History::delayed_box`]).
+#[derive(Debug, Clone, Copy)]
+struct SpanBox {
+    lo: [f64; 2],
+    hi: [f64; 2],
+    /// Whether no value was a NaN (the comparisons below pass a NaN over).
+    numbers: bool,
+}
+
+impl Default for SpanBox {
+    fn default() -> Self {
+        SpanBox {
+            lo: [f64::INFINITY; 2],
+            hi: [f64::NEG_INFINITY; 2],
+            numbers: true,
+        }
+    }
+}
+
+impl SpanBox {
+    /// Widen the box to the pairs of `xy`.
+    #[inline(always)]
+    fn add(&mut self, xy: &[f64]) {
+        for pair in xy.chunks_exact(2) {
+            for (c, &v) in pair.iter().enumerate() {
+                // One `minsd`/`maxsd` each (`f64::min` adds the NaN handling).
+                self.lo[c] = if v < self.lo[c] { v } else { self.lo[c] };
+                self.hi[c] = if v > self.hi[c] { v } else { self.hi[c] };
+                // Not a short-circuit: no branch per value.
+                self.numbers &= !v.is_nan();
             }
         }
     }
@@ -351,5 +431,71 @@ mod tests {
             }
         }
         assert!(checked > 600);
+    }
+    /// Every read of a stencil now and after each of the next `n` pushes lies in
+    /// `delayed_box` (whatever is pushed: the reads take older samples), on a
+    /// rough signal whose cubic interpolation overshoots its samples, at lags whose
+    /// samples straddle the ring's end, with a margin for the rounding; and the box is
+    /// not needlessly wide (the Lebesgue constant 1.25 times the samples' spread, and
+    /// the margin). None where the reads would
+    /// take samples yet to come, or a sample is not a number.
+    #[test]
+    fn delayed_reads_stay_in_their_box() {
+        // The caller's margin for the rounding (quiet::DELAY_MARGIN_M).
+        const MARGIN: f64 = 1e-12;
+        let mut rng = crate::rng::Rng::new(11);
+        let mut h = History::new(40);
+        let mut checked = 0;
+        for k in 0..400 {
+            // Steps and spikes: the worst case for a cubic's overshoot.
+            let v = [
+                rng.uniform_open() - 0.5,
+                if k % 7 == 0 {
+                    3.0
+                } else {
+                    0.1 * rng.uniform_open()
+                },
+            ];
+            h.push([v[0], v[1], 0.0]);
+            for lag in [6.0, 9.5, 17.25, 30.9] {
+                let Some(s) = h.stencil(lag) else { continue };
+                for n in [0, 3, 6] {
+                    let Some((lo, hi)) = h.delayed_box(&s, n, MARGIN) else {
+                        assert!(s.back() < n, "lag {lag}, n {n}");
+                        continue;
+                    };
+                    let mut g = h.clone();
+                    for i in 0..=n {
+                        let r = g.read(&s);
+                        for c in 0..2 {
+                            assert!(lo[c] <= r[c] && r[c] <= hi[c], "lag {lag}, n {n}, push {i}");
+                        }
+                        g.push([1e3, -1e3, 0.0]);
+                    }
+                    // Not needlessly wide: the samples' spread times at most Λ = 1.25
+                    // (the stencil's lag lies between its middle nodes).
+                    for c in 0..2 {
+                        let samples = (s.back() - n..=s.back() + 3).map(|b| h.back(b)[c]);
+                        let (a, b) = samples
+                            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                                (a.min(v), b.max(v))
+                            });
+                        assert!(
+                            hi[c] - lo[c] <= 1.25 * (b - a) + 2.5 * MARGIN,
+                            "lag {lag}, n {n}"
+                        );
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 2000, "{checked}");
+        // A stencil reaching fewer than `n` samples back, and a NaN among the samples.
+        let s = h.stencil(4.5).unwrap();
+        assert!(h.delayed_box(&s, s.back() + 1, 0.0).is_none());
+        assert!(h.delayed_box(&s, s.back(), 0.0).is_some());
+        h.push([f64::NAN, 0.0, 0.0]);
+        let s = h.stencil(1.5).unwrap();
+        assert!(h.delayed_box(&s, 0, 0.0).is_none());
     }
 }

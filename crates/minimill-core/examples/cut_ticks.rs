@@ -14,8 +14,9 @@
 //! chatter monitor's worker thread and the time spent waiting for a CPU on a loaded
 //! machine are not in it; take the minimum there). `stock` times
 //! `Stock::remove_disk_after` along four such rows at a quarter cell a call (the tick's
-//! removal), with ±1 µm of jitter in Y, and prints the removed volume and a hash of the
-//! map (to check a change to the removal for bit identity).
+//! removal), with ±1 µm of jitter in Y (the rows after the first over the floor the one
+//! before cut), and prints the removed volume, its bits and a hash of the map (to check
+//! a change to the removal for bit identity).
 //!
 //! Build: `cargo build --release -p minimill-core --example cut_ticks` (≈ 30 s after a
 //! change to the core, against ≈ 6 min for the Python extension).
@@ -190,8 +191,9 @@ fn removal_run() -> f64 {
         h.wrapping_mul(31).wrapping_add(u64::from(t.to_bits()))
     });
     eprintln!(
-        "removed {:.6} mm³, map hash {hash:016x}",
-        st.removed_volume_m3() * 1e9
+        "removed {:.6} mm³ (bits {:016x}), map hash {hash:016x}",
+        st.removed_volume_m3() * 1e9,
+        st.removed_volume_m3().to_bits()
     );
     ns
 }

@@ -14,6 +14,7 @@
 //! read of the map the same to the bit as when it runs inline ([`behind`]).
 
 use crate::error::{Error, Result};
+use std::ops::Range;
 use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 use std::sync::Arc;
 
@@ -94,8 +95,9 @@ pub struct Stock {
 
 /// Who lowers the map.
 enum Engine {
-    /// The caller's thread, at once.
-    Inline(Remover),
+    /// The caller's thread, at once (boxed: its span cache is several times the worker's
+    /// handle).
+    Inline(Box<Remover>),
     /// A worker thread, behind the tick ([`behind`]).
     Behind(Box<Remote>),
 }
@@ -155,6 +157,25 @@ struct SpanCache {
     half_widths: Vec<f64>,
     /// Centre `(x, y)`, radius and rows `j_lo..=j_hi` of that disk.
     key: Option<(f64, f64, f64, usize, usize)>,
+    /// `skipped[tj]`: the rows of tile row `tj` were left out of `rows` (a clear band,
+    /// [`Remover::clear_bands`]): their spans there are stale, not to be read.
+    skipped: Vec<bool>,
+    /// The same for `fresh` (swapped with `skipped` as `fresh` with `rows`).
+    fresh_skipped: Vec<bool>,
+    /// The tile columns and the tip of the clear bands' test of the disk the key names
+    /// ([`Remover::clear_bands`]: the next removal tests only the tiles outside them).
+    kept_cols: Range<usize>,
+    kept_zf: f32,
+}
+
+/// The clear bands of the removal before ([`Remover::clear_bands`]): `skipped[tj]` for
+/// the tile rows `bands`, by the bounds of the tiles `cols` against `zf`.
+#[derive(Debug, Clone)]
+struct Prior<'a> {
+    skipped: &'a [bool],
+    bands: std::ops::RangeInclusive<usize>,
+    cols: Range<usize>,
+    zf: f32,
 }
 
 impl SpanCache {
@@ -164,7 +185,29 @@ impl SpanCache {
             fresh: vec![EMPTY_SPAN; ny],
             half_widths: vec![0.0; ny],
             key: None,
+            skipped: vec![false; ny.div_ceil(TILE)],
+            fresh_skipped: vec![false; ny.div_ceil(TILE)],
+            kept_cols: 0..0,
+            kept_zf: f32::NAN,
         }
+    }
+
+    /// The clear bands of the disk `take_for` named (its rows `lo..=hi`).
+    #[inline(always)]
+    fn prior(&self, (lo, hi): (usize, usize)) -> Prior<'_> {
+        Prior {
+            skipped: &self.skipped,
+            bands: lo / TILE..=hi / TILE,
+            cols: self.kept_cols.clone(),
+            zf: self.kept_zf,
+        }
+    }
+
+    /// The kept span of row `j` of the disk `take_for` named, unless its tile row was
+    /// left out.
+    #[inline(always)]
+    fn row(&self, (lo, hi): (usize, usize), j: usize) -> Option<(isize, isize)> {
+        ((lo..=hi).contains(&j) && !self.skipped[j / TILE]).then(|| self.rows[j])
     }
 
     /// The rows kept for the disk at `(x, y)` of radius `r`, if they are that
@@ -178,8 +221,15 @@ impl SpanCache {
     }
 
     #[inline(always)]
-    fn keep(&mut self, x: f64, y: f64, r: f64, j_lo: usize, j_hi: usize) {
+    fn keep(
+        &mut self,
+        (x, y, r): (f64, f64, f64),
+        (j_lo, j_hi): (usize, usize),
+        cols: Range<usize>,
+        zf: f32,
+    ) {
         self.key = Some((x, y, r, j_lo, j_hi));
+        (self.kept_cols, self.kept_zf) = (cols, zf);
     }
 }
 
@@ -193,6 +243,8 @@ trait Cells {
     fn lower(&mut self, a: usize, b: usize, zf: f32, z_new: f64, dz: &mut Lanes);
     /// Lower the tile bound at index `k` of the map's array to `zf` if above ([`tiles`]).
     fn lower_bound(&mut self, k: usize, zf: f32);
+    /// The tile bound at index `k` of the map's array.
+    fn bound(&self, k: usize) -> f32;
 }
 
 struct Plain<'a>(&'a mut [f32]);
@@ -224,6 +276,11 @@ impl Cells for Plain<'_> {
         if self.0[k] > zf {
             self.0[k] = zf;
         }
+    }
+
+    #[inline(always)]
+    fn bound(&self, k: usize) -> f32 {
+        self.0[k]
     }
 }
 
@@ -264,6 +321,11 @@ impl Cells for Shared<'_> {
         if f32::from_bits(c.load(Relaxed)) > zf {
             c.store(zf.to_bits(), Relaxed);
         }
+    }
+
+    #[inline(always)]
+    fn bound(&self, k: usize) -> f32 {
+        f32::from_bits(self.0[k].load(Relaxed))
     }
 }
 
@@ -404,6 +466,105 @@ impl Remover {
         self.spans.half_widths = widths;
     }
 
+    /// Which tile rows among the disk's rows `j_lo..=j_hi` are *clear*, into `out[tj]`:
+    /// every tile under the disk of radius `r` around `x` ([`Grid::disk_tile_cols`])
+    /// has its bound at or below the tip `zf` ([`Grid::band_clear`]), so no cell of the
+    /// band in the disk is above `zf`. The removal leaves a clear band out whole (its
+    /// spans not computed, its cells not visited: in a finishing raster the previous
+    /// row has cut most of each disk's rows to the same floor), to the bit the same:
+    ///
+    /// - the map: `min(top, zf)` of a cell at or below `zf` is the cell;
+    /// - the volume: such a cell adds nothing to the partial sums past a run of eight
+    ///   ([`Cells::lower`]) and `+0.0` to its lane within one; a lane is never `−0.0`
+    ///   (it starts at `+0.0` and adds only drops `t − z_new > 0`: `t > zf` in `f32`
+    ///   puts `t` a whole `f32` step above `zf`, and `z_new`, which rounds to `zf`, is
+    ///   within half a step of it), and `s + 0.0 = s` for every other `s`, so every lane
+    ///   holds the same bits after the band as without it, and the rows after it keep
+    ///   their lanes (a row's runs of eight start at its own span);
+    /// - the bounds: the band's tiles under the disk are at or below `zf` already, so
+    ///   [`Grid::lower_tiles`] would not move them.
+    ///
+    /// `from_hi`: test each band's tiles from the high-X end first ([`Grid::band_clear`]).
+    /// `prior`: the removal before's clear bands, if its tip `≤ zf`: a band clear there
+    /// has its tiles of the columns tested then still at or below `zf` (the bounds only
+    /// fall), so only the tiles outside those are tested (none but every eighth cell of
+    /// travel). Returns the tile columns (for the next removal's `prior`).
+    #[inline(always)]
+    fn clear_bands<C: Cells>(
+        g: &Grid,
+        cells: &C,
+        (x, r, zf): (f64, f64, f32),
+        (j_lo, j_hi): (usize, usize),
+        (from_hi, prior): (bool, Option<Prior<'_>>),
+        out: &mut [bool],
+    ) -> Range<usize> {
+        let cols = g.disk_tile_cols(x, r);
+        let prior = prior.filter(|p| p.zf <= zf);
+        for (tj, o) in out
+            .iter_mut()
+            .enumerate()
+            .take(j_hi / TILE + 1)
+            .skip(j_lo / TILE)
+        {
+            *o = match &prior {
+                Some(p) if p.bands.contains(&tj) && p.skipped[tj] => {
+                    let left = cols.start..cols.end.min(p.cols.start);
+                    let right = cols.start.max(p.cols.end)..cols.end;
+                    g.band_clear(cells, tj, left, zf, from_hi)
+                        && g.band_clear(cells, tj, right, zf, from_hi)
+                }
+                _ => g.band_clear(cells, tj, cols.clone(), zf, from_hi),
+            };
+        }
+        cols
+    }
+
+    /// The rows `j_lo..=j_hi` outside the clear bands (`skip[tj]`), in order.
+    #[inline(always)]
+    fn rows_outside(
+        skip: &[bool],
+        (j_lo, j_hi): (usize, usize),
+    ) -> impl Iterator<Item = usize> + '_ {
+        (j_lo / TILE..=j_hi / TILE)
+            .filter(|&tj| !skip[tj])
+            .flat_map(move |tj| (tj * TILE).max(j_lo)..=(tj * TILE + TILE - 1).min(j_hi))
+    }
+
+    /// [`Remover::spans_into`] of the rows `j_lo..=j_hi` outside the clear bands
+    /// (`skip[tj]`, [`Remover::clear_bands`]), a run of consecutive such rows at a time.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn spans_outside<const AVX: bool>(
+        &mut self,
+        g: &Grid,
+        x: f64,
+        y: f64,
+        r: f64,
+        (j_lo, j_hi): (usize, usize),
+        skip: &[bool],
+        out: &mut [(isize, isize)],
+    ) {
+        let mut run = None;
+        for (tj, &clear) in skip
+            .iter()
+            .enumerate()
+            .take(j_hi / TILE + 1)
+            .skip(j_lo / TILE)
+        {
+            match (clear, run) {
+                (false, None) => run = Some((tj * TILE).max(j_lo)),
+                (true, Some(a)) => {
+                    self.spans_into::<AVX>(g, x, y, r, (a, tj * TILE - 1), out);
+                    run = None;
+                }
+                _ => {}
+            }
+        }
+        if let Some(a) = run {
+            self.spans_into::<AVX>(g, x, y, r, (a, j_hi), out);
+        }
+    }
+
     /// The tiles' bounds under the disk just removed at `(x, y)` with its tip at `zf`,
     /// whose row spans are `spans` ([`Grid::lower_tiles`]) — when the disk has moved a
     /// quarter tile since the bounds were last lowered, or goes deeper. Any removal's
@@ -417,7 +578,7 @@ impl Remover {
         &mut self,
         g: &Grid,
         cells: &mut C,
-        spans: &[(isize, isize)],
+        (spans, skip): (&[(isize, isize)], &[bool]),
         rows: (usize, usize),
         (x, y, zf): (f64, f64, f32),
     ) {
@@ -427,7 +588,7 @@ impl Remover {
             None => true,
         };
         if due {
-            g.lower_tiles(cells, spans, rows, zf);
+            g.lower_tiles(cells, spans, skip, rows, zf);
             self.tiles_from = Some((x, y, zf));
         }
     }
@@ -474,11 +635,16 @@ impl Remover {
         let zf = z_new as f32;
         let mut dz = Lanes::default();
         let mut fresh = std::mem::take(&mut self.spans.fresh);
-        self.spans_into::<AVX>(g, x, y, r, (j_lo, j_hi), &mut fresh);
-        for (j, &(a, b)) in fresh.iter().enumerate().take(j_hi + 1).skip(j_lo) {
-            let old = match cached {
-                Some((c_lo, c_hi)) if (c_lo..=c_hi).contains(&j) => self.spans.rows[j],
-                _ => g.row_span::<AVX>(j, prev[0], prev[1], r),
+        let mut skip = std::mem::take(&mut self.spans.fresh_skipped);
+        let prior = cached.map(|c| self.spans.prior(c));
+        let test = (x >= prev[0], prior);
+        let cols = Self::clear_bands(g, cells, (x, r, zf), (j_lo, j_hi), test, &mut skip);
+        self.spans_outside::<AVX>(g, x, y, r, (j_lo, j_hi), &skip, &mut fresh);
+        for j in Self::rows_outside(&skip, (j_lo, j_hi)) {
+            let (a, b) = fresh[j];
+            let old = match cached.and_then(|c| self.spans.row(c, j)) {
+                Some(span) => span,
+                None => g.row_span::<AVX>(j, prev[0], prev[1], r),
             };
             if a > b {
                 continue;
@@ -493,10 +659,11 @@ impl Remover {
             Self::lower(g, cells, j, (a, b.min(oa - 1)), zf, z_new, &mut dz);
             Self::lower(g, cells, j, (a.max(ob + 1), b), zf, z_new, &mut dz);
         }
-        self.lower_tiles(g, cells, &fresh, (j_lo, j_hi), (x, y, zf));
+        self.lower_tiles(g, cells, (&fresh, &skip), (j_lo, j_hi), (x, y, zf));
         // The new disk's spans are the cache now (rows j_lo..=j_hi, as the key says).
         self.spans.fresh = std::mem::replace(&mut self.spans.rows, fresh);
-        self.spans.keep(x, y, r, j_lo, j_hi);
+        self.spans.fresh_skipped = std::mem::replace(&mut self.spans.skipped, skip);
+        self.spans.keep((x, y, r), (j_lo, j_hi), cols, zf);
         let v = dz.sum() * g.cx * g.cy;
         self.removed_m3 += v;
         v
@@ -525,13 +692,17 @@ impl Remover {
         let zf = z_new as f32;
         let mut dz = Lanes::default();
         let mut rows = std::mem::take(&mut self.spans.rows);
-        self.spans_into::<AVX>(g, x, y, r, (j_lo, j_hi), &mut rows);
-        for (j, span) in rows.iter().enumerate().take(j_hi + 1).skip(j_lo) {
-            Self::lower(g, cells, j, *span, zf, z_new, &mut dz);
+        let mut skip = std::mem::take(&mut self.spans.skipped);
+        let test = (false, None);
+        let cols = Self::clear_bands(g, cells, (x, r, zf), (j_lo, j_hi), test, &mut skip);
+        self.spans_outside::<AVX>(g, x, y, r, (j_lo, j_hi), &skip, &mut rows);
+        for j in Self::rows_outside(&skip, (j_lo, j_hi)) {
+            Self::lower(g, cells, j, rows[j], zf, z_new, &mut dz);
         }
-        self.lower_tiles(g, cells, &rows, (j_lo, j_hi), (x, y, zf));
+        self.lower_tiles(g, cells, (&rows, &skip), (j_lo, j_hi), (x, y, zf));
         self.spans.rows = rows;
-        self.spans.keep(x, y, r, j_lo, j_hi);
+        self.spans.skipped = skip;
+        self.spans.keep((x, y, r), (j_lo, j_hi), cols, zf);
         let v = dz.sum() * g.cx * g.cy;
         self.removed_m3 += v;
         v
@@ -658,11 +829,11 @@ impl Stock {
             cells: (0..nx * ny + tiles_x * tiles_y)
                 .map(|_| AtomicU32::new(top))
                 .collect(),
-            engine: Engine::Inline(Remover {
+            engine: Engine::Inline(Box::new(Remover {
                 spans: SpanCache::new(ny),
                 removed_m3: 0.0,
                 tiles_from: None,
-            }),
+            })),
             pend_min: f32::INFINITY,
             pend_box: [0.0; 5],
             ready: Vec::new(),
@@ -810,14 +981,14 @@ impl Stock {
     pub fn set_behind(&mut self, on: bool) -> bool {
         match (on, &mut self.engine) {
             (true, Engine::Inline(rem)) => {
-                if let Some(w) = Remote::start(self.g, rem.clone(), &self.cells, self.delay) {
+                if let Some(w) = Remote::start(self.g, (**rem).clone(), &self.cells, self.delay) {
                     self.engine = Engine::Behind(Box::new(w));
                 }
             }
             (false, Engine::Behind(w)) => {
                 let (rem, results) = w.stop();
                 self.ready.extend(results);
-                self.engine = Engine::Inline(rem);
+                self.engine = Engine::Inline(Box::new(rem));
                 self.pend_min = f32::INFINITY;
             }
             _ => {}
@@ -913,7 +1084,7 @@ impl Clone for Stock {
                 ready.extend(results);
                 match Remote::start(self.g, rem.clone(), &cells, self.delay) {
                     Some(c) => Engine::Behind(Box::new(c)),
-                    None => Engine::Inline(rem),
+                    None => Engine::Inline(Box::new(rem)),
                 }
             }
         };
@@ -1423,6 +1594,174 @@ mod tests {
             assert!(
                 s.clear_below([-0.01, 0.0], [-0.005, 0.001], -1.0),
                 "outside the block"
+            );
+        }
+    }
+
+    /// A plain per-cell reference of the removal: every cell whose centre is inside the
+    /// disk of radius `r` around `(q[0], q[1])` goes to `min(top, zf)` (`zf` the tip
+    /// `max(q[2], z_min)` as the cells hold it); returns the sum of the drops to the tip
+    /// times the cell's area. Panics if a cell centre lies within a relative
+    /// 1e-9 of the circle (where the rounding of the two computations may differ: the
+    /// test's random centres keep away from that).
+    fn reference_removal(g: &Grid, map: &mut [f32], q: [f64; 3], r: f64) -> f64 {
+        let z = q[2].max(g.z_min);
+        let zf = z as f32;
+        let mut drops = 0.0;
+        for j in 0..g.ny {
+            for i in 0..g.nx {
+                let xc = g.x0 + (i as f64 + 0.5) * g.cx;
+                let yc = g.y0 + (j as f64 + 0.5) * g.cy;
+                let d2 = (xc - q[0]).powi(2) + (yc - q[1]).powi(2);
+                assert!(
+                    (d2 - r * r).abs() > 1e-9 * r * r,
+                    "cell ({i}, {j}) on the rim"
+                );
+                let t = &mut map[j * g.nx + i];
+                if d2 < r * r && *t > zf {
+                    // Down to the tip itself (the f64 one the cell's f32 rounds).
+                    drops += *t as f64 - z;
+                    *t = zf;
+                }
+            }
+        }
+        drops * g.cx * g.cy
+    }
+
+    /// Overwrite the kept spans of the rows of clear bands ([`SpanCache::skipped`], not
+    /// computed, not to be read) with the whole row: a removal that read one as the old
+    /// disk's would leave the row's new cells uncut.
+    fn poison_skipped_rows(c: &mut SpanCache, nx: usize) {
+        for (spans, skipped) in [(&mut c.rows, &c.skipped), (&mut c.fresh, &c.fresh_skipped)] {
+            for (j, span) in spans.iter_mut().enumerate() {
+                if skipped[j / TILE] {
+                    *span = (0, nx as isize - 1);
+                }
+            }
+        }
+    }
+
+    /// The removal with clear bands left out ([`Remover::clear_bands`]) against the plain
+    /// per-cell reference: a raster finish of crescents at a quarter cell (rows at
+    /// 0.5 mm step-over over the floor the row before cut, so most of each disk's tile
+    /// rows are clear), rows across the block's edges (disks straddling every side),
+    /// rows whose tip is micrometres below the floor (bounds above the tip: nothing
+    /// clear, the whole-disk path) and above it, jitter of the tip (whole disks at a
+    /// lower tip mixed with crescents), a move in −X, a jump from the cut floor into uncut
+    /// material (the last disk's spans there not kept), a plunge; inline (the kept spans of
+    /// the clear bands' rows poisoned before each removal) and behind. At
+    /// every removal the same map to the bit and the volume within rounding; after the
+    /// last, every tile's bound at or above its cells. Counts the removals with a clear
+    /// band (from the bounds, read here) so the test is not vacuous.
+    #[test]
+    fn removal_with_clear_bands_equals_a_per_cell_reference() {
+        for behind in [false, true] {
+            let mut s = Stock::new(&StockParams {
+                min_m: [0.0, 0.0, 0.0],
+                max_m: [0.0203, 0.0101, 0.01],
+                cell_m: 1e-4,
+            })
+            .unwrap();
+            s.set_behind(behind);
+            let g = s.g;
+            let mut map = vec![g.z_max as f32; g.nx * g.ny];
+            let (r, mut seed) = (3e-3, 11u64);
+            let mut rand = || {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (seed >> 11) as f64 / (1u64 << 53) as f64
+            };
+            // The path: rows along X (the upper ones short of the block's right part,
+            // left uncut), then a jump from the cut floor into that part.
+            let mut path = Vec::new();
+            for row in 0..26 {
+                // Rows from below the block's lower Y edge to above its upper one.
+                let y = -2e-3 + 5e-4 * row as f64 + 1e-6 * rand();
+                let z = match row % 6 {
+                    3 => 0.0097 - 2e-6, // below the floor: bounds above the tip
+                    5 => 0.0097 + 3e-6, // above it
+                    _ => 0.0097,
+                };
+                let jitter = if row % 4 == 1 { 2e-6 } else { 0.0 };
+                let (back, len) = (row % 3 == 2, if row < 13 { 900 } else { 500 });
+                for k in 0..len {
+                    let t = 2.5e-5 * k as f64 + 1e-7 * rand();
+                    let x = if back { 2.5e-5 * len as f64 - t } else { t } - 3.5e-3;
+                    path.push([x, y + 2e-7 * rand(), z + jitter * (rand() - 0.5)]);
+                }
+            }
+            // From the cut floor (its tile rows clear, so their spans not kept) to the
+            // uncut part at the same height: the rows there are this disk's crescent
+            // against the last one's, whose spans have to be computed afresh.
+            let z = 0.0097 + 4e-6;
+            path.push([5e-3, 8e-3, z]);
+            for k in 0..40 {
+                path.push([0.016 + 2.5e-5 * k as f64, 8e-3, z]);
+            }
+            let (mut prev, mut with_clear): (Option<[f64; 3]>, usize) = (None, 0);
+            for (k, &q) in path.iter().enumerate() {
+                let zf = q[2].max(g.z_min) as f32;
+                // A clear tile row under the disk, by the bounds before the removal.
+                let (cols, rows) = (g.disk_tile_cols(q[0], r), g.disk_rows(q[1], r));
+                if let Some((j_lo, j_hi)) = rows.filter(|_| g.may_touch(q[0], q[1], r, q[2])) {
+                    let clear = (j_lo / TILE..=j_hi / TILE).any(|tj| {
+                        cols.clone().all(|ti| {
+                            f32::from_bits(s.cells[g.tile_index(ti, tj)].load(Relaxed)) <= zf
+                        })
+                    });
+                    with_clear += usize::from(clear);
+                }
+                if let Engine::Inline(rem) = &mut s.engine {
+                    poison_skipped_rows(&mut rem.spans, g.nx);
+                }
+                let want = reference_removal(&g, &mut map, q, r);
+                let before = s.removed_volume_m3();
+                match prev {
+                    Some(p) => s.remove_disk_after(p, q[0], q[1], r, q[2]),
+                    None => s.remove_disk(q[0], q[1], r, q[2]),
+                };
+                let got = s.removed_volume_m3() - before;
+                assert!(
+                    (got - want).abs() <= 1e-12 * want + 1e-22,
+                    "behind {behind}, removal {k}: {got} vs {want}"
+                );
+                prev = Some(q);
+                if k % 300 == 0 || k + 100 > path.len() {
+                    let top = s.view().top_m;
+                    let same = top
+                        .iter()
+                        .zip(&map)
+                        .all(|(a, b)| a.to_bits() == b.to_bits());
+                    assert!(same, "behind {behind}, removal {k}: the maps differ");
+                }
+            }
+            let n = path.len();
+            // A plunge in place, below everything: the whole disk, nothing clear.
+            let p = prev.unwrap();
+            let q = [p[0], p[1], 0.009];
+            let want = reference_removal(&g, &mut map, q, r);
+            let got = s.remove_disk_after(p, q[0], q[1], r, q[2]);
+            assert!(
+                (got - want).abs() <= 1e-12 * want,
+                "plunge: {got} vs {want}"
+            );
+            assert!(want > 0.0);
+            assert_eq!(s.view().top_m, &map[..]);
+            let (tx, ty) = tiles::tile_counts(g.nx, g.ny);
+            for tj in 0..ty {
+                for ti in 0..tx {
+                    let m = f32::from_bits(s.cells[g.tile_index(ti, tj)].load(Relaxed));
+                    for j in tj * TILE..((tj + 1) * TILE).min(g.ny) {
+                        for i in ti * TILE..((ti + 1) * TILE).min(g.nx) {
+                            assert!(m >= map[j * g.nx + i], "tile ({ti}, {tj}) below a cell");
+                        }
+                    }
+                }
+            }
+            assert!(
+                with_clear > n / 2,
+                "{with_clear} of {n} removals with a clear band"
             );
         }
     }

@@ -17,6 +17,13 @@
 //! on the tick's thread reads the map as the inline removal would have left it
 //! ([`super::Stock::top_at`]), which is at or below the cells, so at or below `M`.
 //!
+//! # The removal's own use
+//! A removal reads the bounds before it lowers anything: a tile row whose tiles under
+//! the disk all have `M ≤ z` holds no cell above `z` there, so the removal leaves its
+//! rows out, spans and cells ([`super::Remover::clear_bands`], the same map, volume and
+//! bounds to the bit). In a finishing raster that is most of each disk: the row before
+//! cut its band to the same floor.
+//!
 //! # The query
 //! [`super::Stock::clear_below`]: whether every cell containing a point of an XY box
 //! is at or below `z` — every tile the box's cell range touches has `M ≤ z`. The
@@ -28,6 +35,7 @@
 //! tick at 10 000 rpm and 5 kHz (0.63 mm of arc) reads three to nine of them.
 
 use super::{Cells, Grid};
+use std::ops::Range;
 use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 
 /// Cells per tile edge.
@@ -62,14 +70,58 @@ impl Grid {
         Some((lo, (u_hi as i64 as usize).min(n - 1)))
     }
 
+    /// The tiles `ti_lo..ti_end` along X holding every cell a row span of the disk of
+    /// radius `r` around `x` can hold ([`Grid::span_of_width`], clamped to the map).
+    ///
+    /// A row's chord half-width is `w = √(r² − d²)` rounded, `≤ r` as floats (`√fl(r²)`
+    /// rounds to `r` exactly, and the rounding of each operation is monotone; where
+    /// `r²` overflows the spans are the whole row, and so is this range), so its span's
+    /// `u = (x ∓ w − x₀)/c − ½` lie between those of `r`; a cell of margin each side
+    /// besides, and the columns are clamped as the spans are.
+    #[inline(always)]
+    pub(super) fn disk_tile_cols(&self, x: f64, r: f64) -> Range<usize> {
+        let u_lo = (x - r - self.x0) * self.inv_cx - 0.5;
+        let u_hi = (x + r - self.x0) * self.inv_cx - 0.5;
+        // `as usize` truncates a non-negative value (≤ the floor) and saturates the rest
+        // (a NaN, which `may_touch` rules out, to 0).
+        let lo = (u_lo - 1.0).max(0.0) as usize;
+        let hi = (u_hi + 2.0).min((self.nx - 1) as f64) as usize;
+        lo.min(self.nx - 1) / TILE..hi / TILE + 1
+    }
+
+    /// Whether every tile `cols` of tile row `tj` has its bound at or below `zf`:
+    /// then no cell of those tiles is above `zf`, and a removal to `zf` of cells among
+    /// them changes nothing. `from_hi`: the tiles tested from the high end (the side a
+    /// crescent moving towards +X has its uncut cells, so that an uncut tile row is
+    /// known after one read).
+    #[inline(always)]
+    pub(super) fn band_clear<C: Cells>(
+        &self,
+        cells: &C,
+        tj: usize,
+        cols: Range<usize>,
+        zf: f32,
+        from_hi: bool,
+    ) -> bool {
+        let clear = |ti: usize| cells.bound(self.tile_index(ti, tj)) <= zf;
+        if from_hi {
+            cols.rev().all(clear)
+        } else {
+            cols.into_iter().all(clear)
+        }
+    }
+
     /// After a removal that lowered (or found at or below `zf`) every cell of rows
     /// `j_lo..=j_hi` within `spans[j]` (clamped to the map, `lo > hi`: none), lower the
-    /// bound of each tile all of whose cells are among them to `zf`.
+    /// bound of each tile all of whose cells are among them to `zf`. Tile rows with
+    /// `skip[tj]` are left out (their spans were not computed: every tile of theirs
+    /// under the disk is at or below `zf` already, [`Grid::band_clear`]).
     #[inline(always)]
     pub(super) fn lower_tiles<C: Cells>(
         &self,
         cells: &mut C,
         spans: &[(isize, isize)],
+        skip: &[bool],
         (j_lo, j_hi): (usize, usize),
         zf: f32,
     ) {
@@ -79,6 +131,10 @@ impl Grid {
             let r1 = (r0 + TILE).min(self.ny) - 1;
             if r0 >= self.ny || r1 > j_hi {
                 break;
+            }
+            if skip[tj] {
+                tj += 1;
+                continue;
             }
             // The columns every row of the tile row covers.
             let (mut lo, mut hi) = (isize::MIN, isize::MAX);

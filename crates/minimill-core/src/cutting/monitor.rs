@@ -64,6 +64,7 @@
 //! is reported (its RMS and level) and not called chatter.
 
 use super::spectrum::Fft;
+use std::collections::VecDeque;
 use std::f64::consts::PI;
 
 /// Share of a window that may be out of the cut in an *interrupted* window:
@@ -130,16 +131,33 @@ pub struct Monitor {
     p: MonitorParams,
     fs: f64,
     n: usize,
+    /// The most out-of-cut samples an interrupted window may hold,
+    /// [`MAX_GAP_FRACTION`] of `n` (fixed with `n`: [`Monitor::push`] reads it per sample).
+    max_out: usize,
     fft: Fft,
     hann: Vec<f64>,
     hann_power: f64,
-    /// Ring of the last `n` samples: (vx, vy, t, line).
-    ring: Vec<(f64, f64, f64, i32)>,
+    /// Ring of the last `n` samples' vibration, X and Y apart (the window's
+    /// detrending reads each channel in order): index `i` holds the sample written
+    /// `i − head (mod n)` places after the oldest.
+    ring_vx: Vec<f64>,
+    ring_vy: Vec<f64>,
+    /// Their time and line (same index).
+    ring_t: Vec<f64>,
+    ring_line: Vec<i32>,
     /// Feed per tooth of the samples in the ring, m (same index).
     ring_fz: Vec<f64>,
     /// Whether each sample of the ring was in the cut (same index).
     ring_cut: Vec<bool>,
     head: usize,
+    /// Samples written into the ring so far (the last `n` are in it).
+    written: u64,
+    /// The runs of one line among the written samples, oldest first, as (index of
+    /// the run's first sample in `written`'s count, line), from the run holding the
+    /// ring's oldest sample on: the lines a window spans in the ring's order, kept
+    /// as the samples arrive instead of read off all `n` of them each window. At
+    /// most `n` runs (every run but the first starts inside the ring).
+    line_runs: VecDeque<(u64, i32)>,
     /// Samples in the cut in a row (the uninterrupted windows').
     run: usize,
     since_window: usize,
@@ -154,9 +172,14 @@ pub struct Monitor {
     /// As `prev_flag`, for the interrupted windows.
     prev_flag_interrupted: Option<(f64, f64, i32)>,
     f_tp: f64,
+    /// The window's detrended, Hann-windowed channels in the samples' order.
+    wx: Vec<f64>,
+    wy: Vec<f64>,
+    /// Its transform.
     re: Vec<f64>,
     im: Vec<f64>,
-    power: Vec<f64>,
+    /// The lowest bin counted as chatter, `⌈min_frequency_hz/Δf⌉` (at least 1).
+    k_lo: usize,
     /// Which bins `1..=n/2` lie within 2.5 bins of a tooth-passing harmonic, for
     /// the tooth-passing frequency `harmonic_of` (Hz): the window's test reads
     /// them, and they change only with the spindle speed.
@@ -195,17 +218,24 @@ impl Monitor {
             .map(|k| 0.5 - 0.5 * (2.0 * PI * k as f64 / n as f64).cos())
             .collect();
         let hann_power = hann.iter().map(|w| w * w).sum();
+        let df = fs / n as f64;
         Monitor {
             p,
             fs,
             n,
+            max_out: (n as f64 * MAX_GAP_FRACTION) as usize,
             fft: Fft::new(n),
             hann,
             hann_power,
-            ring: vec![(0.0, 0.0, 0.0, 0); n],
+            ring_vx: vec![0.0; n],
+            ring_vy: vec![0.0; n],
+            ring_t: vec![0.0; n],
+            ring_line: vec![0; n],
             ring_fz: vec![0.0; n],
             ring_cut: vec![false; n],
             head: 0,
+            written: 0,
+            line_runs: VecDeque::with_capacity(n + 1),
             run: 0,
             since_window: 0,
             episode: 0,
@@ -214,9 +244,11 @@ impl Monitor {
             gap: 0,
             prev_flag_interrupted: None,
             f_tp: 0.0,
+            wx: vec![0.0; n],
+            wy: vec![0.0; n],
             re: vec![0.0; n],
             im: vec![0.0; n],
-            power: vec![0.0; n / 2 + 1],
+            k_lo: ((p.min_frequency_hz / df).ceil() as usize).max(1),
             harmonic: vec![false; n / 2 + 1],
             harmonic_of: f64::NAN,
             prev_flag: None,
@@ -270,7 +302,7 @@ impl Monitor {
     /// either kind's own chain.
     #[inline]
     pub fn push(&mut self, t: f64, line: i32, v: [f64; 2], cutting: bool, f_tp: f64, fz: f64) {
-        let max_out = (self.n as f64 * MAX_GAP_FRACTION) as usize;
+        let max_out = self.max_out;
         let speed_change = f_tp <= 0.0 || (f_tp - self.f_tp).abs() > 1e-9 * f_tp;
         if !cutting || speed_change {
             self.run = 0;
@@ -295,12 +327,8 @@ impl Monitor {
             // The sample overwritten belongs to this episode.
             self.out_in_ring -= 1;
         }
-        self.ring[self.head] = (v[0], v[1], t, line);
-        self.ring_fz[self.head] = fz;
-        self.ring_cut[self.head] = cutting;
+        self.write(t, line, v, cutting, fz);
         self.out_in_ring += usize::from(!cutting);
-        // `n` is a power of two.
-        self.head = (self.head + 1) & (self.n - 1);
         self.episode += 1;
         self.since_interrupted += 1;
         if cutting {
@@ -321,6 +349,38 @@ impl Monitor {
         }
     }
 
+    /// The sample into the ring at `head` (the oldest's place), and its line's run.
+    #[inline]
+    fn write(&mut self, t: f64, line: i32, v: [f64; 2], cutting: bool, fz: f64) {
+        let i = self.head;
+        self.ring_vx[i] = v[0];
+        self.ring_vy[i] = v[1];
+        self.ring_t[i] = t;
+        self.ring_line[i] = line;
+        self.ring_fz[i] = fz;
+        self.ring_cut[i] = cutting;
+        // `n` is a power of two.
+        self.head = (i + 1) & (self.n - 1);
+        let new_run = self.line_runs.back().is_none_or(|r| r.1 != line);
+        if new_run {
+            self.line_runs.push_back((self.written, line));
+        }
+        self.written += 1;
+        if new_run {
+            self.drop_old_runs();
+        }
+    }
+
+    /// Forget the runs wholly out of the ring: those followed by a run that starts
+    /// at or before the ring's oldest sample (index `written − n`).
+    #[inline]
+    fn drop_old_runs(&mut self) {
+        let oldest = self.written.saturating_sub(self.n as u64);
+        while self.line_runs.len() >= 2 && self.line_runs[1].0 <= oldest {
+            self.line_runs.pop_front();
+        }
+    }
+
     /// The cutting episode ends (out of the cut too long, or a new speed).
     fn end_episode(&mut self) {
         self.episode = 0;
@@ -330,39 +390,85 @@ impl Monitor {
         self.prev_flag_interrupted = None;
     }
 
-    /// Detrend both channels of the ring (chronological), `x_k − a − b (k − k̄)`
-    /// with the least-squares `a`, `b` of each, and Hann-window them into
-    /// `re` (X) and `im` (Y) in bit-reversed order; returns the largest `|v|²` of the detrended samples.
-    fn detrend_and_window(&mut self) -> f64 {
+    /// The least-squares line `a + b (k − k̄)` of each channel of the ring
+    /// (chronological, `k̄ = (n−1)/2`), as `[a_x, b_x, a_y, b_y]`, and the ring's mean
+    /// feed per tooth.
+    ///
+    /// The sums run in the same order as ever: the channels' chronologically, the
+    /// feed's in the ring's index order from `-0.0` (as `Iterator::sum`, which the
+    /// feed's mean was). One loop for both: five independent chains of additions,
+    /// each waiting on its own last result, so the feed's costs nothing.
+    #[inline]
+    fn trend(&self) -> ([f64; 4], f64) {
         let n = self.n;
-        let kbar = 0.5 * (n - 1) as f64;
-        let (mut sx, mut skx, mut sy, mut sky) = (0.0, 0.0, 0.0, 0.0);
-        // Chronological: the ring from `head` on, then up to `head`.
-        let (newer, older) = self.ring.split_at(self.head);
-        for (k, s) in older.iter().chain(newer).enumerate() {
+        let (mask, kbar) = (n - 1, 0.5 * (n - 1) as f64);
+        let (mut sx, mut skx, mut sy, mut sky, mut sfz) = (0.0, 0.0, 0.0, 0.0, -0.0);
+        let (vx, vy, fz) = (&self.ring_vx[..n], &self.ring_vy[..n], &self.ring_fz[..n]);
+        for (k, &f) in fz.iter().enumerate() {
+            let i = (self.head + k) & mask;
             let dk = k as f64 - kbar;
-            sx += s.0;
-            skx += s.0 * dk;
-            sy += s.1;
-            sky += s.1 * dk;
+            sx += vx[i];
+            skx += vx[i] * dk;
+            sy += vy[i];
+            sky += vy[i] * dk;
+            sfz += f;
         }
         let sxx = n as f64 * ((n * n) as f64 - 1.0) / 12.0;
-        let (ax, bx) = (sx / n as f64, skx / sxx);
-        let (ay, by) = (sy / n as f64, sky / sxx);
-        // Gathered in the transform's bit-reversed order ([`Fft::forward_bit_reversed`]).
-        let mut peak2 = 0.0f64;
-        let (rev, mask) = (self.fft.bit_reversal(), n - 1);
-        for (&k, (re, im)) in rev.iter().zip(self.re.iter_mut().zip(&mut self.im)) {
-            let k = k as usize;
-            let s = &self.ring[(self.head + k) & mask];
-            let dk = k as f64 - kbar;
-            let x = s.0 - (ax + bx * dk);
-            let y = s.1 - (ay + by * dk);
-            peak2 = peak2.max(x * x + y * y);
-            *re = x * self.hann[k];
-            *im = y * self.hann[k];
+        let line = [sx / n as f64, skx / sxx, sy / n as f64, sky / sxx];
+        (line, sfz / n as f64)
+    }
+
+    /// Detrend both channels (`x_k − a − b (k − k̄)` with [`Monitor::trend`]'s
+    /// line), Hann-window them into `wx`, `wy` in the samples' order (the ring from
+    /// `head` on, then up to `head`: two runs of consecutive samples, four to a
+    /// vector instruction) and transform `z = x + i y` into `re`, `im`
+    /// ([`Fft::forward_from`] gathers them in its bit-reversed order).
+    #[inline]
+    fn detrend_window_transform(&mut self, line: [f64; 4]) {
+        let n = self.n;
+        let (kbar, head) = (0.5 * (n - 1) as f64, self.head);
+        let [ax, bx, ay, by] = line;
+        // Chronological sample `k` is ring index `head + k` for `k < n − head`,
+        // `k − (n − head)` after.
+        let (vx_new, vx_old) = self.ring_vx[..n].split_at(head);
+        let (vy_new, vy_old) = self.ring_vy[..n].split_at(head);
+        let (hann, wx, wy) = (&self.hann[..n], &mut self.wx[..n], &mut self.wy[..n]);
+        let runs = [(0, vx_old, vy_old), (n - head, vx_new, vy_new)];
+        for (k0, vx, vy) in runs {
+            let m = vx.len();
+            let (hann, wx, wy, vy) = (
+                &hann[k0..k0 + m],
+                &mut wx[k0..k0 + m],
+                &mut wy[k0..k0 + m],
+                &vy[..m],
+            );
+            for j in 0..m {
+                let dk = (k0 + j) as f64 - kbar;
+                let x = vx[j] - (ax + bx * dk);
+                let y = vy[j] - (ay + by * dk);
+                wx[j] = x * hann[j];
+                wy[j] = y * hann[j];
+            }
         }
-        peak2
+        self.fft
+            .forward_from(&self.wx, &self.wy, &mut self.re, &mut self.im);
+    }
+
+    /// The largest `|v|²` of the detrended samples (`line` from [`Monitor::trend`],
+    /// each sample detrended as [`Monitor::detrend_window_transform`] does). Only
+    /// the report's worst window needs it; a maximum is the same in any order (no
+    /// sum `x² + y²` is `-0` or NaN-dependent: `f64::max` ignores a NaN either way).
+    fn peak2(&self, line: [f64; 4]) -> f64 {
+        let n = self.n;
+        let (mask, kbar) = (n - 1, 0.5 * (n - 1) as f64);
+        let [ax, bx, ay, by] = line;
+        (0..n).fold(0.0f64, |peak2, k| {
+            let i = (self.head + k) & mask;
+            let dk = k as f64 - kbar;
+            let x = self.ring_vx[i] - (ax + bx * dk);
+            let y = self.ring_vy[i] - (ay + by * dk);
+            peak2.max(x * x + y * y)
+        })
     }
 
     /// The window's verdict for each line it spans ([`LineWindow`]): the centre's
@@ -377,14 +483,12 @@ impl Monitor {
             centred,
         };
         self.windows.push(w(centre_line, true));
-        let (newer, older) = self.ring.split_at(self.head);
-        let mut last = centre_line;
-        for s in older.iter().chain(newer) {
-            if s.3 != last {
-                last = s.3;
-                if last != centre_line {
-                    self.windows.push(w(last, false));
-                }
+        // The ring's runs of one line in order (each differs from the one before):
+        // the lines met where the line changes on a walk from the centre's.
+        self.drop_old_runs();
+        for &(_, line) in &self.line_runs {
+            if line != centre_line {
+                self.windows.push(w(line, false));
             }
         }
     }
@@ -407,43 +511,23 @@ impl Monitor {
     fn analyse(&mut self, interrupted: bool) {
         let n = self.n;
         let df = self.fs / n as f64;
-        let peak2 = self.detrend_and_window();
-        // Both channels in one complex transform, z = x + i y: with Z = FFT(z),
-        // X_k = (Z_k + Z*_{n−k})/2 and Y_k = (Z_k − Z*_{n−k})/2i, so
-        // |X_k|² + |Y_k|² = (|Z_k|² + |Z_{n−k}|²)/2 (exact; = |Z_k|² at k = 0, n/2).
-        self.fft.forward_bit_reversed(&mut self.re, &mut self.im);
-        for k in 0..=n / 2 {
-            let j = (n - k) % n;
-            let a = self.re[k] * self.re[k] + self.im[k] * self.im[k];
-            let b = self.re[j] * self.re[j] + self.im[j] * self.im[j];
-            self.power[k] = 0.5 * (a + b);
-        }
-        let k_lo = ((self.p.min_frequency_hz / df).ceil() as usize).max(1);
-        let (mut e_h, mut e_nh) = (0.0, 0.0);
-        let (mut k_dom, mut p_dom) = (0usize, -1.0);
-        let (mut k_nh, mut p_nh) = (0usize, -1.0);
+        let (line, fz_mean) = self.trend();
+        self.detrend_window_transform(line);
         self.mark_harmonics(df);
-        for k in 1..=n / 2 {
-            if self.harmonic[k] {
-                e_h += self.power[k];
-            } else if k >= k_lo {
-                e_nh += self.power[k];
-                if self.power[k] > p_nh {
-                    p_nh = self.power[k];
-                    k_nh = k;
-                }
-            }
-            if k >= k_lo && self.power[k] > p_dom {
-                p_dom = self.power[k];
-                k_dom = k;
-            }
-        }
+        let Energies {
+            e_h,
+            e_nh,
+            k_dom,
+            p_dom,
+            k_nh,
+            p_nh,
+        } = self.energies();
         let scale = 2.0 / (n as f64 * self.hann_power);
         let a_nh = (scale * e_nh).sqrt();
         let total = e_h + e_nh;
         let fraction = if total > 0.0 { e_nh / total } else { 0.0 };
-        let centre = self.ring[(self.head + n / 2) % n];
-        let fz_mean = self.ring_fz.iter().sum::<f64>() / n as f64;
+        let c = (self.head + n / 2) % n;
+        let centre = (self.ring_t[c], self.ring_line[c]);
         let mut level = self.p.threshold_m.max(self.p.feed_ratio * fz_mean);
         if interrupted {
             level *= INTERRUPTED_LEVEL_FACTOR;
@@ -453,9 +537,11 @@ impl Monitor {
                 return;
             }
         }
+        let worst = a_nh >= self.report.nonharmonic_rms_m || self.report.windows == 0;
+        let peak2 = if worst { self.peak2(line) } else { 0.0 };
         let r = &mut self.report;
         r.windows += 1;
-        if a_nh >= r.nonharmonic_rms_m || r.windows == 1 {
+        if worst {
             r.nonharmonic_rms_m = a_nh;
             r.amplitude_m = peak2.sqrt();
             r.dominant_frequency_hz = (p_dom > 0.0).then_some(k_dom as f64 * df);
@@ -479,12 +565,66 @@ impl Monitor {
                     r.start_line = Some(line_prev);
                 }
             }
-            *chain = Some((a_nh, centre.2, centre.3));
+            *chain = Some((a_nh, centre.0, centre.1));
         } else {
             *chain = None;
         }
-        self.push_window_lines(centre.3, a_nh, flagged);
+        self.push_window_lines(centre.1, a_nh, flagged);
     }
+
+    /// The window's energies on and off the harmonics from its transform (`re`,
+    /// `im`) and its strongest bins ([`Energies`]), bins `1..=n/2` in order.
+    ///
+    /// Both channels were one complex transform, z = x + i y: with Z = FFT(z),
+    /// X_k = (Z_k + Z*_{n−k})/2 and Y_k = (Z_k − Z*_{n−k})/2i, so
+    /// P_k = |X_k|² + |Y_k|² = (|Z_k|² + |Z_{n−k}|²)/2 (exact; = |Z_k|² at n/2),
+    /// computed as it is summed.
+    #[inline]
+    fn energies(&self) -> Energies {
+        let n = self.n;
+        let (re, im, harmonic) = (&self.re[..n], &self.im[..n], &self.harmonic[..=n / 2]);
+        let mut e = Energies {
+            e_h: 0.0,
+            e_nh: 0.0,
+            k_dom: 0,
+            p_dom: -1.0,
+            k_nh: 0,
+            p_nh: -1.0,
+        };
+        for k in 1..=n / 2 {
+            let j = n - k;
+            let a = re[k] * re[k] + im[k] * im[k];
+            let b = re[j] * re[j] + im[j] * im[j];
+            let p = 0.5 * (a + b);
+            if harmonic[k] {
+                e.e_h += p;
+            } else if k >= self.k_lo {
+                e.e_nh += p;
+                if p > e.p_nh {
+                    e.p_nh = p;
+                    e.k_nh = k;
+                }
+            }
+            if k >= self.k_lo && p > e.p_dom {
+                e.p_dom = p;
+                e.k_dom = k;
+            }
+        }
+        e
+    }
+}
+
+/// A window's power sums and strongest bins ([`Monitor::energies`]): `E_h`, `E_nh`
+/// (module documentation), the strongest bin at or above the lowest chatter
+/// frequency and the strongest such bin off the harmonics, with their powers
+/// (−1 where there is none).
+struct Energies {
+    e_h: f64,
+    e_nh: f64,
+    k_dom: usize,
+    p_dom: f64,
+    k_nh: usize,
+    p_nh: f64,
 }
 
 #[cfg(test)]
@@ -706,6 +846,456 @@ mod tests {
         assert_eq!(
             run_cut(orbit(30e-6), |t| (t * 1000.0) % 24.0 < 16.0, 1.0).1,
             0
+        );
+    }
+
+    /// A plain restatement of the detector for [`the_detector_equals_a_plain_restatement_to_the_bit`]:
+    /// every sample kept in a list, each window's `n` samples taken from its end in
+    /// order and analysed step by step as the module documentation writes it (the
+    /// least-squares line, the Hann window, the textbook transform, `P_k`, the two
+    /// energies, the verdict), the out-of-cut share counted afresh. No ring, no
+    /// line runs, no plan.
+    mod plain {
+        use super::super::{
+            ChatterReport, LineWindow, MonitorParams, INTERRUPTED_LEVEL_FACTOR, MAX_GAP_FRACTION,
+        };
+        use std::f64::consts::PI;
+
+        /// (t, line, vx, vy, cutting, fz) of a sample that went into the window list.
+        type Kept = (f64, i32, f64, f64, bool, f64);
+
+        pub struct Plain {
+            p: MonitorParams,
+            fs: f64,
+            n: usize,
+            kept: Vec<Kept>,
+            f_tp: f64,
+            run: usize,
+            since_window: usize,
+            episode: usize,
+            since_interrupted: usize,
+            gap: usize,
+            prev_flag: Option<(f64, f64, i32)>,
+            prev_flag_interrupted: Option<(f64, f64, i32)>,
+            pub report: ChatterReport,
+            pub windows: Vec<LineWindow>,
+            /// Windows analysed: uninterrupted, interrupted and flagged, interrupted
+            /// and not flagged (for the test's coverage).
+            pub analysed: [usize; 3],
+            /// Windows whose samples span more than one line.
+            pub spanning: usize,
+        }
+
+        impl Plain {
+            pub fn new(p: MonitorParams, fs: f64) -> Self {
+                let n = ((p.window_s * fs).ceil() as usize)
+                    .next_power_of_two()
+                    .clamp(16, 1 << 16);
+                Plain {
+                    p,
+                    fs,
+                    n,
+                    kept: Vec::new(),
+                    f_tp: 0.0,
+                    run: 0,
+                    since_window: 0,
+                    episode: 0,
+                    since_interrupted: 0,
+                    gap: 0,
+                    prev_flag: None,
+                    prev_flag_interrupted: None,
+                    report: ChatterReport::default(),
+                    windows: Vec::new(),
+                    analysed: [0; 3],
+                    spanning: 0,
+                }
+            }
+
+            fn end_episode(&mut self) {
+                self.episode = 0;
+                self.since_interrupted = 0;
+                self.gap = 0;
+                self.prev_flag_interrupted = None;
+            }
+
+            pub fn push(
+                &mut self,
+                t: f64,
+                line: i32,
+                v: [f64; 2],
+                cutting: bool,
+                f_tp: f64,
+                fz: f64,
+            ) {
+                let n = self.n;
+                let max_out = (n as f64 * MAX_GAP_FRACTION) as usize;
+                let speed_change = f_tp <= 0.0 || (f_tp - self.f_tp).abs() > 1e-9 * f_tp;
+                if !cutting || speed_change {
+                    self.run = 0;
+                    self.since_window = 0;
+                    self.prev_flag = None;
+                }
+                if cutting {
+                    if speed_change {
+                        self.end_episode();
+                        self.f_tp = f_tp;
+                    }
+                    self.gap = 0;
+                } else {
+                    self.gap += 1;
+                    if self.episode == 0 || self.gap > max_out || speed_change {
+                        self.end_episode();
+                        self.f_tp = 0.0;
+                        return;
+                    }
+                }
+                self.kept.push((t, line, v[0], v[1], cutting, fz));
+                self.episode += 1;
+                self.since_interrupted += 1;
+                if cutting {
+                    self.run += 1;
+                    self.since_window += 1;
+                }
+                if self.run >= n && self.since_window >= n / 2 {
+                    self.since_window = 0;
+                    self.analyse(false);
+                } else if cutting && self.episode >= n && self.since_interrupted >= n / 2 {
+                    // The episode fills the window: its out-of-cut samples counted.
+                    let last = &self.kept[self.kept.len() - n..];
+                    let out = last.iter().filter(|s| !s.4).count();
+                    if out > 0 && out <= max_out {
+                        self.since_interrupted = 0;
+                        self.analyse(true);
+                    }
+                }
+            }
+
+            /// The textbook radix-2 transform of `z = x + i y`.
+            fn transform(x: &[f64], y: &[f64]) -> (Vec<f64>, Vec<f64>) {
+                let n = x.len();
+                let bits = n.trailing_zeros();
+                let (mut re, mut im) = (vec![0.0; n], vec![0.0; n]);
+                for k in 0..n {
+                    let r = k.reverse_bits() >> (usize::BITS - bits);
+                    re[r] = x[k];
+                    im[r] = y[k];
+                }
+                let mut len = 2;
+                while len <= n {
+                    for start in (0..n).step_by(len) {
+                        for j in 0..len / 2 {
+                            let a = -2.0 * PI * (j * (n / len)) as f64 / n as f64;
+                            let (wr, wi) = (a.cos(), a.sin());
+                            let (p, q) = (start + j, start + j + len / 2);
+                            let tr = wr * re[q] - wi * im[q];
+                            let ti = wr * im[q] + wi * re[q];
+                            re[q] = re[p] - tr;
+                            im[q] = im[p] - ti;
+                            re[p] += tr;
+                            im[p] += ti;
+                        }
+                    }
+                    len *= 2;
+                }
+                (re, im)
+            }
+
+            fn analyse(&mut self, interrupted: bool) {
+                let n = self.n;
+                let base = self.kept.len() - n;
+                let win: Vec<Kept> = self.kept[base..].to_vec();
+                // The detector's ring holds sample `w` at `w mod n`: its feed's mean
+                // sums them in that order.
+                let fz_mean = (0..n)
+                    .map(|i| {
+                        let w = base + (i + n - base % n) % n;
+                        self.kept[w].5
+                    })
+                    .sum::<f64>()
+                    / n as f64;
+                let kbar = 0.5 * (n - 1) as f64;
+                let (mut sx, mut skx, mut sy, mut sky) = (0.0, 0.0, 0.0, 0.0);
+                for (k, s) in win.iter().enumerate() {
+                    let dk = k as f64 - kbar;
+                    sx += s.2;
+                    skx += s.2 * dk;
+                    sy += s.3;
+                    sky += s.3 * dk;
+                }
+                let sxx = n as f64 * ((n * n) as f64 - 1.0) / 12.0;
+                let (ax, bx, ay, by) = (sx / n as f64, skx / sxx, sy / n as f64, sky / sxx);
+                let (mut zx, mut zy) = (vec![0.0; n], vec![0.0; n]);
+                let mut peak2 = 0.0f64;
+                let mut hann_power = 0.0;
+                for (k, s) in win.iter().enumerate() {
+                    let dk = k as f64 - kbar;
+                    let x = s.2 - (ax + bx * dk);
+                    let y = s.3 - (ay + by * dk);
+                    peak2 = peak2.max(x * x + y * y);
+                    let w = 0.5 - 0.5 * (2.0 * PI * k as f64 / n as f64).cos();
+                    hann_power += w * w;
+                    zx[k] = x * w;
+                    zy[k] = y * w;
+                }
+                let (re, im) = Self::transform(&zx, &zy);
+                let df = self.fs / n as f64;
+                let k_lo = ((self.p.min_frequency_hz / df).ceil() as usize).max(1);
+                let (mut e_h, mut e_nh) = (0.0, 0.0);
+                let (mut k_dom, mut p_dom) = (0usize, -1.0);
+                let (mut k_nh, mut p_nh) = (0usize, -1.0);
+                for k in 1..=n / 2 {
+                    let j = (n - k) % n;
+                    let a = re[k] * re[k] + im[k] * im[k];
+                    let b = re[j] * re[j] + im[j] * im[j];
+                    let pk = 0.5 * (a + b);
+                    let f = k as f64 * df;
+                    let m = (f / self.f_tp).round();
+                    let harmonic = m >= 1.0 && (f - m * self.f_tp).abs() <= 2.5 * df;
+                    if harmonic {
+                        e_h += pk;
+                    } else if k >= k_lo {
+                        e_nh += pk;
+                        if pk > p_nh {
+                            (p_nh, k_nh) = (pk, k);
+                        }
+                    }
+                    if k >= k_lo && pk > p_dom {
+                        (p_dom, k_dom) = (pk, k);
+                    }
+                }
+                let a_nh = (2.0 / (n as f64 * hann_power) * e_nh).sqrt();
+                let total = e_h + e_nh;
+                let fraction = if total > 0.0 { e_nh / total } else { 0.0 };
+                let centre = win[n / 2];
+                let mut level = self.p.threshold_m.max(self.p.feed_ratio * fz_mean);
+                let flagged = |level: f64| e_nh > e_h && a_nh > level;
+                if interrupted {
+                    level *= INTERRUPTED_LEVEL_FACTOR;
+                    if !flagged(level) {
+                        self.analysed[2] += 1;
+                        self.prev_flag_interrupted = None;
+                        return;
+                    }
+                }
+                self.analysed[usize::from(interrupted)] += 1;
+                let r = &mut self.report;
+                r.windows += 1;
+                if r.windows == 1 || a_nh >= r.nonharmonic_rms_m {
+                    r.nonharmonic_rms_m = a_nh;
+                    r.amplitude_m = peak2.sqrt();
+                    r.dominant_frequency_hz = (p_dom > 0.0).then_some(k_dom as f64 * df);
+                    r.chatter_frequency_hz = (p_nh > 0.0).then_some(k_nh as f64 * df);
+                    r.tooth_passing_hz = Some(self.f_tp);
+                    r.nonharmonic_fraction = fraction;
+                    r.level_m = level;
+                    r.feed_per_tooth_m = fz_mean;
+                }
+                let flagged = flagged(level);
+                let chain = if interrupted {
+                    &mut self.prev_flag_interrupted
+                } else {
+                    &mut self.prev_flag
+                };
+                if flagged {
+                    if let Some((a_prev, t_prev, line_prev)) = *chain {
+                        if !r.detected && a_nh >= 0.7 * a_prev {
+                            r.detected = true;
+                            r.start_time_s = Some(t_prev);
+                            r.start_line = Some(line_prev);
+                        }
+                    }
+                    *chain = Some((a_nh, centre.0, centre.1));
+                } else {
+                    *chain = None;
+                }
+                let w = |line: i32, centred: bool| LineWindow {
+                    line,
+                    rms_m: a_nh,
+                    flagged,
+                    centred,
+                };
+                self.windows.push(w(centre.1, true));
+                let mut last = centre.1;
+                for s in &win {
+                    if s.1 != last {
+                        last = s.1;
+                        if last != centre.1 {
+                            self.windows.push(w(last, false));
+                        }
+                    }
+                }
+                self.spanning += usize::from(win.iter().any(|s| s.1 != win[0].1));
+            }
+        }
+    }
+
+    /// A deterministic generator (xorshift64*), uniform in [0, 1).
+    struct Rng(u64);
+
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// A long stream of `segments` pieces at `fs`, each of its own kind: lines of a few
+    /// samples to three windows (sometimes back to an earlier line), two speeds and a
+    /// stopped spindle, steady cuts, cuts that keep losing contact, gaps shorter and
+    /// longer than a quarter window, air; forced vibration, a decaying ring, a
+    /// steady or growing non-harmonic tone or none; the feed per tooth ramping or
+    /// steady. Each sample is `(t, line, v, cutting, f_tp, fz)`.
+    fn job_like(
+        seed: u64,
+        fs: f64,
+        n: usize,
+        segments: usize,
+    ) -> Vec<(f64, i32, [f64; 2], bool, f64, f64)> {
+        let mut rng = Rng(seed);
+        let mut out = Vec::new();
+        let mut line = 100;
+        for _ in 0..segments {
+            let len = 3 + (rng.next() * 3.0 * n as f64) as usize;
+            line = if rng.next() < 0.15 {
+                line - 2
+            } else {
+                line + 1
+            };
+            let kind = (rng.next() * 8.0) as u32;
+            let f_tp: f64 = [
+                333.333_333_333_333_3,
+                266.666_666_666_666_6,
+                333.333_333_333_333_3,
+                0.0,
+            ][(rng.next() * 3.3) as usize];
+            let tone = [0.0, 2e-6, 6e-6, 30e-6][(rng.next() * 4.0) as usize];
+            let grow = rng.next() < 0.3;
+            let fz0 = 1e-5 + 4e-5 * rng.next();
+            let ramp = rng.next() < 0.5;
+            let period = 4 + (rng.next() * n as f64 * 0.4) as usize;
+            let duty = 0.6 + 0.4 * rng.next();
+            for j in 0..len {
+                let t = out.len() as f64 / fs;
+                let cutting = match kind {
+                    // Losing contact: in for `duty` of each `period`.
+                    0 | 1 => (j % period) as f64 / (period as f64) < duty,
+                    // Air.
+                    2 => false,
+                    // A gap in the middle.
+                    3 => j < len / 3 || j > len / 3 + period / 2,
+                    _ => true,
+                };
+                let w = 2.0 * PI * f_tp.max(100.0) * t;
+                let mut v = [
+                    3e-6 * w.sin() + 1e-6 * (2.0 * w).cos() + 4e-6 + 2e-7 * (rng.next() - 0.5),
+                    2e-6 * (3.0 * w).sin() + 1e-4 * t + 2e-7 * (rng.next() - 0.5),
+                ];
+                let ring = 5e-6 * (-30.0 * j as f64 / fs).exp();
+                let a = if grow {
+                    (1e-8 * (40.0 * j as f64 / fs).exp()).min(tone)
+                } else {
+                    tone
+                };
+                let (wm, wc) = (2.0 * PI * 922.0 * t, 2.0 * PI * 1130.0 * t);
+                v[0] += ring * wm.cos() + a * wc.sin();
+                v[1] += ring * wm.sin() + a * wc.cos();
+                let fz = if ramp {
+                    fz0 * (j as f64 / len as f64)
+                } else {
+                    fz0
+                };
+                // A few samples on lines of their own.
+                let l = if rng.next() < 0.002 {
+                    line + 1000
+                } else {
+                    line
+                };
+                out.push((t, l, v, cutting, f_tp, fz));
+            }
+        }
+        out
+    }
+
+    /// The detector against [`plain::Plain`] on long job-like streams ([`job_like`]):
+    /// the same windows, entry by entry, after every sample, and the same report,
+    /// every figure compared to the bit — at 16 points a window (the smallest, the
+    /// transform's eight-point path), 512 and 8192 (the job's).
+    #[test]
+    fn the_detector_equals_a_plain_restatement_to_the_bit() {
+        let bits = |x: Option<f64>| x.map(f64::to_bits);
+        let same_window = |a: &LineWindow, b: &LineWindow| {
+            a.line == b.line
+                && a.rms_m.to_bits() == b.rms_m.to_bits()
+                && a.flagged == b.flagged
+                && a.centred == b.centred
+        };
+        let mut covered = [0usize; 3];
+        let (mut detected, mut quiet, mut spanning) = (0, 0, 0);
+        let cases = [
+            (1, 5000.0, 0.001, 400),
+            (2, 5000.0, 0.1, 120),
+            (3, 5000.0, 0.1, 120),
+            (4, 45_000.0, 0.1, 40),
+        ];
+        for (seed, fs, window_s, segments) in cases {
+            for feed_ratio in [0.0, 0.125] {
+                let p = MonitorParams {
+                    window_s,
+                    threshold_m: 0.5e-6,
+                    min_frequency_hz: 300.0,
+                    feed_ratio,
+                };
+                let mut m = Monitor::new(p, fs);
+                let mut r = plain::Plain::new(p, fs);
+                let n = m.window_len();
+                let stream = job_like(seed, fs, n, segments);
+                for (k, &(t, line, v, cutting, f_tp, fz)) in stream.iter().enumerate() {
+                    m.push(t, line, v, cutting, f_tp, fz);
+                    r.push(t, line, v, cutting, f_tp, fz);
+                    let got = m.windows();
+                    assert!(
+                        got.len() == r.windows.len()
+                            && got.iter().zip(&r.windows).all(|(a, b)| same_window(a, b)),
+                        "seed {seed}, n {n}, sample {k}: {got:?} against {:?}",
+                        r.windows
+                    );
+                    m.take_windows(|_| ());
+                    r.windows.clear();
+                }
+                let (a, b) = (m.report(), &r.report);
+                let f = |r: &ChatterReport| {
+                    (
+                        r.detected,
+                        bits(r.start_time_s),
+                        r.start_line,
+                        r.amplitude_m.to_bits(),
+                        r.nonharmonic_rms_m.to_bits(),
+                        bits(r.dominant_frequency_hz),
+                        bits(r.chatter_frequency_hz),
+                        bits(r.tooth_passing_hz),
+                        r.nonharmonic_fraction.to_bits(),
+                        r.level_m.to_bits(),
+                        r.feed_per_tooth_m.to_bits(),
+                        r.windows,
+                    )
+                };
+                assert_eq!(f(a), f(b), "seed {seed}, n {n}: {a:?} against {b:?}");
+                for (c, a) in covered.iter_mut().zip(r.analysed) {
+                    *c += a;
+                }
+                detected += usize::from(b.detected);
+                quiet += usize::from(!b.detected && b.windows > 0);
+                spanning += r.spanning;
+            }
+        }
+        // The streams met every path: windows of both kinds, interrupted ones flagged
+        // and not, windows across lines, chatter found and a stream without.
+        assert!(covered.iter().all(|&c| c >= 5), "{covered:?}");
+        assert!(
+            detected >= 1 && quiet >= 1 && spanning >= 10,
+            "{detected} {quiet} {spanning}"
         );
     }
 }

@@ -43,9 +43,22 @@ COLUMNS: tuple[tuple[str, str], ...] = (
 
 def _r(v: float, digits: int = 6) -> float:
     """Round to ``digits`` significant digits (deterministic reports); never NaN."""
+    if v == 0.0:
+        # Most of a table's cells (a rapid's, a line that did not cut): as the format
+        # gives them, the sign of a zero kept, without the string.
+        return float(v)
     if not math.isfinite(v):
         return 0.0
     return float(f"{v:.{digits}g}")
+
+
+#: The last table's rows before the chatter column, with each row's (chatter, judged):
+#: ``(lines, source_lines, rows, flags)``. A job's report reads the table three times (its
+#: cutting section, its warnings, the result's table), each time with its own
+#: ``chatter_assessed``; the rows are built once (0.1 s of the six-minute pocket's
+#: 1871 lines). Keyed by the identity of the core's dict and of the source, which it
+#: holds, so that an object's id cannot be reused for another while it is cached.
+_LAST: tuple[Any, Any, list[dict[str, Any]], list[tuple[bool, bool]]] | None = None
 
 
 @dataclass
@@ -70,46 +83,18 @@ class LineTable:
         """
         if not lines:
             return cls([])
+        global _LAST
+        last = _LAST
+        if last is not None and last[0] is lines and last[1] is source_lines:
+            base, flags = last[2], last[3]
+        else:
+            base, flags = _base_rows(lines, source_lines)
+            _LAST = (lines, source_lines, base, flags)
         rows = []
-        for i, line in enumerate(lines["line"]):
-            line = int(line)
-            cut_t = float(lines["cutting_time_s"][i])
-            removed = float(lines["removed_volume_m3"][i]) * 1e9
-            energy = float(lines["energy_j"][i])
-            drill_t = float(lines["drilling_time_s"][i])
-            # Run folders of earlier versions lack the column: every line was "judged" then.
-            judged = bool(lines["chatter_judged"][i]) if "chatter_judged" in lines else True
-            src = source_lines[line - 1].strip() if 0 < line <= len(source_lines) else ""
-            rows.append({
-                "line": line,
-                "source": src,
-                "time_s": _r(float(lines["time_s"][i])),
-                "cutting_time_s": _r(cut_t),
-                "feed_per_tooth_mm": _r(float(lines["feed_per_tooth_m"][i]) * 1e3),
-                "max_chip_um": _r(float(lines["max_chip_m"][i]) * 1e6),
-                "mean_chip_um": _r(float(lines["mean_chip_m"][i]) * 1e6),
-                # MRR over the time the line cut (volume the height map lost / cutting time).
-                "mrr_mm3_per_s": _r(removed / cut_t if cut_t > 0 else 0.0),
-                "removed_volume_mm3": _r(removed),
-                "peak_force_x_n": _r(float(lines["peak_force_x_n"][i])),
-                "peak_force_y_n": _r(float(lines["peak_force_y_n"][i])),
-                "peak_force_z_n": _r(float(lines["peak_force_z_n"][i])),
-                "peak_torque_nm": _r(float(lines["peak_torque_nm"][i])),
-                "peak_power_w": _r(float(lines["peak_power_w"][i])),
-                "mean_power_w": _r(energy / cut_t if cut_t > 0 else 0.0),
-                "energy_j": _r(energy),
-                # None where no detector window looked at the line (a rapid, a cut too
-                # short or too interrupted for a spectrum), as for a rigid tool.
-                "chatter": (bool(lines["chatter"][i])
-                            if chatter_assessed and judged else None),
-                "chatter_rms_um": _r(float(lines["chatter_rms_m"][i]) * 1e6) if judged else None,
-                # End cutting (drilling, plunges): its time and mean thrust over it.
-                "drilling_time_s": _r(drill_t),
-                "mean_thrust_n": _r(float(lines["thrust_impulse_ns"][i]) / drill_t
-                                    if drill_t > 0 else 0.0),
-                # The lowest loaded spindle speed while cutting (spindle.speed_drop_*).
-                "min_spindle_rpm": _r(float(lines["min_rpm"][i])),
-            })
+        for row, (chatter, judged) in zip(base, flags, strict=True):
+            r = dict(row)
+            r["chatter"] = chatter if chatter_assessed and judged else None
+            rows.append(r)
         return cls(rows)
 
     def cutting_rows(self) -> list[dict[str, Any]]:
@@ -232,3 +217,52 @@ def line_warnings(table: LineTable, tool: dict[str, Any], spindle: dict[str, Any
         more = f" and {len(where) - 5} more" if len(where) > 5 else ""
         out.append(f"{what} on line {', '.join(where[:5])}{more}")
     return out
+
+
+def _base_rows(lines: dict[str, Any], source_lines: list[str]
+               ) -> tuple[list[dict[str, Any]], list[tuple[bool, bool]]]:
+    """The table's rows from the core's columns with the chatter column None, and each
+    row's (chatter, judged) to fill it with (:meth:`LineTable.from_core`)."""
+    rows: list[dict[str, Any]] = []
+    flags: list[tuple[bool, bool]] = []
+    for i, line in enumerate(lines["line"]):
+        line = int(line)
+        cut_t = float(lines["cutting_time_s"][i])
+        removed = float(lines["removed_volume_m3"][i]) * 1e9
+        energy = float(lines["energy_j"][i])
+        drill_t = float(lines["drilling_time_s"][i])
+        # Run folders of earlier versions lack the column: every line was "judged" then.
+        judged = bool(lines["chatter_judged"][i]) if "chatter_judged" in lines else True
+        src = source_lines[line - 1].strip() if 0 < line <= len(source_lines) else ""
+        flags.append((bool(lines["chatter"][i]), judged))
+        rows.append({
+            "line": line,
+            "source": src,
+            "time_s": _r(float(lines["time_s"][i])),
+            "cutting_time_s": _r(cut_t),
+            "feed_per_tooth_mm": _r(float(lines["feed_per_tooth_m"][i]) * 1e3),
+            "max_chip_um": _r(float(lines["max_chip_m"][i]) * 1e6),
+            "mean_chip_um": _r(float(lines["mean_chip_m"][i]) * 1e6),
+            # MRR over the time the line cut (volume the height map lost / cutting time).
+            "mrr_mm3_per_s": _r(removed / cut_t if cut_t > 0 else 0.0),
+            "removed_volume_mm3": _r(removed),
+            "peak_force_x_n": _r(float(lines["peak_force_x_n"][i])),
+            "peak_force_y_n": _r(float(lines["peak_force_y_n"][i])),
+            "peak_force_z_n": _r(float(lines["peak_force_z_n"][i])),
+            "peak_torque_nm": _r(float(lines["peak_torque_nm"][i])),
+            "peak_power_w": _r(float(lines["peak_power_w"][i])),
+            "mean_power_w": _r(energy / cut_t if cut_t > 0 else 0.0),
+            "energy_j": _r(energy),
+            # None where no detector window looked at the line (a rapid, a cut too
+            # short or too interrupted for a spectrum), as for a rigid tool.
+            # Set per table (``chatter_assessed``): LineTable.from_core.
+            "chatter": None,
+            "chatter_rms_um": _r(float(lines["chatter_rms_m"][i]) * 1e6) if judged else None,
+            # End cutting (drilling, plunges): its time and mean thrust over it.
+            "drilling_time_s": _r(drill_t),
+            "mean_thrust_n": _r(float(lines["thrust_impulse_ns"][i]) / drill_t
+                                if drill_t > 0 else 0.0),
+            # The lowest loaded spindle speed while cutting (spindle.speed_drop_*).
+            "min_spindle_rpm": _r(float(lines["min_rpm"][i])),
+        })
+    return rows, flags

@@ -970,36 +970,6 @@ mod tests {
                 }
             }
 
-            /// The textbook radix-2 transform of `z = x + i y`.
-            fn transform(x: &[f64], y: &[f64]) -> (Vec<f64>, Vec<f64>) {
-                let n = x.len();
-                let bits = n.trailing_zeros();
-                let (mut re, mut im) = (vec![0.0; n], vec![0.0; n]);
-                for k in 0..n {
-                    let r = k.reverse_bits() >> (usize::BITS - bits);
-                    re[r] = x[k];
-                    im[r] = y[k];
-                }
-                let mut len = 2;
-                while len <= n {
-                    for start in (0..n).step_by(len) {
-                        for j in 0..len / 2 {
-                            let a = -2.0 * PI * (j * (n / len)) as f64 / n as f64;
-                            let (wr, wi) = (a.cos(), a.sin());
-                            let (p, q) = (start + j, start + j + len / 2);
-                            let tr = wr * re[q] - wi * im[q];
-                            let ti = wr * im[q] + wi * re[q];
-                            re[q] = re[p] - tr;
-                            im[q] = im[p] - ti;
-                            re[p] += tr;
-                            im[p] += ti;
-                        }
-                    }
-                    len *= 2;
-                }
-                (re, im)
-            }
-
             fn analyse(&mut self, interrupted: bool) {
                 let n = self.n;
                 let base = self.kept.len() - n;
@@ -1037,7 +1007,7 @@ mod tests {
                     zx[k] = x * w;
                     zy[k] = y * w;
                 }
-                let (re, im) = Self::transform(&zx, &zy);
+                let (re, im) = crate::cutting::spectrum::tests::textbook(&zx, &zy);
                 let df = self.fs / n as f64;
                 let k_lo = ((self.p.min_frequency_hz / df).ceil() as usize).max(1);
                 let (mut e_h, mut e_nh) = (0.0, 0.0);

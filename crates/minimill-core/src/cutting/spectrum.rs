@@ -464,7 +464,7 @@ fn butterflies(
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
 
     /// Against the DFT sum written out directly, on a random-ish signal.
@@ -533,8 +533,8 @@ mod tests {
     /// The textbook iterative radix-2 transform (bit-reversed copy, then for each
     /// stage of length `len` and each block, butterflies `j < len/2` with the
     /// table's `e^{−2πi j(N/len)/N}`), written plainly: the reference the plan's
-    /// reordered stages must meet to the bit.
-    fn textbook(x: &[f64], y: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    /// reordered stages must meet to the bit (and the monitor's tests' transform).
+    pub(in crate::cutting) fn textbook(x: &[f64], y: &[f64]) -> (Vec<f64>, Vec<f64>) {
         let n = x.len();
         let bits = n.trailing_zeros();
         let (mut re, mut im) = (vec![0.0; n], vec![0.0; n]);

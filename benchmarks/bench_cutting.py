@@ -176,11 +176,16 @@ def main() -> None:
     ap.add_argument("--tools", default="rigid,flexible,off", help="--side-by-side tools, of " + ",".join(TOOLS))
     ap.add_argument("--pythonpath", help="--side-by-side: PYTHONPATH of the children (another checkout)")
     ap.add_argument("--against", metavar="DIR",
-                    help="--side-by-side: also run each tool with PYTHONPATH=DIR (another build, e.g. a copy "
-                         "of main's python/ with its built extension), interleaved with this one")
+                    help="--side-by-side: also run each tool with PYTHONPATH=DIR (another build: its python/ "
+                         "with the built extension, or the checkout holding it), interleaved with this one")
     ap.add_argument("--env", action="append", default=[], metavar="KEY=VALUE",
                     help="--side-by-side: set in every child's environment (e.g. MINIMILL_THREADS=1)")
     args = ap.parse_args()
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from bench_job import package_path
+
+    args.pythonpath = package_path(args.pythonpath, "--pythonpath")
+    args.against = package_path(args.against, "--against")
     if args.side_by_side:
         tools = [t.strip() for t in args.tools.split(",") if t.strip()]
         bad = [t for t in tools if t not in TOOLS]

@@ -102,6 +102,19 @@ def raster_program(hours: float) -> str:
     return "\n".join(out) + "\n"
 
 
+def package_path(path: str | None, flag: str) -> str | None:
+    """``path`` as a PYTHONPATH holding ``minimill``: the folder itself, or its ``python/``
+    (a checkout's root). Anything else exits with a message: a PYTHONPATH without the
+    package would let the child import this checkout's installed one, and a side-by-side
+    run would silently compare the build with itself."""
+    if path is None:
+        return None
+    for p in (Path(path), Path(path) / "python"):
+        if (p / "minimill" / "__init__.py").is_file():
+            return str(p)
+    raise SystemExit(f"{flag} {path}: no minimill package there or in its python/")
+
+
 def run_child(job: Path, pythonpath: str | None, overrides: dict[str, object]) -> dict[str, float]:
     env = dict(os.environ)
     # An installed package imports from its bytecode cache; with PYTHONDONTWRITEBYTECODE set
@@ -182,6 +195,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--recording-hz", type=float, help="recording.rate_hz (default machine: 1000)")
     ap.add_argument("--json", action="store_true", help="print the figures as JSON")
     args = ap.parse_args(argv)
+    args.pythonpath = package_path(args.pythonpath, "--pythonpath")
+    args.against = package_path(args.against, "--against")
 
     overrides: dict[str, object] = {}
     if args.no_cutting:

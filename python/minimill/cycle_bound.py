@@ -3,7 +3,7 @@
 A feed typed a thousand times too slow (``F0.001`` for ``F1000``, or an F written in
 mm/min read in G20 and the reverse), a dwell in milliseconds read as seconds or an arc of
 many ``P`` turns plans a job of days; the simulation then runs for hours (BENCHMARKS.md:
-120-220 times real time with cutting, about 1500 without, so a week of program is 1.4 h of
+120-240 times real time with cutting, about 1500 without, so a week of program is 1.4 h of
 computer). The planner knows the cycle time before the first servo tick, so
 `check_cycle_time` refuses such a plan at once, naming the line that takes most of it;
 `long_cycle_warning` warns of one planned longer than a third of the bound (8 h of the
@@ -101,7 +101,7 @@ def long_cycle_warning(plan: Any, max_hours: float, lines: Sequence[str]) -> str
     """The warning for a plan longer than `LONG_FRACTION` of ``max_hours`` (and within
     it: beyond, `check_cycle_time` refuses it), naming the line that plans the most time
     and its feed (or dwell), or None. It gives no estimate of the simulation's wall time:
-    that depends on the host and on how much of the plan cuts (BENCHMARKS.md: 120-220
+    that depends on the host and on how much of the plan cuts (BENCHMARKS.md: 120-240
     times real time with cutting, about 1500 without, a factor of ten between), and the
     progress bar shows the time left once the run has started."""
     total = float(plan.cycle_time_s)

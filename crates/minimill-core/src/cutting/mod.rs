@@ -115,6 +115,12 @@ pub const EVENT_SPLIT: usize = 4;
 pub const RAMP_AFTER_EVENT: usize = 2;
 /// Fewest sub-steps a tick at which a tick tests whether its teeth can cut ([`quiet`]).
 pub const QUIET_MIN_SUBSTEPS: usize = 6;
+#[cfg(test)]
+thread_local! {
+    /// Tests only: the quiet test without its chip bound ([`quiet`]), the height test
+    /// alone (on this thread), to count the ticks the chip bound clears.
+    pub(crate) static NO_CHIP_BOUND: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
 /// Chatter-monitor samples per vibration period of the stiffest tool mode.
 pub const MONITOR_SAMPLES_PER_MODE_PERIOD: f64 = 4.0;
 
@@ -1515,6 +1521,10 @@ impl CuttingProcess {
                 min_chip,
             })
         };
+        #[cfg(test)]
+        if NO_CHIP_BOUND.with(std::cell::Cell::get) {
+            return quiet::teeth_clear(&self.stock, &t, || None);
+        }
         quiet::teeth_clear(&self.stock, &t, chip)
     }
 

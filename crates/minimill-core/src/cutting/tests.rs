@@ -1170,3 +1170,192 @@ fn a_free_mode_stays_within_its_reach() {
         }
     }
 }
+
+/// (rpm, sled position, sled velocity) of one tick.
+type Step = (f64, [f64; 3], [f64; 3]);
+
+/// Straight segments through `corners` (m) at `feed` (m/s) after `steps`, the spindle at
+/// `rpm(tick)`, the tip wandering ±1 µm at 7 Hz (the Z drive's following error).
+fn polyline(steps: &mut Vec<Step>, corners: &[[f64; 3]], feed: f64, rpm: &dyn Fn(usize) -> f64) {
+    let w = 2.0 * PI * 7.0;
+    for seg in corners.windows(2) {
+        let d: [f64; 3] = std::array::from_fn(|i| seg[1][i] - seg[0][i]);
+        let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let v = d.map(|x| x / len * feed);
+        for i in 0..(len / feed * SERVO).ceil() as usize {
+            let k = steps.len();
+            let (t, tau) = (k as f64 / SERVO, i as f64 / SERVO);
+            let p: [f64; 3] = std::array::from_fn(|a| seg[0][a] + v[a] * tau);
+            let wander = [0.0, 0.0, 1e-6 * (w * t).sin()];
+            let wander_v = [0.0, 0.0, 1e-6 * w * (w * t).cos()];
+            steps.push((
+                rpm(k),
+                std::array::from_fn(|a| p[a] + wander[a]),
+                std::array::from_fn(|a| v[a] + wander_v[a]),
+            ));
+        }
+    }
+}
+
+/// `steps` run with the teeth always evaluated, skipped ([`quiet`]), and skipped with
+/// the height test alone ([`NO_CHIP_BOUND`]): every tick's force, the summary and the map
+/// the same to the bit. Cutter `i` is selected at the tick `k` of each `(k, i)` of
+/// `select`. Returns the quiet ticks with both tests and with the height test alone.
+fn skipped_and_full_agree(
+    name: &str,
+    p: &CuttingParams,
+    cutters: &[Cutter],
+    comp: [&ComplianceParams; 3],
+    steps: &[Step],
+    select: &[(usize, usize)],
+) -> (u64, u64) {
+    let rpms: Vec<f64> = steps.iter().map(|s| s.0).collect();
+    let run = |skip: bool, height_only: bool| {
+        NO_CHIP_BOUND.with(|c| c.set(height_only));
+        let range = RpmRange::of(&rpms).unwrap();
+        let mut c =
+            CuttingProcess::with_cutters(p, cutters, comp, SERVO, range, steps[0].1).unwrap();
+        c.set_monitor_thread(false);
+        c.set_skip_teeth(skip);
+        removal_behind_late(&mut c, false);
+        let mut forces = Vec::with_capacity(steps.len());
+        for (k, (rpm, pos, vel)) in steps.iter().enumerate() {
+            if let Some(&(_, i)) = select.iter().find(|s| s.0 == k) {
+                c.select(i, *pos);
+            }
+            let t = k as f64 / SERVO;
+            forces.push(c.tick(t, 3, *rpm, pos, vel, pos, vel).map(f64::to_bits));
+        }
+        NO_CHIP_BOUND.with(|c| c.set(false));
+        (c, forces)
+    };
+    let (full, f_full) = run(false, false);
+    assert_eq!(full.skipped_ticks(), (0, 0));
+    let s_full = format!("{:?}", full.summary());
+    assert!(full.summary().removed_volume_m3 > 1e-9, "{name}: no cut");
+    let mut quiet = [0; 2];
+    for (q, height_only) in quiet.iter_mut().zip([false, true]) {
+        let (c, f) = run(true, height_only);
+        for (k, (x, y)) in f.iter().zip(&f_full).enumerate() {
+            assert_eq!(x, y, "{name}: tick {k} (height test alone: {height_only})");
+        }
+        assert_eq!(s_full, format!("{:?}", c.summary()), "{name}");
+        let (map, full_map) = (c.stock().view().top_m, full.stock().view().top_m);
+        assert!(
+            map.iter()
+                .zip(full_map)
+                .all(|(x, y)| x.to_bits() == y.to_bits()),
+            "{name}: the map"
+        );
+        *q = c.skipped_ticks().0;
+    }
+    (quiet[0], quiet[1])
+}
+
+/// The chip bound of [`quiet`] (a tooth whose first-period chip stays below the minimum
+/// is clear) against the full tick, to the bit, where
+/// [`skipped_teeth_give_the_full_tick_results_to_the_bit`] does not go (review of
+/// session 14): a slot fed back along itself (the teeth facing the feed read the
+/// material they cut, their chip negative), a step-over and a dwell in the cut (the
+/// chip about 0), then on; with (1) M4, four teeth, no minimum chip, a mode on Z too
+/// and process damping; (2) the spindle's speed ramped and stepped mid-cut (the lag
+/// changing tick to tick, then at once) and a tool change to a four-flute cutter and
+/// back; (3) a 20 µm minimum chip from a start buried in the block (the first ticks
+/// before the delay line reaches a tooth period); (4) four teeth and a rigid tool slowing
+/// from 80 000 to 70 000 rpm (a tick turns the tool by 96–84°: the arc's box the whole
+/// circle, then the chord's; the tooth period grows past the tick's 43 sub-steps, and
+/// the delay line's reads over a tick reach back from inside it to just before it, the
+/// chip bound usable from there on). Each case checks that the chip bound clears ticks
+/// the height test alone does not (it is not vacuous): 5 % of the ticks or more (236,
+/// 1024, 953 and 170 of 4426, 8351, 4350 and 1024 in review). It does not catch the
+/// delay line's newest sample left uncorrected before the test (the paths' sleds move
+/// as their velocities say, so the extrapolation is right to rounding).
+#[test]
+fn chip_cleared_ticks_give_the_full_tick_results_to_the_bit() {
+    let mode = modal_compliance(&default_tool_mode());
+    let r = rigid();
+    let base = aluminium_job();
+    let mut four = base;
+    four.tool = Tool::new(6e-3, 4, 0.02).unwrap();
+    let cutter = |p: &CuttingParams| Cutter {
+        tool: p.tool,
+        strength: p.strength,
+        length_m: 0.0,
+    };
+    let z = 0.01 - 3e-4;
+    let there_and_back = |rpm: &dyn Fn(usize) -> f64, feed: f64| {
+        let mut s = Vec::new();
+        let a = [
+            [-0.0032, 0.0, z],
+            [0.004, 0.0, z],
+            [0.001, 0.0, z],
+            [0.001, 5e-4, z],
+        ];
+        polyline(&mut s, &a, feed, rpm);
+        let p = s.last().unwrap().1;
+        for _ in 0..500 {
+            s.push((rpm(s.len()), p, [0.0; 3]));
+        }
+        polyline(&mut s, &[p, [0.006, 5e-4, z]], feed, rpm);
+        s
+    };
+    let mut cases = Vec::new();
+    // (1) M4, four teeth, no minimum chip, a mode on each axis, process damping.
+    let mut m4 = four;
+    m4.min_chip_m = 0.0;
+    m4.material.process_damping_n_per_m = 2e4;
+    let steps = there_and_back(&|_| -10_000.0, 0.02);
+    let q = skipped_and_full_agree("m4", &m4, &[cutter(&m4)], [&mode; 3], &steps, &[]);
+    cases.push(("m4", q, steps.len()));
+    // (2) The speed ramped 10 000 → 12 500 rpm and stepped to 9 000; a tool change.
+    let rpm = |k: usize| match k {
+        0..=1999 => 10_000.0,
+        2000..=2999 => 10_000.0 + 2.5 * (k - 2000) as f64,
+        3000..=4999 => 12_500.0,
+        _ => 9_000.0,
+    };
+    let steps = there_and_back(&rpm, 0.01);
+    let select = [(4000, 1), (6500, 0)];
+    let cutters = [cutter(&base), cutter(&four)];
+    let q = skipped_and_full_agree(
+        "speeds",
+        &base,
+        &cutters,
+        [&mode, &mode, &r],
+        &steps,
+        &select,
+    );
+    cases.push(("speeds", q, steps.len()));
+    // (3) A 20 µm minimum chip, the tool starting buried in the block.
+    let mut thick = base;
+    thick.min_chip_m = 20e-6;
+    let mut steps = Vec::new();
+    let a = [
+        [0.01, 0.0, z],
+        [0.014, 0.0, z],
+        [0.014, 7e-4, z],
+        [0.01, 7e-4, z],
+    ];
+    polyline(&mut steps, &a, 0.01, &|_| 10_000.0);
+    let q = skipped_and_full_agree(
+        "buried",
+        &thick,
+        &[cutter(&thick)],
+        [&mode, &mode, &r],
+        &steps,
+        &[],
+    );
+    cases.push(("buried", q, steps.len()));
+    // (4) Four teeth slowing from 80 000 to 70 000 rpm: the tooth period grows past the
+    // tick's length.
+    let fast = |k: usize| 80_000.0 - 10_000.0 * k as f64 / 1024.0;
+    let steps = there_and_back(&fast, 0.15);
+    let q = skipped_and_full_agree("fast", &four, &[cutter(&four)], [&r; 3], &steps, &[]);
+    cases.push(("fast", q, steps.len()));
+    for (name, (quiet, height_only), n) in cases {
+        assert!(
+            quiet >= height_only + n as u64 / 20,
+            "{name}: {quiet} quiet, {height_only} by the height test alone, of {n} ticks"
+        );
+    }
+}

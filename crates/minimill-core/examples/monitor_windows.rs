@@ -184,21 +184,9 @@ impl Fnv {
     }
 }
 
-/// A small deterministic generator (xorshift64*), uniform in [0, 1).
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 /// The job-like stream (see the module documentation), a batch at a time.
 struct Stream {
-    rng: Rng,
+    rng: minimill_core::rng::Rng,
     tick: usize,
     ticks: usize,
     line: i32,
@@ -214,7 +202,7 @@ impl Stream {
     /// `secs` of the stream.
     fn new(secs: f64) -> Self {
         Stream {
-            rng: Rng(0x9e37_79b9_7f4a_7c15),
+            rng: minimill_core::rng::Rng::new(0x9e37_79b9_7f4a_7c15),
             tick: 0,
             ticks: (secs * FS / PER_TICK as f64) as usize,
             line: 10,
@@ -242,14 +230,14 @@ impl Stream {
         if self.left == 0 {
             self.line += 1;
             // 10 ms to 0.6 s a line (50 to 3000 ticks), an air move before a fifth.
-            self.left = 50 + (rng.next() * 2950.0) as usize;
+            self.left = 50 + (rng.uniform_open() * 2950.0) as usize;
             self.since_line = 0;
-            self.air = if rng.next() < 0.2 {
-                (rng.next() * 1000.0) as usize
+            self.air = if rng.uniform_open() < 0.2 {
+                (rng.uniform_open() * 1000.0) as usize
             } else {
                 0
             };
-            self.kind = (rng.next() * 10.0) as u32;
+            self.kind = (rng.uniform_open() * 10.0) as u32;
         }
         self.left -= 1;
         self.since_line += 1;
@@ -276,8 +264,8 @@ impl Stream {
             // The mode rings at 922 Hz after each entry, and noise.
             let ring = 5e-6 * (-60.0 * since_line as f64 / 5000.0).exp();
             let wm = 2.0 * PI * 922.0 * t;
-            v[0] += ring * wm.cos() + 2e-7 * (rng.next() - 0.5);
-            v[1] += ring * wm.sin() + 2e-7 * (rng.next() - 0.5);
+            v[0] += ring * wm.cos() + 2e-7 * (rng.uniform_open() - 0.5);
+            v[1] += ring * wm.sin() + 2e-7 * (rng.uniform_open() - 0.5);
             // Kinds 6 and 8 chatter: a tone growing to 8 µm at 1100 Hz.
             if kind == 6 || kind == 8 {
                 let a = (1e-8 * (30.0 * since_line as f64 / 5000.0).exp()).min(8e-6);
@@ -286,7 +274,10 @@ impl Stream {
                 v[1] += a * wc.cos();
             }
             if in_air {
-                v = [1e-8 * (rng.next() - 0.5), 1e-8 * (rng.next() - 0.5)];
+                v = [
+                    1e-8 * (rng.uniform_open() - 0.5),
+                    1e-8 * (rng.uniform_open() - 0.5),
+                ];
             }
             out.push((t, self.line, v, cutting, f_tp, fz));
         }

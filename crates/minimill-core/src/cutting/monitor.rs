@@ -1099,18 +1099,6 @@ mod tests {
         }
     }
 
-    /// A deterministic generator (xorshift64*), uniform in [0, 1).
-    struct Rng(u64);
-
-    impl Rng {
-        fn next(&mut self) -> f64 {
-            self.0 ^= self.0 >> 12;
-            self.0 ^= self.0 << 25;
-            self.0 ^= self.0 >> 27;
-            (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
-        }
-    }
-
     /// A long stream of `segments` pieces at `fs`, each of its own kind: lines of a few
     /// samples to three windows (sometimes back to an earlier line), two speeds and a
     /// stopped spindle, steady cuts, cuts that keep losing contact, gaps shorter and
@@ -1123,29 +1111,29 @@ mod tests {
         n: usize,
         segments: usize,
     ) -> Vec<(f64, i32, [f64; 2], bool, f64, f64)> {
-        let mut rng = Rng(seed);
+        let mut rng = crate::rng::Rng::new(seed);
         let mut out = Vec::new();
         let mut line = 100;
         for _ in 0..segments {
-            let len = 3 + (rng.next() * 3.0 * n as f64) as usize;
-            line = if rng.next() < 0.15 {
+            let len = 3 + (rng.uniform_open() * 3.0 * n as f64) as usize;
+            line = if rng.uniform_open() < 0.15 {
                 line - 2
             } else {
                 line + 1
             };
-            let kind = (rng.next() * 8.0) as u32;
+            let kind = (rng.uniform_open() * 8.0) as u32;
             let f_tp: f64 = [
                 333.333_333_333_333_3,
                 266.666_666_666_666_6,
                 333.333_333_333_333_3,
                 0.0,
-            ][(rng.next() * 3.3) as usize];
-            let tone = [0.0, 2e-6, 6e-6, 30e-6][(rng.next() * 4.0) as usize];
-            let grow = rng.next() < 0.3;
-            let fz0 = 1e-5 + 4e-5 * rng.next();
-            let ramp = rng.next() < 0.5;
-            let period = 4 + (rng.next() * n as f64 * 0.4) as usize;
-            let duty = 0.6 + 0.4 * rng.next();
+            ][(rng.uniform_open() * 3.3) as usize];
+            let tone = [0.0, 2e-6, 6e-6, 30e-6][(rng.uniform_open() * 4.0) as usize];
+            let grow = rng.uniform_open() < 0.3;
+            let fz0 = 1e-5 + 4e-5 * rng.uniform_open();
+            let ramp = rng.uniform_open() < 0.5;
+            let period = 4 + (rng.uniform_open() * n as f64 * 0.4) as usize;
+            let duty = 0.6 + 0.4 * rng.uniform_open();
             for j in 0..len {
                 let t = out.len() as f64 / fs;
                 let cutting = match kind {
@@ -1159,8 +1147,11 @@ mod tests {
                 };
                 let w = 2.0 * PI * f_tp.max(100.0) * t;
                 let mut v = [
-                    3e-6 * w.sin() + 1e-6 * (2.0 * w).cos() + 4e-6 + 2e-7 * (rng.next() - 0.5),
-                    2e-6 * (3.0 * w).sin() + 1e-4 * t + 2e-7 * (rng.next() - 0.5),
+                    3e-6 * w.sin()
+                        + 1e-6 * (2.0 * w).cos()
+                        + 4e-6
+                        + 2e-7 * (rng.uniform_open() - 0.5),
+                    2e-6 * (3.0 * w).sin() + 1e-4 * t + 2e-7 * (rng.uniform_open() - 0.5),
                 ];
                 let ring = 5e-6 * (-30.0 * j as f64 / fs).exp();
                 let a = if grow {
@@ -1177,7 +1168,7 @@ mod tests {
                     fz0
                 };
                 // A few samples on lines of their own.
-                let l = if rng.next() < 0.002 {
+                let l = if rng.uniform_open() < 0.002 {
                     line + 1000
                 } else {
                     line

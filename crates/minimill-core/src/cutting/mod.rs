@@ -1070,13 +1070,6 @@ impl CuttingProcess {
         self.free_ticks += u64::from(free);
         if free {
             self.ramp_left = self.ramp_left.saturating_sub(self.n_sub);
-            // The modes' states and the spindle angle in locals over the loop: the
-            // delay line's and the monitor's stores go through pointers the compiler
-            // cannot tell apart from `self`, so fields would be stored and loaded again
-            // each sub-step, on the modes' chain of dependent operations.
-            let mut modes: [Option<(nalgebra::Matrix2<f64>, nalgebra::Vector2<f64>)>; 3] =
-                std::array::from_fn(|i| self.modes[i].as_ref().map(|m| (m.phi(), m.z)));
-            let (mut phase, last_cut_t) = (self.phase, self.last_cut_t);
             for k in 0..self.n_sub {
                 let tau = k as f64 * delta;
                 let tk = t + tau;
@@ -1084,27 +1077,20 @@ impl CuttingProcess {
                     p[0] - reference[0] - ref_vel[0] * tau,
                     p[1] - reference[1] - ref_vel[1] * tau,
                 ]);
-                for (qi, m) in q.iter_mut().zip(&mut modes) {
-                    if let Some((phi, z)) = m {
-                        // ToolMode::step_free.
-                        *z = *phi * *z;
-                        *qi = z[0];
+                for (qi, m) in q.iter_mut().zip(&mut self.modes) {
+                    if let Some(m) = m {
+                        m.step_free();
+                        *qi = m.deflection();
                     }
                 }
                 p = point(tau + delta, &q);
                 self.history.push(p);
                 if let Some(v) = group.close() {
-                    let in_cut = spinning && tk - last_cut_t <= 2.0 * t_tooth;
+                    let in_cut = spinning && tk - self.last_cut_t <= 2.0 * t_tooth;
                     self.monitor.get_mut().push(tk, line, v, in_cut, f_tp, fz);
                 }
-                phase = wrap_angle(phase + dtheta);
+                self.phase = wrap_angle(self.phase + dtheta);
             }
-            for (m, local) in self.modes.iter_mut().zip(&modes) {
-                if let (Some(m), Some((_, z))) = (m, local) {
-                    m.z = *z;
-                }
-            }
-            self.phase = phase;
         }
         // The full sub-steps (none in a free tick, stepped above).
         let full_steps = if free { 0 } else { self.n_sub };

@@ -82,16 +82,70 @@ impl Polyline {
     /// which lies on segment `j0` (see the module doc for the window).
     #[inline(always)]
     pub fn distance(&self, p: &[f64; 3], c: &[f64; 3], j0: usize) -> f64 {
+        self.distance_from(&self.setpoint(c, j0), p)
+    }
+
+    /// The setpoint `c` on segment `j0`, located once for the distances of several
+    /// points from the path near it ([`Polyline::distance_from`]).
+    #[inline(always)]
+    pub fn setpoint(&self, c: &[f64; 3], j0: usize) -> Setpoint {
+        let nseg = self.segments();
+        if nseg == 0 {
+            return Setpoint {
+                c: *c,
+                j0: 0,
+                s_c: 0.0,
+                off: 0.0,
+            };
+        }
+        let j0 = j0.min(nseg - 1);
+        let (off, tau_c) = self.segment_distance(j0, c);
+        let s_c = self.s[j0] + tau_c * (self.s[j0 + 1] - self.s[j0]);
+        Setpoint {
+            c: *c,
+            j0,
+            s_c,
+            off,
+        }
+    }
+
+    /// [`Polyline::distance`] of `p` from the path near the setpoint `at`.
+    #[inline(always)]
+    pub fn distance_from(&self, at: &Setpoint, p: &[f64; 3]) -> f64 {
         let nseg = self.segments();
         if nseg == 0 {
             let d = sub(p, &self.pts[0]);
             return dot(&d, &d).sqrt();
         }
-        let j0 = j0.min(nseg - 1);
-        let pc = sub(p, c);
-        let radius = 2.0 * dot(&pc, &pc).sqrt();
-        let (_, tau_c) = self.segment_distance(j0, c);
-        let s_c = self.s[j0] + tau_c * (self.s[j0 + 1] - self.s[j0]);
+        let pc = sub(p, &at.c);
+        self.search(at, p, 2.0 * dot(&pc, &pc).sqrt())
+    }
+
+    /// [`Polyline::distance_from`] where it may exceed `floor`, `None` where it cannot.
+    ///
+    /// The setpoint's segment is among those searched, and its distance from `p` is at
+    /// most `|p − c| + d(c, segment)` (the triangle inequality through `c`). Each of the
+    /// three is computed to within a few ulps of the coordinates (≈ 1e-16 m on a machine's
+    /// travel) and a relative 1e-15, so with a margin of 1e-9 relative and 1e-12 m that
+    /// bound at or below `floor` means the computed distance is too: then a maximum that
+    /// only takes a distance above it is the same without computing it.
+    #[inline(always)]
+    pub fn distance_above(&self, at: &Setpoint, p: &[f64; 3], floor: f64) -> Option<f64> {
+        if self.segments() == 0 {
+            return Some(self.distance_from(at, p));
+        }
+        let pc = sub(p, &at.c);
+        let norm = dot(&pc, &pc).sqrt();
+        if (norm + at.off) * (1.0 + 1e-9) + 1e-12 <= floor {
+            return None;
+        }
+        Some(self.search(at, p, 2.0 * norm))
+    }
+
+    /// The nearest of the segments around the setpoint's within the arc `radius` of it.
+    #[inline(always)]
+    fn search(&self, at: &Setpoint, p: &[f64; 3], radius: f64) -> f64 {
+        let (j0, s_c, nseg) = (at.j0, at.s_c, self.segments());
         let mut best = self.segment_distance(j0, p).0;
         // Backwards: segment j spans arc [s[j], s[j+1]]; stop once it lies wholly beyond the radius.
         let mut j = j0;
@@ -106,6 +160,17 @@ impl Polyline {
         }
         best
     }
+}
+
+/// A setpoint located on the path ([`Polyline::setpoint`]): the point, its segment, its
+/// arc length from the path's start and its distance from that segment (0 on a line's
+/// segment, the chord's sag at most where an arc's polyline has it between vertices).
+#[derive(Debug, Clone, Copy)]
+pub struct Setpoint {
+    c: [f64; 3],
+    j0: usize,
+    s_c: f64,
+    off: f64,
 }
 
 #[cfg(test)]

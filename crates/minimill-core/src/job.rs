@@ -38,7 +38,7 @@
 //!   axis; the simulation goes on).
 
 use crate::closed_loop::AxisSim;
-use crate::contour::Polyline;
+use crate::contour::{Polyline, Setpoint};
 use crate::error::{Error, Result};
 use crate::metrics::AxisMetrics;
 use crate::params::AxisParams;
@@ -850,7 +850,8 @@ impl JobSim {
             }
         }
         let tool = out.map(|o| o.tool);
-        self.end_tick(&tool, &cmd, c.path_index[i], t, line, record);
+        let at = self.path.setpoint(&cmd, c.path_index[i] as usize);
+        self.end_tick(&at, &tool, t, line, record);
     }
 
     /// The ticks of a checked chunk, until the chunk ends or a fault stops the run.
@@ -963,19 +964,21 @@ impl JobSim {
                 self.stopped = true;
             }
         }
-        let e_tool = self.end_tick(&tool, &cmd, c.path_index[i], t, line, record);
+        let at = self.path.setpoint(&cmd, c.path_index[i] as usize);
+        let e_tool = self.end_tick(&at, &tool, t, line, record);
         if let Some(q) = q_cut {
             // The drives' share of the contour error: the sleds' distance to the path, what
             // a stiffer tool would leave (the tool's bending is the cutting process's, not
             // a servo's; issue 12's contour targets are the drives'). Where the tool is not
-            // bent (a rigid tool, a mode at rest) the sleds are the tool point: the same
-            // distance, not taken twice.
-            let e = if q == [0.0; 3] {
-                e_tool
-            } else {
-                self.path.distance(&sled, &cmd, c.path_index[i] as usize)
+            // bent (a rigid tool, a mode at rest) the sleds are the tool point (`s + 0.0`):
+            // the same distance, not taken twice. Only where it may be a new maximum.
+            let most = self.max_drives_contour_error.map(|(m, _, _)| m);
+            let e = match (e_tool, most) {
+                (Some(e), _) if q == [0.0; 3] => Some(e),
+                (_, Some(m)) => self.path.distance_above(&at, &sled, m),
+                (_, None) => Some(self.path.distance_from(&at, &sled)),
             };
-            if self.max_drives_contour_error.is_none_or(|(m, _, _)| e > m) {
+            if let Some(e) = e.filter(|&e| most.is_none_or(|m| e > m)) {
                 self.max_drives_contour_error = Some((e, t, line));
             }
         }
@@ -994,27 +997,34 @@ impl JobSim {
     }
 
     /// The end of tick `k`: the tool point's contour distance to the path near
-    /// the setpoint `cmd` (on segment `j`), its maximum, the recording's
-    /// per-tick columns, and on to the next tick.
+    /// the setpoint `at`, its maximum, the recording's per-tick columns, and on to
+    /// the next tick. The distance is computed where the tick is recorded or it may be
+    /// a new maximum ([`Polyline::distance_above`]; elsewhere it could change nothing),
+    /// and returned then.
     #[inline(always)]
     fn end_tick(
         &mut self,
+        at: &Setpoint,
         tool: &[f64; 3],
-        cmd: &[f64; 3],
-        j: i32,
         t: f64,
         line: i32,
         record: bool,
-    ) -> f64 {
-        let e = self.path.distance(tool, cmd, j as usize);
-        if e > self.max_contour_error_m || self.max_contour_error_at.is_none() {
-            self.max_contour_error_m = e;
-            self.max_contour_error_at = Some((t, line));
-        }
-        if record {
-            self.recording.t.push(t);
-            self.recording.contour_error.push(e);
-            self.recording.line.push(line);
+    ) -> Option<f64> {
+        let e = if record || self.max_contour_error_at.is_none() {
+            Some(self.path.distance_from(at, tool))
+        } else {
+            self.path.distance_above(at, tool, self.max_contour_error_m)
+        };
+        if let Some(e) = e {
+            if e > self.max_contour_error_m || self.max_contour_error_at.is_none() {
+                self.max_contour_error_m = e;
+                self.max_contour_error_at = Some((t, line));
+            }
+            if record {
+                self.recording.t.push(t);
+                self.recording.contour_error.push(e);
+                self.recording.line.push(line);
+            }
         }
         self.k += 1;
         e

@@ -231,11 +231,17 @@ impl TipHeights {
         self.len = (self.len + 1).min(self.z.len());
     }
 
-    /// The height `j` ticks before the newest (`j < len`).
+    /// The height `j` ticks before the newest (`j < len`). The index without the
+    /// remainder `(newest + n − j) mod n` (a division on every call; three a tick near the
+    /// stock): `newest − j` where that is not negative, else one wrap.
     #[inline]
     fn back(&self, j: usize) -> f64 {
-        let n = self.z.len();
-        self.z[(self.newest + n - j) % n]
+        let i = if j <= self.newest {
+            self.newest - j
+        } else {
+            self.newest + self.z.len() - j
+        };
+        self.z[i]
     }
 
     /// The descent from `lag` ticks ago (fractional, ≥ 0) to the newest height,
@@ -279,6 +285,10 @@ pub struct Drilling {
     /// The servo tick, s.
     ts: f64,
     heights: TipHeights,
+    /// The last speed asked for and its tooth period in ticks, `(rpm's bits, 60/(N|rpm|)/ts)`
+    /// ([`Drilling::feed_per_rev`], every tick near the stock: two divisions kept for
+    /// the next tick at the same speed).
+    lag_at: (u64, f64),
 }
 
 impl Drilling {
@@ -358,6 +368,7 @@ impl Drilling {
             offsets,
             ts,
             heights,
+            lag_at: (0.0f64.to_bits(), 0.0),
         }
     }
 
@@ -371,13 +382,15 @@ impl Drilling {
     /// tip's descent over the last tooth period `60/(N·|rpm|)` (the module's
     /// doc); 0 with the spindle standing.
     #[inline]
-    pub fn feed_per_rev(&self, rpm: f64) -> f64 {
+    pub fn feed_per_rev(&mut self, rpm: f64) -> f64 {
         if rpm == 0.0 || !rpm.is_finite() {
             return 0.0;
         }
         let n = self.teeth.max(1) as f64;
-        let lag = 60.0 / (n * rpm.abs()) / self.ts;
-        n * self.heights.descent(lag)
+        if self.lag_at.0 != rpm.to_bits() {
+            self.lag_at = (rpm.to_bits(), 60.0 / (n * rpm.abs()) / self.ts);
+        }
+        n * self.heights.descent(self.lag_at.1)
     }
 
     /// The coefficients.
@@ -600,7 +613,7 @@ mod tests {
         }
         let want = 60.0 * v / rpm;
         assert!((dr.feed_per_rev(rpm) - want).abs() < 1e-12 * want);
-        let other = dr.for_cutter(4e-3, 3);
+        let mut other = dr.for_cutter(4e-3, 3);
         assert_eq!(other.feed_per_rev(rpm), 0.0);
         // A period longer than the ring holds (held to MAX_TIP_HEIGHTS ticks):
         // the oldest height, scaled.

@@ -1017,7 +1017,8 @@ impl CuttingProcess {
             Some(d) => {
                 d.record(p[2]);
                 if near {
-                    d.load(&self.stock, &p, d.feed_per_rev(rpm), rpm)
+                    let f = d.feed_per_rev(rpm);
+                    d.load(&self.stock, &p, f, rpm)
                 } else {
                     drilling::EndCut::default()
                 }

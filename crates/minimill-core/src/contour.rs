@@ -221,4 +221,72 @@ mod tests {
             assert!(d >= 20e-6 - 1e-15 && d <= 20e-6 + sag + 1e-15, "{d}");
         }
     }
+
+    /// `distance_above` against the full distance on a zig-zag of short and long
+    /// segments and a densified arc (setpoints off their chords), points from on the path
+    /// to a few mm off, floors on both sides of each distance, down to a few ulps of it:
+    /// `None` only where the distance is at or below the floor, else the same bits.
+    #[test]
+    fn distance_above_is_the_distance_wherever_it_exceeds_the_floor() {
+        let mut rng = crate::rng::Rng::new(7);
+        let mut pts = vec![[0.1, 0.2, -0.01]];
+        for k in 0..200 {
+            let step = if k % 3 == 0 { 2e-3 } else { 1e-5 };
+            let last = pts[pts.len() - 1];
+            let a = rng.uniform_open() * std::f64::consts::TAU;
+            pts.push([last[0] + step * a.cos(), last[1] + step * a.sin(), last[2]]);
+        }
+        for k in 1..=100 {
+            let a = k as f64 * 0.01;
+            pts.push([0.05 + 0.02 * a.cos(), 0.05 + 0.02 * a.sin(), -0.02]);
+        }
+        let path = Polyline::new(pts.clone());
+        let (mut skipped, mut kept) = (0, 0);
+        for i in 0..20_000 {
+            let j = i % path.segments();
+            let (a, b) = (pts[j], pts[j + 1]);
+            let tau = rng.uniform_open();
+            let mut c: [f64; 3] = std::array::from_fn(|q| a[q] + tau * (b[q] - a[q]));
+            if j >= 201 {
+                // On the arc itself, not its chord.
+                let ang = (j as f64 - 200.0 + tau) * 0.01;
+                c = [0.05 + 0.02 * ang.cos(), 0.05 + 0.02 * ang.sin(), -0.02];
+            }
+            let off = 10f64.powf(-9.0 + 6.0 * rng.uniform_open());
+            let p = [
+                c[0] + off * rng.normal(),
+                c[1] + off * rng.normal(),
+                c[2] + off * rng.normal(),
+            ];
+            let at = path.setpoint(&c, j);
+            let d = path.distance_from(&at, &p);
+            assert_eq!(d.to_bits(), path.distance(&p, &c, j).to_bits());
+            let scale = [
+                0.5,
+                0.999_999,
+                1.0 - 1e-15,
+                1.0,
+                1.0 + 1e-15,
+                1.000_001,
+                2.0,
+            ][i % 7];
+            let floor = d * scale;
+            match path.distance_above(&at, &p, floor) {
+                None => {
+                    assert!(d <= floor, "{d:e} skipped above the floor {floor:e}");
+                    skipped += 1;
+                }
+                Some(e) => {
+                    assert_eq!(e.to_bits(), d.to_bits());
+                    kept += 1;
+                }
+            }
+        }
+        // Floors well above the distance skip it (those of 2d, where d is the setpoint's
+        // own distance to within its sag); the others are computed.
+        assert!(
+            skipped > 2000 && kept > 12_000,
+            "{skipped} skipped, {kept} kept"
+        );
+    }
 }

@@ -49,7 +49,9 @@ def _r(v: float, digits: int = 6) -> float:
         return float(v)
     if not math.isfinite(v):
         return 0.0
-    return float(f"{v:.{digits}g}")
+    # The spec not rebuilt for the usual 6 digits (half the time of the nested f-string; a
+    # table rounds tens of thousands of cells).
+    return float(format(v, ".6g" if digits == 6 else f".{digits}g"))
 
 
 #: The last table's rows before the chatter column, with each row's (chatter, judged):
@@ -225,44 +227,52 @@ def _base_rows(lines: dict[str, Any], source_lines: list[str]
     row's (chatter, judged) to fill it with (:meth:`LineTable.from_core`)."""
     rows: list[dict[str, Any]] = []
     flags: list[tuple[bool, bool]] = []
-    for i, line in enumerate(lines["line"]):
+    n_src = len(source_lines)
+    # Run folders of earlier versions lack the column: every line was "judged" then.
+    judged_col = lines["chatter_judged"] if "chatter_judged" in lines else [True] * len(lines["line"])
+    r = _r
+    for (line, time_s, cut_t, fz_m, chip_max_m, chip_mean_m, removed_m3, fx, fy, fz, torque,
+         power, energy, chatter, judged, rms_m, drill_t, thrust_ns, rpm) in zip(
+            lines["line"], lines["time_s"], lines["cutting_time_s"], lines["feed_per_tooth_m"],
+            lines["max_chip_m"], lines["mean_chip_m"], lines["removed_volume_m3"],
+            lines["peak_force_x_n"], lines["peak_force_y_n"], lines["peak_force_z_n"],
+            lines["peak_torque_nm"], lines["peak_power_w"], lines["energy_j"], lines["chatter"],
+            judged_col, lines["chatter_rms_m"], lines["drilling_time_s"],
+            lines["thrust_impulse_ns"], lines["min_rpm"], strict=True):
         line = int(line)
-        cut_t = float(lines["cutting_time_s"][i])
-        removed = float(lines["removed_volume_m3"][i]) * 1e9
-        energy = float(lines["energy_j"][i])
-        drill_t = float(lines["drilling_time_s"][i])
-        # Run folders of earlier versions lack the column: every line was "judged" then.
-        judged = bool(lines["chatter_judged"][i]) if "chatter_judged" in lines else True
-        src = source_lines[line - 1].strip() if 0 < line <= len(source_lines) else ""
-        flags.append((bool(lines["chatter"][i]), judged))
+        cut_t = float(cut_t)
+        removed = float(removed_m3) * 1e9
+        energy = float(energy)
+        drill_t = float(drill_t)
+        judged = bool(judged)
+        flags.append((bool(chatter), judged))
         rows.append({
             "line": line,
-            "source": src,
-            "time_s": _r(float(lines["time_s"][i])),
-            "cutting_time_s": _r(cut_t),
-            "feed_per_tooth_mm": _r(float(lines["feed_per_tooth_m"][i]) * 1e3),
-            "max_chip_um": _r(float(lines["max_chip_m"][i]) * 1e6),
-            "mean_chip_um": _r(float(lines["mean_chip_m"][i]) * 1e6),
+            "source": source_lines[line - 1].strip() if 0 < line <= n_src else "",
+            "time_s": r(float(time_s)),
+            "cutting_time_s": r(cut_t),
+            "feed_per_tooth_mm": r(float(fz_m) * 1e3),
+            "max_chip_um": r(float(chip_max_m) * 1e6),
+            "mean_chip_um": r(float(chip_mean_m) * 1e6),
             # MRR over the time the line cut (volume the height map lost / cutting time).
-            "mrr_mm3_per_s": _r(removed / cut_t if cut_t > 0 else 0.0),
-            "removed_volume_mm3": _r(removed),
-            "peak_force_x_n": _r(float(lines["peak_force_x_n"][i])),
-            "peak_force_y_n": _r(float(lines["peak_force_y_n"][i])),
-            "peak_force_z_n": _r(float(lines["peak_force_z_n"][i])),
-            "peak_torque_nm": _r(float(lines["peak_torque_nm"][i])),
-            "peak_power_w": _r(float(lines["peak_power_w"][i])),
-            "mean_power_w": _r(energy / cut_t if cut_t > 0 else 0.0),
-            "energy_j": _r(energy),
+            "mrr_mm3_per_s": r(removed / cut_t if cut_t > 0 else 0.0),
+            "removed_volume_mm3": r(removed),
+            "peak_force_x_n": r(float(fx)),
+            "peak_force_y_n": r(float(fy)),
+            "peak_force_z_n": r(float(fz)),
+            "peak_torque_nm": r(float(torque)),
+            "peak_power_w": r(float(power)),
+            "mean_power_w": r(energy / cut_t if cut_t > 0 else 0.0),
+            "energy_j": r(energy),
             # None where no detector window looked at the line (a rapid, a cut too
             # short or too interrupted for a spectrum), as for a rigid tool.
             # Set per table (``chatter_assessed``): LineTable.from_core.
             "chatter": None,
-            "chatter_rms_um": _r(float(lines["chatter_rms_m"][i]) * 1e6) if judged else None,
+            "chatter_rms_um": r(float(rms_m) * 1e6) if judged else None,
             # End cutting (drilling, plunges): its time and mean thrust over it.
-            "drilling_time_s": _r(drill_t),
-            "mean_thrust_n": _r(float(lines["thrust_impulse_ns"][i]) / drill_t
-                                if drill_t > 0 else 0.0),
+            "drilling_time_s": r(drill_t),
+            "mean_thrust_n": r(float(thrust_ns) / drill_t if drill_t > 0 else 0.0),
             # The lowest loaded spindle speed while cutting (spindle.speed_drop_*).
-            "min_spindle_rpm": _r(float(lines["min_rpm"][i])),
+            "min_spindle_rpm": r(float(rpm)),
         })
     return rows, flags

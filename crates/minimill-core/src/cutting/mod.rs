@@ -1147,7 +1147,16 @@ impl CuttingProcess {
             let phase1 = wrap_angle(self.phase + dtheta);
             dir = dir.next();
             let p1 = point(tau + delta, &qp);
-            self.history.push(p1);
+            // The predicted point is the newest sample until the corrected one replaces
+            // it, for the reads that may take it: the delays read afresh (a stencil that
+            // reaches into the tick) and a split sub-step's. With the delays read ahead
+            // and no split, nothing reads the line in between: the corrected point alone
+            // is pushed, the same line after the sub-step (1.4 % of `cut_ticks`'
+            // instructions).
+            let mut pushed = !ahead;
+            if pushed {
+                self.history.push(p1);
+            }
             let old1 = if near_teeth {
                 self.delays_at(ahead, k + 1, lag, &stencils)
             } else {
@@ -1168,6 +1177,10 @@ impl CuttingProcess {
                 // A tooth entered or left the cut within the sub-step: its
                 // force's jump is located to a mini-step ([`substeps`]; a rigid
                 // tool has no mode to feel it, the drives take the tick's mean).
+                if !pushed {
+                    self.history.push(p1);
+                    pushed = true;
+                }
                 let step = Substep {
                     sled,
                     sled_vel,
@@ -1215,7 +1228,11 @@ impl CuttingProcess {
             }
             f_hist = [f_hist[1], f0];
             p = point(tau + delta, &q);
-            self.history.replace_newest(p);
+            if pushed {
+                self.history.replace_newest(p);
+            } else {
+                self.history.push(p);
+            }
             cut |= cut0;
             if cut0 {
                 self.last_cut_t = tk;

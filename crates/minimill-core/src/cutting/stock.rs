@@ -82,9 +82,10 @@ pub struct Stock {
     /// end the tick has not seen (`+∞`: none): a probe reading a cell at or below it
     /// reads what the inline removal would have left ([`behind`]).
     pend_min: f32,
-    /// The box `[x_lo, x_hi, y_lo, y_hi]` of their centres and the square of their largest
-    /// radius plus a margin: a cell whose centre is farther from the box is in no
-    /// pending disk.
+    /// The box `[x_lo, x_hi, y_lo, y_hi]` of their centres widened by half a cell (and a
+    /// margin) on each side, and the square of their largest radius plus a margin: a
+    /// point farther from the box is in a cell that no pending disk covers
+    /// ([`Stock::near_pending`]).
     pend_box: [f64; 5],
     /// Volumes of removals done behind, not yet taken, that no worker holds (a copy's
     /// or after the worker stopped; [`Stock::take_removed`] gives them first).
@@ -889,23 +890,35 @@ impl Stock {
             return f64::NEG_INFINITY;
         };
         let t = f32::from_bits(self.cells[j * self.g.nx + i].load(Relaxed));
-        if t > self.pend_min && self.near_pending(i, j) {
+        if t > self.pend_min && self.near_pending(x, y) {
             return self.pending_top(i, j, t) as f64;
         }
         t as f64
     }
 
-    /// Whether cell `(i, j)`'s centre is within the largest pending radius (and a margin)
-    /// of the box of the pending disks' centres ([`behind`]).
+    /// Whether the point `(x, y)` is within the largest pending radius (and a margin) of
+    /// the box of the pending disks' centres widened by half a cell ([`behind`]): if not,
+    /// no pending disk covers the cell the point falls in.
+    ///
+    /// Why: a pending disk `k` covers a cell ([`Grid::covers`]) only if the cell's centre
+    /// `c` is within `r_k` of its centre `q_k` (up to the rounding of its row spans,
+    /// ≈ 10⁻¹⁷ m), so within `r_max` of the centres' box `B`. The point is within half a
+    /// cell of `c` on each axis (up to the rounding of [`Grid::cell_of`]'s two operations
+    /// and of the centre's, a few units in the last place of the offset from the block's
+    /// corner: below 10⁻¹⁵ m in a block under a metre), and on each axis the distance to
+    /// `B` widened by `h` is
+    /// `max(dist(·, B) − h, 0)`: at most the centre's distance to `B` when the point is
+    /// within `h` of it. So the point's distance to the widened box is at most `c`'s
+    /// distance to `B`, at most `r_max`; the margins (1e-7 m, in the widening and the
+    /// radius) are far above every rounding here and far below a cell. Testing the point
+    /// instead of the cell's centre spares the centre's computation (a conversion, an
+    /// addition and a multiplication an axis, after the index); the filter only decides
+    /// whether the disks are scanned, so the value read is the same either way.
     #[inline(always)]
-    fn near_pending(&self, i: usize, j: usize) -> bool {
+    fn near_pending(&self, x: f64, y: f64) -> bool {
         let b = &self.pend_box;
-        // The indices are below the map's size (< 2²⁴): through i64, exactly the same
-        // numbers with one conversion instruction each.
-        let xc = self.g.x0 + (i as i64 as f64 + 0.5) * self.g.cx;
-        let yc = self.g.y0 + (j as i64 as f64 + 0.5) * self.g.cy;
-        let dx = (b[0] - xc).max(xc - b[1]).max(0.0);
-        let dy = (b[2] - yc).max(yc - b[3]).max(0.0);
+        let dx = (b[0] - x).max(x - b[1]).max(0.0);
+        let dy = (b[2] - y).max(y - b[3]).max(0.0);
         dx * dx + dy * dy <= b[4]
     }
 
@@ -1022,7 +1035,7 @@ impl Stock {
             Engine::Behind(w) => {
                 let zf = q[2].max(self.g.z_min) as f32;
                 w.queue(prev, q, r, tag, zf);
-                (self.pend_min, self.pend_box) = w.pending_bounds();
+                (self.pend_min, self.pend_box) = w.pending_bounds(&self.g);
                 None
             }
         }
@@ -1037,7 +1050,7 @@ impl Stock {
         }
         if let Engine::Behind(w) = &mut self.engine {
             w.take(f);
-            (self.pend_min, self.pend_box) = w.pending_bounds();
+            (self.pend_min, self.pend_box) = w.pending_bounds(&self.g);
         }
     }
 

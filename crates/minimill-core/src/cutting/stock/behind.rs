@@ -37,9 +37,9 @@
 //! tick, leaves for the next tick's probes: the same bits, whatever the worker's
 //! progress. The test costs one comparison when the cell is at or below every pending
 //! tip (`Stock::pend_min`: most cells behind the tool), then the distance of the
-//! cell's centre from the box of the pending centres against the largest radius
-//! (cells ahead of the tool, its uncut material), and only then the pending disks
-//! one by one.
+//! probe's point from the box of the pending centres widened by half a cell, against
+//! the largest radius (cells ahead of the tool, its uncut material), and only then the
+//! pending disks one by one.
 //!
 //! # What the tick waits for
 //! The volumes: a removal's, `Δ = total after − total before` (as the inline tick
@@ -337,13 +337,16 @@ impl Remote {
         (self.bbox, self.r_max, self.z_min) = (b, r, z);
     }
 
-    /// The lowest pending tip (`+∞`: none), and the box of the pending centres with
-    /// the square of the largest radius plus [`BOX_MARGIN_M`].
+    /// The lowest pending tip (`+∞`: none), and the box of the pending centres widened
+    /// by half a cell of grid `g` plus [`BOX_MARGIN_M`] on each side, with the square of
+    /// the largest radius plus [`BOX_MARGIN_M`] (`Stock::near_pending`).
     #[inline]
-    pub(super) fn pending_bounds(&self) -> (f32, [f64; 5]) {
+    pub(super) fn pending_bounds(&self, g: &Grid) -> (f32, [f64; 5]) {
         let reach = self.r_max + BOX_MARGIN_M;
+        let (hx, hy) = (0.5 * g.cx + BOX_MARGIN_M, 0.5 * g.cy + BOX_MARGIN_M);
         let b = self.bbox;
-        (self.z_min, [b[0], b[1], b[2], b[3], reach * reach])
+        let widened = [b[0] - hx, b[1] + hx, b[2] - hy, b[3] + hy, reach * reach];
+        (self.z_min, widened)
     }
 
     /// Cell `(i, j)` read as `t` (above the lowest pending tip), as it stands once
@@ -444,5 +447,137 @@ impl Drop for Remote {
         if let Some(h) = self.handle.take() {
             let _ = h.join();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Engine, Stock, StockParams};
+    use super::*;
+    use std::sync::atomic::Ordering::Relaxed;
+
+    /// The probe's filter of the pending disks (`Stock::near_pending`, on the probe's point
+    /// against the centres' box widened by half a cell) against brute force over the
+    /// pending disks and against the filter it replaced (the cell's centre against the
+    /// box itself): over points scattered around a row of pending disks (across the
+    /// block's edge, then a second tool's radius from a fresh start), points placed on the
+    /// disks' rims and then moved to the corners of their cells, and points about the
+    /// filter's own edge: every point whose cell a pending disk covers ([`Grid::covers`])
+    /// passes, every point that passed the old filter passes, and `top_at` reads
+    /// `min(cell, min{ z_k : k pending, covering })` to the bit. Counts the covered points
+    /// and the points the old filter took only thanks to their cell's centre (where the
+    /// widening is what keeps them), so neither check is vacuous.
+    #[test]
+    fn the_probe_filter_keeps_every_cell_a_pending_disk_covers() {
+        let mut s = Stock::new(&StockParams {
+            min_m: [0.0, 0.0, 0.0],
+            max_m: [0.04, 0.02, 0.01],
+            cell_m: 1e-4,
+        })
+        .unwrap();
+        assert!(s.set_behind(true));
+        let mut seed = 5u64;
+        let mut rand = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        // Fewer than a batch: none is handed to the worker, so all stay pending.
+        let mut disks = Vec::new();
+        for k in 0..200 {
+            let t = k as f64;
+            let (y, r) = if k < 150 {
+                (1.8e-2 + 2e-5 * (0.3 * t).sin(), 3e-3)
+            } else {
+                (1.8e-2 - 2e-5 * (t - 150.0), 1.5e-3 + 1e-6 * t)
+            };
+            disks.push(([5e-3 + 5e-5 * t, y, 8e-3 - 1e-6 * (0.7 * t).cos()], r));
+        }
+        let mut prev = None;
+        for (k, &(q, r)) in disks.iter().enumerate() {
+            prev = (k != 150).then_some(prev).flatten();
+            assert_eq!(s.queue_removal(prev, q, r, k as i32), None);
+            prev = Some(q);
+        }
+        let g = s.g;
+        let Engine::Behind(w) = &s.engine else {
+            unreachable!("behind")
+        };
+        assert_eq!(w.pending.len(), disks.len());
+        let (b, reach) = (w.bbox, w.r_max + BOX_MARGIN_M);
+        let old_near = |i: usize, j: usize| {
+            let xc = g.x0 + (i as f64 + 0.5) * g.cx;
+            let yc = g.y0 + (j as f64 + 0.5) * g.cy;
+            let dx = (b[0] - xc).max(xc - b[1]).max(0.0);
+            let dy = (b[2] - yc).max(yc - b[3]).max(0.0);
+            dx * dx + dy * dy <= reach * reach
+        };
+        let mut points = Vec::new();
+        for _ in 0..20_000 {
+            points.push([1e-3 + 0.02 * rand(), 0.011 + 0.01 * rand()]);
+        }
+        for _ in 0..20_000 {
+            // On a disk's rim (a little in or out), then to a corner of its cell.
+            let (q, r) = disks[(rand() * disks.len() as f64) as usize];
+            let (a, d) = (
+                std::f64::consts::TAU * rand(),
+                r * (1.0 + 4e-3 * (rand() - 0.5)),
+            );
+            let p = [q[0] + d * a.cos(), q[1] + d * a.sin()];
+            points.push(p);
+            if let Some((i, j)) = g.cell_of(p[0], p[1]) {
+                let ex = if rand() < 0.5 { 0.0 } else { 1.0 - 1e-9 };
+                let ey = if rand() < 0.5 { 0.0 } else { 1.0 - 1e-9 };
+                points.push([g.x0 + (i as f64 + ex) * g.cx, g.y0 + (j as f64 + ey) * g.cy]);
+            }
+        }
+        for _ in 0..20_000 {
+            // About the reach from the centres' box, within a cell: the filter's edge.
+            let (a, d) = (
+                std::f64::consts::TAU * rand(),
+                reach + 2.0 * g.cx * (rand() - 0.5),
+            );
+            // Beside a side of the box, and beyond its corner in that direction.
+            let (along_x, along_y) = (b[0] + (b[1] - b[0]) * rand(), b[2] + (b[3] - b[2]) * rand());
+            let (side_x, side_y) = (
+                if a.cos() > 0.0 { b[1] } else { b[0] },
+                if a.sin() > 0.0 { b[3] } else { b[2] },
+            );
+            points.push([side_x + d * a.cos().signum(), along_y]);
+            points.push([along_x, side_y + d * a.sin().signum()]);
+            points.push([side_x + d * a.cos(), side_y + d * a.sin()]);
+        }
+        let (mut covered, mut widened) = (0, 0);
+        for p in points {
+            let Some((i, j)) = g.cell_of(p[0], p[1]) else {
+                continue;
+            };
+            let raw = f32::from_bits(s.cells[j * g.nx + i].load(Relaxed));
+            let mut want = raw;
+            let mut any = false;
+            for &(q, r) in &disks {
+                if g.covers(&q, r, i, j) {
+                    any = true;
+                    want = want.min(q[2].max(g.z_min) as f32);
+                }
+            }
+            let near = s.near_pending(p[0], p[1]);
+            assert!(
+                !any || near,
+                "({}, {}) in a pending disk, filtered out",
+                p[0],
+                p[1]
+            );
+            assert!(!old_near(i, j) || near, "({}, {}) kept before", p[0], p[1]);
+            assert_eq!(s.top_at(p[0], p[1]).to_bits(), (want as f64).to_bits());
+            covered += usize::from(any);
+            // The point itself outside the reach of the unwidened box, its centre inside.
+            let dx = (b[0] - p[0]).max(p[0] - b[1]).max(0.0);
+            let dy = (b[2] - p[1]).max(p[1] - b[3]).max(0.0);
+            widened += usize::from(old_near(i, j) && dx * dx + dy * dy > reach * reach);
+        }
+        assert!(covered > 10_000, "{covered} points covered");
+        assert!(widened > 1000, "{widened} points kept by the widening");
     }
 }

@@ -352,10 +352,7 @@ impl Grid {
         if !(u >= 0.0 && v >= 0.0) {
             return None;
         }
-        // Through i64: one conversion instruction and its saturation, where the one to
-        // usize takes two and a blend; the same cell (a value past i64 gives i64::MAX,
-        // past the map as well).
-        let (i, j) = (u as i64 as usize, v as i64 as usize);
+        let (i, j) = trunc_pair(u, v);
         (i < self.nx && j < self.ny).then_some((i, j))
     }
 
@@ -1123,6 +1120,33 @@ impl std::fmt::Debug for Stock {
     }
 }
 
+/// `(⌊u⌋, ⌊v⌋)` of `u, v ≥ 0` (not NaN) below 2³¹, and 2³¹ or more for the others
+/// (past every map: a side has at most [`MAX_CELLS`] < 2³¹ cells), so the same cells as
+/// `u as i64 as usize` (one conversion instruction and its saturation each). On x86-64
+/// both in one packed conversion (SSE2's `cvttpd2dq`, which gives `i32::MIN`, `2³¹` as a
+/// `u32`, for a value out of range): one instruction, no saturation to fix up.
+#[inline(always)]
+fn trunc_pair(u: f64, v: f64) -> (usize, usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{
+            _mm_cvtsi128_si32, _mm_cvttpd_epi32, _mm_set_pd, _mm_shuffle_epi32,
+        };
+        // SAFETY: SSE2 is part of the x86-64 baseline, so every x86-64 CPU has it.
+        let (i, j) = unsafe {
+            let p = _mm_cvttpd_epi32(_mm_set_pd(v, u));
+            let i = _mm_cvtsi128_si32(p) as u32;
+            let j = _mm_cvtsi128_si32(_mm_shuffle_epi32::<1>(p)) as u32;
+            (i, j)
+        };
+        (i as usize, j as usize)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        (u as i64 as usize, v as i64 as usize)
+    }
+}
+
 /// `x.floor()` without the call: on x86-64 without SSE4.1 `f64::floor` is a
 /// call into the software floor; below 2⁵² in magnitude truncation to an
 /// integer is exact and differs from the floor by one for negative non-integers.
@@ -1215,6 +1239,78 @@ mod tests {
             assert_eq!(ceil_int(x), x.ceil() as isize, "ceil_int {x}");
         }
         assert!(floor(f64::NAN).is_nan() && ceil(f64::NAN).is_nan());
+    }
+
+    /// [`Grid::cell_of`] (one packed conversion, [`trunc_pair`]) against the scalar one it
+    /// replaced (`u as i64 as usize` an axis, then the map's bounds): the same cell or
+    /// none at every point of a grid over the block and beyond its faces, at the cells'
+    /// edges and one step either side, and at huge, infinite and NaN coordinates; and
+    /// `trunc_pair` itself against the scalar truncation up to 2³¹, at or past 2³¹ beyond.
+    #[test]
+    fn the_packed_cell_index_equals_the_scalar_one() {
+        let s = block();
+        let g = s.g;
+        let scalar = |x: f64, y: f64| {
+            let (u, v) = ((x - g.x0) * g.inv_cx, (y - g.y0) * g.inv_cy);
+            if !(u >= 0.0 && v >= 0.0) {
+                return None;
+            }
+            let (i, j) = (u as i64 as usize, v as i64 as usize);
+            (i < g.nx && j < g.ny).then_some((i, j))
+        };
+        let mut xs = vec![
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            1e300,
+            -1e300,
+            0.0,
+            -0.0,
+        ];
+        for k in -20..=420 {
+            let x = k as f64 * 1e-4;
+            xs.extend([x, x.next_up(), x.next_down(), x + 3.7e-5]);
+        }
+        let (mut inside, mut outside) = (0, 0);
+        for &x in &xs {
+            for &y in xs.iter().step_by(7) {
+                let c = g.cell_of(x, y);
+                assert_eq!(c, scalar(x, y), "({x}, {y})");
+                if c.is_some() {
+                    inside += 1;
+                } else {
+                    outside += 1;
+                }
+            }
+        }
+        assert!(
+            inside > 10_000 && outside > 10_000,
+            "{inside} in, {outside} out"
+        );
+        let big = 2f64.powi(31);
+        for u in [
+            0.0,
+            0.5,
+            1.0 - 1e-16,
+            7.0,
+            1e9,
+            big - 1.0,
+            big - 0.5,
+            big,
+            big + 1.0,
+            1e19,
+        ] {
+            for w in [u, u.next_up(), u.next_down().max(0.0)] {
+                let (i, j) = trunc_pair(w, 3.0);
+                assert_eq!(j, 3);
+                if w < big {
+                    assert_eq!(i, w as i64 as usize, "{w}");
+                } else {
+                    assert!(i >= 1 << 31, "{w}: {i}");
+                }
+            }
+        }
+        assert!(trunc_pair(f64::INFINITY, 0.0).0 >= 1 << 31);
     }
 
     fn block() -> Stock {

@@ -39,7 +39,8 @@
 //! tip (`Stock::pend_min`: most cells behind the tool), then the distance of the
 //! probe's point from the box of the pending centres widened by half a cell, against
 //! the largest radius (cells ahead of the tool, its uncut material), and only then the
-//! pending disks one by one.
+//! pending disks, a run of them at a time ([`RUN`]: a run's box far from the cell
+//! passes it over whole), one by one within a run near the cell.
 //!
 //! # What the tick waits for
 //! The volumes: a removal's, `Δ = total after − total before` (as the inline tick
@@ -74,6 +75,61 @@ pub const QUEUE: usize = 2;
 /// Margin of the box test on the pending centres, m: far above the rounding of the
 /// disks' spans (≈ 1e-17 m), far below a cell.
 const BOX_MARGIN_M: f64 = 1e-7;
+
+/// Pending removals per run of consecutive ones whose centres' box a probe tests before
+/// their disks ([`Remote::top`]): ≈ 4 cells of the tool's travel at a quarter cell a
+/// removal, so that the runs far from the probe (the older part of a row, the leg of the
+/// path before a turn) cost one test each.
+const RUN: usize = 16;
+
+/// The box `[x_lo, x_hi, y_lo, y_hi]` of some removals' centres and their largest radius.
+#[derive(Debug, Clone, Copy)]
+struct Centres {
+    bbox: [f64; 4],
+    r_max: f64,
+}
+
+/// Consecutive pending removals: `pending[start..]` up to the next run's start.
+#[derive(Debug, Clone, Copy)]
+struct Run {
+    start: usize,
+    centres: Centres,
+}
+
+impl Centres {
+    /// Of no removal (every point is far from it).
+    const NONE: Centres = Centres {
+        bbox: [
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ],
+        r_max: 0.0,
+    };
+
+    fn add(&mut self, q: [f64; 3], r: f64) {
+        let b = self.bbox;
+        self.bbox = [
+            b[0].min(q[0]),
+            b[1].max(q[0]),
+            b[2].min(q[1]),
+            b[3].max(q[1]),
+        ];
+        self.r_max = self.r_max.max(r);
+    }
+
+    /// Whether a point at `(x, y)` is within the largest radius plus [`BOX_MARGIN_M`] of
+    /// the box: if not, no disk of these removals holds it (its distance from each centre
+    /// is at least its distance from the box).
+    #[inline(always)]
+    fn near(&self, x: f64, y: f64) -> bool {
+        let (b, reach) = (&self.bbox, self.r_max + BOX_MARGIN_M);
+        let dx = (b[0] - x).max(x - b[1]).max(0.0);
+        let dy = (b[2] - y).max(y - b[3]).max(0.0);
+        dx * dx + dy * dy <= reach * reach
+    }
+}
 
 /// One removal handed over.
 #[derive(Debug, Clone, Copy)]
@@ -171,13 +227,29 @@ pub(super) struct Remote {
     /// `lowest[k]`: the lowest tip of `pending[..=k]` (so a scan from the newest can
     /// stop where the older ones cannot lower a cell further, [`Remote::top`]).
     lowest: Vec<f32>,
+    /// The pending removals in runs of [`RUN`], oldest first.
+    runs: Vec<Run>,
     pruned: u64,
-    /// Box `[x_lo, x_hi, y_lo, y_hi]` of the pending centres and their largest radius.
-    bbox: [f64; 4],
-    r_max: f64,
+    /// The pending centres' box and their largest radius.
+    centres: Centres,
     /// Their lowest tip.
     z_min: f32,
     handle: Option<JoinHandle<()>>,
+}
+
+/// Pending removal `k` (the newest so far), centre `q` and radius `r`, into the runs (a
+/// new one every [`RUN`]) and the box of every pending centre.
+fn add_centre(runs: &mut Vec<Run>, all: &mut Centres, k: usize, q: [f64; 3], r: f64) {
+    if runs.last().is_none_or(|run| k - run.start >= RUN) {
+        runs.push(Run {
+            start: k,
+            centres: Centres::NONE,
+        });
+    }
+    if let Some(run) = runs.last_mut() {
+        run.centres.add(q, r);
+    }
+    all.add(q, r);
 }
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
@@ -241,9 +313,9 @@ impl Remote {
             }),
             pending: Vec::new(),
             lowest: Vec::new(),
+            runs: Vec::new(),
             pruned: 0,
-            bbox: [0.0; 4],
-            r_max: 0.0,
+            centres: Centres::NONE,
             z_min: f32::INFINITY,
             handle: Some(handle),
         })
@@ -261,7 +333,8 @@ impl Remote {
         }
         self.pending.clear();
         self.lowest.clear();
-        self.z_min = f32::INFINITY;
+        self.runs.clear();
+        (self.centres, self.z_min) = (Centres::NONE, f32::INFINITY);
         (lock(&self.remover).clone(), results)
     }
 
@@ -284,20 +357,8 @@ impl Remote {
         }
         io.poll();
         let answered = io.answered;
-        if self.pending.is_empty() {
-            self.bbox = [q[0], q[0], q[1], q[1]];
-            self.r_max = r;
-            self.z_min = zf;
-        } else {
-            self.bbox = [
-                self.bbox[0].min(q[0]),
-                self.bbox[1].max(q[0]),
-                self.bbox[2].min(q[1]),
-                self.bbox[3].max(q[1]),
-            ];
-            self.r_max = self.r_max.max(r);
-            self.z_min = self.z_min.min(zf);
-        }
+        add_centre(&mut self.runs, &mut self.centres, self.pending.len(), q, r);
+        self.z_min = self.z_min.min(zf);
         self.pending.push(req);
         self.lowest
             .push(self.lowest.last().map_or(zf, |&z| z.min(zf)));
@@ -311,30 +372,15 @@ impl Remote {
         let n = ((answered - self.pruned) as usize).min(self.pending.len());
         self.pending.drain(..n);
         self.lowest.clear();
+        self.runs.clear();
         self.pruned += n as u64;
-        let (mut b, mut r, mut z) = (
-            [
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-            ],
-            0.0f64,
-            f32::INFINITY,
-        );
-        for p in &self.pending {
+        (self.centres, self.z_min) = (Centres::NONE, f32::INFINITY);
+        for (k, p) in self.pending.iter().enumerate() {
             self.lowest
                 .push(self.lowest.last().map_or(p.zf, |&z| z.min(p.zf)));
-            b = [
-                b[0].min(p.q[0]),
-                b[1].max(p.q[0]),
-                b[2].min(p.q[1]),
-                b[3].max(p.q[1]),
-            ];
-            r = r.max(p.r);
-            z = z.min(p.zf);
+            add_centre(&mut self.runs, &mut self.centres, k, p.q, p.r);
+            self.z_min = self.z_min.min(p.zf);
         }
-        (self.bbox, self.r_max, self.z_min) = (b, r, z);
     }
 
     /// The lowest pending tip (`+∞`: none), and the box of the pending centres widened
@@ -342,9 +388,9 @@ impl Remote {
     /// the largest radius plus [`BOX_MARGIN_M`] (`Stock::near_pending`).
     #[inline]
     pub(super) fn pending_bounds(&self, g: &Grid) -> (f32, [f64; 5]) {
-        let reach = self.r_max + BOX_MARGIN_M;
+        let reach = self.centres.r_max + BOX_MARGIN_M;
         let (hx, hy) = (0.5 * g.cx + BOX_MARGIN_M, 0.5 * g.cy + BOX_MARGIN_M);
-        let b = self.bbox;
+        let b = self.centres.bbox;
         let widened = [b[0] - hx, b[1] + hx, b[2] - hy, b[3] + hy, reach * reach];
         (self.z_min, widened)
     }
@@ -362,19 +408,39 @@ impl Remote {
     /// ends there (a drilling tick reads 64 cells of the hole's face; scanning all the
     /// disks pending, up to 768, for each made `drilling.nc` 6.4× slower with the worker
     /// than without, session 12). The minimum is the same whatever the order.
+    ///
+    /// A run of disks ([`Run`]) whose centres' box is farther from the cell's centre than
+    /// its largest radius (plus the margin) is passed over whole: none of its disks passes
+    /// the distance test above, so none would lower the cell (a cell a disk covers has its
+    /// centre within the disk's radius of the disk's centre, up to the rounding of the
+    /// spans, ≈ 10⁻¹⁷ m). The disks tested are the same ones less those, in the same
+    /// order: the same minimum.
     pub(super) fn top(&self, g: &Grid, i: usize, j: usize, t: f32) -> f32 {
         let xc = g.x0 + (i as f64 + 0.5) * g.cx;
         let yc = g.y0 + (j as f64 + 0.5) * g.cy;
         let mut t = t;
-        for (p, &lowest) in self.pending.iter().rev().zip(self.lowest.iter().rev()) {
-            // `lowest`: the lowest tip of this disk and every older one.
-            if lowest >= t {
-                break;
+        let mut end = self.pending.len();
+        for run in self.runs.iter().rev() {
+            if run.centres.near(xc, yc) {
+                for (p, &lowest) in self.pending[run.start..end]
+                    .iter()
+                    .zip(&self.lowest[run.start..end])
+                    .rev()
+                {
+                    // `lowest`: the lowest tip of this disk and every older one.
+                    if lowest >= t {
+                        return t;
+                    }
+                    let (dx, dy, reach) = (xc - p.q[0], yc - p.q[1], p.r + BOX_MARGIN_M);
+                    if p.zf < t && dx * dx + dy * dy <= reach * reach && g.covers(&p.q, p.r, i, j) {
+                        t = p.zf;
+                    }
+                }
+            } else if self.lowest[run.start] >= t {
+                // Its oldest disk's `lowest` is that of every older one too.
+                return t;
             }
-            let (dx, dy, reach) = (xc - p.q[0], yc - p.q[1], p.r + BOX_MARGIN_M);
-            if p.zf < t && dx * dx + dy * dy <= reach * reach && g.covers(&p.q, p.r, i, j) {
-                t = p.zf;
-            }
+            end = run.start;
         }
         t
     }
@@ -464,9 +530,11 @@ mod tests {
     /// disks' rims and then moved to the corners of their cells, and points about the
     /// filter's own edge: every point whose cell a pending disk covers ([`Grid::covers`])
     /// passes, every point that passed the old filter passes, and `top_at` reads
-    /// `min(cell, min{ z_k : k pending, covering })` to the bit. Counts the covered points
-    /// and the points the old filter took only thanks to their cell's centre (where the
-    /// widening is what keeps them), so neither check is vacuous.
+    /// `min(cell, min{ z_k : k pending, covering })` to the bit (the scan of the disks by
+    /// runs, [`Remote::top`], included: it fails when a run's reach is a tenth of a cell
+    /// short). Counts the covered points and the points the old filter took only thanks to
+    /// their cell's centre (where the widening is what keeps them), so neither check is
+    /// vacuous.
     #[test]
     fn the_probe_filter_keeps_every_cell_a_pending_disk_covers() {
         let mut s = Stock::new(&StockParams {
@@ -505,7 +573,7 @@ mod tests {
             unreachable!("behind")
         };
         assert_eq!(w.pending.len(), disks.len());
-        let (b, reach) = (w.bbox, w.r_max + BOX_MARGIN_M);
+        let (b, reach) = (w.centres.bbox, w.centres.r_max + BOX_MARGIN_M);
         let old_near = |i: usize, j: usize| {
             let xc = g.x0 + (i as f64 + 0.5) * g.cx;
             let yc = g.y0 + (j as f64 + 0.5) * g.cy;

@@ -232,8 +232,6 @@ pub(super) struct Remote {
     pruned: u64,
     /// The pending centres' box and their largest radius.
     centres: Centres,
-    /// Their lowest tip.
-    z_min: f32,
     handle: Option<JoinHandle<()>>,
 }
 
@@ -316,7 +314,6 @@ impl Remote {
             runs: Vec::new(),
             pruned: 0,
             centres: Centres::NONE,
-            z_min: f32::INFINITY,
             handle: Some(handle),
         })
     }
@@ -334,7 +331,7 @@ impl Remote {
         self.pending.clear();
         self.lowest.clear();
         self.runs.clear();
-        (self.centres, self.z_min) = (Centres::NONE, f32::INFINITY);
+        self.centres = Centres::NONE;
         (lock(&self.remover).clone(), results)
     }
 
@@ -358,7 +355,6 @@ impl Remote {
         io.poll();
         let answered = io.answered;
         add_centre(&mut self.runs, &mut self.centres, self.pending.len(), q, r);
-        self.z_min = self.z_min.min(zf);
         self.pending.push(req);
         self.lowest
             .push(self.lowest.last().map_or(zf, |&z| z.min(zf)));
@@ -374,12 +370,11 @@ impl Remote {
         self.lowest.clear();
         self.runs.clear();
         self.pruned += n as u64;
-        (self.centres, self.z_min) = (Centres::NONE, f32::INFINITY);
+        self.centres = Centres::NONE;
         for (k, p) in self.pending.iter().enumerate() {
             self.lowest
                 .push(self.lowest.last().map_or(p.zf, |&z| z.min(p.zf)));
             add_centre(&mut self.runs, &mut self.centres, k, p.q, p.r);
-            self.z_min = self.z_min.min(p.zf);
         }
     }
 
@@ -392,7 +387,8 @@ impl Remote {
         let (hx, hy) = (0.5 * g.cx + BOX_MARGIN_M, 0.5 * g.cy + BOX_MARGIN_M);
         let b = self.centres.bbox;
         let widened = [b[0] - hx, b[1] + hx, b[2] - hy, b[3] + hy, reach * reach];
-        (self.z_min, widened)
+        let lowest = self.lowest.last().copied().unwrap_or(f32::INFINITY);
+        (lowest, widened)
     }
 
     /// Cell `(i, j)` read as `t` (above the lowest pending tip), as it stands once

@@ -82,9 +82,10 @@ pub struct Stock {
     /// end the tick has not seen (`+∞`: none): a probe reading a cell at or below it
     /// reads what the inline removal would have left ([`behind`]).
     pend_min: f32,
-    /// The box `[x_lo, x_hi, y_lo, y_hi]` of their centres and the square of their largest
-    /// radius plus a margin: a cell whose centre is farther from the box is in no
-    /// pending disk.
+    /// The box `[x_lo, x_hi, y_lo, y_hi]` of their centres widened by half a cell (and a
+    /// margin) on each side, and the square of their largest radius plus a margin: a
+    /// point farther from the box is in a cell that no pending disk covers
+    /// ([`Stock::near_pending`]).
     pend_box: [f64; 5],
     /// Volumes of removals done behind, not yet taken, that no worker holds (a copy's
     /// or after the worker stopped; [`Stock::take_removed`] gives them first).
@@ -351,10 +352,7 @@ impl Grid {
         if !(u >= 0.0 && v >= 0.0) {
             return None;
         }
-        // Through i64: one conversion instruction and its saturation, where the one to
-        // usize takes two and a blend; the same cell (a value past i64 gives i64::MAX,
-        // past the map as well).
-        let (i, j) = (u as i64 as usize, v as i64 as usize);
+        let (i, j) = trunc_pair(u, v);
         (i < self.nx && j < self.ny).then_some((i, j))
     }
 
@@ -889,23 +887,35 @@ impl Stock {
             return f64::NEG_INFINITY;
         };
         let t = f32::from_bits(self.cells[j * self.g.nx + i].load(Relaxed));
-        if t > self.pend_min && self.near_pending(i, j) {
+        if t > self.pend_min && self.near_pending(x, y) {
             return self.pending_top(i, j, t) as f64;
         }
         t as f64
     }
 
-    /// Whether cell `(i, j)`'s centre is within the largest pending radius (and a margin)
-    /// of the box of the pending disks' centres ([`behind`]).
+    /// Whether the point `(x, y)` is within the largest pending radius (and a margin) of
+    /// the box of the pending disks' centres widened by half a cell ([`behind`]): if not,
+    /// no pending disk covers the cell the point falls in.
+    ///
+    /// Why: a pending disk `k` covers a cell ([`Grid::covers`]) only if the cell's centre
+    /// `c` is within `r_k` of its centre `q_k` (up to the rounding of its row spans,
+    /// ≈ 10⁻¹⁷ m), so within `r_max` of the centres' box `B`. The point is within half a
+    /// cell of `c` on each axis (up to the rounding of [`Grid::cell_of`]'s two operations
+    /// and of the centre's, a few units in the last place of the offset from the block's
+    /// corner: below 10⁻¹⁵ m in a block under a metre), and on each axis the distance to
+    /// `B` widened by `h` is
+    /// `max(dist(·, B) − h, 0)`: at most the centre's distance to `B` when the point is
+    /// within `h` of it. So the point's distance to the widened box is at most `c`'s
+    /// distance to `B`, at most `r_max`; the margins (1e-7 m, in the widening and the
+    /// radius) are far above every rounding here and far below a cell. Testing the point
+    /// instead of the cell's centre spares the centre's computation (a conversion, an
+    /// addition and a multiplication an axis, after the index); the filter only decides
+    /// whether the disks are scanned, so the value read is the same either way.
     #[inline(always)]
-    fn near_pending(&self, i: usize, j: usize) -> bool {
+    fn near_pending(&self, x: f64, y: f64) -> bool {
         let b = &self.pend_box;
-        // The indices are below the map's size (< 2²⁴): through i64, exactly the same
-        // numbers with one conversion instruction each.
-        let xc = self.g.x0 + (i as i64 as f64 + 0.5) * self.g.cx;
-        let yc = self.g.y0 + (j as i64 as f64 + 0.5) * self.g.cy;
-        let dx = (b[0] - xc).max(xc - b[1]).max(0.0);
-        let dy = (b[2] - yc).max(yc - b[3]).max(0.0);
+        let dx = (b[0] - x).max(x - b[1]).max(0.0);
+        let dy = (b[2] - y).max(y - b[3]).max(0.0);
         dx * dx + dy * dy <= b[4]
     }
 
@@ -1022,7 +1032,7 @@ impl Stock {
             Engine::Behind(w) => {
                 let zf = q[2].max(self.g.z_min) as f32;
                 w.queue(prev, q, r, tag, zf);
-                (self.pend_min, self.pend_box) = w.pending_bounds();
+                (self.pend_min, self.pend_box) = w.pending_bounds(&self.g);
                 None
             }
         }
@@ -1037,7 +1047,7 @@ impl Stock {
         }
         if let Engine::Behind(w) = &mut self.engine {
             w.take(f);
-            (self.pend_min, self.pend_box) = w.pending_bounds();
+            (self.pend_min, self.pend_box) = w.pending_bounds(&self.g);
         }
     }
 
@@ -1107,6 +1117,33 @@ impl std::fmt::Debug for Stock {
             .field("behind", &self.is_behind())
             .field("removed_m3", &self.removed_volume_m3())
             .finish()
+    }
+}
+
+/// `(⌊u⌋, ⌊v⌋)` of `u, v ≥ 0` (not NaN) below 2³¹, and 2³¹ or more for the others
+/// (past every map: a side has at most [`MAX_CELLS`] < 2³¹ cells), so the same cells as
+/// `u as i64 as usize` (one conversion instruction and its saturation each). On x86-64
+/// both in one packed conversion (SSE2's `cvttpd2dq`, which gives `i32::MIN`, `2³¹` as a
+/// `u32`, for a value out of range): one instruction, no saturation to fix up.
+#[inline(always)]
+fn trunc_pair(u: f64, v: f64) -> (usize, usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{
+            _mm_cvtsi128_si32, _mm_cvttpd_epi32, _mm_set_pd, _mm_shuffle_epi32,
+        };
+        // SAFETY: SSE2 is part of the x86-64 baseline, so every x86-64 CPU has it.
+        let (i, j) = unsafe {
+            let p = _mm_cvttpd_epi32(_mm_set_pd(v, u));
+            let i = _mm_cvtsi128_si32(p) as u32;
+            let j = _mm_cvtsi128_si32(_mm_shuffle_epi32::<1>(p)) as u32;
+            (i, j)
+        };
+        (i as usize, j as usize)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        (u as i64 as usize, v as i64 as usize)
     }
 }
 
@@ -1202,6 +1239,78 @@ mod tests {
             assert_eq!(ceil_int(x), x.ceil() as isize, "ceil_int {x}");
         }
         assert!(floor(f64::NAN).is_nan() && ceil(f64::NAN).is_nan());
+    }
+
+    /// [`Grid::cell_of`] (one packed conversion, [`trunc_pair`]) against the scalar one it
+    /// replaced (`u as i64 as usize` an axis, then the map's bounds): the same cell or
+    /// none at every point of a grid over the block and beyond its faces, at the cells'
+    /// edges and one step either side, and at huge, infinite and NaN coordinates; and
+    /// `trunc_pair` itself against the scalar truncation up to 2³¹, at or past 2³¹ beyond.
+    #[test]
+    fn the_packed_cell_index_equals_the_scalar_one() {
+        let s = block();
+        let g = s.g;
+        let scalar = |x: f64, y: f64| {
+            let (u, v) = ((x - g.x0) * g.inv_cx, (y - g.y0) * g.inv_cy);
+            if !(u >= 0.0 && v >= 0.0) {
+                return None;
+            }
+            let (i, j) = (u as i64 as usize, v as i64 as usize);
+            (i < g.nx && j < g.ny).then_some((i, j))
+        };
+        let mut xs = vec![
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            1e300,
+            -1e300,
+            0.0,
+            -0.0,
+        ];
+        for k in -20..=420 {
+            let x = k as f64 * 1e-4;
+            xs.extend([x, x.next_up(), x.next_down(), x + 3.7e-5]);
+        }
+        let (mut inside, mut outside) = (0, 0);
+        for &x in &xs {
+            for &y in xs.iter().step_by(7) {
+                let c = g.cell_of(x, y);
+                assert_eq!(c, scalar(x, y), "({x}, {y})");
+                if c.is_some() {
+                    inside += 1;
+                } else {
+                    outside += 1;
+                }
+            }
+        }
+        assert!(
+            inside > 10_000 && outside > 10_000,
+            "{inside} in, {outside} out"
+        );
+        let big = 2f64.powi(31);
+        for u in [
+            0.0,
+            0.5,
+            1.0 - 1e-16,
+            7.0,
+            1e9,
+            big - 1.0,
+            big - 0.5,
+            big,
+            big + 1.0,
+            1e19,
+        ] {
+            for w in [u, u.next_up(), u.next_down().max(0.0)] {
+                let (i, j) = trunc_pair(w, 3.0);
+                assert_eq!(j, 3);
+                if w < big {
+                    assert_eq!(i, w as i64 as usize, "{w}");
+                } else {
+                    assert!(i >= 1 << 31, "{w}: {i}");
+                }
+            }
+        }
+        assert!(trunc_pair(f64::INFINITY, 0.0).0 >= 1 << 31);
     }
 
     fn block() -> Stock {

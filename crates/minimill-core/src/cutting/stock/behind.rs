@@ -37,9 +37,10 @@
 //! tick, leaves for the next tick's probes: the same bits, whatever the worker's
 //! progress. The test costs one comparison when the cell is at or below every pending
 //! tip (`Stock::pend_min`: most cells behind the tool), then the distance of the
-//! cell's centre from the box of the pending centres against the largest radius
-//! (cells ahead of the tool, its uncut material), and only then the pending disks
-//! one by one.
+//! probe's point from the box of the pending centres widened by half a cell, against
+//! the largest radius (cells ahead of the tool, its uncut material), and only then the
+//! pending disks, a run of them at a time ([`RUN`]: a run's box far from the cell
+//! passes it over whole), one by one within a run near the cell.
 //!
 //! # What the tick waits for
 //! The volumes: a removal's, `Δ = total after − total before` (as the inline tick
@@ -74,6 +75,61 @@ pub const QUEUE: usize = 2;
 /// Margin of the box test on the pending centres, m: far above the rounding of the
 /// disks' spans (≈ 1e-17 m), far below a cell.
 const BOX_MARGIN_M: f64 = 1e-7;
+
+/// Pending removals per run of consecutive ones whose centres' box a probe tests before
+/// their disks ([`Remote::top`]): ≈ 4 cells of the tool's travel at a quarter cell a
+/// removal, so that the runs far from the probe (the older part of a row, the leg of the
+/// path before a turn) cost one test each.
+const RUN: usize = 16;
+
+/// The box `[x_lo, x_hi, y_lo, y_hi]` of some removals' centres and their largest radius.
+#[derive(Debug, Clone, Copy)]
+struct Centres {
+    bbox: [f64; 4],
+    r_max: f64,
+}
+
+/// Consecutive pending removals: `pending[start..]` up to the next run's start.
+#[derive(Debug, Clone, Copy)]
+struct Run {
+    start: usize,
+    centres: Centres,
+}
+
+impl Centres {
+    /// Of no removal (every point is far from it).
+    const NONE: Centres = Centres {
+        bbox: [
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ],
+        r_max: 0.0,
+    };
+
+    fn add(&mut self, q: [f64; 3], r: f64) {
+        let b = self.bbox;
+        self.bbox = [
+            b[0].min(q[0]),
+            b[1].max(q[0]),
+            b[2].min(q[1]),
+            b[3].max(q[1]),
+        ];
+        self.r_max = self.r_max.max(r);
+    }
+
+    /// Whether a point at `(x, y)` is within the largest radius plus [`BOX_MARGIN_M`] of
+    /// the box: if not, no disk of these removals holds it (its distance from each centre
+    /// is at least its distance from the box).
+    #[inline(always)]
+    fn near(&self, x: f64, y: f64) -> bool {
+        let (b, reach) = (&self.bbox, self.r_max + BOX_MARGIN_M);
+        let dx = (b[0] - x).max(x - b[1]).max(0.0);
+        let dy = (b[2] - y).max(y - b[3]).max(0.0);
+        dx * dx + dy * dy <= reach * reach
+    }
+}
 
 /// One removal handed over.
 #[derive(Debug, Clone, Copy)]
@@ -171,13 +227,27 @@ pub(super) struct Remote {
     /// `lowest[k]`: the lowest tip of `pending[..=k]` (so a scan from the newest can
     /// stop where the older ones cannot lower a cell further, [`Remote::top`]).
     lowest: Vec<f32>,
+    /// The pending removals in runs of [`RUN`], oldest first.
+    runs: Vec<Run>,
     pruned: u64,
-    /// Box `[x_lo, x_hi, y_lo, y_hi]` of the pending centres and their largest radius.
-    bbox: [f64; 4],
-    r_max: f64,
-    /// Their lowest tip.
-    z_min: f32,
+    /// The pending centres' box and their largest radius.
+    centres: Centres,
     handle: Option<JoinHandle<()>>,
+}
+
+/// Pending removal `k` (the newest so far), centre `q` and radius `r`, into the runs (a
+/// new one every [`RUN`]) and the box of every pending centre.
+fn add_centre(runs: &mut Vec<Run>, all: &mut Centres, k: usize, q: [f64; 3], r: f64) {
+    if runs.last().is_none_or(|run| k - run.start >= RUN) {
+        runs.push(Run {
+            start: k,
+            centres: Centres::NONE,
+        });
+    }
+    if let Some(run) = runs.last_mut() {
+        run.centres.add(q, r);
+    }
+    all.add(q, r);
 }
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
@@ -241,10 +311,9 @@ impl Remote {
             }),
             pending: Vec::new(),
             lowest: Vec::new(),
+            runs: Vec::new(),
             pruned: 0,
-            bbox: [0.0; 4],
-            r_max: 0.0,
-            z_min: f32::INFINITY,
+            centres: Centres::NONE,
             handle: Some(handle),
         })
     }
@@ -261,7 +330,8 @@ impl Remote {
         }
         self.pending.clear();
         self.lowest.clear();
-        self.z_min = f32::INFINITY;
+        self.runs.clear();
+        self.centres = Centres::NONE;
         (lock(&self.remover).clone(), results)
     }
 
@@ -284,20 +354,7 @@ impl Remote {
         }
         io.poll();
         let answered = io.answered;
-        if self.pending.is_empty() {
-            self.bbox = [q[0], q[0], q[1], q[1]];
-            self.r_max = r;
-            self.z_min = zf;
-        } else {
-            self.bbox = [
-                self.bbox[0].min(q[0]),
-                self.bbox[1].max(q[0]),
-                self.bbox[2].min(q[1]),
-                self.bbox[3].max(q[1]),
-            ];
-            self.r_max = self.r_max.max(r);
-            self.z_min = self.z_min.min(zf);
-        }
+        add_centre(&mut self.runs, &mut self.centres, self.pending.len(), q, r);
         self.pending.push(req);
         self.lowest
             .push(self.lowest.last().map_or(zf, |&z| z.min(zf)));
@@ -311,39 +368,27 @@ impl Remote {
         let n = ((answered - self.pruned) as usize).min(self.pending.len());
         self.pending.drain(..n);
         self.lowest.clear();
+        self.runs.clear();
         self.pruned += n as u64;
-        let (mut b, mut r, mut z) = (
-            [
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-            ],
-            0.0f64,
-            f32::INFINITY,
-        );
-        for p in &self.pending {
+        self.centres = Centres::NONE;
+        for (k, p) in self.pending.iter().enumerate() {
             self.lowest
                 .push(self.lowest.last().map_or(p.zf, |&z| z.min(p.zf)));
-            b = [
-                b[0].min(p.q[0]),
-                b[1].max(p.q[0]),
-                b[2].min(p.q[1]),
-                b[3].max(p.q[1]),
-            ];
-            r = r.max(p.r);
-            z = z.min(p.zf);
+            add_centre(&mut self.runs, &mut self.centres, k, p.q, p.r);
         }
-        (self.bbox, self.r_max, self.z_min) = (b, r, z);
     }
 
-    /// The lowest pending tip (`+∞`: none), and the box of the pending centres with
-    /// the square of the largest radius plus [`BOX_MARGIN_M`].
+    /// The lowest pending tip (`+∞`: none), and the box of the pending centres widened
+    /// by half a cell of grid `g` plus [`BOX_MARGIN_M`] on each side, with the square of
+    /// the largest radius plus [`BOX_MARGIN_M`] (`Stock::near_pending`).
     #[inline]
-    pub(super) fn pending_bounds(&self) -> (f32, [f64; 5]) {
-        let reach = self.r_max + BOX_MARGIN_M;
-        let b = self.bbox;
-        (self.z_min, [b[0], b[1], b[2], b[3], reach * reach])
+    pub(super) fn pending_bounds(&self, g: &Grid) -> (f32, [f64; 5]) {
+        let reach = self.centres.r_max + BOX_MARGIN_M;
+        let (hx, hy) = (0.5 * g.cx + BOX_MARGIN_M, 0.5 * g.cy + BOX_MARGIN_M);
+        let b = self.centres.bbox;
+        let widened = [b[0] - hx, b[1] + hx, b[2] - hy, b[3] + hy, reach * reach];
+        let lowest = self.lowest.last().copied().unwrap_or(f32::INFINITY);
+        (lowest, widened)
     }
 
     /// Cell `(i, j)` read as `t` (above the lowest pending tip), as it stands once
@@ -359,19 +404,39 @@ impl Remote {
     /// ends there (a drilling tick reads 64 cells of the hole's face; scanning all the
     /// disks pending, up to 768, for each made `drilling.nc` 6.4× slower with the worker
     /// than without, session 12). The minimum is the same whatever the order.
+    ///
+    /// A run of disks ([`Run`]) whose centres' box is farther from the cell's centre than
+    /// its largest radius (plus the margin) is passed over whole: none of its disks passes
+    /// the distance test above, so none would lower the cell (a cell a disk covers has its
+    /// centre within the disk's radius of the disk's centre, up to the rounding of the
+    /// spans, ≈ 10⁻¹⁷ m). The disks tested are the same ones less those, in the same
+    /// order: the same minimum.
     pub(super) fn top(&self, g: &Grid, i: usize, j: usize, t: f32) -> f32 {
         let xc = g.x0 + (i as f64 + 0.5) * g.cx;
         let yc = g.y0 + (j as f64 + 0.5) * g.cy;
         let mut t = t;
-        for (p, &lowest) in self.pending.iter().rev().zip(self.lowest.iter().rev()) {
-            // `lowest`: the lowest tip of this disk and every older one.
-            if lowest >= t {
-                break;
+        let mut end = self.pending.len();
+        for run in self.runs.iter().rev() {
+            if run.centres.near(xc, yc) {
+                for (p, &lowest) in self.pending[run.start..end]
+                    .iter()
+                    .zip(&self.lowest[run.start..end])
+                    .rev()
+                {
+                    // `lowest`: the lowest tip of this disk and every older one.
+                    if lowest >= t {
+                        return t;
+                    }
+                    let (dx, dy, reach) = (xc - p.q[0], yc - p.q[1], p.r + BOX_MARGIN_M);
+                    if p.zf < t && dx * dx + dy * dy <= reach * reach && g.covers(&p.q, p.r, i, j) {
+                        t = p.zf;
+                    }
+                }
+            } else if self.lowest[run.start] >= t {
+                // Its oldest disk's `lowest` is that of every older one too.
+                return t;
             }
-            let (dx, dy, reach) = (xc - p.q[0], yc - p.q[1], p.r + BOX_MARGIN_M);
-            if p.zf < t && dx * dx + dy * dy <= reach * reach && g.covers(&p.q, p.r, i, j) {
-                t = p.zf;
-            }
+            end = run.start;
         }
         t
     }
@@ -444,5 +509,139 @@ impl Drop for Remote {
         if let Some(h) = self.handle.take() {
             let _ = h.join();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Engine, Stock, StockParams};
+    use super::*;
+    use std::sync::atomic::Ordering::Relaxed;
+
+    /// The probe's filter of the pending disks (`Stock::near_pending`, on the probe's point
+    /// against the centres' box widened by half a cell) against brute force over the
+    /// pending disks and against the filter it replaced (the cell's centre against the
+    /// box itself): over points scattered around a row of pending disks (across the
+    /// block's edge, then a second tool's radius from a fresh start), points placed on the
+    /// disks' rims and then moved to the corners of their cells, and points about the
+    /// filter's own edge: every point whose cell a pending disk covers ([`Grid::covers`])
+    /// passes, every point that passed the old filter passes, and `top_at` reads
+    /// `min(cell, min{ z_k : k pending, covering })` to the bit (the scan of the disks by
+    /// runs, [`Remote::top`], included: it fails when a run's reach is a tenth of a cell
+    /// short). Counts the covered points and the points the old filter took only thanks to
+    /// their cell's centre (where the widening is what keeps them), so neither check is
+    /// vacuous.
+    #[test]
+    fn the_probe_filter_keeps_every_cell_a_pending_disk_covers() {
+        let mut s = Stock::new(&StockParams {
+            min_m: [0.0, 0.0, 0.0],
+            max_m: [0.04, 0.02, 0.01],
+            cell_m: 1e-4,
+        })
+        .unwrap();
+        assert!(s.set_behind(true));
+        let mut seed = 5u64;
+        let mut rand = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        // Fewer than a batch: none is handed to the worker, so all stay pending.
+        let mut disks = Vec::new();
+        for k in 0..200 {
+            let t = k as f64;
+            let (y, r) = if k < 150 {
+                (1.8e-2 + 2e-5 * (0.3 * t).sin(), 3e-3)
+            } else {
+                (1.8e-2 - 2e-5 * (t - 150.0), 1.5e-3 + 1e-6 * t)
+            };
+            disks.push(([5e-3 + 5e-5 * t, y, 8e-3 - 1e-6 * (0.7 * t).cos()], r));
+        }
+        let mut prev = None;
+        for (k, &(q, r)) in disks.iter().enumerate() {
+            prev = (k != 150).then_some(prev).flatten();
+            assert_eq!(s.queue_removal(prev, q, r, k as i32), None);
+            prev = Some(q);
+        }
+        let g = s.g;
+        let Engine::Behind(w) = &s.engine else {
+            unreachable!("behind")
+        };
+        assert_eq!(w.pending.len(), disks.len());
+        let (b, reach) = (w.centres.bbox, w.centres.r_max + BOX_MARGIN_M);
+        let old_near = |i: usize, j: usize| {
+            let xc = g.x0 + (i as f64 + 0.5) * g.cx;
+            let yc = g.y0 + (j as f64 + 0.5) * g.cy;
+            let dx = (b[0] - xc).max(xc - b[1]).max(0.0);
+            let dy = (b[2] - yc).max(yc - b[3]).max(0.0);
+            dx * dx + dy * dy <= reach * reach
+        };
+        let mut points = Vec::new();
+        for _ in 0..20_000 {
+            points.push([1e-3 + 0.02 * rand(), 0.011 + 0.01 * rand()]);
+        }
+        for _ in 0..20_000 {
+            // On a disk's rim (a little in or out), then to a corner of its cell.
+            let (q, r) = disks[(rand() * disks.len() as f64) as usize];
+            let (a, d) = (
+                std::f64::consts::TAU * rand(),
+                r * (1.0 + 4e-3 * (rand() - 0.5)),
+            );
+            let p = [q[0] + d * a.cos(), q[1] + d * a.sin()];
+            points.push(p);
+            if let Some((i, j)) = g.cell_of(p[0], p[1]) {
+                let ex = if rand() < 0.5 { 0.0 } else { 1.0 - 1e-9 };
+                let ey = if rand() < 0.5 { 0.0 } else { 1.0 - 1e-9 };
+                points.push([g.x0 + (i as f64 + ex) * g.cx, g.y0 + (j as f64 + ey) * g.cy]);
+            }
+        }
+        for _ in 0..20_000 {
+            // About the reach from the centres' box, within a cell: the filter's edge.
+            let (a, d) = (
+                std::f64::consts::TAU * rand(),
+                reach + 2.0 * g.cx * (rand() - 0.5),
+            );
+            // Beside a side of the box, and beyond its corner in that direction.
+            let (along_x, along_y) = (b[0] + (b[1] - b[0]) * rand(), b[2] + (b[3] - b[2]) * rand());
+            let (side_x, side_y) = (
+                if a.cos() > 0.0 { b[1] } else { b[0] },
+                if a.sin() > 0.0 { b[3] } else { b[2] },
+            );
+            points.push([side_x + d * a.cos().signum(), along_y]);
+            points.push([along_x, side_y + d * a.sin().signum()]);
+            points.push([side_x + d * a.cos(), side_y + d * a.sin()]);
+        }
+        let (mut covered, mut widened) = (0, 0);
+        for p in points {
+            let Some((i, j)) = g.cell_of(p[0], p[1]) else {
+                continue;
+            };
+            let raw = f32::from_bits(s.cells[j * g.nx + i].load(Relaxed));
+            let mut want = raw;
+            let mut any = false;
+            for &(q, r) in &disks {
+                if g.covers(&q, r, i, j) {
+                    any = true;
+                    want = want.min(q[2].max(g.z_min) as f32);
+                }
+            }
+            let near = s.near_pending(p[0], p[1]);
+            assert!(
+                !any || near,
+                "({}, {}) in a pending disk, filtered out",
+                p[0],
+                p[1]
+            );
+            assert!(!old_near(i, j) || near, "({}, {}) kept before", p[0], p[1]);
+            assert_eq!(s.top_at(p[0], p[1]).to_bits(), (want as f64).to_bits());
+            covered += usize::from(any);
+            // The point itself outside the reach of the unwidened box, its centre inside.
+            let dx = (b[0] - p[0]).max(p[0] - b[1]).max(0.0);
+            let dy = (b[2] - p[1]).max(p[1] - b[3]).max(0.0);
+            widened += usize::from(old_near(i, j) && dx * dx + dy * dy > reach * reach);
+        }
+        assert!(covered > 10_000, "{covered} points covered");
+        assert!(widened > 1000, "{widened} points kept by the widening");
     }
 }

@@ -62,6 +62,7 @@
 pub mod drilling;
 pub mod engagement;
 pub mod force;
+mod free;
 pub mod in_job;
 pub mod lines;
 pub mod mode;
@@ -79,6 +80,7 @@ use crate::error::{Error, Result};
 use crate::params::{ComplianceModel, ComplianceParams};
 use engagement::Engagement;
 use force::{cutting_speed, process_damping_force, tangential_force, tooth_force, Material};
+use free::FreeModes;
 use lines::{LineTable, TickFigures};
 use mode::ToolMode;
 use monitor::{ChatterReport, Monitor, MonitorParams};
@@ -1069,29 +1071,62 @@ impl CuttingProcess {
         let free = self.skip_teeth && !near_teeth && f_hist == [[0.0; 3]; 2];
         self.quiet_ticks += u64::from(quiet);
         self.free_ticks += u64::from(free);
+        // In passes ([`free`]): Z's mode; over chunks of sub-steps, the modes of X and
+        // Y, the points, the delay line and the groups, then the monitor's samples; the
+        // angle.
         if free {
             self.ramp_left = self.ramp_left.saturating_sub(self.n_sub);
-            for k in 0..self.n_sub {
-                let tau = k as f64 * delta;
-                let tk = t + tau;
-                group.add([
-                    p[0] - reference[0] - ref_vel[0] * tau,
-                    p[1] - reference[1] - ref_vel[1] * tau,
-                ]);
-                for (qi, m) in q.iter_mut().zip(&mut self.modes) {
-                    if let Some(m) = m {
-                        m.step_free();
-                        *qi = m.deflection();
-                    }
+            let mut modes = FreeModes::new(&self.modes);
+            // Z's mode first, to the tick's end: the sub-steps' points below then carry
+            // its last deflection, and only the last point's Z is kept (the delay line
+            // keeps XY).
+            if let Some(m) = &mut self.modes[2] {
+                for _ in 0..self.n_sub {
+                    m.step_free();
                 }
-                p = point(tau + delta, &q);
-                self.history.push(p);
-                if let Some(v) = group.close() {
-                    let in_cut = spinning && tk - self.last_cut_t <= 2.0 * t_tooth;
-                    self.monitor.get_mut().push(tk, line, v, in_cut, f_tp, fz);
-                }
-                self.phase = wrap_angle(self.phase + dtheta);
+                q[2] = m.deflection();
             }
+            let last_cut_t = self.last_cut_t;
+            // The sub-step's index `k` as a float (`k as f64`, exact).
+            let mut kf = 0.0;
+            let mut start = 0;
+            while start < self.n_sub {
+                let n = free::CHUNK.min(self.n_sub - start);
+                // The groups' means closed in the chunk and their instants.
+                let mut samples = [(0.0, [0.0; 2]); free::CHUNK];
+                let mut closed = 0;
+                self.history.push_with(
+                    n,
+                    #[inline(always)]
+                    || {
+                        let tau = kf * delta;
+                        group.add([
+                            p[0] - reference[0] - ref_vel[0] * tau,
+                            p[1] - reference[1] - ref_vel[1] * tau,
+                        ]);
+                        [q[0], q[1]] = modes.step();
+                        p = point(tau + delta, &q);
+                        if let Some(v) = group.close() {
+                            samples[closed] = (t + tau, v);
+                            closed += 1;
+                        }
+                        kf += 1.0;
+                        p
+                    },
+                );
+                let feed = self.monitor.get_mut();
+                for &(tk, v) in &samples[..closed] {
+                    let in_cut = spinning && tk - last_cut_t <= 2.0 * t_tooth;
+                    feed.push(tk, line, v, in_cut, f_tp, fz);
+                }
+                start += n;
+            }
+            modes.store(&mut self.modes);
+            let mut phase = self.phase;
+            for _ in 0..self.n_sub {
+                phase = wrap_angle(phase + dtheta);
+            }
+            self.phase = phase;
         }
         // The full sub-steps (none in a free tick, stepped above).
         let full_steps = if free { 0 } else { self.n_sub };

@@ -78,6 +78,33 @@ impl History {
         self.len += usize::from(self.len < cap);
     }
 
+    /// [`History::push`] of `n` samples, each the next that `next` gives (called in
+    /// order, once a sample), with one test for the ring's end for the run instead of
+    /// one a sample: the samples go in as at most two runs of slots (up to the ring's end,
+    /// then from its start) while they fit in the ring. The newest sample's index stays
+    /// in a register over the run (after a `push` the compiler reloads it: the sample's
+    /// store may have overwritten it as far as it knows).
+    #[inline(always)]
+    pub fn push_with(&mut self, n: usize, mut next: impl FnMut() -> [f64; 3]) {
+        let cap = self.capacity();
+        let mut left = n;
+        while left > 0 {
+            let from = if self.head + 1 == cap {
+                0
+            } else {
+                self.head + 1
+            };
+            let m = left.min(cap - from);
+            for slot in self.xy[2 * from..2 * (from + m)].chunks_exact_mut(2) {
+                let p = next();
+                slot.copy_from_slice(&[p[0], p[1]]);
+            }
+            self.head = from + m - 1;
+            self.len = (self.len + m).min(cap);
+            left -= m;
+        }
+    }
+
     /// Overwrite the newest sample (a corrected value for the same instant).
     #[inline]
     pub fn replace_newest(&mut self, p: [f64; 3]) {
@@ -383,6 +410,32 @@ mod tests {
             for (lag, s) in lags.iter().zip(&stencils) {
                 let (a, b) = (h.read(s), h.delayed(*lag));
                 assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "lag {lag} at {k}");
+            }
+        }
+    }
+
+    /// `push_with` leaves the ring as the samples' `push` one at a time does (its
+    /// numbers, newest and length), for runs shorter and longer than the ring, across
+    /// its end and before it is full, and asks for the samples in order.
+    #[test]
+    fn push_with_equals_one_push_at_a_time() {
+        let sample = |k: usize| [k as f64 * 0.5 - 3.0, -(k as f64) * 0.25, k as f64];
+        for cap in [4, 7, 50] {
+            for run in [1, 3, 6, 7, 18, 51, 120] {
+                let (mut one, mut with) = (History::new(cap), History::new(cap));
+                let mut k = 0;
+                for _ in 0..12 {
+                    for i in k..k + run {
+                        one.push(sample(i));
+                    }
+                    with.push_with(run, || {
+                        k += 1;
+                        sample(k - 1)
+                    });
+                    let bits = |h: &History| h.xy.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(&one), bits(&with), "cap {cap} run {run} at {k}");
+                    assert_eq!((one.head, one.len), (with.head, with.len));
+                }
             }
         }
     }

@@ -1114,11 +1114,8 @@ impl CuttingProcess {
                         p
                     },
                 );
-                let feed = self.monitor.get_mut();
-                for &(tk, v) in &samples[..closed] {
-                    let in_cut = spinning && tk - last_cut_t <= 2.0 * t_tooth;
-                    feed.push(tk, line, v, in_cut, f_tp, fz);
-                }
+                let in_cut = |tk: f64| spinning && tk - last_cut_t <= 2.0 * t_tooth;
+                (self.monitor.get_mut()).push_run(&samples[..closed], line, f_tp, fz, in_cut);
                 start += n;
             }
             modes.store(&mut self.modes);

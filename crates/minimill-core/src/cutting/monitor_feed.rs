@@ -193,6 +193,40 @@ impl MonitorFeed {
         }
     }
 
+    /// [`MonitorFeed::push`] of a run of samples `(t, v)` of one line at one tooth-passing
+    /// frequency and feed per tooth, `cutting(t)` of each: the same samples in the same
+    /// order, with one test of the mode and of the batch's size for the run (a free
+    /// tick's nine, [`super::free`]) instead of one a sample.
+    #[inline(always)]
+    pub fn push_run(
+        &mut self,
+        run: &[(f64, [f64; 2])],
+        line: i32,
+        f_tp: f64,
+        fz: f64,
+        cutting: impl Fn(f64) -> bool,
+    ) {
+        if !self.threaded {
+            if let Some(m) = &mut self.monitor {
+                for &(t, v) in run {
+                    m.push(t, line, v, cutting(t), f_tp, fz);
+                }
+            }
+            return;
+        }
+        self.batch.extend(run.iter().map(|&(t, v)| Sample {
+            t,
+            v,
+            f_tp,
+            fz,
+            line,
+            cutting: cutting(t),
+        }));
+        if self.batch.len() >= BATCH {
+            self.send_batch();
+        }
+    }
+
     /// Hand the batch to the worker (started now if not yet).
     #[cold]
     fn send_batch(&mut self) {

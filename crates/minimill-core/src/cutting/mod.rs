@@ -1478,7 +1478,7 @@ impl CuttingProcess {
     /// moving at `sled_vel`, tooth 0 at `start` turning by `dtheta` a sub-step, with
     /// no force in the modes' hold ([`quiet`]; the modes' free reach from their state),
     /// or cut a chip (the delay line one tooth period back through `stencil`).
-    #[inline(never)]
+    #[inline(always)]
     fn teeth_clear(
         &mut self,
         sled: &[f64; 3],
@@ -1490,9 +1490,14 @@ impl CuttingProcess {
         let ts = self.n_sub as f64 * self.delta;
         let reach: [f64; 3] =
             std::array::from_fn(|i| self.modes[i].as_ref().map_or(0.0, |m| m.free_reach()));
+        // Selects, not `f64::min`/`max`: a NaN end gives a NaN box, not known to be clear.
         let ends: [(f64, f64); 3] = std::array::from_fn(|i| {
             let (a, b) = (sled[i], sled[i] + sled_vel[i] * ts);
-            (a.min(b), a.max(b))
+            if a < b {
+                (a, b)
+            } else {
+                (b, a)
+            }
         });
         let sweep = self.n_sub as f64 * dtheta;
         if self.tick_turn.0 != dtheta {

@@ -103,11 +103,14 @@ impl ChipBound {
             t.centre_hi[0] - self.old_lo[0] + MARGIN_M,
             t.centre_hi[1] - self.old_lo[1] + MARGIN_M,
         ];
-        // The largest product of two intervals is at one of their corners.
-        let most =
-            |(a, b): (f64, f64), lo: f64, hi: f64| (a * lo).max(a * hi).max(b * lo).max(b * hi);
+        // The largest product of two intervals is at one of their corners (a select a
+        // `max`: it passes a NaN over, as `f64::max` does, so the inputs themselves must
+        // be finite).
+        let max = |a: f64, b: f64| if a > b { a } else { b };
+        let most = |(a, b): (f64, f64), lo: f64, hi: f64| {
+            max(max(max(a * lo, a * hi), b * lo), b * hi)
+        };
         let h = most(ux, d_lo[0], d_hi[0]) + most(uy, d_lo[1], d_hi[1]) + MARGIN_M;
-        // `max` passes a NaN over: the inputs themselves must be finite.
         let finite = [ux.0, ux.1, uy.0, uy.1, d_lo[0], d_lo[1], d_hi[0], d_hi[1]]
             .iter()
             .all(|v| v.is_finite());
@@ -117,23 +120,35 @@ impl ChipBound {
 
 /// Whether no tooth can read material above the tip anywhere on its arc over the
 /// tick, or cut a chip of the minimum there (`chip`: the delayed point's box, `None`
-/// if not known; see the module documentation); `false` also when not known.
-#[inline]
+/// if not known; see the module documentation); `false` also when not known (as for a
+/// geometry that is not finite).
+#[inline(always)]
 pub fn teeth_clear(
     stock: &Stock,
     t: &TickSweep,
     mut chip: impl FnMut() -> Option<ChipBound>,
 ) -> bool {
+    // The arc's numbers finite (`v · 0 = ±0`; a NaN or an infinity gives a NaN), so that
+    // every `min` and `max` below compares finite numbers: one instruction each, no NaN
+    // case (a NaN corner of the tool point's box or tip carries over to the boxes, which
+    // are then not known to be clear: [`Stock::clear_below`], [`ChipBound::below`]).
+    let zero = |(a, b): (f64, f64)| a * 0.0 + b * 0.0;
+    if (zero(t.start) + zero(t.sweep_dir)) + (zero(t.pitch) + zero(t.rho)) != 0.0 {
+        return false;
+    }
+    let min = |a: f64, b: f64| if a < b { a } else { b };
+    let max = |a: f64, b: f64| if a > b { a } else { b };
     // The chip bound's delayed box, read once and only if a tooth needs it.
     let mut bound: Option<Option<ChipBound>> = None;
     let (r0, r1) = t.rho;
     // The unit arc's half-box: the sagitta, or the whole circle.
-    let full = t.sweep.abs() >= 0.5 * std::f64::consts::PI || t.sweep.is_nan();
+    let full = !(t.sweep.abs() < 0.5 * std::f64::consts::PI);
     let sag = if full {
         0.0
     } else {
         1.0 - (0.5 * (1.0 + t.sweep_dir.0)).sqrt() + 1e-12
     };
+    let tip = t.tip_low - TIP_MARGIN_M;
     let (mut c, mut s) = t.start;
     for _ in 0..t.teeth {
         let (ux, uy) = if full {
@@ -142,11 +157,11 @@ pub fn teeth_clear(
             let (bc, bs) = t.sweep_dir;
             let (ec, es) = (c * bc - s * bs, s * bc + c * bs);
             (
-                (c.min(ec) - sag, c.max(ec) + sag),
-                (s.min(es) - sag, s.max(es) + sag),
+                (min(c, ec) - sag, max(c, ec) + sag),
+                (min(s, es) - sag, max(s, es) + sag),
             )
         };
-        let scale = |(lo, hi): (f64, f64)| ((r0 * lo).min(r1 * lo), (r0 * hi).max(r1 * hi));
+        let scale = |(lo, hi): (f64, f64)| (min(r0 * lo, r1 * lo), max(r0 * hi, r1 * hi));
         let (sx, sy) = (scale(ux), scale(uy));
         let lo = [
             t.centre_lo[0] + sx.0 - MARGIN_M,
@@ -156,7 +171,7 @@ pub fn teeth_clear(
             t.centre_hi[0] + sx.1 + MARGIN_M,
             t.centre_hi[1] + sy.1 + MARGIN_M,
         ];
-        if !stock.clear_below(lo, hi, t.tip_low - TIP_MARGIN_M) {
+        if !stock.clear_below(lo, hi, tip) {
             let b = *bound.get_or_insert_with(&mut chip);
             if !b.is_some_and(|b| b.below(ux, uy, t)) {
                 return false;

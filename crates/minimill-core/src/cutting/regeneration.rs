@@ -166,7 +166,11 @@ impl History {
     /// middle nodes: the cubic overshoots its samples by at most a quarter of their
     /// spread). The box is that, widened by `margin` (m) for the rounding of the sums
     /// and of the weights (≈ 10⁻¹⁶ of a coordinate; the caller's margin is far above).
-    #[inline]
+    ///
+    /// Not inlined: the quiet test ([`super::quiet`]) needs it in a quarter of the ticks,
+    /// and inlined, its setup (the ring's indices, `Λ`) was hoisted ahead of the test into
+    /// every tick.
+    #[inline(never)]
     pub fn delayed_box(&self, s: &Stencil, n: usize, margin: f64) -> Option<([f64; 2], [f64; 2])> {
         if s.m < n {
             return None;
@@ -183,10 +187,7 @@ impl History {
         let mut b = SpanBox::default();
         b.add(tail);
         b.add(wrapped);
-        if !b.numbers {
-            return None;
-        }
-        let (lo, hi) = (b.lo, b.hi);
+        let (lo, hi) = b.get()?;
         let lebesgue: f64 = s.w.iter().map(|w| w.abs()).sum();
         let mut out = ([0.0; 2], [0.0; 2]);
         for c in 0..2 {
@@ -256,38 +257,66 @@ impl History {
     }
 }
 
-/// The box of XY pairs `[x₀, y₀, x₁, y₁, …]` ([`History::delayed_box`]).
+/// The box of XY pairs `[x₀, y₀, x₁, y₁, …]` ([`History::delayed_box`]), two pairs at a
+/// time: lanes `[x, y, x, y]`, so that the `min`s and `max`es of the pairs side by side
+/// do not wait for each other (one chain of 22 dependent `minsd`s before, 4 cycles
+/// each) and vectorise; the lanes' box is the pairs' (`min` and `max` are exact, in any
+/// order).
 #[derive(Debug, Clone, Copy)]
 struct SpanBox {
-    lo: [f64; 2],
-    hi: [f64; 2],
-    /// Whether no value was a NaN (the comparisons below pass a NaN over).
-    numbers: bool,
+    lo: [f64; 4],
+    hi: [f64; 4],
+    /// The values' sums: a NaN if a value was one (the comparisons below pass a NaN
+    /// over), or if infinities of both signs were (or sums overflowed both ways:
+    /// then the box is not finite either, which [`History::delayed_box`] rules out).
+    sum: [f64; 4],
 }
 
 impl Default for SpanBox {
     fn default() -> Self {
         SpanBox {
-            lo: [f64::INFINITY; 2],
-            hi: [f64::NEG_INFINITY; 2],
-            numbers: true,
+            lo: [f64::INFINITY; 4],
+            hi: [f64::NEG_INFINITY; 4],
+            sum: [0.0; 4],
         }
     }
 }
 
 impl SpanBox {
-    /// Widen the box to the pairs of `xy`.
+    /// Widen the box to the pairs of `xy` (an even count of numbers).
     #[inline(always)]
     fn add(&mut self, xy: &[f64]) {
-        for pair in xy.chunks_exact(2) {
-            for (c, &v) in pair.iter().enumerate() {
-                // One `minsd`/`maxsd` each (`f64::min` adds the NaN handling).
-                self.lo[c] = if v < self.lo[c] { v } else { self.lo[c] };
-                self.hi[c] = if v > self.hi[c] { v } else { self.hi[c] };
-                // Not a short-circuit: no branch per value.
-                self.numbers &= !v.is_nan();
+        let mut quads = xy.chunks_exact(4);
+        for q in &mut quads {
+            for (k, &v) in q.iter().enumerate() {
+                self.widen(k, v);
             }
         }
+        for (k, &v) in quads.remainder().iter().enumerate() {
+            self.widen(k, v);
+        }
+    }
+
+    #[inline(always)]
+    fn widen(&mut self, k: usize, v: f64) {
+        // One `minpd`/`maxpd` a lane (`f64::min` adds the NaN handling).
+        self.lo[k] = if v < self.lo[k] { v } else { self.lo[k] };
+        self.hi[k] = if v > self.hi[k] { v } else { self.hi[k] };
+        self.sum[k] += v;
+    }
+
+    /// The box `(lo, hi)` of the pairs, `None` if a value was a NaN.
+    #[inline(always)]
+    fn get(&self) -> Option<([f64; 2], [f64; 2])> {
+        let s = (self.sum[0] + self.sum[1]) + (self.sum[2] + self.sum[3]);
+        let min = |a: f64, b: f64| if a < b { a } else { b };
+        let max = |a: f64, b: f64| if a > b { a } else { b };
+        (!s.is_nan()).then(|| {
+            (
+                [min(self.lo[0], self.lo[2]), min(self.lo[1], self.lo[3])],
+                [max(self.hi[0], self.hi[2]), max(self.hi[1], self.hi[3])],
+            )
+        })
     }
 }
 
@@ -484,6 +513,12 @@ mod tests {
                             hi[c] - lo[c] <= 1.25 * (b - a) + 2.5 * MARGIN,
                             "lag {lag}, n {n}"
                         );
+                        // And it is that box to the bit: the samples' extremes, found
+                        // one sample at a time here.
+                        let lebesgue: f64 = s.w.iter().map(|w| w.abs()).sum();
+                        let reach = lebesgue * (0.5 * (b - a)) + MARGIN;
+                        let mid = 0.5 * (a + b);
+                        assert_eq!((lo[c], hi[c]), (mid - reach, mid + reach), "lag {lag}, n {n}");
                     }
                     checked += 1;
                 }
@@ -495,6 +530,17 @@ mod tests {
         assert!(h.delayed_box(&s, s.back() + 1, 0.0).is_none());
         assert!(h.delayed_box(&s, s.back(), 0.0).is_some());
         h.push([f64::NAN, 0.0, 0.0]);
+        let s = h.stencil(1.5).unwrap();
+        assert!(h.delayed_box(&s, 0, 0.0).is_none());
+        // A NaN in Y, as the newest sample of those a box takes (its last pair) and as
+        // the oldest (its first).
+        for _ in 0..8 {
+            h.push([0.0, 0.0, 0.0]);
+        }
+        h.push([0.0, f64::NAN, 0.0]);
+        let s = h.stencil(5.5).unwrap();
+        assert!(h.delayed_box(&s, 0, 0.0).is_some());
+        assert!(h.delayed_box(&s, s.back(), 0.0).is_none());
         let s = h.stencil(1.5).unwrap();
         assert!(h.delayed_box(&s, 0, 0.0).is_none());
     }

@@ -1478,7 +1478,7 @@ impl CuttingProcess {
     /// moving at `sled_vel`, tooth 0 at `start` turning by `dtheta` a sub-step, with
     /// no force in the modes' hold ([`quiet`]; the modes' free reach from their state),
     /// or cut a chip (the delay line one tooth period back through `stencil`).
-    #[inline(always)]
+    #[inline(never)]
     fn teeth_clear(
         &mut self,
         sled: &[f64; 3],

@@ -107,9 +107,8 @@ impl ChipBound {
         // `max`: it passes a NaN over, as `f64::max` does, so the inputs themselves must
         // be finite).
         let max = |a: f64, b: f64| if a > b { a } else { b };
-        let most = |(a, b): (f64, f64), lo: f64, hi: f64| {
-            max(max(max(a * lo, a * hi), b * lo), b * hi)
-        };
+        let most =
+            |(a, b): (f64, f64), lo: f64, hi: f64| max(max(max(a * lo, a * hi), b * lo), b * hi);
         let h = most(ux, d_lo[0], d_hi[0]) + most(uy, d_lo[1], d_hi[1]) + MARGIN_M;
         let finite = [ux.0, ux.1, uy.0, uy.1, d_lo[0], d_lo[1], d_hi[0], d_hi[1]]
             .iter()
@@ -122,7 +121,7 @@ impl ChipBound {
 /// tick, or cut a chip of the minimum there (`chip`: the delayed point's box, `None`
 /// if not known; see the module documentation); `false` also when not known (as for a
 /// geometry that is not finite).
-#[inline(always)]
+#[inline]
 pub fn teeth_clear(
     stock: &Stock,
     t: &TickSweep,
@@ -142,7 +141,7 @@ pub fn teeth_clear(
     let mut bound: Option<Option<ChipBound>> = None;
     let (r0, r1) = t.rho;
     // The unit arc's half-box: the sagitta, or the whole circle.
-    let full = !(t.sweep.abs() < 0.5 * std::f64::consts::PI);
+    let full = t.sweep.abs() >= 0.5 * std::f64::consts::PI || t.sweep.is_nan();
     let sag = if full {
         0.0
     } else {

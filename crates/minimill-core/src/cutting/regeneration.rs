@@ -518,7 +518,11 @@ mod tests {
                         let lebesgue: f64 = s.w.iter().map(|w| w.abs()).sum();
                         let reach = lebesgue * (0.5 * (b - a)) + MARGIN;
                         let mid = 0.5 * (a + b);
-                        assert_eq!((lo[c], hi[c]), (mid - reach, mid + reach), "lag {lag}, n {n}");
+                        assert_eq!(
+                            (lo[c], hi[c]),
+                            (mid - reach, mid + reach),
+                            "lag {lag}, n {n}"
+                        );
                     }
                     checked += 1;
                 }

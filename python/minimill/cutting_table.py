@@ -11,7 +11,7 @@ table").
 from __future__ import annotations
 
 import math
-from collections.abc import Collection
+from collections.abc import Collection, Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -41,17 +41,21 @@ COLUMNS: tuple[tuple[str, str], ...] = (
 )
 
 
-def _r(v: float, digits: int = 6) -> float:
-    """Round to ``digits`` significant digits (deterministic reports); never NaN."""
-    if v == 0.0:
-        # Most of a table's cells (a rapid's, a line that did not cut): as the format
-        # gives them, the sign of a zero kept, without the string.
-        return float(v)
-    if not math.isfinite(v):
-        return 0.0
-    # The spec not rebuilt for the usual 6 digits (half the time of the nested f-string; a
-    # table rounds tens of thousands of cells).
-    return float(format(v, ".6g" if digits == 6 else f".{digits}g"))
+def _rounded(values: Iterable[float]) -> list[float]:
+    """Each value rounded to 6 significant digits (deterministic reports); never NaN.
+
+    A zero is kept as it is (most of a table's cells: a rapid's, a line that did not cut;
+    the sign kept as the format would give it, without the string), a non-finite value
+    becomes 0. ``'%.6g' % v`` is the same conversion as ``format(v, '.6g')`` (both are
+    CPython's ``PyOS_double_to_string(v, 'g', 6)``; the same string for 2.8 million doubles
+    of every exponent, subnormals and ties) without the ``__format__`` call and its spec
+    parsing. One comprehension a column, not a call a cell: a table rounds tens of thousands
+    of cells (the six-minute pocket's 1864 lines: 33 000), and the calls were a fifth of
+    its time."""
+    isfinite = math.isfinite
+    # printf-style on purpose: the cheaper spelling of the same conversion (docstring).
+    return [float(v) if v == 0.0 else float("%.6g" % v) if isfinite(v) else 0.0  # noqa: UP031
+            for v in values]
 
 
 #: The last table's rows before the chatter column, with each row's (chatter, judged):
@@ -230,49 +234,58 @@ def _base_rows(lines: dict[str, Any], source_lines: list[str]
     n_src = len(source_lines)
     # Run folders of earlier versions lack the column: every line was "judged" then.
     judged_col = lines["chatter_judged"] if "chatter_judged" in lines else [True] * len(lines["line"])
-    r = _r
-    for (line, time_s, cut_t, fz_m, chip_max_m, chip_mean_m, removed_m3, fx, fy, fz, torque,
-         power, energy, chatter, judged, rms_m, drill_t, thrust_ns, rpm) in zip(
-            lines["line"], lines["time_s"], lines["cutting_time_s"], lines["feed_per_tooth_m"],
-            lines["max_chip_m"], lines["mean_chip_m"], lines["removed_volume_m3"],
-            lines["peak_force_x_n"], lines["peak_force_y_n"], lines["peak_force_z_n"],
-            lines["peak_torque_nm"], lines["peak_power_w"], lines["energy_j"], lines["chatter"],
-            judged_col, lines["chatter_rms_m"], lines["drilling_time_s"],
-            lines["thrust_impulse_ns"], lines["min_rpm"], strict=True):
+    # Whole columns in report units, then rounded (`_rounded`): the core's columns are lists
+    # of floats, which the arithmetic and the rounding take as they are.
+    cut_t = lines["cutting_time_s"]
+    drill_t = lines["drilling_time_s"]
+    energy = lines["energy_j"]
+    removed = [v * 1e9 for v in lines["removed_volume_m3"]]
+    # MRR over the time the line cut (volume the height map lost / cutting time).
+    mrr = [v / t if t > 0 else 0.0 for v, t in zip(removed, cut_t, strict=True)]
+    mean_power = [e / t if t > 0 else 0.0 for e, t in zip(energy, cut_t, strict=True)]
+    # End cutting (drilling, plunges): its time and mean thrust over it.
+    mean_thrust = [j / t if t > 0 else 0.0
+                   for j, t in zip(lines["thrust_impulse_ns"], drill_t, strict=True)]
+    r = _rounded
+    for (line, time_s, cut_s, fz_mm, chip_max_um, chip_mean_um, mrr_mm3_s, removed_mm3, fx, fy,
+         fz, torque, power, mean_power_w, energy_j, chatter, judged, rms_um, drill_s, thrust_n,
+         rpm) in zip(
+            lines["line"], r(lines["time_s"]), r(cut_t),
+            r([v * 1e3 for v in lines["feed_per_tooth_m"]]),
+            r([v * 1e6 for v in lines["max_chip_m"]]), r([v * 1e6 for v in lines["mean_chip_m"]]),
+            r(mrr), r(removed), r(lines["peak_force_x_n"]), r(lines["peak_force_y_n"]),
+            r(lines["peak_force_z_n"]), r(lines["peak_torque_nm"]), r(lines["peak_power_w"]),
+            r(mean_power), r(energy), lines["chatter"], judged_col,
+            r([v * 1e6 for v in lines["chatter_rms_m"]]), r(drill_t), r(mean_thrust),
+            r(lines["min_rpm"]), strict=True):
         line = int(line)
-        cut_t = float(cut_t)
-        removed = float(removed_m3) * 1e9
-        energy = float(energy)
-        drill_t = float(drill_t)
         judged = bool(judged)
         flags.append((bool(chatter), judged))
         rows.append({
             "line": line,
             "source": source_lines[line - 1].strip() if 0 < line <= n_src else "",
-            "time_s": r(float(time_s)),
-            "cutting_time_s": r(cut_t),
-            "feed_per_tooth_mm": r(float(fz_m) * 1e3),
-            "max_chip_um": r(float(chip_max_m) * 1e6),
-            "mean_chip_um": r(float(chip_mean_m) * 1e6),
-            # MRR over the time the line cut (volume the height map lost / cutting time).
-            "mrr_mm3_per_s": r(removed / cut_t if cut_t > 0 else 0.0),
-            "removed_volume_mm3": r(removed),
-            "peak_force_x_n": r(float(fx)),
-            "peak_force_y_n": r(float(fy)),
-            "peak_force_z_n": r(float(fz)),
-            "peak_torque_nm": r(float(torque)),
-            "peak_power_w": r(float(power)),
-            "mean_power_w": r(energy / cut_t if cut_t > 0 else 0.0),
-            "energy_j": r(energy),
+            "time_s": time_s,
+            "cutting_time_s": cut_s,
+            "feed_per_tooth_mm": fz_mm,
+            "max_chip_um": chip_max_um,
+            "mean_chip_um": chip_mean_um,
+            "mrr_mm3_per_s": mrr_mm3_s,
+            "removed_volume_mm3": removed_mm3,
+            "peak_force_x_n": fx,
+            "peak_force_y_n": fy,
+            "peak_force_z_n": fz,
+            "peak_torque_nm": torque,
+            "peak_power_w": power,
+            "mean_power_w": mean_power_w,
+            "energy_j": energy_j,
             # None where no detector window looked at the line (a rapid, a cut too
             # short or too interrupted for a spectrum), as for a rigid tool.
             # Set per table (``chatter_assessed``): LineTable.from_core.
             "chatter": None,
-            "chatter_rms_um": r(float(rms_m) * 1e6) if judged else None,
-            # End cutting (drilling, plunges): its time and mean thrust over it.
-            "drilling_time_s": r(drill_t),
-            "mean_thrust_n": r(float(thrust_ns) / drill_t if drill_t > 0 else 0.0),
+            "chatter_rms_um": rms_um if judged else None,
+            "drilling_time_s": drill_s,
+            "mean_thrust_n": thrust_n,
             # The lowest loaded spindle speed while cutting (spindle.speed_drop_*).
-            "min_spindle_rpm": r(float(rpm)),
+            "min_spindle_rpm": rpm,
         })
     return rows, flags

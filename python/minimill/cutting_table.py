@@ -62,7 +62,7 @@ def _rounded(values: Iterable[float]) -> list[float]:
 #: ``(lines, source_lines, rows, flags)``. A job's report reads the table three times (its
 #: cutting section, its warnings, the result's table), each time with its own
 #: ``chatter_assessed``; the rows are built once (0.1 s of the six-minute pocket's
-#: 1871 lines). Keyed by the identity of the core's dict and of the source, which it
+#: 1864 lines). Keyed by the identity of the core's dict and of the source, which it
 #: holds, so that an object's id cannot be reused for another while it is cached.
 _LAST: tuple[Any, Any, list[dict[str, Any]], list[tuple[bool, bool]]] | None = None
 

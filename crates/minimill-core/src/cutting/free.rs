@@ -97,13 +97,14 @@ struct Pair(std::arch::x86_64::__m128d);
 impl Pair {
     #[inline(always)]
     fn new(a: [f64; 2]) -> Self {
-        // SAFETY (here and below): SSE2 is part of x86-64, every such CPU has it.
+        // SAFETY: SSE2 is part of x86-64 (every such CPU has it); no memory is touched.
         Pair(unsafe { std::arch::x86_64::_mm_set_pd(a[1], a[0]) })
     }
 
     #[inline(always)]
     fn get(self) -> [f64; 2] {
         use std::arch::x86_64::{_mm_cvtsd_f64, _mm_unpackhi_pd};
+        // SAFETY: SSE2 is part of x86-64; register operations only.
         unsafe {
             [
                 _mm_cvtsd_f64(self.0),
@@ -114,11 +115,13 @@ impl Pair {
 
     #[inline(always)]
     fn mul(self, o: Self) -> Self {
+        // SAFETY: SSE2 is part of x86-64; register operations only.
         Pair(unsafe { std::arch::x86_64::_mm_mul_pd(self.0, o.0) })
     }
 
     #[inline(always)]
     fn add(self, o: Self) -> Self {
+        // SAFETY: SSE2 is part of x86-64; register operations only.
         Pair(unsafe { std::arch::x86_64::_mm_add_pd(self.0, o.0) })
     }
 }

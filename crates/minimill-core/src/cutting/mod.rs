@@ -1066,8 +1066,8 @@ impl CuttingProcess {
         // force in the modes' hold. Every force sample is then 0, so each sub-step's
         // cubic corrector is `z ← Φz` and its Heun predictor the corrected state (the
         // terms of `cubic_base`, `step_cubic` and `peek_foh` in the forces add zeros),
-        // and the predicted point the corrected one: the loop below with those zeros
-        // taken out, the same modes, delay line, monitor samples and angle.
+        // and the predicted point the corrected one: the full sub-steps with those zeros
+        // taken out, the same modes, delay line, monitor samples and angle ([`free`]).
         let free = self.skip_teeth && !near_teeth && f_hist == [[0.0; 3]; 2];
         self.quiet_ticks += u64::from(quiet);
         self.free_ticks += u64::from(free);

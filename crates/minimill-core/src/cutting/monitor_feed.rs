@@ -206,6 +206,11 @@ impl MonitorFeed {
         fz: f64,
         cutting: impl Fn(f64) -> bool,
     ) {
+        // The batch handed over first where the run would not fit in it (a batch stays
+        // within its `BATCH` samples, allocated once).
+        if self.threaded && self.batch.len() + run.len() > BATCH {
+            self.send_batch();
+        }
         if !self.threaded {
             if let Some(m) = &mut self.monitor {
                 for &(t, v) in run {

@@ -288,15 +288,17 @@ impl History {
 /// time: lanes `[x, y, x, y]`, so that the `min`s and `max`es of the pairs side by side
 /// do not wait for each other (one chain of 22 dependent `minsd`s before, 4 cycles
 /// each) and vectorise; the lanes' box is the pairs' (`min` and `max` are exact, in any
-/// order).
+/// order, up to which of a `+0` and a `−0` is kept: [`History::delayed_box`] widens the
+/// box by its margin, which makes either the same).
 #[derive(Debug, Clone, Copy)]
 struct SpanBox {
     lo: [f64; 4],
     hi: [f64; 4],
-    /// The values' sums: a NaN if a value was one (the comparisons below pass a NaN
-    /// over), or if infinities of both signs were (or sums overflowed both ways:
-    /// then the box is not finite either, which [`History::delayed_box`] rules out).
-    sum: [f64; 4],
+    /// `Σ 0·v` of the values: 0 while each is finite, a NaN once one is not (a NaN,
+    /// which the comparisons below pass over, or an infinity, whose box
+    /// [`History::delayed_box`] rules out anyway); unlike a sum of the values, it cannot
+    /// overflow.
+    nan_probe: [f64; 4],
 }
 
 impl Default for SpanBox {
@@ -304,7 +306,7 @@ impl Default for SpanBox {
         SpanBox {
             lo: [f64::INFINITY; 4],
             hi: [f64::NEG_INFINITY; 4],
-            sum: [0.0; 4],
+            nan_probe: [0.0; 4],
         }
     }
 }
@@ -329,13 +331,14 @@ impl SpanBox {
         // One `minpd`/`maxpd` a lane (`f64::min` adds the NaN handling).
         self.lo[k] = if v < self.lo[k] { v } else { self.lo[k] };
         self.hi[k] = if v > self.hi[k] { v } else { self.hi[k] };
-        self.sum[k] += v;
+        self.nan_probe[k] += v * 0.0;
     }
 
-    /// The box `(lo, hi)` of the pairs, `None` if a value was a NaN.
+    /// The box `(lo, hi)` of the pairs, `None` if a value was a NaN or an infinity.
     #[inline(always)]
     fn get(&self) -> Option<([f64; 2], [f64; 2])> {
-        let s = (self.sum[0] + self.sum[1]) + (self.sum[2] + self.sum[3]);
+        let p = &self.nan_probe;
+        let s = (p[0] + p[1]) + (p[2] + p[3]);
         let min = |a: f64, b: f64| if a < b { a } else { b };
         let max = |a: f64, b: f64| if a > b { a } else { b };
         (!s.is_nan()).then(|| {
@@ -598,6 +601,20 @@ mod tests {
         let s = h.stencil(5.5).unwrap();
         assert!(h.delayed_box(&s, 0, 0.0).is_some());
         assert!(h.delayed_box(&s, s.back(), 0.0).is_none());
+        let s = h.stencil(1.5).unwrap();
+        assert!(h.delayed_box(&s, 0, 0.0).is_none());
+        // Finite samples whose sums would overflow both ways (±1.7e307 in turn): a finite
+        // box, ±Λ·1.7e307 about 0; an infinity among them: none.
+        let mut h = History::new(64);
+        for k in 0..40 {
+            let v = if k % 2 == 0 { 1.7e307 } else { -1.7e307 };
+            h.push([v, -v, 0.0]);
+        }
+        let s = h.stencil(20.5).unwrap();
+        let (lo, hi) = h.delayed_box(&s, 10, 0.0).expect("a finite box");
+        let reach = s.w.iter().map(|w| w.abs()).sum::<f64>() * 1.7e307;
+        assert_eq!((lo, hi), ([-reach; 2], [reach; 2]));
+        h.push([f64::INFINITY, 0.0, 0.0]);
         let s = h.stencil(1.5).unwrap();
         assert!(h.delayed_box(&s, 0, 0.0).is_none());
     }

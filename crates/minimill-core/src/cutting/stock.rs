@@ -1774,13 +1774,9 @@ mod tests {
             s.set_behind(behind);
             let g = s.g;
             let mut map = vec![g.z_max as f32; g.nx * g.ny];
-            let (r, mut seed) = (3e-3, 11u64);
-            let mut rand = || {
-                seed = seed
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                (seed >> 11) as f64 / (1u64 << 53) as f64
-            };
+            let r = 3e-3;
+            let mut rng = crate::rng::Rng::new(11);
+            let mut rand = || rng.uniform_open();
             // The path: rows along X (the upper ones short of the block's right part,
             // left uncut), then a jump from the cut floor into that part.
             let mut path = Vec::new();

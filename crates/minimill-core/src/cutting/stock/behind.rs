@@ -540,13 +540,8 @@ mod tests {
         })
         .unwrap();
         assert!(s.set_behind(true));
-        let mut seed = 5u64;
-        let mut rand = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::rng::Rng::new(5);
+        let mut rand = || rng.uniform_open();
         // Fewer than a batch: none is handed to the worker, so all stay pending.
         let mut disks = Vec::new();
         for k in 0..200 {

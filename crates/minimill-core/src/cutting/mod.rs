@@ -454,6 +454,11 @@ pub struct CuttingProcess {
     /// ([`History::read_ahead_rows`]): `ahead[i][j]` after `i` pushes, a sub-step's
     /// delayed points side by side (one copy for its teeth).
     ahead: Vec<[[f64; 2]; REGEN_PERIODS]>,
+    /// A free tick's monitor samples of one pass ([`free::CHUNK`] sub-steps): each group
+    /// mean closed there and its instant, `[..closed]` written by the pass. Kept here
+    /// rather than on the stack: a stack array would be zeroed every pass (a 768-byte
+    /// `memset` call a free tick, ≈ 1 % of the pocket's ticking thread, session 17).
+    free_samples: [(f64, [f64; 2]); free::CHUNK],
     /// The delay line's stencils at the lags the ticks read, kept while the lag holds.
     stencils: Stencils,
     /// The force on the tool at the two sub-step ends before the present one,
@@ -683,6 +688,7 @@ impl CuttingProcess {
             force: [0.0; 3],
             force_history: [[0.0; 3]; 2],
             ahead: vec![[[0.0; 2]; REGEN_PERIODS]; n_sub + 1],
+            free_samples: [(0.0, [0.0; 2]); free::CHUNK],
             stencils: Stencils::at(f64::NAN),
             fine,
             ramp_left: 0,
@@ -1093,7 +1099,7 @@ impl CuttingProcess {
             while start < self.n_sub {
                 let n = free::CHUNK.min(self.n_sub - start);
                 // The groups' means closed in the chunk and their instants.
-                let mut samples = [(0.0, [0.0; 2]); free::CHUNK];
+                let samples = &mut self.free_samples;
                 let mut closed = 0;
                 self.history.push_with(
                     n,

@@ -366,6 +366,27 @@ impl RpmRange {
     /// Every speed of `spindle_rpm` (ticks from `first_tick` on) is finite
     /// and within the range (or 0).
     pub fn check(&self, spindle_rpm: &[f64], first_tick: usize) -> Result<()> {
+        // One pass without an early exit first (this runs over every tick of every
+        // chunk): a speed that is 0, or whose `|v|` is in `[min, max]` and at most 1e6,
+        // passes both tests below (it is finite; a NaN passes no comparison). Eight
+        // independent flags vectorise; the scans, which name the bad sample, run only
+        // after a flag is set (and are the verdict then).
+        let (lo, hi) = (self.min_abs_nonzero, self.max_abs);
+        let mut bad = [false; 8];
+        let chunks = spindle_rpm.chunks_exact(8);
+        let tail = chunks.remainder();
+        let pass = |v: f64| v == 0.0 || (v.abs() >= lo && v.abs() <= hi && v.abs() <= 1e6);
+        for c in chunks {
+            for (b, &v) in bad.iter_mut().zip(c) {
+                *b |= !pass(v);
+            }
+        }
+        for (b, &v) in bad.iter_mut().zip(tail) {
+            *b |= !pass(v);
+        }
+        if !bad.contains(&true) {
+            return Ok(());
+        }
         if let Some(k) = spindle_rpm
             .iter()
             .position(|v| !v.is_finite() || v.abs() > 1e6)

@@ -1359,3 +1359,82 @@ fn chip_cleared_ticks_give_the_full_tick_results_to_the_bit() {
         );
     }
 }
+
+/// `RpmRange::check` against its rule written out sample by sample: a speed passes when it
+/// is finite, `|v| ≤ 1e6`, and 0 or `|v|` in the declared `[min, max]`; a chunk passes when
+/// every speed does, and a refused chunk names its first sample that is not finite or above
+/// 1e6, else its first outside the range (counted from the job's first tick). Random chunks of every length up to 40 (the flags' lanes and their
+/// tail), speeds drawn from the range, its edges, just outside them, 0, ±0, NaN, ±∞, 1e6
+/// and above; the stopped spindle's range too.
+#[test]
+fn rpm_check_is_its_rule() {
+    let mut rng = crate::rng::Rng::new(17);
+    let ranges = [
+        RpmRange {
+            min_abs_nonzero: 2000.0,
+            max_abs: 24000.0,
+        },
+        RpmRange {
+            min_abs_nonzero: 10000.0,
+            max_abs: 10000.0,
+        },
+        RpmRange::STOPPED,
+    ];
+    for r in ranges {
+        let (lo, hi) = (r.min_abs_nonzero, r.max_abs);
+        let pool = [
+            0.0,
+            -0.0,
+            lo,
+            -lo,
+            hi,
+            -hi,
+            lo * (1.0 - 1e-16),
+            hi * (1.0 + 1e-15),
+            0.5 * (lo + hi),
+            -0.5 * (lo + hi),
+            1e6,
+            1e6 * (1.0 + 1e-15),
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            1.0,
+        ];
+        let ok = |v: f64| {
+            v.is_finite() && v.abs() <= 1e6 && (v == 0.0 || (v.abs() >= lo && v.abs() <= hi))
+        };
+        for _ in 0..4000 {
+            let n = (rng.uniform_open() * 41.0) as usize;
+            // Mostly good chunks, so that the whole-chunk pass is exercised both ways.
+            let rate = if rng.uniform_open() < 0.5 { 0.0 } else { 0.05 };
+            let good: Vec<f64> = pool.iter().copied().filter(|&v| ok(v)).collect();
+            let chunk: Vec<f64> = (0..n)
+                .map(|_| {
+                    if rng.uniform_open() < rate {
+                        pool[(rng.uniform_open() * pool.len() as f64) as usize % pool.len()]
+                    } else {
+                        good[(rng.uniform_open() * good.len() as f64) as usize % good.len()]
+                    }
+                })
+                .collect();
+            let first = (rng.uniform_open() * 1000.0) as usize;
+            let got = r.check(&chunk, first);
+            // The first sample that is not finite or above 1e6, else the first outside the
+            // declared range.
+            let first_bad = chunk
+                .iter()
+                .position(|&v| !(v.is_finite() && v.abs() <= 1e6))
+                .or_else(|| chunk.iter().position(|&v| !ok(v)));
+            match first_bad {
+                None => assert!(got.is_ok(), "{chunk:?} in [{lo}, {hi}]: {got:?}"),
+                Some(k) => {
+                    let e = got.expect_err("a bad speed passed").to_string();
+                    assert!(
+                        e.contains(&format!("sample {} ", first + k)),
+                        "{e} for {chunk:?}"
+                    );
+                }
+            }
+        }
+    }
+}

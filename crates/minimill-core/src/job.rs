@@ -612,6 +612,35 @@ impl JobSim {
         self.ticks(c);
     }
 
+    /// Run `side` on the job's second thread while `here(self)` runs on this one,
+    /// for a job with cutting (its ticks leave that thread idle): work of the
+    /// caller's that need not hold up the ticks ([`PlanFeed::run_beside`]: sampling
+    /// the next chunk). `side` runs here after `here` when the second thread has not
+    /// started it by then (a loaded machine), or when there is none
+    /// (`MINIMILL_THREADS=1`, [`JobSim::set_axis_threads`], one CPU, no cutting).
+    /// Returns when both have run, with `here`'s result.
+    pub fn beside<R>(
+        &mut self,
+        side: impl FnOnce() + Send,
+        here: impl FnOnce(&mut JobSim) -> R,
+    ) -> R {
+        // Without cutting the chunks' axis passes would want the helper `here`.
+        let threads = self.cutting.is_some() && self.parallel_from != usize::MAX;
+        if threads && self.helper.is_none() {
+            self.helper = helper::Helper::start();
+        }
+        let helper = if threads { self.helper.take() } else { None };
+        let Some(helper) = helper else {
+            let r = here(self);
+            side();
+            return r;
+        };
+        let mut r = None;
+        helper.join(side, |_| r = Some(here(self)));
+        self.helper = Some(helper);
+        r.expect("here ran")
+    }
+
     /// Whether chunks without cutting may run their axes on two threads
     /// (from [`PARALLEL_MIN_TICKS`] ticks on; by default yes unless
     /// `MINIMILL_THREADS=1` or one CPU). When the second thread does not pay

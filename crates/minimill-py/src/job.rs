@@ -276,13 +276,58 @@ impl JobSimulator {
     }
 }
 
+impl JobSimulator {
+    /// `feed_plan` with cutting: the core's [`PlanFeed`] samples the ticks (GIL-free;
+    /// or takes them sampled ahead), and while `feed_sim` runs them the job's second
+    /// thread samples the next chunk of the same length (`PlanFeed::run_beside`), so
+    /// that the ticking thread does not; the per-move columns spread over the ticks'
+    /// moves (`gather`) on this thread.
+    fn feed_plan_beside(
+        &mut self,
+        py: Python<'_>,
+        sampler: PyRef<'_, MotionSampler>,
+        start: AnyInt,
+        stop: AnyInt,
+        spindle_rpm: &Option<PyReadonlyArray1<'_, f64>>,
+        cutter: &Option<PyReadonlyArray1<'_, i32>>,
+    ) -> PyResult<usize> {
+        let (start, stop) = sampler.range(start, stop)?;
+        let sampler = sampler.into_pyobject(py)?;
+        if self.fed_by.as_ref().map(|s| s.as_ptr()) != Some(sampler.as_ptr()) {
+            // Another plan: nothing sampled ahead is of use.
+            self.plan_feed = PlanFeed::default();
+            self.fed_by = Some(sampler.clone().unbind());
+        }
+        let inner = &sampler.get().inner;
+        let feed = &mut self.plan_feed;
+        without_gil_machine(py, || feed.sample(inner, start, stop))?;
+        let rpm = spindle_rpm.as_ref().map(crate::guard::slice);
+        feed.run_beside(&mut self.sim, inner, |sim, chunk, moves| {
+            let rpm = match &rpm {
+                Some(r) => Some(gather("spindle_rpm", r, moves)?),
+                None => None,
+            };
+            let cut = match cutter {
+                Some(c) => Some(gather("cutter", ints("cutter", c)?, moves)?),
+                None => None,
+            };
+            let chunk = JobChunk {
+                spindle_rpm: rpm.as_deref(),
+                cutter: cut.as_deref(),
+                ..*chunk
+            };
+            feed_sim(py, sim, &chunk, None)
+        })
+    }
+}
+
 /// A job simulation fed the planner's setpoints chunk by chunk.
 #[pyclass(module = "minimill._core")]
 pub struct JobSimulator {
     sim: JobSim,
     taken: bool,
-    /// `feed_plan`'s buffers without cutting (the core samples the next chunk
-    /// ahead in them), and the sampler they were filled from.
+    /// `feed_plan`'s buffers (the core samples the next chunk ahead in them),
+    /// and the sampler they were filled from.
     plan_feed: PlanFeed,
     fed_by: Option<Py<MotionSampler>>,
 }
@@ -373,8 +418,9 @@ impl JobSimulator {
 
     /// Simulate ticks `start ≤ k < stop` of a motion plan, sampled by the core
     /// (`MotionSampler`) into this call's buffers: no setpoint arrays in Python.
-    /// Without cutting the core's `PlanFeed` keeps the buffers and samples the
-    /// next chunk of the same length while it waits for its second thread.
+    /// The core's `PlanFeed` keeps the buffers and samples the next chunk of the
+    /// same length: without cutting while it waits for its second thread, with
+    /// cutting on that thread while this one runs the ticks.
     /// `spindle_rpm` and `cutter` are per program move (indexed by each tick's
     /// move). Returns the ticks run, as `feed`.
     #[pyo3(signature = (sampler, start, stop, spindle_rpm = None, cutter = None))]
@@ -395,29 +441,7 @@ impl JobSimulator {
         if !self.sim.has_cutting() {
             return self.feed_plan_ahead(py, sampler, start, stop, &spindle_rpm, &cutter);
         }
-        let ticks = sampler.ticks(py, start, stop)?;
-        let rpm = match &spindle_rpm {
-            Some(r) => Some(gather(
-                "spindle_rpm",
-                &crate::guard::slice(r),
-                &ticks.move_index,
-            )?),
-            None => None,
-        };
-        let cut = match &cutter {
-            Some(c) => Some(gather("cutter", ints("cutter", c)?, &ticks.move_index)?),
-            None => None,
-        };
-        let chunk = JobChunk {
-            ref_pos: &ticks.pos,
-            ref_vel: &ticks.vel,
-            ref_acc: &ticks.acc,
-            line: &ticks.line,
-            path_index: &ticks.path_index,
-            spindle_rpm: rpm.as_deref(),
-            cutter: cut.as_deref(),
-        };
-        feed_sim(py, &mut self.sim, &chunk, None)
+        self.feed_plan_beside(py, sampler, start, stop, &spindle_rpm, &cutter)
     }
 
     /// Whether the run has ended (all ticks, or a hard stop/divergence).

@@ -1,6 +1,6 @@
-//! Feeding a job without cutting from its motion plan: each call samples
-//! the plan's ticks `start..stop` into buffers of its own (reused call after
-//! call) and runs them, and while the calling thread waits for the second
+//! Feeding a job from its motion plan: each call samples the plan's ticks
+//! `start..stop` into buffers of its own (reused call after call) and runs
+//! them. Without cutting, while the calling thread waits for the second
 //! thread's X and Z pass ([`super::JobSim::contour_behind`]) it samples the
 //! chunk that the next call will most likely ask for — the same length
 //! right after this one, as `run_job` feeds a plan — so that the sampling
@@ -8,6 +8,15 @@
 //! it afresh; the ticks are the same either way, since a tick's setpoint
 //! does not depend on the piece it is sampled in
 //! ([`MotionSampler::sample`]).
+//!
+//! With cutting the ticks stay on the calling thread, busy throughout, and the
+//! second thread is idle: the next chunk is sampled there, beside the ticks
+//! ([`PlanFeed::run_beside`], [`JobSim::beside`]), and the caller spreads its
+//! per-move spindle speeds and cutters over the chunk's moves. (Session 17, the
+//! six-minute raster pocket with cutting, 2 s chunks: the ticking thread's CPU
+//! 0.952, 0.997 and 0.986 of before, pairwise medians of three sets of 9
+//! interleaved runs on a loaded host — the sampling was ≈ 1.5 % of that thread,
+//! and each chunk had fresh buffers.)
 
 use super::{JobChunk, JobSim};
 use crate::error::Result;
@@ -125,6 +134,17 @@ impl PlanFeed {
         stop: usize,
         moves: impl Fn(&[i32]) -> Result<()>,
     ) -> Result<usize> {
+        self.sample(sampler, start, stop)?;
+        moves(&self.now.move_index)?;
+        let Self { now, later } = self;
+        sim.run_chunk_idle(&now.chunk(), &mut || later.piece(sampler))
+    }
+
+    /// The plan's ticks `start..stop` into this feed's buffers (as [`PlanFeed::feed`]
+    /// takes them: sampled ahead by the call before if it guessed this range, else
+    /// sampled now), and the next chunk of the same length, if the plan has one, set
+    /// to be sampled ahead.
+    pub fn sample(&mut self, sampler: &MotionSampler, start: usize, stop: usize) -> Result<()> {
         let m = stop.saturating_sub(start);
         match self.later.ahead.take() {
             Some(a) if a.start == start && a.stop == stop => {
@@ -138,8 +158,6 @@ impl PlanFeed {
                 sampler.sample(start, self.now.out(0, m))?;
             }
         }
-        moves(&self.now.move_index)?;
-        // The next chunk of the same length, if the plan has one.
         let next_stop = stop.saturating_add(m).min(sampler.n_samples());
         if next_stop > stop {
             self.later.buf.resize(next_stop - stop);
@@ -149,8 +167,26 @@ impl PlanFeed {
                 done: 0,
             });
         }
+        Ok(())
+    }
+
+    /// A job with cutting: `run(sim, chunk, move_index)` on the ticks
+    /// [`PlanFeed::sample`] took (the chunk without spindle speeds and cutters,
+    /// which the caller spreads from its per-move columns over `move_index`), here,
+    /// while the job's second thread samples the next chunk ahead
+    /// ([`JobSim::beside`]): the ticking thread then never samples the plan but for
+    /// the first chunk (and one the call before did not guess).
+    pub fn run_beside<R>(
+        &mut self,
+        sim: &mut JobSim,
+        sampler: &MotionSampler,
+        run: impl FnOnce(&mut JobSim, &JobChunk<'_>, &[i32]) -> R,
+    ) -> R {
         let Self { now, later } = self;
-        sim.run_chunk_idle(&now.chunk(), &mut || later.piece(sampler))
+        sim.beside(
+            || while later.piece(sampler) {},
+            |sim| run(sim, &now.chunk(), &now.move_index),
+        )
     }
 }
 
@@ -291,6 +327,119 @@ mod tests {
             }
             assert!(f.later.ahead.is_none(), "nothing ahead of the plan's end");
             assert_eq!(report(&j), expected, "threads {threads}");
+        }
+    }
+
+    /// The line cut into a block (a Ø6 mm four-tooth cutter 5 mm into it at the
+    /// start, out of it as the line climbs), at 10 000 rpm.
+    fn cutting(j: &mut JobSim) {
+        use crate::cutting::{force::Material, monitor::MonitorParams, stock::StockParams};
+        use crate::cutting::{tool, CuttingParams, RpmRange};
+        let cp = CuttingParams {
+            tool: tool::Tool::new(6e-3, 4, 0.02).unwrap(),
+            material: Material {
+                kt_n_per_m2: 6e8,
+                kr_n_per_m2: 2e8,
+                ka_n_per_m2: 0.0,
+                edge_kte_n_per_m: 0.0,
+                edge_kre_n_per_m: 0.0,
+                edge_kae_n_per_m: 0.0,
+                process_damping_n_per_m: 0.0,
+            },
+            stock: StockParams {
+                min_m: [0.03, 0.04, 0.01],
+                max_m: [0.07, 0.06, 0.035],
+                cell_m: 2e-4,
+            },
+            substeps_per_tooth: 8,
+            strength: tool::ToolStrength {
+                stick_out_m: 0.02,
+                youngs_modulus_pa: 600e9,
+                rupture_strength_pa: 3.0e9,
+                safety_factor: 2.0,
+            },
+            axial_force: false,
+            min_chip_m: 0.0,
+            monitor: MonitorParams {
+                window_s: 0.1,
+                threshold_m: 0.5e-6,
+                min_frequency_hz: 100.0,
+                feed_ratio: 0.0,
+            },
+            drilling: None,
+            spindle: None,
+        };
+        let cutter = tool::Cutter {
+            tool: cp.tool,
+            strength: cp.strength,
+            length_m: 0.0,
+        };
+        let p = fixtures::axis();
+        let range = RpmRange::of(&[RPM]).unwrap();
+        j.set_cutting(&cp, &[cutter], &[p.clone(), p.clone(), p], range)
+            .unwrap();
+    }
+
+    const RPM: f64 = 10000.0;
+
+    /// With cutting: the feed's chunks sampled (or taken sampled ahead) and run
+    /// while the job's second thread samples the next one ([`PlanFeed::run_beside`]),
+    /// in chunks whose next one is or is not the range sampled ahead, on two
+    /// threads, on one, and with a second thread that never starts (the sampling
+    /// ahead then done here after the chunk), against the sampler's whole output
+    /// run in one chunk: the same recording, metrics, faults, contour error and
+    /// cutting to the bit.
+    #[test]
+    fn the_feed_beside_a_cutting_job_equals_the_serial_tick() {
+        let (s, path) = sampler();
+        let n = s.n_samples();
+        let mut all = Samples::default();
+        all.resize(n);
+        s.sample(0, all.out(0, n)).unwrap();
+        let rpm = vec![RPM; n];
+        let report = |j: &JobSim| format!("{} {:?}", report(j), j.cutting_summary());
+        let mut serial = sim(&s, &path);
+        cutting(&mut serial);
+        serial.set_axis_threads(false);
+        let whole = JobChunk {
+            spindle_rpm: Some(&rpm),
+            ..all.chunk()
+        };
+        serial.run_chunk(&whole).unwrap();
+        assert!(serial.cutting_summary().unwrap().removed_volume_m3 > 0.0);
+        let expected = report(&serial);
+        for threads in [Some(true), Some(false), None] {
+            let mut j = sim(&s, &path);
+            cutting(&mut j);
+            match threads {
+                Some(on) => j.set_axis_threads(on),
+                None => j.helper = Some(super::super::helper::Helper::without_thread()),
+            }
+            let mut f = PlanFeed::default();
+            let mut a = 0;
+            for (k, size) in [600, 600, 50, 700].into_iter().cycle().enumerate() {
+                if a >= n || j.finished() {
+                    break;
+                }
+                let b = n.min(a + size);
+                f.sample(&s, a, b).unwrap();
+                let ran = f.run_beside(&mut j, &s, |j, c, moves| {
+                    assert_eq!(moves.len(), b - a);
+                    let c = JobChunk {
+                        spindle_rpm: Some(&rpm[..b - a]),
+                        ..*c
+                    };
+                    j.run_chunk(&c).unwrap()
+                });
+                assert_eq!(ran, b - a);
+                if k == 0 {
+                    // The next chunk (600..1200) sampled ahead in full beside the ticks.
+                    let ahead = f.later.ahead.unwrap();
+                    assert_eq!((ahead.start, ahead.stop, ahead.done), (600, 1200, 600));
+                }
+                a = b;
+            }
+            assert_eq!(report(&j), expected, "threads {threads:?}");
         }
     }
 

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from minimill import _core, cutters, placement
+from minimill import _core, cutters, workpiece
 from minimill.config import AXES, Machine
 from minimill.cutting_table import LineTable
 from minimill.planner.feed_limits import feed_clamp_warning
@@ -133,7 +133,7 @@ def cutting_config(machine: Machine, program: Program | None = None) -> dict[str
 
     The machine file gives the stock in work coordinates (it moves with the work
     offset, as a part clamped where the program expects it) or sizes it from the
-    program (``stock.from_program``, see :func:`minimill.placement.stock_work_mm`);
+    program (``stock.from_program``, see :func:`minimill.workpiece.stock_work_mm`);
     the core takes it in machine coordinates: the faces plus the G54 offset.
     ``cutters`` holds the program's cutters (:func:`minimill.cutters.cutter_set`; the first
     is in the spindle at the start): the per-tick ``cutter`` of ``JobSimulator.feed``
@@ -146,7 +146,7 @@ def cutting_config(machine: Machine, program: Program | None = None) -> dict[str
     # The program's cutters (minimill.cutters): the per-tick ``cutter`` indexes them.
     cutter_set = cutters.cutter_set(machine, program)
     out["cutters"] = cutter_set.config()
-    lo, hi = placement.stock_work_mm(machine, program)
+    lo, hi = workpiece.stock_work_mm(machine, program)
     w = machine.work_offset_mm
     stock = dict(cfg["stock"])
     for i, a in enumerate(AXES):
@@ -225,7 +225,7 @@ def load_program(source: str | os.PathLike[str] | Program, machine: Machine,
     with open(path, "rb") as f:
         raw = f.read()
     text = raw.decode("utf-8", errors="surrogateescape")
-    options = {**placement.parse_options(machine), **gcode_options}
+    options = {**workpiece.parse_options(machine), **gcode_options}
     program = parse_gcode(text, source=path, **options)
     return program, source_lines(text)
 
@@ -311,7 +311,7 @@ def _placement_keys(report: dict[str, Any], program: Program, machine: Machine) 
     work coordinates, as placed or sized from the program)."""
     report["work_offset_mm"] = {a: round(v, 6) for a, v in zip(AXES, machine.work_offset_mm,
                                                                strict=True)}
-    lo, hi = placement.stock_work_mm(machine, program)
+    lo, hi = workpiece.stock_work_mm(machine, program)
     report["stock_mm"] = {f"{a}_{end}": round(float(v[i]), 6)
                           for i, a in enumerate(AXES) for end, v in (("min", lo), ("max", hi))}
     report["tools"] = cutters.report_rows(program, machine)
@@ -367,8 +367,10 @@ def run_job(
         motion = plan_moves(program, machine)
     except PlanError:
         if not isinstance(source, Program):
+            from minimill.placement import explain_soft_limit
+
             # Say why in terms of the whole program: its extents, the travel, the fix.
-            placement.explain_soft_limit(source, machine, gcode_options)
+            explain_soft_limit(source, machine, gcode_options)
         raise
     if max_hours is not None:
         from minimill.cycle_bound import check_cycle_time, long_cycle_warning
@@ -426,7 +428,7 @@ def run_job(
         signals["cutting_force"] = np.asarray(raw["signals"]["cutting_force"])
     report = build_report(raw, motion, program, machine, lines)
     _placement_keys(report, program, machine)
-    more = placement.stock_warnings(program, machine) + cutters.warnings(program, machine)
+    more = workpiece.stock_warnings(program, machine) + cutters.warnings(program, machine)
     if more:
         from minimill.verdict import verdict_of
 

@@ -15,11 +15,15 @@ machine coordinates. The interpreter does not mark them, so `program_extents`
 finds them by interpreting the program twice, at offset 0 and at a probe
 offset: a coordinate that did not move with the offset is fixed. What follows
 the offset (the *floating* extents) is what ``--fit`` places.
+
+What every job needs (the interpreter's options of a machine, the stock block, the
+cuts against it) is `minimill.workpiece`'s, importable from here as well: a job
+imports this module only to place a program or to explain a soft-limit refusal, and
+does not build its dataclasses at every start.
 """
 
 from __future__ import annotations
 
-import itertools
 import math
 import re
 from collections.abc import Mapping
@@ -28,19 +32,21 @@ from typing import Any
 
 import numpy as np
 
-from minimill import cutters
 from minimill.gcode.lexer import source_lines
-from minimill.program import Move, Program
+from minimill.program import Program
 
-AXES = ("x", "y", "z")
+# What a job needs of the placement lives in minimill.workpiece (its module doc); the
+# names stay importable from here (`X as X`: re-exported).
+from minimill.workpiece import AXES, lines_text, parse_options, swept_boxes
+from minimill.workpiece import stock_warnings as stock_warnings
+from minimill.workpiece import stock_work_mm as stock_work_mm
+
 #: The probe offset of the second interpretation, mm (any non-zero value works;
 #: distinct per axis so that a swapped axis would show).
 _PROBE_MM = np.array([1.0, 2.0, 3.0])
 #: A coordinate moved with the offset if it moved by the probe to within this, mm
 #: (the interpreter's arithmetic is exact to ~1e-12 mm at these magnitudes).
 _FOLLOW_TOL_MM = 1e-6
-_QUADRANTS = (0.0, 0.5 * math.pi, math.pi, 1.5 * math.pi)
-_PLANE_AXES = {"XY": (0, 1), "XZ": (2, 0), "YZ": (1, 2)}
 #: Comments of a G-code line (``( ... )`` and ``;`` to the end).
 _COMMENT = re.compile(r"\([^)]*\)|;.*")
 #: A G10 L2 / L20 block once comments and blanks are gone: it writes a work offset.
@@ -145,47 +151,6 @@ class Extents:
         }
 
 
-def _arc_box(move: Move) -> tuple[np.ndarray, np.ndarray]:
-    """Bounding box of an arc (or helix), mm: its end points, plus centre ± r on
-    each in-plane axis whose extreme angle (0, π/2, π, 3π/2) the sweep passes."""
-    start, end = np.array(move.start), np.array(move.end)
-    lo, hi = np.minimum(start, end), np.maximum(start, end)
-    assert move.center is not None
-    a, b = _PLANE_AXES[move.plane]
-    c = np.array(move.center)
-    r = max(math.hypot(start[a] - c[a], start[b] - c[b]), math.hypot(end[a] - c[a], end[b] - c[b]))
-    phi0 = math.atan2(start[b] - c[b], start[a] - c[a])
-    phi1 = math.atan2(end[b] - c[b], end[a] - c[a])
-    ccw = move.kind == "arc_ccw"
-    sweep = (phi1 - phi0) % (2 * math.pi) if ccw else (phi0 - phi1) % (2 * math.pi)
-    if sweep < 1e-12 or move.turns > 1:
-        sweep += 2 * math.pi * max(1, move.turns - (0 if sweep < 1e-12 else 1))
-    for k, psi in enumerate(_QUADRANTS):
-        ahead = (psi - phi0) % (2 * math.pi) if ccw else (phi0 - psi) % (2 * math.pi)
-        if ahead <= sweep:
-            axis = a if k % 2 == 0 else b
-            value = c[axis] + (r if k < 2 else -r)
-            lo[axis], hi[axis] = min(lo[axis], value), max(hi[axis], value)
-    return lo, hi
-
-
-def _boxes(moves: list[Move]) -> tuple[np.ndarray, np.ndarray]:
-    """Per move, (n, 3) low and high corners of what it sweeps, mm: a line's end points
-    (every move's, in one array operation: a numpy call per move cost 2 µs, 4 ms on the
-    six-minute pocket), then each arc's `_arc_box` in its row."""
-    n = len(moves)
-    start = np.fromiter(itertools.chain.from_iterable(m.start for m in moves), dtype=float,
-                        count=3 * n).reshape(n, 3)
-    end = np.fromiter(itertools.chain.from_iterable(m.end for m in moves), dtype=float,
-                      count=3 * n).reshape(n, 3)
-    lo = np.minimum(start, end)
-    hi = np.maximum(start, end)
-    for i, m in enumerate(moves):
-        if m.kind in ("arc_cw", "arc_ccw"):
-            lo[i], hi[i] = _arc_box(m)
-    return lo, hi
-
-
 def program_extents(text: str | bytes, parse: Any, options: Mapping[str, Any]) -> Extents:
     """Extents of a program (see the module doc for floating and fixed).
 
@@ -204,7 +169,7 @@ def program_extents(text: str | bytes, parse: Any, options: Mapping[str, Any]) -
     nan3 = np.full(3, np.nan)
     if not moves:
         return Extents(nan3, nan3, nan3, nan3, nan3, nan3, np.zeros((3, 2), dtype=int))
-    lo, hi = _boxes(moves)
+    lo, hi = swept_boxes(moves)
     ends = np.array([m.end for m in moves])
     ends_p = np.array([m.end for m in shifted])
     # Lines are convex and start where the previous move ended (or at the home,
@@ -320,7 +285,7 @@ def _check_fixed(ext: Extents, frame: Frame) -> None:
                 raise PlacementError(
                     f"the program sets its own work offsets (G10 L2/L20 on line"
                     f"{'s' if len(ext.offset_lines) > 1 else ''} "
-                    f"{_lines_text(list(ext.offset_lines), 3)}), so its moves stay where it "
+                    f"{lines_text(list(ext.offset_lines), 3)}), so its moves stay where it "
                     f"puts them whatever --fit or --work-offset say: they reach "
                     f"{a.upper()} {lo:g}..{hi:g} mm (line {line}) in machine coordinates, "
                     f"outside the travel {frame.travel_text(i)} mm; remove those G10 lines "
@@ -396,19 +361,6 @@ class Placement:
     extents: Extents | None = None
 
 
-def parse_options(machine: Any) -> dict[str, Any]:
-    """The interpreter's options for a job on ``machine``: its G54, home, default
-    units, G28/G30 positions and, when the machine file has ``tools:``, that tool
-    table (``--tool-table`` replaces it: later options win)."""
-    options = {"work_offset_mm": machine.work_offset_mm, "initial_position_mm": machine.home_mm,
-               "default_units": machine.default_units,
-               "g28_position_mm": machine.stored_position_mm("g28"),
-               "g30_position_mm": machine.stored_position_mm("g30")}
-    if machine.tools:
-        options["tool_table"] = machine.tools
-    return options
-
-
 def read_program(source: Any) -> bytes:
     with open(source, "rb") as f:
         return f.read()
@@ -472,88 +424,3 @@ def explain_soft_limit(source: Any, machine: Any,
     except (OSError, ValueError):
         return
     check_fits(ext, Frame.from_machine(machine), machine.work_offset_mm, "the machine's G54")
-
-
-def _lines_text(lines: list[int], limit: int = 5) -> str:
-    shown = ", ".join(str(n) for n in lines[:limit])
-    return shown + (f" and {len(lines) - limit} more" if len(lines) > limit else "")
-
-
-def stock_work_mm(machine: Any, program: Program | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """The stock block in work coordinates, mm: (lower corner, upper corner).
-
-    The machine's ``stock`` faces; with ``stock.from_program`` (and a program),
-    the box of the program's cutting moves that reach below program Z0, each
-    grown by its cutter's radius and ``stock.margin_m`` in X and Y, from Z0 down
-    to the deepest cut less the margin. The moves are in machine coordinates:
-    the work offset comes off, and each cutter's length (the tip is that far
-    below the spindle, ``minimill.cutters``).
-    """
-    cfg = machine.to_dict()
-    st = cfg["stock"]
-    lo = np.array([st[f"{a}_min_m"] for a in AXES]) * 1e3
-    hi = np.array([st[f"{a}_max_m"] for a in AXES]) * 1e3
-    if not st.get("from_program") or program is None:
-        return lo, hi
-    cuts = [m for m in program.moves if m.kind in ("feed", "arc_cw", "arc_ccw")]
-    if not cuts:
-        return lo, hi
-    w = np.array(machine.work_offset_mm)
-    c_lo, c_hi = _boxes(cuts)
-    # Each cut by its own cutter: its radius around the path, its tip its length below.
-    radius, length = cutters.radius_and_length_mm(machine, program, cuts)
-    c_lo, c_hi = c_lo - w, c_hi - w
-    c_lo[:, 2] -= length
-    c_hi[:, 2] -= length
-    deep = c_lo[:, 2] < 0.0
-    if deep.any():
-        c_lo, c_hi, radius = c_lo[deep], c_hi[deep], radius[deep]
-    margin = st["margin_m"] * 1e3
-    grow = radius + margin
-    lo = np.array([(c_lo[:, 0] - grow).min(), (c_lo[:, 1] - grow).min(),
-                   min(c_lo[:, 2].min(), 0.0) - margin])
-    hi = np.array([(c_hi[:, 0] + grow).max(), (c_hi[:, 1] + grow).max(), 0.0])
-    if hi[2] - lo[2] <= 0.0:
-        lo[2] = hi[2] - max(margin, 1e-3)
-    return lo, hi
-
-
-def stock_warnings(program: Program, machine: Any) -> list[str]:
-    """Warnings about where the program cuts and where the stock is.
-
-    A feed or arc move with the spindle turning that goes below the stock's top
-    face but nowhere over the stock (its swept box, grown by the tool radius,
-    misses the stock's XY box) cuts air: the program and the stock are not in
-    the same place. A program whose cutting moves never go below the top cuts
-    nothing at all. Both leave the stock uncut where the program means to cut.
-    """
-    cfg = machine.to_dict()
-    if not cfg["cutting"]["enabled"]:
-        return []
-    moves = [m for m in program.moves if m.kind in ("feed", "arc_cw", "arc_ccw")
-             and m.spindle_rpm != 0.0]
-    if not moves:
-        return []
-    w = np.array(machine.work_offset_mm)
-    lo_s, hi_s = stock_work_mm(machine, program)
-    lo_s, hi_s = lo_s + w, hi_s + w
-    radius, length = cutters.radius_and_length_mm(machine, program, moves)
-    lo, hi = _boxes(moves)
-    lo[:, 2] -= length  # the tool tip
-    hi[:, 2] -= length
-    below = lo[:, 2] < hi_s[2]
-    where = (f"the stock is X{lo_s[0] - w[0]:g}..{hi_s[0] - w[0]:g} Y{lo_s[1] - w[1]:g}.."
-             f"{hi_s[1] - w[1]:g} Z{lo_s[2] - w[2]:g}..{hi_s[2] - w[2]:g} mm in work coordinates")
-    if not below.any():
-        return [f"no cutting move goes below the stock's top face (work Z{hi_s[2] - w[2]:g}): "
-                f"the program cuts air and leaves the stock uncut ({where}; is program Z0 "
-                "the stock top?)"]
-    over = ((hi[:, 0] + radius > lo_s[0]) & (lo[:, 0] - radius < hi_s[0])
-            & (hi[:, 1] + radius > lo_s[1]) & (lo[:, 1] - radius < hi_s[1]))
-    air = below & ~over
-    if not air.any():
-        return []
-    lines = sorted({m.line for m, a in zip(moves, air, strict=True) if a})
-    return [f"{int(air.sum())} of {int(below.sum())} cutting moves below the stock's top run "
-            f"outside the stock (line{'s' if len(lines) > 1 else ''} {_lines_text(lines)}): they cut air and leave the stock "
-            f"uncut there; {where} (stock: from_program sizes it from the program)"]

@@ -162,7 +162,7 @@ def _line_depths(result: JobResult, numbers: np.ndarray) -> np.ndarray:
     if force is None or len(force) == 0:
         return np.zeros(len(numbers))
     # the stock's top face in machine coordinates: its work-coordinate face plus G54
-    from minimill.placement import stock_work_mm
+    from minimill.workpiece import stock_work_mm
 
     z_top = (float(stock_work_mm(result.machine, result.program)[1][2])
              + result.machine.work_offset_mm[2]) * 1e-3

@@ -207,7 +207,7 @@ def cycle_rapid_cuts(signals: dict[str, Any], plan: Any, program: Program,
     from another job) rapids the drill into the material, and at G99 the moves between holes
     at R run through it; on the machine both are crashes. An R below the stock top over a
     pocket already cut is no crash and is not named."""
-    from minimill import placement
+    from minimill import workpiece
     from minimill.operations import cycle_lines
     from minimill.planner.geometry import KIND_DWELL
 
@@ -234,7 +234,7 @@ def cycle_rapid_cuts(signals: dict[str, Any], plan: Any, program: Program,
     if not ticks.any():
         return {}
     interval = float(t[1] - t[0])
-    top = float(placement.stock_work_mm(machine, program)[1][2]) + machine.work_offset_mm[2]
+    top = float(workpiece.stock_work_mm(machine, program)[1][2]) + machine.work_offset_mm[2]
     end_z = np.asarray(geo.p1)[judged, 2] * 1e3
     hits: dict[int, tuple[float, float]] = {}
     for number, n, z in zip(line[judged].tolist(), ticks.tolist(), end_z.tolist(), strict=True):

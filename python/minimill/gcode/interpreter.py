@@ -26,7 +26,6 @@ import os
 import re
 from collections.abc import Mapping, Sequence
 
-from minimill.gcode import cycles
 from minimill.gcode.blocks import (
     Block,
     OWordHeader,
@@ -821,7 +820,11 @@ class Interpreter:
                     "canned cycles cannot run in inverse time feed mode (G93)",
                     block.code_col(-1, "G", motion),
                 )
-            cycles.run_cycle(s, self.emitter, block, motion, self.max_iterations)
+            # Imported on the first cycle: most programs have none, and a job's start
+            # need not build the module's dataclass.
+            from minimill.gcode.cycles import run_cycle
+
+            run_cycle(s, self.emitter, block, motion, self.max_iterations)
             s.motion = motion
             return
         s.motion = motion

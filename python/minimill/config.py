@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import math
 import os
 from collections.abc import Callable, Mapping
@@ -395,10 +396,13 @@ AXIS_SCHEMA: dict[str, dict[str, Param]] = {
     },
 }
 
-#: The seed's drive, per axis, that the ``paper`` preset keeps: ``{axis: {"section.key":
-#: value}}`` for every drive key whose default the commissioning changed (filled in by
-#: ``_fill_derived``).
-_SEED_DRIVE: dict[str, dict[str, Any]] = {}
+def _design_axis(a: str) -> dict[str, dict[str, Any]]:
+    """Axis ``a`` as the core's design functions take it: the schema's defaults at the
+    exact Table 1 values (the schema shows ke, bm and Js rounded)."""
+    axis = {s: {k: p.default_for(a) for k, p in ps.items()} for s, ps in AXIS_SCHEMA.items()}
+    axis["motor"].update(back_emf_v_s_per_rad=_KE, viscous_damping_nm_s_per_rad=_BM_VISCOUS)
+    axis["screw"]["inertia_kg_m2"] = _JS
+    return axis
 
 
 def _fill_derived() -> None:
@@ -406,16 +410,12 @@ def _fill_derived() -> None:
     (``_core.design``, minimill_core::design, where each formula is derived): the
     PID's feed-forwards and the cascade designed at ``_TS_DESIGN`` for a ``_F_CURRENT``
     current pole and a ``_F_VELOCITY`` velocity crossover, its integrator zero and
-    position gain at ω_v/3 (docs/tuning.md). They are computed at the exact Table 1
-    values (the schema shows ke, bm and Js rounded). Also the seed's drive for the
-    paper preset (``_SEED_DRIVE``): its 500 Hz / 50 Hz cascade as design.rs makes it."""
+    position gain at ω_v/3 (docs/tuning.md), at the exact Table 1 values (`_design_axis`)."""
     ctrl = AXIS_SCHEMA["controller"]
     derived: dict[str, dict[str, float]] = {}
     w_v = 2.0 * math.pi * _F_VELOCITY
     for a in AXES:
-        axis = {s: {k: p.default_for(a) for k, p in ps.items()} for s, ps in AXIS_SCHEMA.items()}
-        axis["motor"].update(back_emf_v_s_per_rad=_KE, viscous_damping_nm_s_per_rad=_BM_VISCOUS)
-        axis["screw"]["inertia_kg_m2"] = _JS
+        axis = _design_axis(a)
         d = _core.design.derived(axis, axis_name=a)
         c = _core.design.cascade(axis, 1.0 / _TS_DESIGN, _F_CURRENT, _F_VELOCITY, axis_name=a)
         for key, value in [("kvff", d["kvff"]), ("kaff", d["kaff"]), ("aff", d["cascade_aff"]),
@@ -424,34 +424,6 @@ def _fill_derived() -> None:
         # Axis-independent: the current loop sees only R and L, kp_pos only ω_v.
         single = {"kpi": round(c["kpi"], 4), "kii": round(c["kii"], 1),
                   "kp_pos": round(w_v / _POSITION_RATIO, 3)}
-        # The seed's drive: Table 1's no-load torque all viscous, no dry friction, rigid nut,
-        # 1024-line encoder, the PID law, no jerk limit, the cascade of design.rs at 500/50 Hz.
-        axis["motor"]["viscous_damping_nm_s_per_rad"] = _BM
-        seed_d = _core.design.derived(axis, axis_name=a)
-        seed_c = _core.design.cascade(axis, 1.0 / _TS_DESIGN, _SEED_F_CURRENT, _SEED_F_VELOCITY,
-                                      axis_name=a)
-        _SEED_DRIVE[a] = {
-            "motor.viscous_damping_nm_s_per_rad": float(f"{_BM:.4g}"),
-            "encoder.counts_per_rev": 4096,
-            "controller.type": "pid",
-            "controller.kvff": float(f"{seed_d['kvff']:.6g}"),
-            "controller.kaff": float(f"{seed_d['kaff']:.6g}"),
-            "controller.friction_compensation": 0.0,
-            "controller.kp_pos": round(seed_c["kp_pos"], 3),
-            "controller.kv": float(f"{seed_c['kv']:.6g}"),
-            "controller.kiv": float(f"{seed_c['kiv']:.6g}"),
-            "controller.speed_filter_hz": 250.0,
-            "controller.kpi": round(seed_c["kpi"], 4),
-            "controller.kii": round(seed_c["kii"], 1),
-            "limits.max_jerk_m_per_s3": 0.0,
-            "friction.sled_coulomb_n": 0.0,
-            "friction.sled_breakaway_n": 0.0,
-            "friction.motor_coulomb_nm": 0.0,
-            "friction.motor_breakaway_nm": 0.0,
-            "axial.model": "rigid",
-            "axial.stiffness_n_per_m": 4.0e7,
-            "axial.damping_n_s_per_m": 800.0,
-        }
     for key, per_axis in derived.items():
         ctrl[key] = dataclasses.replace(ctrl[key], default=per_axis)
     for key, value in single.items():
@@ -459,6 +431,43 @@ def _fill_derived() -> None:
 
 
 _fill_derived()
+
+
+@functools.cache
+def _seed_drive_keys(a: str) -> dict[str, Any]:
+    """The seed's drive of axis ``a``, that the ``paper`` preset keeps: ``{"section.key":
+    value}`` for every drive key whose default the commissioning changed. Table 1's
+    no-load torque all viscous, no dry friction, rigid nut, 1024-line encoder, the PID
+    law, no jerk limit, the cascade of design.rs at 500/50 Hz. Designed on first use:
+    only the ``paper`` and ``pid`` presets read it, not a job on the default machine."""
+    axis = _design_axis(a)
+    axis["motor"]["viscous_damping_nm_s_per_rad"] = _BM
+    seed_d = _core.design.derived(axis, axis_name=a)
+    seed_c = _core.design.cascade(axis, 1.0 / _TS_DESIGN, _SEED_F_CURRENT, _SEED_F_VELOCITY,
+                                  axis_name=a)
+    return {
+        "motor.viscous_damping_nm_s_per_rad": float(f"{_BM:.4g}"),
+        "encoder.counts_per_rev": 4096,
+        "controller.type": "pid",
+        "controller.kvff": float(f"{seed_d['kvff']:.6g}"),
+        "controller.kaff": float(f"{seed_d['kaff']:.6g}"),
+        "controller.friction_compensation": 0.0,
+        "controller.kp_pos": round(seed_c["kp_pos"], 3),
+        "controller.kv": float(f"{seed_c['kv']:.6g}"),
+        "controller.kiv": float(f"{seed_c['kiv']:.6g}"),
+        "controller.speed_filter_hz": 250.0,
+        "controller.kpi": round(seed_c["kpi"], 4),
+        "controller.kii": round(seed_c["kii"], 1),
+        "limits.max_jerk_m_per_s3": 0.0,
+        "friction.sled_coulomb_n": 0.0,
+        "friction.sled_breakaway_n": 0.0,
+        "friction.motor_coulomb_nm": 0.0,
+        "friction.motor_breakaway_nm": 0.0,
+        "axial.model": "rigid",
+        "axial.stiffness_n_per_m": 4.0e7,
+        "axial.damping_n_s_per_m": 800.0,
+    }
+
 
 #: Schema of the machine-level sections.
 MACHINE_SCHEMA: dict[str, dict[str, Param]] = {
@@ -690,18 +699,18 @@ def _defaults() -> dict[str, Any]:
 
 
 def _seed_drive(d: dict[str, Any]) -> dict[str, Any]:
-    """The seed's drive (``_SEED_DRIVE``) with the tuned PID gains of the schema: the
+    """The seed's drive (`_seed_drive_keys`) with the tuned PID gains of the schema: the
     default machine as it was before its drive was commissioned (docs/tuning.md, "The
     PID")."""
     for a in AXES:
-        for path, value in _SEED_DRIVE[a].items():
+        for path, value in _seed_drive_keys(a).items():
             section, key = path.split(".")
             d["axes"][a][section][key] = value
     return d
 
 
 def _paper(d: dict[str, Any]) -> dict[str, Any]:
-    """The seed's machine: its drive (``_SEED_DRIVE``: the PID law, viscous-only friction, a
+    """The seed's machine: its drive (`_seed_drive_keys`: the PID law, viscous-only friction, a
     rigid nut, the 1024-line encoder, trapezoids) and its controller: Kp = 140 V/m,
     Ki = 9 V/(m·s), Kd = 10 V·s/m, no feed-forward."""
     _seed_drive(d)

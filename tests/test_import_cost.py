@@ -40,6 +40,59 @@ def test_a_job_run_loads_no_optional_module() -> None:
     assert out["lazy_ok"]
 
 
+# The job's own start (issue 13: the whole process is the figure): what the import and a
+# cutting job on the default machine leave unloaded or undone, each a module or a design a
+# job never uses (the placement's fitting dataclasses, the canned cycles, the seed drive of
+# the paper preset), and every public name still there, the lazy ones included.
+JOB_START = r"""
+import json, sys
+from minimill import Machine, run_job
+after_import = sorted(sys.modules)
+run_job(sys.argv[1], Machine.default())
+unused = ("minimill.placement", "minimill.gcode.cycles")
+loaded = sorted(n for n in unused if n in sys.modules)
+from minimill import config
+import minimill
+names = list(minimill.__all__) + list(minimill._LAZY_MODULES) + list(minimill._LAZY_ATTRS)
+missing = [n for n in names if getattr(minimill, n, None) is None]
+from minimill import placement, workpiece
+moved = ("parse_options", "stock_work_mm", "stock_warnings")
+print(json.dumps({
+    "third_party": sorted({n.split(".")[0] for n in after_import} & {"rich", "typer", "yaml",
+                                                                      "matplotlib", "scipy"}),
+    "loaded": loaded,
+    "seed_designed": config._seed_drive_keys.cache_info().currsize,
+    "missing": missing,
+    "placement_keeps": all(getattr(placement, n) is getattr(workpiece, n) for n in moved)
+                       and all(callable(getattr(placement, n)) for n in
+                               ("place", "program_extents", "fit_offset", "check_fits",
+                                "explain_soft_limit", "parse_offset", "Frame", "Extents",
+                                "Placement", "PlacementError")),
+}))
+"""
+
+
+def test_a_cutting_job_leaves_the_placement_the_cycles_and_the_seed_drive_alone() -> None:
+    r = subprocess.run([sys.executable, "-c", JOB_START, str(ROOT / "gcode_samples" / "slot.nc")],
+                       capture_output=True, text=True, timeout=300, check=True)
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out == {"third_party": [], "loaded": [], "seed_designed": 0, "missing": [],
+                   "placement_keeps": True}
+
+
+def test_the_lazy_parts_load_when_used() -> None:
+    """A canned cycle imports the cycles on its block; the paper preset designs the seed's
+    drive on first use, once, the same values on every call."""
+    from minimill import config, parse_gcode
+
+    program = parse_gcode("G21 G90 G17 G0 Z5\nG81 X1 Y1 Z-1 R1 F100\nG80\n")
+    assert "minimill.gcode.cycles" in sys.modules
+    assert [m.kind for m in program.moves].count("feed") == 1
+    first = config.Machine.preset("paper").to_dict()
+    assert config.Machine.preset("paper").to_dict() == first
+    assert first["axes"]["x"]["controller"]["type"] == "pid"
+
+
 # Threads of this process after the import, and what the environment says: the
 # kernel's count (/proc/self/task), not minimill's, so the check is independent.
 THREADS = r"""

@@ -27,7 +27,8 @@
 //!    again in finer mini-steps ([`substeps`], "Entries and exits"); the spindle
 //!    angle advances by `∓ 2π·rpm/60 · δ`, and tooth 0's direction
 //!    `(cos θ, sin θ)` with it by one complex multiplication, started from
-//!    `sin_cos θ` at each tick ([`phasor`]: within `6kε` after `k` sub-steps).
+//!    `sin_cos θ` at each tick that evaluates the teeth ([`phasor`]: within `6kε`
+//!    after `k` sub-steps).
 //!
 //! The tick returns the mean force on the tool over the sub-steps — the
 //! exact impulse of the sub-stepped force — and the job applies its reaction
@@ -85,7 +86,7 @@ use lines::{LineTable, TickFigures};
 use mode::ToolMode;
 use monitor::{ChatterReport, Monitor, MonitorParams};
 use monitor_feed::{FeedCell, MonitorFeed};
-use phasor::Phasor;
+use phasor::{Heading, Phasor};
 use regeneration::{chip_thickness, History, Stencil};
 use std::f64::consts::PI;
 use stock::{Stock, StockParams};
@@ -420,6 +421,9 @@ pub struct CuttingProcess {
     turn: (f64, (f64, f64)),
     /// `(Δθ, (cos, sin) of the tick's turn n·Δθ)` ([`quiet`]), kept as `turn`.
     tick_turn: (f64, (f64, f64)),
+    /// Tooth 0's direction at the tick's start, carried from tick to tick by
+    /// `tick_turn` for the quiet test, exact where the teeth are evaluated ([`phasor`]).
+    heading: Heading,
     /// Whether a tick may skip the teeth ([`quiet`]) and step freely (`tick`'s free
     /// tick); off only to check that they change nothing (tests).
     skip_teeth: bool,
@@ -667,6 +671,7 @@ impl CuttingProcess {
             phase: 0.0,
             turn: (0.0, (1.0, 0.0)),
             tick_turn: (0.0, (1.0, 0.0)),
+            heading: Heading::NONE,
             skip_teeth: true,
             quiet_ticks: 0,
             free_ticks: 0,
@@ -927,12 +932,9 @@ impl CuttingProcess {
                 self.engagement.max_probe_radius() + 1e-3,
                 sled[2] + q0[2],
             );
-        // Tooth 0's direction: from the spindle angle at the tick's start, then
-        // rotated by Δθ per sub-step ([`phasor`]: within 6kε after k sub-steps).
         if self.turn.0 != dtheta {
             self.turn = (dtheta, Phasor::step_of(dtheta));
         }
-        let mut dir = Phasor::new(self.phase, self.turn.1);
         let delta = self.delta;
         let point = |tau: f64, q: &[f64; 3]| -> [f64; 3] {
             [
@@ -973,8 +975,22 @@ impl CuttingProcess {
             && self.skip_teeth
             && self.n_sub >= QUIET_MIN_SUBSTEPS
             && self.force_history == [[0.0; 3]; 2]
-            && self.teeth_clear(sled, sled_vel, dtheta, dir.dir, &stencils[0]);
+            && {
+                // Tooth 0's direction within the test's margin: carried ([`phasor`]).
+                let rho = self.engagement.max_probe_radius();
+                let start = self.heading.near(self.phase, rho);
+                self.teeth_clear(sled, sled_vel, dtheta, start, &stencils[0])
+            };
         let near_teeth = near && !quiet;
+        // Tooth 0's direction where the teeth read it (near the stock, not quiet): from
+        // the spindle angle at the tick's start, then rotated by Δθ per sub-step
+        // ([`phasor`]: within 6kε after k sub-steps). Elsewhere nothing reads it.
+        let start = if near_teeth {
+            self.heading.exact(self.phase)
+        } else {
+            (1.0, 0.0)
+        };
+        let mut dir = Phasor::new(start, self.turn.1);
         // Unit normal to the commanded feed in XY (for the surface error).
         let vn = (ref_vel[0] * ref_vel[0] + ref_vel[1] * ref_vel[1]).sqrt();
         let normal = if vn > 1e-9 {
@@ -1283,6 +1299,13 @@ impl CuttingProcess {
             mask0 = mask1;
         }
         self.force_history = f_hist;
+        // Tooth 0's direction carried to the next tick's start ([`phasor`]): by the
+        // tick's turn where the quiet test holds it for this Δθ, up to a quarter turn.
+        if self.tick_turn.0 == dtheta && (self.n_sub as f64 * dtheta).abs() <= 0.5 * PI {
+            self.heading.advance(self.tick_turn.1, self.n_sub);
+        } else {
+            self.heading.forget();
+        }
         let p_last = p;
         let inv = 1.0 / self.n_sub as f64;
         self.force = [f_sum[0] * inv, f_sum[1] * inv, f_sum[2] * inv];

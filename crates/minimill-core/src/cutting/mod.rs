@@ -424,6 +424,8 @@ pub struct CuttingProcess {
     /// Tooth 0's direction at the tick's start, carried from tick to tick by
     /// `tick_turn` for the quiet test, exact where the teeth are evaluated ([`phasor`]).
     heading: Heading,
+    /// The quiet test's height verdicts of earlier ticks by sector ([`quiet::ClearCache`]).
+    clear_cache: quiet::ClearCache,
     /// Whether a tick may skip the teeth ([`quiet`]) and step freely (`tick`'s free
     /// tick); off only to check that they change nothing (tests).
     skip_teeth: bool,
@@ -672,6 +674,7 @@ impl CuttingProcess {
             turn: (0.0, (1.0, 0.0)),
             tick_turn: (0.0, (1.0, 0.0)),
             heading: Heading::NONE,
+            clear_cache: quiet::ClearCache::default(),
             skip_teeth: true,
             quiet_ticks: 0,
             free_ticks: 0,
@@ -979,7 +982,7 @@ impl CuttingProcess {
                 // Tooth 0's direction within the test's margin: carried ([`phasor`]).
                 let rho = self.engagement.max_probe_radius();
                 let start = self.heading.near(self.phase, rho);
-                self.teeth_clear(sled, sled_vel, dtheta, start, &stencils[0])
+                self.teeth_clear(sled, sled_vel, dtheta, start, self.phase, &stencils[0])
             };
         let near_teeth = near && !quiet;
         // Tooth 0's direction where the teeth read it (near the stock, not quiet): from
@@ -1534,12 +1537,14 @@ impl CuttingProcess {
     /// no force in the modes' hold ([`quiet`]; the modes' free reach from their state),
     /// or cut a chip (the delay line one tooth period back through `stencil`).
     #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
     fn teeth_clear(
         &mut self,
         sled: &[f64; 3],
         sled_vel: &[f64; 3],
         dtheta: f64,
         start: (f64, f64),
+        angle: f64,
         stencil: &Option<Stencil>,
     ) -> bool {
         let ts = self.n_sub as f64 * self.delta;
@@ -1563,7 +1568,9 @@ impl CuttingProcess {
             centre_lo: [ends[0].0 - reach[0], ends[1].0 - reach[1]],
             centre_hi: [ends[0].1 + reach[0], ends[1].1 + reach[1]],
             tip_low: ends[2].0 - reach[2],
+            travel: [sled_vel[0] * ts, sled_vel[1] * ts],
             start,
+            angle,
             pitch: self.pitch,
             teeth: self.p.tool.teeth,
             sweep,
@@ -1587,9 +1594,9 @@ impl CuttingProcess {
         };
         #[cfg(test)]
         if NO_CHIP_BOUND.with(std::cell::Cell::get) {
-            return quiet::teeth_clear(&self.stock, &t, || None);
+            return quiet::teeth_clear(&self.stock, &t, &mut self.clear_cache, || None);
         }
-        quiet::teeth_clear(&self.stock, &t, chip)
+        quiet::teeth_clear(&self.stock, &t, &mut self.clear_cache, chip)
     }
 
     /// Force on the tool (N) of all teeth with the tool point at `p`, tooth 0

@@ -937,6 +937,15 @@ impl Stock {
         tiles::clear_below(&self.g, &self.cells, lo, hi, z)
     }
 
+    /// The height (m) at or above [`Stock::top_at`] of every cell that a point of the box
+    /// `x ∈ [lo[0], hi[0]]`, `y ∈ [lo[1], hi[1]]` falls in, now and from now on: the
+    /// highest of the tiles' bounds there ([`tiles`]; `−∞` outside the block, NaN when
+    /// not known). `clear_below(lo, hi, z)` is `highest_bound(lo, hi) ≤ z`.
+    #[inline]
+    pub fn highest_bound(&self, lo: [f64; 2], hi: [f64; 2]) -> f64 {
+        tiles::highest_bound(&self.g, &self.cells, lo, hi)
+    }
+
     /// Whether a disk of radius `r` around `(x, y)` with its tip at `z` can
     /// touch material at all (bounding-box test; cheap reject for air moves).
     #[inline]

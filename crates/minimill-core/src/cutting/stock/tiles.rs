@@ -208,6 +208,48 @@ pub(super) fn clear_below(g: &Grid, map: &[AtomicU32], lo: [f64; 2], hi: [f64; 2
     true
 }
 
+/// The highest tile bound over every cell of `map` (grid `g`) that a point of the box
+/// `x ∈ [lo[0], hi[0]]`, `y ∈ [lo[1], hi[1]]` falls in, widened to `f64` (exactly): every
+/// such cell is at or below it, now and later (bounds only go down). `−∞` for a box
+/// outside the block (no material there); NaN when not known (a NaN corner, a box
+/// not ordered, a NaN bound). The same cell range as [`clear_below`], so
+/// `clear_below(lo, hi, z)` is `highest_bound(lo, hi) ≤ z` ([`f32_at_or_below`]).
+#[inline]
+pub(super) fn highest_bound(g: &Grid, map: &[AtomicU32], lo: [f64; 2], hi: [f64; 2]) -> f64 {
+    if !(lo[0] <= hi[0] && lo[1] <= hi[1]) {
+        return f64::NAN;
+    }
+    let (u_lo, v_lo) = ((lo[0] - g.x0) * g.inv_cx, (lo[1] - g.y0) * g.inv_cy);
+    let (u_hi, v_hi) = ((hi[0] - g.x0) * g.inv_cx, (hi[1] - g.y0) * g.inv_cy);
+    if u_hi < 0.0 || v_hi < 0.0 || u_lo >= g.nx as f64 || v_lo >= g.ny as f64 {
+        return f64::NEG_INFINITY;
+    }
+    // The cells as in [`clear_below`].
+    let at_least_0 = |u: f64| if u > 0.0 { u } else { 0.0 };
+    let (i_lo, j_lo) = super::trunc_pair(at_least_0(u_lo), at_least_0(v_lo));
+    let (i_hi, j_hi) = super::trunc_pair(u_hi, v_hi);
+    let (i_hi, j_hi) = (i_hi.min(g.nx - 1), j_hi.min(g.ny - 1));
+    let (ti_lo, ti_hi) = (i_lo / TILE, i_hi / TILE);
+    let tiles = &map[g.nx * g.ny..];
+    let (mut top, mut nan) = (f32::NEG_INFINITY, false);
+    for tj in j_lo / TILE..j_hi / TILE + 1 {
+        let first = tj * g.tiles_x;
+        let Some(row) = tiles.get(first + ti_lo..first + ti_hi + 1) else {
+            return f64::NAN;
+        };
+        for m in row {
+            let m = f32::from_bits(m.load(Relaxed));
+            top = top.max(m);
+            nan |= m.is_nan();
+        }
+    }
+    if nan {
+        f64::NAN
+    } else {
+        top as f64
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::{Stock, StockParams};
@@ -297,7 +339,8 @@ mod tests {
 
     /// The query against the widened one, on a map cut by a few removals: boxes across
     /// the map and beyond it, heights at and beside the bounds of the tiles the boxes
-    /// read, NaN corners and heights; and both say clear often and not clear often.
+    /// read, NaN corners and heights; and both say clear often and not clear often. And
+    /// the highest bound ([`highest_bound`]) at or below the height exactly then.
     #[test]
     fn the_query_is_the_widened_one() {
         let mut s = Stock::new(&StockParams {
@@ -344,6 +387,8 @@ mod tests {
                 clear_below_widened(g, map, lo, hi, z),
                 "{lo:?} {hi:?} {z:e}"
             );
+            // The highest bound says the same at every height.
+            assert_eq!(verdict, highest_bound(g, map, lo, hi) <= z, "{lo:?} {hi:?}");
             if verdict {
                 clear += 1;
             } else {
@@ -363,6 +408,10 @@ mod tests {
             assert_eq!(
                 clear_below(g, map, lo, hi, z),
                 clear_below_widened(g, map, lo, hi, z)
+            );
+            assert_eq!(
+                clear_below(g, map, lo, hi, z),
+                highest_bound(g, map, lo, hi) <= z
             );
         }
     }

@@ -1151,6 +1151,46 @@ mod tests {
         assert!(std::mem::align_of::<crate::cutting::CuttingProcess>() <= 16);
     }
 
+    /// The job tests' cutting: a Ø6 mm four-tooth cutter with 20 mm of flute in a block
+    /// `stock`, a material with the cutting coefficients alone (no edge, axial or
+    /// process-damping terms), eight sub-steps a tooth period, no minimum chip, no drilling
+    /// model, spindle or axial force.
+    pub(super) fn four_tooth_cutting(
+        stock: crate::cutting::stock::StockParams,
+    ) -> crate::cutting::CuttingParams {
+        use crate::cutting::{force::Material, monitor::MonitorParams, tool};
+        crate::cutting::CuttingParams {
+            tool: tool::Tool::new(6e-3, 4, 0.02).unwrap(),
+            material: Material {
+                kt_n_per_m2: 6e8,
+                kr_n_per_m2: 2e8,
+                ka_n_per_m2: 0.0,
+                edge_kte_n_per_m: 0.0,
+                edge_kre_n_per_m: 0.0,
+                edge_kae_n_per_m: 0.0,
+                process_damping_n_per_m: 0.0,
+            },
+            stock,
+            substeps_per_tooth: 8,
+            strength: tool::ToolStrength {
+                stick_out_m: 0.02,
+                youngs_modulus_pa: 600e9,
+                rupture_strength_pa: 3.0e9,
+                safety_factor: 2.0,
+            },
+            axial_force: false,
+            min_chip_m: 0.0,
+            monitor: MonitorParams {
+                window_s: 0.1,
+                threshold_m: 0.5e-6,
+                min_frequency_hz: 100.0,
+                feed_ratio: 0.0,
+            },
+            drilling: None,
+            spindle: None,
+        }
+    }
+
     /// Tuned controller for the fixture axis (kp 40 V/mm, filtered D, feedforward).
     fn tuned() -> AxisParams {
         let mut p = fixtures::axis();
@@ -1381,8 +1421,6 @@ mod tests {
     #[test]
     fn chunk_boundaries_do_not_change_the_results() {
         use crate::cutting::{
-            force::Material,
-            monitor::MonitorParams,
             stock::StockParams,
             tool::{Cutter, Tool},
             CuttingParams, RpmRange,
@@ -1405,40 +1443,11 @@ mod tests {
         let rpm: Vec<f64> = (0..n)
             .map(|k| if k < n / 3 { 8000.0 } else { 12000.0 })
             .collect();
-        let cp = CuttingParams {
-            tool: Tool::new(6e-3, 4, 0.02).unwrap(),
-            material: Material {
-                kt_n_per_m2: 6e8,
-                kr_n_per_m2: 2e8,
-                ka_n_per_m2: 0.0,
-                edge_kte_n_per_m: 0.0,
-                edge_kre_n_per_m: 0.0,
-                edge_kae_n_per_m: 0.0,
-                process_damping_n_per_m: 0.0,
-            },
-            stock: StockParams {
-                min_m: [0.03, 0.02, 0.03],
-                max_m: [0.05, 0.04, 0.05],
-                cell_m: 2e-4,
-            },
-            substeps_per_tooth: 8,
-            strength: crate::cutting::tool::ToolStrength {
-                stick_out_m: 0.02,
-                youngs_modulus_pa: 600e9,
-                rupture_strength_pa: 3.0e9,
-                safety_factor: 2.0,
-            },
-            axial_force: false,
-            min_chip_m: 0.0,
-            monitor: MonitorParams {
-                window_s: 0.1,
-                threshold_m: 0.5e-6,
-                min_frequency_hz: 100.0,
-                feed_ratio: 0.0,
-            },
-            drilling: None,
-            spindle: None,
-        };
+        let cp = four_tooth_cutting(StockParams {
+            min_m: [0.03, 0.02, 0.03],
+            max_m: [0.05, 0.04, 0.05],
+            cell_m: 2e-4,
+        });
         let tools: Vec<i32> = (0..n).map(|k| i32::from(k >= 2 * n / 3)).collect();
         let chunk = JobChunk {
             ref_pos: &pos,

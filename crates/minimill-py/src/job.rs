@@ -232,11 +232,7 @@ impl JobSimulator {
             .check_room(stop - start)
             .map_err(crate::read::machine_err)?;
         let sampler = sampler.into_pyobject(py)?;
-        if self.fed_by.as_ref().map(|s| s.as_ptr()) != Some(sampler.as_ptr()) {
-            // Another plan: nothing sampled ahead is of use.
-            self.plan_feed = PlanFeed::default();
-            self.fed_by = Some(sampler.clone().unbind());
-        }
+        self.fed_from(&sampler);
         if let Some(c) = cutter {
             ints("cutter", c)?;
         }
@@ -277,6 +273,15 @@ impl JobSimulator {
 }
 
 impl JobSimulator {
+    /// `feed_plan`'s buffers for a call with `sampler`: kept if the last call had
+    /// the same one, else afresh (another plan: nothing sampled ahead is of use).
+    fn fed_from(&mut self, sampler: &Bound<'_, MotionSampler>) {
+        if self.fed_by.as_ref().map(|s| s.as_ptr()) != Some(sampler.as_ptr()) {
+            self.plan_feed = PlanFeed::default();
+            self.fed_by = Some(sampler.clone().unbind());
+        }
+    }
+
     /// `feed_plan` with cutting: the core's [`PlanFeed`] samples the ticks (GIL-free;
     /// or takes them sampled ahead), and while `feed_sim` runs them the job's second
     /// thread samples the next chunk of the same length (`PlanFeed::run_beside`), so
@@ -293,11 +298,7 @@ impl JobSimulator {
     ) -> PyResult<usize> {
         let (start, stop) = sampler.range(start, stop)?;
         let sampler = sampler.into_pyobject(py)?;
-        if self.fed_by.as_ref().map(|s| s.as_ptr()) != Some(sampler.as_ptr()) {
-            // Another plan: nothing sampled ahead is of use.
-            self.plan_feed = PlanFeed::default();
-            self.fed_by = Some(sampler.clone().unbind());
-        }
+        self.fed_from(&sampler);
         let inner = &sampler.get().inner;
         let feed = &mut self.plan_feed;
         without_gil_machine(py, || feed.sample(inner, start, stop))?;

@@ -333,42 +333,12 @@ mod tests {
     /// The line cut into a block (a Ø6 mm four-tooth cutter 5 mm into it at the
     /// start, out of it as the line climbs), at 10 000 rpm.
     fn cutting(j: &mut JobSim) {
-        use crate::cutting::{force::Material, monitor::MonitorParams, stock::StockParams};
-        use crate::cutting::{tool, CuttingParams, RpmRange};
-        let cp = CuttingParams {
-            tool: tool::Tool::new(6e-3, 4, 0.02).unwrap(),
-            material: Material {
-                kt_n_per_m2: 6e8,
-                kr_n_per_m2: 2e8,
-                ka_n_per_m2: 0.0,
-                edge_kte_n_per_m: 0.0,
-                edge_kre_n_per_m: 0.0,
-                edge_kae_n_per_m: 0.0,
-                process_damping_n_per_m: 0.0,
-            },
-            stock: StockParams {
-                min_m: [0.03, 0.04, 0.01],
-                max_m: [0.07, 0.06, 0.035],
-                cell_m: 2e-4,
-            },
-            substeps_per_tooth: 8,
-            strength: tool::ToolStrength {
-                stick_out_m: 0.02,
-                youngs_modulus_pa: 600e9,
-                rupture_strength_pa: 3.0e9,
-                safety_factor: 2.0,
-            },
-            axial_force: false,
-            min_chip_m: 0.0,
-            monitor: MonitorParams {
-                window_s: 0.1,
-                threshold_m: 0.5e-6,
-                min_frequency_hz: 100.0,
-                feed_ratio: 0.0,
-            },
-            drilling: None,
-            spindle: None,
-        };
+        use crate::cutting::{stock::StockParams, tool, RpmRange};
+        let cp = super::super::tests::four_tooth_cutting(StockParams {
+            min_m: [0.03, 0.04, 0.01],
+            max_m: [0.07, 0.06, 0.035],
+            cell_m: 2e-4,
+        });
         let cutter = tool::Cutter {
             tool: cp.tool,
             strength: cp.strength,

@@ -442,6 +442,8 @@ pub struct CuttingProcess {
     turn: (f64, (f64, f64)),
     /// `(Δθ, (cos, sin) of the tick's turn n·Δθ)` ([`quiet`]), kept as `turn`.
     tick_turn: (f64, (f64, f64)),
+    /// The terms of the last spindle speed a tick ran at ([`CuttingProcess::speed_terms`]).
+    speed: SpeedTerms,
     /// Tooth 0's direction at the tick's start, carried from tick to tick by
     /// `tick_turn` for the quiet test, exact where the teeth are evaluated ([`phasor`]).
     heading: Heading,
@@ -698,6 +700,7 @@ impl CuttingProcess {
             delta,
             phase: 0.0,
             turn: (0.0, (1.0, 0.0)),
+            speed: SpeedTerms::NONE,
             tick_turn: (0.0, (1.0, 0.0)),
             heading: Heading::NONE,
             clear_cache: quiet::ClearCache::default(),
@@ -939,21 +942,16 @@ impl CuttingProcess {
         let spinning = rpm != 0.0;
         // M3 (rpm > 0) turns clockwise seen from above: θ decreases.
         let sense = if rpm > 0.0 { -1.0 } else { 1.0 };
-        let dtheta = sense * rpm.abs() * 2.0 * PI / 60.0 * self.delta;
-        let lag = if spinning {
-            tool.tooth_period(rpm) / self.delta
-        } else {
-            0.0
-        };
+        let SpeedTerms {
+            dtheta,
+            lag,
+            f_tp,
+            t_tooth,
+            ..
+        } = self.speed_terms(rpm);
         let q0 = self.deflection();
-        // Process damping's C/V_c ([`force::process_damping_force`]); 0: none.
         let flexible_xy = self.modes[0].is_some() || self.modes[1].is_some();
         let flexible = flexible_xy || self.modes[2].is_some();
-        let pd = if spinning && flexible_xy && self.p.material.process_damping_n_per_m > 0.0 {
-            self.p.material.process_damping_n_per_m / cutting_speed(tool.diameter_m, rpm)
-        } else {
-            0.0
-        };
         let near = spinning
             && !self.broken
             && self.stock.may_touch(
@@ -1012,6 +1010,17 @@ impl CuttingProcess {
                 self.teeth_clear(sled, sled_vel, dtheta, start, self.phase, &stencils[0])
             };
         let near_teeth = near && !quiet;
+        // Process damping's C/V_c ([`force::process_damping_force`]); 0: none. Only the
+        // teeth read it (a division the free ticks need not wait for).
+        let pd = if near_teeth
+            && spinning
+            && flexible_xy
+            && self.p.material.process_damping_n_per_m > 0.0
+        {
+            self.p.material.process_damping_n_per_m / cutting_speed(tool.diameter_m, rpm)
+        } else {
+            0.0
+        };
         // Tooth 0's direction where the teeth read it (near the stock, not quiet): from
         // the spindle angle at the tick's start, then rotated by Δθ per sub-step
         // ([`phasor`]: within 6kε after k sub-steps). Elsewhere nothing reads it.
@@ -1021,9 +1030,11 @@ impl CuttingProcess {
             (1.0, 0.0)
         };
         let mut dir = Phasor::new(start, self.turn.1);
-        // Unit normal to the commanded feed in XY (for the surface error).
+        // Unit normal to the commanded feed in XY (for the surface error where a tooth
+        // cut, so only near the teeth: a square root and two divisions the free ticks
+        // need not wait for).
         let vn = (ref_vel[0] * ref_vel[0] + ref_vel[1] * ref_vel[1]).sqrt();
-        let normal = if vn > 1e-9 {
+        let normal = if near_teeth && vn > 1e-9 {
             [-ref_vel[1] / vn, ref_vel[0] / vn]
         } else {
             [0.0, 0.0]
@@ -1055,8 +1066,9 @@ impl CuttingProcess {
         // over the last tooth period as it stands at the tick's start, held over the
         // tick: it then does not wait for each sub-step's `|Δp|` (a square root and a
         // division on the sub-step's chain of dependent operations, `tick`). Only the
-        // teeth read it (near the stock).
-        let advance = Some(advance_direction([p[0] - old0[0][0], p[1] - old0[0][1]]));
+        // teeth read it (near the stock, `near_teeth`: only then are they evaluated,
+        // in the tick's sub-steps and its splits).
+        let advance = near_teeth.then(|| advance_direction([p[0] - old0[0][0], p[1] - old0[0][1]]));
         let mut fig = TickFigures::default();
         // End cutting over the tick from the tip's state at its start ([`drilling`]).
         // The tip's height is kept every tick: the edges' feed is its descent
@@ -1093,12 +1105,6 @@ impl CuttingProcess {
         let mut f_hist = self.force_history;
         let mut m_sum = 0.0;
         let mut cut = false;
-        let f_tp = tool.teeth as f64 * rpm.abs() / 60.0;
-        let t_tooth = if spinning {
-            tool.tooth_period(rpm)
-        } else {
-            0.0
-        };
         // The commanded feed per tooth (the chatter monitor's level scales with it).
         let fz = if spinning {
             (ref_vel[0] * ref_vel[0] + ref_vel[1] * ref_vel[1] + ref_vel[2] * ref_vel[2]).sqrt()
@@ -1626,6 +1632,42 @@ impl CuttingProcess {
         quiet::teeth_clear(&self.stock, &t, &mut self.clear_cache, chip)
     }
 
+    /// The tick's terms of the spindle speed `rpm` (loaded), kept while the speed,
+    /// the sub-step and the tooth count hold: the same expressions, their divisions
+    /// once a speed instead of every tick (a job holds its speed for thousands of
+    /// ticks; the cutter's sub-step and teeth change at a tool change).
+    #[inline(always)]
+    fn speed_terms(&mut self, rpm: f64) -> SpeedTerms {
+        let (delta, teeth) = (self.delta, self.p.tool.teeth);
+        let k = &self.speed;
+        if k.rpm.to_bits() != rpm.to_bits()
+            || k.delta.to_bits() != delta.to_bits()
+            || k.teeth != teeth
+        {
+            let tool = self.p.tool;
+            let spinning = rpm != 0.0;
+            let sense = if rpm > 0.0 { -1.0 } else { 1.0 };
+            self.speed = SpeedTerms {
+                rpm,
+                delta,
+                teeth,
+                dtheta: sense * rpm.abs() * 2.0 * PI / 60.0 * delta,
+                lag: if spinning {
+                    tool.tooth_period(rpm) / delta
+                } else {
+                    0.0
+                },
+                f_tp: teeth as f64 * rpm.abs() / 60.0,
+                t_tooth: if spinning {
+                    tool.tooth_period(rpm)
+                } else {
+                    0.0
+                },
+            };
+        }
+        self.speed
+    }
+
     /// Force on the tool (N) of all teeth with the tool point at `p`, tooth 0
     /// in the direction `(cos θ, sin θ)` = `dir`, the tooth period `lag` sub-steps;
     /// and whether a tooth cut.
@@ -1945,6 +1987,34 @@ impl Stencils {
             mini: [[None; REGEN_PERIODS]; EVENT_SPLIT - 1],
         }
     }
+}
+
+/// A tick's terms of the spindle speed ([`CuttingProcess::speed_terms`]): for `rpm` at
+/// the sub-step `delta` with `teeth`, the turn a sub-step `Δθ` (rad, signed), the tooth
+/// period in sub-steps (`lag`) and in seconds (`t_tooth`; both 0 with the spindle
+/// standing), the tooth-passing frequency `f_tp` (Hz).
+#[derive(Debug, Clone, Copy)]
+struct SpeedTerms {
+    rpm: f64,
+    delta: f64,
+    teeth: u32,
+    dtheta: f64,
+    lag: f64,
+    f_tp: f64,
+    t_tooth: f64,
+}
+
+impl SpeedTerms {
+    /// No speed yet (a NaN key matches none).
+    const NONE: SpeedTerms = SpeedTerms {
+        rpm: f64::NAN,
+        delta: f64::NAN,
+        teeth: 0,
+        dtheta: 0.0,
+        lag: 0.0,
+        f_tp: 0.0,
+        t_tooth: 0.0,
+    };
 }
 
 /// What the teeth do at one instant.

@@ -582,6 +582,25 @@ impl JobSim {
             return Ok(0);
         }
         self.check_chunk(c)?;
+        Ok(self.run_checked_idle(c, idle))
+    }
+
+    /// Advance through a chunk that [`JobSim::check_chunk`] passed, or through
+    /// the slices of one in order from the tick it was checked at (the binding
+    /// checks a chunk whole before any of it runs, then runs it in sub-chunks
+    /// between which it answers Ctrl-C: each slice's check repeated the whole
+    /// one's, ≈ 1 % of the ticking thread on a job with cutting). Every check is
+    /// sample by sample, so a passed chunk's slices pass theirs. Returns the ticks
+    /// run (fewer, or 0, once a fault stopped the run).
+    pub fn run_checked(&mut self, c: &JobChunk<'_>) -> usize {
+        if self.stopped {
+            return 0;
+        }
+        self.run_checked_idle(c, &mut || false)
+    }
+
+    /// [`JobSim::run_chunk_idle`] after its check.
+    fn run_checked_idle(&mut self, c: &JobChunk<'_>, idle: &mut dyn FnMut() -> bool) -> usize {
         let start = self.k;
         if self.cutting.is_none() && c.len() >= self.parallel_from && self.serial_for == 0 {
             let late = self.axis_passes(c, idle);
@@ -598,7 +617,7 @@ impl JobSim {
             self.serial_for = self.serial_for.saturating_sub(1);
             self.ticks_dispatch(c);
         }
-        Ok(self.k - start)
+        self.k - start
     }
 
     /// The serial ticks of a checked chunk, compiled for AVX2 where the CPU has it.
@@ -1455,36 +1474,46 @@ mod tests {
             ..cutter(&cp)
         };
         let x0 = [pos[0], pos[1], pos[2]];
-        let run = |sizes: &[usize]| {
+        // Slices each checked (`run_chunk`), or the chunk checked whole first
+        // and its slices run unchecked (`run_checked`, as the binding does).
+        let run = |sizes: &[usize], checked_whole: bool| {
             let mut sim = JobSim::new(&p, rate, &path, n, 7, 3, x0).unwrap();
             sim.set_cutting(&cp, &[cutter(&cp), second], &p, RpmRange::of(&rpm).unwrap())
                 .unwrap();
+            if checked_whole {
+                sim.check_chunk(&chunk).unwrap();
+            }
             let (mut a, mut i) = (0, 0);
             while a < n {
                 let b = n.min(a + sizes[i % sizes.len()]);
-                sim.run_chunk(&chunk.slice(a, b)).unwrap();
+                if checked_whole {
+                    sim.run_checked(&chunk.slice(a, b));
+                } else {
+                    sim.run_chunk(&chunk.slice(a, b)).unwrap();
+                }
                 (a, i) = (b, i + 1);
             }
             assert!(sim.completed());
             sim
         };
-        let one = run(&[n]);
+        let one = run(&[n], false);
         let cut = one.cutting.as_ref().unwrap();
         assert_eq!(cut.process.cutters().1, 1, "the tool changed");
-        let many = run(&[1, 7, 999, 4096, 2]);
         let summary = one.cutting_summary().unwrap();
         assert!(summary.removed_volume_m3 > 0.0, "the tool cut");
-        assert_eq!(
-            format!("{:?}", one.metrics()),
-            format!("{:?}", many.metrics())
-        );
-        assert_eq!(one.max_contour_error(), many.max_contour_error());
-        assert_eq!(one.faults(), many.faults());
-        assert_eq!(
-            format!("{summary:?}"),
-            format!("{:?}", many.cutting_summary().unwrap())
-        );
-        assert_eq!(one.recording(), many.recording());
+        for many in [true, false].map(|whole| run(&[1, 7, 999, 4096, 2], whole)) {
+            assert_eq!(
+                format!("{:?}", one.metrics()),
+                format!("{:?}", many.metrics())
+            );
+            assert_eq!(one.max_contour_error(), many.max_contour_error());
+            assert_eq!(one.faults(), many.faults());
+            assert_eq!(
+                format!("{summary:?}"),
+                format!("{:?}", many.cutting_summary().unwrap())
+            );
+            assert_eq!(one.recording(), many.recording());
+        }
         assert_eq!(one.recording().cutting_force.len(), 3 * n.div_ceil(7));
         // A speed beyond the declared range: an error naming the job's sample.
         let mut sim = JobSim::new(&p, rate, &path, n, 7, 3, x0).unwrap();

@@ -180,7 +180,8 @@ fn feed_sim(
     while a < chunk.len() && !sim.finished() {
         let b = chunk.len().min(a + sub);
         let part = chunk.slice(a, b);
-        ran += without_gil_machine(py, || sim.run_chunk(&part))?;
+        // Checked whole above: the slices run unchecked (`JobSim::run_checked`).
+        ran += without_gil_machine(py, || Ok(sim.run_checked(&part)))?;
         a = b;
         py.check_signals()?;
         if let Some(cb) = progress {

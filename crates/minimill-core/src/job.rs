@@ -207,21 +207,11 @@ pub struct JobSim {
     helper: Option<helper::Helper>,
 }
 
-fn check_xyz(name: &str, a: &[f64], n: usize, first: usize) -> Result<()> {
-    if a.len() != 3 * n {
-        return Err(Error::input(
-            name,
-            format!(
-                "must have shape (n, 3) with n = {n}, got {} values",
-                a.len()
-            ),
-        ));
-    }
-    // A reduction without early exit (this runs over every setpoint of every
-    // chunk): `v · 0` is ±0 for a finite `v` and NaN for an infinity or a NaN,
-    // so the sums are finite exactly when every value is; eight independent
-    // sums vectorise (a fold of `is_finite` flags did not). The scan that
-    // names the bad value runs only after it fails.
+/// Whether every value of `a` is finite. A reduction without early exit (this
+/// runs over every setpoint of every chunk): `v · 0` is ±0 for a finite `v` and
+/// NaN for an infinity or a NaN, so the sums are finite exactly when every value
+/// is; eight independent sums vectorise (a fold of `is_finite` flags did not).
+fn all_finite(a: &[f64]) -> bool {
     let mut sums = [0.0f64; 8];
     let chunks = a.chunks_exact(8);
     let tail = chunks.remainder();
@@ -233,7 +223,23 @@ fn check_xyz(name: &str, a: &[f64], n: usize, first: usize) -> Result<()> {
     for (s, v) in sums.iter_mut().zip(tail) {
         *s += v * 0.0;
     }
-    if !sums.iter().sum::<f64>().is_finite() {
+    sums.iter().sum::<f64>().is_finite()
+}
+
+/// That `a` has the shape (n, 3) and, unless `known_finite`, finite values (the
+/// error names the first that is not, its row counted from `first`: the scan
+/// that finds it runs only after [`all_finite`] failed).
+fn check_xyz(name: &str, a: &[f64], n: usize, first: usize, known_finite: bool) -> Result<()> {
+    if a.len() != 3 * n {
+        return Err(Error::input(
+            name,
+            format!(
+                "must have shape (n, 3) with n = {n}, got {} values",
+                a.len()
+            ),
+        ));
+    }
+    if !known_finite && !all_finite(a) {
         let k = a
             .iter()
             .position(|v| !v.is_finite())
@@ -360,7 +366,7 @@ impl JobSim {
                 format!("must have shape (m, 3), m ≥ 1, got {} values", path.len()),
             )));
         }
-        check_xyz("path", path, path.len() / 3, 0).map_err(as_input)?;
+        check_xyz("path", path, path.len() / 3, 0, false).map_err(as_input)?;
         if let Some(a) = initial_position.iter().position(|v| !v.is_finite()) {
             return Err(as_input(Error::input(
                 "initial_position",
@@ -502,12 +508,21 @@ impl JobSim {
     /// declared range, and no more ticks than the job has left. Row and
     /// sample numbers in the errors count from the job's first tick.
     pub fn check_chunk(&self, c: &JobChunk<'_>) -> Result<()> {
+        self.check_chunk_finite(c, false)
+    }
+
+    /// [`JobSim::check_chunk`], of setpoints known finite when `finite` (the
+    /// thread that sampled them ahead checked their values there,
+    /// [`PlanFeed::run_beside`]; their shapes are checked here): the same errors,
+    /// without this thread's pass over their values (nine a tick; 0.6 % of the
+    /// ticking thread on the six-minute pocket with cutting).
+    pub fn check_chunk_finite(&self, c: &JobChunk<'_>, finite: bool) -> Result<()> {
         let n = c.len();
         let k0 = self.k;
         self.check_room(n)?;
-        check_xyz("ref_pos", c.ref_pos, n, k0)?;
-        check_xyz("ref_vel", c.ref_vel, n, k0)?;
-        check_xyz("ref_acc", c.ref_acc, n, k0)?;
+        check_xyz("ref_pos", c.ref_pos, n, k0, finite)?;
+        check_xyz("ref_vel", c.ref_vel, n, k0, finite)?;
+        check_xyz("ref_acc", c.ref_acc, n, k0, finite)?;
         if c.path_index.len() != n {
             return Err(Error::input(
                 "path_index",
@@ -1155,6 +1170,26 @@ impl JobSim {
 mod tests {
     use super::*;
     use crate::params::fixtures;
+
+    /// `all_finite`'s sums against the values' `is_finite`, one by one: arrays
+    /// of every length up to 40 (a tail of each length after the groups of
+    /// eight), clean or with one value of each kind not finite anywhere.
+    #[test]
+    fn all_finite_is_every_value_finite() {
+        let mut rng = crate::rng::Rng::new(17);
+        for len in 0..40 {
+            let clean: Vec<f64> = (0..len).map(|_| 1e300 * rng.normal()).collect();
+            assert!(all_finite(&clean));
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                for k in 0..len {
+                    let mut a = clean.clone();
+                    a[k] = bad;
+                    let each = a.iter().all(|v| v.is_finite());
+                    assert_eq!(all_finite(&a), each, "len {len} at {k}");
+                }
+            }
+        }
+    }
 
     /// The Python binding holds a `JobSim` inside an object the interpreter allocates
     /// 16-aligned (`PyObject_Malloc`); a stricter alignment (an over-aligned field held

@@ -143,7 +143,8 @@ fn new_sim(
     Ok(sim)
 }
 
-/// Check the whole chunk, then run it in sub-chunks of about 0.1 s of
+/// Check the whole chunk (its setpoints' values only if not known `finite`,
+/// `JobSim::check_chunk_finite`), then run it in sub-chunks of about 0.1 s of
 /// simulated time with cutting, 2 s without, with the GIL released, answering Ctrl-C (and calling
 /// `progress(fraction of the job)`) between them (on the main thread; on
 /// another thread in one piece). Returns the ticks run.
@@ -151,12 +152,14 @@ fn feed_sim(
     py: Python<'_>,
     sim: &mut JobSim,
     chunk: &JobChunk<'_>,
+    finite: bool,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<usize> {
     if sim.finished() && chunk.is_empty() {
         return Ok(0);
     }
-    sim.check_chunk(chunk).map_err(crate::read::machine_err)?;
+    sim.check_chunk_finite(chunk, finite)
+        .map_err(crate::read::machine_err)?;
     // Only the main thread answers Ctrl-C; elsewhere one GIL-free run (taking
     // the GIL back between sub-chunks would wait out the other thread's switch
     // interval, 5 ms, every 0.1 s of simulated time).
@@ -303,7 +306,7 @@ impl JobSimulator {
         let feed = &mut self.plan_feed;
         without_gil_machine(py, || feed.sample(inner, start, stop))?;
         let rpm = spindle_rpm.as_ref().map(crate::guard::slice);
-        feed.run_beside(&mut self.sim, inner, |sim, chunk, moves| {
+        feed.run_beside(&mut self.sim, inner, |sim, chunk, moves, finite| {
             let rpm = match &rpm {
                 Some(r) => Some(gather("spindle_rpm", r, moves)?),
                 None => None,
@@ -317,7 +320,7 @@ impl JobSimulator {
                 cutter: cut.as_deref(),
                 ..*chunk
             };
-            feed_sim(py, sim, &chunk, None)
+            feed_sim(py, sim, &chunk, finite, None)
         })
     }
 }
@@ -414,7 +417,7 @@ impl JobSimulator {
             &spindle_rpm,
             &cutter,
         )?;
-        feed_sim(py, &mut self.sim, &chunk, None)
+        feed_sim(py, &mut self.sim, &chunk, false, None)
     }
 
     /// Simulate ticks `start ≤ k < stop` of a motion plan, sampled by the core
@@ -537,7 +540,7 @@ fn simulate_job<'py>(
         range,
         Some("ref_pos: must hold at least one sample"),
     )?;
-    feed_sim(py, &mut sim, &chunk, progress.as_ref())?;
+    feed_sim(py, &mut sim, &chunk, false, progress.as_ref())?;
     Ok(JobDict::take(&mut sim))
 }
 

@@ -36,6 +36,9 @@ struct Samples {
     line: Vec<i32>,
     move_index: Vec<i32>,
     path_index: Vec<i32>,
+    /// Whether the setpoints (`pos`, `vel`, `acc`) were found finite, in full,
+    /// on the thread that sampled them ahead ([`Later::check_finite`]).
+    finite: bool,
 }
 
 impl Samples {
@@ -111,6 +114,17 @@ impl Later {
         a.done = e;
         e < m
     }
+
+    /// Beside the ticks, once the chunk ahead is sampled: whether its setpoints
+    /// are finite ([`super::all_finite`], [`JobSim::check_chunk_finite`]), here,
+    /// where they were just written, rather than in the ticking thread's check.
+    fn check_finite(&mut self) {
+        let b = &mut self.buf;
+        b.finite = self.ahead.is_some_and(|a| a.done == a.stop - a.start)
+            && [&b.pos, &b.vel, &b.acc]
+                .iter()
+                .all(|v| super::all_finite(v));
+    }
 }
 
 /// A job's feed from its plan (see the module doc).
@@ -150,10 +164,12 @@ impl PlanFeed {
             Some(a) if a.start == start && a.stop == stop => {
                 std::mem::swap(&mut self.now, &mut self.later.buf);
                 if a.done < m {
+                    self.now.finite = false;
                     sampler.sample(start + a.done, self.now.out(a.done, m))?;
                 }
             }
             _ => {
+                self.now.finite = false;
                 self.now.resize(m);
                 sampler.sample(start, self.now.out(0, m))?;
             }
@@ -161,6 +177,7 @@ impl PlanFeed {
         let next_stop = stop.saturating_add(m).min(sampler.n_samples());
         if next_stop > stop {
             self.later.buf.resize(next_stop - stop);
+            self.later.buf.finite = false;
             self.later.ahead = Some(Ahead {
                 start: stop,
                 stop: next_stop,
@@ -170,22 +187,28 @@ impl PlanFeed {
         Ok(())
     }
 
-    /// A job with cutting: `run(sim, chunk, move_index)` on the ticks
+    /// A job with cutting: `run(sim, chunk, move_index, finite)` on the ticks
     /// [`PlanFeed::sample`] took (the chunk without spindle speeds and cutters,
     /// which the caller spreads from its per-move columns over `move_index`), here,
     /// while the job's second thread samples the next chunk ahead
-    /// ([`JobSim::beside`]): the ticking thread then never samples the plan but for
-    /// the first chunk (and one the call before did not guess).
+    /// ([`JobSim::beside`]) and checks that its setpoints are finite: the ticking
+    /// thread then never samples the plan but for the first chunk (and one the call
+    /// before did not guess, or that the second thread did not take), and `finite`
+    /// says when it need not check the setpoints' values
+    /// ([`JobSim::check_chunk_finite`]).
     pub fn run_beside<R>(
         &mut self,
         sim: &mut JobSim,
         sampler: &MotionSampler,
-        run: impl FnOnce(&mut JobSim, &JobChunk<'_>, &[i32]) -> R,
+        run: impl FnOnce(&mut JobSim, &JobChunk<'_>, &[i32], bool) -> R,
     ) -> R {
         let Self { now, later } = self;
         sim.beside(
-            || while later.piece(sampler) {},
-            |sim| run(sim, &now.chunk(), &now.move_index),
+            || {
+                while later.piece(sampler) {}
+                later.check_finite();
+            },
+            |sim| run(sim, &now.chunk(), &now.move_index, now.finite),
         )
     }
 }
@@ -423,19 +446,28 @@ mod tests {
                 }
                 let b = n.min(a + size);
                 f.sample(&s, a, b).unwrap();
-                let ran = f.run_beside(&mut j, &s, |j, c, moves| {
+                let ran = f.run_beside(&mut j, &s, |j, c, moves, finite| {
                     assert_eq!(moves.len(), b - a);
+                    // Known finite only when sampled ahead in full (not the
+                    // first chunk, nor those after a chunk of another length).
+                    let all = |v: &[f64]| v.iter().all(|x| x.is_finite());
+                    assert!(!finite || all(c.ref_pos) && all(c.ref_vel) && all(c.ref_acc));
+                    assert!(!finite || ![0, 2, 3].contains(&(k % 4)));
+                    assert!(k != 1 || finite, "600..1200, sampled ahead");
                     let c = JobChunk {
                         spindle_rpm: Some(&rpm[..b - a]),
                         ..*c
                     };
-                    j.run_chunk(&c).unwrap()
+                    j.check_chunk_finite(&c, finite).unwrap();
+                    j.run_checked(&c)
                 });
                 assert_eq!(ran, b - a);
                 if k == 0 {
-                    // The next chunk (600..1200) sampled ahead in full beside the ticks.
+                    // The next chunk (600..1200) sampled ahead in full beside the ticks,
+                    // and its setpoints found finite there.
                     let ahead = f.later.ahead.unwrap();
                     assert_eq!((ahead.start, ahead.stop, ahead.done), (600, 1200, 600));
+                    assert!(f.later.buf.finite);
                 }
                 a = b;
             }

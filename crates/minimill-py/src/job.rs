@@ -195,21 +195,21 @@ fn feed_sim(
 }
 
 /// `per_move[k]` for every tick's move `k` (a per-move column spread over the ticks).
+/// The moves are checked first, then spread by plain indexing: the collect of
+/// `Result`s this was (through `GenericShunt`, without the length known ahead, a
+/// `Vec` grown by doubling) was 0.75 % of the ticking thread's samples on the
+/// pocket, each chunk's two columns of 10 000 ticks; spread so, 0.3 %.
 fn gather<T: Copy>(name: &str, per_move: &[T], moves: &[i32]) -> PyResult<Vec<T>> {
-    moves
+    if let Some(&k) = moves
         .iter()
-        .map(|&k| {
-            usize::try_from(k)
-                .ok()
-                .and_then(|k| per_move.get(k).copied())
-                .ok_or_else(|| {
-                    PyValueError::new_err(format!(
-                        "{name}: has {} moves, the plan samples move {k}",
-                        per_move.len()
-                    ))
-                })
-        })
-        .collect()
+        .find(|&&k| usize::try_from(k).map_or(true, |k| k >= per_move.len()))
+    {
+        return Err(PyValueError::new_err(format!(
+            "{name}: has {} moves, the plan samples move {k}",
+            per_move.len()
+        )));
+    }
+    Ok(moves.iter().map(|&k| per_move[k as usize]).collect())
 }
 
 impl JobSimulator {

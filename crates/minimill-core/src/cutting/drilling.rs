@@ -380,8 +380,10 @@ impl Drilling {
 
     /// The feed per revolution the end edges cut at `rpm`, m: `N` times the
     /// tip's descent over the last tooth period `60/(N·|rpm|)` (the module's
-    /// doc); 0 with the spindle standing.
-    #[inline]
+    /// doc); 0 with the spindle standing. Always inlined: every tick near the
+    /// stock calls it, drilling or not, and as a call of its own (compiled
+    /// without the AVX2 of its caller) its `floor` was a call into libm.
+    #[inline(always)]
     pub fn feed_per_rev(&mut self, rpm: f64) -> f64 {
         if rpm == 0.0 || !rpm.is_finite() {
             return 0.0;

@@ -84,8 +84,10 @@ impl Engagement {
     /// axis at `(x, y)` and tip at `z_tip`; `cos_a = cos α` (see above).
     // The tool position, tooth direction and engagement angle are the inputs of
     // the probe geometry; bundling them would only add a struct on the hot path.
+    // Always inlined: the teeth of `CuttingProcess::split_avx2` called it (a call
+    // for each tooth of each sub-step that cuts).
     #[allow(clippy::too_many_arguments)]
-    #[inline]
+    #[inline(always)]
     pub fn depth(
         &self,
         stock: &Stock,

@@ -207,21 +207,11 @@ pub struct JobSim {
     helper: Option<helper::Helper>,
 }
 
-fn check_xyz(name: &str, a: &[f64], n: usize, first: usize) -> Result<()> {
-    if a.len() != 3 * n {
-        return Err(Error::input(
-            name,
-            format!(
-                "must have shape (n, 3) with n = {n}, got {} values",
-                a.len()
-            ),
-        ));
-    }
-    // A reduction without early exit (this runs over every setpoint of every
-    // chunk): `v · 0` is ±0 for a finite `v` and NaN for an infinity or a NaN,
-    // so the sums are finite exactly when every value is; eight independent
-    // sums vectorise (a fold of `is_finite` flags did not). The scan that
-    // names the bad value runs only after it fails.
+/// Whether every value of `a` is finite. A reduction without early exit (this
+/// runs over every setpoint of every chunk): `v · 0` is ±0 for a finite `v` and
+/// NaN for an infinity or a NaN, so the sums are finite exactly when every value
+/// is; eight independent sums vectorise (a fold of `is_finite` flags did not).
+fn all_finite(a: &[f64]) -> bool {
     let mut sums = [0.0f64; 8];
     let chunks = a.chunks_exact(8);
     let tail = chunks.remainder();
@@ -233,7 +223,23 @@ fn check_xyz(name: &str, a: &[f64], n: usize, first: usize) -> Result<()> {
     for (s, v) in sums.iter_mut().zip(tail) {
         *s += v * 0.0;
     }
-    if !sums.iter().sum::<f64>().is_finite() {
+    sums.iter().sum::<f64>().is_finite()
+}
+
+/// That `a` has the shape (n, 3) and, unless `known_finite`, finite values (the
+/// error names the first that is not, its row counted from `first`: the scan
+/// that finds it runs only after [`all_finite`] failed).
+fn check_xyz(name: &str, a: &[f64], n: usize, first: usize, known_finite: bool) -> Result<()> {
+    if a.len() != 3 * n {
+        return Err(Error::input(
+            name,
+            format!(
+                "must have shape (n, 3) with n = {n}, got {} values",
+                a.len()
+            ),
+        ));
+    }
+    if !known_finite && !all_finite(a) {
         let k = a
             .iter()
             .position(|v| !v.is_finite())
@@ -360,7 +366,7 @@ impl JobSim {
                 format!("must have shape (m, 3), m ≥ 1, got {} values", path.len()),
             )));
         }
-        check_xyz("path", path, path.len() / 3, 0).map_err(as_input)?;
+        check_xyz("path", path, path.len() / 3, 0, false).map_err(as_input)?;
         if let Some(a) = initial_position.iter().position(|v| !v.is_finite()) {
             return Err(as_input(Error::input(
                 "initial_position",
@@ -502,12 +508,21 @@ impl JobSim {
     /// declared range, and no more ticks than the job has left. Row and
     /// sample numbers in the errors count from the job's first tick.
     pub fn check_chunk(&self, c: &JobChunk<'_>) -> Result<()> {
+        self.check_chunk_finite(c, false)
+    }
+
+    /// [`JobSim::check_chunk`], of setpoints known finite when `finite` (the
+    /// thread that sampled them ahead checked their values there,
+    /// [`PlanFeed::run_beside`]; their shapes are checked here): the same errors,
+    /// without this thread's pass over their values (nine a tick; 0.6 % of the
+    /// ticking thread on the six-minute pocket with cutting).
+    pub fn check_chunk_finite(&self, c: &JobChunk<'_>, finite: bool) -> Result<()> {
         let n = c.len();
         let k0 = self.k;
         self.check_room(n)?;
-        check_xyz("ref_pos", c.ref_pos, n, k0)?;
-        check_xyz("ref_vel", c.ref_vel, n, k0)?;
-        check_xyz("ref_acc", c.ref_acc, n, k0)?;
+        check_xyz("ref_pos", c.ref_pos, n, k0, finite)?;
+        check_xyz("ref_vel", c.ref_vel, n, k0, finite)?;
+        check_xyz("ref_acc", c.ref_acc, n, k0, finite)?;
         if c.path_index.len() != n {
             return Err(Error::input(
                 "path_index",
@@ -582,6 +597,25 @@ impl JobSim {
             return Ok(0);
         }
         self.check_chunk(c)?;
+        Ok(self.run_checked_idle(c, idle))
+    }
+
+    /// Advance through a chunk that [`JobSim::check_chunk`] passed, or through
+    /// the slices of one in order from the tick it was checked at (the binding
+    /// checks a chunk whole before any of it runs, then runs it in sub-chunks
+    /// between which it answers Ctrl-C: each slice's check repeated the whole
+    /// one's, ≈ 1 % of the ticking thread on a job with cutting). Every check is
+    /// sample by sample, so a passed chunk's slices pass theirs. Returns the ticks
+    /// run (fewer, or 0, once a fault stopped the run).
+    pub fn run_checked(&mut self, c: &JobChunk<'_>) -> usize {
+        if self.stopped {
+            return 0;
+        }
+        self.run_checked_idle(c, &mut || false)
+    }
+
+    /// [`JobSim::run_chunk_idle`] after its check.
+    fn run_checked_idle(&mut self, c: &JobChunk<'_>, idle: &mut dyn FnMut() -> bool) -> usize {
         let start = self.k;
         if self.cutting.is_none() && c.len() >= self.parallel_from && self.serial_for == 0 {
             let late = self.axis_passes(c, idle);
@@ -598,7 +632,7 @@ impl JobSim {
             self.serial_for = self.serial_for.saturating_sub(1);
             self.ticks_dispatch(c);
         }
-        Ok(self.k - start)
+        self.k - start
     }
 
     /// The serial ticks of a checked chunk, compiled for AVX2 where the CPU has it.
@@ -1137,6 +1171,26 @@ mod tests {
     use super::*;
     use crate::params::fixtures;
 
+    /// `all_finite`'s sums against the values' `is_finite`, one by one: arrays
+    /// of every length up to 40 (a tail of each length after the groups of
+    /// eight), clean or with one value of each kind not finite anywhere.
+    #[test]
+    fn all_finite_is_every_value_finite() {
+        let mut rng = crate::rng::Rng::new(17);
+        for len in 0..40 {
+            let clean: Vec<f64> = (0..len).map(|_| 1e300 * rng.normal()).collect();
+            assert!(all_finite(&clean));
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                for k in 0..len {
+                    let mut a = clean.clone();
+                    a[k] = bad;
+                    let each = a.iter().all(|v| v.is_finite());
+                    assert_eq!(all_finite(&a), each, "len {len} at {k}");
+                }
+            }
+        }
+    }
+
     /// The Python binding holds a `JobSim` inside an object the interpreter allocates
     /// 16-aligned (`PyObject_Malloc`); a stricter alignment (an over-aligned field held
     /// inline, as `AxisPass`'s 128 was until session 13) lets the compiler use aligned
@@ -1464,36 +1518,46 @@ mod tests {
             ..cutter(&cp)
         };
         let x0 = [pos[0], pos[1], pos[2]];
-        let run = |sizes: &[usize]| {
+        // Slices each checked (`run_chunk`), or the chunk checked whole first
+        // and its slices run unchecked (`run_checked`, as the binding does).
+        let run = |sizes: &[usize], checked_whole: bool| {
             let mut sim = JobSim::new(&p, rate, &path, n, 7, 3, x0).unwrap();
             sim.set_cutting(&cp, &[cutter(&cp), second], &p, RpmRange::of(&rpm).unwrap())
                 .unwrap();
+            if checked_whole {
+                sim.check_chunk(&chunk).unwrap();
+            }
             let (mut a, mut i) = (0, 0);
             while a < n {
                 let b = n.min(a + sizes[i % sizes.len()]);
-                sim.run_chunk(&chunk.slice(a, b)).unwrap();
+                if checked_whole {
+                    sim.run_checked(&chunk.slice(a, b));
+                } else {
+                    sim.run_chunk(&chunk.slice(a, b)).unwrap();
+                }
                 (a, i) = (b, i + 1);
             }
             assert!(sim.completed());
             sim
         };
-        let one = run(&[n]);
+        let one = run(&[n], false);
         let cut = one.cutting.as_ref().unwrap();
         assert_eq!(cut.process.cutters().1, 1, "the tool changed");
-        let many = run(&[1, 7, 999, 4096, 2]);
         let summary = one.cutting_summary().unwrap();
         assert!(summary.removed_volume_m3 > 0.0, "the tool cut");
-        assert_eq!(
-            format!("{:?}", one.metrics()),
-            format!("{:?}", many.metrics())
-        );
-        assert_eq!(one.max_contour_error(), many.max_contour_error());
-        assert_eq!(one.faults(), many.faults());
-        assert_eq!(
-            format!("{summary:?}"),
-            format!("{:?}", many.cutting_summary().unwrap())
-        );
-        assert_eq!(one.recording(), many.recording());
+        for many in [true, false].map(|whole| run(&[1, 7, 999, 4096, 2], whole)) {
+            assert_eq!(
+                format!("{:?}", one.metrics()),
+                format!("{:?}", many.metrics())
+            );
+            assert_eq!(one.max_contour_error(), many.max_contour_error());
+            assert_eq!(one.faults(), many.faults());
+            assert_eq!(
+                format!("{summary:?}"),
+                format!("{:?}", many.cutting_summary().unwrap())
+            );
+            assert_eq!(one.recording(), many.recording());
+        }
         assert_eq!(one.recording().cutting_force.len(), 3 * n.div_ceil(7));
         // A speed beyond the declared range: an error naming the job's sample.
         let mut sim = JobSim::new(&p, rate, &path, n, 7, 3, x0).unwrap();

@@ -11,9 +11,11 @@ table").
 from __future__ import annotations
 
 import math
-from collections.abc import Collection, Iterable
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
 
 #: CSV columns in order: (name, unit).
 COLUMNS: tuple[tuple[str, str], ...] = (
@@ -41,21 +43,50 @@ COLUMNS: tuple[tuple[str, str], ...] = (
 )
 
 
-def _rounded(values: Iterable[float]) -> list[float]:
+#: ``10**j`` as doubles for ``0 ≤ j ≤ 22``, each exact (``10**j = 2**j · 5**j`` and
+#: ``5**22 < 2**53``; an int's conversion is correctly rounded, so exact when it can be).
+_POW10 = np.array([float(10**j) for j in range(23)])
+
+
+def _rounded(values: Sequence[float] | np.ndarray) -> list[float]:
     """Each value rounded to 6 significant digits (deterministic reports); never NaN.
 
     A zero is kept as it is (most of a table's cells: a rapid's, a line that did not cut;
     the sign kept as the format would give it, without the string), a non-finite value
-    becomes 0. ``'%.6g' % v`` is the same conversion as ``format(v, '.6g')`` (both are
-    CPython's ``PyOS_double_to_string(v, 'g', 6)``; the same string for 2.8 million doubles
-    of every exponent, subnormals and ties) without the ``__format__`` call and its spec
-    parsing. One comprehension a column, not a call a cell: a table rounds tens of thousands
-    of cells (the six-minute pocket's 1864 lines: 33 000), and the calls were a fifth of
-    its time."""
-    isfinite = math.isfinite
-    # printf-style on purpose: the cheaper spelling of the same conversion (docstring).
-    return [float(v) if v == 0.0 else float("%.6g" % v) if isfinite(v) else 0.0  # noqa: UP031
-            for v in values]
+    becomes 0, any other value ``v`` becomes ``float('%.6g' % v)``: the double nearest the
+    decimal of ``v`` rounded to six significant digits (``'%.6g' % v`` is CPython's
+    ``PyOS_double_to_string(v, 'g', 6)``, the same as ``format(v, '.6g')``).
+
+    A whole column at once in numpy, exact: with ``e = ⌊log₁₀|v|⌋`` and ``k = 5 − e``,
+    ``y = v·10^k`` (``v / 10^−k`` for ``k < 0``: one correctly rounded operation on exact
+    operands, ``10^j`` being exact for ``j ≤ 22``) is within half an ulp of the real
+    ``v·10^k``, at most ``2⁻³⁴ ≈ 5.8e-11`` below ``10⁶ < 2²⁰``. So where
+    ``10⁵ ≤ |y| < 10⁶`` (the six digits are ``y``'s integer part) and ``y``'s fraction is
+    more than ``1e-9`` from ½ (no tie nor near-tie to decide), ``N = rint(y)`` is the
+    real value rounded to its six digits, the format's digits, and ``N / 10^k`` (``N·10^−k``),
+    again one correctly rounded operation on exact operands, is the double nearest
+    ``N·10⁻ᵏ``: the parsed string's value. Everywhere else (a near-tie, ``log₁₀`` off by one
+    at a power of ten, ``|k| > 22``: subnormals, magnitudes above 10²⁷) the value takes the
+    format itself, a handful of a table's cells. The per-value format was a third of the
+    table's time (the six-minute pocket's 1865 lines × 18 columns)."""
+    a = np.asarray(values, dtype=np.float64)
+    v = np.where(np.isfinite(a), a, 0.0)
+    mag = np.abs(v)
+    nonzero = mag > 0.0
+    with np.errstate(divide="ignore"):
+        k = 5.0 - np.floor(np.log10(np.where(nonzero, mag, 1.0)))
+    cand = nonzero & (np.abs(k) <= 22.0)
+    p = _POW10[np.where(cand, np.abs(k), 0.0).astype(np.intp)]
+    up = k >= 0.0
+    y = np.where(up, v * p, v / p)
+    n = np.rint(y)
+    ay = np.abs(y)
+    exact = cand & (ay >= 1e5) & (ay < 1e6) & (np.abs(y - np.floor(y) - 0.5) > 1e-9)
+    out: list[float] = np.where(exact, np.where(up, n / p, n * p), v).tolist()
+    for i in np.flatnonzero(nonzero & ~exact).tolist():
+        # printf-style on purpose: the cheaper spelling of the same conversion (docstring).
+        out[i] = float("%.6g" % out[i])  # noqa: UP031
+    return out
 
 
 #: The last table's rows before the chatter column, with each row's (chatter, judged):

@@ -1127,6 +1127,12 @@ class Machine:
         """The complete configuration as plain Python data (a copy)."""
         return _copy_plain(self._cfg)
 
+    def section(self, name: str) -> Any:
+        """One top-level section (``"servo"``, ``"tool"``, ...) as plain Python data (a
+        copy): ``to_dict()[name]`` without copying the rest of the machine (a job reads a
+        dozen sections a value or two at a time; the whole copy is ≈ 360 nodes)."""
+        return _copy_plain(self._cfg[name])
+
     def axis_dict(self, axis: str) -> dict[str, Any]:
         """One axis's sections (motor, coupling, ...), as the core's binding takes them."""
         if axis not in AXES:

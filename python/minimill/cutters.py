@@ -87,7 +87,7 @@ def own_entry(program: Program | None, number: int) -> Tool | None:
 
 def section(machine: Machine, entry: Tool | None) -> dict[str, Any]:
     """The machine's ``tool`` section (SI) with the geometry of table entry ``entry``."""
-    tool = machine.to_dict()["tool"]
+    tool = machine.section("tool")
     if entry is None or not entry.diameter_mm:
         return tool
     tool["diameter_m"] = entry.diameter_mm * 1e-3
@@ -108,7 +108,7 @@ def radius_and_length_mm(machine: Machine, program: Program | None,
                          moves: list[Any]) -> tuple[np.ndarray, np.ndarray]:
     """Per move (anything with ``.tool``), the radius and the length of its cutter, mm:
     the tool tip of a move ending at machine Z ``z`` is at ``z − length``."""
-    machine_r = 0.5 * machine.to_dict()["tool"]["diameter_m"] * 1e3
+    machine_r = 0.5 * machine.section("tool")["diameter_m"] * 1e3
     of: dict[int, tuple[float, float]] = {}
     for n in {m.tool for m in moves}:
         e = own_entry(program, n)
@@ -174,7 +174,7 @@ def _name(number: int, entry: Tool | None) -> str:
 
 
 def _machine_name(machine: Machine) -> str:
-    t = machine.to_dict()["tool"]
+    t = machine.section("tool")
     return f"the machine's tool (Ø{t['diameter_m'] * 1e3:g} mm, {t['teeth']} teeth)"
 
 
@@ -197,13 +197,12 @@ def tool_mode_warnings(program: Program, machine: Machine) -> list[str]:
     (and every table cutter's mode scaled from it)."""
     from minimill.config import AXIS_SCHEMA, tool_bending_mode
 
-    cfg = machine.to_dict()
-    if not cfg["cutting"]["enabled"]:
+    if not machine.section("cutting")["enabled"]:
         return []
     modal = [a for a in ("x", "y") if machine.axis_dict(a)["compliance"]["model"] == "modal"]
     if not modal:
         return []
-    tool = cfg["tool"]
+    tool = machine.section("tool")
     out = []
     keys = ("stiffness_n_per_m", "mass_kg", "damping_n_s_per_m")
     comp = machine.axis_dict(modal[0])["compliance"]
@@ -237,7 +236,7 @@ def _table_warnings(program: Program, machine: Machine) -> list[str]:
         named = ", ".join(f"T{u.number} lines {u.first_line}-{u.last_line}" for u in bare)
         out.append(f"the tool table gives no diameter for {named}: these cuts are simulated "
                    f"with {_machine_name(machine)}")
-    t = machine.to_dict()["tool"]
+    t = machine.section("tool")
     partial = [u for u in uses if (e := own_entry(program, u.number)) is not None
                and (e.teeth is None or e.flute_length_mm is None)]
     if partial:

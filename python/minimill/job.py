@@ -141,14 +141,14 @@ def cutting_config(machine: Machine, program: Program | None = None) -> dict[str
     bending mode ``axes.*.compliance`` is: the core scales each cutter's mode from it by
     the beam formulas (``Cutter::scaled_mode`` in ``cutting/tool.rs``).
     """
-    cfg = machine.to_dict()
-    out = {k: cfg[k] for k in ("tool", "material", "stock", "cutting", "drilling", "spindle")}
+    out = {k: machine.section(k) for k in ("tool", "material", "stock", "cutting", "drilling",
+                                           "spindle")}
     # The program's cutters (minimill.cutters): the per-tick ``cutter`` indexes them.
     cutter_set = cutters.cutter_set(machine, program)
     out["cutters"] = cutter_set.config()
     lo, hi = workpiece.stock_work_mm(machine, program)
     w = machine.work_offset_mm
-    stock = dict(cfg["stock"])
+    stock = dict(out["stock"])
     for i, a in enumerate(AXES):
         stock[f"{a}_min_m"] = (lo[i] + w[i]) * 1e-3
         stock[f"{a}_max_m"] = (hi[i] + w[i]) * 1e-3
@@ -254,7 +254,7 @@ def recording_interval(machine: Machine, total_ticks: int) -> int:
     """Ticks between recorded samples: the recording rate, coarsened when a job
     would record more than ``recording.max_samples`` rows (a long job keeps its
     memory bounded; the metrics are taken at every tick regardless)."""
-    rec = machine.to_dict()["recording"]
+    rec = machine.section("recording")
     every = max(1, round(machine.servo_rate_hz / rec["rate_hz"]))
     return max(every, math.ceil(total_ticks / rec["max_samples"]))
 
@@ -279,7 +279,7 @@ def settling(raw: dict[str, Any], machine: Machine, planned_s: float) -> dict[st
     and the cycle time is the end of the simulated run.
     """
     s = raw["signals"]
-    tol = machine.to_dict()["servo"]["in_position_tolerance_m"]
+    tol = machine.section("servo")["in_position_tolerance_m"]
     t = np.asarray(s["t"])
     end = float(raw["simulated_time_s"])
     if not raw.get("completed", True) or len(t) == 0:
@@ -388,7 +388,7 @@ def run_job(
         return _not_simulated(program, motion, machine, lines)
     n = motion.n_samples
     # After the program the setpoint holds still while the axes settle into position.
-    tail = max(1, round(machine.to_dict()["servo"]["settle_timeout_s"] * machine.servo_rate_hz))
+    tail = max(1, round(machine.section("servo")["settle_timeout_s"] * machine.servo_rate_hz))
     total = n + tail
     record_every = recording_interval(machine, total)
     per_move = move_columns(machine, program)

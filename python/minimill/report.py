@@ -75,7 +75,7 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
     lines = lines or []
     axes: dict[str, dict[str, Any]] = {}
     warnings: list[str] = list(program.warnings)  # what the interpreter assumed or ignored
-    overspeed = overspeed_warning(program, machine.to_dict()["spindle"]["rated_speed_rpm"])
+    overspeed = overspeed_warning(program, machine.section("spindle")["rated_speed_rpm"])
     if overspeed is not None:
         warnings.append(overspeed)
     simulated_s = raw.get("simulated_time_s", raw.get("cycle_time_s"))
@@ -123,7 +123,7 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
             # Side cutting (beyond the time the tip only drilled), but never for one whole
             # window (the tool broke, the cuts are short): no spectrum, so the monitor cannot
             # say "no chatter".
-            window = machine.to_dict()["cutting"]["chatter_window_s"]
+            window = machine.section("cutting")["chatter_window_s"]
             chatter["note"] = (
                 f"{NOT_JUDGED}: {NO_WINDOW}: no cut lasted one monitor window ({window:g} s, "
                 "cutting.chatter_window_s), so no spectrum was taken; the lobes "
@@ -148,7 +148,6 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
         from minimill.cutting_table import LineTable, line_warnings
         from minimill.operations import cycle_lines, operations
 
-        cfg = machine.to_dict()
         judged = chatter_column_judged(machine, chatter)
         table = LineTable.from_core((raw.get("cutting") or {}).get("lines"), lines,
                                     chatter_assessed=judged)
@@ -156,7 +155,7 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
             cutting["worst_lines"] = table.worst(10)
         # a cycle line whose rapid crashed is named as a crash, not judged as a cut
         crashed = cycle_rapid_cuts(raw.get("signals") or {}, trajectory, program, machine)
-        warnings += line_warnings(table, cfg["tool"], cfg["spindle"],
+        warnings += line_warnings(table, machine.section("tool"), machine.section("spindle"),
                                   programmed_cut_lines(program) - set(crashed))
         for check in (rapid_cut_warning(table.rows, program),
                       cycle_rapid_cut_warning(crashed),
@@ -174,9 +173,9 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
             warnings.append(beyond)
     completed = bool(raw.get("completed", True))
     if completed and not raw.get("settled", True):
-        tol = machine.to_dict()["servo"]["in_position_tolerance_m"] * 1e6
+        tol = machine.section("servo")["in_position_tolerance_m"] * 1e6
         warnings.append(f"the axes were not within {tol:g} µm of the program's end point "
-                        f"{machine.to_dict()['servo']['settle_timeout_s']:g} s after it")
+                        f"{machine.section('servo')['settle_timeout_s']:g} s after it")
     stable = completed and not any(f["kind"] in ("divergence", "hard_stop") for f in faults)
     return _chatter_out_of_range(assess({
         "program": program.source,

@@ -270,7 +270,7 @@ def uncut_passage_warning(rows: list[dict[str, Any]], program: Program,
     all); on the machine the edge rubs (ploughs) there and burns."""
     from minimill import cutters
 
-    h_min_mm = float(machine.to_dict()["cutting"]["min_chip_thickness_m"]) * 1e3
+    h_min_mm = float(machine.section("cutting")["min_chip_thickness_m"]) * 1e3
     passed = {r["line"]: r for r in rows if r["removed_volume_mm3"] > 0}
     if not passed or h_min_mm <= 0:
         return None

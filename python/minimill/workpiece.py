@@ -95,8 +95,7 @@ def stock_work_mm(machine: Any, program: Program | None = None) -> tuple[np.ndar
     the work offset comes off, and each cutter's length (the tip is that far
     below the spindle, ``minimill.cutters``).
     """
-    cfg = machine.to_dict()
-    st = cfg["stock"]
+    st = machine.section("stock")
     lo = np.array([st[f"{a}_min_m"] for a in AXES]) * 1e3
     hi = np.array([st[f"{a}_max_m"] for a in AXES]) * 1e3
     if not st.get("from_program") or program is None:
@@ -133,8 +132,7 @@ def stock_warnings(program: Program, machine: Any) -> list[str]:
     the same place. A program whose cutting moves never go below the top cuts
     nothing at all. Both leave the stock uncut where the program means to cut.
     """
-    cfg = machine.to_dict()
-    if not cfg["cutting"]["enabled"]:
+    if not machine.section("cutting")["enabled"]:
         return []
     moves = [m for m in program.moves if m.kind in ("feed", "arc_cw", "arc_ccw")
              and m.spindle_rpm != 0.0]

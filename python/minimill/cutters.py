@@ -105,17 +105,17 @@ def section(machine: Machine, entry: Tool | None) -> dict[str, Any]:
 
 
 def radius_and_length_mm(machine: Machine, program: Program | None,
-                         moves: list[Any]) -> tuple[np.ndarray, np.ndarray]:
-    """Per move (anything with ``.tool``), the radius and the length of its cutter, mm:
-    the tool tip of a move ending at machine Z ``z`` is at ``z − length``."""
+                         tools: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    """Per move (its tool number in ``tools``), the radius and the length of its cutter,
+    mm: the tool tip of a move ending at machine Z ``z`` is at ``z − length``."""
     machine_r = 0.5 * machine.section("tool")["diameter_m"] * 1e3
     of: dict[int, tuple[float, float]] = {}
-    for n in {m.tool for m in moves}:
+    for n in set(tools):
         e = own_entry(program, n)
         of[n] = (0.5 * e.diameter_mm, e.length_mm) if e is not None and e.diameter_mm \
             else (machine_r, 0.0)
-    r = np.array([of[m.tool][0] for m in moves], dtype=float)
-    length = np.array([of[m.tool][1] for m in moves], dtype=float)
+    r = np.array([of[n][0] for n in tools], dtype=float)
+    length = np.array([of[n][1] for n in tools], dtype=float)
     return r, length
 
 

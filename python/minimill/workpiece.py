@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from minimill import cutters
+from minimill.gcode.moves import KIND_CODE, MoveTable
 from minimill.program import Move, Program
 
 AXES = ("x", "y", "z")
@@ -79,6 +80,29 @@ def swept_boxes(moves: list[Move]) -> tuple[np.ndarray, np.ndarray]:
     return lo, hi
 
 
+def _table_cuts(table: MoveTable) -> tuple[np.ndarray, np.ndarray, list[int], list[int]] | None:
+    """What :func:`stock_warnings` reads of the feed and arc moves with the spindle turning,
+    from a table program's columns (``program.move_table``) without building a `Move` per
+    line (``program.moves`` would: 2.3 ms of the six-minute pocket's 1865 lines, and the
+    job reads no move besides): their swept boxes (mm), cutters and source lines. The same
+    numbers as the `Move` objects (``MoveTable.to_moves``): each move starts at the
+    previous one's end, the modal state is its run's. None if one of them is an arc: its
+    box is `_arc_box`'s, of the `Move`."""
+    rec = table.columns()
+    run_of, states = table.states()
+    code = rec[:, 0]
+    turning = np.array([s.spindle_rpm != 0.0 for s in states], dtype=bool)[run_of]
+    cut = turning & ((code == KIND_CODE["feed"]) | (code == KIND_CODE["arc_cw"])
+                     | (code == KIND_CODE["arc_ccw"]))
+    if (cut & (code != KIND_CODE["feed"])).any():
+        return None
+    end = rec[:, 1:4]
+    start = np.concatenate([np.asarray([table.start], dtype=float), end[:-1]])[: len(end)]
+    tools = np.array([s.tool for s in states], dtype=np.int64)[run_of]
+    return (np.minimum(start[cut], end[cut]), np.maximum(start[cut], end[cut]),
+            tools[cut].tolist(), rec[cut, 5].astype(np.int64).tolist())
+
+
 def lines_text(lines: list[int], limit: int = 5) -> str:
     """Line numbers for a message: the first ``limit``, then how many more."""
     shown = ", ".join(str(n) for n in lines[:limit])
@@ -106,7 +130,7 @@ def stock_work_mm(machine: Any, program: Program | None = None) -> tuple[np.ndar
     w = np.array(machine.work_offset_mm)
     c_lo, c_hi = swept_boxes(cuts)
     # Each cut by its own cutter: its radius around the path, its tip its length below.
-    radius, length = cutters.radius_and_length_mm(machine, program, cuts)
+    radius, length = cutters.radius_and_length_mm(machine, program, [m.tool for m in cuts])
     c_lo, c_hi = c_lo - w, c_hi - w
     c_lo[:, 2] -= length
     c_hi[:, 2] -= length
@@ -134,15 +158,19 @@ def stock_warnings(program: Program, machine: Any) -> list[str]:
     """
     if not machine.section("cutting")["enabled"]:
         return []
-    moves = [m for m in program.moves if m.kind in ("feed", "arc_cw", "arc_ccw")
-             and m.spindle_rpm != 0.0]
-    if not moves:
+    table = getattr(program, "move_table", None)
+    cuts = _table_cuts(table) if table is not None else None
+    if cuts is None:
+        moves = [m for m in program.moves if m.kind in ("feed", "arc_cw", "arc_ccw")
+                 and m.spindle_rpm != 0.0]
+        cuts = (*swept_boxes(moves), [m.tool for m in moves], [m.line for m in moves])
+    lo, hi, tools, move_lines = cuts
+    if not move_lines:
         return []
     w = np.array(machine.work_offset_mm)
     lo_s, hi_s = stock_work_mm(machine, program)
     lo_s, hi_s = lo_s + w, hi_s + w
-    radius, length = cutters.radius_and_length_mm(machine, program, moves)
-    lo, hi = swept_boxes(moves)
+    radius, length = cutters.radius_and_length_mm(machine, program, tools)
     lo[:, 2] -= length  # the tool tip
     hi[:, 2] -= length
     below = lo[:, 2] < hi_s[2]
@@ -157,7 +185,7 @@ def stock_warnings(program: Program, machine: Any) -> list[str]:
     air = below & ~over
     if not air.any():
         return []
-    lines = sorted({m.line for m, a in zip(moves, air, strict=True) if a})
+    lines = sorted({n for n, a in zip(move_lines, air, strict=True) if a})
     return [f"{int(air.sum())} of {int(below.sum())} cutting moves below the stock's top run "
             f"outside the stock (line{'s' if len(lines) > 1 else ''} {lines_text(lines)}): they cut air and leave the stock "
             f"uncut there; {where} (stock: from_program sizes it from the program)"]

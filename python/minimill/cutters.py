@@ -275,6 +275,8 @@ def tool_at_lines(program: Program) -> dict[int, int]:
     """The tool in the spindle on each source line that moves (last move of the line)."""
     if program.move_count() == 0:
         return {}
-    line = np.asarray(program.columns().line)
-    tool = np.asarray(program.state_column("tool"), dtype=np.int64)
-    return {int(n): int(t) for n, t in zip(line, tool, strict=True)}
+    line = np.asarray(program.columns().line, dtype=np.int64).tolist()
+    tool = np.asarray(program.state_column("tool"), dtype=np.int64).tolist()
+    # Python ints in bulk (tolist), not an int() of a numpy scalar per move; later moves of a
+    # line overwrite earlier ones as the loop did.
+    return dict(zip(line, tool, strict=True))

@@ -284,7 +284,7 @@ def uncut_passage_warning(rows: list[dict[str, Any]], program: Program,
     top_feed, top_rpm = np.zeros(lines.size), np.zeros(lines.size)
     np.maximum.at(top_feed, at, feed[fed])
     np.maximum.at(top_rpm, at, rpm[fed])
-    row_of = {int(ln): k for k, ln in enumerate(lines)}
+    row_of = {ln: k for k, ln in enumerate(lines.tolist())}  # Python ints in bulk
     tools = cutters.tool_at_lines(program)
     teeth_of: dict[int, int] = {}
     named: list[tuple[int, float, float, int, float, float]] = []

@@ -154,6 +154,28 @@ pub struct Recording {
     pub cutting_force: Vec<f64>,
 }
 
+impl Recording {
+    /// The reserved columns' pages faulted in on a second thread ([`crate::prefault`]),
+    /// ahead of the ticks that fill them; the handle to join before they can move.
+    fn prefault(&self) -> Option<std::thread::JoinHandle<()>> {
+        let mut spans = crate::prefault::Spans::default();
+        for v in [
+            &self.t,
+            &self.commanded,
+            &self.actual,
+            &self.encoder,
+            &self.current,
+            &self.voltage,
+            &self.contour_error,
+            &self.cutting_force,
+        ] {
+            spans.add(v);
+        }
+        spans.add(&self.line);
+        spans.populate()
+    }
+}
+
 /// Three-axis job simulation (see the module doc).
 #[derive(Debug)]
 pub struct JobSim {
@@ -175,6 +197,11 @@ pub struct JobSim {
     metrics: [AxisMetrics; 3],
     faults: Vec<Fault>,
     recording: Recording,
+    /// The recording's pages being faulted in on a second thread, started by the first
+    /// chunk (every column reserved by then) and joined before the recording is taken
+    /// or dropped ([`crate::prefault`]); `None` before the first chunk, `Some(None)`
+    /// once started (or not to be had).
+    prefault: Option<Option<std::thread::JoinHandle<()>>>,
     max_contour_error_m: f64,
     /// Time and source line of the largest contour error.
     max_contour_error_at: Option<(f64, i32)>,
@@ -422,6 +449,7 @@ impl JobSim {
             metrics: Default::default(),
             faults: Vec::new(),
             recording,
+            prefault: None,
             max_contour_error_m: 0.0,
             max_contour_error_at: None,
             max_drives_contour_error: None,
@@ -616,6 +644,9 @@ impl JobSim {
 
     /// [`JobSim::run_chunk_idle`] after its check.
     fn run_checked_idle(&mut self, c: &JobChunk<'_>, idle: &mut dyn FnMut() -> bool) -> usize {
+        if self.prefault.is_none() {
+            self.prefault = Some(self.recording.prefault());
+        }
         let start = self.k;
         if self.cutting.is_none() && c.len() >= self.parallel_from && self.serial_for == 0 {
             let late = self.axis_passes(c, idle);
@@ -1162,7 +1193,24 @@ impl JobSim {
 
     /// Take the recording out (leaves an empty one).
     pub fn take_recording(&mut self) -> Recording {
+        self.join_prefault();
         std::mem::take(&mut self.recording)
+    }
+
+    /// Wait for the recording's pages to be faulted in (the `prefault` thread).
+    fn join_prefault(&mut self) {
+        if let Some(Some(h)) = self.prefault.take() {
+            // A failed thread (none can panic there) changes no data.
+            let _ = h.join();
+        }
+        self.prefault = Some(None);
+    }
+}
+
+impl Drop for JobSim {
+    /// The prefaulting thread joined before the recording's buffers are freed.
+    fn drop(&mut self) {
+        self.join_prefault();
     }
 }
 

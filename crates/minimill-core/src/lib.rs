@@ -28,6 +28,7 @@ pub mod open_loop;
 pub mod oscillation;
 pub mod params;
 pub mod plant;
+pub mod prefault;
 pub mod rng;
 pub mod schema;
 pub mod switching;

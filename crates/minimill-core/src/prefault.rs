@@ -1,0 +1,125 @@
+//! The pages of a job's recording faulted in on a second thread (Linux
+//! `madvise(MADV_POPULATE_WRITE)`), ahead of the ticking thread that fills them.
+//!
+//! # Why
+//! A job's recording is tens of megabytes (the six-minute raster pocket at the default
+//! 1 kHz: ≈ 60 MB over its columns), reserved at the start and written by the ticking
+//! thread as the run goes. Each 4 KB page's first write is a page fault there: the
+//! kernel's time, ≈ 3.5 µs a fault on the benchmark's virtual machine (`ru_stime` over
+//! `ru_minflt`), ≈ 15 000 faults and ≈ 50 ms on the pocket. Faulted in by a second
+//! thread at the first chunk, in slices taken from every column in turn, the pages are
+//! there before the ticks reach them. (Huge pages, `MADV_HUGEPAGE`, made the faults
+//! fewer but the kernel's time longer; populating on the ticking thread itself saved
+//! nothing: the time is the kernel's per page, not the fault's entry.)
+//!
+//! Populating changes no byte a program can see: a page not yet present is given as
+//! the first write would get it (zeroed), a present page is left as it is, and the
+//! ticking thread's writes, before, during or after, stay. Not with `MINIMILL_THREADS=1`
+//! or one CPU, nor on another system, where the first writes fault as before.
+
+use std::thread::JoinHandle;
+
+/// A buffer under this is left alone (its faults cost less than a thread's start).
+const MIN_BYTES: usize = 1 << 20;
+/// Bytes of each buffer populated in turn: small enough that every column is ahead of
+/// the ticks early (the ticks fill ≈ 60 MB a second, the populating ≈ 1 GB).
+const SLICE: usize = 256 << 10;
+
+/// The spans `(start, bytes)` of buffers' reserved capacity to populate.
+#[derive(Debug, Default)]
+pub struct Spans(Vec<(usize, usize)>);
+
+impl Spans {
+    /// `v`'s reserved capacity, if at least [`MIN_BYTES`].
+    pub fn add<T>(&mut self, v: &Vec<T>) {
+        let bytes = v.capacity().saturating_mul(std::mem::size_of::<T>());
+        if bytes >= MIN_BYTES {
+            self.0.push((v.as_ptr() as usize, bytes));
+        }
+    }
+
+    /// Populate the spans on a new thread (see the module documentation); `None` where
+    /// there is nothing to do or no second thread to be had. The caller joins the
+    /// handle before the buffers can be freed or reallocated.
+    pub fn populate(self) -> Option<JoinHandle<()>> {
+        if self.0.is_empty()
+            || !cfg!(target_os = "linux")
+            || !crate::cutting::monitor_feed::MonitorFeed::threads_by_default()
+        {
+            return None;
+        }
+        std::thread::Builder::new()
+            .name("minimill-prefault".into())
+            .spawn(move || {
+                let mut off = 0;
+                while self.0.iter().any(|&(_, bytes)| off < bytes) {
+                    for &(start, bytes) in &self.0 {
+                        if off < bytes {
+                            populate(start + off, SLICE.min(bytes - off));
+                        }
+                    }
+                    off += SLICE;
+                }
+            })
+            .ok()
+    }
+}
+
+#[cfg(target_os = "linux")]
+fn populate(start: usize, bytes: usize) {
+    // SAFETY: `sysconf` reads a constant of the system.
+    let page = unsafe { libc::sysconf(libc::_SC_PAGESIZE) };
+    let Ok(page) = usize::try_from(page) else {
+        return;
+    };
+    if !page.is_power_of_two() {
+        return;
+    }
+    // The whole pages inside the range: `madvise` takes a page-aligned start.
+    let a = start.next_multiple_of(page);
+    let b = (start + bytes) & !(page - 1);
+    if b > a {
+        // SAFETY: `[a, b)` lies inside a buffer its owner keeps allocated until it has
+        // joined this thread (`Spans::populate`), rounded inwards to whole pages;
+        // MADV_POPULATE_WRITE faults in what is not present as a write would, and changes
+        // no byte of what is. A failure (an older kernel) changes nothing, so its result
+        // is not looked at.
+        unsafe {
+            libc::madvise(a as *mut libc::c_void, b - a, libc::MADV_POPULATE_WRITE);
+        }
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn populate(_start: usize, _bytes: usize) {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Buffers populated while a thread writes them hold what it wrote: every value,
+    /// written before, during and after the populating thread's run.
+    #[test]
+    fn populated_buffers_hold_what_is_written() {
+        let n = 3 << 20;
+        let mut a: Vec<f64> = Vec::with_capacity(n);
+        let mut b: Vec<u32> = Vec::with_capacity(n);
+        a.extend((0..1000).map(|k| k as f64));
+        let mut spans = Spans::default();
+        spans.add(&a);
+        spans.add(&b);
+        let handle = spans.populate();
+        // `extend` within the reserved capacity does not reallocate.
+        a.extend((1000..n).map(|k| k as f64 * 0.5 + 1.0));
+        b.extend((0..n as u32).map(|k| k ^ 0x5a5a));
+        if let Some(h) = handle {
+            h.join().unwrap();
+        }
+        assert!(a[..1000].iter().enumerate().all(|(k, &x)| x == k as f64));
+        assert!(a[1000..]
+            .iter()
+            .enumerate()
+            .all(|(k, &x)| x == (k + 1000) as f64 * 0.5 + 1.0));
+        assert!(b.iter().enumerate().all(|(k, &x)| x == k as u32 ^ 0x5a5a));
+    }
+}

@@ -1335,6 +1335,11 @@ impl CuttingProcess {
             mask0 = mask1;
         }
         self.force_history = f_hist;
+        // A mode rung down to nothing is set at rest ([`ToolMode::come_to_rest`]): at
+        // the tick's end, in free and full ticks alike (the same state either way).
+        for m in self.modes.iter_mut().flatten() {
+            m.come_to_rest();
+        }
         // Tooth 0's direction carried to the next tick's start ([`phasor`]): by the
         // tick's turn where the quiet test holds it for this Δθ, up to a quarter turn.
         if self.tick_turn.0 == dtheta && (self.n_sub as f64 * dtheta).abs() <= 0.5 * PI {

@@ -113,6 +113,12 @@ pub fn cubic_hold_maps(
     (g_s2 - g_s * 0.5, g_s3 - g_s * (1.0 / 6.0))
 }
 
+/// The deflection (m) and velocity (m/s) below which a mode is at rest
+/// ([`ToolMode::come_to_rest`]): 90 orders of magnitude below an atom, and 200 above
+/// the subnormal numbers (below 2.2·10⁻³⁰⁸), so that no product of the mode's
+/// step on the way (`Φ`'s entries reach `ω_n²δ ≈ 10⁵`) gets near them.
+pub const AT_REST: f64 = 1e-100;
+
 /// One mode, stepped by a fixed `δ`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ToolMode {
@@ -181,6 +187,24 @@ impl ToolMode {
     pub fn free_reach(&self) -> f64 {
         let (q, v) = (self.z[0], self.z[1]);
         (q * q + v * v * self.inv_w2).sqrt() * (1.0 + 1e-9)
+    }
+
+    /// The state set to exactly zero once it is below [`AT_REST`] (deflection and
+    /// velocity): the free mode's decay `e^{−ζω_n t}` would otherwise carry it into
+    /// the subnormal numbers, where every multiplication of its step takes a
+    /// microcode assist of ≈ 150 cycles on x86-64. The default tool's mode
+    /// (`ζω_n ≈ 1 400 /s`) got there about half a second after it left the cut, and a
+    /// free tick then cost ≈ 3 µs instead of ≈ 0.25 µs (the six-minute pocket's 1 s
+    /// settling tail 11 ms instead of 1.3 ms; every rapid, dwell or tool change
+    /// longer than that the same). Zero stays zero under `z ← Φz`. Nothing that
+    /// reads the state sees a difference: a deflection below 10⁻¹⁰⁰ m added to a sled
+    /// position rounds away (unless the sled is within 10⁻⁸⁴ m of the origin), and a
+    /// force's response `Γ F` swamps it likewise.
+    #[inline]
+    pub fn come_to_rest(&mut self) {
+        if self.z[0].abs() < AT_REST && self.z[1].abs() < AT_REST {
+            self.z = Vector2::zeros();
+        }
     }
 
     /// Advance one sub-step with no force: `z ← Φz`.

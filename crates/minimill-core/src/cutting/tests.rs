@@ -1171,6 +1171,71 @@ fn a_free_mode_stays_within_its_reach() {
     }
 }
 
+/// The tool's mode rings down to exactly zero after the cut, never through the
+/// subnormal numbers (where every step of it took ≈ 150 cycles more a
+/// multiplication): a 0.3 mm deep slot (below the lobes' limit) into the stock's
+/// edge on the default tool's mode in X and Y, then the tool lifted clear of the
+/// stock for 1.5 s of free ticks. Every tick's mode state is 0 or a normal number,
+/// and the mode is at rest (`z = 0`) when the closed-form free decay of its reach,
+/// `R e^{−ζω_n t}` with `|q̇| ≤ ω_n R`, has taken the velocity below
+/// [`mode::AT_REST`]: within 2 % of that time, and not before the deflection's bound.
+#[test]
+fn a_free_mode_comes_to_rest_without_subnormals() {
+    let modal = default_tool_mode();
+    let mode = modal_compliance(&modal);
+    let p = aluminium_job();
+    let (rpm, v, z) = (10_000.0, 0.01, 0.01 - 3e-4);
+    let x0 = -0.004;
+    let mut c =
+        CuttingProcess::new(&p, [&mode, &mode, &rigid()], SERVO, &[rpm], [x0, 0.0, z]).unwrap();
+    c.set_monitor_thread(false);
+    let cut_ticks = (0.3 * SERVO) as usize;
+    let lift = 0.02;
+    let (w, sigma) = (modal.omega_n(), modal.damping_ratio * modal.omega_n());
+    let state = |c: &CuttingProcess| c.modes[0].unwrap().z;
+    let (mut reach, mut rest_tick) = (0.0, None);
+    for k in 0..cut_ticks + (1.5 * SERVO) as usize {
+        let t = k as f64 / SERVO;
+        let x = x0 + v * t;
+        let zk = if k < cut_ticks { z } else { lift };
+        c.tick(
+            t,
+            7,
+            rpm,
+            &[x, 0.0, zk],
+            &[v, 0.0, 0.0],
+            &[x, 0.0, zk],
+            &[v, 0.0, 0.0],
+        );
+        for m in c.modes[..2].iter().flatten() {
+            for s in [m.z[0], m.z[1]] {
+                assert!(
+                    s == 0.0 || s.is_normal(),
+                    "tick {k}: a subnormal state {s:e}"
+                );
+            }
+        }
+        if k + 1 == cut_ticks {
+            reach = c.modes[0].unwrap().free_reach();
+            assert!(reach > 1e-9, "the slot rang the tool: {reach:e} m");
+        }
+        if k >= cut_ticks && rest_tick.is_none() && state(&c) == nalgebra::Vector2::zeros() {
+            rest_tick = Some(k + 1 - cut_ticks);
+        }
+    }
+    let rest_s = rest_tick.expect("the mode came to rest") as f64 / SERVO;
+    let velocity_bound_s = (w * reach / mode::AT_REST).ln() / sigma;
+    let deflection_bound_s = (reach / mode::AT_REST).ln() / sigma;
+    assert!(
+        rest_s >= deflection_bound_s,
+        "{rest_s} s < {deflection_bound_s} s"
+    );
+    assert!(
+        (rest_s / velocity_bound_s - 1.0).abs() < 0.02,
+        "{rest_s} s vs {velocity_bound_s} s"
+    );
+}
+
 /// (rpm, sled position, sled velocity) of one tick.
 type Step = (f64, [f64; 3], [f64; 3]);
 

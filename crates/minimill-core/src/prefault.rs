@@ -22,8 +22,16 @@ use std::thread::JoinHandle;
 /// A buffer under this is left alone (its faults cost less than a thread's start).
 const MIN_BYTES: usize = 1 << 20;
 /// Bytes of each buffer populated in turn: small enough that every column is ahead of
-/// the ticks early (the ticks fill ≈ 60 MB a second, the populating ≈ 1 GB).
-const SLICE: usize = 256 << 10;
+/// the ticks early (the ticks fill ≈ 60 MB a second, the populating ≈ 1 GB), and that
+/// the ticking thread is not held up by it: `madvise` holds the process's `mmap_lock`
+/// for reading while it populates a slice, and the ticking thread's `malloc` growing
+/// the heap (`brk`, ≈ 70 times on the pocket, most of them in its first chunk) waits
+/// for the lock's writing side until the slice is done. With 256 KB slices (≈ 0.11 ms
+/// each) the pocket's first chunk took 31–36 ms instead of 12–13 ms without the
+/// populating (214 waits of the ticking thread in `brk`, `perf record -e
+/// sched:sched_switch -g`); with 16 KB (4 pages, ≈ 15 µs) 15–19 ms (44 shorter waits),
+/// and the ≈ 3 800 calls cost the second thread ≈ 4 ms more.
+const SLICE: usize = 16 << 10;
 
 /// The spans `(start, bytes)` of buffers' reserved capacity to populate.
 #[derive(Debug, Default)]

@@ -59,42 +59,60 @@ impl Spans {
         std::thread::Builder::new()
             .name("minimill-prefault".into())
             .spawn(move || {
+                let Some(page) = page_size() else {
+                    return;
+                };
+                // Each buffer's whole pages `[a, b)` (`madvise` takes a page-aligned
+                // start), in slices that start on page boundaries. (Slices cut from the
+                // buffer's own start and each rounded inwards left out the page that
+                // straddled every boundary, for the ticks to fault: every 64th page
+                // with 256 KB slices, every fourth with 16 KB; 1 200 and 4 600 of the
+                // ticking thread's faults on the pocket.)
+                let slice = SLICE.next_multiple_of(page);
+                let pages: Vec<(usize, usize)> = self
+                    .0
+                    .iter()
+                    .map(|&(start, bytes)| {
+                        (start.next_multiple_of(page), (start + bytes) & !(page - 1))
+                    })
+                    .collect();
                 let mut off = 0;
-                while self.0.iter().any(|&(_, bytes)| off < bytes) {
-                    for &(start, bytes) in &self.0 {
-                        if off < bytes {
-                            populate(start + off, SLICE.min(bytes - off));
+                while pages.iter().any(|&(a, b)| a + off < b) {
+                    for &(a, b) in &pages {
+                        if a + off < b {
+                            populate(a + off, slice.min(b - a - off));
                         }
                     }
-                    off += SLICE;
+                    off += slice;
                 }
             })
             .ok()
     }
 }
 
+/// The system's page size, bytes; `None` if it is not a power of two.
 #[cfg(target_os = "linux")]
-fn populate(start: usize, bytes: usize) {
+fn page_size() -> Option<usize> {
     // SAFETY: `sysconf` reads a constant of the system.
-    let page = unsafe { libc::sysconf(libc::_SC_PAGESIZE) };
-    let Ok(page) = usize::try_from(page) else {
-        return;
-    };
-    if !page.is_power_of_two() {
-        return;
-    }
-    // The whole pages inside the range: `madvise` takes a page-aligned start.
-    let a = start.next_multiple_of(page);
-    let b = (start + bytes) & !(page - 1);
-    if b > a {
-        // SAFETY: `[a, b)` lies inside a buffer its owner keeps allocated until it has
-        // joined this thread (`Spans::populate`), rounded inwards to whole pages;
-        // MADV_POPULATE_WRITE faults in what is not present as a write would, and changes
-        // no byte of what is. A failure (an older kernel) changes nothing, so its result
-        // is not looked at.
-        unsafe {
-            libc::madvise(a as *mut libc::c_void, b - a, libc::MADV_POPULATE_WRITE);
-        }
+    let page = usize::try_from(unsafe { libc::sysconf(libc::_SC_PAGESIZE) }).ok()?;
+    page.is_power_of_two().then_some(page)
+}
+
+#[cfg(not(target_os = "linux"))]
+fn page_size() -> Option<usize> {
+    None
+}
+
+/// Fault in the pages `[a, a + bytes)` as writes would (`a` on a page boundary).
+#[cfg(target_os = "linux")]
+fn populate(a: usize, bytes: usize) {
+    // SAFETY: the pages lie inside a buffer its owner keeps allocated until it has
+    // joined this thread (`Spans::populate`, which takes its whole pages);
+    // MADV_POPULATE_WRITE faults in what is not present as a write would, and changes
+    // no byte of what is. A failure (an older kernel) changes nothing, so its result is
+    // not looked at.
+    unsafe {
+        libc::madvise(a as *mut libc::c_void, bytes, libc::MADV_POPULATE_WRITE);
     }
 }
 
@@ -104,6 +122,38 @@ fn populate(_start: usize, _bytes: usize) {}
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every whole page of a reserved buffer is resident once the populating thread
+    /// is done (the kernel's `mincore`), none left out between slices.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn every_whole_page_is_populated() {
+        let v: Vec<u8> = Vec::with_capacity((5 << 20) + 12_345);
+        let mut spans = Spans::default();
+        spans.add(&v);
+        let Some(handle) = spans.populate() else {
+            return; // one CPU or MINIMILL_THREADS=1: nothing is populated
+        };
+        handle.join().unwrap();
+        let page = page_size().unwrap();
+        let start = v.as_ptr() as usize;
+        let a = start.next_multiple_of(page);
+        let b = (start + v.capacity()) & !(page - 1);
+        let mut resident = vec![0u8; (b - a) / page];
+        // SAFETY: `[a, b)` is whole pages of `v`'s allocation, `resident` one byte a page.
+        let rc = unsafe { libc::mincore(a as *mut libc::c_void, b - a, resident.as_mut_ptr()) };
+        assert_eq!(rc, 0);
+        let missing: Vec<usize> = (0..resident.len())
+            .filter(|&i| resident[i] & 1 == 0)
+            .collect();
+        assert!(
+            missing.is_empty(),
+            "{} of {} pages not resident, first {:?}",
+            missing.len(),
+            resident.len(),
+            &missing[..missing.len().min(5)]
+        );
+    }
 
     /// Buffers populated while a thread writes them hold what it wrote: every value,
     /// written before, during and after the populating thread's run.

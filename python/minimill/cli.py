@@ -248,11 +248,30 @@ def _progress_bar(enabled: bool) -> Iterator[Callable[[float], None] | None]:
         yield None
         return
     from rich.console import Console
-    from rich.progress import BarColumn, Progress, TaskProgressColumn, TimeRemainingColumn
 
     started = time.monotonic()
+    console = Console(stderr=True)
+    if not (console.is_terminal or console.is_jupyter):
+        # stderr is a pipe or a file: rich's live display draws nothing there, and what a
+        # bar started after 1 s leaves is the one empty line its stop prints on a console
+        # that is not interactive. That line alone, without importing rich.progress and
+        # starting its refresh thread (≈ 6.5 ms of the CLI's time).
+        shown = False
+
+        def note(fraction: float) -> None:
+            nonlocal shown
+            shown = shown or time.monotonic() - started >= 1.0
+
+        try:
+            yield note
+        finally:
+            if shown and not console.is_interactive:
+                console.print()
+        return
+    from rich.progress import BarColumn, Progress, TaskProgressColumn, TimeRemainingColumn
+
     bar = Progress("simulating", BarColumn(), TaskProgressColumn(), TimeRemainingColumn(),
-                   console=Console(stderr=True), transient=True)
+                   console=console, transient=True)
     task: list[Any] = []
 
     def update(fraction: float) -> None:

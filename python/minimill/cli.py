@@ -5,6 +5,7 @@ done by the library modules, and errors in the user's input become one line
 from __future__ import annotations
 
 import contextlib
+import gc
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -143,6 +144,12 @@ def simulate_cmd(
         with _user_errors(target):
             check_out_dir(target)
     with _user_errors(job), _progress_bar(enabled=not as_json) as progress:
+        # The command owns its process, and what its imports made (≈ 29 k objects: modules,
+        # classes, functions) lives until the exit: out of the collector's sight, the
+        # collections during the job and the interpreter's final ones at the exit do not
+        # walk them again (the exit ≈ 35 → 11 ms). The library itself (run_job, `import
+        # minimill`) never does this: the caller's collector is the caller's.
+        gc.freeze()
         # A warning known before the first tick (a plan of many hours) is printed then,
         # on stderr as `parse`'s are, not only in the report at the end.
         result = run_job(job, m, progress=progress, gcode_options=options,

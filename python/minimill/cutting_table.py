@@ -10,6 +10,7 @@ table").
 
 from __future__ import annotations
 
+import heapq
 import math
 from collections.abc import Collection, Sequence
 from dataclasses import dataclass
@@ -145,7 +146,9 @@ class LineTable:
             f = math.sqrt(r["peak_force_x_n"] ** 2 + r["peak_force_y_n"] ** 2
                           + r["peak_force_z_n"] ** 2)
             return (bool(r["chatter"]), f, r["peak_power_w"])
-        return sorted(self.cutting_rows(), key=key, reverse=True)[:n]
+        # `sorted(..., reverse=True)[:n]` (ties in the table's order), without sorting all
+        # the lines: heapq documents nlargest as exactly that.
+        return heapq.nlargest(n, self.cutting_rows(), key=key)
 
     def to_csv(self) -> str:
         """The table as CSV text, a header of ``name [unit]`` columns."""

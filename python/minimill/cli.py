@@ -5,7 +5,9 @@ done by the library modules, and errors in the user's input become one line
 from __future__ import annotations
 
 import contextlib
+import copy
 import gc
+import sys
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -939,6 +941,23 @@ def optimize_cmd(
         raise typer.Exit(1)
 
 
+def app_for(args: list[str]) -> typer.Typer:
+    """The app that runs the command line ``args``: when the first names a command, the app
+    with that command alone.
+
+    Before it parses anything, typer builds a click command of every command it holds (each
+    function's signature and annotations read: ≈ 6 ms for this app's thirteen), and a run
+    uses one. The command's parsing, help and errors are its own (they name no other
+    command); anything else (``--help``, ``--version``, a misspelt command, none) gets the
+    whole app."""
+    chosen = [c for c in app.registered_commands if args and c.name == args[0]]
+    if not chosen:
+        return app
+    one = copy.copy(app)
+    one.registered_commands = chosen
+    return one
+
+
 def main() -> None:
     """Entry point of the `minimill` console script."""
-    app()
+    app_for(sys.argv[1:])()

@@ -11,12 +11,15 @@ import sys
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import typer
 
 from minimill.config import ConfigError, Machine
 from minimill.results import save_figure
+
+if TYPE_CHECKING:
+    from minimill.fail_on import Check
 
 app = typer.Typer(
     name="minimill",
@@ -125,13 +128,16 @@ def simulate_cmd(
 
     Exit status: 0 when the verdict is ok or warnings, 1 on faults (or a --fail-on check
     holding), 2 for bad input, 130 when interrupted."""
-    from minimill import fail_on as fo
-    from minimill import report_schema
     from minimill.job import run_job
     from minimill.report import render_text
 
-    checks: list[fo.Check] = []
+    checks: list[Check] = []
     if fail_on is not None:
+        # The checks' parser and the report's key list load with the option (≈ 1 ms of
+        # every run without it).
+        from minimill import fail_on as fo
+        from minimill import report_schema
+
         try:
             checks = fo.parse(fail_on, report_schema.keys())
         except fo.FailOnError as e:
@@ -166,7 +172,11 @@ def simulate_cmd(
             written = result.save(target, plots=True)
         if not as_json:
             typer.echo(f"wrote {target}/: {', '.join(w.name for w in written)}")
-    failed = fo.evaluate(checks, result.report)
+    failed: list[str] = []
+    if checks:
+        from minimill.fail_on import evaluate
+
+        failed = evaluate(checks, result.report)
     for line in failed:
         typer.echo(f"fail-on: {line}", err=True)
     if result.report["verdict"] == "faults" or failed:

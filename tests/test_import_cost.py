@@ -141,3 +141,32 @@ def test_a_users_blas_thread_count_is_kept() -> None:
     assert _threads_after_import(OMP_NUM_THREADS="2")["threads"] == 2
     # numpy imported before minimill: left as numpy loaded it.
     assert _threads_after_import(pre="import numpy")["threads"] > 1
+
+
+# The command line's own start (issue 13): `minimill simulate` with stderr on a pipe and no
+# option loads neither rich's live display (it draws nothing on a pipe), nor the placement
+# (no offset), nor the --fail-on parser, and typer builds the one command it runs.
+CLI_START = r"""
+import json, sys
+import typer.main
+built = []
+get_command = typer.main.get_command
+typer.main.get_command = lambda app: built.append(len(app.registered_commands)) or get_command(app)
+sys.argv = ["minimill", "simulate", sys.argv[1]]
+from minimill.cli import main
+try:
+    main()
+except SystemExit as e:
+    code = e.code
+unused = ("rich.progress", "rich.live", "minimill.placement", "minimill.fail_on",
+          "minimill.report_schema")
+print(json.dumps({"code": code, "loaded": [n for n in unused if n in sys.modules],
+                  "built": built}))
+"""
+
+
+def test_simulate_on_a_pipe_loads_no_live_display_placement_or_checks() -> None:
+    r = subprocess.run([sys.executable, "-c", CLI_START, str(ROOT / "gcode_samples" / "slot.nc")],
+                       capture_output=True, text=True, timeout=300, check=True)
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out == {"code": 0, "loaded": [], "built": [1]}

@@ -219,10 +219,11 @@ def _placed(job: Path, m: Machine, work_offset: str | None, fit: bool, quiet: bo
     """The machine with the job's work offset (``--work-offset``, ``--fit``; the program
     read with ``gcode_options``); the offset chosen by ``--fit`` is printed (on stderr
     with ``--json``)."""
-    from minimill.placement import parse_offset, place
-
     if work_offset is None and not fit:
         return m
+    # Loaded only to place the program (≈ 2 ms of every run without an offset).
+    from minimill.placement import parse_offset, place
+
     with _user_errors(job):
         offset = parse_offset(work_offset) if work_offset is not None else None
         placement = place(job, m, work_offset_mm=offset, fit=fit, gcode_options=gcode_options)

@@ -7,9 +7,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
-
 from minimill import cli
+from typer.testing import CliRunner
 
 ROOT = Path(__file__).resolve().parent.parent
 NAMES = [c.name for c in cli.app.registered_commands]

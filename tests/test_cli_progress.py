@@ -13,10 +13,9 @@ import time
 from collections.abc import Callable
 
 import pytest
+from minimill import cli
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TaskProgressColumn, TimeRemainingColumn
-
-from minimill import cli
 
 TICKS = [i / 20 for i in range(21)]
 

@@ -4,6 +4,7 @@ same arguments, the reference being typer's own app of every command."""
 
 from __future__ import annotations
 
+import gc
 from pathlib import Path
 
 import pytest
@@ -37,3 +38,12 @@ def test_anything_but_a_command_first_gets_the_whole_app(args: list[str]) -> Non
 def test_a_run_prints_what_the_whole_app_prints() -> None:
     whole, one = _both(["gcode", str(ROOT / "gcode_samples" / "slot.nc")])
     assert one == whole and whole[0] == 0 and whole[1]
+
+
+def test_the_app_run_in_another_process_leaves_its_collector_alone() -> None:
+    """Only the console script (`cli.main`) freezes the collector's objects: a process that
+    runs the app itself (here pytest's, through CliRunner) keeps its own."""
+    frozen = gc.get_freeze_count()
+    result = CliRunner().invoke(cli.app, ["simulate", str(ROOT / "gcode_samples" / "slot.nc")])
+    assert result.exit_code == 0, result.output
+    assert gc.get_freeze_count() == frozen

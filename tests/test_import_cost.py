@@ -145,7 +145,8 @@ def test_a_users_blas_thread_count_is_kept() -> None:
 
 # The command line's own start (issue 13): `minimill simulate` with stderr on a pipe and no
 # option loads neither rich's live display (it draws nothing on a pipe), nor the placement
-# (no offset), nor the --fail-on parser, and typer builds the one command it runs.
+# (no offset), nor the --fail-on parser, and typer builds the one command it runs; the
+# console script, which owns its process, froze its imports' objects (`cli.main`).
 CLI_START = r"""
 import json, sys
 import typer.main
@@ -160,8 +161,9 @@ except SystemExit as e:
     code = e.code
 unused = ("rich.progress", "rich.live", "minimill.placement", "minimill.fail_on",
           "minimill.report_schema")
+import gc
 print(json.dumps({"code": code, "loaded": [n for n in unused if n in sys.modules],
-                  "built": built}))
+                  "built": built, "frozen": gc.get_freeze_count() > 0}))
 """
 
 
@@ -169,4 +171,4 @@ def test_simulate_on_a_pipe_loads_no_live_display_placement_or_checks() -> None:
     r = subprocess.run([sys.executable, "-c", CLI_START, str(ROOT / "gcode_samples" / "slot.nc")],
                        capture_output=True, text=True, timeout=300, check=True)
     out = json.loads(r.stdout.strip().splitlines()[-1])
-    assert out == {"code": 0, "loaded": [], "built": [1]}
+    assert out == {"code": 0, "loaded": [], "built": [1], "frozen": True}

@@ -152,12 +152,6 @@ def simulate_cmd(
         with _user_errors(target):
             check_out_dir(target)
     with _user_errors(job), _progress_bar(enabled=not as_json) as progress:
-        # The command owns its process, and what its imports made (≈ 29 k objects: modules,
-        # classes, functions) lives until the exit: out of the collector's sight, the
-        # collections during the job and the interpreter's final ones at the exit do not
-        # walk them again (the exit ≈ 35 → 11 ms). The library itself (run_job, `import
-        # minimill`) never does this: the caller's collector is the caller's.
-        gc.freeze()
         # A warning known before the first tick (a plan of many hours) is printed then,
         # on stderr as `parse`'s are, not only in the report at the end.
         result = run_job(job, m, progress=progress, gcode_options=options,
@@ -971,4 +965,11 @@ def app_for(args: list[str]) -> typer.Typer:
 
 def main() -> None:
     """Entry point of the `minimill` console script."""
+    # The console script owns its process, and what its imports made (≈ 26 k objects:
+    # modules, classes, functions of numpy, typer, minimill) lives until the exit: out of
+    # the collector's sight, the collections during a job and the interpreter's final ones
+    # at the exit do not walk them again (the pocket's exit ≈ 32 → 12 ms). Here, not in a
+    # command: `app` run in another process (a test's CliRunner) leaves its collector
+    # alone, as the library (run_job, `import minimill`) always does.
+    gc.freeze()
     app_for(sys.argv[1:])()

@@ -5,15 +5,21 @@ done by the library modules, and errors in the user's input become one line
 from __future__ import annotations
 
 import contextlib
+import copy
+import gc
+import sys
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import typer
 
 from minimill.config import ConfigError, Machine
 from minimill.results import save_figure
+
+if TYPE_CHECKING:
+    from minimill.fail_on import Check
 
 app = typer.Typer(
     name="minimill",
@@ -122,13 +128,16 @@ def simulate_cmd(
 
     Exit status: 0 when the verdict is ok or warnings, 1 on faults (or a --fail-on check
     holding), 2 for bad input, 130 when interrupted."""
-    from minimill import fail_on as fo
-    from minimill import report_schema
     from minimill.job import run_job
     from minimill.report import render_text
 
-    checks: list[fo.Check] = []
+    checks: list[Check] = []
     if fail_on is not None:
+        # The checks' parser and the report's key list load with the option (≈ 1 ms of
+        # every run without it).
+        from minimill import fail_on as fo
+        from minimill import report_schema
+
         try:
             checks = fo.parse(fail_on, report_schema.keys())
         except fo.FailOnError as e:
@@ -157,7 +166,11 @@ def simulate_cmd(
             written = result.save(target, plots=True)
         if not as_json:
             typer.echo(f"wrote {target}/: {', '.join(w.name for w in written)}")
-    failed = fo.evaluate(checks, result.report)
+    failed: list[str] = []
+    if checks:
+        from minimill.fail_on import evaluate
+
+        failed = evaluate(checks, result.report)
     for line in failed:
         typer.echo(f"fail-on: {line}", err=True)
     if result.report["verdict"] == "faults" or failed:
@@ -200,10 +213,11 @@ def _placed(job: Path, m: Machine, work_offset: str | None, fit: bool, quiet: bo
     """The machine with the job's work offset (``--work-offset``, ``--fit``; the program
     read with ``gcode_options``); the offset chosen by ``--fit`` is printed (on stderr
     with ``--json``)."""
-    from minimill.placement import parse_offset, place
-
     if work_offset is None and not fit:
         return m
+    # Loaded only to place the program (≈ 2 ms of every run without an offset).
+    from minimill.placement import parse_offset, place
+
     with _user_errors(job):
         offset = parse_offset(work_offset) if work_offset is not None else None
         placement = place(job, m, work_offset_mm=offset, fit=fit, gcode_options=gcode_options)
@@ -248,11 +262,30 @@ def _progress_bar(enabled: bool) -> Iterator[Callable[[float], None] | None]:
         yield None
         return
     from rich.console import Console
-    from rich.progress import BarColumn, Progress, TaskProgressColumn, TimeRemainingColumn
 
     started = time.monotonic()
+    console = Console(stderr=True)
+    if not (console.is_terminal or console.is_jupyter):
+        # stderr is a pipe or a file: rich's live display draws nothing there, and what a
+        # bar started after 1 s leaves is the one empty line its stop prints on a console
+        # that is not interactive. That line alone, without importing rich.progress and
+        # starting its refresh thread (≈ 6.5 ms of the CLI's time).
+        shown = False
+
+        def note(fraction: float) -> None:
+            nonlocal shown
+            shown = shown or time.monotonic() - started >= 1.0
+
+        try:
+            yield note
+        finally:
+            if shown and not console.is_interactive:
+                console.print()
+        return
+    from rich.progress import BarColumn, Progress, TaskProgressColumn, TimeRemainingColumn
+
     bar = Progress("simulating", BarColumn(), TaskProgressColumn(), TimeRemainingColumn(),
-                   console=Console(stderr=True), transient=True)
+                   console=console, transient=True)
     task: list[Any] = []
 
     def update(fraction: float) -> None:
@@ -913,6 +946,30 @@ def optimize_cmd(
         raise typer.Exit(1)
 
 
+def app_for(args: list[str]) -> typer.Typer:
+    """The app that runs the command line ``args``: when the first names a command, the app
+    with that command alone.
+
+    Before it parses anything, typer builds a click command of every command it holds (each
+    function's signature and annotations read: ≈ 6 ms for this app's thirteen), and a run
+    uses one. The command's parsing, help and errors are its own (they name no other
+    command); anything else (``--help``, ``--version``, a misspelt command, none) gets the
+    whole app."""
+    chosen = [c for c in app.registered_commands if args and c.name == args[0]]
+    if not chosen:
+        return app
+    one = copy.copy(app)
+    one.registered_commands = chosen
+    return one
+
+
 def main() -> None:
     """Entry point of the `minimill` console script."""
-    app()
+    # The console script owns its process, and what its imports made (≈ 26 k objects:
+    # modules, classes, functions of numpy, typer, minimill) lives until the exit: out of
+    # the collector's sight, the collections during a job and the interpreter's final ones
+    # at the exit do not walk them again (the pocket's exit ≈ 32 → 12 ms). Here, not in a
+    # command: `app` run in another process (a test's CliRunner) leaves its collector
+    # alone, as the library (run_job, `import minimill`) always does.
+    gc.freeze()
+    app_for(sys.argv[1:])()

@@ -31,6 +31,7 @@ SUITE: dict[str, tuple[list[str], list[str]]] = {
     "bench_lobes.py": ([], ["--speeds", "5", "--repeats", "1"]),
     "bench_sweep.py": ([], ["--runs", "16"]),
     "bench_optimize.py": ([], ["--only", "slot.nc", "--lines", "200", "--repeats", "1"]),
+    "bench_cli.py": ([], ["--repeats", "1", str(HERE.parent / "gcode_samples" / "slot.nc")]),
 }
 
 

@@ -1260,7 +1260,7 @@ mod tests {
     pub(super) fn four_tooth_cutting(
         stock: crate::cutting::stock::StockParams,
     ) -> crate::cutting::CuttingParams {
-        use crate::cutting::{force::Material, monitor::MonitorParams, tool};
+        use crate::cutting::{force::Material, tool};
         crate::cutting::CuttingParams {
             tool: tool::Tool::new(6e-3, 4, 0.02).unwrap(),
             material: Material {
@@ -1274,20 +1274,10 @@ mod tests {
             },
             stock,
             substeps_per_tooth: 8,
-            strength: tool::ToolStrength {
-                stick_out_m: 0.02,
-                youngs_modulus_pa: 600e9,
-                rupture_strength_pa: 3.0e9,
-                safety_factor: 2.0,
-            },
+            strength: fixtures::carbide_strength(),
             axial_force: false,
             min_chip_m: 0.0,
-            monitor: MonitorParams {
-                window_s: 0.1,
-                threshold_m: 0.5e-6,
-                min_frequency_hz: 100.0,
-                feed_ratio: 0.0,
-            },
+            monitor: fixtures::monitor(0.0),
             drilling: None,
             spindle: None,
         }

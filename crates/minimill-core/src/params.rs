@@ -469,6 +469,28 @@ impl AxisParams {
 pub mod fixtures {
     use super::*;
 
+    /// A carbide tool's strength at 20 mm stick-out: Young's modulus 600 GPa, transverse
+    /// rupture strength 3 GPa, safety factor 2 (the default machine's carbide, `config.py`).
+    pub fn carbide_strength() -> crate::cutting::tool::ToolStrength {
+        crate::cutting::tool::ToolStrength {
+            stick_out_m: 0.02,
+            youngs_modulus_pa: 600e9,
+            rupture_strength_pa: 3.0e9,
+            safety_factor: 2.0,
+        }
+    }
+
+    /// The chatter monitor of the tests: 0.1 s windows, a 0.5 µm threshold above 100 Hz,
+    /// the level raised by `feed_ratio` of the feed per tooth.
+    pub fn monitor(feed_ratio: f64) -> crate::cutting::monitor::MonitorParams {
+        crate::cutting::monitor::MonitorParams {
+            window_s: 0.1,
+            threshold_m: 0.5e-6,
+            min_frequency_hz: 100.0,
+            feed_ratio,
+        }
+    }
+
     /// Table 1 motor on a 10 mm lead screw with realistic mechanics (the
     /// reasoning for each number lives in the default machine config).
     pub fn axis() -> AxisParams {

@@ -632,12 +632,7 @@ mod tests {
     use super::*;
 
     fn params() -> MonitorParams {
-        MonitorParams {
-            window_s: 0.1,
-            threshold_m: 0.5e-6,
-            min_frequency_hz: 100.0,
-            feed_ratio: 0.0,
-        }
+        crate::params::fixtures::monitor(0.0)
     }
 
     /// Feed `secs` of `signal(t)` at 5 kHz, all in the cut at f_tp = 333.3 Hz.

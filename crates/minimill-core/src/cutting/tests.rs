@@ -27,22 +27,12 @@ fn params(teeth: i64, material: Material, substeps: u32) -> CuttingParams {
             cell_m: 5e-5,
         },
         substeps_per_tooth: substeps,
-        strength: crate::cutting::tool::ToolStrength {
-            stick_out_m: 0.02,
-            youngs_modulus_pa: 600e9,
-            rupture_strength_pa: 3.0e9,
-            safety_factor: 2.0,
-        },
+        strength: crate::params::fixtures::carbide_strength(),
         axial_force: false,
         min_chip_m: 0.0,
-        monitor: MonitorParams {
-            window_s: 0.1,
-            threshold_m: 0.5e-6,
-            min_frequency_hz: 100.0,
-            // The default machine's level (cutting.chatter_level_of_feed), so
-            // the lobe-agreement tests hold the detector users get.
-            feed_ratio: 0.125,
-        },
+        // The default machine's level (cutting.chatter_level_of_feed), so the
+        // lobe-agreement tests hold the detector users get.
+        monitor: crate::params::fixtures::monitor(0.125),
         drilling: None,
         spindle: None,
     }

@@ -456,7 +456,7 @@ impl JobSim {
             stopped: false,
             cutting: None,
             limit_cycle: std::array::from_fn(|_| crate::oscillation::LimitCycle::new(ts)),
-            parallel_from: if axis_pass::threads_by_default() {
+            parallel_from: if crate::threads::allowed() {
                 PARALLEL_MIN_TICKS
             } else {
                 usize::MAX

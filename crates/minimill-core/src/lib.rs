@@ -32,6 +32,7 @@ pub mod prefault;
 pub mod rng;
 pub mod schema;
 pub mod switching;
+pub mod threads;
 pub mod tree;
 
 pub use error::{Error, Result};

@@ -50,10 +50,7 @@ impl Spans {
     /// there is nothing to do or no second thread to be had. The caller joins the
     /// handle before the buffers can be freed or reallocated.
     pub fn populate(self) -> Option<JoinHandle<()>> {
-        if self.0.is_empty()
-            || !cfg!(target_os = "linux")
-            || !crate::cutting::monitor_feed::MonitorFeed::threads_by_default()
-        {
+        if self.0.is_empty() || !cfg!(target_os = "linux") || !crate::threads::allowed() {
             return None;
         }
         std::thread::Builder::new()

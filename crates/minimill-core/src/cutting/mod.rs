@@ -676,7 +676,7 @@ impl CuttingProcess {
         // (its wake-ups, the map's cache lines moving between the cores: ≈ 20 % more CPU
         // for the process) outweighed it: the six-minute raster's wall time 1.55–2.90 s
         // against 1.65–3.38 s inline, slower in 4 of 6 side-by-side runs.
-        if MonitorFeed::threads_by_default() && f_mode > 0.0 {
+        if crate::threads::allowed() && f_mode > 0.0 {
             stock.set_behind(true);
         }
         let engagement = Engagement::new(&p.tool, &stock);
@@ -692,7 +692,7 @@ impl CuttingProcess {
                 // A rigid tool's monitor samples at the servo rate: its analysis
                 // costs less than handing the samples over (≈ 7 % of the rigid
                 // job's CPU time, measured), so it stays inline.
-                MonitorFeed::threads_by_default() && f_mode > 0.0,
+                crate::threads::allowed() && f_mode > 0.0,
             )),
             ts,
             n_sub,

@@ -149,16 +149,6 @@ impl MonitorFeed {
         }
     }
 
-    /// Whether the process may run the analysis on a worker by default: not when
-    /// `MINIMILL_THREADS=1` is set, nor with one CPU for this process (the same
-    /// rule as the job's axis threads).
-    pub fn threads_by_default() -> bool {
-        static CPUS: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
-        let cpus =
-            *CPUS.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-        cpus >= 2 && std::env::var("MINIMILL_THREADS").map_or(true, |v| v.trim() != "1")
-    }
-
     /// Choose inline (`false`) or batched (`true`) before the first sample.
     pub fn set_threaded(&mut self, on: bool) {
         if self.worker.is_none() && self.batch.is_empty() {

@@ -336,15 +336,6 @@ pub(super) fn merge_faults(passes: &[AxisPass; 3], faults: &mut Vec<Fault>) {
     }
 }
 
-/// Whether a job may run its axes on two threads by default: not when
-/// `MINIMILL_THREADS=1` is set (read at every job's start), nor on a
-/// machine with one CPU for this process.
-pub fn threads_by_default() -> bool {
-    static CPUS: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
-    let cpus = *CPUS.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    cpus >= 2 && std::env::var("MINIMILL_THREADS").map_or(true, |v| v.trim() != "1")
-}
-
 /// The axis passes against the serial tick: jobs without cutting on three
 /// machines (the commissioned default's drive and cascade, a tuned PID, the
 /// paper's Table 1 axis), fed in uneven chunks through the passes on two

@@ -86,10 +86,14 @@ def any_array(draw: st.DrawFn) -> Any:
             a[idx] = draw(junk_scalar)
         return a
     dtype = np.dtype(draw(st.sampled_from(DTYPES)))
-    elements = None
     if dtype.kind == "f":
+        # The edge values drawn as float64 and cast: in float16/float32 the huge ones overflow
+        # to inf and the tiny ones flush to 0, on purpose (hypothesis ≥ 6.175 refuses to build
+        # a narrow float array from values it cannot hold: InvalidArgument).
         elements = st.sampled_from(EDGE_FLOATS) | st.floats(-10, 10, width=dtype.itemsize * 8)
-    a = draw(hnp.arrays(dtype, shape, elements=elements))
+        a = draw(hnp.arrays(np.float64, shape, elements=elements)).astype(dtype)
+    else:
+        a = draw(hnp.arrays(dtype, shape))
     if a.ndim >= 1 and draw(st.booleans()):
         a = np.repeat(a, 2, axis=0)[::2]  # same values, stride 2: not contiguous
     if a.ndim == 2 and draw(st.booleans()):

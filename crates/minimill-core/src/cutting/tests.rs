@@ -40,6 +40,19 @@ fn params(teeth: i64, material: Material, substeps: u32) -> CuttingParams {
 
 /// The default machine's aluminium (shear and edge terms, axial force on) with its
 /// 1 µm minimum chip, on the two-flute tool of [`params`].
+/// A tick of `c` with the sleds exactly on the reference (position `p`, velocity `v`):
+/// the tests' tool feeds as commanded, so the reference arguments repeat the sled's.
+fn tick_on_path(
+    c: &mut CuttingProcess,
+    t: f64,
+    line: i32,
+    rpm: f64,
+    p: &[f64; 3],
+    v: &[f64; 3],
+) -> [f64; 3] {
+    c.tick(t, line, rpm, p, v, p, v)
+}
+
 fn aluminium_job() -> CuttingParams {
     let aluminium = Material {
         kt_n_per_m2: 767e6,
@@ -98,15 +111,7 @@ fn slot_run(
     for k in 0..n {
         let t = k as f64 / SERVO;
         let x = x0 + v * t;
-        let f = c.tick(
-            t,
-            7,
-            rpm,
-            &[x, 0.0, z],
-            &[v, 0.0, 0.0],
-            &[x, 0.0, z],
-            &[v, 0.0, 0.0],
-        );
+        let f = tick_on_path(&mut c, t, 7, rpm, &[x, 0.0, z], &[v, 0.0, 0.0]);
         out.push((t, x, f));
     }
     (c, out)
@@ -248,15 +253,7 @@ fn regenerative_slot_follows_tlusty_boundary() {
         for i in 0..n {
             let t = i as f64 / SERVO;
             let x = x0 + v * t;
-            cp.tick(
-                t,
-                3,
-                rpm,
-                &[x, 0.0, z],
-                &[v, 0.0, 0.0],
-                &[x, 0.0, z],
-                &[v, 0.0, 0.0],
-            );
+            tick_on_path(&mut cp, t, 3, rpm, &[x, 0.0, z], &[v, 0.0, 0.0]);
             q.push((x, cp.deflection()[0]));
         }
         // Full slot from x = R; the static deflection is −b K_R f_z / k.
@@ -371,15 +368,7 @@ fn mean_side_milling_force_matches_altintas() {
         for k in 0..n {
             let t = k as f64 / SERVO;
             let x = x0 + v * t;
-            let f = c.tick(
-                t,
-                1,
-                rpm,
-                &[x, yc, z],
-                &[v, 0.0, 0.0],
-                &[x, yc, z],
-                &[v, 0.0, 0.0],
-            );
+            let f = tick_on_path(&mut c, t, 1, rpm, &[x, yc, z], &[v, 0.0, 0.0]);
             run.push((t, x, f));
         }
         let m = mean_force(&run, 0.004, 500);
@@ -620,7 +609,7 @@ fn lobes_agreement(
                 let t = i as f64 / SERVO;
                 let x = x0 + v * t;
                 let s = [x, yc, z];
-                cp.tick(t, 3, rpm, &s, &[v, 0.0, 0.0], &s, &[v, 0.0, 0.0]);
+                tick_on_path(&mut cp, t, 3, rpm, &s, &[v, 0.0, 0.0]);
                 let q = cp.deflection();
                 q_max = q_max.max(q[0].hypot(q[1]));
             }
@@ -689,7 +678,7 @@ fn job_force_law_linearises_to_altintas_directional_matrix() {
         for i in 0..n {
             let t = i as f64 / SERVO;
             s = [x0 + v * t, yc, z];
-            c.tick(t, 1, rpm, &s, &[v, 0.0, 0.0], &s, &[v, 0.0, 0.0]);
+            tick_on_path(&mut c, t, 1, rpm, &s, &[v, 0.0, 0.0]);
         }
         // The tool point at the end of the last tick is the newest sample of the delay line.
         let p_now = [s[0] + v / SERVO, s[1], s[2]];
@@ -848,7 +837,7 @@ fn monitor_on_its_worker_gives_the_inline_summary_to_the_bit() {
         let step = |cp: &mut CuttingProcess, i: usize| {
             let t = i as f64 / SERVO;
             let (s, sv) = ([x0 + v * t, 0.0, z], [v, 0.0, 0.0]);
-            cp.tick(t, 3 + (i / 500) as i32, rpm, &s, &sv, &s, &sv);
+            tick_on_path(cp, t, 3 + (i / 500) as i32, rpm, &s, &sv);
         };
         for i in 0..n {
             step(&mut cp, i);
@@ -961,7 +950,7 @@ fn removal_behind_the_tick_gives_the_inline_results_to_the_bit() {
                 pos = std::array::from_fn(|i| from[i] + vel[i] * tau);
                 let t = tick as f64 / SERVO;
                 let l = line * 10 + (k / 700) as i32;
-                forces.push(c.tick(t, l, s, &pos, &vel, &pos, &vel).map(f64::to_bits));
+                forces.push(tick_on_path(&mut c, t, l, s, &pos, &vel).map(f64::to_bits));
                 tick += 1;
                 if tick == 4000 {
                     copy = Some((c.clone(), tick, pos));
@@ -1068,10 +1057,7 @@ fn skipped_teeth_give_the_full_tick_results_to_the_bit() {
                 pos[0] = f64::NAN;
             }
             let vel = [v[0], v[1], 1e-6 * w * (w * t).cos()];
-            forces.push(
-                c.tick(t, line, rpm, &pos, &vel, &pos, &vel)
-                    .map(f64::to_bits),
-            );
+            forces.push(tick_on_path(c, t, line, rpm, &pos, &vel).map(f64::to_bits));
             tick += 1;
         };
         for (k, w) in corners.windows(2).enumerate() {
@@ -1188,15 +1174,7 @@ fn a_free_mode_comes_to_rest_without_subnormals() {
         let t = k as f64 / SERVO;
         let x = x0 + v * t;
         let zk = if k < cut_ticks { z } else { lift };
-        c.tick(
-            t,
-            7,
-            rpm,
-            &[x, 0.0, zk],
-            &[v, 0.0, 0.0],
-            &[x, 0.0, zk],
-            &[v, 0.0, 0.0],
-        );
+        tick_on_path(&mut c, t, 7, rpm, &[x, 0.0, zk], &[v, 0.0, 0.0]);
         for m in c.modes[..2].iter().flatten() {
             for s in [m.z[0], m.z[1]] {
                 assert!(
@@ -1279,7 +1257,7 @@ fn skipped_and_full_agree(
                 c.select(i, *pos);
             }
             let t = k as f64 / SERVO;
-            forces.push(c.tick(t, 3, *rpm, pos, vel, pos, vel).map(f64::to_bits));
+            forces.push(tick_on_path(&mut c, t, 3, *rpm, pos, vel).map(f64::to_bits));
         }
         NO_CHIP_BOUND.with(|c| c.set(false));
         (c, forces)

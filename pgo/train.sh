@@ -2,7 +2,8 @@
 # Write pgo/minimill-core.profdata: build the core instrumented into the active environment,
 # run the training jobs, merge what they counted, record the LLVM version, and build again
 # with the new profile. Run from anywhere, in the environment minimill is installed in
-# (`pip install -e .` or `pip install .`); takes about ten minutes on two cores.
+# (it leaves minimill installed there editable, `pip install -e .`); takes about ten minutes
+# on two cores.
 #
 # The training jobs: every gcode_samples program on the default machine, every tests/corpus
 # program as `minimill simulate --fit` runs it (the real CAM programs, refusals included), and
@@ -14,6 +15,7 @@
 # the six-minute version of that raster: a job of the kind the profile was made from (said
 # there).
 set -euo pipefail
+shopt -s nullglob
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 profdata=$(ls "$(rustc --print sysroot)"/lib/rustlib/*/bin/llvm-profdata 2>/dev/null | head -1 || true)
@@ -54,6 +56,6 @@ for cmd in step bode ballbar lobes; do
     minimill "$cmd" >/dev/null 2>&1 || true
 done
 "$profdata" merge --sparse -o pgo/minimill-core.profdata "$raw"/*.profraw
-rustc -vV | sed -n 's/^LLVM version: \([0-9]*\).*/\1/p' > pgo/llvm-version
+rustc -vV | grep -E '^(release|commit-hash):' > pgo/rustc-version
 python -m pip install -q --no-deps --force-reinstall -e .
-echo "pgo/minimill-core.profdata: $(du -k pgo/minimill-core.profdata | cut -f1) kB, LLVM $(cat pgo/llvm-version)"
+echo "pgo/minimill-core.profdata: $(du -k pgo/minimill-core.profdata | cut -f1) kB, for rustc $(sed -n 's/^release: //p' pgo/rustc-version)"

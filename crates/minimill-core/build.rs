@@ -11,7 +11,7 @@ fn main() {
     println!("cargo:rerun-if-env-changed=MINIMILL_PGO_DEBUG");
     // Only files that exist: cargo reruns for a missing one every time (an sdist has no
     // `pgo/`, and builds without the profile).
-    for file in ["minimill-core.profdata", "llvm-version", "rustc-wrapper"] {
+    for file in ["minimill-core.profdata", "rustc-version", "rustc-wrapper"] {
         let path = Path::new("../../pgo").join(file);
         if path.exists() {
             println!("cargo:rerun-if-changed={}", path.display());

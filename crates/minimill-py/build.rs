@@ -22,6 +22,16 @@ fn main() {
     for dir in ["crates/minimill-fmu", "crates/minimill-core", "Cargo.lock"] {
         println!("cargo:rerun-if-changed={}", workspace.join(dir).display());
     }
+    // The nested build compiles the core through `pgo/rustc-wrapper` as well (it reads the
+    // workspace's `.cargo/config.toml`): built again when the core's would be (pgo/README.md).
+    println!("cargo:rerun-if-env-changed=MINIMILL_PGO");
+    println!("cargo:rerun-if-env-changed=MINIMILL_PGO_DEBUG");
+    for file in ["minimill-core.profdata", "rustc-version", "rustc-wrapper"] {
+        let path = workspace.join("pgo").join(file);
+        if path.exists() {
+            println!("cargo:rerun-if-changed={}", path.display());
+        }
+    }
     let out = PathBuf::from(env::var("OUT_DIR").expect("set by cargo"));
     // A stable directory (incremental across rebuilds), beside the main target.
     let target_dir = env::var_os("CARGO_TARGET_DIR")

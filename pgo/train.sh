@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Write pgo/minimill-core.profdata: build the core instrumented into the active environment,
-# run the training jobs, merge what they counted, record the LLVM version, and build again
+# run the training jobs, merge what they counted, record the rustc (release and commit: the
+# profile is for it alone, pgo/README.md), and build again
 # with the new profile. Run from anywhere, in the environment minimill is installed in
 # (it leaves minimill installed there editable, `pip install -e .`); takes about ten minutes
 # on two cores.

@@ -488,6 +488,10 @@ def _cell(v: Any, fmt: str) -> str:
     return text if len(text) <= 8 else format(v, ".1e")
 
 
+#: Faults of one kind printed in full by the text report; the rest of that kind share one
+#: line that names their source lines (report.json keeps every one).
+FAULTS_SHOWN_PER_KIND = 3
+
 #: The per-axis table's columns: two-line header (name, unit), report key, format.
 _TABLE_COLUMNS = (
     ("max err\nµm", "max_following_error_um", ".2f"),
@@ -581,10 +585,24 @@ def render_text(report: dict[str, Any], console: Console | None = None) -> None:
         console.print(table)
         if len(ops) > 20:
             console.print(f"... and {len(ops) - 20} more operations (report.json)")
+    # The first faults of each kind in full; the rest of a kind on one line (a tool
+    # overloaded on 78 lines printed 78 paragraphs that differed in time, line and force).
+    printed: dict[str, int] = {}
+    unprinted: dict[str, list[dict[str, Any]]] = {}
     for f in report["faults"]:
+        if printed.get(f["kind"], 0) >= FAULTS_SHOWN_PER_KIND:
+            unprinted.setdefault(f["kind"], []).append(f)
+            continue
+        printed[f["kind"]] = printed.get(f["kind"], 0) + 1
         where = f" (line {f['line']})" if f["line"] else ""
         when = f" at t = {_cell(f['time_s'], '.4f')} s" if f.get("time_s") is not None else ""
         console.print(f"[bold red]fault[/] {f['kind']}{when}{where}: {f['message']}")
+    for kind, rest in unprinted.items():
+        lines = list(dict.fromkeys(str(f["line"]) for f in rest if f["line"]))
+        on = f" on line {', '.join(lines[:8])}" if lines else ""
+        if len(lines) > 8:
+            on += f" and {len(lines) - 8} more"
+        console.print(f"[bold red]fault[/] {kind}: {len(rest)} more{on} (all in report.json)")
     for w in report["warnings"]:
         console.print(f"[yellow]warning[/] {w}")
     tools = [t for t in report.get("tools") or [] if t["in_table"]]

@@ -32,7 +32,9 @@
 //! declared at the first window of two consecutive flagged windows whose
 //! non-harmonic amplitude did not decay (`A_nh,2 ≥ 0.7 A_nh,1`) — the entry
 //! transient of a stable cut rings at the mode too, but decays within a
-//! window (`1/(ζω_n) ≈ 16 ms` for the benchmark mode). `min_frequency_hz`
+//! window (`1/(ζω_n) ≈ 16 ms` for the benchmark mode) — or at a single flagged
+//! window above [`STRONG_LEVEL_FACTOR`] times the level (chatter that builds up
+//! and dies within one short cutting episode). `min_frequency_hz`
 //! keeps the servo's own slow following error out of the test.
 //!
 //! Why `E_nh > E_h` and not less: where a tooth enters or leaves the cut
@@ -80,6 +82,25 @@ pub const MAX_GAP_FRACTION: f64 = 0.25;
 /// while the chatter these windows are for — violent enough to throw the
 /// tool out of the cut for milliseconds at a time — stands 10–100× above it.
 pub const INTERRUPTED_LEVEL_FACTOR: f64 = 2.0;
+
+/// A flagged window whose non-harmonic RMS passes this multiple of its level is
+/// chatter on its own, without a second window in a row.
+///
+/// The second window is there for an entry transient, which rings at the mode and
+/// decays. What stable cuts leave stays well below twice the level: the samples'
+/// worst windows, single windows at an entry, are at 0.78 of it (0.098 `f_z`
+/// against 0.125 `f_z`). The 19 lobe cases at 0.8× the critical depth reach 0.52
+/// (0.065 `f_z`). An interrupted window's exits and re-entries reach 0.83 of its own
+/// doubled level. So twice the level is at least 2.4× above anything a stable cut
+/// left.
+///
+/// Chatter can build up within one short cutting episode and die in the air after
+/// it. A helical entry at a stock's corner is the case: the Ø6 mm tool is in the cut
+/// for ≈ 0.25 s of each 0.53 s turn. Only one window of each episode is flagged, at
+/// 1.9–6.9× the level, while the force grows to the tool's overload. Such chatter
+/// never gives two flagged windows in a row, and the detector said "no chatter" over
+/// it while every line's own window said chatter.
+pub const STRONG_LEVEL_FACTOR: f64 = 2.0;
 
 /// Detector settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -299,7 +320,8 @@ impl Monitor {
     /// times the level. It counts only when flagged (else it changes nothing:
     /// a cut that never loses contact is judged exactly as by the first kind
     /// alone), and chatter is declared by two consecutive flagged windows of
-    /// either kind's own chain.
+    /// either kind's own chain, or by one above [`STRONG_LEVEL_FACTOR`] times its
+    /// level.
     #[inline]
     pub fn push(&mut self, t: f64, line: i32, v: [f64; 2], cutting: bool, f_tp: f64, fz: f64) {
         let max_out = self.max_out;
@@ -558,11 +580,19 @@ impl Monitor {
             &mut self.prev_flag
         };
         if flagged {
-            if let Some((a_prev, t_prev, line_prev)) = *chain {
-                if !r.detected && a_nh >= 0.7 * a_prev {
+            if !r.detected {
+                // Two windows in a row without decay, from the first; or this one alone,
+                // far enough above the level ([`STRONG_LEVEL_FACTOR`]).
+                let start = match *chain {
+                    Some((a_prev, t_prev, line_prev)) if a_nh >= 0.7 * a_prev => {
+                        Some((t_prev, line_prev))
+                    }
+                    _ => (a_nh > STRONG_LEVEL_FACTOR * level).then_some(centre),
+                };
+                if let Some((t0, line0)) = start {
                     r.detected = true;
-                    r.start_time_s = Some(t_prev);
-                    r.start_line = Some(line_prev);
+                    r.start_time_s = Some(t0);
+                    r.start_line = Some(line0);
                 }
             }
             *chain = Some((a_nh, centre.0, centre.1));
@@ -844,6 +874,34 @@ mod tests {
         );
     }
 
+    /// Chatter that builds up and dies within short cutting episodes (a helical entry
+    /// at a stock corner): in the cut 0.13 s, out 0.2 s, so each episode fills one
+    /// window (512 samples, 0.1024 s) and no two flagged windows follow each other.
+    /// Orbits of radius `a` have RMS `a` against the level 5 µm (1/8 of 40 µm): at
+    /// 12 µm (2.4× the level) the first episode's window is chatter, centred on its
+    /// 256th sample; at 7 µm (1.4×) every window is flagged and none is chatter alone.
+    #[test]
+    fn one_window_far_above_the_level_is_chatter_on_its_own() {
+        let episodes = |t: f64| t % 0.33 < 0.13;
+        let (r, windows) = run_cut(orbit(12e-6), episodes, 2.0);
+        assert!(r.detected, "{r:?}");
+        assert!(windows >= 6 && r.windows == windows, "{windows} {r:?}");
+        assert!(
+            (r.start_time_s.unwrap() - 256.0 / 5000.0).abs() < 1e-9,
+            "{r:?}"
+        );
+        assert!((r.nonharmonic_rms_m - 12e-6).abs() < 0.6e-6, "{r:?}");
+        assert!(12e-6 > STRONG_LEVEL_FACTOR * r.level_m);
+        let (r, windows) = run_cut(orbit(7e-6), episodes, 2.0);
+        assert!(!r.detected && windows >= 6, "{r:?} {windows}");
+        assert!(
+            r.nonharmonic_rms_m > r.level_m && r.nonharmonic_fraction > 0.5,
+            "{r:?}"
+        );
+        // Uninterrupted, the same 7 µm is chatter by two windows in a row.
+        assert!(run_cut(orbit(7e-6), |_| true, 1.0).0.detected);
+    }
+
     /// A plain restatement of the detector for [`the_detector_equals_a_plain_restatement_to_the_bit`]:
     /// every sample kept in a list, each window's `n` samples taken from its end in
     /// order and analysed step by step as the module documentation writes it (the
@@ -853,6 +911,7 @@ mod tests {
     mod plain {
         use super::super::{
             ChatterReport, LineWindow, MonitorParams, INTERRUPTED_LEVEL_FACTOR, MAX_GAP_FRACTION,
+            STRONG_LEVEL_FACTOR,
         };
         use std::f64::consts::PI;
 
@@ -1061,14 +1120,20 @@ mod tests {
                 } else {
                     &mut self.prev_flag
                 };
-                if flagged {
-                    if let Some((a_prev, t_prev, line_prev)) = *chain {
-                        if !r.detected && a_nh >= 0.7 * a_prev {
-                            r.detected = true;
-                            r.start_time_s = Some(t_prev);
-                            r.start_line = Some(line_prev);
-                        }
+                if flagged && !r.detected {
+                    let sustained = chain.filter(|&(a_prev, _, _)| a_nh >= 0.7 * a_prev);
+                    let start = match sustained {
+                        Some((_, t_prev, line_prev)) => Some((t_prev, line_prev)),
+                        None if a_nh > STRONG_LEVEL_FACTOR * level => Some((centre.0, centre.1)),
+                        None => None,
+                    };
+                    if let Some((t0, line0)) = start {
+                        r.detected = true;
+                        r.start_time_s = Some(t0);
+                        r.start_line = Some(line0);
                     }
+                }
+                if flagged {
                     *chain = Some((a_nh, centre.0, centre.1));
                 } else {
                     *chain = None;

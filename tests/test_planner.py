@@ -157,6 +157,30 @@ def test_dwell_holds_position_and_adds_its_time():
     assert np.all(tr.line[during] == 2)
 
 
+def test_zero_dwell_stops_the_tool_between_collinear_moves():
+    # LinuxCNC waits for motion to finish before any dwell, G4 P0 too (its task's
+    # preconditions of EMC_TRAJ_DELAY): the two 20 mm moves are each rest to rest,
+    # where without the dwell they blend into one 40 mm trapezoid.
+    lim = limits()
+    a = chain([(5, 5, 50), (25, 5, 50)], feed=900.0)
+    d = Move("dwell", (25.0, 5.0, 50.0), (25.0, 5.0, 50.0), 2, dwell_s=0.0)
+    b = chain([(25, 5, 50), (45, 5, 50)], feed=900.0, line0=3)
+    tr = plan(Program(a + [d] + b), lim)
+    t1 = rest_to_rest_time(0.02, 0.015, 2.0)
+    assert tr.cycle_time_s == pytest.approx(2 * t1, rel=1e-12)
+    blended = plan(Program(a + b), lim)
+    assert blended.cycle_time_s == pytest.approx(rest_to_rest_time(0.04, 0.015, 2.0), rel=1e-12)
+    # At rest at the junction: the sample nearest t1 (within TS/2 of it, decelerating
+    # at 2 m/s²) within a·TS/2 of rest and a·(TS/2)²/2 = 10 nm of the junction.
+    k = int(np.argmin(np.abs(tr.t - t1)))
+    assert np.abs(tr.position[k] - [0.025, 0.005, 0.05]).max() <= 1e-8 * (1 + 1e-9)
+    assert np.abs(tr.velocity[k]).max() <= 2.0 * TS / 2 * (1 + 1e-9)
+    # A zero dwell first in the program (nothing moving before it) changes nothing.
+    d0 = Move("dwell", (5.0, 5.0, 50.0), (5.0, 5.0, 50.0), 1, dwell_s=0.0)
+    assert plan(Program([d0] + chain([(5, 5, 50), (25, 5, 50)], feed=900.0, line0=2)),
+                lim).cycle_time_s == pytest.approx(t1, rel=1e-12)
+
+
 # ---------------------------------------------------------------- arcs
 
 

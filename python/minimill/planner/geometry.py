@@ -3,7 +3,8 @@
 Every kept move becomes one *segment* of the plan, described by columns of numpy
 arrays (one row per segment) so that the look-ahead and the sampler work on whole
 programs at once. Zero-length lines and zero-time dwells are dropped (they take
-no time and have no direction).
+no time and have no direction); a zero-time dwell still stops the tool (an exact
+stop at the end of the move before it, as LinuxCNC stops for any dwell).
 
 Arc parametrisation (all arcs, planar or helical, single or multi-turn). In the
 arc plane's right-handed coordinates (a, b) with normal n (G17: X Y Z, G18: Z X Y,
@@ -185,6 +186,16 @@ def build_geometry(program: Program, limits: PlannerLimits) -> Geometry:
 
     # Zero-length lines and zero-time dwells take no time: drop them.
     keep = np.where(is_dwell, dwell > 0, is_arc | (seg_len > 1e-12))
+    # A dwell stops the tool even for no time: LinuxCNC's task waits for motion (and
+    # IO) to finish before it starts any delay (emctaskmain.cc, the preconditions of
+    # EMC_TRAJ_DELAY), so G64 blends nothing across `G4 P0` (pcb2gcode writes it for
+    # exactly that: "G64 should not smooth over this point"). The dropped dwell leaves
+    # an exact stop at the end of the last segment kept before it.
+    zero_dwell = np.flatnonzero(is_dwell & ~keep)
+    if len(zero_dwell):
+        last_kept = np.maximum.accumulate(np.where(keep, np.arange(n_all), -1))[zero_dwell]
+        exact = exact.copy()
+        exact[last_kept[last_kept >= 0]] = True
     if keep.all():
         idx = np.arange(n_all, dtype=np.int32)
     else:

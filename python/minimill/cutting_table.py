@@ -196,10 +196,30 @@ def judged_runs(rows: list[dict[str, Any]], cut_lines: Collection[int] | None = 
     return out
 
 
+#: Most torque a spindle's motor gives, as a multiple of its rated torque: an induction
+#: motor's breakdown (pull-out) torque is 2-3x its rated torque (NEMA MG 1 design B: at least
+#: 2x), and a spindle's VFD limits its current to 1.5-2x rated for seconds. A line whose
+#: torque averaged over its cut passes this stalls the spindle; the simulation holds the
+#: programmed speed (``spindle.speed_drop_at_rated_torque_rpm`` only slows it), so that
+#: line's forces are those of a cut the machine cannot make. The mean, not the peak: the
+#: rotor's inertia carries it through a tooth's peak.
+SPINDLE_STALL_TORQUE_FACTOR = 3.0
+
+
 def _judge(r: dict[str, Any], hi: float, lo: float, rubs: bool, p_rated: float,
            t_rated: float, kinds: dict[str, list[str]]) -> None:
     """One judged row's chip-load, rubbing (``rubs``: its run's) and spindle warnings."""
     ln = r["line"]
+    # (Rows of run folders before these columns have neither: no stall is judged there.)
+    rpm = r.get("min_spindle_rpm") or 0.0
+    mean_torque = (r.get("mean_power_w") or 0.0) / (rpm * math.pi / 30) if rpm > 0 else 0.0
+    if mean_torque > SPINDLE_STALL_TORQUE_FACTOR * t_rated:
+        kinds.setdefault(
+            f"spindle torque over the cut above {SPINDLE_STALL_TORQUE_FACTOR:g}× the rated "
+            f"{t_rated:.3g} N·m, more than a spindle's motor gives: it stalls there, while the "
+            "simulation holds the programmed speed, so these lines' forces are those of a cut "
+            "the machine cannot make (raise S or take a lighter cut)", []
+        ).append(f"{ln} ({mean_torque:.3g} N·m, {mean_torque / t_rated:.3g}×)")
     if r["feed_per_tooth_mm"] > hi:
         kinds.setdefault(f"chip load above the tool's recommended {hi:.4g} mm/tooth", []
                          ).append(f"{ln} ({r['feed_per_tooth_mm']:.4g})")

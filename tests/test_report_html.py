@@ -9,6 +9,7 @@ the page and the saved height map show, and headless Chromium for "works in a br
 from __future__ import annotations
 
 import json
+import math
 import os
 import pickle
 import re
@@ -125,6 +126,24 @@ def test_the_cuts_sit_where_the_program_puts_them_on_the_lobes(slot: tuple[Any, 
     lobes = fig["data"][0]["x"]
     assert min(lobes) == pytest.approx(8000.0) and max(lobes) == pytest.approx(12000.0)
     assert "rpm apart" in fig["layout"]["title"]["text"]
+
+
+def test_no_lobes_below_the_slowest_speed_the_diagram_resolves(slot: tuple[Any, Path]) -> None:
+    """At 20 intervals per mode period and at most 4000 per tooth period, the default tool's
+    mode f_n (2 teeth) is resolved down to 1.05·60·20·f_n/(2·4000) rpm (1732 rpm at 11 kHz);
+    a job cutting only slower than that gets no diagram (it took 20 s at S1000; the slot at its
+    own 23 400 rpm and at 10 000 rpm gets one, the tests above)."""
+    import dataclasses
+
+    _, out = slot
+    run = run_folder.load(out)
+    mode = run.machine.axis_dict("x")["compliance"]
+    f_n = math.sqrt(mode["stiffness_n_per_m"] / mode["mass_kg"]) / (2 * math.pi)
+    rpm_min = 1.05 * 60.0 * 20 * f_n / (2 * 4000)
+    assert 1700 < rpm_min < 1750, rpm_min
+    rpm = np.asarray(run.scene["line_rpm"])
+    slow = dataclasses.replace(run, scene={**run.scene, "line_rpm": np.where(rpm > 0, 1000.0, 0.0)})
+    assert report_html.lobes_figure(slow) is None
 
 
 def test_the_lobes_stop_at_what_the_spindle_runs(slot: tuple[Any, Path]) -> None:

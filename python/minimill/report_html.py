@@ -316,6 +316,11 @@ def lobes_figure(run: Run) -> dict[str, Any] | None:
     # tooth cuts (at most the whole tooth period 60/(N·rpm)), at most 4000 per tooth
     # period: a stiff tool's kHz mode sets the lowest speed it can draw.
     rpm_min = 1.05 * 60.0 * 20 * f_n / (cfg.cut.teeth * 4000)
+    if hi < rpm_min:
+        # Every cut slower than that: the diagram could draw none of the job's points, and its
+        # grid of thousand-interval semi-discretizations, where one fails to converge, fell
+        # back speed by speed (20 s of a report at the default tool's S1000).
+        return None
     g_lo, g_hi = max(500.0, 0.5 * lo, rpm_min), max(1.5 * hi, 2 * rpm_min)
     # No faster than the spindle runs: its rated speed (spindle.rated_speed_rpm, the top of
     # a desktop spindle's 400 Hz VFD), or the job's fastest cut if it programs more.

@@ -76,5 +76,6 @@ def test_repeated_faults_print_once_per_kind(run) -> None:
     paragraphs = output.count("fault tool_overload at t = ")
     assert paragraphs == FAULTS_SHOWN_PER_KIND, output
     rest = overloads[FAULTS_SHOWN_PER_KIND:]
-    lines = ", ".join(dict.fromkeys(str(f["line"]) for f in rest))
-    assert f"fault tool_overload: {len(rest)} more on line {lines}" in " ".join(output.split())
+    lines = list(dict.fromkeys(str(f["line"]) for f in rest))
+    named = ", ".join(lines[:8]) + (f" and {len(lines) - 8} more lines" if len(lines) > 8 else "")
+    assert f"fault tool_overload: {len(rest)} more on line {named}" in " ".join(output.split())

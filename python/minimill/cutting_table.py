@@ -197,12 +197,14 @@ def judged_runs(rows: list[dict[str, Any]], cut_lines: Collection[int] | None = 
 
 
 #: Most torque a spindle's motor gives, as a multiple of its rated torque: an induction
-#: motor's breakdown (pull-out) torque is 2-3x its rated torque (NEMA MG 1 design B: at least
-#: 2x), and a spindle's VFD limits its current to 1.5-2x rated for seconds. A line whose
-#: torque averaged over its cut passes this stalls the spindle; the simulation holds the
-#: programmed speed (``spindle.speed_drop_at_rated_torque_rpm`` only slows it), so that
-#: line's forces are those of a cut the machine cannot make. The mean, not the peak: the
-#: rotor's inertia carries it through a tooth's peak.
+#: motor's breakdown (pull-out) torque is typically 2-3x its rated torque, and a spindle's VFD
+#: limits its current to 1.5-2x rated for seconds. A line whose torque averaged over its cut
+#: passes this stalls the spindle; the simulation holds the programmed speed
+#: (``spindle.speed_drop_at_rated_torque_rpm`` only slows it, to half at most), so that line's
+#: forces are those of a cut the machine cannot make. The mean, not the peak: the rotor's
+#: inertia carries it through a tooth's peak. The mean is the line's mean power over its lowest
+#: loaded speed: exact where the speed is held (the default), an upper bound (by at most 2x)
+#: with a speed drop.
 SPINDLE_STALL_TORQUE_FACTOR = 3.0
 
 
@@ -210,7 +212,7 @@ def _judge(r: dict[str, Any], hi: float, lo: float, rubs: bool, p_rated: float,
            t_rated: float, kinds: dict[str, list[str]]) -> None:
     """One judged row's chip-load, rubbing (``rubs``: its run's) and spindle warnings."""
     ln = r["line"]
-    # (Rows of run folders before these columns have neither: no stall is judged there.)
+    # (Rows made by hand, without these columns, judge no stall.)
     rpm = r.get("min_spindle_rpm") or 0.0
     mean_torque = (r.get("mean_power_w") or 0.0) / (rpm * math.pi / 30) if rpm > 0 else 0.0
     if mean_torque > SPINDLE_STALL_TORQUE_FACTOR * t_rated:

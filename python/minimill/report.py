@@ -601,7 +601,7 @@ def render_text(report: dict[str, Any], console: Console | None = None) -> None:
         lines = list(dict.fromkeys(str(f["line"]) for f in rest if f["line"]))
         on = f" on line {', '.join(lines[:8])}" if lines else ""
         if len(lines) > 8:
-            on += f" and {len(lines) - 8} more"
+            on += f" and {len(lines) - 8} more lines"
         console.print(f"[bold red]fault[/] {kind}: {len(rest)} more{on} (all in report.json)")
     for w in report["warnings"]:
         console.print(f"[yellow]warning[/] {w}")

@@ -87,17 +87,20 @@ pub const INTERRUPTED_LEVEL_FACTOR: f64 = 2.0;
 /// chatter on its own, without a second window in a row.
 ///
 /// The second window is there for an entry transient, which rings at the mode and
-/// decays. What stable cuts leave stays well below twice the level: the samples'
-/// worst windows, single windows at an entry, are at 0.78 of it (0.098 `f_z`
-/// against 0.125 `f_z`). The 19 lobe cases at 0.8× the critical depth reach 0.52
-/// (0.065 `f_z`). An interrupted window's exits and re-entries reach 0.83 of its own
-/// doubled level. So twice the level is at least 2.4× above anything a stable cut
-/// left.
+/// decays. What stable cuts leave stays below twice the level: the samples' worst
+/// windows, single windows at an entry, are at 0.78 of it (0.098 `f_z` against
+/// 0.125 `f_z`), arcs.nc at half its feed at 0.95 (the residue, from the edge force's
+/// step, does not scale with `f_z` as the level does). The 19 lobe cases at 0.8× the
+/// critical depth reach 0.52 (0.065 `f_z`). An interrupted window's exits and
+/// re-entries reach 0.81 of the plain level, 0.41 of their doubled one. So twice the
+/// level is 2.1–2.6× above what a stable cut left at the default feed ratio; a
+/// `chatter_level_of_feed` set below it shrinks that margin.
 ///
 /// Chatter can build up within one short cutting episode and die in the air after
 /// it. A helical entry at a stock's corner is the case: the Ø6 mm tool is in the cut
 /// for ≈ 0.25 s of each 0.53 s turn. Only one window of each episode is flagged, at
-/// 1.9–6.9× the level, while the force grows to the tool's overload. Such chatter
+/// 1.9–6.9× the level on our helix (`tests/test_cut_episodes.py`), while the force
+/// grows to the tool's overload. Such chatter
 /// never gives two flagged windows in a row, and the detector said "no chatter" over
 /// it while every line's own window said chatter.
 pub const STRONG_LEVEL_FACTOR: f64 = 2.0;

@@ -32,8 +32,9 @@
 //! (quasi-static: the spindle's mechanical time constant, tens of ms on a mini
 //! mill, is not modelled); the teeth, the tooth period and the cutting power
 //! run at the loaded speed. The speed is kept at or above half the programmed
-//! one ([`MIN_FRACTION`]): past that the spindle stalls, which the torque
-//! warning already reports, and the delay line is sized for it.
+//! one ([`MIN_FRACTION`]): past that the spindle stalls, which the report's
+//! stall warning names (a line's torque over its cut above 3× the rated torque,
+//! `minimill.cutting_table`), and the delay line is sized for it.
 
 use crate::error::{Error, Result};
 

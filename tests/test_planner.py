@@ -141,12 +141,17 @@ def test_exact_stop_every_move_starts_and_ends_at_rest():
     assert mp.cycle_time_s == pytest.approx(expected, rel=1e-12)
 
 
+def dwell_between(dwell_s: float, end: tuple[float, float, float]) -> list[Move]:
+    """A 20 mm move along X to (25, 5, 50) at F900 (line 1), a dwell there (line 2), then a
+    move to ``end`` (line 3)."""
+    d = Move("dwell", (25.0, 5.0, 50.0), (25.0, 5.0, 50.0), 2, dwell_s=dwell_s)
+    return (chain([(5, 5, 50), (25, 5, 50)], feed=900.0) + [d]
+            + chain([(25, 5, 50), end], feed=900.0, line0=3))
+
+
 def test_dwell_holds_position_and_adds_its_time():
     lim = limits()
-    a = chain([(5, 5, 50), (25, 5, 50)], feed=900.0)
-    d = Move("dwell", (25.0, 5.0, 50.0), (25.0, 5.0, 50.0), 2, dwell_s=0.7)
-    b = chain([(25, 5, 50), (25, 35, 50)], feed=900.0, line0=3)
-    tr = plan(Program(a + [d] + b), lim)
+    tr = plan(Program(dwell_between(0.7, (25, 35, 50))), lim)
     t1 = rest_to_rest_time(0.02, 0.015, 2.0)
     t2 = rest_to_rest_time(0.03, 0.015, 2.0)
     assert tr.cycle_time_s == pytest.approx(t1 + 0.7 + t2, rel=1e-12)
@@ -162,13 +167,11 @@ def test_zero_dwell_stops_the_tool_between_collinear_moves():
     # preconditions of EMC_TRAJ_DELAY): the two 20 mm moves are each rest to rest,
     # where without the dwell they blend into one 40 mm trapezoid.
     lim = limits()
-    a = chain([(5, 5, 50), (25, 5, 50)], feed=900.0)
-    d = Move("dwell", (25.0, 5.0, 50.0), (25.0, 5.0, 50.0), 2, dwell_s=0.0)
-    b = chain([(25, 5, 50), (45, 5, 50)], feed=900.0, line0=3)
-    tr = plan(Program(a + [d] + b), lim)
+    moves = dwell_between(0.0, (45, 5, 50))
+    tr = plan(Program(moves), lim)
     t1 = rest_to_rest_time(0.02, 0.015, 2.0)
     assert tr.cycle_time_s == pytest.approx(2 * t1, rel=1e-12)
-    blended = plan(Program(a + b), lim)
+    blended = plan(Program(moves[:1] + moves[2:]), lim)
     assert blended.cycle_time_s == pytest.approx(rest_to_rest_time(0.04, 0.015, 2.0), rel=1e-12)
     # At rest at the junction: the sample nearest t1 (within TS/2 of it, decelerating
     # at 2 m/s²) within a·TS/2 of rest and a·(TS/2)²/2 = 10 nm of the junction.

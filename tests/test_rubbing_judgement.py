@@ -35,7 +35,7 @@ def _row(line: int, cut_s: float, chip_um: float) -> dict[str, Any]:
     25 µm a tooth commanded (inside the tool's 10-76 µm), no spindle overload."""
     return {"line": line, "cutting_time_s": cut_s, "removed_volume_mm3": 1.0 if cut_s else 0.0,
             "max_chip_um": chip_um, "feed_per_tooth_mm": 0.025, "peak_torque_nm": 0.01,
-            "peak_power_w": 10.0}
+            "peak_power_w": 10.0, "mean_power_w": 5.0, "min_spindle_rpm": 20000.0}
 
 
 def test_a_line_with_no_chip_counted_does_not_rub() -> None:

@@ -212,9 +212,8 @@ def _judge(r: dict[str, Any], hi: float, lo: float, rubs: bool, p_rated: float,
            t_rated: float, kinds: dict[str, list[str]]) -> None:
     """One judged row's chip-load, rubbing (``rubs``: its run's) and spindle warnings."""
     ln = r["line"]
-    # (Rows made by hand, without these columns, judge no stall.)
-    rpm = r.get("min_spindle_rpm") or 0.0
-    mean_torque = (r.get("mean_power_w") or 0.0) / (rpm * math.pi / 30) if rpm > 0 else 0.0
+    rpm = r["min_spindle_rpm"]
+    mean_torque = r["mean_power_w"] / (rpm * math.pi / 30) if rpm > 0 else 0.0
     if mean_torque > SPINDLE_STALL_TORQUE_FACTOR * t_rated:
         kinds.setdefault(
             f"spindle torque over the cut above {SPINDLE_STALL_TORQUE_FACTOR:g}× the rated "

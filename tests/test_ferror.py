@@ -2,10 +2,9 @@
 documents it: a joint faults when |commanded − feedback| passes
 max(MIN_FERROR, FERROR·|v|/v_max), v the commanded speed.
 
-References written here, not taken from the code: a ramp followed with a constant lag τ
-has the following error v·τ at speed v, so with FERROR = 1 mm at v_max = 250 mm/s and
-MIN_FERROR = 0.25 mm, a lag of 10 ms passes the limit at 100 mm/s (1 mm > 0.4 mm) and a
-lag of 2 ms does not (0.2 mm < 0.4 mm); at rest an offset of 0.3 mm passes MIN_FERROR.
+The core judges it at every tick (its test by hand: `metrics.rs`,
+`following_error_limit_by_hand`); the reference here is the same law applied in numpy to the
+signals recorded at every tick, written from LinuxCNC's documentation, not from the code.
 """
 
 from __future__ import annotations
@@ -15,35 +14,56 @@ from pathlib import Path
 import numpy as np
 import pytest
 from minimill.config import AXES, Machine
-from minimill.ferror import following_error_faults
 from minimill.job import run_job
 
 SAMPLES = sorted((Path(__file__).resolve().parents[1] / "gcode_samples").glob("*.nc"))
 
 
-def _signals(lag_s: float, v: float = 0.1, offset: float = 0.0) -> dict[str, np.ndarray]:
-    t = np.arange(0.0, 1.0, 1e-3)
-    x = v * t
-    cmd = np.zeros((t.size, 3))
-    enc = np.zeros((t.size, 3))
-    cmd[:, 0], enc[:, 0] = x, v * np.clip(t - lag_s, 0.0, None) - offset
-    return {"t": t, "commanded": cmd, "encoder": enc, "line": np.full(t.size, 7)}
+def _law_first_pass(signals: dict, machine: Machine, axis: int) -> tuple[float, float] | None:
+    """The law applied here, from the recorded signals alone: the first sample whose
+    |commanded − encoder| passes max(MIN_FERROR, FERROR·|v|/v_max), v the commanded
+    position's gradient; (time, error) or None."""
+    lim = machine.axis_dict(AXES[axis])["limits"]
+    t = np.asarray(signals["t"])
+    cmd = np.asarray(signals["commanded"])[:, axis]
+    err = np.abs(cmd - np.asarray(signals["encoder"])[:, axis])
+    v = np.abs(np.gradient(cmd, t))
+    limit = np.maximum(lim["min_ferror_m"], lim["ferror_m"] * v / lim["max_velocity_m_per_s"])
+    over = np.flatnonzero(err > limit)
+    return (float(t[over[0]]), float(err[over[0]])) if over.size else None
 
 
-def test_the_limit_scales_with_the_commanded_speed_and_floors_at_min_ferror() -> None:
-    m = Machine.default()
-    lim = m.axis_dict("x")["limits"]
+def test_the_limit_scales_with_the_commanded_speed_and_floors_at_min_ferror(tmp_path: Path) -> None:
+    """A cascade without its velocity feed-forward and a slow position loop (kp_pos
+    100 /s: a ramp followed with a lag of 10 ms, v·10 ms of error at speed v) on a 40 mm
+    move at 150 mm/s: 1.5 mm of error at speed, so the law's max(0.25, 1·|v|/250) mm
+    (0.6 mm at 150 mm/s) is passed while the move speeds up. The core judges it at every tick; the same
+    law applied to the full-rate recording (every tick recorded) gives the same tick
+    within two (the recording's speed is the position's gradient, the core's the
+    planner's velocity). The default drive, with its millimetre lag gone, never faults."""
+    program = tmp_path / "move.nc"
+    program.write_text("G21 G90 G94\nG1 X40 F9000\nM2\n")
+    slow = Machine.default().with_values({"cutting.enabled": False,
+                                           "recording.rate_hz": 5000.0,
+                                           "axes.x.controller.kp_pos": 100.0,
+                                           "axes.x.controller.vff": 0.0,
+                                           "axes.x.controller.aff": 0.0})
+    lim = slow.axis_dict("x")["limits"]
     assert (lim["ferror_m"], lim["min_ferror_m"], lim["max_velocity_m_per_s"]) == (1e-3, 2.5e-4, 0.25)
-    (f,) = following_error_faults(_signals(0.010), m)
-    assert f["kind"] == "following_error" and f["axis"] == "x" and f["line"] == 7
-    # v·τ = 1 mm passes max(0.25, 1·100/250) = 0.4 mm once the lag has grown past 0.4 mm:
-    # t = 4 ms into the ramp (the encoder starts at t = τ, so err = v·t until then).
-    assert f["time_s"] == pytest.approx(0.004, abs=1.1e-3)
-    assert "joint 0 following error" in f["message"]
-    assert following_error_faults(_signals(0.002), m) == []  # 0.2 mm < 0.4 mm
-    # At rest (v = 0) only MIN_FERROR holds: 0.3 mm of offset passes it, 0.2 mm does not.
-    assert [f["axis"] for f in following_error_faults(_signals(0.0, v=0.0, offset=3e-4), m)] == ["x"]
-    assert following_error_faults(_signals(0.0, v=0.0, offset=2e-4), m) == []
+    res = run_job(program, slow)
+    fast = run_job(program, Machine.default().with_values({"cutting.enabled": False}))
+    faults = [f for f in res.report["faults"] if f["kind"] == "following_error"]
+    assert [f["axis"] for f in faults] == ["x"], res.report["faults"]
+    (f,) = faults
+    assert f["line"] == 2 and "joint 0 following error" in f["message"]
+    ref = _law_first_pass(res.signals, slow, 0)
+    assert ref is not None
+    assert abs(f["time_s"] - ref[0]) <= 2 / 5000.0 + 1e-9, (f, ref)
+    # The limit the fault names is the law's at its speed: 150 mm/s -> 0.6 mm (the ramp's
+    # speed when it was passed is at most the programmed 150 mm/s).
+    passed = float(f["message"].split("passes its limit ")[1].split(" mm")[0])
+    assert 0.25 <= passed <= 0.6 + 1e-9
+    assert not [f for f in fast.report["faults"] if f["kind"] == "following_error"]
 
 
 def test_the_seed_pid_trails_past_the_limit_and_the_default_drive_never_does() -> None:
@@ -74,24 +94,21 @@ def test_a_complete_machine_file_written_before_the_limit_existed_still_loads() 
         Machine.default().with_values({"axes.x.limits.min_ferror_m": 2e-3})
 
 
-def test_axes_whose_full_rate_error_stays_within_min_ferror_are_not_read() -> None:
-    """The limit never drops below MIN_FERROR, so an axis whose largest error (the core's,
-    at the full rate) is within it cannot fault: the check skips reading its signals."""
-    m = Machine.default()
-    signals = _signals(0.010)  # 1 mm of lag on X
-    assert following_error_faults(signals, m, [2.4e-4, 0.0, 0.0]) == []
-    (f,) = following_error_faults(signals, m, [1e-3, 0.0, 0.0])
-    assert f["axis"] == "x" and f["time_s"] == pytest.approx(0.004, abs=1.1e-3)
-
-
-def test_a_recording_too_sparse_to_show_it_still_faults_past_the_full_speed_limit() -> None:
-    """The paper preset trails by 30 mm; recorded at 1 sample (`recording.max_samples: 1`)
-    the signals show nothing, and the full-rate error past FERROR (1 mm, the largest the
-    limit gets while |v| ≤ v_max) still faults every axis, without an instant."""
-    m = Machine.preset("paper").with_values({"recording.max_samples": 1})
-    report = run_job(SAMPLES[[p.name for p in SAMPLES].index("slot.nc")], m).report
-    faults = [f for f in report["faults"] if f["kind"] == "following_error"]
-    assert [f["axis"] for f in faults] == list(AXES)
-    assert all(f["time_s"] is None and "too sparse" in f["message"] for f in faults)
-    assert report["verdict"] == "faults"
-
+def test_a_sparse_recording_dates_the_fault_as_the_full_rate_one_does() -> None:
+    """The core judges the limit at every tick, so the recording's rate does not move the
+    fault: the paper preset's slot (30 mm of trail) recorded at one sample faults every
+    axis at the same tick and line as recorded at the full 5 kHz, and that tick is where
+    the law applied to the full-rate recording first passes (within two ticks: the
+    recording's speed is the position's gradient)."""
+    slot = SAMPLES[[p.name for p in SAMPLES].index("slot.nc")]
+    full_m = Machine.preset("paper").with_values({"recording.rate_hz": 5000.0})
+    full = run_job(slot, full_m)
+    sparse = run_job(slot, Machine.preset("paper").with_values({"recording.max_samples": 1}))
+    got = {f["axis"]: f for f in full.report["faults"] if f["kind"] == "following_error"}
+    few = {f["axis"]: f for f in sparse.report["faults"] if f["kind"] == "following_error"}
+    assert list(got) == list(few) == list(AXES)
+    for i, a in enumerate(AXES):
+        assert (few[a]["time_s"], few[a]["line"]) == (got[a]["time_s"], got[a]["line"])
+        ref = _law_first_pass(full.signals, full_m, i)
+        assert ref is not None and abs(got[a]["time_s"] - ref[0]) <= 2 / 5000.0 + 1e-9, (a, got[a], ref)
+    assert sparse.report["verdict"] == "faults"

@@ -71,6 +71,16 @@ def closed_loop(
     """One sample per servo tick, from rest at `initial_position` (default
     `ref_pos[0]`); `voltage[k]` is held over tick k, `force` linear between ticks."""
 
+class FerrorPassDict(TypedDict):
+    """The first tick whose following error (commanded − encoder) passed
+    max(min_ferror_m, ferror_m·|v|/v_max) at the commanded speed v."""
+
+    time_s: float
+    line: int
+    error_m: float
+    limit_m: float
+    speed_m_per_s: float
+
 class AxisMetricsDict(TypedDict):
     """Metrics of one axis, accumulated at the full servo rate."""
 
@@ -84,6 +94,8 @@ class AxisMetricsDict(TypedDict):
     energy_j: float
     #: None if the demagnetization current was never passed.
     demagnetization_time_s: float | None
+    #: None if the following-error limit was never passed (judged at every tick).
+    ferror_pass: FerrorPassDict | None
 
 class FaultDict(TypedDict):
     """`kind`: `divergence` | `hard_stop` | `current_limit` (drives, `axis` "x"/"y"/"z")

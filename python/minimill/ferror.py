@@ -9,10 +9,10 @@ commanded speed (``[JOINT_n]FERROR`` at ``MAX_VELOCITY``) and never drops below
 
 A machine whose drive trails its program by millimetres (the seed's PID trails by 30 mm) is
 one that stops there on the shop floor; saying "warnings" over it tells the user nothing
-they can act on. The limit is judged on the recorded signals (``commanded`` and
-``encoder``, what the controller sees, at the recording rate; the speed is the commanded
-position's gradient). The simulation itself runs on, so that the report still shows what
-the program would have done.
+they can act on. The core judges the limit at every servo tick (``metrics.rs``: the error
+the controller sees, commanded less encoder, at the planner's commanded speed) and keeps the
+first tick past it; this module words that as a fault. The simulation itself runs on, so
+that the report still shows what the program would have done.
 """
 
 from __future__ import annotations
@@ -24,71 +24,40 @@ import numpy as np
 from minimill.config import AXES, Machine
 
 
-def following_error_faults(signals: dict[str, Any] | None, machine: Machine,
-                           max_errors_m: list[float] | None = None) -> list[dict[str, Any]]:
-    """One ``following_error`` fault per axis whose recorded following error passes its
-    limit: at the first sample past it, with the largest error over the run.
+def following_error_faults(axes: list[dict[str, Any]], machine: Machine,
+                           signals: dict[str, Any] | None = None) -> list[dict[str, Any]]:
+    """One ``following_error`` fault per axis whose following error passed its limit.
 
-    ``max_errors_m``: each axis's largest encoder-seen error at the full servo rate (the
-    core's metric). When every axis's is within its ``min_ferror_m``, the smallest its
-    limit gets, no axis can fault and no signal is read: the commissioned machine's runs
-    (µm of error) pay nothing for the check. An axis whose full-rate error passes its
-    ``ferror_m``, the largest its limit gets (the planner keeps |v| ≤ v_max), faults
-    whatever the recording shows: a sparse recording (a long job's, or a low
-    ``recording.rate_hz``) can miss the samples past the limit, and the fault then says
-    so, without an instant."""
-    if max_errors_m is not None and all(
-            e <= machine.axis_dict(a)["limits"]["min_ferror_m"]
-            for a, e in zip(AXES, max_errors_m, strict=True)):
-        return []
-    out = _recorded_faults(signals, machine)
-    if max_errors_m is not None:
-        seen = {f["axis"] for f in out}
-        for i, (a, e) in enumerate(zip(AXES, max_errors_m, strict=True)):
-            lim = machine.axis_dict(a)["limits"]
-            if a not in seen and e > lim["ferror_m"]:
-                out.append({
-                    "kind": "following_error", "axis": a, "time_s": None, "line": None,
-                    "message": (
-                        f"following error {e * 1e3:.3g} mm (the largest, at the full servo "
-                        f"rate) passes even the full-speed limit axes.{a}.limits.ferror_m "
-                        f"{lim['ferror_m'] * 1e3:g} mm (LinuxCNC's FERROR): LinuxCNC stops "
-                        f"with 'joint {i} following error'; the recorded signals are too "
-                        "sparse to say where it was first passed (recording.rate_hz)")})
-    return out
-
-
-def _recorded_faults(signals: dict[str, Any] | None, machine: Machine) -> list[dict[str, Any]]:
-    """The faults the recorded signals show: the law at each recorded sample."""
-    if not signals or signals.get("t") is None:
-        return []
-    t = np.asarray(signals["t"], dtype=float)
-    if t.size < 2 or np.any(np.diff(t) <= 0):
-        return []
-    cmd = np.asarray(signals["commanded"], dtype=float)
-    enc = np.asarray(signals["encoder"], dtype=float)
-    line = np.asarray(signals["line"])
+    ``axes``: the core's metrics of X, Y, Z (``ferror_pass``: the first tick past the limit,
+    ``max_encoder_error_m``: the largest error at the full servo rate). ``signals``, when
+    recorded, only date the largest error (to the recording's rate)."""
     out: list[dict[str, Any]] = []
-    for i, a in enumerate(AXES):
-        lim = machine.axis_dict(a)["limits"]
-        v = np.abs(np.gradient(cmd[:, i], t))
-        v_max = float(lim["max_velocity_m_per_s"])
-        limit = np.maximum(lim["min_ferror_m"], lim["ferror_m"] * v / v_max)
-        err = np.abs(cmd[:, i] - enc[:, i])
-        over = np.flatnonzero(err > limit)
-        if over.size == 0:
+    for i, (a, m) in enumerate(zip(AXES, axes, strict=True)):
+        p = m.get("ferror_pass")
+        if p is None:
             continue
-        k = int(over[0])
-        worst = int(np.argmax(err))
+        lim = machine.axis_dict(a)["limits"]
+        largest = float(m["max_encoder_error_m"])
+        when = _time_of_largest(signals, i)
         out.append({
-            "kind": "following_error", "axis": a, "time_s": round(float(t[k]), 6),
-            "line": int(line[k]) if int(line[k]) > 0 else None,
+            "kind": "following_error", "axis": a, "time_s": round(float(p["time_s"]), 6),
+            "line": int(p["line"]) if int(p["line"]) > 0 else None,
             "message": (
-                f"following error {err[k] * 1e3:.3g} mm passes its limit {limit[k] * 1e3:.3g} mm "
-                f"at {v[k] * 1e3:.3g} mm/s (axes.{a}.limits: ferror_m "
-                f"{lim['ferror_m'] * 1e3:g} mm at {v_max * 1e3:g} mm/s, min_ferror_m "
+                f"following error {p['error_m'] * 1e3:.3g} mm passes its limit "
+                f"{p['limit_m'] * 1e3:.3g} mm at {p['speed_m_per_s'] * 1e3:.3g} mm/s "
+                f"(axes.{a}.limits: ferror_m {lim['ferror_m'] * 1e3:g} mm at "
+                f"{lim['max_velocity_m_per_s'] * 1e3:g} mm/s, min_ferror_m "
                 f"{lim['min_ferror_m'] * 1e3:g} mm, LinuxCNC's FERROR and MIN_FERROR): "
                 f"LinuxCNC stops here with 'joint {i} following error'; the largest is "
-                f"{err[worst] * 1e3:.3g} mm, at t = {t[worst]:.3f} s"),
+                f"{largest * 1e3:.3g} mm" + (f", at t = {when:.3f} s" if when is not None else "")),
         })
     return out
+
+
+def _time_of_largest(signals: dict[str, Any] | None, axis: int) -> float | None:
+    """When the recorded following error of ``axis`` was largest (s), if recorded."""
+    if not signals or signals.get("t") is None or len(signals["t"]) == 0:
+        return None
+    err = np.abs(np.asarray(signals["commanded"], dtype=float)[:, axis]
+                 - np.asarray(signals["encoder"], dtype=float)[:, axis])
+    return float(np.asarray(signals["t"], dtype=float)[int(np.argmax(err))])

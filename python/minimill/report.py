@@ -156,8 +156,7 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
                                "cutting.min_chip_thickness_m), so nothing fed the tool's mode")
     from minimill.ferror import following_error_faults
 
-    faults += following_error_faults(raw.get("signals"), machine,
-                                     [float(m["max_encoder_error_m"]) for m in raw["axes"]])
+    faults += following_error_faults(raw["axes"], machine, raw.get("signals"))
     for f in (raw.get("cutting") or {}).get("faults", []):
         faults.append({"kind": f["kind"], "axis": None, "time_s": _finite(f.get("time_s")),
                        "line": int(f["line"]) if f.get("line") is not None else None,

@@ -320,9 +320,21 @@ unsafe fn pass_avx2<const N: usize, const BEHIND: bool>(
 }
 
 /// One tick of an axis into its metrics: the state at the tick's start
-/// against the setpoint `r`, and the current at its end.
+/// against the setpoint `r` (commanded speed `v`), and the current at its end;
+/// the following-error limit judged at the tick's time `t` on `line`.
 #[inline(always)]
-fn add_tick(m: &mut AxisMetrics, r: f64, s: &crate::closed_loop::Tick, next_current: f64, ts: f64) {
+#[allow(clippy::too_many_arguments)]
+fn add_tick(
+    m: &mut AxisMetrics,
+    r: f64,
+    v: f64,
+    s: &crate::closed_loop::Tick,
+    next_current: f64,
+    ts: f64,
+    t: f64,
+    line: i32,
+) {
+    m.judge_ferror(r - s.position_encoder, v, t, line);
     m.add(
         r - s.position,
         r - s.position_encoder,
@@ -446,7 +458,14 @@ impl JobSim {
             path: Polyline::new(pts),
             record_every,
             record_in: 0,
-            metrics: Default::default(),
+            metrics: [0, 1, 2].map(|a| {
+                let l = &params[a].limits;
+                AxisMetrics::with_ferror_limit(crate::metrics::FerrorLimit::new(
+                    l.ferror_m,
+                    l.min_ferror_m,
+                    l.max_velocity_m_per_s,
+                ))
+            }),
             faults: Vec::new(),
             recording,
             prefault: None,
@@ -931,7 +950,16 @@ impl JobSim {
         let record = self.record_this_tick();
         let cmd = [c.ref_pos[3 * i], c.ref_pos[3 * i + 1], c.ref_pos[3 * i + 2]];
         for a in [0, 2] {
-            out[a].add_to(&mut self.metrics[a], cmd[a], self.ts, self.demag[a], t);
+            let v = c.ref_vel[3 * i + a];
+            out[a].add_to(
+                &mut self.metrics[a],
+                cmd[a],
+                v,
+                self.ts,
+                self.demag[a],
+                t,
+                line,
+            );
         }
         if record {
             let rec = &mut self.recording;
@@ -1008,7 +1036,16 @@ impl JobSim {
             let s = sim.tick(r, ref_vel[a], ref_acc[a], ft[a], ft[a]);
             let next_current = sim.current();
             let finite = sim.is_finite();
-            add_tick(&mut self.metrics[a], r, &s, next_current, self.ts);
+            add_tick(
+                &mut self.metrics[a],
+                r,
+                ref_vel[a],
+                &s,
+                next_current,
+                self.ts,
+                t,
+                line,
+            );
             cmd[a] = r;
             sled[a] = s.position;
             // With cutting, the tool-side mode is the cutting process's sub-stepped one.

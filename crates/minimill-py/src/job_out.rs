@@ -52,6 +52,18 @@ pub struct AxisMetricsDict {
     energy_j: f64,
     /// `None` if the demagnetization current was never passed.
     demagnetization_time_s: Option<f64>,
+    /// The first tick past the following-error limit (`None`: never passed).
+    ferror_pass: Option<FerrorPassDict>,
+}
+
+/// The first tick whose following error passed `max(min_ferror_m, ferror_m·|v|/v_max)`.
+#[derive(IntoPyObject)]
+pub struct FerrorPassDict {
+    time_s: f64,
+    line: i32,
+    error_m: f64,
+    limit_m: f64,
+    speed_m_per_s: f64,
 }
 
 /// A fault of the drives (`divergence`, `hard_stop`, `current_limit`) or of
@@ -163,6 +175,13 @@ impl From<&AxisMetrics> for AxisMetricsDict {
             saturation_fraction: m.saturation_fraction(),
             energy_j: m.energy_j,
             demagnetization_time_s: m.demagnetization_time_s,
+            ferror_pass: m.ferror_pass.map(|p| FerrorPassDict {
+                time_s: p.time_s,
+                line: p.line,
+                error_m: p.error_m,
+                limit_m: p.limit_m,
+                speed_m_per_s: p.speed_m_per_s,
+            }),
         }
     }
 }

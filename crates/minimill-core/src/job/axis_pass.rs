@@ -62,10 +62,22 @@ pub(super) struct AxisOut {
 }
 
 impl AxisOut {
-    /// This tick (at `t`, setpoint `r`) into the axis's metrics, as the
-    /// serial tick adds it, with the time the current first passed `demag`.
+    /// This tick (at `t` on `line`, setpoint `r` at speed `v`) into the axis's
+    /// metrics, as the serial tick adds it, with the time the current first
+    /// passed `demag`.
     #[inline(always)]
-    pub fn add_to(&self, m: &mut AxisMetrics, r: f64, ts: f64, demag: f64, t: f64) {
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_to(
+        &self,
+        m: &mut AxisMetrics,
+        r: f64,
+        v: f64,
+        ts: f64,
+        demag: f64,
+        t: f64,
+        line: i32,
+    ) {
+        m.judge_ferror(r - self.encoder, v, t, line);
         m.add(
             r - self.position,
             r - self.encoder,
@@ -225,7 +237,16 @@ impl AxisPass {
         let next_current = st.sim.current();
         let finite = st.sim.is_finite();
         if !BEHIND {
-            super::add_tick(st.metrics, r, &s, next_current, ts);
+            super::add_tick(
+                st.metrics,
+                r,
+                c.ref_vel[3 * i + a],
+                &s,
+                next_current,
+                ts,
+                t,
+                line,
+            );
         }
         self.out.push(AxisOut {
             position: s.position,
@@ -310,7 +331,15 @@ impl AxisPass {
         metrics.clone_from(&self.metrics_before);
         for (i, o) in self.out[..end].iter().enumerate() {
             let t = (c.k0 + i) as f64 * lim.ts;
-            o.add_to(metrics, c.ref_pos[3 * i + a], lim.ts, lim.demag, t);
+            o.add_to(
+                metrics,
+                c.ref_pos[3 * i + a],
+                c.ref_vel[3 * i + a],
+                lim.ts,
+                lim.demag,
+                t,
+                c.line[i],
+            );
         }
         self.out.truncate(end);
         self.faults.retain(|(i, _)| *i < end);

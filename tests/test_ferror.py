@@ -36,11 +36,14 @@ def _law_first_pass(signals: dict, machine: Machine, axis: int) -> tuple[float, 
 def test_the_limit_scales_with_the_commanded_speed_and_floors_at_min_ferror(tmp_path: Path) -> None:
     """A cascade without its velocity feed-forward and a slow position loop (kp_pos
     100 /s: a ramp followed with a lag of 10 ms, v·10 ms of error at speed v) on a 40 mm
-    move at 150 mm/s: 1.5 mm of error at speed, so the law's max(0.25, 1·|v|/250) mm
-    (0.6 mm at 150 mm/s) is passed while the move speeds up. The core judges it at every tick; the same
-    law applied to the full-rate recording (every tick recorded) gives the same tick
-    within two (the recording's speed is the position's gradient, the core's the
-    planner's velocity). The default drive, with its millimetre lag gone, never faults."""
+    move at 150 mm/s: 1.5 mm of error at speed. The error (v·10 ms) passes the floor
+    MIN_FERROR = 0.25 mm at ≈ 25–35 mm/s, where the speed's share of the limit
+    (1 mm · v/250 mm/s, 0.14 mm at 35 mm/s) is still below it. The core judges it at every
+    tick; the same law applied to the full-rate recording (every tick recorded) gives the
+    same tick within two (the recording's speed is the position's gradient, the core's
+    the planner's velocity), and the limit the fault names is the law's at the speed it
+    names. (The speed-scaled part of the law is the core's test by hand.) The default
+    drive, with its millimetre lag gone, never faults."""
     program = tmp_path / "move.nc"
     program.write_text("G21 G90 G94\nG1 X40 F9000\nM2\n")
     slow = Machine.default().with_values({"cutting.enabled": False,
@@ -59,10 +62,9 @@ def test_the_limit_scales_with_the_commanded_speed_and_floors_at_min_ferror(tmp_
     ref = _law_first_pass(res.signals, slow, 0)
     assert ref is not None
     assert abs(f["time_s"] - ref[0]) <= 2 / 5000.0 + 1e-9, (f, ref)
-    # The limit the fault names is the law's at its speed: 150 mm/s -> 0.6 mm (the ramp's
-    # speed when it was passed is at most the programmed 150 mm/s).
-    passed = float(f["message"].split("passes its limit ")[1].split(" mm")[0])
-    assert 0.25 <= passed <= 0.6 + 1e-9
+    limit = float(f["message"].split("passes its limit ")[1].split(" mm")[0])
+    speed = float(f["message"].split(" mm at ")[1].split(" mm/s")[0])
+    assert 20.0 < speed < 40.0 and limit == pytest.approx(max(0.25, speed / 250.0), rel=2e-3)
     assert not [f for f in fast.report["faults"] if f["kind"] == "following_error"]
 
 

@@ -91,6 +91,20 @@
 //! the last edge's, not the lowest of all earlier edges'; the height map's
 //! material check under the tip keeps an edge out of a hole it has already
 //! cut deeper.)
+//!
+//! # An edge cuts no more than the material below where the tip met it
+//! The descent over a tooth period is the chip only where the edge before cut
+//! the bottom it starts from. Where the tip has just reached material (the
+//! top face, a hole's bottom after a peck or a dwell, a floor a touch-off
+//! feeds onto), the material begins at the height the tip met it, and an edge
+//! cuts at most from there down to the tip: `f/N ≤ z_contact − z(t)`. So a
+//! tool fed onto the face and stopped 1 µm in (the servo's settling) cuts a
+//! 1 µm chip, not the 0.25 mm of its last tooth period's descent through the
+//! air above, which gave 72 N of thrust for a touch and a 375 N headline peak
+//! for a CAM's `G1 Z0` (the session-24 trial). `z_contact` is the highest
+//! stock top under the tip at the first tick it found material, kept while the
+//! tip stays in material and feeds down ([`Drilling::load`]); it is forgotten
+//! when the tip leaves the material, stops or rises.
 
 use super::stock::Stock;
 use crate::error::{Error, Result};
@@ -285,6 +299,9 @@ pub struct Drilling {
     /// The servo tick, s.
     ts: f64,
     heights: TipHeights,
+    /// The stock's top where the tip met material, m (`NaN`: not in material; the
+    /// module's "An edge cuts no more than the material below where the tip met it").
+    contact_top: f64,
     /// The last speed asked for and its tooth period in ticks, `(rpm's bits, 60/(N|rpm|)/ts)`
     /// ([`Drilling::feed_per_rev`], every tick near the stock: two divisions kept for
     /// the next tick at the same speed).
@@ -368,6 +385,7 @@ impl Drilling {
             offsets,
             ts,
             heights,
+            contact_top: f64::NAN,
             lag_at: (0.0f64.to_bits(), 0.0),
         }
     }
@@ -403,30 +421,56 @@ impl Drilling {
     /// The load on the tool whose tip is at `tip` (m) feeding `f` (m) a
     /// revolution down its axis (> 0 into the work; [`Drilling::feed_per_rev`])
     /// with the spindle at `rpm`: each ring cuts over the fraction of its
-    /// samples where the stock's top is above the tip. Zero when the tool does
-    /// not feed down, its chip is under the minimum, or the spindle stands.
+    /// samples where the stock's top is above the tip, at the feed `f` or, where
+    /// the tip met the material less than `f/N` ago, at `N` times its depth below
+    /// where it met it (the module's doc). Zero when the tool does not feed down,
+    /// its chip is under the minimum, or the spindle stands.
     #[inline]
-    pub fn load(&self, stock: &Stock, tip: &[f64; 3], f: f64, rpm: f64) -> EndCut {
+    pub fn load(&mut self, stock: &Stock, tip: &[f64; 3], f: f64, rpm: f64) -> EndCut {
         if f.is_nan() || f <= 0.0 || rpm == 0.0 {
+            self.contact_top = f64::NAN;
             return EndCut::default();
         }
-        if f / self.teeth.max(1) as f64 * self.p.sin_kr() < self.min_chip_m {
+        let n_edges = self.teeth.max(1) as f64;
+        if f / n_edges * self.p.sin_kr() < self.min_chip_m {
             return EndCut::default();
         }
         let mut rings = [0.0; RINGS];
         let mut any = false;
+        let mut top = f64::NEG_INFINITY;
         for (w, ring) in rings.iter_mut().zip(&self.offsets) {
-            let n = ring
-                .iter()
-                .filter(|(dx, dy)| stock.top_at(tip[0] + dx, tip[1] + dy) > tip[2])
-                .count();
+            let mut n = 0;
+            for (dx, dy) in ring {
+                let h = stock.top_at(tip[0] + dx, tip[1] + dy);
+                if h > tip[2] {
+                    n += 1;
+                    top = top.max(h);
+                }
+            }
             *w = n as f64 / RING_SAMPLES as f64;
             any |= n > 0;
         }
         if !any {
+            self.contact_top = f64::NAN;
+            return EndCut::default();
+        }
+        // Met now, or met where the tip now is above (a stale contact from
+        // elsewhere): the material starts at the top found under the tip.
+        if self.contact_top.is_nan() || self.contact_top < tip[2] {
+            self.contact_top = top;
+        }
+        let f = f.min(n_edges * (self.contact_top - tip[2]));
+        if f / n_edges * self.p.sin_kr() < self.min_chip_m {
             return EndCut::default();
         }
         end_cut(&self.p, self.diameter_m, self.teeth, f, &rings)
+    }
+
+    /// The tip is away from the stock this tick (no [`Drilling::load`]): the
+    /// material it met is forgotten.
+    #[inline]
+    pub fn away(&mut self) {
+        self.contact_top = f64::NAN;
     }
 }
 
@@ -523,7 +567,7 @@ mod tests {
         })
         .unwrap();
         let p = al();
-        let dr = Drilling::new(&p, 6e-3, 2, 1e-6, 2e-4, 0.01).unwrap();
+        let mut dr = Drilling::new(&p, 6e-3, 2, 1e-6, 2e-4, 0.01).unwrap();
         let rpm = 6000.0;
         let f = 200.0 / rpm * 1e-3; // F200 S6000: mm a revolution
         let full = end_cut(&p, 6e-3, 2, f, &[1.0; RINGS]);
@@ -542,12 +586,14 @@ mod tests {
             dr.load(&stock, &[0.01, 0.01, -0.001], 1e-6, rpm),
             EndCut::default()
         );
+        dr.away();
         stock.remove_disk(0.01, 0.01, 3.2e-3, -0.002);
         assert_eq!(
             dr.load(&stock, &[0.01, 0.01, -0.0015], f, rpm),
             EndCut::default()
         );
         // Centred on the block's X = 0 face: half of every ring over material.
+        dr.away();
         let e = dr.load(&stock, &[0.0, 0.015, -0.001], f, rpm);
         assert!((e.thrust_n - 0.5 * full.thrust_n).abs() < 1e-9 * full.thrust_n);
         // Another cutter (a tool change): Ø4 mm, 3 edges.
@@ -555,6 +601,54 @@ mod tests {
             .for_cutter(4e-3, 3)
             .load(&stock, &[0.015, 0.005, -0.001], f, rpm);
         assert_eq!(e, end_cut(&p, 4e-3, 3, f, &[1.0; RINGS]));
+    }
+
+    /// A tip fed onto the top face and stopped `d` below it: each edge cuts `d`,
+    /// the closed form at the feed `N·d` a revolution, however fast it came down
+    /// (F500 S1000: 0.5 mm a revolution through the air); as it feeds on, the
+    /// chip grows with its depth below the face until it is the feed's `f/N`;
+    /// once away, the next contact starts again from the top it finds.
+    #[test]
+    fn an_edge_cuts_only_below_where_the_tip_met_the_material() {
+        let stock = Stock::new(&StockParams {
+            min_m: [0.0, 0.0, -0.01],
+            max_m: [0.02, 0.02, 0.0],
+            cell_m: 5e-5,
+        })
+        .unwrap();
+        let p = al();
+        let mut dr = Drilling::new(&p, 6e-3, 2, 1e-6, 2e-4, 0.1).unwrap();
+        let f = 0.5e-3;
+        let at = |z: f64| [0.01, 0.01, z];
+        let touch = dr.load(&stock, &at(-1.5e-6), f, 1000.0);
+        let closed = end_cut(&p, 6e-3, 2, 2.0 * 1.5e-6, &[1.0; RINGS]);
+        assert!((touch.thrust_n - closed.thrust_n).abs() < 1e-9 * closed.thrust_n);
+        assert!((touch.chip_m - 1.5e-6 * p.sin_kr()).abs() < 1e-15);
+        // 0.1 mm in: 0.1 mm an edge (< 0.25 mm); 0.3 mm in: the feed's 0.25 mm.
+        let e = dr.load(&stock, &at(-1e-4), f, 1000.0);
+        assert!(
+            (e.feed_per_rev_m - 2e-4).abs() < 1e-12,
+            "{}",
+            e.feed_per_rev_m
+        );
+        let e = dr.load(&stock, &at(-3e-4), f, 1000.0);
+        assert_eq!(e, end_cut(&p, 6e-3, 2, f, &[1.0; RINGS]));
+        // Rising forgets the contact; so does leaving the stock.
+        assert_eq!(dr.load(&stock, &at(-3e-4), -f, 1000.0), EndCut::default());
+        let again = dr.load(&stock, &at(-1.5e-6), f, 1000.0);
+        assert_eq!(again, touch);
+        // A contact left from a lower floor elsewhere (a hole's bottom 5 mm down,
+        // not forgotten) is not the top found on the face.
+        let mut holed = stock.clone();
+        holed.remove_disk(0.005, 0.005, 3.2e-3, -5e-3);
+        dr.away();
+        let bottom = dr.load(&holed, &[0.005, 0.005, -5e-3 - 1.5e-6], f, 1000.0);
+        // The map holds heights as f32: the bottom is −5 mm to 10⁻¹⁰ m.
+        let depth = (-5e-3f32) as f64 + 5e-3 + 1.5e-6;
+        let at_bottom = end_cut(&p, 6e-3, 2, 2.0 * depth, &[1.0; RINGS]);
+        assert!((bottom.thrust_n - at_bottom.thrust_n).abs() < 1e-9 * at_bottom.thrust_n);
+        let e = dr.load(&holed, &[0.015, 0.015, -1.5e-6], f, 1000.0);
+        assert!((e.thrust_n - closed.thrust_n).abs() < 1e-9 * closed.thrust_n);
     }
 
     /// A steady descent at `v` (m/s) gives the catalogue's feed per revolution

@@ -1070,6 +1070,7 @@ impl CuttingProcess {
                     let f = d.feed_per_rev(rpm);
                     d.load(&self.stock, &p, f, rpm)
                 } else {
+                    d.away();
                     drilling::EndCut::default()
                 }
             }

@@ -128,8 +128,16 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
     if chatter is not None:
         chatter.update(_chatter_assessed(machine))
         per_line = (raw.get("cutting") or {}).get("lines") or {}
-        side_cut = any(ct > dt for ct, dt in zip(per_line.get("cutting_time_s", []),
-                                                 per_line.get("drilling_time_s", []), strict=True))
+        # Side cutting: time beyond what the tip alone drilled, or a lateral force (the end
+        # edges' model has none: only the periphery's chip pushes the tool sideways), which a
+        # side cut has while the Z drive dips under the helix's pull and the end edges cut
+        # the floor at the same ticks (a line's cutting and drilling times then agree).
+        side_cut = any(
+            ct > dt or (ct > 0 and max(abs(fx), abs(fy)) > 0)
+            for ct, dt, fx, fy in zip(per_line.get("cutting_time_s", []),
+                                      per_line.get("drilling_time_s", []),
+                                      per_line.get("peak_force_x_n", []),
+                                      per_line.get("peak_force_y_n", []), strict=True))
         cut_any = any(ct > 0 for ct in per_line.get("cutting_time_s", []))
         if chatter["assessed"] and not chatter["windows"] and side_cut:
             # Side cutting (beyond the time the tip only drilled), but never for one whole
@@ -194,7 +202,7 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
         warnings.append(f"the axes were not within {tol:g} µm of the program's end point "
                         f"{machine.section('servo')['settle_timeout_s']:g} s after it")
     stable = completed and not any(f["kind"] in ("divergence", "hard_stop") for f in faults)
-    return _chatter_out_of_range(assess({
+    return _chatter_not_resolved(_chatter_past_the_tool(_chatter_out_of_range(assess({
         "program": program.source,
         "machine": machine.name,
         "servo_rate_hz": machine.servo_rate_hz,
@@ -217,7 +225,63 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
         "axes": axes,
         "cutting": cutting,
         "chatter": chatter,
-    }, machine))
+    }, machine))))
+
+
+def _withdraw_no_chatter(report: dict[str, Any], reason: str, why: str) -> dict[str, Any]:
+    """The quiet monitor's "no chatter" replaced by "chatter not judged: reason: why", and
+    the per-operation and per-line chatter columns None (``-``). A detected chatter, a
+    rigid tool's report and one already not judged are left as they are."""
+    ch = report.get("chatter")
+    if not ch or ch["detected"] or not ch.get("assessed", True) or _not_judged(ch):
+        return report
+    ch["note"] = f"{NOT_JUDGED}: {reason}: {why}"
+    cut = report.get("cutting") or {}
+    for row in [*cut.get("operations", []), *cut.get("worst_lines", [])]:
+        row["chatter"] = None
+    return report
+
+
+def _chatter_past_the_tool(report: dict[str, Any]) -> dict[str, Any]:
+    """No "no chatter" over a tool loaded past what it survives (``tool_overload``,
+    ``tool_broken``): such a tool breaks, and what the monitor saw of its vibration
+    after that is not a cut's (the session-24 trial: 1 mm a tooth at S1000 on the Ø6 mm
+    tool, 1.2 kN, the tool ringing ±0.95 mm and "no chatter")."""
+    past = [f for f in report["faults"] if f["kind"] in ("tool_overload", "tool_broken")]
+    if not past:
+        return report
+    f = past[0]
+    where = f" at line {f['line']}" if f.get("line") else ""
+    return _withdraw_no_chatter(report, TOOL_OVERLOADED, (
+        f"{f['kind']}{where} ({f['message']}); a quiet monitor says nothing about a tool "
+        "that breaks"))
+
+
+#: The tooth-passing harmonics' share of the spectrum past which the monitor cannot tell
+#: chatter from the forced vibration: every bin within 2.5 bins of a harmonic counts as
+#: forced (``monitor.rs``), 5 bins of every ``f_tp/Δf``.
+MAX_HARMONIC_SHARE = 0.5
+
+
+def _chatter_not_resolved(report: dict[str, Any]) -> dict[str, Any]:
+    """No "no chatter" where the tooth-passing harmonics cover most of the spectrum: with
+    harmonics every ``f_tp`` Hz and the window's bins ``Δf = 1/W`` apart, the monitor
+    counts ``5 Δf`` of every ``f_tp`` as forced vibration, so below ``f_tp = 10/W`` (55 Hz
+    at the default tool's 0.182 s: 1650 rpm with two teeth) less than half the spectrum is
+    left for chatter to show in."""
+    ch = report.get("chatter")
+    if not ch:
+        return report
+    f_tp, w = ch.get("tooth_passing_hz"), ch.get("window_s")
+    if not f_tp or not w:
+        return report
+    share = 5.0 / (w * f_tp)
+    if share <= MAX_HARMONIC_SHARE:
+        return report
+    return _withdraw_no_chatter(report, DENSE_HARMONICS, (
+        f"harmonics every {f_tp:.3g} Hz (the tooth-passing frequency) in a {w:.3g} s window "
+        f"count {min(share, 1.0):.0%} of the spectrum as forced vibration; at a spindle speed "
+        f"that puts it at {10.0 / w:.3g} Hz or more the monitor can tell chatter from it"))
 
 
 def _chatter_out_of_range(report: dict[str, Any]) -> dict[str, Any]:
@@ -229,18 +293,12 @@ def _chatter_out_of_range(report: dict[str, Any]) -> dict[str, Any]:
     then says "chatter not judged (model out of its range)", and the per-operation and per-line
     columns are None (``-``). A detected chatter stays reported (its figures are upper bounds:
     ``chatter_beyond_flank_contact``)."""
-    ch = report.get("chatter")
-    if not ch or ch["detected"] or not ch.get("assessed", True) or _not_judged(ch):
-        return report
     out = [f for f in report["faults"] if f["kind"] == MODEL_RANGE]
     if not out:
         return report
-    ch["note"] = (f"{NOT_JUDGED}: {OUT_OF_RANGE}: {out[0]['message']}; the monitor's vibration "
-                  "comes from the force and chip laws that figure left")
-    cut = report.get("cutting") or {}
-    for row in [*cut.get("operations", []), *cut.get("worst_lines", [])]:
-        row["chatter"] = None
-    return report
+    return _withdraw_no_chatter(report, OUT_OF_RANGE, (
+        f"{out[0]['message']}; the monitor's vibration comes from the force and chip laws "
+        "that figure left"))
 
 
 def no_motion_report(program: Program, machine: Machine) -> dict[str, Any]:
@@ -311,12 +369,14 @@ NO_WINDOW = "no cut as long as one monitor window"
 END_CUT_ONLY = "the tool cut only with its end edges"
 NO_CHIP = "no tooth cut a chip"
 OUT_OF_RANGE = "model out of its range"
+TOOL_OVERLOADED = "the tool was loaded past what it survives"
+DENSE_HARMONICS = "the tooth-passing harmonics cover the spectrum"
 
 
 def not_judged_reason(chatter: dict[str, Any]) -> str:
     """The short reason of a ``chatter.note`` that says chatter was not judged."""
     note = chatter.get("note") or ""
-    for reason in (END_CUT_ONLY, OUT_OF_RANGE, NO_CHIP):
+    for reason in (END_CUT_ONLY, OUT_OF_RANGE, NO_CHIP, TOOL_OVERLOADED, DENSE_HARMONICS):
         if note.startswith(f"{NOT_JUDGED}: {reason}"):
             return reason
     return NO_WINDOW

@@ -263,8 +263,9 @@ pub struct LimitsParams {
     /// Largest jerk, m/s³ (0 = no jerk limit).
     pub max_jerk_m_per_s3: f64,
     /// Following-error limit at `max_velocity_m_per_s`, m (LinuxCNC's `[JOINT_n]FERROR`):
-    /// the limit at speed `v` is `max(min_ferror_m, ferror_m·|v|/v_max)`. Judged on the
-    /// recorded signals by the report (a fault there); the core does not stop on it.
+    /// the limit at speed `v` is `max(min_ferror_m, ferror_m·|v|/v_max)`. Judged at every
+    /// tick ([`crate::metrics::FerrorLimit`]); the report makes the first tick past it a
+    /// fault; the core does not stop on it.
     pub ferror_m: f64,
     /// Following-error limit at rest, m (LinuxCNC's `[JOINT_n]MIN_FERROR`); at most
     /// `ferror_m`.

@@ -378,3 +378,60 @@ def test_cuts_beside_this_set_ups_stock_keep_their_feeds(tmp_path):
     res = optimize(job, sized)
     assert {5, 6, 7, 8} & {c["line"] for c in res.changes}
     assert not any("outside the stock" in n for n in res.notes)
+
+
+#: A modal feed with no axis words (line 5, pcb2gcode writes one before every pass), a
+#: move to where the tool already is (line 6), the slot that cuts (line 7), then air.
+STILL = """G21 G90 G17 G94 G54
+S10000 M3
+G0 X-5 Y20 Z5
+G0 Z-1
+G01 F200.00000
+G1 X-5 Y20
+G1 X20
+G0 Z5
+G01 F300.00000
+G1 X-5 Y10
+M5
+M2
+"""
+
+
+def test_lines_without_motion_keep_their_text_and_are_not_changes(tmp_path):
+    """A line that moves nowhere has no feed to optimise: the optimiser once wrote
+    `G01 F15000` over pcb2gcode's `G01 F200.00000` (the machine's speed, as for air) and
+    listed it as a 75× change. Such lines come back as the input's text, letter for letter,
+    and only the lines that move are changes."""
+    job = _write(tmp_path, "still.nc", STILL)
+    res = optimize(job, Machine.preset("rigid"), limits=LOOSE, split=False)
+    src = STILL.splitlines()
+    out = res.program_text.splitlines()
+    assert len(out) > len(src)
+    body = out[len(out) - len(src):]  # the header comments come first, no line is split
+    assert all(h.startswith("(") for h in out[:len(out) - len(src)])
+    for ln in (5, 6, 9):
+        assert body[ln - 1] == src[ln - 1]
+    changed = {c["line"] for c in res.changes}
+    assert changed and changed <= {7, 10}, res.changes
+    assert 10 in changed  # the air move still runs at the machine's speed
+
+
+def test_cli_optimize_names_the_input_programs_lines(tmp_path):
+    """The summary table's `L<n>` names the input program's line, like the changes listed
+    under it (the trial saw `L126 → L128`: the optimised column in the rewritten file's
+    numbering, two header lines down). Line 7 is the only line that cuts the stock."""
+    from minimill.cli import app
+    from typer.testing import CliRunner
+
+    src = _write(tmp_path, "still.nc", STILL)
+    out = tmp_path / "still.opt.nc"
+    r = CliRunner().invoke(app, ["optimize", str(src), "--out", str(out), "--preset", "rigid",
+                                 "--no-split"])
+    assert r.exit_code in (0, 1), r.output
+    assert "input line" in r.output
+    rows = [ln for ln in r.output.splitlines() if ln.startswith("force_n")]
+    assert len(rows) == 1 and rows[0].split()[2] == "L7" and rows[0].split()[4] == "L7", r.output
+    # ... which in the rewritten file is another line (the header comes first)
+    slot = [i for i, ln in enumerate(out.read_text().splitlines(), 1) if ln.startswith("G1 X20")]
+    assert len(slot) == 1 and slot[0] != 7
+    assert "line 5:" not in r.output and "line 6:" not in r.output

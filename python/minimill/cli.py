@@ -1005,14 +1005,17 @@ def optimize_cmd(
     plural = "s" if result.simulations != 1 else ""
     typer.echo(f"optimize --method {result.method}: {result.simulations} simulation{plural} in "
                f"{result.timings_s['total']:.1f} s, wrote {target}")
-    typer.echo(f"{'':22s} {'input':>12s} {'optimised':>12s} {'limit':>10s}")
+    # L<n>: the input program's line, as in the changes and the infeasible lines below (a
+    # line of the optimised program is named by the input line it came from).
+    typer.echo(f"{'(L: input line)':22s} {'input':>12s} {'optimised':>12s} {'limit':>10s}")
     typer.echo(f"{'cycle time [s]':22s} {b['cycle_time_s']:12.3f} {a['cycle_time_s']:12.3f} "
                f"{'':>10s}  ({100 * result.cycle_time_saved:+.1f} % saved)")
     for k in opt.LIMIT_KEYS:
         wb, wa = b["worst"].get(k), a["worst"].get(k)
         if wb is None and wa is None:
             continue
-        cell = [f"{w['value']:.4g} L{w['line']}" if w else "-" for w in (wb, wa)]
+        cell = [f"{w['value']:.4g} L{w.get('input_line', w['line'])}" if w else "-"
+                for w in (wb, wa)]
         lim = result.limits.get(k)
         typer.echo(f"{k:22s} {cell[0]:>12s} {cell[1]:>12s} "
                    f"{(f'{lim:.4g}' if lim is not None else '-'):>10s}")

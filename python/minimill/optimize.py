@@ -210,6 +210,25 @@ class LineMeasure:
 _FEED_KINDS = ("feed", "arc_cw", "arc_ccw")
 
 
+def _still(m: Any) -> bool:
+    """A feed move that goes nowhere: a modal-feed block with no axis words (``G1 F200``),
+    or axis words naming the point the tool is at. (An arc that ends where it starts is a
+    full circle, not a still move.)"""
+    return tuple(m.start) == tuple(m.end) and (
+        m.kind == "feed" or m.center is None or tuple(m.center) == tuple(m.start))
+
+
+def still_lines(program: Any) -> set[int]:
+    """The lines whose feed moves all go nowhere (:func:`_still`): their F words are not the
+    optimiser's to change, and they are not changed lines."""
+    moving: set[int] = set()
+    still: set[int] = set()
+    for m in program.moves:
+        if m.kind in _FEED_KINDS:
+            (still if _still(m) else moving).add(m.line)
+    return still - moving
+
+
 def _sorted_samples(result: JobResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The recorded samples grouped by line: (order, unique lines, group starts)."""
     sig_line = np.asarray(result.signals.get("line", np.zeros(0)), dtype=np.int64)
@@ -505,7 +524,9 @@ def rewrite(text: str, result: JobResult, plan: Mapping[int, list[Piece]],
     any_changed = False
     moves_of: dict[int, Any] = {}
     for m in result.program.moves:
-        if m.kind not in _FEED_KINDS or m.feed_mm_min is None:
+        # A move that goes nowhere keeps its line as it is: a `G1 F200` that sets the modal
+        # feed of the lines after it is neither given a feed nor given its own back.
+        if m.kind not in _FEED_KINDS or m.feed_mm_min is None or _still(m):
             continue
         moves_of.setdefault(m.line, m)
         pieces = plan.get(m.line)
@@ -1074,10 +1095,12 @@ def optimize(
     dia_mm = float(machine.to_dict()["tool"]["diameter_m"]) * 1e3
     law = EdgeLaw.of(machine)
     units: list[_Unit] = []
+    # Lines without motion (a modal `G1 F200`, a move to where the tool is) are left alone.
+    still = still_lines(base.program)
     # Feed moves at a stopped spindle: no chip, so they look like air, but a cut there is a
     # crash (the job's spindle_off_in_cut fault); their feeds are not the optimiser's to set.
     stopped = {m.line for m in base.program.moves
-               if m.kind in _FEED_KINDS and m.spindle_rpm == 0.0}
+               if m.kind in _FEED_KINDS and m.spindle_rpm == 0.0} - still
     # Cutting moves below the stock's top that miss this set-up's stock (a program whose origin
     # is not the block's corner) cut air here but are meant to cut: at the machine's speed they
     # would feed at 15 m/min into the real part. Their feeds are kept too.
@@ -1089,13 +1112,16 @@ def optimize(
     kept_broken: set[int] = set()
     if method == "curvature":
         plan = {ln: [Piece(1.0, f)] for ln, f in _curvature_feeds(base, cap, machine).items()
-                if ln not in stopped}
+                if ln not in stopped and ln not in still}
     else:
         cands = _split_candidates(base, src_lines, dia_mm) if can_split else {}
         order, sample_lines, starts = _sorted_samples(base)
         group = {int(ln): (int(starts[i]), int(starts[i + 1]))
                  for i, ln in enumerate(sample_lines)}
         for members in _groups(base, meas0, GROUP_LENGTH_D * dia_mm, set(cands)):
+            members = [ln for ln in members if ln not in still]
+            if not members:
+                continue
             cutting, chatter, values = _merge([meas0[ln] for ln in members])
             feed0 = meas0[members[0]].feed
             unit = _Unit(members, Piece(1.0, feed0), feed0, [(feed0, values)])

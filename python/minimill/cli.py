@@ -91,13 +91,21 @@ def config_cmd(
     from minimill.linear import loop_warnings
 
     if check is not None:
+        from minimill.cutters import tool_mode_warnings
+
         m = load_machine(check)
         unstable = loop_warnings(m)
         for text in unstable:
             typer.echo(f"{check}: {_named(text, check)}", err=True)
+        # What `simulate` warns of for any program on this machine, before a program is run:
+        # warnings, as there (exit 0); only an unstable loop fails the check.
+        warned = tool_mode_warnings(None, m)
+        for text in warned:
+            typer.echo(f"{check}: warning: {_named(text, check)}", err=True)
         if unstable:
             raise typer.Exit(1)
-        typer.echo(f"{check}: ok ({m.name})")
+        more = f", {len(warned)} warning{'s' if len(warned) > 1 else ''}" if warned else ""
+        typer.echo(f"{check}: ok ({m.name}){more}")
         return
     if design is not None:
         m = load_machine(design).with_designed_gains()

@@ -186,8 +186,9 @@ def warnings(program: Program, machine: Machine) -> list[str]:
     return _table_warnings(program, machine) + tool_mode_warnings(program, machine)
 
 
-def tool_mode_warnings(program: Program, machine: Machine) -> list[str]:
-    """Where the machine's tool is not the tool its configured bending mode describes.
+def tool_mode_warnings(program: Program | None, machine: Machine) -> list[str]:
+    """Where the machine's tool is not the tool its configured bending mode describes
+    (``program`` is not read: ``config --check`` passes None, a machine file alone).
 
     The machine tool's mode (``axes.x|y.compliance``, modal) defaults to the default tool's
     beam (:func:`minimill.config.tool_bending_mode`); a table cutter's mode is scaled from it

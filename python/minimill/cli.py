@@ -91,7 +91,7 @@ def config_cmd(
     from minimill.linear import loop_warnings
 
     if check is not None:
-        from minimill.cutters import tool_mode_warnings
+        from minimill.cutters import table_tool_warnings, tool_mode_warnings
 
         m = load_machine(check)
         unstable = loop_warnings(m)
@@ -99,7 +99,7 @@ def config_cmd(
             typer.echo(f"{check}: {_named(text, check)}", err=True)
         # What `simulate` warns of for any program on this machine, before a program is run:
         # warnings, as there (exit 0); only an unstable loop fails the check.
-        warned = tool_mode_warnings(None, m)
+        warned = tool_mode_warnings(None, m) + table_tool_warnings(None, m)
         for text in warned:
             typer.echo(f"{check}: warning: {_named(text, check)}", err=True)
         if unstable:

@@ -181,9 +181,68 @@ def _machine_name(machine: Machine) -> str:
 def warnings(program: Program, machine: Machine) -> list[str]:
     """What the cutters assume: a cutting tool of the table without a diameter cuts as the
     machine's tool; a ``.tbl`` entry (no teeth, no flute length) takes the machine tool's;
-    and where a cutting tool is not the tool the configured bending mode describes
-    (:func:`tool_mode_warnings`)."""
-    return _table_warnings(program, machine) + tool_mode_warnings(program, machine)
+    where a cutting tool is not the tool the configured bending mode describes
+    (:func:`tool_mode_warnings`); and a table tool of another diameter at the machine
+    tool's stick-out (:func:`table_tool_warnings`)."""
+    return (_table_warnings(program, machine) + tool_mode_warnings(program, machine)
+            + table_tool_warnings(program, machine))
+
+
+def table_tool_warnings(program: Program | None, machine: Machine) -> list[str]:
+    """Per tool of the table whose diameter is not the machine tool's: the stick-out and
+    bending mode it is simulated with, which are not its own.
+
+    A tool table (``--tool-table``, the machine file's ``tools:``) gives a diameter, teeth
+    and flute length, no stick-out: such a tool cuts at the machine tool's ``stick_out_m``
+    (or its flutes plus the machine tool's exposed shank, :func:`section`), with the machine
+    tool's mode scaled to it as a beam (the core's ``Cutter::scaled_mode``). Its strength
+    ``π(0.8D)³σ/(32 L S)`` and stiffness ``3EI/L³`` are then those of that stick-out: a
+    Ø0.2 mm engraver at a Ø6 mm tool's 20 mm survives 0.03 N. ``program`` None: the
+    machine file's ``tools:`` (``config --check``); else the table tools that cut."""
+    if not machine.section("cutting")["enabled"]:
+        return []
+    mtool = machine.section("tool")
+    if program is None:
+        entries = [e for _, e in sorted(machine.tools.items()) if e.diameter_mm]
+    else:
+        entries = [e for u in tool_uses(program)
+                   if (e := own_entry(program, u.number)) is not None]
+    entries = [e for e in entries
+               if abs(e.diameter_mm * 1e-3 - mtool["diameter_m"]) > 1e-9 * mtool["diameter_m"]]
+    if not entries:
+        return []
+    from minimill.config import tool_bending_mode
+
+    modal = [a for a in ("x", "y") if machine.axis_dict(a)["compliance"]["model"] == "modal"]
+    e_pa = mtool["youngs_modulus_pa"]
+    k_m, m_m, _ = tool_bending_mode(mtool["diameter_m"], mtool["stick_out_m"], e_pa)
+    out = []
+    for e in entries:
+        t = section(machine, e)
+        d, length = t["diameter_m"], t["stick_out_m"]
+        f_max = math.pi * (0.8 * d) ** 3 * t["rupture_strength_pa"] / (
+            32 * length * t["safety_factor"])
+        k_t, m_t, _ = tool_bending_mode(d, length, e_pa)
+        where = ("the machine tool's" if length == mtool["stick_out_m"] else
+                 "its flutes plus the machine tool's exposed shank:")
+        text = (f"T{e.number} (Ø{d * 1e3:g} mm) of the tool table is simulated at {where} "
+                f"{length * 1e3:g} mm stick-out (tool.stick_out_m; a tool table gives no "
+                f"stick-out): there it survives {f_max:.3g} N (π(0.8D)³σ/(32LS)) and has "
+                f"{k_t * 1e-6:.3g} N/µm (3EI/L³)")
+        if modal:
+            comp = machine.axis_dict(modal[0])["compliance"]
+            k_s = comp["stiffness_n_per_m"] * k_t / k_m
+            m_s = comp["mass_kg"] * m_t / m_m
+            axes = " and ".join(f"axes.{a}.compliance" for a in modal)
+            text += (f", its bending mode {axes} scaled to it as a beam "
+                     f"({k_s * 1e-6:.3g} N/µm at {math.sqrt(k_s / m_s) / (2e3 * math.pi):.3g} "
+                     "kHz)")
+        text += (f"; if it sticks out less, simulate it as the machine's tool instead: set "
+                 f"tool.diameter_m: {d:g} and tool.stick_out_m (its own) in a machine file, "
+                 "with its bending mode (config.tool_bending_mode, or a tap test's values), and "
+                 "no tool table")
+        out.append(text)
+    return out
 
 
 def tool_mode_warnings(program: Program | None, machine: Machine) -> list[str]:

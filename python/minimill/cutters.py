@@ -207,8 +207,8 @@ def table_tool_warnings(program: Program | None, machine: Machine) -> list[str]:
     else:
         entries = [e for u in tool_uses(program)
                    if (e := own_entry(program, u.number)) is not None]
-    entries = [e for e in entries
-               if abs(e.diameter_mm * 1e-3 - mtool["diameter_m"]) > 1e-9 * mtool["diameter_m"]]
+    entries = [e for e in entries if e.diameter_mm is not None
+               and abs(e.diameter_mm * 1e-3 - mtool["diameter_m"]) > 1e-9 * mtool["diameter_m"]]
     if not entries:
         return []
     from minimill.config import tool_bending_mode

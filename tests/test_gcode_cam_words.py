@@ -316,7 +316,8 @@ def test_g28_and_g30_go_to_the_machine_files_positions(tmp_path: Path) -> None:
 def test_every_tool_cuts_as_its_own_cutter_and_the_report_names_it(tmp_path: Path) -> None:
     """Each tool of the table is a cutter of the job (its diameter, teeth and flutes
     replace the machine's ``tool``, its length is the tip's); the report names the tool
-    of every cut and the cutter that cut it; no warning of cuts made with another tool."""
+    of every cut and the cutter that cut it; no warning of cuts made with another tool
+    (only of the stick-out a tool table cannot give)."""
     from minimill import Machine, cutters
     from minimill.job import cutting_config, load_program
 
@@ -338,7 +339,12 @@ def test_every_tool_cuts_as_its_own_cutter_and_the_report_names_it(tmp_path: Pat
     assert [(r["number"], r["first_line"], r["last_line"], r["cuts"]) for r in rows] == [
         (2, 5, 5, 1), (1, 8, 9, 2)]
     assert [r["simulated_as"] for r in rows] == ["T2 (Ø3 mm, 2 teeth)", "T1 (Ø5 mm, 3 teeth)"]
-    assert cutters.warnings(program, machine) == []
+    # No cut is made with another tool. Both tools' diameters are not the machine tool's
+    # (Ø6 mm): each is said to cut at a stick-out that is not its own, T2 at its 20 mm
+    # flutes plus the 5 mm of shank above, T1 (12 mm flutes) at the machine tool's 20 mm.
+    found = cutters.warnings(program, machine)
+    assert [w.split(" of the tool table")[0] for w in found] == ["T2 (Ø3 mm)", "T1 (Ø5 mm)"]
+    assert "25 mm stick-out" in found[0] and "machine tool's 20 mm stick-out" in found[1]
     # without a table: the machine's tool, as it was
     bare, _ = load_program(job, Machine.default())
     assert cutting_config(Machine.default(), bare)["tool"] == Machine.default().to_dict()["tool"]

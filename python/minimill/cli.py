@@ -91,13 +91,21 @@ def config_cmd(
     from minimill.linear import loop_warnings
 
     if check is not None:
+        from minimill.cutters import table_tool_warnings, tool_mode_warnings
+
         m = load_machine(check)
         unstable = loop_warnings(m)
         for text in unstable:
             typer.echo(f"{check}: {_named(text, check)}", err=True)
+        # What `simulate` warns of for any program on this machine, before a program is run:
+        # warnings, as there (exit 0); only an unstable loop fails the check.
+        warned = tool_mode_warnings(None, m) + table_tool_warnings(None, m)
+        for text in warned:
+            typer.echo(f"{check}: warning: {_named(text, check)}", err=True)
         if unstable:
             raise typer.Exit(1)
-        typer.echo(f"{check}: ok ({m.name})")
+        more = f", {len(warned)} warning{'s' if len(warned) > 1 else ''}" if warned else ""
+        typer.echo(f"{check}: ok ({m.name}){more}")
         return
     if design is not None:
         m = load_machine(design).with_designed_gains()
@@ -1005,14 +1013,17 @@ def optimize_cmd(
     plural = "s" if result.simulations != 1 else ""
     typer.echo(f"optimize --method {result.method}: {result.simulations} simulation{plural} in "
                f"{result.timings_s['total']:.1f} s, wrote {target}")
-    typer.echo(f"{'':22s} {'input':>12s} {'optimised':>12s} {'limit':>10s}")
+    # L<n>: the input program's line, as in the changes and the infeasible lines below (a
+    # line of the optimised program is named by the input line it came from).
+    typer.echo(f"{'(L: input line)':22s} {'input':>12s} {'optimised':>12s} {'limit':>10s}")
     typer.echo(f"{'cycle time [s]':22s} {b['cycle_time_s']:12.3f} {a['cycle_time_s']:12.3f} "
                f"{'':>10s}  ({100 * result.cycle_time_saved:+.1f} % saved)")
     for k in opt.LIMIT_KEYS:
         wb, wa = b["worst"].get(k), a["worst"].get(k)
         if wb is None and wa is None:
             continue
-        cell = [f"{w['value']:.4g} L{w['line']}" if w else "-" for w in (wb, wa)]
+        cell = [f"{w['value']:.4g} L{w.get('input_line', w['line'])}" if w else "-"
+                for w in (wb, wa)]
         lim = result.limits.get(k)
         typer.echo(f"{k:22s} {cell[0]:>12s} {cell[1]:>12s} "
                    f"{(f'{lim:.4g}' if lim is not None else '-'):>10s}")

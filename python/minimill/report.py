@@ -128,16 +128,7 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
     if chatter is not None:
         chatter.update(_chatter_assessed(machine))
         per_line = (raw.get("cutting") or {}).get("lines") or {}
-        # Side cutting: time beyond what the tip alone drilled, or a lateral force (the end
-        # edges' model has none: only the periphery's chip pushes the tool sideways), which a
-        # side cut has while the Z drive dips under the helix's pull and the end edges cut
-        # the floor at the same ticks (a line's cutting and drilling times then agree).
-        side_cut = any(
-            ct > dt or (ct > 0 and max(abs(fx), abs(fy)) > 0)
-            for ct, dt, fx, fy in zip(per_line.get("cutting_time_s", []),
-                                      per_line.get("drilling_time_s", []),
-                                      per_line.get("peak_force_x_n", []),
-                                      per_line.get("peak_force_y_n", []), strict=True))
+        side_cut = side_cutting(per_line)
         cut_any = any(ct > 0 for ct in per_line.get("cutting_time_s", []))
         if chatter["assessed"] and not chatter["windows"] and side_cut:
             # Side cutting (beyond the time the tip only drilled), but never for one whole
@@ -334,6 +325,21 @@ def no_motion_report(program: Program, machine: Machine) -> dict[str, Any]:
         "cutting": None,
         "chatter": None,
     }, machine)
+
+
+def side_cutting(per_line: dict[str, Any]) -> bool:
+    """Whether any line of the core's per-line table cut with the tool's periphery: time in
+    the cut beyond what the tip alone drilled, or a lateral force (the end edges' model has
+    none: only the periphery's chip pushes the tool sideways). The second is what a side
+    cut shows while the Z drive dips under the helix's pull and the end edges cut the floor
+    at the same ticks, so that its cutting and drilling times agree (the session-24 trial:
+    a tool broken in such a cut was said to have cut only with its end edges)."""
+    return any(
+        ct > dt or (ct > 0 and max(abs(fx), abs(fy)) > 0)
+        for ct, dt, fx, fy in zip(per_line.get("cutting_time_s", []),
+                                  per_line.get("drilling_time_s", []),
+                                  per_line.get("peak_force_x_n", []),
+                                  per_line.get("peak_force_y_n", []), strict=True))
 
 
 def chatter_assessed(machine: Machine) -> bool:

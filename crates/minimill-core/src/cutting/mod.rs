@@ -193,6 +193,18 @@ pub fn substeps(
     ((n / per_tick).ceil() * per_tick, per_tick as usize)
 }
 
+/// `x` with at least three significant digits: whole units from 100 up (814, 1701,
+/// 279824), three significant digits below (5.86, 0.0302, 0.00000724). A fixed
+/// `{:.0}` printed the 0.03 N a Ø0.2 mm engraver survives as "0 N" (the session-24
+/// trial).
+pub fn sig3(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || x.abs() >= 99.95 {
+        return format!("{x:.0}");
+    }
+    let digits = (2 - x.abs().log10().floor() as i32).max(0) as usize;
+    format!("{x:.digits$}")
+}
+
 /// Everything the cutting process needs (the machine file's `tool`,
 /// `material`, `stock` and `cutting` sections).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -1519,16 +1531,17 @@ impl CuttingProcess {
             time_s: t,
             line,
             message: format!(
-                "lateral cutting force {f:.0} N passes the {:.0} N the Ø{} mm tool survives at \
+                "lateral cutting force {} N passes the {} N the Ø{} mm tool survives at \
                  {} mm stick-out (bending stress 32FL/(π(0.8D)³) = rupture strength {} GPa / \
-                 safety factor {}; deflection {:.0} µm at k = 3EI/L³ = {:.2} N/µm)",
-                self.force_limit_n,
+                 safety factor {}; deflection {} µm at k = 3EI/L³ = {} N/µm)",
+                sig3(f),
+                sig3(self.force_limit_n),
                 tool.diameter_m * 1e3,
                 s.stick_out_m * 1e3,
                 s.rupture_strength_pa * 1e-9,
                 s.safety_factor,
-                f / s.stiffness_n_per_m(tool) * 1e6,
-                s.stiffness_n_per_m(tool) * 1e-6,
+                sig3(f / s.stiffness_n_per_m(tool) * 1e6),
+                sig3(s.stiffness_n_per_m(tool) * 1e-6),
             ),
         });
     }
@@ -1551,9 +1564,11 @@ impl CuttingProcess {
             time_s: t,
             line,
             message: format!(
-                "lateral cutting force {f:.0} N reached the {limit:.0} N that breaks the Ø{} mm \
+                "lateral cutting force {} N reached the {} N that breaks the Ø{} mm \
                  tool at {} mm stick-out (bending stress 32FL/(π(0.8D)³) = rupture strength {} \
                  GPa): the tool breaks, and cuts nothing after t = {t:.4} s",
+                sig3(f),
+                sig3(limit),
                 self.p.tool.diameter_m * 1e3,
                 self.p.strength.stick_out_m * 1e3,
                 self.p.strength.rupture_strength_pa * 1e-9,

@@ -719,6 +719,22 @@ fn job_force_law_linearises_to_altintas_directional_matrix() {
     }
 }
 
+/// Three significant digits, as the report's figures: what a micro tool survives is
+/// not "0 N".
+#[test]
+fn figures_in_fault_messages_keep_three_significant_digits() {
+    use super::sig3;
+    assert_eq!(sig3(814.3), "814");
+    assert_eq!(sig3(0.030_21), "0.0302");
+    assert_eq!(sig3(5.863), "5.86");
+    assert_eq!(sig3(279_824.0), "279824");
+    assert_eq!(sig3(1701.4), "1701");
+    assert_eq!(sig3(7.24e-6), "0.00000724");
+    assert_eq!(sig3(99.4), "99.4");
+    assert_eq!(sig3(-12.34), "-12.3");
+    assert_eq!(sig3(0.0), "0");
+}
+
 /// A lateral force past what the tool survives (π(0.8D)³σ/(32 L S): 814 N
 /// for the Ø6 mm tool at 20 mm stick-out, TRS 3 GPa, S = 2) is the fault
 /// `tool_overload`, once per line; a normal slot raises none.

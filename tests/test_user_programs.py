@@ -52,9 +52,14 @@ def test_a_chip_thicker_than_the_tool_radius_is_a_model_range_fault(
     radius_um = 0.5 * machine.to_dict()["tool"]["diameter_m"] * 1e6
     feed_per_tooth_um = 1016.0 / (100.0 * 2) * 1e3
     assert feed_per_tooth_um > radius_um
-    line5 = [w for w in crawl_report["cutting"]["worst_lines"] if w["line"] == 5]
-    # the line's feed per tooth is the sleds' (it accelerates to F): below F/(nz), past r
-    assert line5 and radius_um < 1e3 * line5[0]["feed_per_tooth_mm"] <= feed_per_tooth_um
+    # The plunge (line 4) or the crawl (line 5): since session 24 the end edges cut only
+    # below where the tip met the stock, so they no longer hold Z out of it with tens of kN
+    # (a 5 mm descent a tooth period through the air read as the chip), and the tool
+    # breaks on the plunge, at the same feed per tooth. A line's feed per tooth is the
+    # sleds' (they accelerate to F): below F/(nz), past r.
+    cuts = [w for w in crawl_report["cutting"]["worst_lines"] if w["line"] in (4, 5)]
+    fz = max(1e3 * w["feed_per_tooth_mm"] for w in cuts)
+    assert cuts and radius_um < fz <= feed_per_tooth_um
     chip, _line = verdict.thickest_chip(crawl_report["cutting"])
     assert chip is not None and chip > radius_um
     faults = [f for f in crawl_report["faults"] if f["kind"] == "model_range"

@@ -12,13 +12,12 @@ import math
 import re
 from dataclasses import dataclass, field
 
-from minimill.gcode.codes import CUTTER_COMP_HINT
 from minimill.gcode.errors import LineError
 from minimill.gcode.expressions import ParameterSource, ValueReader
 from minimill.gcode.lexer import PLAIN_WORD, NormalizedLine, column_of_word
 
 #: Letters that start a word we understand (E only with M66, see the interpreter).
-WORD_LETTERS = frozenset("efghijklmnpqrstxyz")
+WORD_LETTERS = frozenset("defghijklmnpqrstxyz")
 #: Letters of features a three-axis mill does not have, with the reason.
 REFUSED_LETTERS = {
     "a": "A axis word: this machine has only X, Y and Z",
@@ -27,7 +26,6 @@ REFUSED_LETTERS = {
     "u": "U axis word: this machine has only X, Y and Z",
     "v": "V axis word: this machine has only X, Y and Z",
     "w": "W axis word: this machine has only X, Y and Z",
-    "d": "D word (cutter radius compensation, G41/G42) is not supported: " + CUTTER_COMP_HINT,
 }
 #: GRBL's system commands by the character after the ``$`` (its "$" command list): a
 #: GRBL sender runs them, a G-code interpreter does not.

@@ -7,13 +7,6 @@ three-axis mill simulation cannot honour is refused with the reason.
 
 from __future__ import annotations
 
-#: What to do with a program that asks for cutter radius compensation (G41/G42 and D):
-#: a CAM post with compensation "in control" or "wear" writes them around a path that is
-#: the part's contour (in control) or already the tool centre's (wear).
-CUTTER_COMP_HINT = ("post the program with compensation in computer (its path is then the "
-                    "tool centre's), or delete the G41/G42 and D words where the CAM left "
-                    "only the wear (zero) to the control")
-
 # G codes (times ten) by modal group; group 0 is the non-modal group.
 MOTION = {0, 10, 20, 30, 730, 800, 810, 820, 830, 850, 890}
 CYCLES = {730, 810, 820, 830, 850, 890}
@@ -50,7 +43,7 @@ G_GROUP.update(
     }
 )
 G_GROUP.update(
-    {400: 7, 430: 8, 490: 8, 980: 10, 990: 10, 610: 13, 611: 13, 640: 13, 970: 14}
+    {400: 7, 410: 7, 411: 7, 420: 7, 421: 7, 430: 8, 490: 8, 980: 10, 990: 10, 610: 13, 611: 13, 640: 13, 970: 14}
 )
 G_GROUP.update({code: 12 for code in (540, 550, 560, 570, 580, 590, 591, 592, 593)})
 AXIS_USERS = {100, 280, 300, 520, 920}
@@ -67,10 +60,6 @@ REFUSED_G: dict[int, str] = {
     **{
         code: "G38.x probing is not supported: the simulator has no probe"
         for code in (382, 383, 384, 385)
-    },
-    **{
-        code: "cutter radius compensation (G41/G42) is not supported: " + CUTTER_COMP_HINT
-        for code in (410, 411, 420, 421)
     },
     431: "G43.1 dynamic tool length is not supported: use G43 H with the tool table",
     432: "G43.2 additional tool length is not supported",

@@ -60,8 +60,9 @@ from minimill.gcode.motion import MM_PER_INCH, MotionEmitter
 from minimill.gcode.moves import MoveTable, TableProgram
 from minimill.gcode.owords import MAX_CALL_DEPTH, Frame, OWordRunner
 from minimill.gcode.parameters import Parameters
+from minimill.gcode.radius_comp import CutterComp
 from minimill.gcode.spindle import SpindleStops, reverse_warning, stopped_feed_warning
-from minimill.gcode.state import COORDINATE_SYSTEMS, ModalState, SystemParameters
+from minimill.gcode.state import COORDINATE_SYSTEMS, PLANES, ModalState, SystemParameters
 from minimill.gcode.tools import ToolTable
 from minimill.program import Event, Program, Tool, Vec3
 
@@ -135,6 +136,13 @@ class Interpreter:
         self.emitter = MotionEmitter(self.state, self.table)
         system = SystemParameters(self.state, lambda: self.line_no)
         self.params = Parameters(system.read, system.write, system.read_named)
+        #: cutter radius compensation (G41/G42); `MotionEmitter.comp` is it while it is on
+        self.comp = CutterComp(self.table)
+        self.params.position_locked = lambda: self.emitter.comp is not None
+        #: line of the G41/G42 in force (None: compensation off)
+        self._comp_line: int | None = None
+        #: G40 turned compensation off and no move has run since (it must be straight)
+        self._comp_exit = False
         #: the line being executed (1-based)
         self.line_no = 0
         self.ended = False
@@ -180,7 +188,7 @@ class Interpreter:
         fast = self.fast_path
         external = len(lines)  # subroutine files' lines are appended from here
         while (index < end or external <= index < len(lines)) and not self.ended:
-            if fast and index < end:
+            if fast and index < end and self.emitter.comp is None and not self._comp_exit:
                 index = run_cam_lines(lines, index, end, self.emitter)
                 if index >= end:
                     break
@@ -238,6 +246,12 @@ class Interpreter:
     def _finish(self) -> None:
         """The program's warnings and tool table, once it has run."""
         program = self.program
+        if self._comp_line is not None:
+            self.comp.flush()
+            program.warnings.append(
+                f"the program ends with cutter radius compensation on (G41/G42 of line "
+                f"{self._comp_line}, no G40 after it): its last move ran to the offset point "
+                "beside its end")
         if len(self.table):
             first_move_line = int(self.table.records[5])
             if self._units_line is None or self._units_line > first_move_line:
@@ -372,6 +386,8 @@ class Interpreter:
         m_codes = [code for code, _ in block.m]
         if m_codes:
             _check_m_words(block, m_codes)
+        if self.emitter.comp is not None:
+            _refuse_under_comp(block, groups, motion, non_modal, g53, m_codes, self.state)
         # 3-8: feed mode, F, S, T, M6, spindle, coolant
         self._feed_speed_tool(block, groups)
         if m_codes:
@@ -391,7 +407,10 @@ class Interpreter:
         if m_codes and (0 in m_codes or 1 in m_codes):
             kind = "pause" if 0 in m_codes else "optional_pause"
             self._event(kind, "M0" if 0 in m_codes else "M1", block)
+            # the held move runs to its offset end (rs274 does so at a stop)
+            self.comp.flush()
         if m_codes and (2 in m_codes or 30 in m_codes):
+            self.comp.flush()
             self.ended = True
 
     def _block_motion(self, block: Block, motion_code: int, non_modal: int) -> int:
@@ -508,6 +527,8 @@ class Interpreter:
             s.units = MM_PER_INCH if groups[6] == 200 else 1.0
         if 6 in groups and self._units_line is None:
             self._units_line = block.line
+        if 7 in groups:
+            self._cutter_comp(block, groups[7])
         if 8 in groups:
             self._tool_length(block, groups[8])
         if 12 in groups:
@@ -520,6 +541,75 @@ class Interpreter:
             s.arc_absolute = groups[4] == 901
         if 10 in groups:
             s.retract_r_plane = groups[10] == 990
+
+    def _cutter_comp(self, block: Block, code: int) -> None:
+        """G40 off; G41/G42 with the radius of tool D (or the loaded tool's); G41.1/G42.1
+        with the diameter D."""
+        s = self.state
+        comp = self.comp
+        if code == 400:
+            if self.emitter.comp is not None:
+                comp.turn_off()
+                self.emitter.comp = None
+                self._comp_line = None
+                self._comp_exit = True
+            return
+        name = f"G{format_code(code)}"
+        col = block.code_col(-1, "G", code)
+        if s.plane == 190:
+            raise LineError(f"{name}: cutter radius compensation works in the XY plane (G17) and "
+                            "the XZ plane (G18) only, not in YZ (G19)", col)
+        if self.emitter.comp is not None:
+            raise LineError(f"{name} while cutter radius compensation is already on (line "
+                            f"{self._comp_line}): turn it off with G40 first", col)
+        words = block.words
+        side = 1 if code in (410, 411) else -1
+        if code in (411, 421):
+            if "D" not in words:
+                raise LineError(f"{name} needs a D word: the tool diameter", col)
+            radius = words["D"] * s.units / 2.0
+            source = (f"the D word of {name} (diameter {2 * abs(radius):.4g} mm"
+                      + (", negative: the other side" if radius < 0 else "") + ")")
+        else:
+            radius, source = self._comp_tool_radius(block, name, col)
+        comp.turn_on(side, radius, PLANES[s.plane][1:], self.emitter.tool_position())
+        self.emitter.comp = comp
+        if self._comp_line is None and not any(
+                w.startswith("cutter radius compensation:") for w in self.program.warnings):
+            self.program.warnings.append(
+                f"cutter radius compensation: {name} at line {block.line} offsets the tool "
+                f"centre {abs(radius):.4g} mm to the {'left' if comp.side > 0 else 'right'} of "
+                f"the programmed path, the radius from {source}; a program posted with "
+                "'wear' compensation (a path that is already the tool centre's) expects a zero "
+                "radius there and would be cut a full radius off")
+        self._comp_line = block.line
+
+    def _comp_tool_radius(self, block: Block, name: str, col: int) -> tuple[float, str]:
+        """The radius G41/G42 take from the tool table: tool D's, or the loaded tool's."""
+        words = block.words
+        number = 0
+        if "D" in words:
+            value = words["D"]
+            if value != int(value) or value < 0:
+                raise LineError(f"{name} D must be a whole tool number, got D{value:g} (G41.1/"
+                                "G42.1 take a diameter)", block.col("D"))
+            number = int(value)
+        if not self.tools.given:
+            raise LineError(
+                f"{name} takes the tool radius from the tool table, and there is none: give "
+                "--tool-table FILE (or tools: in the machine file), or write "
+                f"{name}.1 D<diameter>", col)
+        if number:
+            entry = self.tools.tools.get(number)
+            if entry is None:
+                raise LineError(f"{name} D{number}: tool {number} is not in the tool table",
+                                block.col("D"))
+            what = f"tool {number}'s diameter in the tool table"
+        else:
+            entry = self.tools.spindle
+            what = f"the loaded tool T{self.state.tool}'s diameter in the tool table"
+        diameter = entry.diameter_mm if entry is not None and entry.diameter_mm else 0.0
+        return diameter / 2.0, f"{what} ({diameter:.4g} mm)"
 
     def _tool_length(self, block: Block, code: int) -> None:
         s = self.state
@@ -814,6 +904,12 @@ class Interpreter:
                 s.motion = 800
         if motion < 0 or motion == 800:
             return
+        if self._comp_exit:
+            self._comp_exit = False
+            if motion in (20, 30):
+                raise LineError(
+                    "the move just after G40 (the exit from cutter radius compensation) must "
+                    "be straight, not an arc", block.code_col(-1, "G", motion))
         if motion in CYCLES:
             if s.inverse_time:
                 raise LineError(
@@ -871,6 +967,48 @@ def _g_codes(block: Block) -> tuple[dict[int, int], int, int, bool]:
                 continue
             non_modal = code
     return groups, motion_code, non_modal, g53
+
+
+#: M codes refused with cutter radius compensation on, as rs274 refuses them
+_COMP_M = {62: "set a motion digital output (M62)", 63: "set a motion digital output (M63)",
+           64: "set a digital output (M64)", 65: "set a digital output (M65)",
+           66: "wait for an input (M66)", 67: "set a motion analog output (M67)",
+           68: "set an analog output (M68)", 6: "change tools (M6)"}
+#: modal groups whose change rs274 refuses with compensation on
+_COMP_GROUPS = {8: "change the tool length offset", 12: "change the coordinate system",
+                13: "change the path control mode", 10: "change the canned cycle retract mode"}
+
+
+def _refuse_under_comp(block: Block, groups: dict[int, int], motion: int, non_modal: int,
+                       g53: bool, m_codes: list[int], state: ModalState) -> None:
+    """What rs274 refuses while cutter radius compensation is on (G41/G42 in force)."""
+    after = "with cutter radius compensation on (G40 first)"
+    plane = groups.get(2)
+    if plane is not None and plane != state.plane:
+        raise LineError(f"cannot change the plane {after}", block.code_col(-1, "G", plane))
+    for code in m_codes:
+        if code in _COMP_M:
+            raise LineError(f"cannot {_COMP_M[code]} {after}", block.code_col(-1, "M", code))
+    if groups.get(7) == 400:
+        return  # G40 runs before the codes below (LinuxCNC's order of execution)
+    for group, what in _COMP_GROUPS.items():
+        if group in groups:
+            raise LineError(f"cannot {what} {after}", block.code_col(-1, "G", groups[group]))
+    if non_modal in (920, 520):
+        raise LineError(f"cannot change the axis offsets (G{format_code(non_modal)}) {after}",
+                        block.code_col(-1, "G", non_modal))
+    if non_modal in (280, 300, 281, 301):
+        raise LineError(f"cannot use G{format_code(non_modal)} {after}",
+                        block.code_col(-1, "G", non_modal))
+    if non_modal == 100 and block.words.get("L") in (2.0, 20.0):
+        p = block.words.get("P", -1.0)
+        if p == 0.0 or p == state.cs + 1:
+            raise LineError(f"cannot change the active coordinate system (G10 L"
+                            f"{block.words['L']:g}) {after}", block.code_col(-1, "G", 100))
+    if g53:
+        raise LineError(f"cannot use G53 {after}", block.code_col(-1, "G", 530))
+    if motion in CYCLES:
+        raise LineError(f"cannot run a canned cycle {after}", block.code_col(-1, "G", motion))
 
 
 def _check_m(block: Block) -> None:
@@ -983,6 +1121,13 @@ def _check_word_usage(
     ):
         raise LineError("Q word with no G73, G83, G64, M61, M66, M67 or M68 to use it",
                         block.col("Q"))
+    comp = groups.get(7, 0)
+    if "D" in words and comp not in (410, 411, 420, 421):
+        raise LineError("D word with no G41, G41.1, G42 or G42.1 to use it (the D of cutter "
+                        "radius compensation)", block.col("D"))
+    if "L" in words and comp in (411, 421):
+        raise LineError(f"G{format_code(comp)} L (a lathe tool orientation) is not for a mill",
+                        block.col("L"))
     if "L" in words and not (cycle or non_modal == 100 or 66 in m_codes):
         raise LineError("L word with no G10, M66 or canned cycle to use it", block.col("L"))
     if "E" in words and not m_codes & {66, 67, 68}:

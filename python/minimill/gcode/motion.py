@@ -18,6 +18,7 @@ import math
 from minimill.gcode.blocks import Block
 from minimill.gcode.errors import LineError
 from minimill.gcode.moves import MoveTable
+from minimill.gcode.radius_comp import CutterComp
 from minimill.gcode.state import PLANES, ModalState
 from minimill.program import MoveKind, Vec3
 
@@ -37,11 +38,13 @@ _OFFSET_LETTERS = "IJK"
 class MotionEmitter:
     """Writes the moves of one program into its table, from the shared modal state."""
 
-    __slots__ = ("state", "table")
+    __slots__ = ("comp", "state", "table")
 
     def __init__(self, state: ModalState, table: MoveTable) -> None:
         self.state = state
         self.table = table
+        #: the cutter radius compensation while it is on (G41/G42): it gets every move
+        self.comp: CutterComp | None = None
 
     def emit(
         self,
@@ -66,8 +69,14 @@ class MotionEmitter:
             raise LineError(
                 f"coordinate out of range (|value| must stay below {limit:g} mm)", 1
             )
-        self.table.set_state(self.state.move_state(exact_stop))
-        self.table.append(kind, end_tuple, line, feed, center, turns, dwell)
+        comp = self.comp
+        if comp is not None:
+            # the programmed point stays the current position; comp writes the tool's moves
+            comp.move(kind, self.state.pos, end_tuple, line, feed, center, turns, dwell,
+                      self.state.move_state(exact_stop))
+        else:
+            self.table.set_state(self.state.move_state(exact_stop))
+            self.table.append(kind, end_tuple, line, feed, center, turns, dwell)
         self.state.pos = [end_tuple[0], end_tuple[1], end_tuple[2]]
 
     def feed_for(self, length_mm: float, block: Block, what: str) -> float:
@@ -90,6 +99,14 @@ class MotionEmitter:
         return s.feed
 
     # ------------------------------------------------------------ end points
+    def tool_position(self) -> list[float]:
+        """Where the last move written ended (mm): the tool's position, which differs from
+        the programmed one (`ModalState.pos`) under cutter compensation and after G40."""
+        records = self.table.records
+        if records:
+            return [records[-5], records[-4], records[-3]]
+        return list(self.table.start)
+
     def end_point(self, block: Block, g53: bool) -> list[float]:
         """Machine end point of a move (mm) from the block's axis and polar words."""
         s = self.state

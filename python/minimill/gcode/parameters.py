@@ -33,6 +33,7 @@ class Parameters:
     __slots__ = (
         "named_global",
         "named_system",
+        "position_locked",
         "numbered",
         "scopes",
         "system_reader",
@@ -54,11 +55,18 @@ class Parameters:
         self.system_writer = system_writer
         #: read-only named state (``#<_x>``, ``#<_metric>``, ...), None if not one
         self.named_system = named_system
+        #: whether cutter radius compensation is on: #5420-#5428 may not be read then
+        self.position_locked: Callable[[], bool] = _never
 
     # -- ParameterSource -----------------------------------------------------------
     def get_numbered(self, number: int, col: int) -> float:
         if number <= 30:
             return self.scopes[-1].numbered.get(number, 0.0)
+        if 5420 <= number <= 5428 and self.position_locked():
+            raise LineError(
+                f"cannot read the current position (#{number}) with cutter radius "
+                "compensation on: the programmed and the tool's positions differ "
+                "(LinuxCNC refuses it too); read it before G41/G42 or after G40", col)
         system = self.system_reader(number)
         if system is not None:
             return system
@@ -104,3 +112,7 @@ class Parameters:
     def pop_scope(self) -> None:
         if len(self.scopes) > 1:
             self.scopes.pop()
+
+
+def _never() -> bool:
+    return False

@@ -45,6 +45,9 @@ from minimill.program import MoveKind, Vec3
 
 #: Tangents whose offset points are closer than this (mm) make no corner.
 _SAME_POINT_MM = 1e-7
+#: Convex corners turning less than this get no corner arc (rs274 on probes: 2.86 degrees
+#: gets none, 2.87 one, whatever the tool radius or the units).
+_SMALL_CORNER_RAD = 0.05
 _KIND_NAME = {"rapid": "Straight traverse", "feed": "Straight feed",
               "arc_cw": "Arc move", "arc_ccw": "Arc move"}
 
@@ -70,6 +73,9 @@ class _Cut:
     state: MoveState
     #: starts off its offset curve (entry move, or the first after M0/M1)
     fresh: bool
+    #: follows out-of-plane moves queued at its start: rs274 does not check that it
+    #: runs forwards (observed on probes)
+    unchecked: bool = False
     #: out-of-plane moves and dwells waiting behind it: (kind, end, line, feed, dwell, state)
     queued: list[tuple[MoveKind, Vec3, int, float | None, float, MoveState]] = field(
         default_factory=list)
@@ -78,9 +84,11 @@ class _Cut:
     def is_arc(self) -> bool:
         return self.center is not None
 
-    def radius(self) -> float:
+    def radius(self, at_end: bool = True) -> float:
+        """The arc's radius at its end or its start (an I/J arc's may differ a little)."""
         assert self.center is not None
-        return math.hypot(self.p1[0] - self.center[0], self.p1[1] - self.center[1])
+        p = self.p1 if at_end else self.p0
+        return math.hypot(p[0] - self.center[0], p[1] - self.center[1])
 
     def tangent(self, at_end: bool) -> Point:
         """Unit direction of travel at the start or the end (programmed)."""
@@ -164,6 +172,7 @@ class CutterComp:
             self.fresh_entry = False
             self.held = cut
             return
+        cut.unchecked = bool(self.held.queued) and cut.center is None
         self._corner(self.held, cut)
         self.held = cut
 
@@ -172,8 +181,9 @@ class CutterComp:
         ccw = cut.kind == "arc_ccw"
         return (self.side > 0) == ccw
 
-    def _offset_radius(self, cut: _Cut) -> float:
-        return cut.radius() - self.radius if self._inside(cut) else cut.radius() + self.radius
+    def _offset_radius(self, cut: _Cut, at_end: bool) -> float:
+        radius = cut.radius(at_end)
+        return radius - self.radius if self._inside(cut) else radius + self.radius
 
     def _check_entry(self, cut: _Cut) -> None:
         r = self.radius
@@ -216,14 +226,20 @@ class CutterComp:
         turn = _cross(ta, tb)
         dot = ta[0] * tb[0] + ta[1] * tb[1]
         if math.hypot(ea[0] - sb[0], ea[1] - sb[1]) <= _SAME_POINT_MM and dot > 0.0:
-            self._write_cut(a, ea)
+            self._write_cut(a, ea, check=a.center is None)
             b.start = list(self.tool_pos)
             return
         if abs(turn) < 1e-12 and dot < 0.0:
             turn = _reversal_turn(a, b)
         convex = turn * self.side < 0.0
+        if convex and math.atan2(abs(turn), dot) < _SMALL_CORNER_RAD:
+            # rs274 joins a convex corner of less than 0.05 rad without an arc: the next
+            # move starts where this one's offset ends
+            self._write_cut(a, ea, check=a.center is None)
+            b.start = list(self.tool_pos)
+            return
         if convex:
-            self._write_cut(a, ea)
+            self._write_cut(a, ea, check=a.center is None)
             target = list(self.tool_pos)
             target[self.a1], target[self.a2] = sb
             if self.radius > 0.0:
@@ -241,20 +257,35 @@ class CutterComp:
         if crossing is None:
             raise LineError(f"{_KIND_NAME[b.kind]} in concave corner cannot be reached by the "
                             "tool without gouging", 1)
-        if a.center is None:
-            back = ((crossing[0] - a.start[self.a1]) * ta[0]
-                    + (crossing[1] - a.start[self.a2]) * ta[1])
-            if back < 0.0:
-                raise LineError(f"{_KIND_NAME[b.kind]} in concave corner cannot be reached by "
-                                "the tool without gouging", 1)
         self._write_cut(a, crossing)
         b.start = list(self.tool_pos)
+
+    def _reaches(self, a: _Cut, end: Point) -> bool:
+        """Whether held move ``a`` can run from where it starts to ``end`` going forwards:
+        a line's end not behind its start; an arc's start moved forwards and its end
+        backwards by no more than its programmed sweep, both angles signed."""
+        if a.fresh or a.unchecked:
+            return True
+        start = (a.start[self.a1], a.start[self.a2])
+        if a.center is None:
+            ta = a.tangent(True)
+            return (end[0] - start[0]) * ta[0] + (end[1] - start[1]) * ta[1] >= 0.0
+        c = a.center
+        ccw = a.kind == "arc_ccw"
+        whole = _sweep(c, a.p0, a.p1, ccw) + 2.0 * math.pi * (a.turns - 1)
+        if a.p0 == a.p1:
+            whole = 2.0 * math.pi * a.turns
+        moved_start = _signed(_sweep(c, a.p0, start, ccw))
+        moved_end = _signed(_sweep(c, end, a.p1, ccw))
+        return moved_start + moved_end <= whole + 1e-12
 
     def _curve(self, cut: _Cut, at_end: bool) -> tuple[Point, Point | float]:
         """The offset curve of ``cut``: (point, direction) of a line or (centre, radius)."""
         if cut.center is None:
             return self._offset_point(cut, at_end), cut.tangent(at_end)
-        return cut.center, self._offset_radius(cut)
+        # an I/J arc's end radius may differ a little from its start radius: rs274 matches
+        # best (generated outlines) with the end radius at both ends
+        return cut.center, self._offset_radius(cut, True)
 
     def _crossing(self, a: _Cut, b: _Cut, q: Point) -> Point | None:
         """Where the offset curves of ``a`` and ``b`` cross, nearest the corner ``q``."""
@@ -285,11 +316,15 @@ class CutterComp:
         held = self.held
         if held is None:
             return
-        self._write_cut(held, self._offset_point(held, True))
+        self._write_cut(held, self._offset_point(held, True), check=False)
         self.held = None
 
-    def _write_cut(self, cut: _Cut, end2: Point) -> None:
-        """Write held move ``cut`` from the tool's position to ``end2`` (in the plane)."""
+    def _write_cut(self, cut: _Cut, end2: Point, check: bool = True) -> None:
+        """Write held move ``cut`` from the tool's position to ``end2`` (in the plane),
+        refused (``check``) if it would have to run backwards to get there."""
+        if check and not self._reaches(cut, end2):
+            raise LineError(f"{_KIND_NAME[cut.kind]} in concave corner cannot be reached by "
+                            "the tool without gouging", 1)
         target = list(cut.end)
         target[self.a1], target[self.a2] = end2
         center: Vec3 | None = None
@@ -328,6 +363,19 @@ class CutterComp:
         self.table.set_state(state)
         self.table.append(kind, end_tuple, line, feed, center, turns, dwell)
         self.tool_pos = [end_tuple[0], end_tuple[1], end_tuple[2]]
+
+
+def _signed(angle: float) -> float:
+    """An angle of 0 to 2 pi as -pi to pi."""
+    return angle - 2.0 * math.pi if angle > math.pi else angle
+
+
+def _sweep(c: Point, p: Point, q: Point, ccw: bool) -> float:
+    """Angle (0 to 2 pi) from ``p`` to ``q`` about ``c`` in the arc's direction."""
+    a0 = math.atan2(p[1] - c[1], p[0] - c[0])
+    a1 = math.atan2(q[1] - c[1], q[0] - c[0])
+    sweep = (a1 - a0) if ccw else (a0 - a1)
+    return sweep % (2.0 * math.pi)
 
 
 def _reversal_turn(a: _Cut, b: _Cut) -> float:

@@ -83,3 +83,75 @@ def test_refusals_name_the_line(text: str, line: int, fragment: str) -> None:
         parse_gcode(text, tool_table=TOOLS)
     assert caught.value.line == line
     assert fragment in caught.value.message
+
+
+def test_a_compensated_contour_runs_as_a_job_offset_by_the_machine_tool_radius(
+    tmp_path,
+) -> None:
+    """End to end: G41 D1 round a 40 x 20 mm rectangle (clockwise: the tool outside),
+    with tool 1 of the table as the default machine's Ø6 mm end mill. The moves the job
+    ran are the contour's edges 3 mm outside, joined by quarter arcs of 3 mm about the
+    corners (closed form), and the job plans and simulates them as ordinary moves."""
+    import minimill
+    from minimill import Machine
+
+    machine = Machine.default()
+    radius = 3.0  # the default machine's tool: Ø6 mm (config.py, tool.diameter_m)
+    program = tmp_path / "contour.nc"
+    program.write_text("G21 G90 G17 G94 G54\nT1 M6\nS12000 M3\nG0 Z5\nG0 X-10 Y-10\n"
+                       "G1 Z-0.2 F600\nG41 D1\nG1 X0 Y0\nG1 Y20\nG1 X40\nG1 Y0\nG1 X0\n"
+                       "G40\nG1 X-10 Y-10\nG0 Z5\nM5\nM2\n")
+    result = minimill.run_job(program, machine, gcode_options={
+        "tool_table": {1: Tool(1, 0.0, 2 * radius)}})
+    assert result.report["stable"]
+    start = next(m.end for m in result.program.moves if m.line == 5)  # G0 X-10 Y-10
+    offset = start[0] + 10.0, start[1] + 10.0
+    moves = [m for m in result.program.moves if m.line in range(9, 14)]
+
+    def program_xy(point):  # machine -> program coordinates (G54)
+        return (round(point[0] - offset[0], 9), round(point[1] - offset[1], 9))
+
+    edges = [(program_xy(m.start), program_xy(m.end)) for m in moves if m.kind == "feed"]
+    # the first edge starts where the entry move's offset (45 degrees, 3 mm to its left)
+    # crosses X-3: a concave corner
+    entry_y = round(-3.0 + 3.0 * math.sqrt(2.0), 9)
+    assert edges == [((-3.0, entry_y), (-3.0, 20.0)), ((0.0, 23.0), (40.0, 23.0)),
+                     ((43.0, 20.0), (43.0, 0.0)), ((40.0, -3.0), (0.0, -3.0))]
+    arcs = [m for m in moves if m.kind.startswith("arc")]
+    assert [program_xy(a.center) for a in arcs] == [(0.0, 20.0), (40.0, 20.0), (40.0, 0.0)]
+    for arc in arcs:
+        assert arc.kind == "arc_cw"
+        for point in (arc.start, arc.end):
+            assert math.dist(point[:2], arc.center[:2]) == pytest.approx(radius)
+    assert any("3 mm to the left" in w and "tool 1" in w for w in result.program.warnings)
+
+
+def test_the_first_g41_warns_of_the_radius_and_where_it_comes_from() -> None:
+    from_table = parse_gcode("G21 F100\nT2 M6\nG0 X-20\nG42 D2\nG1 X0\nG40\nM2\n",
+                             tool_table=TOOLS).warnings
+    assert any("5 mm to the right" in w and "tool 2's diameter in the tool table (10 mm)" in w
+               and "wear" in w for w in from_table)
+    from_word = parse_gcode("G21 F100\nG0 X-20\nG41.1 D4\nG1 X0\nG40\nM2\n").warnings
+    assert any("2 mm to the left" in w and "D word of G41.1" in w for w in from_word)
+
+
+@pytest.mark.parametrize(("text", "line", "fragment"), [
+    ("G21 F100\nG0 X-20\nG41 D1\nG1 X0\nM2\n", 3, "no tool table"),
+    ("G21 F100\nG0 X-20\nG1 X0 D1\nM2\n", 3, "D word with no G41"),
+    ("G21 F100\nG0 X-20\nG41.1 D4\nG1 X0\nG43\nM2\n", 5, "tool length"),
+    ("G21 F100\nG0 X-20\nG41.1 D4\nG1 X0\nM62 P1\nM2\n", 5, "digital output"),
+    ("G21 F100\nG0 X-20\nG41.1 D4\nG1 X0\nG10 L20 P0 X1\nM2\n", 5, "active coordinate"),
+])
+def test_refusals_without_a_table_and_under_comp(text: str, line: int, fragment: str) -> None:
+    with pytest.raises(GCodeError) as caught:
+        parse_gcode(text)
+    assert caught.value.line == line
+    assert fragment in caught.value.message
+
+
+def test_programs_without_compensation_keep_the_fast_path() -> None:
+    from minimill.gcode.interpreter import Interpreter
+
+    interpreter = Interpreter("G21 G90 F100\nG1 X1\nG1 X2\nM2\n")
+    interpreter.run()
+    assert interpreter.emitter.comp is None

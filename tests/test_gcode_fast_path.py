@@ -25,6 +25,7 @@ from minimill import GCodeError, parse_gcode
 from minimill.gcode.interpreter import Interpreter
 from minimill.gcode.motion import MotionEmitter
 from minimill.gcode.moves import TableProgram, make_move
+from minimill.gcode.radius_comp import CutterComp
 from minimill.planner import PlanError, PlannerLimits, plan_moves
 from minimill.program import Move, Program
 
@@ -163,15 +164,36 @@ class _ObjectEmitter(MotionEmitter):
 
     def emit(self, kind, end, line, feed, center=None, turns=1, dwell=0.0, exact_stop=None):  # type: ignore[no-untyped-def]
         s = self.state
+        if self.comp is not None:  # cutter compensation writes the moves: _ObjectComp
+            super().emit(kind, end, line, feed, center, turns, dwell, exact_stop)
+            return
+        start = self.tool_position()  # the programmed point but after G40
         self.objects.append(
             make_move(
-                kind, (s.pos[0], s.pos[1], s.pos[2]), (end[0], end[1], end[2]),
+                kind, (start[0], start[1], start[2]), (end[0], end[1], end[2]),
                 line, feed, center, {170: "XY", 180: "XZ", 190: "YZ"}[s.plane],
                 turns, dwell, s.speed * s.spindle_dir, s.tool, s.coolant_state,
                 s.exact_stop if exact_stop is None else exact_stop, s.blend_mm,
             )
         )
         super().emit(kind, end, line, feed, center, turns, dwell, exact_stop)
+
+
+class _ObjectComp(CutterComp):
+    """Cutter compensation writing one `Move` object per move too (G41/G42 programs)."""
+
+    __slots__ = ("objects",)
+
+    def _write(self, kind, end, line, feed, center, turns, dwell, state):  # type: ignore[no-untyped-def]
+        self.objects.append(
+            make_move(
+                kind, (self.tool_pos[0], self.tool_pos[1], self.tool_pos[2]),
+                (end[0], end[1], end[2]), line, feed, center, state.plane, turns, dwell,
+                state.spindle_rpm, state.tool, state.coolant, state.exact_stop,
+                state.blend_tolerance_mm,
+            )
+        )
+        super()._write(kind, end, line, feed, center, turns, dwell, state)
 
 
 class _ObjectInterpreter(Interpreter):
@@ -182,6 +204,8 @@ class _ObjectInterpreter(Interpreter):
         self.objects: list[Move] = []
         self.emitter = _ObjectEmitter(self.state, self.table)
         self.emitter.objects = self.objects
+        self.comp = _ObjectComp(self.table)
+        self.comp.objects = self.objects
 
 
 @pytest.mark.parametrize("program", PROGRAMS, ids=[p.parent.name + "/" + p.name for p in PROGRAMS])

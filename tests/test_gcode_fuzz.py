@@ -38,8 +38,11 @@ def _error(text: str | bytes, **options: object) -> GCodeError:
         ("G38.2 Z-5 F10\n", 1, 1, "probing"),
         ("G33 Z-5 K1\n", 1, 1, "threading"),
         ("G5.1 X1 I1 J1\n", 1, 1, "spline"),
-        ("G41 D3\n", 1, 5, "D word"),
-        ("G42 X1\n", 1, 1, "cutter radius compensation"),
+        # cutter radius compensation: G41/G42 read the radius from a tool table (none here),
+        # a D word needs G41/G42, and the entry move must be longer than the radius
+        ("G41 D3\n", 1, 1, "tool table"),
+        ("G1 F100 X1 D2\n", 1, 12, "D word with no G41"),
+        ("G21\nG41.1 D4 F100\nG1 X1\n", 3, 1, "entry move"),
         ("G0 X[1/0]\n", 1, 7, "division by zero"),
         ("G0 X[1 + 2\n", 1, 5, "unclosed"),
         ("G0 X1 (comment\n", 1, 7, "unclosed comment"),

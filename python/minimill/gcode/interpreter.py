@@ -596,7 +596,8 @@ class Interpreter:
             number = int(value)
         if not self.tools.given:
             raise LineError(
-                f"{name} takes the tool radius from the tool table, and there is none: give "
+                f"{name} takes the tool radius from the tool table, and there is no tool "
+                "table: give "
                 "--tool-table FILE (or tools: in the machine file), or write "
                 f"{name}.1 D<diameter>", col)
         if number:

@@ -33,8 +33,8 @@ class Parameters:
     __slots__ = (
         "named_global",
         "named_system",
-        "position_locked",
         "numbered",
+        "position_locked",
         "scopes",
         "system_reader",
         "system_writer",

@@ -110,8 +110,8 @@ def _cross(a: Point, b: Point) -> float:
 class CutterComp:
     """The compensation of one program: side, radius, the held move and its queue."""
 
-    __slots__ = ("a1", "a2", "after_off", "held", "normal", "radius", "side", "table",
-                 "tool_pos", "fresh_entry")
+    __slots__ = ("a1", "a2", "fresh_entry", "held", "normal", "radius", "side", "table",
+                 "tool_pos")
 
     def __init__(self, table: MoveTable) -> None:
         self.table = table
@@ -124,8 +124,6 @@ class CutterComp:
         self.tool_pos: list[float] = [0.0, 0.0, 0.0]
         #: the next in-plane move is the entry move (its length is checked)
         self.fresh_entry = False
-        #: G40 was the last compensation event: the next move must be straight
-        self.after_off = False
 
     # ------------------------------------------------------------ switching
     def turn_on(self, side: int, radius: float, axes: tuple[int, int, int],
@@ -136,12 +134,10 @@ class CutterComp:
         self.tool_pos = list(tool_pos)
         self.held = None
         self.fresh_entry = True
-        self.after_off = False
 
     def turn_off(self) -> None:
         self.flush()
         self.side = 0
-        self.after_off = True
 
     @property
     def on(self) -> bool:

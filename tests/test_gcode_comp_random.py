@@ -22,12 +22,9 @@ import pytest
 import test_gcode_conformance as conformance
 from test_gcode_conformance import _compare, oracle
 
-#: Seeds whose outline rs274 cuts differently, left out until understood (s24, 400 seeds
-#: tried: 28 differ, listed in the commit). 23 and 51 have I/J arcs whose end radius
-#: differs from the start radius (the four decimals of the generated program): at a
-#: concave corner with such an arc rs274's crossing is 1e-4 to 1e-3 mm from ours.
-KNOWN_DIFFERENT = frozenset({23, 51})
-SEEDS = [seed for seed in range(60) if seed not in KNOWN_DIFFERENT]
+#: 60 seeds: about 5 s with rs274. Of the first 400, 9 differ from rs274 (s24: 111, 114,
+#: 173, 202, 223, 316, 362, 373, 374; see docs/gcode.md); none of these 60.
+SEEDS = range(60)
 #: rs274 prints four decimals of the program's unit: in an inch program that is
 #: 0.0001 inch, so its figures are within half of that, 1.27 µm, of the exact ones
 INCH_TOLERANCE_MM = 0.0000501 * 25.4

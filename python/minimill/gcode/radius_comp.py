@@ -11,15 +11,21 @@ a line moved sideways by ``r``, or an arc about the same centre with its
 radius grown or shrunk by ``r``. Where a move ends is decided by the next one,
 so each in-plane move is *held* until the next in-plane move comes:
 
-- a straight continuation (same tangent): the offset curves meet; nothing added;
+- a straight continuation, or any corner turning less than 0.05 rad: the held
+  move ends at its offset end and the next starts there; nothing added;
 - a convex corner (the tool outside the turn): the held move ends at its
   offset end, and an arc of radius ``r`` about the programmed corner joins it
   to the next offset curve (a straight traverse if the next move is a G0);
   that arc runs with the next move's feed and line;
 - a concave corner (the tool inside the turn): both moves stop at the crossing
   of their offset curves (the one nearest the programmed corner); if there is
-  none, or the held line would have to run backwards, the corner cannot be cut
-  without gouging and the block is refused.
+  none, the corner cannot be cut without gouging and the block is refused.
+
+A held line that would have to run backwards to its end (at any corner), or a
+held arc whose start and end have moved past each other (at a concave corner),
+gouges too: the block that decided the corner is refused. These rules, the
+crossing of a line with an I/J arc whose radii differ a little, and the way a
+path going straight back turns, come from rs274's output on probe programs.
 
 Moves out of the plane (a Z-only move with G17) and dwells are queued behind
 the held move and run at its end once the corner is known. The first in-plane
@@ -45,8 +51,8 @@ from minimill.program import MoveKind, Vec3
 
 #: Tangents whose offset points are closer than this (mm) make no corner.
 _SAME_POINT_MM = 1e-7
-#: Convex corners turning less than this get no corner arc (rs274 on probes: 2.86 degrees
-#: gets none, 2.87 one, whatever the tool radius or the units).
+#: Corners turning less than this get no corner arc nor crossing (rs274 on probes: a convex
+#: 2.86 degrees gets no arc, 2.87 one, whatever the tool radius or the units).
 _SMALL_CORNER_RAD = 0.05
 _KIND_NAME = {"rapid": "Straight traverse", "feed": "Straight feed",
               "arc_cw": "Arc move", "arc_ccw": "Arc move"}
@@ -79,10 +85,6 @@ class _Cut:
     #: out-of-plane moves and dwells waiting behind it: (kind, end, line, feed, dwell, state)
     queued: list[tuple[MoveKind, Vec3, int, float | None, float, MoveState]] = field(
         default_factory=list)
-
-    @property
-    def is_arc(self) -> bool:
-        return self.center is not None
 
     def radius(self, at_end: bool = True) -> float:
         """The arc's radius at its end or its start (an I/J arc's may differ a little)."""
@@ -228,9 +230,9 @@ class CutterComp:
         if abs(turn) < 1e-12 and dot < 0.0:
             turn = _reversal_turn(a, b)
         convex = turn * self.side < 0.0
-        if convex and math.atan2(abs(turn), dot) < _SMALL_CORNER_RAD:
-            # rs274 joins a convex corner of less than 0.05 rad without an arc: the next
-            # move starts where this one's offset ends
+        if math.atan2(abs(turn), dot) < _SMALL_CORNER_RAD:
+            # rs274 joins a corner of less than 0.05 rad (convex or concave) without an arc
+            # or a crossing: the next move starts where this one's offset ends
             self._write_cut(a, ea, check=a.center is None)
             b.start = list(self.tool_pos)
             return
@@ -297,6 +299,8 @@ class CutterComp:
         if a.center is None or b.center is None:
             (pl, dl), (cc, rc) = (ca, cb) if a.center is None else (cb, ca)
             assert isinstance(dl, tuple) and isinstance(rc, float)
+            if a.center is None:
+                return self._line_to_arc(pl, dl, b, q)
             points = _line_circle(pl, dl, cc, rc)
         else:
             (c1, r1), (c2, r2) = ca, cb
@@ -305,6 +309,26 @@ class CutterComp:
         if not points:
             return None
         return min(points, key=lambda p: math.hypot(p[0] - q[0], p[1] - q[1]))
+
+    def _line_to_arc(self, pl: Point, dl: Point, b: _Cut, q: Point) -> Point | None:
+        """The concave crossing of a line's offset (``pl``, ``dl``) and the arc ``b``'s.
+
+        An I/J arc's end radius may differ from its start radius (within the spiral
+        tolerance). rs274's crossing, on probes, is the one with the circle of the start
+        radius moved along the arc's start radius by the difference (so off the line by a
+        little); with the end radius throughout, generated outlines differ by 1e-4 mm.
+        """
+        assert b.center is not None
+        points = _line_circle(pl, dl, b.center, self._offset_radius(b, False))
+        if not points:
+            return None
+        best = min(points, key=lambda p: math.hypot(p[0] - q[0], p[1] - q[1]))
+        grow = b.radius(True) - b.radius(False)
+        if grow:
+            ux, uy = b.p0[0] - b.center[0], b.p0[1] - b.center[1]
+            length = math.hypot(ux, uy)
+            best = (best[0] + grow * ux / length, best[1] + grow * uy / length)
+        return best
 
     # -------------------------------------------------------------- writing
     def flush(self) -> None:

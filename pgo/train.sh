@@ -19,8 +19,11 @@ set -euo pipefail
 shopt -s nullglob
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
-profdata=$(ls "$(rustc --print sysroot)"/lib/rustlib/*/bin/llvm-profdata 2>/dev/null | head -1 || true)
-if [ -z "$profdata" ]; then
+# (An array, not `ls`: with nullglob a pattern that matches nothing leaves `ls` no argument,
+# and it then lists the current folder.)
+found=("$(rustc --print sysroot)"/lib/rustlib/*/bin/llvm-profdata)
+profdata=${found[0]:-}
+if [ -z "$profdata" ] || [ ! -x "$profdata" ]; then
     echo "error: llvm-profdata not found: rustup component add llvm-tools" >&2
     exit 2
 fi

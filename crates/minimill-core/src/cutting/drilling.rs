@@ -437,16 +437,11 @@ impl Drilling {
         }
         let mut rings = [0.0; RINGS];
         let mut any = false;
-        let mut top = f64::NEG_INFINITY;
         for (w, ring) in rings.iter_mut().zip(&self.offsets) {
-            let mut n = 0;
-            for (dx, dy) in ring {
-                let h = stock.top_at(tip[0] + dx, tip[1] + dy);
-                if h > tip[2] {
-                    n += 1;
-                    top = top.max(h);
-                }
-            }
+            let n = ring
+                .iter()
+                .filter(|(dx, dy)| stock.top_at(tip[0] + dx, tip[1] + dy) > tip[2])
+                .count();
             *w = n as f64 / RING_SAMPLES as f64;
             any |= n > 0;
         }
@@ -455,15 +450,29 @@ impl Drilling {
             return EndCut::default();
         }
         // Met now, or met where the tip now is above (a stale contact from
-        // elsewhere): the material starts at the top found under the tip.
+        // elsewhere): the material starts at the highest top under the tip. Read
+        // again only then (the first tick of a contact), not on every tick in the
+        // cut: a running max over the samples is a chain of dependent operations
+        // the count above does not have.
         if self.contact_top.is_nan() || self.contact_top < tip[2] {
-            self.contact_top = top;
+            self.contact_top = self.highest_top(stock, tip);
         }
         let f = f.min(n_edges * (self.contact_top - tip[2]));
         if f / n_edges * self.p.sin_kr() < self.min_chip_m {
             return EndCut::default();
         }
         end_cut(&self.p, self.diameter_m, self.teeth, f, &rings)
+    }
+
+    /// The highest stock top above the tip among the rings' samples, m.
+    #[cold]
+    fn highest_top(&self, stock: &Stock, tip: &[f64; 3]) -> f64 {
+        self.offsets
+            .iter()
+            .flatten()
+            .map(|(dx, dy)| stock.top_at(tip[0] + dx, tip[1] + dy))
+            .filter(|&h| h > tip[2])
+            .fold(f64::NEG_INFINITY, f64::max)
     }
 
     /// The tip is away from the stock this tick (no [`Drilling::load`]): the

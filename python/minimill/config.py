@@ -189,6 +189,16 @@ def tool_bending_mode(diameter_m: float, stick_out_m: float,
     return k, m, 2 * _TOOL_ZETA * math.sqrt(k * m)
 
 
+def tool_force_limit_n(diameter_m: float, stick_out_m: float, rupture_strength_pa: float,
+                       safety_factor: float) -> float:
+    """The largest lateral tip force an end mill survives, N: bending of its fluted section
+    at the holder, ``σ = 32 F L / (π d³)`` with ``d = 0.8 D`` (as :func:`tool_bending_mode`),
+    at the rupture strength over the safety factor, ``F = π d³ σ / (32 L S)`` (the core's
+    ``ToolStrength::force_limit_n``, whose ``tool_overload`` fault it is)."""
+    d = 0.8 * diameter_m
+    return math.pi * d ** 3 * rupture_strength_pa / (32.0 * stick_out_m * safety_factor)
+
+
 _TOOL_K = round(tool_bending_mode(_TOOL_D, _TOOL_L)[0], -2)
 _TOOL_M = round(tool_bending_mode(_TOOL_D, _TOOL_L)[1], 7)
 # c = 2ζ√(km) of the rounded k and m.

@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from minimill.config import Machine
+from minimill.config import Machine, tool_bending_mode, tool_force_limit_n
 from minimill.program import KIND_CODES, Program, Tool
 
 _CUTTING_CODES = (KIND_CODES["feed"], KIND_CODES["arc_cw"], KIND_CODES["arc_ccw"])
@@ -211,8 +211,6 @@ def table_tool_warnings(program: Program | None, machine: Machine) -> list[str]:
                and abs(e.diameter_mm * 1e-3 - mtool["diameter_m"]) > 1e-9 * mtool["diameter_m"]]
     if not entries:
         return []
-    from minimill.config import tool_bending_mode
-
     modal = [a for a in ("x", "y") if machine.axis_dict(a)["compliance"]["model"] == "modal"]
     e_pa = mtool["youngs_modulus_pa"]
     k_m, m_m, _ = tool_bending_mode(mtool["diameter_m"], mtool["stick_out_m"], e_pa)
@@ -220,8 +218,7 @@ def table_tool_warnings(program: Program | None, machine: Machine) -> list[str]:
     for e in entries:
         t = section(machine, e)
         d, length = t["diameter_m"], t["stick_out_m"]
-        f_max = math.pi * (0.8 * d) ** 3 * t["rupture_strength_pa"] / (
-            32 * length * t["safety_factor"])
+        f_max = tool_force_limit_n(d, length, t["rupture_strength_pa"], t["safety_factor"])
         k_t, m_t, _ = tool_bending_mode(d, length, e_pa)
         where = ("the machine tool's" if length == mtool["stick_out_m"] else
                  "its flutes plus the machine tool's exposed shank:")

@@ -62,7 +62,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from minimill import workpiece
-from minimill.config import Machine
+from minimill.config import Machine, tool_force_limit_n
 from minimill.gcode.lexer import source_lines
 from minimill.job import JobResult, run_job
 from minimill.results import Result, plain
@@ -172,11 +172,10 @@ def default_limits(machine: Machine, spindle_rpm: float | None = None) -> dict[s
     else:
         lim["chip_load_mm"] = 0.05 * dia * 1e3 / 6.0
     if all(k in tool for k in ("rupture_strength_pa", "stick_out_m", "safety_factor")):
-        # Bending of the carbide shank at the collet: σ = 32 F L / (π d³) with the
-        # effective core d = 0.8 D (flutes), F_break = π d³ σ / (32 L), over S.
-        d_core = 0.8 * dia
-        lim["force_n"] = (math.pi * d_core**3 * float(tool["rupture_strength_pa"])
-                          / (32.0 * float(tool["stick_out_m"]) * float(tool["safety_factor"])))
+        # Bending of the carbide shank at the collet (config.tool_force_limit_n).
+        lim["force_n"] = tool_force_limit_n(dia, float(tool["stick_out_m"]),
+                                            float(tool["rupture_strength_pa"]),
+                                            float(tool["safety_factor"]))
     else:
         lim["force_n"] = 150.0
     spindle = _section(d, "spindle")

@@ -2,7 +2,8 @@
 
 With cutting on and the default Ø6 mm tool's bending mode, the tool point is the sleds plus the
 tool's deflection, and the report's `max_contour_error_um` is the tool point's. The report also
-carries `drives_contour_error_um`: the sleds' own distance to the programmed path. Checked here
+carries `drives_contour_error_um`: the sleds' own distance to the programmed path on the feed
+moves (its rapids' are left out, as the tool point's are). Checked here
 against an independent computation from the recorded sled positions (numpy point-to-segment
 distances to the program's polyline, not the core's contour search), recorded at every servo
 tick so that the two maxima are over the same ticks.
@@ -74,9 +75,14 @@ def test_drives_figure_is_the_sleds_distance_to_the_path(flexible) -> None:
     assert len(s["t"]) > 10_000  # every servo tick recorded
     d = _distance_to_polyline(s["actual"], _polyline_m(machine))
     rep = r.report
-    assert rep["drives_contour_error_um"] == pytest.approx(d.max() * 1e6, rel=1e-9, abs=1e-6)
-    i = int(np.argmax(d))
-    assert rep["drives_worst_line"] == int(s["line"][i])
+    # The figure is the feed moves' (the rapids are left out, session 25): the ticks of the
+    # program's G1 line, read from its text.
+    line = np.asarray(s["line"])
+    feed = np.array([PROGRAM.splitlines()[k - 1].startswith("G1") for k in line])
+    # rel 5e-6: the report rounds to 6 significant digits.
+    assert rep["drives_contour_error_um"] == pytest.approx(d[feed].max() * 1e6, rel=5e-6)
+    i = int(np.flatnonzero(feed)[np.argmax(d[feed])])
+    assert rep["drives_worst_line"] == int(line[i])
 
 
 def test_the_tool_point_adds_the_tools_bending(flexible) -> None:

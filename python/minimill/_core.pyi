@@ -207,6 +207,12 @@ class JobDict(TypedDict):
     max_drives_contour_error_m: float | None
     max_drives_contour_error_time_s: float | None
     max_drives_contour_error_line: int | None
+    #: The largest contour error on a rapid (the setpoint on a segment flagged in
+    #: `JobSimulator`'s `rapid_segments`), its time and line, where it exceeds the feed
+    #: moves' largest (`max_contour_error_m`, which leaves the rapids out); else None.
+    max_rapid_contour_error_m: float | None
+    max_rapid_contour_error_time_s: float | None
+    max_rapid_contour_error_line: int | None
     faults: list[FaultDict]
     #: None without cutting.
     cutting: CuttingDict | None
@@ -253,7 +259,10 @@ class JobSimulator:
     needs `spindle_rpm`, each speed 0 or within the range, and may give `cutter`, the
     index of the cutter in the spindle per tick in `cutting["cutters"]` (`{"0": {"tool":
     <tool section>, "length_m": m}, ...}`; without it, `tool` is the one cutter; None:
-    cutter 0). The chunk boundaries do not change the results."""
+    cutter 0). `rapid_segments` (one bool per segment of `path`) marks the rapids: the
+    ticks whose setpoint lies on one keep their contour error apart from the feed moves'
+    (the result's `max_rapid_contour_error_*`). The chunk boundaries do not change the
+    results."""
 
     def __init__(
         self,
@@ -266,6 +275,7 @@ class JobSimulator:
         initial_position: Sequence[float],
         cutting: dict[str, Any] | None = None,
         spindle_rpm_range: tuple[float, float] | None = None,
+        rapid_segments: NDArray[np.bool_] | None = None,
     ) -> None: ...
     def feed(
         self,

@@ -448,6 +448,7 @@ def run_job(
         tuple(float(v) for v in motion.sample(0, 1).position[0]),
         cutting=cutting_config(machine, program),
         spindle_rpm_range=(rpm_range := spindle_rpm_range(program, motion)),
+        rapid_segments=motion.rapid_segments,
     )
     # The core samples and simulates chunk after chunk (GIL released; Ctrl-C
     # between its sub-chunks of 0.1 s with cutting, 2 s without).

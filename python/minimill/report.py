@@ -111,16 +111,19 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
         }
         for f in raw.get("faults", [])
     ]
-    worst_line = raw.get("max_contour_error_line")
-    worst_line = int(worst_line) if worst_line is not None and worst_line > 0 else None
-    source = None
-    if worst_line is not None and 0 < worst_line <= len(lines):
-        source = lines[worst_line - 1].strip()
+    worst_line, source = _source_line(raw.get("max_contour_error_line"), lines)
+    # The rapids' largest contour error, where it tops the feed moves' (the headline leaves
+    # the G0s out: a positioning, not the part's contour; the core keeps them apart).
+    rapid_m = raw.get("max_rapid_contour_error_m")
+    rapid_line, rapid_source = _source_line(raw.get("max_rapid_contour_error_line"), lines)
+    # No tick off the rapids (a program of G0s only): no feed moves' figure at all.
+    feed_m = raw["max_contour_error_m"] if raw.get("max_contour_error_time_s") is not None \
+        or rapid_m is None else None
     # The sleds' own contour error: the tool point less the cutting tool's bending. Without a
     # cutting tool mode the tool point is the sleds', and the two figures are one.
     drives_m = raw.get("max_drives_contour_error_m")
     if drives_m is None:
-        drives_m, drives_line = raw["max_contour_error_m"], worst_line
+        drives_m, drives_line = feed_m, worst_line
     else:
         drives_line = raw.get("max_drives_contour_error_line")
         drives_line = int(drives_line) if drives_line is not None and drives_line > 0 else None
@@ -205,12 +208,15 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
         "completed": completed,
         "faults": faults,
         "warnings": warnings,
-        "max_contour_error_um": _finite(raw["max_contour_error_m"] * 1e6),
+        "max_contour_error_um": None if feed_m is None else _finite(feed_m * 1e6),
         "worst_line": worst_line,
         "worst_line_source": source,
         "worst_time_s": _finite(raw.get("max_contour_error_time_s")),
-        "drives_contour_error_um": _finite(drives_m * 1e6),
+        "drives_contour_error_um": None if drives_m is None else _finite(drives_m * 1e6),
         "drives_worst_line": drives_line,
+        "rapid_contour_error_um": None if rapid_m is None else _finite(rapid_m * 1e6),
+        "rapid_worst_line": rapid_line,
+        "rapid_worst_line_source": rapid_source,
         "moves": move_count(program),
         "events": _events(program),
         "axes": axes,
@@ -318,6 +324,9 @@ def no_motion_report(program: Program, machine: Machine) -> dict[str, Any]:
         "worst_line_source": None,
         "worst_time_s": None,
         "drives_contour_error_um": None,
+        "rapid_contour_error_um": None,
+        "rapid_worst_line": None,
+        "rapid_worst_line_source": None,
         "drives_worst_line": None,
         "moves": n,
         "events": _events(program),
@@ -429,6 +438,29 @@ def _tool_on_line(program: Program, machine: Machine, line: int | None) -> dict[
 
     number = cutters.tool_at_lines(program).get(int(line)) if line is not None else None
     return cutters.section(machine, cutters.own_entry(program, number or 0))
+
+
+def _source_line(line: int | None, lines: list[str]) -> tuple[int | None, str | None]:
+    """A core's source line (None, or ≤ 0 for none) and its text in the program."""
+    if line is None or line <= 0:
+        return None, None
+    return int(line), lines[line - 1].strip() if line <= len(lines) else None
+
+
+def rapid_contour_text(report: dict[str, Any]) -> str | None:
+    """The rapids' largest contour error where it tops the feed moves' (None otherwise).
+
+    A G0 is a positioning: LinuxCNC plans it with no path tolerance, and the tool should be
+    clear of the stock on it, so its corner-cutting is not a contour error of the part (a
+    real-program trial, session 24: a drilling job's headline was a G0's 3.7 µm, a G81
+    positioning's 17.9 µm). It is still a distance the tool ran off the programmed line,
+    which matters near clamps, so it is said apart."""
+    rapid = report.get("rapid_contour_error_um")
+    if rapid is None:
+        return None
+    line, src = report.get("rapid_worst_line"), report.get("rapid_worst_line_source")
+    return (f"  on rapids (positioning, left out above) up to {rapid:.2f} µm"
+            + (f" at line {line}" + (f": {src}" if src else "") if line else ""))
 
 
 def drives_contour_text(report: dict[str, Any]) -> str | None:
@@ -650,9 +682,9 @@ def render_text(report: dict[str, Any], console: Console | None = None) -> None:
         f"max contour error [bold]{_cell(report['max_contour_error_um'], '.2f')} µm[/]"
         + (f" at line {report['worst_line']}: {escape(report['worst_line_source'] or '')}"
            if report["worst_line"] else ""))
-    drives = drives_contour_text(report)
-    if drives:
-        console.print(escape(drives))
+    for more in (drives_contour_text(report), rapid_contour_text(report)):
+        if more:
+            console.print(escape(more))
     # No vertical rules, the box's one space between columns, cells of 8 characters at most:
     # 4 + 8·8 + 8 = 76 columns.
     table = Table(title="per axis", title_justify="left", box=box.SIMPLE_HEAD, show_edge=False,

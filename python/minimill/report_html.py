@@ -35,6 +35,7 @@ from minimill.report import (
     drives_contour_text,
     no_cut_text,
     not_judged_reason,
+    rapid_contour_text,
     removed_text,
     servo_loops_text,
 )
@@ -424,7 +425,8 @@ def _summary_html(report: dict[str, Any]) -> str:
             ("max contour error", f"{_fmt(report.get('max_contour_error_um'))} µm"
              + (f" at line {report['worst_line']}: <code>{_fmt(report.get('worst_line_source'))}</code>"
                 if report.get("worst_line") else "")
-             + (f"<br>{html.escape(d.strip())}" if (d := drives_contour_text(report)) else "")),
+             + "".join(f"<br>{html.escape(d.strip())}" for d in (drives_contour_text(report),
+                                                                  rapid_contour_text(report)) if d)),
             ("moves", _fmt(report.get("moves")))]
     cut = report.get("cutting")
     if cut and not (cut["cutting_time_s"] or cut["removed_volume_mm3"]):

@@ -106,7 +106,9 @@ SCHEMA: dict[str, Any] = {
     "faults": ListOf(_FAULT), "warnings": ListOf(STR),
     "max_contour_error_um": NUM_OR_NULL, "worst_line": INT_OR_NULL,
     "worst_line_source": STR_OR_NULL, "worst_time_s": NUM_OR_NULL,
-    "drives_contour_error_um": NUM_OR_NULL, "drives_worst_line": INT_OR_NULL, "moves": NUM,
+    "drives_contour_error_um": NUM_OR_NULL, "drives_worst_line": INT_OR_NULL,
+    "rapid_contour_error_um": NUM_OR_NULL, "rapid_worst_line": INT_OR_NULL,
+    "rapid_worst_line_source": STR_OR_NULL, "moves": NUM,
     "events": ListOf(_EVENT), "tools": ListOf(_TOOL),
     "axes": {"x": _AXIS, "y": _AXIS, "z": _AXIS},
     "cutting": Optional_(_CUTTING), "chatter": Optional_(_CHATTER),
@@ -151,7 +153,9 @@ def _type_ok(spec: str, v: Any) -> bool:
 #: Keys added after run folders were first written: a report.json of an earlier version may lack
 #: them (its run is still read; every reader takes them with ``.get``).
 ADDED_LATER = frozenset({"drives_contour_error_um", "drives_worst_line",
-                         "cutting.removed_stopped_mm3", "chatter.window_s"})
+                         "cutting.removed_stopped_mm3", "chatter.window_s",
+                         "rapid_contour_error_um", "rapid_worst_line",
+                         "rapid_worst_line_source"})
 
 
 def check(obj: Any, schema: Any = SCHEMA, path: str = "") -> None:

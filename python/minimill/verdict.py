@@ -108,9 +108,12 @@ def plausibility(report: dict[str, Any], machine: Machine) -> list[dict[str, Any
         radius_um = 0.5 * tool["diameter_m"] * 1e6
         # contour error <= |sled - setpoint| + |tool deflection| and |sled - setpoint| <=
         # sqrt(sum of the axes' max following errors squared): what is left is deflection.
-        ce = report.get("max_contour_error_um")
+        # The rapids' figure too: the bound holds on every tick, G0 or not.
+        ce, key = max(((report.get(k), k) for k in ("max_contour_error_um",
+                                                     "rapid_contour_error_um")),
+                      key=lambda vk: -math.inf if vk[0] is None else vk[0])
         if ce is not None and ce - math.sqrt(sq) > radius_um:
-            out.append(_fault("max_contour_error_um", ce, "µm", math.sqrt(sq) + radius_um,
+            out.append(_fault(key, ce, "µm", math.sqrt(sq) + radius_um,
                               "the sleds' largest following error plus the tool radius: the "
                               "tool point would be deflected further than its own radius"))
         ch = report.get("chatter") or {}

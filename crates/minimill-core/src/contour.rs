@@ -15,6 +15,12 @@
 //! does not fold back within it), capped at [`MAX_SEGMENTS`] each way. Parts
 //! of the path further along (a later pass over the same place) are not
 //! candidates: the contour error is local to where the program is.
+//!
+//! Rapids: a G0 is a positioning move, not a contour the part keeps (LinuxCNC plans it
+//! with no path tolerance at all, and the tool is above the stock on it or should be).
+//! The polyline may mark its segments that are rapids ([`Polyline::set_rapids`]); a
+//! tick whose setpoint lies on one is a rapid tick ([`Polyline::on_rapid`]), and the job
+//! keeps its contour error apart from the feed moves' (`JobSim::max_rapid_contour_error`).
 
 /// Most segments searched on each side of the setpoint's segment.
 pub const MAX_SEGMENTS: usize = 4096;
@@ -25,6 +31,8 @@ pub struct Polyline {
     pts: Vec<[f64; 3]>,
     /// `s[j]`: arc length from `P_0` to `P_j`, m.
     s: Vec<f64>,
+    /// `rapid[j]`: segment `j` is (part of) a rapid move; empty where none is marked.
+    rapid: Vec<bool>,
 }
 
 #[inline]
@@ -49,7 +57,27 @@ impl Polyline {
             }
             s.push(acc);
         }
-        Polyline { pts, s }
+        Polyline {
+            pts,
+            s,
+            rapid: Vec::new(),
+        }
+    }
+
+    /// Mark the path's rapid segments: `rapid[j]` for segment `j`, one flag per
+    /// segment (`Err((given, segments))` otherwise, the path unchanged).
+    pub fn set_rapids(&mut self, rapid: Vec<bool>) -> Result<(), (usize, usize)> {
+        if rapid.len() != self.segments() {
+            return Err((rapid.len(), self.segments()));
+        }
+        self.rapid = rapid;
+        Ok(())
+    }
+
+    /// Whether the setpoint `at` lies on a rapid segment.
+    #[inline]
+    pub fn on_rapid(&self, at: &Setpoint) -> bool {
+        self.rapid.get(at.j0).copied().unwrap_or(false)
     }
 
     /// Number of segments (0 for a single point).

@@ -202,12 +202,20 @@ pub struct JobSim {
     /// or dropped ([`crate::prefault`]); `None` before the first chunk, `Some(None)`
     /// once started (or not to be had).
     prefault: Option<Option<std::thread::JoinHandle<()>>>,
+    /// The largest contour error on the feed moves (every tick whose setpoint is not on
+    /// a rapid segment, [`Polyline::on_rapid`]), m.
     max_contour_error_m: f64,
-    /// Time and source line of the largest contour error.
+    /// Time and source line of the largest contour error (`None` before the first tick
+    /// off the rapids).
     max_contour_error_at: Option<(f64, i32)>,
+    /// The largest contour error on a rapid where it exceeded the feed moves' largest at
+    /// its tick (m, time, line); `None` where no rapid did. Kept apart because a G0's
+    /// path is a positioning, not the part's contour.
+    max_rapid_contour_error: Option<(f64, f64, i32)>,
     /// The sleds' own contour error (the tool point less the tool's deflection) where a
-    /// cutting tool mode bends the tool: its maximum, time and line. `None` while the
-    /// tool point is the sleds' (no cutting), where it is the contour error itself.
+    /// cutting tool mode bends the tool: its maximum on the feed moves, time and line.
+    /// `None` while the tool point is the sleds' (no cutting), where it is the contour
+    /// error itself, and before the first tick off the rapids.
     max_drives_contour_error: Option<(f64, f64, i32)>,
     stopped: bool,
     /// The cutting process, if the machine cuts ([`JobSim::set_cutting`]).
@@ -471,6 +479,7 @@ impl JobSim {
             prefault: None,
             max_contour_error_m: 0.0,
             max_contour_error_at: None,
+            max_rapid_contour_error: None,
             max_drives_contour_error: None,
             stopped: false,
             cutting: None,
@@ -1103,6 +1112,8 @@ impl JobSim {
             // a servo's; issue 12's contour targets are the drives'). Where the tool is not
             // bent (a rigid tool, a mode at rest) the sleds are the tool point (`s + 0.0`):
             // the same distance, not taken twice. Only where it may be a new maximum.
+            // On a rapid the tool point's own figure is kept apart (`end_tick`), and the
+            // sleds' is not kept: the report's drives figure is the feed moves'.
             let most = self.max_drives_contour_error.map(|(m, _, _)| m);
             let e = match (e_tool, most) {
                 (Some(e), _) if q == [0.0; 3] => Some(e),
@@ -1110,7 +1121,9 @@ impl JobSim {
                 (_, None) => Some(self.path.distance_from(&at, &sled)),
             };
             if let Some(e) = e.filter(|&e| most.is_none_or(|m| e > m)) {
-                self.max_drives_contour_error = Some((e, t, line));
+                if !self.path.on_rapid(&at) {
+                    self.max_drives_contour_error = Some((e, t, line));
+                }
             }
         }
     }
@@ -1148,8 +1161,8 @@ impl JobSim {
         };
         if let Some(e) = e {
             if e > self.max_contour_error_m || self.max_contour_error_at.is_none() {
-                self.max_contour_error_m = e;
-                self.max_contour_error_at = Some((t, line));
+                // Cold: only a distance above the feed moves' maximum gets here.
+                self.new_max_contour_error(at, e, t, line);
             }
             if record {
                 self.recording.t.push(t);
@@ -1159,6 +1172,20 @@ impl JobSim {
         }
         self.k += 1;
         e
+    }
+
+    /// A contour error `e` above the feed moves' largest so far (or the first): the new
+    /// largest where the setpoint `at` is on a feed move, else the rapids' where it tops
+    /// theirs.
+    #[cold]
+    #[inline(never)]
+    fn new_max_contour_error(&mut self, at: &Setpoint, e: f64, t: f64, line: i32) {
+        if !self.path.on_rapid(at) {
+            self.max_contour_error_m = e;
+            self.max_contour_error_at = Some((t, line));
+        } else if self.max_rapid_contour_error.is_none_or(|(m, _, _)| e > m) {
+            self.max_rapid_contour_error = Some((e, t, line));
+        }
     }
 
     fn fault(&mut self, kind: FaultKind, axis: usize, time_s: f64, line: i32, message: String) {
@@ -1223,9 +1250,31 @@ impl JobSim {
         &self.recording
     }
 
-    /// Largest contour error so far, m, with the tick's time and source line.
+    /// Largest contour error so far on the feed moves, m, with the tick's time and
+    /// source line (`None`: no tick yet off the rapids).
     pub fn max_contour_error(&self) -> (f64, Option<(f64, i32)>) {
         (self.max_contour_error_m, self.max_contour_error_at)
+    }
+
+    /// Largest contour error on a rapid (m, time, line) where it exceeds the feed
+    /// moves' largest; `None` where it does not ([`Polyline::set_rapids`]).
+    pub fn max_rapid_contour_error(&self) -> Option<(f64, f64, i32)> {
+        // Kept while above the feed moves' largest at its tick; that may have grown since.
+        self.max_rapid_contour_error.filter(|&(m, _, _)| {
+            self.max_contour_error_at.is_none() || m > self.max_contour_error_m
+        })
+    }
+
+    /// Mark the path's rapid segments (`rapid[j]` for polyline segment `j`, one per
+    /// segment): their ticks' contour error is kept apart from the feed moves'
+    /// ([`JobSim::max_rapid_contour_error`]). Before the first tick.
+    pub fn set_rapid_segments(&mut self, rapid: Vec<bool>) -> Result<()> {
+        self.path.set_rapids(rapid).map_err(|(got, want)| {
+            Error::input(
+                "rapid_segments",
+                format!("one flag per path segment: {want} expected, got {got}"),
+            )
+        })
     }
 
     /// Take the recording out (leaves an empty one).
@@ -1476,6 +1525,54 @@ mod tests {
             assert!((e - offset).abs() <= res, "{e} vs {offset}");
         }
         assert!((sim.max_contour_error().0 - offset).abs() <= res);
+    }
+
+    /// The sled holds still at (20, 30, 50) mm while the setpoint runs first on a rapid
+    /// segment 0.3 mm away from it (line 3), then on a feed segment whose nearest point,
+    /// its end (20, 30.1, 50) mm, is 0.1 mm away (line 4): the feed moves' largest contour
+    /// error is 0.1 mm on line 4 and the rapids' 0.3 mm on line 3, apart; unmarked, the
+    /// largest is the rapid's. A rapid below the feed moves' largest is not reported.
+    #[test]
+    fn a_rapids_contour_error_is_kept_apart_from_the_feed_moves() {
+        let p = [tuned(), tuned(), tuned()];
+        let n = 2000;
+        let start = [0.02, 0.03, 0.05];
+        let run = |rapid_y: f64, rapids: Option<Vec<bool>>| {
+            let mut held = Hold::new(start, n, 3);
+            for k in n / 2..n {
+                (held.line[k], held.path_index[k]) = (4, 1);
+            }
+            #[rustfmt::skip]
+            let path = [0.0, rapid_y, 0.05,  0.1, rapid_y, 0.05,  0.02, 0.0301, 0.05];
+            let mut sim = JobSim::new(&p, 5000.0, &path, n, 1, 0, start).unwrap();
+            if let Some(r) = rapids {
+                sim.set_rapid_segments(r).unwrap();
+            }
+            sim.run_chunk(&held.chunk()).unwrap();
+            assert!(sim.completed());
+            sim
+        };
+        let res = p[0].screw.lead_m / p[0].encoder.counts_per_rev;
+        let near = |got: f64, want: f64| assert!((got - want).abs() <= res, "{got} vs {want}");
+        let marked = run(0.0303, Some(vec![true, false]));
+        let (feed, at) = marked.max_contour_error();
+        near(feed, 0.1e-3);
+        assert_eq!(at.unwrap().1, 4);
+        let (rapid, t, line) = marked.max_rapid_contour_error().unwrap();
+        near(rapid, 0.3e-3);
+        assert!(line == 3 && t < (n / 2) as f64 / 5000.0, "{t} {line}");
+        let unmarked = run(0.0303, None);
+        near(unmarked.max_contour_error().0, 0.3e-3);
+        assert_eq!(unmarked.max_contour_error().1.unwrap().1, 3);
+        assert_eq!(unmarked.max_rapid_contour_error(), None);
+        // A rapid 0.05 mm off: below the feed moves' 0.1 mm, so not reported.
+        let low = run(0.03005, Some(vec![true, false]));
+        near(low.max_contour_error().0, 0.1e-3);
+        assert_eq!(low.max_rapid_contour_error(), None);
+        // One flag per segment, or an error naming the input.
+        let mut sim = JobSim::new(&p, 5000.0, &[0.0; 9], n, 1, 0, start).unwrap();
+        let e = sim.set_rapid_segments(vec![true]).unwrap_err();
+        assert!(format!("{e}").contains("rapid_segments"), "{e}");
     }
 
     /// A reference beyond the travel drives the sled into the hard stop: the

@@ -347,7 +347,7 @@ const _: () = assert!(std::mem::align_of::<crate::motion::MotionSampler>() <= 16
 impl JobSimulator {
     #[new]
     #[pyo3(signature = (axes, servo_rate_hz, path, total_ticks, record_every, seed, initial_position,
-                        cutting = None, spindle_rpm_range = None))]
+                        cutting = None, spindle_rpm_range = None, rapid_segments = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         axes: &Bound<'_, PyAny>,
@@ -359,6 +359,7 @@ impl JobSimulator {
         initial_position: [f64; 3],
         cutting: Option<Bound<'_, PyDict>>,
         spindle_rpm_range: Option<(f64, f64)>,
+        rapid_segments: Option<PyReadonlyArray1<'_, bool>>,
     ) -> PyResult<Self> {
         let range = || {
             let r = spindle_rpm_range.map_or(RpmRange::STOPPED, |(lo, hi)| RpmRange {
@@ -368,7 +369,7 @@ impl JobSimulator {
             r.validate().map_err(crate::read::machine_err)?;
             Ok(r)
         };
-        let sim = new_sim(
+        let mut sim = new_sim(
             axes,
             servo_rate_hz,
             &path,
@@ -380,6 +381,10 @@ impl JobSimulator {
             range,
             None,
         )?;
+        if let Some(r) = rapid_segments {
+            sim.set_rapid_segments(r.as_array().to_vec())
+                .map_err(crate::read::machine_err)?;
+        }
         Ok(JobSimulator {
             sim,
             taken: false,

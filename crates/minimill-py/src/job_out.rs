@@ -31,6 +31,11 @@ pub struct JobDict {
     max_drives_contour_error_m: Option<f64>,
     max_drives_contour_error_time_s: Option<f64>,
     max_drives_contour_error_line: Option<i32>,
+    /// The largest contour error on a rapid with its time and line, where it exceeds
+    /// the feed moves' largest (the figures above, which leave the rapids out).
+    max_rapid_contour_error_m: Option<f64>,
+    max_rapid_contour_error_time_s: Option<f64>,
+    max_rapid_contour_error_line: Option<i32>,
     faults: Vec<FaultDict>,
     /// `None` without cutting.
     cutting: Option<CuttingDict>,
@@ -284,6 +289,7 @@ impl JobDict {
     pub fn take(sim: &mut JobSim) -> Self {
         let (max_contour_error_m, at) = sim.max_contour_error();
         let drives = sim.max_drives_contour_error();
+        let rapid = sim.max_rapid_contour_error();
         let stock = sim.stock().map(|v| StockDict {
             origin_m: v.origin_m,
             cell_m: v.cell_m,
@@ -305,6 +311,9 @@ impl JobDict {
             max_drives_contour_error_m: drives.map(|(e, _, _)| e),
             max_drives_contour_error_time_s: drives.map(|(_, t, _)| t),
             max_drives_contour_error_line: drives.map(|(_, _, l)| l),
+            max_rapid_contour_error_m: rapid.map(|(e, _, _)| e),
+            max_rapid_contour_error_time_s: rapid.map(|(_, t, _)| t),
+            max_rapid_contour_error_line: rapid.map(|(_, _, l)| l),
             faults: sim.faults().iter().map(FaultDict::from).collect(),
             cutting: sim.cutting_summary().as_ref().map(CuttingDict::from),
             stock,

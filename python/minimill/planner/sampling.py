@@ -353,6 +353,16 @@ class MotionPlan:
             np.multiply(u, sd, out=vel[:, c])
             np.multiply(u, sdd, out=acc[:, c])
 
+    @cached_property
+    def rapid_segments(self) -> np.ndarray:
+        """Per polyline segment of ``path``: whether it is (a chord of) a rapid move (G0,
+        and the rapids of canned cycles, G28/G30 and G53): a positioning, whose contour
+        error the job keeps apart from the feed moves' (``_core.JobSimulator``)."""
+        rapid = np.repeat(np.isinf(self.geometry.feed), self.path_chords)
+        if len(rapid) != len(self.path) - 1:  # no chord at all: the one-point path's pair
+            return np.zeros(len(self.path) - 1, dtype=bool)
+        return rapid
+
     def path_index_of(self, seg: np.ndarray, s: np.ndarray) -> np.ndarray:
         """Polyline segment of samples on segments ``seg`` at path parameters ``s``."""
         if len(self.geometry) == 0:

@@ -26,7 +26,7 @@ def _ends(program: object) -> list[tuple[float, float, float]]:
 
 # ---------------------------------------------------------------------- units
 def test_a_program_without_units_warns_and_runs_in_the_default_units() -> None:
-    text = "G90 F100\nG0 X1 Y2\nG1 X3\n"
+    text = "G90 F100\nG0 X1 Y2\nG1 X3\nM2\n"
     mm = parse_gcode(text)
     assert _ends(mm) == [(1.0, 2.0, 0.0), (3.0, 2.0, 0.0)]
     assert len(mm.warnings) == 1 and "no G20 or G21" in mm.warnings[0]
@@ -39,7 +39,7 @@ def test_a_program_without_units_warns_and_runs_in_the_default_units() -> None:
 
 
 def test_units_given_before_the_first_move_make_no_warning() -> None:
-    assert parse_gcode("G21 G90\nG0 X1\n").warnings == []
+    assert parse_gcode("G21 G90\nG0 X1\nM2\n").warnings == []
     assert parse_gcode("(only a comment)\nM2\n").warnings == []
     late = parse_gcode("G0 X1\nG20\nG0 X1\n")
     assert late.warnings and "line 1" in late.warnings[0]
@@ -82,7 +82,7 @@ def test_tool_table_errors_name_line_and_column(text: str, line: int, col: int, 
 
 def test_moves_carry_the_tool_and_the_program_keeps_the_table() -> None:
     table = {1: Tool(1, length_mm=10.0, diameter_mm=6.0, teeth=2), 2: 20.0}
-    program = parse_gcode("G21 F100\nT1 M6 G43\nG1 X1 Z0\nT2 M6\nG43\nG1 X2 Z0\nG10 L1 P2 Z25 R2\n",
+    program = parse_gcode("G21 F100\nT1 M6 G43\nG1 X1 Z0\nT2 M6\nG43\nG1 X2 Z0\nG10 L1 P2 Z25 R2\nM2\n",
                           tool_table=table)
     assert [m.tool for m in program.moves] == [1, 2]
     assert [m.end[2] for m in program.moves] == [10.0, 20.0]
@@ -95,15 +95,15 @@ def test_moves_carry_the_tool_and_the_program_keeps_the_table() -> None:
 
 
 def test_without_a_table_tool_changes_are_named_in_a_warning() -> None:
-    program = parse_gcode("G21 F100\nT3 M6\nG1 X1\nT4\nM6\nG1 X2\n")
+    program = parse_gcode("G21 F100\nT3 M6\nG1 X1\nT4\nM6\nG1 X2\nM2\n")
     assert [m.tool for m in program.moves] == [3, 4]
     assert program.tools == {}
     (warning,) = program.warnings
     assert "no tool table" in warning and "T3 (line 2)" in warning and "T4 (line 4)" in warning
     # one tool only is still a cutter we do not know: named too (T0, the empty spindle, is not)
-    (one,) = parse_gcode("G21 F100\nT3 M6\nG1 X1\nT0\n").warnings
+    (one,) = parse_gcode("G21 F100\nT3 M6\nG1 X1\nT0\nM2\n").warnings
     assert "no tool table: T3 (line 2) ignored" in one
-    assert parse_gcode("G21 F100\nT0 M6\nG1 X1\n").warnings == []
+    assert parse_gcode("G21 F100\nT0 M6\nG1 X1\nM2\n").warnings == []
 
 
 def test_a_tool_word_glued_to_m6_is_named_too() -> None:
@@ -210,7 +210,7 @@ def test_cli_gcode_takes_units_tool_table_and_subroutine_path(tmp_path: Path) ->
     runner = CliRunner()
     (tmp_path / "tools.tbl").write_text("T1 P1 Z10 D6 ;6 mm end mill\n")
     program = tmp_path / "p.ngc"
-    program.write_text("G90 F100\nT1 M6 G43\nG1 X1 Z0\nM8\n")
+    program.write_text("G90 F100\nT1 M6 G43\nG1 X1 Z0\nM8\nM2\n")
     r = runner.invoke(app, ["gcode", str(program), "--json", "--units", "inch",
                             "--tool-table", str(tmp_path / "tools.tbl")])
     assert r.exit_code == 0, r.output

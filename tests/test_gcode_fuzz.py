@@ -61,7 +61,7 @@ def _error(text: str | bytes, **options: object) -> GCodeError:
         ("o1 endwhile\n", 1, 1, "without a matching"),
         ("o2 sub\nG0 X1\n", 1, 1, "never closed"),
         ("o3 call\n", 1, 1, "not defined"),
-        ("G0 X1\n\x00\n", 2, 1, "bad character"),
+        ("G0 X1\n\x00\n", 2, 1, "not a text file: NUL byte at line 2 column 1"),
         ("G0 X1 M123\n", 1, 7, "user-defined"),
         ("F10 G83 X1 Y1 Z-2 R1 Q0\n", 1, 1, "Q"),
     ],

@@ -1021,9 +1021,10 @@ def test_a_nul_byte_is_refused_naming_what_linuxcnc_would_drop(tmp_path: Path) -
     with pytest.raises(minimill.GCodeError) as caught:
         parse_gcode_file(program)
     assert (caught.value.line, caught.value.col) == (2, 6)
-    assert caught.value.message.startswith("bad character '\\x00' (a NUL byte) outside a "
-                                           "comment: LinuxCNC ends the line there and drops "
-                                           "the rest of it ('Y5')")
+    # the file is named not text first (session 25, trial F10), then what rs274 would drop
+    assert caught.value.message.startswith("not a text file: NUL byte at line 2 column 6 (is "
+                                           "this really G-code?); LinuxCNC ends the line "
+                                           "there and drops the rest of it ('Y5')")
 
 
 # -- a spindle turning counter-clockwise ---------------------------------------------------------

@@ -75,7 +75,8 @@ def test_warnings_only_is_exit_0(tmp_path: Path) -> None:
     assert rep["verdict"] == "warnings" and r.returncode == 0
 
 
-@pytest.mark.parametrize("text", ["", "%\n%\n", "G21 G90\nM2\n", "G21\nG4 P0.5\nM2\n"])
+# (an empty file, "" or "%\n%\n", is refused since session 25: tests/test_gcode_file_checks.py)
+@pytest.mark.parametrize("text", ["G21 G90\nM2\n", "%\nG21\n%\n", "G21\nG4 P0.5\nM2\n"])
 def test_program_without_motion_is_a_warning_not_a_fault(tmp_path: Path, text: str) -> None:
     job = tmp_path / "j.nc"
     job.write_text(text)

@@ -46,6 +46,13 @@ from minimill.gcode.control_flow import ControlFlow, analyse
 from minimill.gcode.dwell import long_dwell_warning
 from minimill.gcode.errors import GCodeError, LineError
 from minimill.gcode.fast_path import MESSAGE, run_cam_lines
+from minimill.gcode.file_checks import (
+    CUT_SHORT_HINT,
+    no_end_warning,
+    refuse_comments_only,
+    refuse_empty,
+    refuse_not_text,
+)
 from minimill.gcode.lexer import (
     MAX_LINE_CHARS,
     PLAIN_LINE,
@@ -111,8 +118,11 @@ class Interpreter:
         g30_position_mm: Vec3 = (0.0, 0.0, 0.0),
     ) -> None:
         self.source = source
-        _refuse_cr_only(text, source)
+        _refuse_unreadable(text, source)
+        refuse_empty(text, source)
         self.lines = source_lines(text)
+        #: the program's last line has no line end: where a copy cut short stops
+        self._cut_short_line = -1 if text.endswith("\n") else len(self.lines) - 1
         #: lines LinuxCNC refuses as too long (see `MAX_LINE_CHARS`), refused when reached
         self.long_lines = long_lines(self.lines, "\r\n" in text)
         self.tools = ToolTable(_tool_entries(tool_table))
@@ -220,6 +230,8 @@ class Interpreter:
                         self._comments(block)
                 self.execute(block)
             except LineError as error:
+                if index == self._cut_short_line:
+                    error.message += CUT_SHORT_HINT
                 raise self._located(error, index) from None
             self._sync_state()
             index += 1
@@ -228,8 +240,23 @@ class Interpreter:
                 f"the program opens with '%' (line {self._first_line}) but has no closing '%' "
                 "line and no M2/M30", external, 1, self.source,
             )
+        if not len(self.table):  # words with no motion run; comments alone do not
+            refuse_comments_only(lines[self._first_line:end], [
+                self._has_words(i) for i in range(self._first_line, end)], self.source)
         self._finish()
+        if not self.ended and self._first_line == 0:
+            # ran to the text's end: no M2/M30 ran (here or in a subroutine file), no '%'
+            warning = no_end_warning(lines[:external], self._cut_short_line < 0)
+            if warning is not None:
+                self.program.warnings.append(warning)
         return self.program
+
+    def _has_words(self, index: int) -> bool:
+        """Line ``index`` holds a word (not only blanks, comments or a lone ``/``)."""
+        raw = self.lines[index]
+        if not raw.strip():
+            return False
+        return bool(PLAIN_LINE.fullmatch(raw) or self._normalized(index).text)
 
     def _located(self, error: LineError, index: int) -> GCodeError:
         """The `GCodeError` of line ``index`` (in the program or in a subroutine file)."""
@@ -863,7 +890,7 @@ class Interpreter:
             return None
         with open(path, "rb") as handle:
             text = handle.read().decode("utf-8", errors="surrogateescape")
-        _refuse_cr_only(text, path)
+        _refuse_unreadable(text, path)
         start = len(self.lines)
         lines = source_lines(text)
         self.lines.extend(lines)
@@ -1065,15 +1092,17 @@ def _merge_flow(flow: ControlFlow, other: ControlFlow, offset: int) -> None:
     flow.do_tails.update(i + offset for i in other.do_tails)
 
 
-def _refuse_cr_only(text: str, source: str) -> None:
-    """A UTF-16 file, and a file whose lines end in CR alone, are refused: LinuxCNC reads
-    bytes, so to it the first is bad characters and NUL bytes, the second one line."""
+def _refuse_unreadable(text: str, source: str) -> None:
+    """A UTF-16 file, a file that is not text and a file whose lines end in CR alone are
+    refused: LinuxCNC reads bytes, so to it the first is bad characters and NUL bytes, the
+    last one line. Before the lines are read: a binary's first "line" is too long."""
     mark = utf16_mark(text)
     if mark is not None:
         raise GCodeError(
             f"the file is UTF-16 (byte-order mark {mark}: Windows Notepad's \"Unicode\"): "
             "LinuxCNC reads bytes and refuses it (rs274: Bad character '\\377', or '\\376' "
             "big-endian: the mark's first byte); save it as UTF-8 or ASCII", 1, 1, source)
+    refuse_not_text(text, source)
     found = cr_only_line_ends(text)
     if found is not None:
         lines, col = found

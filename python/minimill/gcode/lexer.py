@@ -165,12 +165,11 @@ def normalize_line(raw: str) -> NormalizedLine:
             raise LineError("a byte-order mark (U+FEFF, what some Windows editors put first): "
                             "LinuxCNC refuses it as a bad character too; save the file "
                             "without it", i + 1)
-        if code == 0:
-            rest = raw[i + 1:].strip()
-            raise LineError("bad character '\\x00' (a NUL byte) outside a comment: LinuxCNC "
-                            "ends the line there" + (f" and drops the rest of it ({rest!r})" if rest else "")
-                            + "; NUL bytes between all the characters mean a UTF-16 file: "
-                            "save it as UTF-8 or ASCII", i + 1)
+        if 0xDC80 <= code <= 0xDCFF:  # a byte that is not UTF-8 (surrogateescape)
+            raise LineError(
+                f"bad byte {code - 0xDC00:#04x} outside a comment: not UTF-8 text (a Latin-1 "
+                "or Windows-1252 character? rs274 refuses it too); save the file as UTF-8 or "
+                "ASCII, or remove the character", i + 1)
         if code < 32 or code > 126:
             raise LineError(
                 f"bad character {ch!r} (code {code:#x}) outside a comment", i + 1

@@ -260,10 +260,11 @@ def _with_stock(m: Machine, from_program: bool) -> Machine:
 
 
 def _placed(job: Path, m: Machine, work_offset: str | None, fit: bool, quiet: bool,
-            gcode_options: dict[str, Any]) -> Machine:
+            gcode_options: dict[str, Any], stock_note: bool = True) -> Machine:
     """The machine with the job's work offset (``--work-offset``, ``--fit``; the program
     read with ``gcode_options``); the offset chosen by ``--fit`` is printed (on stderr
-    with ``--json``)."""
+    with ``--json``), and on stderr where the stock is when the placed cuts mostly miss it
+    (``stock_note``: for the commands that cut)."""
     if work_offset is None and not fit:
         return m
     # Loaded only to place the program (≈ 2 ms of every run without an offset).
@@ -276,6 +277,8 @@ def _placed(job: Path, m: Machine, work_offset: str | None, fit: bool, quiet: bo
         x, y, z = placement.offset_mm
         typer.echo(f"work offset (--fit): --work-offset {x:.6g},{y:.6g},{z:.6g} (mm, G54)",
                    err=quiet)
+        if placement.stock_note is not None and stock_note:
+            typer.echo(f"warning: {placement.stock_note}", err=True)
     return placement.machine
 
 
@@ -726,7 +729,7 @@ def gcode_cmd(
     m = None
     if on_machine:
         m = _placed(program, load_machine(machine, preset), work_offset, fit, quiet=as_json,
-                    gcode_options=options)
+                    gcode_options=options, stock_note=False)
         options = {**parse_options(m), **options}
     with _user_errors(program):
         if extents:

@@ -280,7 +280,8 @@ def fit_offset(ext: Extents, frame: Frame, default_mm: Any = (0.0, 0.0, 0.0)) ->
             its fixed moves (G53, G28/G30) leave the travel: no offset helps.
     """
     offset = np.array(default_mm, dtype=float)
-    too_big = []
+    too_big: list[str] = []
+    longer: dict[str, float] = {}  # axis -> the limit (m) that gives the travel it needs
     for i in range(3):
         if math.isnan(ext.work_min[i]):
             continue
@@ -288,15 +289,45 @@ def fit_offset(ext: Extents, frame: Frame, default_mm: Any = (0.0, 0.0, 0.0)) ->
         travel = frame.max_mm[i] - frame.min_mm[i]
         if size > travel + 1e-9:
             too_big.append(f"{AXES[i].upper()} spans {size:g} mm in a travel of {travel:g} mm")
+            longer[AXES[i]] = _longer_limit_m(frame, i, size)
         centre = 0.5 * (frame.min_mm[i] + frame.max_mm[i])
         offset[i] = centre - 0.5 * (ext.work_min[i] + ext.work_max[i])
     if too_big:
         raise PlacementError(
             f"the program does not fit the machine: {'; '.join(too_big)} "
             f"({_span_text(ext, frame, None)}); no work offset can fix that: the part is "
-            "larger than the machine's travel")
+            f"larger than the machine's travel; {_larger_machine_hint(frame, longer)}")
     _check_fixed(ext, frame)
     return offset
+
+
+def _limit_key(axis: str) -> str:
+    """The soft limit that lengthens an axis's travel: X and Y home at the low end of their
+    travel and Z at the top, so X and Y grow at their maximum, Z at its minimum (the home
+    stays where it is, inside the limits)."""
+    return "min_limit_m" if axis == "z" else "max_limit_m"
+
+
+def _longer_limit_m(frame: Frame, i: int, size_mm: float) -> float:
+    """The limit (`_limit_key`, m) that gives axis ``i`` a travel of ``size_mm``, rounded
+    outwards to a whole mm."""
+    if AXES[i] == "z":
+        return math.floor(frame.max_mm[i] - size_mm + 1e-9) / 1e3
+    return math.ceil(frame.min_mm[i] + size_mm - 1e-9) / 1e3
+
+
+def _larger_machine_hint(frame: Frame, longer: Mapping[str, float]) -> str:
+    """How to simulate the program on a machine with the travel it needs: the keys, their
+    values now and the ones it needs, and the machine file line that sets them."""
+    now = {"min_limit_m": frame.min_mm, "max_limit_m": frame.max_mm}
+    changes = ", ".join(
+        f"{'lower' if a == 'z' else 'raise'} axes.{a}.sled.{_limit_key(a)} "
+        f"({now[_limit_key(a)][AXES.index(a)] / 1e3:g} m now) to {v:g} m"
+        for a, v in longer.items())
+    yaml = ", ".join(f"{a}: {{sled: {{{_limit_key(a)}: {v:g}}}}}" for a, v in longer.items())
+    return (f"to simulate it on a larger machine, {changes} in the machine file (a new one "
+            f"can hold only `extends: default` and `axes: {{{yaml}}}`) and run it with -m "
+            "FILE --fit")
 
 
 def _check_fixed(ext: Extents, frame: Frame) -> None:
@@ -397,12 +428,15 @@ class Placement:
         offset_mm: the G54 offset used, mm machine coordinates of the program zero.
         how: ``"--fit"``, ``"--work-offset"`` or ``"machine file"``.
         extents: the program's extents (None when neither ``fit`` nor a check needed them).
+        stock_note: ``--fit`` placed the program where its cuts mostly miss the machine's
+            stock (`stock_miss_note`), else None.
     """
 
     machine: Any
     offset_mm: tuple[float, float, float]
     how: str
     extents: Extents | None = None
+    stock_note: str | None = None
 
 
 def read_program(source: Any) -> bytes:
@@ -451,7 +485,48 @@ def place(source: Any, machine: Any, *, work_offset_mm: Any = None, fit: bool = 
     placed = machine.with_values({f"work_offset_m.{a}": v / 1e3 for a, v in zip(AXES, offset,
                                                                                strict=True)})
     placed.name = machine.name  # the same machine; the report gives the offset
-    return Placement(placed, offset, how, ext)  # type: ignore[arg-type]
+    note = stock_miss_note(ext, placed) if fit and ext is not None else None
+    return Placement(placed, offset, how, ext, note)  # type: ignore[arg-type]
+
+
+#: ``--fit`` says where the stock is when less than this share of the cuts' XY box lies over it.
+STOCK_MISS_SHARE = 0.5
+
+
+def _share_over(lo: float, hi: float, s_lo: float, s_hi: float) -> float:
+    """The share of ``[lo, hi]`` inside ``[s_lo, s_hi]`` (a point: 1 inside, 0 outside)."""
+    if hi - lo <= 0.0:
+        return 1.0 if s_lo <= lo <= s_hi else 0.0
+    return max(0.0, min(hi, s_hi) - max(lo, s_lo)) / (hi - lo)
+
+
+def stock_miss_note(ext: Extents, machine: Any) -> str | None:
+    """What ``--fit`` tells when it placed a program whose cuts mostly miss the stock: the
+    offset moves the program and the stock together (the stock is given in work
+    coordinates), so a program drawn away from the stock's corner (centred on its zero, or
+    at negative X) still misses it. None when the stock is sized from the program, the
+    program has no cuts, or at least `STOCK_MISS_SHARE` of the cuts' XY box (the tool
+    centre's path) lies over the stock."""
+    if machine.section("stock").get("from_program") or math.isnan(ext.cut_min[0]):
+        return None
+    from minimill.workpiece import stock_work_mm
+
+    s_lo, s_hi = stock_work_mm(machine)
+    share = (_share_over(ext.cut_min[0], ext.cut_max[0], s_lo[0], s_hi[0])
+             * _share_over(ext.cut_min[1], ext.cut_max[1], s_lo[1], s_hi[1]))
+    if share >= STOCK_MISS_SHARE:
+        return None
+    w = np.array(machine.work_offset_mm)
+
+    def box(lo: np.ndarray, hi: np.ndarray, axes: int) -> str:
+        return " ".join(f"{AXES[i].upper()}{lo[i]:.6g}..{hi[i]:.6g}" for i in range(axes))
+
+    return (f"--fit placed the program's cuts at {box(ext.cut_min, ext.cut_max, 2)} mm in work "
+            f"coordinates (machine {box(ext.cut_min + w, ext.cut_max + w, 2)}) and the stock "
+            f"with them, at {box(s_lo, s_hi, 3)} mm in work coordinates (machine "
+            f"{box(s_lo + w, s_hi + w, 3)}; the machine's stock.*_m, which moves with the "
+            f"work offset): {100 * share:.0f} % of the cuts' XY box lies over the stock; add "
+            "--stock-from-program to size the stock from the program")
 
 
 def explain_soft_limit(source: Any, machine: Any,

@@ -103,8 +103,16 @@ def _pct(r: Row) -> str:
     return "" if rel is None else f"{100 * rel:+.1f} %"
 
 
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def render_text(c: Comparison, console: Any = None, only_differences: bool = False) -> None:
-    """The side-by-side table (rich; fits 80 columns: long keys and values wrap)."""
+    """The side-by-side table (rich; fits 80 columns: long keys and texts wrap, numbers never)."""
     from rich import box
     from rich.console import Console
     from rich.markup import escape
@@ -112,18 +120,26 @@ def render_text(c: Comparison, console: Any = None, only_differences: bool = Fal
 
     # The reports' names and texts (a source line "F[#5/1.5]") escaped: rich reads [..] as markup.
     console = console or Console()
+    rows = [r for r in c.rows if r.differs or not only_differences]
+    cells = [(_cell(r.a), _cell(r.b)) for r in rows]
+    # A column narrower than a number folds it ("0.51880" over a lone "4" at 80 columns),
+    # and rich narrows the widest wrapping columns first, whatever their minimum: the A and
+    # B columns get the width of their longest number and of their texts' words up to 12
+    # characters (a G-code word; source lines fold at their spaces), and the keys, dotted
+    # and readable when folded, give way.
     t = Table(box=box.SIMPLE_HEAD, show_edge=False, pad_edge=False)
-    t.add_column("figure", no_wrap=True)
-    t.add_column(f"A: {escape(c.a.name)}", justify="right", overflow="fold")
-    t.add_column(f"B: {escape(c.b.name)}", justify="right", overflow="fold")
+    t.add_column("figure", overflow="fold")
+    for i, run in enumerate((c.a, c.b)):
+        numbers = [len(p[i]) for p in cells if _is_number(p[i])]
+        words = [min(12, len(w)) for p in cells if not _is_number(p[i]) for w in p[i].split()]
+        t.add_column(f"{'AB'[i]}: {escape(run.name)}", justify="right", overflow="fold",
+                     width=max([8, *numbers, *words]))
     t.add_column("B − A", justify="right", no_wrap=True)
     t.add_column("%", justify="right", no_wrap=True)
-    for r in c.rows:
-        if only_differences and not r.differs:
-            continue
+    for r, (a, b) in zip(rows, cells, strict=True):
         diff = "" if r.diff is None or r.key in _LABELS else f"{r.diff:+.4g}"
         style = "bold" if r.differs else None
-        t.add_row(escape(r.key), escape(_cell(r.a)), escape(_cell(r.b)), diff, _pct(r),
+        t.add_row(escape(r.key), escape(a), escape(b), diff, _pct(r),
                   style=style)
     console.print(t)
 

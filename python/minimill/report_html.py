@@ -23,7 +23,6 @@ the height map to 300 cells a side (``run_folder``): the page stays below
 from __future__ import annotations
 
 import html
-import itertools
 import json
 import math
 from typing import TYPE_CHECKING, Any
@@ -66,15 +65,18 @@ def envelope(n: int, y: np.ndarray, points: int = MAX_POINTS) -> np.ndarray:
     """Sample indices that keep each bucket's min and max of ``y`` (sorted, ≤ ``points``)."""
     if n <= points:
         return np.arange(n)
+    y = np.asarray(y)[:n]
     buckets = max(1, points // 2)
-    edges = np.linspace(0, n, buckets + 1).astype(np.int64)
+    starts = np.unique(np.linspace(0, n, buckets + 1).astype(np.int64)[:-1])
+    # Without a Python loop over the buckets (the PNGs draw 3000 a trace, seven traces
+    # for the 3-D path): each bucket's min and max (reduceat), then the first sample
+    # equal to it, the one argmin/argmax picks.
+    bucket = np.repeat(np.arange(len(starts)), np.diff(np.r_[starts, n]))
     idx = []
-    for a, b in itertools.pairwise(edges):
-        if b <= a:
-            continue
-        seg = y[a:b]
-        idx += [a + int(np.argmin(seg)), a + int(np.argmax(seg))]
-    return np.unique(np.asarray(idx, dtype=np.int64))
+    for extreme in (np.minimum, np.maximum):
+        hits = np.flatnonzero(y == extreme.reduceat(y, starts)[bucket])
+        idx.append(hits[np.r_[True, bucket[hits][1:] != bucket[hits][:-1]]])
+    return np.unique(np.concatenate(idx))
 
 
 def _round(a: np.ndarray, digits: int = 5) -> list[Any]:

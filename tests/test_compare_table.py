@@ -5,16 +5,12 @@ which must appear whole on one line of the printed table."""
 from __future__ import annotations
 
 import io
-from typing import Any
+from pathlib import Path
 
 from rich.console import Console
 
 from minimill.compare import Comparison, Row, render_text
-
-
-class _Named:
-    def __init__(self, name: str) -> None:
-        self.name = name
+from minimill.run_folder import Run
 
 
 def test_compare_never_splits_a_number_at_80_columns() -> None:
@@ -23,8 +19,9 @@ def test_compare_never_splits_a_number_at_80_columns() -> None:
             Row("axes.x.rms_following_error_um", 0.000123456, -1234567.0),
             Row("worst_line_source", "G01 X-11.62696 Y0.62695 F300", "G1 Y35"),
             Row("cutting.removed_volume_mm3", 12345.678, 1.5e-7)]
-    a, b = _Named("outline2_with_a_long_name"), _Named("outline_opt_with_a_long_name")
-    c: Any = Comparison(a, b, rows)  # type: ignore[arg-type]  # render_text reads .name only
+    # the table names the runs by their folders' names
+    a, b = (Run(Path(name), {}, {}) for name in ("outline2_long_name", "outline_opt_long_name"))
+    c = Comparison(a, b, rows)
     buf = io.StringIO()
     render_text(c, console=Console(file=buf, width=80, color_system=None))
     lines = buf.getvalue().splitlines()

@@ -306,7 +306,7 @@ def no_motion_report(program: Program, machine: Machine) -> dict[str, Any]:
     """
     empty = {key: None for key in _AXIS_KEYS}
     n = move_count(program)
-    what = "is empty" if n == 0 else f"has {n} move(s) but none moves an axis"
+    what = "has no moves" if n == 0 else f"has {n} move(s) but none moves an axis"
     return assess({
         "program": program.source,
         "machine": machine.name,

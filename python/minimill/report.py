@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 from minimill.config import AXES, Machine
 from minimill.cutters import tool_at_lines
 from minimill.gcode.spindle import overspeed_warning
+from minimill.hunting import hunting_warnings
 from minimill.planner.geometry import move_count
 from minimill.program import Program
 from minimill.verdict import (
@@ -187,6 +188,7 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
                                                                      chatter.get("start_line")))
         if beyond:
             warnings.append(beyond)
+    warnings += hunting_warnings(raw.get("signals"), machine)
     completed = bool(raw.get("completed", True))
     if completed and not raw.get("settled", True):
         tol = machine.section("servo")["in_position_tolerance_m"] * 1e6

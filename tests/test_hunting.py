@@ -1,0 +1,224 @@
+"""Servo hunting at standstill (minimill.hunting) against independent references.
+
+The job: Z dwells 8 s at a depth between two encoder counts (the default machine: 65 536
+counts/rev on a 10 mm lead, q = 0.1526 µm). The references:
+
+* the swing and period of the recorded current computed here with plain numpy (a
+  3-sample median against the one-tick kicks of the difference speed, then the upward zero
+  crossings of the mean-removed current: the median of their spacings, and max − min
+  between the first and last);
+* the mechanism's closed forms from the parameters alone (docs/tuning.md, "Hunting at
+  standstill"): the current crosses the rotor's static band end to end,
+  ΔI = 2·T_breakaway/kt, and the integrator crosses it at kiv·kp_pos·e A/s for the error e
+  seen on either side of the count edge, less the position term's step kv·kp_pos·q at each
+  flip: T = (ΔI − kv·kp_pos·q)/(kiv·kp_pos)·(1/e₊ + 1/e₋), e₊ + e₋ = q;
+* a finer servo tick (10 kHz), which must leave swing and period alone (physics, not the
+  integration step);
+* no hunting where the mechanism says there is none: the setpoint on a count edge, the
+  integrator off, no dry friction, no long hold; and synthetic signals of known shape.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from minimill import Machine, run_job
+from minimill.hunting import hunting_warnings, hunts
+from numpy.lib.stride_tricks import sliding_window_view
+
+Q = 0.010 / 65536  # one count of the default encoder through the 10 mm lead, m
+DEPTH_MM = 5.0123  # between counts: 32848.6 counts below home
+ON_EDGE_MM = 5.0  # exactly 32768 counts
+DWELL_S = 8.0
+
+
+def _program(tmp: Path, depth_mm: float, dwell_s: float) -> Path:
+    p = tmp / f"dwell_{depth_mm}_{dwell_s}.nc"
+    p.write_text(f"G21 G90 G94\nG0 Z-{depth_mm}\nG4 P{dwell_s}\nM2\n")
+    return p
+
+
+@pytest.fixture(scope="module")
+def tmp(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return tmp_path_factory.mktemp("hunting")
+
+
+def _run(tmp: Path, changes: dict | None = None, depth_mm: float = DEPTH_MM,
+         dwell_s: float = DWELL_S):
+    machine = Machine.default().with_values(changes or {})
+    return run_job(_program(tmp, depth_mm, dwell_s), machine), machine
+
+
+@pytest.fixture(scope="module")
+def default_job(tmp: Path):
+    return _run(tmp)
+
+
+def _z_hunt(result) -> object:
+    found = hunts(result.signals, 2, Q)
+    assert len(found) == 1, found
+    return found[0]
+
+
+def _numpy_figures(signals: dict) -> tuple[float, float]:
+    """Swing (A) and period (s) of Z's current over the dwell, by plain numpy."""
+    t, i = signals["t"], signals["current"][:, 2]
+    still = np.r_[False, np.diff(signals["commanded"][:, 2]) == 0]
+    dwell = still & (t > t[np.argmax(still)] + 0.5)  # past the move's settling
+    td, idw = t[dwell], i[dwell]
+    smooth = np.median(sliding_window_view(idw, 3), axis=1)
+    ts = td[1:-1]
+    x = smooth - smooth.mean()
+    up = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))
+    period = float(np.median(np.diff(ts[up])))
+    cycles = smooth[up[0]:up[-1] + 1]
+    return float(cycles.max() - cycles.min()), period
+
+
+def _setpoint_errors(depth_mm: float) -> tuple[float, float]:
+    """The errors r − y seen with the rotor on either side of the count edge, m."""
+    n = depth_mm * 1e-3 / Q
+    frac = n - math.floor(n)
+    return frac * Q, (1.0 - frac) * Q
+
+
+def _predicted(machine: Machine, depth_mm: float) -> tuple[float, float]:
+    z = machine.axis_dict("z")
+    c, f = z["controller"], z["friction"]
+    # What sticks, as the encoder sees it: the rotor, or with a linear scale rotor and sled.
+    torque = f["motor_breakaway_nm"]
+    if z["encoder"]["mount"] == "sled":
+        torque += z["screw"]["lead_m"] / (2 * math.pi) * f["sled_breakaway_n"]
+    swing = 2.0 * torque / z["motor"]["torque_constant_nm_per_a"]
+    e1, e2 = _setpoint_errors(depth_mm)
+    rate = c["kiv"] * c["kp_pos"]
+    step = c["kv"] * c["kp_pos"] * Q
+    return swing, (swing - step) / rate * (1.0 / e1 + 1.0 / e2)
+
+
+def test_the_warning_gives_the_figures_plain_numpy_reads_off_the_current(default_job) -> None:
+    result, _ = default_job
+    swing, period = _numpy_figures(result.signals)
+    h = _z_hunt(result)
+    assert h.swing_a == pytest.approx(swing, rel=0.01)
+    assert h.period_s == pytest.approx(period, rel=0.02)
+    assert h.counts == 2 and h.excursion_m < Q
+    z = [w for w in result.report["warnings"] if w.startswith("axis z: servo hunting")]
+    assert len(z) == 1, result.report["warnings"]
+    # X and Y stay at home, on a count edge: no error, nothing to wind.
+    assert not any("hunting" in w for w in result.report["warnings"] if not w.startswith("axis z"))
+    lo, hi = (float(v) for v in re.search(r"saw-tooths ([\d.]+)–([\d.]+) A", z[0]).groups())
+    assert hi - lo == pytest.approx(swing, abs=0.011)
+    said = float(re.search(r"with a ([\d.]+) s period", z[0]).group(1))
+    assert said == pytest.approx(period, rel=0.03)
+    for key in ("axes.z.controller.kiv", "axes.z.friction.motor_breakaway_nm",
+                "axes.z.encoder.counts_per_rev", "2 × breakaway / kt = 0.52 A", "on 2 counts"):
+        assert key in z[0]
+
+
+@pytest.mark.parametrize("changes,dwell_s", [
+    ({}, DWELL_S),
+    ({"axes.z.friction.motor_breakaway_nm": 0.020}, DWELL_S),
+    # Breakaway = Coulomb does not remove it: the static band is still ±Tc wide.
+    ({"axes.z.friction.motor_breakaway_nm": 0.012, "axes.z.friction.sled_breakaway_n": 10.0},
+     DWELL_S),
+    ({"axes.z.controller.kiv": 81571.8 / 4}, 4 * DWELL_S),  # four times the period
+    # A linear scale: 2 × (0.0156 N·m + 1.59 mm × 13 N) / 0.06 N·m/A = 1.21 A, a 1.9 s period.
+    ({"axes.z.encoder.mount": "sled"}, 4 * DWELL_S),
+], ids=["default", "breakaway 0.020", "breakaway=coulomb", "kiv/4", "linear scale"])
+def test_swing_and_period_follow_the_closed_forms(tmp: Path, changes: dict,
+                                                  dwell_s: float) -> None:
+    """Default: 2 × 0.0156 N·m / 0.06 N·m/A = 0.520 A; period 0.818 s predicted (e₊ = 60 nm,
+    e₋ = 93 nm), 0.800 s measured: the slip's own motion, which the closed form leaves out,
+    takes the last 2 %."""
+    result, machine = _run(tmp, changes, dwell_s=dwell_s)
+    swing, period = _predicted(machine, DEPTH_MM)
+    h = _z_hunt(result)
+    assert h.swing_a == pytest.approx(swing, rel=0.01)
+    assert h.period_s == pytest.approx(period, rel=0.04)
+
+
+def test_a_finer_servo_tick_leaves_the_hunt_alone(tmp: Path, default_job) -> None:
+    h5 = _z_hunt(default_job[0])
+    h10 = _z_hunt(_run(tmp, {"servo.rate_hz": 10000.0})[0])
+    assert h10.swing_a == pytest.approx(h5.swing_a, rel=0.01)
+    assert h10.period_s == pytest.approx(h5.period_s, rel=0.01)
+
+
+@pytest.mark.parametrize("changes,depth", [
+    ({}, ON_EDGE_MM),  # the setpoint on a count edge: zero error, nothing winds
+    ({"axes.z.controller.kiv": 0.0}, DEPTH_MM),  # no integrator: a standing error instead
+    # No dry friction: nothing to stick, the loop dithers one count at ~300 Hz instead.
+    ({f"axes.*.friction.{k}": 0.0 for k in ("sled_coulomb_n", "sled_breakaway_n",
+                                           "motor_coulomb_nm", "motor_breakaway_nm")},
+     DEPTH_MM),
+], ids=["on a count edge", "kiv = 0", "no dry friction"])
+def test_no_warning_where_the_mechanism_has_no_hunt(tmp: Path, changes: dict,
+                                                    depth: float) -> None:
+    result, _ = _run(tmp, changes, depth)
+    assert not [w for w in result.report["warnings"] if "hunting" in w]
+    if changes.get("axes.z.controller.kiv") == 0.0:
+        # The gravity load stands off by I/(kv·kp_pos) = 1.45 A / (389.5 · 209.4) = 17.8 µm.
+        err = result.signals["commanded"][-1, 2] - result.signals["encoder"][-1, 2]
+        assert err == pytest.approx(1.45 / (389.477 * 209.44), rel=0.02)
+
+
+def test_no_warning_on_a_job_without_a_long_hold(tmp: Path) -> None:
+    """Every axis moves all the time (a 3-D zigzag), then the settle second: no hold long
+    enough for three cycles."""
+    p = tmp / "zigzag.nc"
+    moves = "\n".join(f"G1 X{10 + 5 * (k % 2)} Y{10 + 0.7 * k} Z-{1 + 0.3 * k} F600"
+                      for k in range(12))
+    p.write_text(f"G21 G90 G94\n{moves}\nM2\n")
+    result = run_job(p, Machine.default())
+    assert not [w for w in result.report["warnings"] if "hunting" in w]
+
+
+# -- synthetic signals: shapes whose figures are known by construction -------------------
+
+
+def _synthetic(current: np.ndarray, encoder_counts: np.ndarray, rate_hz: float = 1000.0
+               ) -> dict:
+    n = len(current)
+    zeros = np.zeros((n, 3))
+    cur, enc = zeros.copy(), zeros.copy()
+    cur[:, 0], enc[:, 0] = current, encoder_counts * Q
+    return {"t": np.arange(n) / rate_hz, "commanded": zeros + 0.3 * Q, "actual": zeros,
+            "encoder": enc, "current": cur}
+
+
+def test_a_triangle_with_spikes_and_noise_reads_its_own_swing_and_period() -> None:
+    """A 0.5 A peak-to-peak saw-tooth of 0.7 s (rise 0.6 s, fall 0.1 s) plus 1 mA of noise and
+    one-sample kicks of 0.3 A at each corner: swing 0.5 A, period 0.7 s."""
+    rng = np.random.default_rng(1)
+    t = np.arange(10_000) / 1000.0
+    phase = (t % 0.7) / 0.7
+    tooth = np.where(phase < 6 / 7, phase / (6 / 7), (1 - phase) / (1 / 7))
+    i = 1.0 + 0.5 * tooth + 1e-3 * rng.standard_normal(len(t))
+    corners = np.flatnonzero(np.diff(np.floor(t / 0.7)) > 0)
+    i[corners + 1] += 0.3 * np.sign(1.25 - i[corners + 1])  # the kick points inwards
+    enc = (tooth > 0.9).astype(float)
+    (h,) = hunts(_synthetic(i, enc), 0, Q)
+    assert h.period_s == pytest.approx(0.7, abs=0.002)
+    assert h.swing_a == pytest.approx(0.5, abs=0.01)
+    assert h.counts == 2
+
+
+@pytest.mark.parametrize("what", ["noise", "fast dither", "four counts"])
+def test_no_hunt_in_noise_a_fast_dither_or_a_moving_axis(what: str) -> None:
+    rng = np.random.default_rng(2)
+    t = np.arange(10_000) / 1000.0
+    enc = np.zeros(len(t))
+    if what == "noise":  # white noise of 0.1 A: large, but no period
+        i = 0.1 * rng.standard_normal(len(t))
+    elif what == "fast dither":  # 300 Hz: 3.3 recorded samples a period
+        i = 0.3 * np.sin(2 * np.pi * 300.0 * t)
+    else:  # the saw-tooth, but the axis walks over four counts: not a standstill
+        i = 0.5 * ((t % 0.7) / 0.7)
+        enc = np.floor(4.0 * (t % 0.7) / 0.7)
+    assert hunts(_synthetic(i, enc), 0, Q) == []
+    assert hunting_warnings(_synthetic(i, enc), Machine.default()) == []

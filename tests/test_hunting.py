@@ -16,10 +16,14 @@ counts/rev on a 10 mm lead, q = 0.1526 µm). The references:
   integration step);
 * no hunting where the mechanism says there is none: the setpoint on a count edge, the
   integrator off, no dry friction, no long hold; and synthetic signals of known shape.
+
+The report names a hunt in its ``notes``, never its ``warnings``: the position stays within
+the counts the detector allows, so a job that only hunts keeps the verdict ``ok``.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import re
 from pathlib import Path
@@ -27,7 +31,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from minimill import Machine, run_job
-from minimill.hunting import hunting_warnings, hunts
+from minimill.hunting import hunting_notes, hunts
 from numpy.lib.stride_tricks import sliding_window_view
 
 Q = 0.010 / 65536  # one count of the default encoder through the 10 mm lead, m
@@ -100,23 +104,28 @@ def _predicted(machine: Machine, depth_mm: float) -> tuple[float, float]:
     return swing, (swing - step) / rate * (1.0 / e1 + 1.0 / e2)
 
 
-def test_the_warning_gives_the_figures_plain_numpy_reads_off_the_current(default_job) -> None:
+def test_the_note_gives_the_figures_plain_numpy_reads_off_the_current(default_job) -> None:
     result, _ = default_job
     swing, period = _numpy_figures(result.signals)
     h = _z_hunt(result)
     assert h.swing_a == pytest.approx(swing, rel=0.01)
     assert h.period_s == pytest.approx(period, rel=0.02)
     assert h.counts == 2 and h.excursion_m < Q
-    z = [w for w in result.report["warnings"] if w.startswith("axis z: servo hunting")]
-    assert len(z) == 1, result.report["warnings"]
+    z = [n for n in result.report["notes"] if n.startswith("axis z: servo hunting")]
+    assert len(z) == 1, result.report["notes"]
     # X and Y stay at home, on a count edge: no error, nothing to wind.
-    assert not any("hunting" in w for w in result.report["warnings"] if not w.startswith("axis z"))
+    assert not any("hunting" in n for n in result.report["notes"] if not n.startswith("axis z"))
+    # A note, not a warning: the verdict is the rest of the report's (here ok).
+    assert not any("hunting" in w for w in result.report["warnings"])
+    assert result.report["verdict"] == "ok", result.report["warnings"]
     lo, hi = (float(v) for v in re.search(r"saw-tooths ([\d.]+)–([\d.]+) A", z[0]).groups())
     assert hi - lo == pytest.approx(swing, abs=0.011)
     said = float(re.search(r"with a ([\d.]+) s period", z[0]).group(1))
     assert said == pytest.approx(period, rel=0.03)
     for key in ("axes.z.controller.kiv", "axes.z.friction.motor_breakaway_nm",
-                "axes.z.encoder.counts_per_rev", "2 × breakaway / kt = 0.52 A", "on 2 counts"):
+                "axes.z.encoder.counts_per_rev", "2 × breakaway / kt = 0.52 A", "on 2 counts",
+                # 2 counts of 0.1526 µm
+                "The position stays within 2 counts (0.31 µm), so the part is not affected"):
         assert key in z[0]
 
 
@@ -157,17 +166,17 @@ def test_a_finer_servo_tick_leaves_the_hunt_alone(tmp: Path, default_job) -> Non
                                            "motor_coulomb_nm", "motor_breakaway_nm")},
      DEPTH_MM),
 ], ids=["on a count edge", "kiv = 0", "no dry friction"])
-def test_no_warning_where_the_mechanism_has_no_hunt(tmp: Path, changes: dict,
-                                                    depth: float) -> None:
+def test_no_note_where_the_mechanism_has_no_hunt(tmp: Path, changes: dict,
+                                                 depth: float) -> None:
     result, _ = _run(tmp, changes, depth)
-    assert not [w for w in result.report["warnings"] if "hunting" in w]
+    assert not [n for n in result.report["notes"] if "hunting" in n]
     if changes.get("axes.z.controller.kiv") == 0.0:
         # The gravity load stands off by I/(kv·kp_pos) = 1.45 A / (389.5 · 209.4) = 17.8 µm.
         err = result.signals["commanded"][-1, 2] - result.signals["encoder"][-1, 2]
         assert err == pytest.approx(1.45 / (389.477 * 209.44), rel=0.02)
 
 
-def test_no_warning_on_a_job_without_a_long_hold(tmp: Path) -> None:
+def test_no_note_on_a_job_without_a_long_hold(tmp: Path) -> None:
     """Every axis moves all the time (a 3-D zigzag), then the settle second: no hold long
     enough for three cycles."""
     p = tmp / "zigzag.nc"
@@ -175,7 +184,7 @@ def test_no_warning_on_a_job_without_a_long_hold(tmp: Path) -> None:
                       for k in range(12))
     p.write_text(f"G21 G90 G94\n{moves}\nM2\n")
     result = run_job(p, Machine.default())
-    assert not [w for w in result.report["warnings"] if "hunting" in w]
+    assert not [n for n in result.report["notes"] if "hunting" in n]
 
 
 # -- synthetic signals: shapes whose figures are known by construction -------------------
@@ -221,4 +230,59 @@ def test_no_hunt_in_noise_a_fast_dither_or_a_moving_axis(what: str) -> None:
         i = 0.5 * ((t % 0.7) / 0.7)
         enc = np.floor(4.0 * (t % 0.7) / 0.7)
     assert hunts(_synthetic(i, enc), 0, Q) == []
-    assert hunting_warnings(_synthetic(i, enc), Machine.default()) == []
+    assert hunting_notes(_synthetic(i, enc), Machine.default()) == []
+
+
+# -- a note, not a warning: the verdict and the run folder ------------------------------
+
+
+def test_an_ordinary_job_that_only_hunts_keeps_the_verdict_ok(tmp_path: Path) -> None:
+    """gcode_samples/pocket.nc on the default machine: Z hunts in its holds (two of them, 1.4
+    and 2.6 s periods) and nothing else is wrong. `simulate --out` exits 0, prints the note
+    after the (absent) warnings, and writes a report.json that passes the schema, with the
+    note in ``notes`` and the verdict ``ok``."""
+    from minimill import report_schema, run_folder
+    from minimill.cli import app
+    from typer.testing import CliRunner
+
+    program = Path(__file__).resolve().parent.parent / "gcode_samples" / "pocket.nc"
+    run = CliRunner().invoke(app, ["simulate", str(program), "--out", str(tmp_path / "run")])
+    assert run.exit_code == 0, run.output
+    assert ": ok (" in run.output and "\nwarning " not in run.output, run.output
+    assert "\nnote axis z: servo hunting at standstill" in run.output, run.output
+    report = json.loads((tmp_path / "run" / "report.json").read_text())
+    report_schema.check(report)
+    assert report["verdict"] == "ok" and report["warnings"] == [], report["warnings"]
+    (z,) = report["notes"]
+    assert z.startswith("axis z: servo hunting at standstill") and "not affected" in z
+    assert run_folder.load(tmp_path / "run").report == report
+
+
+def test_a_report_json_without_notes_still_reads(default_job) -> None:
+    """Run folders written before the notes existed lack the key: read, not refused, and
+    the text summary prints them without notes; a note that is not text is refused."""
+    from minimill import report_schema
+    from minimill.report import render_text
+    from rich.console import Console
+
+    report = default_job[0].report
+    assert "notes" in report_schema.keys()
+    report_schema.check(report)
+    old = {k: v for k, v in report.items() if k != "notes"}
+    report_schema.check(old)
+    console = Console(record=True, width=80)
+    render_text(old, console)
+    assert "note " not in console.export_text()
+    with pytest.raises(ValueError, match=r"notes\[0\]"):
+        report_schema.check({**report, "notes": [1]})
+
+
+def test_the_html_summary_shows_the_notes_after_the_warnings(default_job) -> None:
+    from minimill.report_html import _summary_html
+
+    report = {**default_job[0].report, "warnings": ["w1"], "notes": ["axis z: hunting <x>"]}
+    page = _summary_html(report)
+    assert page.index("<li class='warn'>w1</li>") < page.index(
+        "<li class='note'>note: axis z: hunting &lt;x&gt;</li>")
+    old = {k: v for k, v in report.items() if k != "notes"}  # a run folder from before
+    assert "<li class='note'>" not in _summary_html(old)

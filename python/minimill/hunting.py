@@ -1,4 +1,4 @@
-"""Servo hunting at standstill: found in a job's recorded signals and named in a warning.
+"""Servo hunting at standstill: found in a job's recorded signals and named in a note.
 
 An axis whose setpoint holds still between two encoder counts never sees a zero position
 error: the encoder reads one count on one side or the other. The cascade's velocity
@@ -16,6 +16,12 @@ measurements.
 periodically, by far more than its noise, for at least :data:`MIN_CYCLES` cycles while the
 encoder reads at most :data:`MAX_COUNTS` counts. Everything is vectorised over the samples;
 only the holds (a handful per job) are looped over.
+
+:func:`hunting_notes` names it in the report's ``notes``, not its ``warnings``: the position
+stays within those few counts (a fraction of a micrometre), so the part is not affected and
+the job's verdict stays what the rest of the report makes it. A swing whose encoder walks over
+more counts is not called hunting at all (the axis is moving, not standing), so there is no
+case in which hunting itself is a warning.
 """
 
 from __future__ import annotations
@@ -187,10 +193,15 @@ def expected_swing_a(axis: dict[str, Any]) -> tuple[float, str]:
 
 
 def _text(a: str, found: list[Hunt], machine: Machine) -> str:
-    """The warning of axis ``a``'s hunts: the longest one's figures, the mechanism in a line
-    (docs/tuning.md derives it) and the keys that change it."""
+    """The note of axis ``a``'s hunts: the longest one's figures, the mechanism in a line
+    (docs/tuning.md derives it), the position's bound and the keys that change it."""
     w = max(found, key=lambda h: h.cycles)
-    expect, keys = expected_swing_a(machine.axis_dict(a))
+    ax = machine.axis_dict(a)
+    expect, keys = expected_swing_a(ax)
+    # The encoder's window over all the axis's hunts: reading n counts puts the position
+    # within n counts' width.
+    counts = max(h.counts for h in found)
+    window_um = counts * ax["screw"]["lead_m"] / ax["encoder"]["counts_per_rev"] * 1e6
     lines = f"line {w.lines[0]}" if w.lines[0] == w.lines[1] else f"lines {w.lines[0]}–{w.lines[1]}"
     more = ""
     if len(found) > 1:
@@ -206,15 +217,18 @@ def _text(a: str, found: list[Hunt], machine: Machine) -> str:
         f"period, the encoder on {w.counts} counts, the sled moving {w.excursion_m * 1e6:.2f} "
         "µm: the setpoint lies between two encoder counts, so the velocity integrator winds "
         "the current across the static friction band and back (docs/tuning.md, \"Hunting at "
-        "standstill\"). Harmless to the part; the controller has no dead band: less "
+        f"standstill\"). The position stays within {counts} counts ({window_um:.2g} µm), so "
+        "the part is not affected. The controller has no dead band, the usual cure: less "
         f"{keys} narrows the swing, a lower axes.{a}.controller.kiv or a finer "
-        f"axes.{a}.encoder.counts_per_rev slows it")
+        f"axes.{a}.encoder.counts_per_rev slows it, axes.{a}.controller.kiv 0 stops it (and "
+        "leaves a standing error under a constant load)")
 
 
-def hunting_warnings(signals: dict[str, Any] | None, machine: Machine) -> list[str]:
-    """One warning per cascade axis whose current hunts in some hold of the job. (A PID
-    axis's integrator hunts the same way, but the warning's remedies are the cascade's
-    keys, and the PID is the paper preset's, kept as the seed had it.)"""
+def hunting_notes(signals: dict[str, Any] | None, machine: Machine) -> list[str]:
+    """One note (the report's ``notes``: no effect on the verdict) per cascade axis whose
+    current hunts in some hold of the job. (A PID axis's integrator hunts the same way, but
+    the note's remedies are the cascade's keys, and the PID is the paper preset's, kept as
+    the seed had it.)"""
     if not signals or signals.get("t") is None:
         return []
     out = []

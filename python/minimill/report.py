@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 from minimill.config import AXES, Machine
 from minimill.cutters import tool_at_lines
 from minimill.gcode.spindle import overspeed_warning
-from minimill.hunting import hunting_warnings
+from minimill.hunting import hunting_notes
 from minimill.planner.geometry import move_count
 from minimill.program import Program
 from minimill.verdict import (
@@ -188,7 +188,9 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
                                                                      chatter.get("start_line")))
         if beyond:
             warnings.append(beyond)
-    warnings += hunting_warnings(raw.get("signals"), machine)
+    # Observations a commissioning engineer reads but that are no fault of the job: they never
+    # change the verdict (servo hunting within a few counts at standstill).
+    notes = hunting_notes(raw.get("signals"), machine)
     completed = bool(raw.get("completed", True))
     if completed and not raw.get("settled", True):
         tol = machine.section("servo")["in_position_tolerance_m"] * 1e6
@@ -207,6 +209,7 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
         "completed": completed,
         "faults": faults,
         "warnings": warnings,
+        "notes": notes,
         "max_contour_error_um": _finite(raw["max_contour_error_m"] * 1e6),
         "worst_line": worst_line,
         "worst_line_source": source,
@@ -315,6 +318,7 @@ def no_motion_report(program: Program, machine: Machine) -> dict[str, Any]:
         "completed": True,
         "faults": [],
         "warnings": [*program.warnings, f"the program {what}: nothing was simulated"],
+        "notes": [],
         "max_contour_error_um": None,
         "worst_line": None,
         "worst_line_source": None,
@@ -729,6 +733,9 @@ def render_text(report: dict[str, Any], console: Console | None = None) -> None:
         console.print(f"[bold red]fault[/] {escape(kind)}: {len(rest)} more{on} (all in report.json)")
     for w in report["warnings"]:
         console.print(f"[yellow]warning[/] {escape(w)}")
+    # Notes: observations that leave the verdict alone (older run folders have none).
+    for n in report.get("notes") or []:
+        console.print(f"[dim]note[/] {escape(n)}")
     tools = [t for t in report.get("tools") or [] if t["in_table"]]
     if tools:
         console.print("tools: " + escape(", ".join(

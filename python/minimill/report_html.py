@@ -455,9 +455,11 @@ def _summary_html(report: dict[str, Any]) -> str:
     faults = "".join(f"<li class='fault'>{_fmt(f.get('kind'))}: {_fmt(f.get('message'))}</li>"
                      for f in report.get("faults", []))
     warns = "".join(f"<li class='warn'>{_fmt(w)}</li>" for w in report.get("warnings", []))
+    # Notes leave the verdict alone: after the warnings, in grey.
+    notes = "".join(f"<li class='note'>note: {_fmt(n)}</li>" for n in report.get("notes") or [])
     return (f"<table class='summary'>{out}</table>"
             f"<table class='grid'><tr><th>axis</th>{head}</tr>{ax_rows}</table>"
-            + (f"<ul>{faults}{warns}</ul>" if faults or warns else ""))
+            + (f"<ul>{faults}{warns}{notes}</ul>" if faults or warns or notes else ""))
 
 
 def _lines_html(rows: list[dict[str, Any]]) -> str:
@@ -509,7 +511,7 @@ h1{font-size:1.4em}h2{font-size:1.15em;margin-top:1.6em}
 table{border-collapse:collapse;margin:.5em 0}th,td{padding:2px 8px;text-align:left}
 table.grid td{text-align:right;font-variant-numeric:tabular-nums}table.grid td:nth-child(2){text-align:left}
 table.grid tr:nth-child(even){background:#f4f4f4}table.grid th{border-bottom:1px solid #999}
-.ok{color:#1a7f1a}.warn{color:#a66a00}.fault{color:#b00}
+.ok{color:#1a7f1a}.warn{color:#a66a00}.fault{color:#b00}.note{color:#666}
 .row{display:flex;gap:1em;flex-wrap:wrap}.row>div{flex:1 1 600px;min-width:0}
 .gline{font-family:monospace;background:#f4f4f4;padding:4px 8px;min-height:1.4em;border-radius:4px}
 code{background:#f4f4f4;padding:0 3px}

@@ -103,7 +103,7 @@ SCHEMA: dict[str, Any] = {
     "verdict": OneOf("ok", "warnings", "faults"),
     "stable": BOOL_OR_NULL, "simulated": BOOL, "completed": BOOL, "settled": BOOL,
     "cycle_time_s": NUM_OR_NULL, "planned_cycle_time_s": NUM_OR_NULL,
-    "faults": ListOf(_FAULT), "warnings": ListOf(STR),
+    "faults": ListOf(_FAULT), "warnings": ListOf(STR), "notes": ListOf(STR),
     "max_contour_error_um": NUM_OR_NULL, "worst_line": INT_OR_NULL,
     "worst_line_source": STR_OR_NULL, "worst_time_s": NUM_OR_NULL,
     "drives_contour_error_um": NUM_OR_NULL, "drives_worst_line": INT_OR_NULL, "moves": NUM,
@@ -151,7 +151,7 @@ def _type_ok(spec: str, v: Any) -> bool:
 #: Keys added after run folders were first written: a report.json of an earlier version may lack
 #: them (its run is still read; every reader takes them with ``.get``).
 ADDED_LATER = frozenset({"drives_contour_error_um", "drives_worst_line",
-                         "cutting.removed_stopped_mm3", "chatter.window_s"})
+                         "cutting.removed_stopped_mm3", "chatter.window_s", "notes"})
 
 
 def check(obj: Any, schema: Any = SCHEMA, path: str = "") -> None:

@@ -12,7 +12,8 @@ report no longer calls the job ``stable`` or ``ok``.
 ``verdict``: ``faults`` if the report holds any fault (hard stop, divergence,
 current past the demagnetization limit, tool overload, model out of range,
 ...), else ``warnings`` if it holds any warning, else ``ok``. The CLI exits 1
-on ``faults``.
+on ``faults``. The report's ``notes`` (observations that are no fault of the job, such
+as servo hunting within a few counts at standstill) never enter the verdict.
 """
 
 from __future__ import annotations
@@ -313,7 +314,7 @@ def uncut_passage_warning(rows: list[dict[str, Any]], program: Program,
 
 
 def verdict_of(faults: list[Any], warnings: list[Any]) -> str:
-    """``faults``, ``warnings`` or ``ok``."""
+    """``faults``, ``warnings`` or ``ok`` (the report's ``notes`` do not count)."""
     return "faults" if faults else "warnings" if warnings else "ok"
 
 

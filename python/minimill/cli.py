@@ -146,6 +146,9 @@ def simulate_cmd(
                                     "and plots into this directory."),
     plot: bool = typer.Option(False, "--plot", help="Write the PNG plots (into --out, or "
                               "out/<job name>/)."),
+    html: bool = typer.Option(True, "--html/--no-html", help="Write report.html into the "
+                              "folder (its stability-lobe diagram is most of the folder's "
+                              "time; `minimill report DIR` writes it later)."),
     as_json: bool = typer.Option(False, "--json", help="Print only the JSON report on stdout."),
     fail_on: str | None = typer.Option(
         None, "--fail-on", help="Exit 1 when any check holds: comma-separated KEY OP NUMBER "
@@ -200,7 +203,7 @@ def simulate_cmd(
     written = None
     if target is not None:
         with _user_errors(target):  # Ctrl-C while saving: 130, the folder whole or absent
-            written = result.save(target, plots=True)
+            written = result.save(target, plots=True, html=html)
     if as_json:
         typer.echo(result.to_json(), nl=False)
     else:

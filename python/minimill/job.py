@@ -109,9 +109,10 @@ class JobResult(Result):
         fig.suptitle(f"{self.report['program']}: axis signals")
         return fig
 
-    def save(self, out_dir: str | os.PathLike[str], plots: bool = True) -> list[Path]:
+    def save(self, out_dir: str | os.PathLike[str], plots: bool = True,
+             html: bool = True) -> list[Path]:
         """Write the run folder (:mod:`minimill.run_folder`): ``report.json``, ``signals.npz``,
-        ``scene.npz``, ``machine.yaml``, ``report.html`` and (optionally) the PNG plots.
+        ``scene.npz``, ``machine.yaml`` and (optionally) ``report.html`` and the PNG plots.
 
         The folder is written as a unit (:func:`minimill.files.atomic_dir`): into a
         temporary folder beside ``out_dir``, renamed into place when complete; an
@@ -124,7 +125,7 @@ class JobResult(Result):
 
         out = Path(out_dir)
         with atomic_dir(out) as tmp:
-            names = [p.name for p in run_folder.write(self, tmp, plots)]
+            names = [p.name for p in run_folder.write(self, tmp, plots, html)]
         return [out / n for n in names]
 
 

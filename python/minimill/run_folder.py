@@ -177,8 +177,11 @@ def _line_depths(result: JobResult, numbers: np.ndarray) -> np.ndarray:
     return out
 
 
-def write(result: JobResult, out: Path, plots: bool = True) -> list[Path]:
-    """Write every file of the run folder into ``out`` (an empty folder); return their paths."""
+def write(result: JobResult, out: Path, plots: bool = True, html: bool = True) -> list[Path]:
+    """Write every file of the run folder into ``out`` (an empty folder); return their paths.
+    ``html=False`` leaves ``report.html`` out (its lobe diagram is most of the folder's time,
+    BENCHMARKS.md "`--out`: where the time went"); :func:`rebuild` writes it later from the
+    folder alone."""
     written = [write_text(out / "report.json", result.to_json())]
 
     def npz(arrays: dict[str, np.ndarray]) -> Any:
@@ -195,10 +198,11 @@ def write(result: JobResult, out: Path, plots: bool = True) -> list[Path]:
         from minimill.plots import write_job_plots
 
         written += write_job_plots(result, out)
-    from minimill import report_html
+    if html:
+        from minimill import report_html
 
-    run = Run(out, result.report, result.signals, scene, result.machine)
-    written.append(write_text(out / "report.html", report_html.render(run)))
+        run = Run(out, result.report, result.signals, scene, result.machine)
+        written.append(write_text(out / "report.html", report_html.render(run)))
     return written
 
 

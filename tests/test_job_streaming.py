@@ -45,7 +45,8 @@ def _whole_job(path: Path, m: Machine) -> tuple[dict, dict]:
         [m.axis_dict(a) for a in AXES], m.servo_rate_hz, held(tr.position),
         held(tr.velocity, True), held(tr.acceleration, True), held(tr.line), tr.path,
         held(tr.path_index), recording_interval(m, len(tr.t) + hold), m.seed, None,
-        cutting=cutting_config(m), spindle_rpm=held(spindle_rpm(program, tr)))
+        cutting=cutting_config(m), spindle_rpm=held(spindle_rpm(program, tr)),
+        rapid_segments=mp.rapid_segments)
     raw.update(settling(raw, m, mp.cycle_time_s))
     # Not physics: the per-line table's bookkeeping of the hold (run_job does the same).
     _unbook_the_wait(raw, int(tr.line[-1]), m.servo_rate_hz)

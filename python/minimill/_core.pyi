@@ -236,6 +236,7 @@ def simulate_job(
     cutting: dict[str, Any] | None = None,
     spindle_rpm: NDArray[np.float64] | None = None,
     cutter: NDArray[np.int32] | None = None,
+    rapid_segments: NDArray[np.bool_] | None = None,
 ) -> JobDict:
     """Three axes (x, y, z) following (n, 3) C-contiguous references, in chunks of ~0.1 s
     (~2 s without cutting) simulated with the GIL released; Ctrl-C raises

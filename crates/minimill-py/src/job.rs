@@ -486,7 +486,7 @@ impl JobSimulator {
 #[pyfunction]
 #[pyo3(signature = (axes, servo_rate_hz, ref_pos, ref_vel, ref_acc, line, path, path_index,
                     record_every = AnyInt(1), seed = AnyInt(0), progress = None, initial_position = None,
-                    cutting = None, spindle_rpm = None, cutter = None))]
+                    cutting = None, spindle_rpm = None, cutter = None, rapid_segments = None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate_job<'py>(
     py: Python<'py>,
@@ -505,6 +505,7 @@ fn simulate_job<'py>(
     cutting: Option<Bound<'py, PyDict>>,
     spindle_rpm: Option<PyReadonlyArray1<'py, f64>>,
     cutter: Option<PyReadonlyArray1<'py, i32>>,
+    rapid_segments: Option<PyReadonlyArray1<'py, bool>>,
 ) -> PyResult<JobDict> {
     let chunk = job_chunk(
         &ref_pos,
@@ -546,6 +547,10 @@ fn simulate_job<'py>(
         range,
         Some("ref_pos: must hold at least one sample"),
     )?;
+    if let Some(r) = rapid_segments {
+        sim.set_rapid_segments(r.as_array().to_vec())
+            .map_err(crate::read::machine_err)?;
+    }
     feed_sim(py, &mut sim, &chunk, false, progress.as_ref())?;
     Ok(JobDict::take(&mut sim))
 }

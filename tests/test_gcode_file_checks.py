@@ -162,8 +162,23 @@ def test_a_binary_file_without_nul_bytes_is_named_by_its_odd_characters() -> Non
         parse_gcode(data)
     assert (caught.value.line, caught.value.col) == (2, 1)  # 0x01 starts line 2
     assert caught.value.message.startswith(f"not a text file: {odd} of its first {len(data)} "
-                                           "characters are control codes or bytes that are "
-                                           "not UTF-8, the first at line 2 column 1")
+                                           "characters are control codes, the first at line "
+                                           "2 column 1")
+
+
+@pytest.mark.parametrize("codec", ["shift_jis", "gbk"])
+def test_a_header_of_comments_in_a_legacy_encoding_is_text(codec: str) -> None:
+    """A Japanese or Chinese post's header comments (Shift-JIS, GBK: mostly bytes that are not
+    UTF-8) are free text to LinuxCNC; the program runs (a session-25 review found them refused
+    as "not a text file" when non-UTF-8 bytes counted as odd). The body's four moves are read."""
+    header = "".join(f"(工具 {n}: 直径 6 mm 超硬エンドミル 加工 時間 注意)\n" for n in range(12))
+    body = "G21 G90 G17\nG0 X10 Y10 Z5\nG1 Z-1 F200\nG1 X20\nG1 Y20\nG0 Z5\nM2\n"
+    data = (header + body).encode(codec)
+    assert sum(b >= 0x80 for b in data) * 3 > len(data)  # more than a third: Perl's -B says binary
+    program = parse_gcode(data)
+    # Lines 13-19 are the body: its G0, three G1 and the retract G0, each ending where written.
+    assert [m.line for m in program.moves] == [14, 15, 16, 17, 18]
+    assert program.moves[-2].end[1] == pytest.approx(20.0)
 
 
 def test_utf16_without_a_mark_is_named_and_a_stray_nul_says_what_rs274_drops() -> None:

@@ -101,10 +101,12 @@ def test_a_drilling_jobs_headline_leaves_its_positioning_out(tmp_path: Path) -> 
     ce = np.asarray(res.signals["contour_error"]) * 1e6
     xy_still = np.r_[True, np.all(np.diff(cmd[:, :2], axis=0) == 0.0, axis=1)]
     assert rep["max_contour_error_um"] <= ce[xy_still].max() + 1e-9
+    # The positioning runs further off than any plunge (the program's design): so the job's
+    # largest error is on a rapid tick, and the rapids' figure is it.
     moving_max = ce[~xy_still].max()
-    if moving_max > rep["max_contour_error_um"] + 1e-9:
-        assert rep["rapid_contour_error_um"] == pytest.approx(max(moving_max, ce.max()),
-                                                              rel=1e-5)
+    assert moving_max > rep["max_contour_error_um"] + 1e-9
+    assert rep["rapid_contour_error_um"] == pytest.approx(ce.max(), rel=1e-5)
+    assert rep["max_contour_error_um"] < rep["rapid_contour_error_um"]
 
 
 def test_a_program_of_rapids_only_has_no_feed_figure(tmp_path: Path) -> None:

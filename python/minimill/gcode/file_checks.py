@@ -16,9 +16,11 @@ from minimill.gcode.errors import GCodeError
 #: so"); a NUL byte is looked for everywhere.
 TEXT_PROBE_CHARS = 4096
 #: A character no text file holds: a control code other than the ones Perl's -T counts as
-#: text (backspace, tab, LF, CR, form feed, escape; vertical tab too, a blank to rs274), DEL,
-#: or a byte that is not UTF-8 (``surrogateescape`` decoding made it U+DC80..U+DCFF).
-_ODD = re.compile("[\x00-\x07\x0e-\x1a\x1c-\x1f\x7f\udc80-\udcff]")
+#: text (backspace, tab, LF, CR, form feed, escape; vertical tab too, a blank to rs274) or
+#: DEL. Unlike Perl's test, a byte that is not UTF-8 does not count: a comment in Shift-JIS
+#: or GBK (a Japanese or Chinese post's header) is mostly such bytes, LinuxCNC runs it (a
+#: comment is free text), and outside a comment the lexer names the byte at its column.
+_ODD = re.compile("[\x00-\x07\x0e-\x1a\x1c-\x1f\x7f]")
 #: A whole-program end LinuxCNC asks for (rs274's refusal of a file without one).
 RS274_NO_END = "File ended with no percent sign or program end"
 
@@ -43,7 +45,8 @@ def refuse_not_text(text: str, source: str) -> None:
     if nul >= 0:
         line, col = position_of(text, nul)
         message = f"not a text file: NUL byte at line {line} column {col} (is this really G-code?)"
-        if all(c == "\x00" for c in head[1:64:2]) or all(c == "\x00" for c in head[0:64:2]):
+        if len(head) >= 4 and (all(c == "\x00" for c in head[1:64:2])
+                               or all(c == "\x00" for c in head[0:64:2])):
             message += ("; NUL bytes between all the characters mean a UTF-16 file: save it "
                         "as UTF-8 or ASCII")
         elif _mostly_text(head.replace("\x00", "")):
@@ -61,8 +64,8 @@ def refuse_not_text(text: str, source: str) -> None:
         line, col = position_of(text, first.start())
         raise GCodeError(
             f"not a text file: {len(odd)} of its first {len(head)} characters are control "
-            f"codes or bytes that are not UTF-8, the first at line {line} column {col} "
-            "(is this really G-code?)", line, col, source)
+            f"codes, the first at line {line} column {col} (is this really G-code?)",
+            line, col, source)
 
 
 def refuse_empty(text: str, source: str) -> None:

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from minimill import Machine, run_job
-from minimill.hunting import hunting_notes, hunts
+from minimill.hunting import expected_swing_a, hunting_notes, hunts
 from numpy.lib.stride_tricks import sliding_window_view
 
 Q = 0.010 / 65536  # one count of the default encoder through the 10 mm lead, m
@@ -215,6 +215,28 @@ def test_a_triangle_with_spikes_and_noise_reads_its_own_swing_and_period() -> No
     assert h.period_s == pytest.approx(0.7, abs=0.002)
     assert h.swing_a == pytest.approx(0.5, abs=0.01)
     assert h.counts == 2
+
+
+@pytest.mark.parametrize("swing", [0.52, 0.15])
+def test_the_note_names_the_mechanism_only_where_the_swing_is_its_own(swing: float) -> None:
+    """A saw-tooth of the default X axis's 2 × breakaway / kt (0.52 A, `expected_swing_a`) is
+    named integrator hunting; one of 0.15 A (a fast dither aliased by a slow recording, say)
+    is said as a periodic swing, without that mechanism. The signals carry no source lines:
+    the note then names none (it said "line 0")."""
+    t = np.arange(10_000) / 1000.0
+    i = 1.0 + swing * ((t % 0.7) / 0.7)
+    enc = ((t % 0.7) / 0.7 > 0.9).astype(float)
+    m = Machine.default()
+    expect, _ = expected_swing_a(m.axis_dict("x"))
+    assert expect == pytest.approx(0.52, abs=0.01)
+    (note,) = hunting_notes(_synthetic(i, enc), m)
+    assert note.startswith("axis x: ") and "line" not in note.split(" A) ")[0]
+    assert "the encoder on 2 counts" in note
+    if swing / expect > 0.5:
+        assert "servo hunting at standstill" in note and "velocity integrator" in note
+    else:
+        assert "a periodic current swing at standstill" in note
+        assert "velocity integrator" not in note and "not the swing of integrator hunting" in note
 
 
 @pytest.mark.parametrize("what", ["noise", "fast dither", "four counts"])

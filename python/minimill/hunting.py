@@ -49,6 +49,11 @@ MIN_SWING_A = 0.02
 MIN_SWING_OVER_NOISE = 20.0
 #: Periods of one hold within this fraction of their median: a periodic swing.
 PERIOD_SPREAD = 0.3
+#: The swing over the mechanism's ``2·T_breakaway/kt`` within which the note names the
+#: integrator's hunting: measured 0.99–1.01 of it on the default machine and four variants,
+#: 0.71 on a hold that cutting pulses cut short (docs/tuning.md); outside it the note says
+#: what it saw without naming a mechanism that predicts another figure.
+SWING_BAND = (0.5, 1.5)
 #: The setpoint counts as still when it moves less than this between samples, m.
 STILL_M = 1e-12
 
@@ -202,7 +207,12 @@ def _text(a: str, found: list[Hunt], machine: Machine) -> str:
     # within n counts' width.
     counts = max(h.counts for h in found)
     window_um = counts * ax["screw"]["lead_m"] / ax["encoder"]["counts_per_rev"] * 1e6
-    lines = f"line {w.lines[0]}" if w.lines[0] == w.lines[1] else f"lines {w.lines[0]}–{w.lines[1]}"
+    if w.lines[0] <= 0:  # signals without source lines
+        lines = ""
+    elif w.lines[0] == w.lines[1]:
+        lines = f" (line {w.lines[0]})"
+    else:
+        lines = f" (lines {w.lines[0]}–{w.lines[1]})"
     more = ""
     if len(found) > 1:
         lo, hi = (f"{f(h.period_s for h in found):.2g}" for f in (min, max))
@@ -210,12 +220,22 @@ def _text(a: str, found: list[Hunt], machine: Machine) -> str:
         more = (f" (in {len(found)} holds, {total:.0f} s in all, "
                 f"{f'period {lo} s' if lo == hi else f'periods {lo}–{hi} s'})")
     keys = " + ".join(f"axes.{a}.{k}" for k in keys.split(" and "))
+    figures = (f"at {w.start_s:.1f}–{w.end_s:.1f} s{lines} the current saw-tooths "
+               f"{w.i_min_a:.2f}–{w.i_max_a:.2f} A ({w.swing_a:.2f} A; 2 × breakaway / kt = "
+               f"{expect:.2f} A) with a {w.period_s:.2g} s period, the encoder on {w.counts} "
+               f"count{'s' if w.counts != 1 else ''}, the sled moving "
+               f"{w.excursion_m * 1e6:.2f} µm")
+    if not SWING_BAND[0] <= w.swing_a / expect <= SWING_BAND[1]:
+        # Periodic, at standstill, within a few counts, but not the integrator's swing: say
+        # what was seen and not a mechanism that would give another figure (a fast dither
+        # recorded slower than it swings aliases into a slow saw-tooth, say).
+        return (f"axis {a}: a periodic current swing at standstill{more}: {figures}, "
+                "which is not the swing of integrator hunting (docs/tuning.md, \"Hunting at "
+                "standstill\"): a faster oscillation recorded at recording.rate_hz "
+                "(aliased), or a load that changes with the hold?")
     return (
-        f"axis {a}: servo hunting at standstill{more}: at {w.start_s:.1f}–{w.end_s:.1f} s "
-        f"({lines}) the current saw-tooths {w.i_min_a:.2f}–{w.i_max_a:.2f} A "
-        f"({w.swing_a:.2f} A; 2 × breakaway / kt = {expect:.2f} A) with a {w.period_s:.2g} s "
-        f"period, the encoder on {w.counts} counts, the sled moving {w.excursion_m * 1e6:.2f} "
-        "µm: the setpoint lies between two encoder counts, so the velocity integrator winds "
+        f"axis {a}: servo hunting at standstill{more}: {figures}"
+        ": the setpoint lies between two encoder counts, so the velocity integrator winds "
         "the current across the static friction band and back (docs/tuning.md, \"Hunting at "
         f"standstill\"). The position stays within {counts} counts ({window_um:.2g} µm), so "
         "the part is not affected. The controller has no dead band, the usual cure: less "

@@ -308,3 +308,121 @@ def test_the_html_summary_shows_the_notes_after_the_warnings(default_job) -> Non
         "<li class='note'>note: axis z: hunting &lt;x&gt;</li>")
     old = {k: v for k, v in report.items() if k != "notes"}  # a run folder from before
     assert "<li class='note'>" not in _summary_html(old)
+
+
+# -- the core's analysis against the same analysis in plain numpy -------------------------
+#
+# `hunts` runs in the core (minimill_core::hunting). The reference below is that analysis as
+# it was first written here in numpy (percentiles, crossings, medians), over the holds of
+# each axis; the core must find the same holds, cycles and counts and the same figures.
+
+def _ref_hold(t: np.ndarray, i: np.ndarray, enc: np.ndarray, res: float, act: np.ndarray
+              ) -> tuple | None:
+    from minimill import hunting as H
+    if np.ptp(i) < H.MIN_SWING_A:
+        return None
+    lo_i, hi_i = np.percentile(i, [1.0, 99.0])
+    band = float(hi_i - lo_i)
+    if band < H.MIN_SWING_A:
+        return None
+    x = i - i.mean()
+    h = 0.25 * band
+    state = np.where(x > h, 1, np.where(x < -h, -1, 0))
+    at = np.flatnonzero(state)
+    s = state[at]
+    up = at[1:][(s[1:] == 1) & (s[:-1] == -1)] if len(at) > 1 else at[:0]
+    if len(up) < H.MIN_CYCLES + 1:
+        return None
+    periods = np.diff(t[up])
+    order = np.sort(periods)
+    cum = np.cumsum(order)
+    med = float(order[np.searchsorted(cum, 0.5 * cum[-1])])
+    ok = np.abs(periods - med) <= H.PERIOD_SPREAD * med
+    if ok.sum() < H.MIN_CYCLES:
+        return None
+    first, last = int(np.argmax(ok)), len(ok) - int(np.argmax(ok[::-1]))
+    a, b = up[first], up[last]
+    if med < H.MIN_PERIOD_SAMPLES * (t[b] - t[a]) / (b - a):
+        return None
+    noise = 1.4826 * np.median(np.abs(np.diff(i[a:b + 1], 2))) / math.sqrt(6.0)
+    if band < H.MIN_SWING_OVER_NOISE * noise:
+        return None
+    span = int(np.ptp(np.rint(enc[a:b + 1] / res)))
+    if span + 1 > H.MAX_COUNTS:
+        return None
+    hi = np.maximum.reduceat(i, up)[:-1][ok]
+    lo = np.minimum.reduceat(i, up)[:-1][ok]
+    return (float(t[a]), float(t[b]), float(np.median(lo)), float(np.median(hi)),
+            float(np.median(periods[ok])), int(ok.sum()), span + 1,
+            float(np.ptp(act[a:b + 1])))
+
+
+def _ref_hunts(signals: dict, axis: int, res: float, min_hold_s: float = 1.0) -> list[tuple]:
+    from minimill import hunting as H
+    t = np.asarray(signals["t"], dtype=float)
+    cmd = np.asarray(signals["commanded"], dtype=float)[:, axis]
+    still = np.abs(np.diff(cmd)) <= H.STILL_M
+    d = np.diff(np.concatenate(([0], still.astype(np.int8), [0])))
+    starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+    out = []
+    for s, e in zip(starts, ends, strict=True):
+        if t[e] - t[s] < min_hold_s:
+            continue
+        seg = slice(s, e + 1)
+        r = _ref_hold(t[seg], signals["current"][seg, axis], signals["encoder"][seg, axis],
+                      res, signals["actual"][seg, axis])
+        if r is not None:
+            out.append(r)
+    return out
+
+
+def _assert_same(signals: dict, res: float) -> int:
+    """The core's hunts of every axis equal the reference's; the number compared."""
+    n = 0
+    for axis in range(3):
+        got = [(h.start_s, h.end_s, h.i_min_a, h.i_max_a, h.period_s, h.cycles, h.counts,
+                h.excursion_m) for h in hunts(signals, axis, res)]
+        want = _ref_hunts(signals, axis, res)
+        assert len(got) == len(want), (axis, got, want)
+        for g, w in zip(got, want, strict=True):
+            assert g[5:7] == w[5:7], (axis, g, w)  # cycles, counts
+            assert g == pytest.approx(w, rel=1e-12, abs=1e-15), (axis, g, w)
+        n += len(got)
+    return n
+
+
+def test_the_cores_hunts_are_the_numpy_analysis_on_a_job(tmp: Path, default_job) -> None:
+    """The dwell jobs of the closed-form tests and gcode_samples/pocket.nc (Z's two hunting
+    holds) on the default machine."""
+    found = _assert_same(default_job[0].signals, Q)
+    found += _assert_same(_run(tmp, {"axes.z.controller.kiv": 81571.8 / 4},
+                               dwell_s=2 * DWELL_S)[0].signals, Q)
+    program = Path(__file__).resolve().parent.parent / "gcode_samples" / "pocket.nc"
+    found += _assert_same(run_job(program, Machine.default()).signals, Q)
+    assert found >= 4
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_the_cores_hunts_are_the_numpy_analysis_on_random_saw_tooths(seed: int) -> None:
+    """Saw-tooths of random swing, period, duty, noise and kicks, behind a ringing transient,
+    with holds broken by setpoint moves: hunts found and not found alike."""
+    rng = np.random.default_rng(100 + seed)
+    n = 12_000
+    t = np.arange(n) / 1000.0
+    period, duty = rng.uniform(0.05, 1.2), rng.uniform(0.1, 0.9)
+    phase = (t % period) / period
+    tooth = np.where(phase < duty, phase / duty, (1 - phase) / (1 - duty))
+    i = rng.uniform(-1, 1) + rng.uniform(0.005, 0.6) * tooth
+    i += rng.uniform(0, 0.02) * rng.standard_normal(n)
+    i[:300] += 0.3 * np.exp(-t[:300] / 0.05) * np.sin(2 * np.pi * 40 * t[:300])
+    kicks = rng.choice(n, 20, replace=False)
+    i[kicks] += rng.uniform(-0.3, 0.3, 20)
+    enc = (tooth > rng.uniform(0.5, 1.0)).astype(float) + (rng.uniform() < 0.2) * np.floor(
+        3 * phase)
+    sig = _synthetic(i, enc)
+    cmd = sig["commanded"].copy()
+    for k in rng.choice(n, 3, replace=False):  # setpoint moves split the record into holds
+        cmd[k:, 0] += Q
+    sig["commanded"] = cmd
+    sig["actual"] = np.cumsum(rng.standard_normal((n, 3)) * 1e-9, axis=0)
+    _assert_same(sig, Q)

@@ -365,6 +365,27 @@ def linear_model(axis: dict[str, Any], axis_name: str = "x") -> LinearModelDict:
 def zoh_model(axis: dict[str, Any], servo_rate_hz: float, axis_name: str = "x") -> tuple[_F, _F]: ...
 def pid_transfer(axis: dict[str, Any], servo_rate_hz: float, axis_name: str = "x") -> tuple[list[float], list[float]]: ...
 
+# --- servo hunting (crates/minimill-py/src/hunting.rs) ---
+# One hunt: (axis, start, end, start_s, end_s, i_min_a, i_max_a, period_s, cycles, counts,
+# excursion_m); start/end are sample indices of the first and last counted crossing.
+def hunting_holds(
+    t: _F,
+    commanded: _F,
+    current: _F,
+    encoder: _F,
+    actual: _F,
+    axes: list[tuple[int, float]],
+    *,
+    min_cycles: int,
+    max_counts: int,
+    min_period_samples: float,
+    min_swing_a: float,
+    min_swing_over_noise: float,
+    period_spread: float,
+    still_m: float,
+    min_hold_s: float,
+) -> list[tuple[int, int, int, float, float, float, float, float, int, int, float]]: ...
+
 # --- chatter (crates/minimill-py/src/chatter.rs) ---
 # `modal`: {mass_kg, natural_freq_hz, damping_ratio}; `cut`: {teeth, kt_n_per_m2,
 # kr_n_per_m2, radial_immersion, milling: "down" | "up"} (the core's ModalParams and

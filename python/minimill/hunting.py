@@ -14,8 +14,8 @@ measurements.
 
 :func:`hunts` finds it per axis over every hold (setpoint still): a current that swings
 periodically, by far more than its noise, for at least :data:`MIN_CYCLES` cycles while the
-encoder reads at most :data:`MAX_COUNTS` counts. Everything is vectorised over the samples;
-only the holds (a handful per job) are looped over.
+encoder reads at most :data:`MAX_COUNTS` counts. The analysis runs in the core, a pass over
+the samples (in numpy it cost ≈ 47 ms on a six-minute raster's 62 holds, ≈ 4 % of the run).
 
 :func:`hunting_notes` names it in the report's ``notes``, not its ``warnings``: the position
 stays within those few counts (a fraction of a micrometre), so the part is not affected and
@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from minimill import _core
 from minimill.config import AXES, Machine
 
 #: Full cycles a hold must show: one swing is a transient, three a limit cycle.
@@ -79,78 +80,6 @@ class Hunt:
         return self.i_max_a - self.i_min_a
 
 
-def _runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Starts and ends (exclusive) of the runs of True in ``mask``."""
-    d = np.diff(np.concatenate(([0], mask.astype(np.int8), [0])))
-    return np.flatnonzero(d == 1), np.flatnonzero(d == -1)
-
-
-def rising_crossings(x: np.ndarray, h: float) -> np.ndarray:
-    """Indices where ``x`` rises through ``+h`` after last having been below ``−h``
-    (a Schmitt trigger: one-sample spikes inside the band do not count as crossings)."""
-    state = np.where(x > h, 1, np.where(x < -h, -1, 0))
-    at = np.flatnonzero(state)
-    if len(at) < 2:
-        return at[:0]
-    s = state[at]
-    return at[1:][(s[1:] == 1) & (s[:-1] == -1)]
-
-
-def _noise_std(i: np.ndarray) -> float:
-    """The current's noise: the second difference removes the ramps of the saw-tooth (a
-    white noise of standard deviation σ gives one of √6·σ), the median its corners."""
-    if len(i) < 3:
-        return 0.0
-    return float(1.4826 * np.median(np.abs(np.diff(i, 2))) / math.sqrt(6.0))
-
-
-def _hold_hunt(t: np.ndarray, i: np.ndarray, encoder: np.ndarray, resolution_m: float,
-               actual: np.ndarray, line: np.ndarray | None) -> Hunt | None:
-    """The hunt of one hold's samples, or None. The cheap tests come first: most holds of
-    a job are quiet or too short for three cycles."""
-    if np.ptp(i) < MIN_SWING_A:
-        return None
-    # The band the current spans, without the move's tail at the hold's start or a kick.
-    lo_i, hi_i = np.percentile(i, [1.0, 99.0])
-    ptp = float(hi_i - lo_i)
-    if ptp < MIN_SWING_A:
-        return None
-    up = rising_crossings(i - i.mean(), 0.25 * ptp)
-    if len(up) < MIN_CYCLES + 1:
-        return None
-    # The cycles whose period agrees with the time-weighted median: the hold may start with
-    # the move's transient (a ringing loop's fast crossings, many but short), and now and
-    # then a slip stops short of the count edge, so the integrator winds on through one more
-    # band (a cycle 1.5-2 periods long). The median over the time is the hunt's period.
-    periods = np.diff(t[up])
-    order = np.sort(periods)
-    cum = np.cumsum(order)
-    med = float(order[np.searchsorted(cum, 0.5 * cum[-1])])
-    ok = np.abs(periods - med) <= PERIOD_SPREAD * med
-    if ok.sum() < MIN_CYCLES:
-        return None
-    first = int(np.argmax(ok))
-    last = len(ok) - int(np.argmax(ok[::-1]))
-    a, b = up[first], up[last]
-    if med < MIN_PERIOD_SAMPLES * (t[b] - t[a]) / (b - a):
-        return None
-    # Well above the noise (a swing of 20σ also clears the trigger's ±¼ of it by 3σ).
-    if ptp < MIN_SWING_OVER_NOISE * _noise_std(i[a:b + 1]):
-        return None
-    span = int(np.ptp(np.rint(encoder[a:b + 1] / resolution_m)))
-    if span + 1 > MAX_COUNTS:
-        return None
-    # The typical cycle's extremes: a count change kicks the difference speed, and so the
-    # current, for one tick now and then, beyond the band; the median over cycles ignores it.
-    hi = np.maximum.reduceat(i, up)[:-1][ok]
-    lo = np.minimum.reduceat(i, up)[:-1][ok]
-    lines = (int(line[a]), int(line[b])) if line is not None else (0, 0)
-    return Hunt(start_s=float(t[a]), end_s=float(t[b]), i_min_a=float(np.median(lo)),
-                i_max_a=float(np.median(hi)), period_s=float(np.median(periods[ok])),
-                cycles=int(ok.sum()), counts=span + 1,
-                excursion_m=float(np.ptp(actual[a:b + 1])), lines=lines)
-
-
 def hunts(signals: dict[str, Any], axis: int, resolution_m: float,
           min_hold_s: float = 1.0) -> list[Hunt]:
     """The holds of axis ``axis`` (index) over which its current hunts.
@@ -159,28 +88,41 @@ def hunts(signals: dict[str, Any], axis: int, resolution_m: float,
     ``current``, optionally ``line``); ``resolution_m`` is one encoder count. A hold is a
     run of samples over which the setpoint stays still for at least ``min_hold_s``.
     """
-    t = np.asarray(signals.get("t", ()), dtype=float)
-    if len(t) < 2:
-        return []
-    cmd = np.asarray(signals["commanded"], dtype=float)[:, axis]
-    still = np.abs(np.diff(cmd)) <= STILL_M
-    starts, ends = _runs(still)
-    # Run [s, e) of still intervals: samples s..e are at the same setpoint.
-    long = (t[ends] - t[starts]) >= min_hold_s
-    if not long.any():
-        return []
-    cur = np.asarray(signals["current"], dtype=float)[:, axis]
-    enc = np.asarray(signals["encoder"], dtype=float)[:, axis]
-    act = np.asarray(signals["actual"], dtype=float)[:, axis]
+    return _hunts(signals, [(axis, resolution_m)], min_hold_s).get(axis, [])
+
+
+def _hunts(signals: dict[str, Any], axes: list[tuple[int, float]],
+           min_hold_s: float = 1.0) -> dict[int, list[Hunt]]:
+    """The hunts of each ``(axis index, one count in m)`` of ``axes`` that has any.
+
+    The analysis is the core's (``minimill_core::hunting``, one pass over the recording for
+    all the axes): per hold, the band the current spans between its 1st and 99th
+    percentiles (without the move's tail or a kick); its rising crossings through +¼ of it
+    after −¼ (a Schmitt trigger); the cycles whose period is within :data:`PERIOD_SPREAD` of
+    the time-weighted median period; then the swing over the noise (the median second
+    difference), the encoder's span and the typical cycle's extremes (medians over cycles).
+    """
+    t = np.ascontiguousarray(signals.get("t", ()), dtype=float)
+    if len(t) < 2 or not axes:
+        return {}
+
+    def rows(key: str) -> np.ndarray:
+        return np.ascontiguousarray(signals[key], dtype=float).reshape(len(t), -1)
+
+    found = _core.hunting_holds(
+        t, rows("commanded"), rows("current"), rows("encoder"), rows("actual"), axes,
+        min_cycles=MIN_CYCLES, max_counts=MAX_COUNTS,
+        min_period_samples=float(MIN_PERIOD_SAMPLES), min_swing_a=MIN_SWING_A,
+        min_swing_over_noise=MIN_SWING_OVER_NOISE, period_spread=PERIOD_SPREAD,
+        still_m=STILL_M, min_hold_s=min_hold_s)
     line = signals.get("line")
     line_a = np.asarray(line) if line is not None and len(line) == len(t) else None
-    out = []
-    for s, e in zip(starts[long], ends[long], strict=True):
-        seg = slice(s, e + 1)
-        h = _hold_hunt(t[seg], cur[seg], enc[seg], resolution_m, act[seg],
-                       None if line_a is None else line_a[seg])
-        if h is not None:
-            out.append(h)
+    out: dict[int, list[Hunt]] = {}
+    for axis, a, b, t0, t1, lo, hi, period, cycles, counts, excursion in found:
+        lines = (int(line_a[a]), int(line_a[b])) if line_a is not None else (0, 0)
+        out.setdefault(axis, []).append(Hunt(
+            start_s=t0, end_s=t1, i_min_a=lo, i_max_a=hi, period_s=period, cycles=cycles,
+            counts=counts, excursion_m=excursion, lines=lines))
     return out
 
 
@@ -197,11 +139,10 @@ def expected_swing_a(axis: dict[str, Any]) -> tuple[float, str]:
     return 2.0 * f["motor_breakaway_nm"] / kt, "friction.motor_breakaway_nm"
 
 
-def _text(a: str, found: list[Hunt], machine: Machine) -> str:
+def _text(a: str, found: list[Hunt], ax: dict[str, Any]) -> str:
     """The note of axis ``a``'s hunts: the longest one's figures, the mechanism in a line
     (docs/tuning.md derives it), the position's bound and the keys that change it."""
     w = max(found, key=lambda h: h.cycles)
-    ax = machine.axis_dict(a)
     expect, keys = expected_swing_a(ax)
     # The encoder's window over all the axis's hunts: reading n counts puts the position
     # within n counts' width.
@@ -251,13 +192,8 @@ def hunting_notes(signals: dict[str, Any] | None, machine: Machine) -> list[str]
     the seed had it.)"""
     if not signals or signals.get("t") is None:
         return []
-    out = []
-    for k, a in enumerate(AXES):
-        ax = machine.axis_dict(a)
-        if ax["controller"]["type"] != "cascade":
-            continue
-        res = ax["screw"]["lead_m"] / ax["encoder"]["counts_per_rev"]
-        found = hunts(signals, k, res)
-        if found:
-            out.append(_text(a, found, machine))
-    return out
+    dicts = {a: machine.axis_dict(a) for a in AXES}
+    axes = [(k, d["screw"]["lead_m"] / d["encoder"]["counts_per_rev"])
+            for k, (a, d) in enumerate(dicts.items()) if d["controller"]["type"] == "cascade"]
+    found = _hunts(signals, axes)
+    return [_text(AXES[k], found[k], dicts[AXES[k]]) for k, _ in axes if k in found]

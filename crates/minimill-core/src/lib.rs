@@ -19,6 +19,7 @@ pub mod discretize;
 pub mod encoder;
 pub mod error;
 pub mod friction;
+pub mod hunting;
 pub mod job;
 pub mod linear;
 pub mod machine;

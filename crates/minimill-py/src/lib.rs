@@ -10,6 +10,7 @@ mod design;
 mod fmu;
 mod from_py;
 mod guard;
+mod hunting;
 mod job;
 mod job_out;
 mod linear;
@@ -31,5 +32,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     schema::register(m)?;
     design::register(m)?;
     fmu::register(m)?;
+    hunting::register(m)?;
     Ok(())
 }

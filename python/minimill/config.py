@@ -1275,7 +1275,7 @@ class Machine:
 
         ``axes.*.key`` changes the key on every axis.
         """
-        cfg = copy.deepcopy(self._cfg)
+        cfg = _copy_plain(self._cfg)
         for path, value in changes.items():
             if path == "unchecked":  # the list of keys whose physical range is not checked
                 cfg["unchecked"] = value
@@ -1337,6 +1337,13 @@ class Machine:
         if axis not in AXES:
             raise ValueError(f"axis must be one of x, y, z, got {axis!r}")
         return _copy_plain(self._cfg["axes"][axis])
+
+    def _axis(self, axis: str) -> dict[str, Any]:
+        """One axis's sections as stored, not a copy: for the package's own readers, which
+        only read them (a job read an axis 31 times, each :meth:`axis_dict` a copy of ≈ 100
+        nodes). A machine's configuration never changes once built (:meth:`with_values`
+        copies it), so what they read is the machine's."""
+        return self._cfg["axes"][axis]
 
     @property
     def servo_rate_hz(self) -> float:

@@ -211,7 +211,7 @@ def table_tool_warnings(program: Program | None, machine: Machine) -> list[str]:
                and abs(e.diameter_mm * 1e-3 - mtool["diameter_m"]) > 1e-9 * mtool["diameter_m"]]
     if not entries:
         return []
-    modal = [a for a in ("x", "y") if machine.axis_dict(a)["compliance"]["model"] == "modal"]
+    modal = [a for a in ("x", "y") if machine._axis(a)["compliance"]["model"] == "modal"]
     e_pa = mtool["youngs_modulus_pa"]
     k_m, m_m, _ = tool_bending_mode(mtool["diameter_m"], mtool["stick_out_m"], e_pa)
     out = []
@@ -227,7 +227,7 @@ def table_tool_warnings(program: Program | None, machine: Machine) -> list[str]:
                 f"stick-out): there it survives {f_max:.3g} N (π(0.8D)³σ/(32LS)) and has "
                 f"{k_t * 1e-6:.3g} N/µm (3EI/L³)")
         if modal:
-            comp = machine.axis_dict(modal[0])["compliance"]
+            comp = machine._axis(modal[0])["compliance"]
             k_s = comp["stiffness_n_per_m"] * k_t / k_m
             m_s = comp["mass_kg"] * m_t / m_m
             axes = " and ".join(f"axes.{a}.compliance" for a in modal)
@@ -256,13 +256,13 @@ def tool_mode_warnings(program: Program | None, machine: Machine) -> list[str]:
 
     if not machine.section("cutting")["enabled"]:
         return []
-    modal = [a for a in ("x", "y") if machine.axis_dict(a)["compliance"]["model"] == "modal"]
+    modal = [a for a in ("x", "y") if machine._axis(a)["compliance"]["model"] == "modal"]
     if not modal:
         return []
     tool = machine.section("tool")
     out = []
     keys = ("stiffness_n_per_m", "mass_kg", "damping_n_s_per_m")
-    comp = machine.axis_dict(modal[0])["compliance"]
+    comp = machine._axis(modal[0])["compliance"]
     default = all(comp[k] == AXIS_SCHEMA["compliance"][k].default for k in keys)
     k_own, m_own, c_own = tool_bending_mode(tool["diameter_m"], tool["stick_out_m"],
                                             tool["youngs_modulus_pa"])

@@ -36,7 +36,7 @@ def following_error_faults(axes: list[dict[str, Any]], machine: Machine,
         p = m.get("ferror_pass")
         if p is None:
             continue
-        lim = machine.axis_dict(a)["limits"]
+        lim = machine._axis(a)["limits"]
         largest = float(m["max_encoder_error_m"])
         when = _time_of_largest(signals, i)
         out.append({

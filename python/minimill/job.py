@@ -440,7 +440,7 @@ def run_job(
     record_every = recording_interval(machine, total)
     per_move = move_columns(machine, program)
     sim = _core.JobSimulator(
-        [machine.axis_dict(a) for a in AXES],
+        [machine._axis(a) for a in AXES],  # read only: the core copies what it takes
         machine.servo_rate_hz,
         np.ascontiguousarray(motion.path, dtype=np.float64),
         total,

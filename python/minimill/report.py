@@ -90,7 +90,7 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
         if entry["saturation_fraction"]:
             warnings.append(f"axis {a}: voltage saturated "
                             f"{_share(entry['saturation_fraction'], simulated_s)}")
-        rated = machine.axis_dict(a)["motor"]["rated_current_a"]
+        rated = machine._axis(a)["motor"]["rated_current_a"]
         if entry["rms_current_a"] is not None and entry["rms_current_a"] > rated:
             # The winding's heating is I²R averaged over its thermal time constant (minutes):
             # the run's RMS above the continuous rating heats it past the rating on a job that
@@ -366,7 +366,7 @@ def _chatter_assessed(machine: Machine) -> dict[str, Any]:
     """Whether the job could show chatter at all: regenerative chatter is the tool's own
     mode (``axes.x|y.compliance.model: modal``) fed back through the chip; a rigid tool has
     none, so a quiet monitor then says nothing about the cut (never "no chatter")."""
-    flexible = [a for a in ("x", "y") if machine.axis_dict(a)["compliance"]["model"] == "modal"]
+    flexible = [a for a in ("x", "y") if machine._axis(a)["compliance"]["model"] == "modal"]
     if len(flexible) == 2:
         return {"assessed": True, "note": None}
     if flexible:

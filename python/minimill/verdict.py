@@ -36,7 +36,7 @@ CARBIDE_RUPTURE_PA = 5e9
 
 def travel_m(machine: Machine, axis: str) -> float:
     """Length of an axis's travel, m (``sled.max_limit_m`` − ``sled.min_limit_m``)."""
-    sled = machine.axis_dict(axis)["sled"]
+    sled = machine._axis(axis)["sled"]
     return float(sled["max_limit_m"]) - float(sled["min_limit_m"])
 
 
@@ -99,12 +99,11 @@ def plausibility(report: dict[str, Any], machine: Machine) -> list[dict[str, Any
             if fe > t:
                 out.append(_fault(f"axes.{a}.max_following_error_um", fe, "µm", t,
                                   "the axis's travel: sled and setpoint both lie inside it"))
-        v, supply = m.get("peak_voltage_v"), machine.axis_dict(a)["motor"]["supply_voltage_v"]
+        v, supply = m.get("peak_voltage_v"), machine._axis(a)["motor"]["supply_voltage_v"]
         if v is not None and v > supply * (1 + 1e-9):
             out.append(_fault(f"axes.{a}.peak_voltage_v", v, "V", supply,
                               "the supply: the drive clamps its output to it"))
-    cfg = machine.to_dict()
-    tool = cfg.get("tool")
+    tool = machine.section("tool")
     if tool is not None:
         radius_um = 0.5 * tool["diameter_m"] * 1e6
         # contour error <= |sled - setpoint| + |tool deflection| and |sled - setpoint| <=

@@ -38,7 +38,7 @@ class MachineLike(Protocol):
 
     def axis_dict(self, axis: str) -> dict[str, Any]: ...
 
-    def to_dict(self) -> dict[str, Any]: ...
+    def section(self, name: str) -> Any: ...
 
 
 @dataclass(frozen=True)
@@ -98,7 +98,7 @@ class PlannerLimits:
     def from_machine(cls, machine: MachineLike) -> PlannerLimits:
         """Read the limits, soft limits, servo rate and planner tolerances of a Machine."""
         axes = [machine.axis_dict(a) for a in AXES]
-        planner = machine.to_dict().get("planner", {})
+        planner = machine.section("planner")
         return cls(
             max_velocity=np.array([ax["limits"]["max_velocity_m_per_s"] for ax in axes]),
             max_acceleration=np.array([ax["limits"]["max_acceleration_m_per_s2"] for ax in axes]),

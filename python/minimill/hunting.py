@@ -192,7 +192,7 @@ def hunting_notes(signals: dict[str, Any] | None, machine: Machine) -> list[str]
     the seed had it.)"""
     if not signals or signals.get("t") is None:
         return []
-    dicts = {a: machine.axis_dict(a) for a in AXES}
+    dicts = {a: machine._axis(a) for a in AXES}  # read only
     axes = [(k, d["screw"]["lead_m"] / d["encoder"]["counts_per_rev"])
             for k, (a, d) in enumerate(dicts.items()) if d["controller"]["type"] == "cascade"]
     found = _hunts(signals, axes)

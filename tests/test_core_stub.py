@@ -181,6 +181,18 @@ def _streamed() -> Any:
     return sim.result()
 
 
+def _hunting() -> Any:
+    """A 0.5 A saw-tooth of 0.7 s on one axis at standstill: one hunt."""
+    t = np.arange(5000) / 1000.0
+    i = (0.5 * ((t % 0.7) / 0.7))[:, None]
+    q = 1e-7
+    enc = q * np.floor(2 * (t % 0.7) / 0.7)[:, None]
+    return _core.hunting_holds(t, np.zeros((5000, 1)), i, enc, np.zeros((5000, 1)), [(0, q)],
+                               min_cycles=3, max_counts=3, min_period_samples=20.0,
+                               min_swing_a=0.02, min_swing_over_noise=20.0, period_spread=0.3,
+                               still_m=1e-12, min_hold_s=1.0)
+
+
 CASES = {
     "JobSimulator.result": _streamed,
     "open_loop": lambda: _core.open_loop(AXIS, np.linspace(0, 1e-3, 5), np.full(5, 3.0),
@@ -198,6 +210,7 @@ CASES = {
     "design.derived": lambda: _core.design.derived(AXIS),
     "design.cascade": lambda: _core.design.cascade(AXIS, 5000.0, 1000.0, 100.0),
     "fmu_files": lambda: _core.fmu_files([("x", AXIS, 0.0)], "closed", 5000.0),
+    "hunting_holds": _hunting,
 }
 
 

@@ -426,3 +426,97 @@ def test_the_cores_hunts_are_the_numpy_analysis_on_random_saw_tooths(seed: int) 
     sig["commanded"] = cmd
     sig["actual"] = np.cumsum(rng.standard_normal((n, 3)) * 1e-9, axis=0)
     _assert_same(sig, Q)
+
+
+def _saw(counts: int = 2, period_s: float = 0.7, n: int = 10_000) -> tuple[np.ndarray, ...]:
+    """A 0.5 A saw-tooth of ``period_s`` at 1 kHz whose encoder walks over ``counts`` counts
+    in each cycle."""
+    t = np.arange(n) / 1000.0
+    phase = (t % period_s) / period_s
+    return 1.0 + 0.5 * phase, np.floor(counts * phase).astype(float)
+
+
+@pytest.mark.parametrize("counts,found", [(1, 1), (2, 1), (3, 1), (4, 0)])
+def test_the_encoders_span_decides_at_three_counts(counts: int, found: int) -> None:
+    """MAX_COUNTS = 3: an encoder on three counts over the cycles still stands, on four it
+    moves. The core and the reference agree on each."""
+    i, enc = _saw(counts)
+    sig = _synthetic(i, enc)
+    got = hunts(sig, 0, Q)
+    assert len(got) == found and (not got or got[0].counts == counts)
+    _assert_same(sig, Q)
+
+
+@pytest.mark.parametrize("period_s,found", [(0.021, 1), (0.019, 0)])
+def test_a_period_under_twenty_samples_is_not_this_mechanism(period_s: float,
+                                                             found: int) -> None:
+    """MIN_PERIOD_SAMPLES = 20 at 1 kHz: a 21 ms saw-tooth is one, a 19 ms one is not."""
+    i, enc = _saw(2, period_s)
+    sig = _synthetic(i, enc)
+    assert len(hunts(sig, 0, Q)) == found
+    _assert_same(sig, Q)
+
+
+def test_all_axes_in_one_pass_are_each_axis_alone() -> None:
+    """`hunting_notes` asks the core for every axis at once (one pass over the setpoints):
+    with holds that end at other samples on each axis, the hunts are those of each axis
+    asked alone and the reference's."""
+    from minimill.hunting import _hunts
+    n = 12_000
+    t = np.arange(n) / 1000.0
+    cur, enc, cmd = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
+    for k, (period, move) in enumerate([(0.7, 4000), (0.45, 7000), (1.1, 5500)]):
+        i, e = _saw(2, period, n)
+        cur[:, k], enc[:, k] = i, e * Q
+        cmd[move:, k] += 5 * Q  # a setpoint move splits this axis's record into two holds
+    sig = {"t": t, "commanded": cmd, "current": cur, "encoder": enc, "actual": np.zeros((n, 3))}
+    together = _hunts(sig, [(0, Q), (1, Q), (2, Q)])
+    for k in range(3):
+        assert together[k] == hunts(sig, k, Q) and len(together[k]) == 2
+    assert _assert_same(sig, Q) == 6
+
+
+@pytest.mark.parametrize("what", ["encoder", "actual", "t"])
+@pytest.mark.parametrize("bad", [np.nan, np.inf, 1e300])
+def test_a_position_or_time_that_is_not_finite_is_no_standstill(what: str, bad: float) -> None:
+    """One sample of the encoder, the position or the time not finite (or beyond any count)
+    inside the hunt: the hold is left alone, with no hunt of absurd counts or excursion."""
+    i, enc = _saw()
+    sig = _synthetic(i, enc)
+    sig = {k: np.array(v, dtype=float) for k, v in sig.items()}
+    target = sig[what] if what == "t" else sig[what][:, 0]
+    target[5000] = bad
+    if what == "actual" and bad == 1e300:  # a finite position: a (large) excursion
+        (h,) = hunts(sig, 0, Q)
+        assert h.excursion_m == 1e300
+        return
+    found = hunts(sig, 0, Q)
+    if what == "t" and bad == 1e300:
+        # A finite but absurd instant splits the periods: not a periodic swing any more.
+        assert all(math.isfinite(h.period_s) and h.period_s < 10 for h in found)
+        return
+    assert found == []
+
+
+def test_bad_signal_shapes_and_axes_are_refused_by_name() -> None:
+    i, enc = _saw()
+    sig = _synthetic(i, enc)
+    with pytest.raises(ValueError, match=r"current.*rows"):
+        hunts({**sig, "current": np.vstack([sig["current"]] * 2)}, 0, Q)
+    with pytest.raises(ValueError, match="current"):
+        hunts({**sig, "current": sig["current"].T.copy()}, 0, Q)
+    with pytest.raises(ValueError, match="no axis 3"):
+        hunts(sig, 3, Q)
+    with pytest.raises(ValueError, match="no axis -4"):
+        hunts(sig, -4, Q)
+    with pytest.raises(ValueError, match="must be"):
+        hunts({**sig, "current": sig["current"][None]}, 0, Q)
+    assert hunts(sig, -3, Q) == hunts(sig, 0, Q)
+    from minimill import _core
+    with pytest.raises(ValueError, match="count must be finite and > 0"):
+        hunts(sig, 0, 0.0)
+    kw = dict(max_counts=3, min_period_samples=20.0, min_swing_a=0.02,
+              min_swing_over_noise=20.0, period_spread=0.3, still_m=1e-12, min_hold_s=1.0)
+    with pytest.raises(ValueError, match="min_cycles"):
+        _core.hunting_holds(sig["t"], sig["commanded"], sig["current"], sig["encoder"],
+                            sig["actual"], [(0, Q)], min_cycles=0, **kw)

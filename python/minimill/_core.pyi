@@ -366,8 +366,24 @@ def zoh_model(axis: dict[str, Any], servo_rate_hz: float, axis_name: str = "x") 
 def pid_transfer(axis: dict[str, Any], servo_rate_hz: float, axis_name: str = "x") -> tuple[list[float], list[float]]: ...
 
 # --- servo hunting (crates/minimill-py/src/hunting.rs) ---
-# One hunt: (axis, start, end, start_s, end_s, i_min_a, i_max_a, period_s, cycles, counts,
-# excursion_m); start/end are sample indices of the first and last counted crossing.
+_I64: TypeAlias = NDArray[np.int64]
+
+class HuntsDict(TypedDict):
+    """One entry per hunt in each column, in the order of `axes` and per axis in time.
+    `start`/`end`: sample indices of the first and last counted rising crossing."""
+
+    axis: _I64
+    start: _I64
+    end: _I64
+    start_s: _F
+    end_s: _F
+    i_min_a: _F
+    i_max_a: _F
+    period_s: _F
+    cycles: _I64
+    counts: _I64
+    excursion_m: _F
+
 def hunting_holds(
     t: _F,
     commanded: _F,
@@ -375,7 +391,6 @@ def hunting_holds(
     encoder: _F,
     actual: _F,
     axes: list[tuple[int, float]],
-    *,
     min_cycles: int,
     max_counts: int,
     min_period_samples: float,
@@ -384,7 +399,7 @@ def hunting_holds(
     period_spread: float,
     still_m: float,
     min_hold_s: float,
-) -> list[tuple[int, int, int, float, float, float, float, float, int, int, float]]: ...
+) -> HuntsDict: ...
 
 # --- chatter (crates/minimill-py/src/chatter.rs) ---
 # `modal`: {mass_kg, natural_freq_hz, damping_ratio}; `cut`: {teeth, kt_n_per_m2,

@@ -85,9 +85,17 @@ def hunts(signals: dict[str, Any], axis: int, resolution_m: float,
     """The holds of axis ``axis`` (index) over which its current hunts.
 
     ``signals`` are a job's recorded signals (``t``, ``commanded``, ``encoder``, ``actual``,
-    ``current``, optionally ``line``); ``resolution_m`` is one encoder count. A hold is a
-    run of samples over which the setpoint stays still for at least ``min_hold_s``.
+    ``current``, optionally ``line``), each ``(n,)`` or ``(n, axes)``; ``resolution_m`` is
+    one encoder count. A hold is a run of samples over which the setpoint stays still for at
+    least ``min_hold_s``. Signals of another shape, or an axis they do not have, raise
+    ``ValueError``; a hold whose current, time, encoder or position is not finite is not
+    analysed.
     """
+    if axis < 0:  # numpy's indexing from the end, as a column index would take it
+        shape = np.shape(signals.get("commanded", ()))
+        axis += shape[1] if len(shape) == 2 else 1
+        if axis < 0:
+            raise ValueError(f"axis: the signals have no axis {axis - (shape[1:] or (1,))[0]}")
     return _hunts(signals, [(axis, resolution_m)], min_hold_s).get(axis, [])
 
 
@@ -107,7 +115,14 @@ def _hunts(signals: dict[str, Any], axes: list[tuple[int, float]],
         return {}
 
     def rows(key: str) -> np.ndarray:
-        return np.ascontiguousarray(signals[key], dtype=float).reshape(len(t), -1)
+        # One axis's (n,) signal as a column; (n, 3) as recorded. Any other shape goes to
+        # the core as it is, which names it (a reshape would read it wrongly, not refuse it).
+        a = np.ascontiguousarray(signals[key], dtype=float)
+        if a.ndim == 1:
+            return a.reshape(-1, 1)
+        if a.ndim != 2:
+            raise ValueError(f"signals[{key!r}]: must be (n,) or (n, axes), got shape {a.shape}")
+        return a
 
     found = _core.hunting_holds(
         t, rows("commanded"), rows("current"), rows("encoder"), rows("actual"), axes,
@@ -118,11 +133,15 @@ def _hunts(signals: dict[str, Any], axes: list[tuple[int, float]],
     line = signals.get("line")
     line_a = np.asarray(line) if line is not None and len(line) == len(t) else None
     out: dict[int, list[Hunt]] = {}
-    for axis, a, b, t0, t1, lo, hi, period, cycles, counts, excursion in found:
+    cols = {k: v.tolist() for k, v in found.items()}
+    for k, axis in enumerate(cols["axis"]):
+        a, b = cols["start"][k], cols["end"][k]
         lines = (int(line_a[a]), int(line_a[b])) if line_a is not None else (0, 0)
         out.setdefault(axis, []).append(Hunt(
-            start_s=t0, end_s=t1, i_min_a=lo, i_max_a=hi, period_s=period, cycles=cycles,
-            counts=counts, excursion_m=excursion, lines=lines))
+            start_s=cols["start_s"][k], end_s=cols["end_s"][k], i_min_a=cols["i_min_a"][k],
+            i_max_a=cols["i_max_a"][k], period_s=cols["period_s"][k],
+            cycles=cols["cycles"][k], counts=cols["counts"][k],
+            excursion_m=cols["excursion_m"][k], lines=lines))
     return out
 
 

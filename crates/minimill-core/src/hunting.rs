@@ -100,7 +100,10 @@ pub struct Hunt {
 /// [`Criteria::min_hold_s`]. One pass over the setpoints finds every axis's holds (their
 /// columns share the cache lines: the recording is read once, not once per axis); then
 /// each long hold is analysed from its own samples. A hold whose current is not finite
-/// throughout is not analysed.
+/// throughout, or whose time, encoder or position is not over its cycles, is not analysed.
+///
+/// Every array holds at least `t.len()` rows and each axis's column is below its `width`
+/// (the binding checks both; an index beyond them panics).
 pub fn hunts(sig: &Signals<'_>, axes: &[(usize, f64)], c: &Criteria) -> Vec<Hunt> {
     let n = sig.t.len();
     let mut holds: Vec<Vec<(usize, usize)>> = vec![Vec::new(); axes.len()];
@@ -167,6 +170,7 @@ struct Scratch {
     ok: Vec<bool>,
     lo: Vec<f64>,
     hi: Vec<f64>,
+    ok_periods: Vec<f64>,
 }
 
 impl Hold<'_, '_> {
@@ -182,6 +186,7 @@ impl Hold<'_, '_> {
             ok,
             lo,
             hi,
+            ok_periods,
         } = w;
         sig.current.copy_into(self.col, a0, b0, i);
         if !i.iter().all(|v| v.is_finite()) || ptp(i) < c.min_swing_a {
@@ -219,7 +224,7 @@ impl Hold<'_, '_> {
                 last = state;
             }
         }
-        if up.len() < c.min_cycles + 1 {
+        if up.len() < c.min_cycles.max(1) + 1 {
             return None;
         }
         // The cycles whose period agrees with the time-weighted median: the hold may start
@@ -235,7 +240,8 @@ impl Hold<'_, '_> {
         // numpy's cumsum is sequential: the total is the last running sum.
         let half = 0.5 * sorted.iter().fold(0.0, |s, &p| s + p);
         let mut run = 0.0;
-        let mut med = sorted[sorted.len() - 1];
+        // (At least one period: `up` holds at least `min_cycles + 1 ≥ 2` crossings.)
+        let mut med = *sorted.last()?;
         for &p in sorted.iter() {
             run += p;
             if run >= half {
@@ -263,23 +269,26 @@ impl Hold<'_, '_> {
         if band < c.min_swing_over_noise * noise_std(&i[a..=b], sorted) {
             return None;
         }
-        let mut c_lo = i64::MAX;
-        let mut c_hi = i64::MIN;
+        // The encoder's span in counts (numpy's `ptp(rint(x / q))`) and the true position's
+        // excursion, in floats (no integer cast to wrap): a time, a count or a position that
+        // is not finite is no standstill to report, and the hold is left alone.
+        let mut c_lo = f64::INFINITY;
+        let mut c_hi = f64::NEG_INFINITY;
         let mut x_lo = f64::INFINITY;
         let mut x_hi = f64::NEG_INFINITY;
-        // The encoder reads whole counts: its samples over the count, multiplied by the
-        // reciprocal, are whole numbers within a few ulp, and round as numpy's `rint(x / q)`.
-        let per_count = 1.0 / resolution_m;
         for k in a0 + a..=a0 + b {
-            let count = (sig.encoder.at(k, self.col) * per_count).round_ties_even() as i64;
+            let count = (sig.encoder.at(k, self.col) / resolution_m).round_ties_even();
+            let x = sig.actual.at(k, self.col);
+            if !(count.is_finite() && x.is_finite() && sig.t[k].is_finite()) {
+                return None;
+            }
             c_lo = c_lo.min(count);
             c_hi = c_hi.max(count);
-            let x = sig.actual.at(k, self.col);
             x_lo = x_lo.min(x);
             x_hi = x_hi.max(x);
         }
-        let span = c_hi - c_lo;
-        if span + 1 > c.max_counts {
+        let counts = c_hi - c_lo + 1.0;
+        if counts > c.max_counts as f64 {
             return None;
         }
         // The typical cycle's extremes: a count change kicks the difference speed, and so the
@@ -287,7 +296,7 @@ impl Hold<'_, '_> {
         // it. Cycle k runs from crossing k to crossing k + 1.
         lo.clear();
         hi.clear();
-        let mut ok_periods = Vec::with_capacity(cycles);
+        ok_periods.clear();
         for (k, p) in up.windows(2).enumerate() {
             if ok[k] {
                 let cyc = &i[p[0]..p[1]];
@@ -304,9 +313,9 @@ impl Hold<'_, '_> {
             end_s: t[b],
             i_min_a: median(lo),
             i_max_a: median(hi),
-            period_s: median(&mut ok_periods),
+            period_s: median(ok_periods),
             cycles,
-            counts: span + 1,
+            counts: counts as i64,
             excursion_m: x_hi - x_lo,
         })
     }
@@ -333,8 +342,8 @@ fn mean(x: &[f64]) -> f64 {
 fn percentile(x: &mut [f64], q: f64) -> f64 {
     let n = x.len();
     let q = q / 100.0;
-    // numpy's `_compute_virtual_index` with α = β = 1: n·q + (α + q(1 − α − β)) − 1.
-    let vi = n as f64 * q + (1.0 - q) - 1.0;
+    // numpy's method 'linear': the virtual index (n − 1)·q.
+    let vi = (n - 1) as f64 * q;
     let below = vi.floor();
     let gamma = vi - below;
     let k = (below.max(0.0) as usize).min(n - 1);

@@ -2,12 +2,13 @@
 //! (`minimill_core::hunting`), from a job's recorded signals. Converts the arrays
 //! (no copy of C-contiguous ones) and the thresholds; no analysis here.
 
-use minimill_core::hunting::{hunts, Criteria, Rows, Signals};
+use crate::out::Array;
+use minimill_core::hunting::{hunts, Criteria, Hunt, Rows, Signals};
 use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-/// A C-contiguous `(n, width)` array as rows, with `n` checked and `width` covering `axes`.
+/// A C-contiguous `(n, width)` array as rows, with `n` checked and every axis a column.
 fn rows<'a>(
     name: &str,
     a: &'a PyReadonlyArray2<'_, f64>,
@@ -15,10 +16,15 @@ fn rows<'a>(
     axes: &[(usize, f64)],
 ) -> PyResult<Rows<'a>> {
     let shape = a.shape();
-    let need = axes.iter().map(|&(c, _)| c + 1).max().unwrap_or(0);
-    if shape[0] != n || shape[1] < need {
+    if let Some(&(c, _)) = axes.iter().find(|&&(c, _)| c >= shape[1]) {
         return Err(PyValueError::new_err(format!(
-            "{name}: must have shape ({n}, >= {need}), got {shape:?}"
+            "{name}: has {} column(s), no axis {c}",
+            shape[1]
+        )));
+    }
+    if shape[0] != n {
+        return Err(PyValueError::new_err(format!(
+            "{name}: must have {n} rows (one per sample of t), got shape {shape:?}"
         )));
     }
     let data = a.as_slice().map_err(|_| {
@@ -32,24 +38,46 @@ fn rows<'a>(
     })
 }
 
-/// One hunt as `(axis, start, end, start_s, end_s, i_min_a, i_max_a, period_s, cycles, counts,
-/// excursion_m)`: `start`/`end` the sample indices of its first and last counted crossing.
-type HuntTuple = (
-    usize,
-    usize,
-    usize,
-    f64,
-    f64,
-    f64,
-    f64,
-    f64,
-    usize,
-    i64,
-    f64,
-);
+/// `hunting_holds`' result: one entry per hunt in each column, the axes in the order asked
+/// and each axis's hunts in time order. `start`/`end` are the sample indices of the first
+/// and last counted rising crossing; SI units.
+#[derive(IntoPyObject)]
+pub struct HuntsDict {
+    axis: Array<i64>,
+    start: Array<i64>,
+    end: Array<i64>,
+    start_s: Array<f64>,
+    end_s: Array<f64>,
+    i_min_a: Array<f64>,
+    i_max_a: Array<f64>,
+    period_s: Array<f64>,
+    cycles: Array<i64>,
+    counts: Array<i64>,
+    excursion_m: Array<f64>,
+}
+
+impl From<Vec<Hunt>> for HuntsDict {
+    fn from(h: Vec<Hunt>) -> Self {
+        let f = |g: fn(&Hunt) -> f64| Array(h.iter().map(g).collect());
+        let i = |g: fn(&Hunt) -> i64| Array(h.iter().map(g).collect());
+        HuntsDict {
+            axis: i(|h| h.axis as i64),
+            start: i(|h| h.start as i64),
+            end: i(|h| h.end as i64),
+            start_s: f(|h| h.start_s),
+            end_s: f(|h| h.end_s),
+            i_min_a: f(|h| h.i_min_a),
+            i_max_a: f(|h| h.i_max_a),
+            period_s: f(|h| h.period_s),
+            cycles: i(|h| h.cycles as i64),
+            counts: i(|h| h.counts),
+            excursion_m: f(|h| h.excursion_m),
+        }
+    }
+}
 
 #[pyfunction]
-#[pyo3(signature = (t, commanded, current, encoder, actual, axes, *,
+#[pyo3(signature = (t, commanded, current, encoder, actual, axes,
     min_cycles, max_counts, min_period_samples, min_swing_a, min_swing_over_noise,
     period_spread, still_m, min_hold_s))]
 #[allow(clippy::too_many_arguments)]
@@ -69,7 +97,12 @@ fn hunting_holds(
     period_spread: f64,
     still_m: f64,
     min_hold_s: f64,
-) -> PyResult<Vec<HuntTuple>> {
+) -> PyResult<HuntsDict> {
+    if min_cycles < 1 || max_counts < 1 {
+        return Err(PyValueError::new_err(format!(
+            "min_cycles and max_counts: must be >= 1, got {min_cycles} and {max_counts}"
+        )));
+    }
     for &(axis, q) in &axes {
         if !(q.is_finite() && q > 0.0) {
             return Err(PyValueError::new_err(format!(
@@ -98,25 +131,7 @@ fn hunting_holds(
         still_m,
         min_hold_s,
     };
-    let found = py.allow_threads(|| hunts(&sig, &axes, &c));
-    Ok(found
-        .into_iter()
-        .map(|h| {
-            (
-                h.axis,
-                h.start,
-                h.end,
-                h.start_s,
-                h.end_s,
-                h.i_min_a,
-                h.i_max_a,
-                h.period_s,
-                h.cycles,
-                h.counts,
-                h.excursion_m,
-            )
-        })
-        .collect())
+    Ok(py.allow_threads(|| hunts(&sig, &axes, &c)).into())
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

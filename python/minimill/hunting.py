@@ -133,7 +133,7 @@ def _hunts(signals: dict[str, Any], axes: list[tuple[int, float]],
     line = signals.get("line")
     line_a = np.asarray(line) if line is not None and len(line) == len(t) else None
     out: dict[int, list[Hunt]] = {}
-    cols = {k: v.tolist() for k, v in found.items()}
+    cols: dict[str, list[Any]] = {k: np.asarray(v).tolist() for k, v in found.items()}
     for k, axis in enumerate(cols["axis"]):
         a, b = cols["start"][k], cols["end"][k]
         lines = (int(line_a[a]), int(line_a[b])) if line_a is not None else (0, 0)

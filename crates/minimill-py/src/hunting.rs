@@ -2,6 +2,7 @@
 //! (`minimill_core::hunting`), from a job's recorded signals. Converts the arrays
 //! (no copy of C-contiguous ones) and the thresholds; no analysis here.
 
+use crate::guard::AnyInt;
 use crate::out::Array;
 use minimill_core::hunting::{hunts, Criteria, Hunt, Rows, Signals};
 use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
@@ -88,9 +89,9 @@ fn hunting_holds(
     current: PyReadonlyArray2<'_, f64>,
     encoder: PyReadonlyArray2<'_, f64>,
     actual: PyReadonlyArray2<'_, f64>,
-    axes: Vec<(usize, f64)>,
-    min_cycles: usize,
-    max_counts: i64,
+    axes: Vec<(AnyInt, f64)>,
+    min_cycles: AnyInt,
+    max_counts: AnyInt,
     min_period_samples: f64,
     min_swing_a: f64,
     min_swing_over_noise: f64,
@@ -98,18 +99,33 @@ fn hunting_holds(
     still_m: f64,
     min_hold_s: f64,
 ) -> PyResult<HuntsDict> {
-    if min_cycles < 1 || max_counts < 1 {
-        return Err(PyValueError::new_err(format!(
-            "min_cycles and max_counts: must be >= 1, got {min_cycles} and {max_counts}"
-        )));
-    }
+    // Counts as Python ints of any size: outside their range a ValueError naming them (not
+    // pyo3's OverflowError); a million cycles or counts is past any hold a job records.
+    let count = |name: &str, v: AnyInt| {
+        i64::try_from(v.0)
+            .ok()
+            .filter(|v| (1..=1_000_000).contains(v))
+            .ok_or_else(|| {
+                PyValueError::new_err(format!("{name}: must be in [1, 1000000], got {v}"))
+            })
+    };
+    let min_cycles = count("min_cycles", min_cycles)? as usize;
+    let max_counts = count("max_counts", max_counts)?;
+    let mut columns = Vec::with_capacity(axes.len());
     for &(axis, q) in &axes {
+        let Ok(col) = usize::try_from(axis.0) else {
+            return Err(PyValueError::new_err(format!(
+                "axes: an axis is a column index >= 0, got {axis}"
+            )));
+        };
         if !(q.is_finite() && q > 0.0) {
             return Err(PyValueError::new_err(format!(
                 "axes: axis {axis}'s count must be finite and > 0 m, got {q}"
             )));
         }
+        columns.push((col, q));
     }
+    let axes = columns;
     let t = t
         .as_slice()
         .map_err(|_| PyValueError::new_err("t: must be contiguous"))?;

@@ -135,6 +135,10 @@ _TOOL_TABLE_HELP = ("LinuxCNC tool table (.tbl, values in mm): T, M6, G43 H and 
                     "it replaces the machine file's tools:.")
 _SUB_PATH_HELP = ("Folder searched for name.ngc by o<name> call (repeatable; the program's "
                   "own folder is searched last).")
+_SPINDLE_HELP = ("A spindle switched on by hand: it turns clockwise at RPM from the program's "
+                 "start, as if the program began with S<RPM> M3 (its own S, M3, M4, M5 words act "
+                 "as usual after that). For programs with no spindle command (jscut, many "
+                 "router posts); the report's notes say it was used.")
 
 
 @app.command("simulate")
@@ -157,6 +161,8 @@ def simulate_cmd(
     units: str | None = typer.Option(None, "--units", help=_UNITS_HELP),
     tool_table: Path | None = typer.Option(None, "--tool-table", help=_TOOL_TABLE_HELP),
     subroutine_path: list[Path] = typer.Option([], "--subroutine-path", help=_SUB_PATH_HELP),  # noqa: B006
+    spindle_rpm: float | None = typer.Option(None, "--spindle-rpm", metavar="RPM",
+                                             help=_SPINDLE_HELP),
     work_offset: str | None = typer.Option(None, "--work-offset", help="G54 as X,Y,Z (mm, "
                                            "machine coordinates of the program zero)."),
     fit: bool = typer.Option(False, "--fit", help="Centre the program in the travel (program "
@@ -186,7 +192,7 @@ def simulate_cmd(
             _fail(f"error: {e}")
     if not max_hours > 0.0:
         _fail(f"error: --max-hours must be a number of hours above 0, got {max_hours:g}")
-    options = _gcode_options(units, tool_table, subroutine_path)
+    options = _gcode_options(units, tool_table, subroutine_path, spindle_rpm)
     m = _placed(job, _with_stock(load_machine(machine, preset), stock_from_program), work_offset,
                 fit, quiet=as_json, gcode_options=options)
     target = out if out is not None else Path("out") / job.stem if plot else None
@@ -232,9 +238,12 @@ def check_out_dir(target: Path) -> None:
 
 
 def _gcode_options(units: str | None, tool_table: Path | None,
-                   subroutine_path: list[Path]) -> dict[str, Any]:
-    """The interpreter options of ``--units``, ``--tool-table`` and ``--subroutine-path``."""
+                   subroutine_path: list[Path], spindle_rpm: float | None = None
+                   ) -> dict[str, Any]:
+    """The interpreter options of ``--units``, ``--tool-table``, ``--subroutine-path`` and
+    ``--spindle-rpm``."""
     from minimill.gcode import read_tool_table_file
+    from minimill.gcode.spindle import check_hand_rpm
 
     options: dict[str, Any] = {}
     if units is not None:
@@ -249,6 +258,12 @@ def _gcode_options(units: str | None, tool_table: Path | None,
             if not folder.is_dir():
                 _fail(f"{folder}: error: --subroutine-path is not a folder")
         options["subroutine_path"] = [str(p) for p in subroutine_path]
+    if spindle_rpm is not None:
+        try:
+            options["spindle_rpm"] = check_hand_rpm(spindle_rpm)
+        except ValueError:
+            _fail(f"error: --spindle-rpm must be the hand-started spindle's speed, a finite "
+                  f"number of rpm above 0, got {spindle_rpm:g}")
     return options
 
 
@@ -711,6 +726,8 @@ def gcode_cmd(
     units: str | None = typer.Option(None, "--units", help=_UNITS_HELP),
     tool_table: Path | None = typer.Option(None, "--tool-table", help=_TOOL_TABLE_HELP),
     subroutine_path: list[Path] = typer.Option([], "--subroutine-path", help=_SUB_PATH_HELP),  # noqa: B006
+    spindle_rpm: float | None = typer.Option(None, "--spindle-rpm", metavar="RPM",
+                                             help=_SPINDLE_HELP),
     machine: Path | None = typer.Option(None, "--machine", "-m", help="Machine YAML file: its "
                                         "G54 and home (without it: G54 = 0, start at 0)."),
     preset: str | None = typer.Option(None, "--preset", help="Machine preset (default, paper, pid, flexible, rigid)."),
@@ -726,7 +743,7 @@ def gcode_cmd(
     from minimill.gcode import parse_gcode_file
     from minimill.placement import Frame, parse_options, place
 
-    options = _gcode_options(units, tool_table, subroutine_path)
+    options = _gcode_options(units, tool_table, subroutine_path, spindle_rpm)
     on_machine = (machine is not None or preset is not None or work_offset is not None or fit
                   or extents)
     m = None
@@ -972,6 +989,8 @@ def optimize_cmd(
     units: str | None = typer.Option(None, "--units", help=_UNITS_HELP),
     tool_table: Path | None = typer.Option(None, "--tool-table", help=_TOOL_TABLE_HELP),
     subroutine_path: list[Path] = typer.Option([], "--subroutine-path", help=_SUB_PATH_HELP),  # noqa: B006
+    spindle_rpm: float | None = typer.Option(None, "--spindle-rpm", metavar="RPM",
+                                             help=_SPINDLE_HELP),
     work_offset: str | None = typer.Option(None, "--work-offset", help="G54 as X,Y,Z (mm, "
                                            "machine coordinates of the program zero)."),
     fit: bool = typer.Option(False, "--fit", help="Centre the program in the travel (as "
@@ -997,7 +1016,7 @@ def optimize_cmd(
             _fail(f"error: --limit {item!r}: expected KEY=NUMBER")
         if not eq:
             _fail(f"error: --limit {item!r}: expected KEY=NUMBER")
-    options = _gcode_options(units, tool_table, subroutine_path)
+    options = _gcode_options(units, tool_table, subroutine_path, spindle_rpm)
     m = _placed(job, _with_stock(load_machine(machine, preset), stock_from_program), work_offset,
                 fit, quiet=as_json, gcode_options=options)
     target = out if out is not None else job.with_suffix(".opt.nc")

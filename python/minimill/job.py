@@ -215,7 +215,8 @@ def load_program(source: str | os.PathLike[str] | Program, machine: Machine,
     """Interpret a G-code file (or take an already interpreted program).
 
     ``gcode_options`` go to `parse_gcode` (``default_units``, ``tool_table``,
-    ``subroutine_path``; the CLI's ``--units``, ``--tool-table``, ``--subroutine-path``).
+    ``subroutine_path``, ``spindle_rpm``; the CLI's ``--units``, ``--tool-table``,
+    ``--subroutine-path``, ``--spindle-rpm``).
     """
     if isinstance(source, Program):
         return source, []
@@ -289,8 +290,9 @@ def _never_started(report: dict[str, Any]) -> None:
     for f in report["faults"]:
         if f["kind"] == "spindle_off_in_cut":
             f["message"] += ("; the program never starts the spindle (no M3 or M4 at a "
-                             "nonzero S): for a spindle switched on by hand, put S<rpm> M3 "
-                             "at the program's start to simulate the cut")
+                             "nonzero S): for a spindle switched on by hand, simulate it "
+                             "turning with --spindle-rpm <rpm> (spindle_rpm= in the API) or "
+                             "put S<rpm> M3 at the program's start")
 
 
 def _unbook_the_wait(raw: dict[str, Any], last_line: int | None, rate_hz: float) -> None:

@@ -184,6 +184,9 @@ class Program:
     #: The S words that changed the programmed spindle speed, in order: (line, rpm, the
     #: index of the first move after it).
     speed_words: list[tuple[int, float, int]] = field(default_factory=list)
+    #: What the run was told to assume that is no fault of the program (``spindle_rpm``),
+    #: one sentence each: the report's ``notes``, which never change its verdict.
+    notes: list[str] = field(default_factory=list)
 
     def move_count(self) -> int:
         """The number of moves."""

@@ -193,7 +193,7 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
             warnings.append(beyond)
     # Observations a commissioning engineer reads but that are no fault of the job: they never
     # change the verdict (servo hunting within a few counts at standstill).
-    notes = hunting_notes(raw.get("signals"), machine)
+    notes = list(program.notes) + hunting_notes(raw.get("signals"), machine)
     completed = bool(raw.get("completed", True))
     if completed and not raw.get("settled", True):
         tol = machine.section("servo")["in_position_tolerance_m"] * 1e6
@@ -324,7 +324,7 @@ def no_motion_report(program: Program, machine: Machine) -> dict[str, Any]:
         "completed": True,
         "faults": [],
         "warnings": [*program.warnings, f"the program {what}: nothing was simulated"],
-        "notes": [],
+        "notes": list(program.notes),
         "max_contour_error_um": None,
         "worst_line": None,
         "worst_line_source": None,

@@ -39,6 +39,7 @@ def parse_gcode(
     subroutine_path: Sequence[str | os.PathLike[str]] = (),
     g28_position_mm: Vec3 = (0.0, 0.0, 0.0),
     g30_position_mm: Vec3 = (0.0, 0.0, 0.0),
+    spindle_rpm: float | None = None,
 ) -> Program:
     """Interpret a G-code program.
 
@@ -65,6 +66,11 @@ def parse_gcode(
         g28_position_mm, g30_position_mm: the positions G28 and G30 go to, mm
             machine coordinates (LinuxCNC's parameters 5161-5163 and 5181-5183,
             kept in its var file; G28.1/G30.1 overwrite them).
+        spindle_rpm: a spindle switched on by hand: it turns clockwise at this speed
+            (rpm, finite, above 0) from the program's start, as if the program began
+            with ``S<rpm> M3``; the program's own S, M3, M4, M5 and M6 words act on it
+            as usual afterwards. None (the default): the spindle starts stopped, as
+            LinuxCNC's does. `Program.notes` says it was used.
 
     Returns:
         The moves in mm, machine coordinates, whatever the program's units, with
@@ -97,6 +103,7 @@ def parse_gcode(
         subroutine_path=subroutine_path,
         g28_position_mm=g28_position_mm,
         g30_position_mm=g30_position_mm,
+        spindle_rpm=spindle_rpm,
     )
     # A long program allocates millions of moves and tuples but no reference
     # cycles; the cyclic collector would re-scan them over and over (half the

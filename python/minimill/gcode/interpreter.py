@@ -68,7 +68,13 @@ from minimill.gcode.moves import MoveTable, TableProgram
 from minimill.gcode.owords import MAX_CALL_DEPTH, Frame, OWordRunner
 from minimill.gcode.parameters import Parameters
 from minimill.gcode.radius_comp import CutterComp
-from minimill.gcode.spindle import SpindleStops, reverse_warning, stopped_feed_warning
+from minimill.gcode.spindle import (
+    SpindleStops,
+    check_hand_rpm,
+    hand_start_note,
+    reverse_warning,
+    stopped_feed_warning,
+)
 from minimill.gcode.state import COORDINATE_SYSTEMS, PLANES, ModalState, SystemParameters
 from minimill.gcode.tools import ToolTable
 from minimill.program import Event, Program, Tool, Vec3
@@ -116,6 +122,7 @@ class Interpreter:
         subroutine_path: Sequence[str | os.PathLike[str]] = (),
         g28_position_mm: Vec3 = (0.0, 0.0, 0.0),
         g30_position_mm: Vec3 = (0.0, 0.0, 0.0),
+        spindle_rpm: float | None = None,
     ) -> None:
         self.source = source
         _refuse_unreadable(text, source)
@@ -141,6 +148,14 @@ class Interpreter:
         # LinuxCNC's parameters 5161-5163 / 5181-5183 (its var file): machine coordinates
         self.state.g28[:] = [float(v) for v in g28_position_mm]
         self.state.g30[:] = [float(v) for v in g30_position_mm]
+        #: a spindle switched on by hand: the start-up state is that of ``S<rpm> M3`` (set in
+        #: the state, not written into the text, so that the line numbers stay the program's)
+        self.hand_rpm = None if spindle_rpm is None else check_hand_rpm(spindle_rpm)
+        if self.hand_rpm is not None:
+            self.state.speed = self.hand_rpm
+            self.state.spindle_dir = 1
+        #: line of the first block with a spindle word (S, M3, M4, M5, M6), for the note
+        self._spindle_line: int | None = None
         self.table = MoveTable(initial_position_mm)
         self.program = TableProgram(source=source, table=self.table)
         self.emitter = MotionEmitter(self.state, self.table)
@@ -295,6 +310,8 @@ class Interpreter:
             if check is not None:
                 program.warnings.append(check)
         program.warnings.extend(self.tools.warnings())
+        if self.hand_rpm is not None:
+            program.notes.append(hand_start_note(self.table, self.hand_rpm, self._spindle_line))
         program.tools = dict(self.tools.tools)
 
     def _sync_state(self) -> None:
@@ -478,6 +495,7 @@ class Interpreter:
             else:
                 s.feed = value * s.units
         if "S" in words:
+            self._spindle_word(block.line)
             value = words["S"]
             if value < 0.0:
                 raise LineError(f"negative spindle speed: S{value:g}", block.col("S"))
@@ -500,6 +518,8 @@ class Interpreter:
     def _machine_m_codes(self, block: Block, m_codes: list[int]) -> None:
         """M6 / M61 tool change, M3/M4/M5 spindle, M7/M8/M9 coolant."""
         s = self.state
+        if not {3, 4, 5, 6}.isdisjoint(m_codes):
+            self._spindle_word(block.line)
         if 6 in m_codes:
             s.tool = s.selected_tool
             if s.spindle_dir:
@@ -536,6 +556,10 @@ class Interpreter:
         elif 9 in m_codes:
             s.mist = s.flood = False
         s.coolant_state = s.coolant()
+
+    def _spindle_word(self, line: int) -> None:
+        if self._spindle_line is None:
+            self._spindle_line = line
 
     def _dwell(self, block: Block) -> None:
         if "P" not in block.words:

@@ -18,6 +18,7 @@ rated speed (the job's report gives it).
 from __future__ import annotations
 
 import bisect
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -123,6 +124,37 @@ def reverse_warning(table: MoveTable, m4_lines: list[int]) -> str | None:
             "mill, the usual one, does not cut in reverse but rubs (M3 turns it clockwise)")
 
 
+def check_hand_rpm(rpm: object) -> float:
+    """``spindle_rpm`` (a spindle switched on by hand) as a float, or a ValueError naming it.
+    It is checked as an S word is (a number, not negative) and, being a turning spindle's
+    speed, finite and above 0; one above the machine's rated speed is simulated as an S word
+    there is, with the job's `overspeed_warning`."""
+    if isinstance(rpm, bool) or not isinstance(rpm, (int, float)):
+        raise ValueError(f"spindle_rpm must be a number of rpm, got {rpm!r}")
+    if not math.isfinite(rpm) or rpm <= 0.0:
+        raise ValueError(f"spindle_rpm must be a finite speed above 0 rpm (the speed of a "
+                         f"spindle switched on by hand), got {rpm!r}")
+    return float(rpm)
+
+
+def hand_start_note(table: MoveTable, rpm: float, spindle_line: int | None) -> str:
+    """The report's note that the spindle was taken as turning at ``rpm`` from the start
+    (``spindle_rpm``), and until which line: ``spindle_line`` is the first block with a
+    spindle word (S, M3, M4, M5, M6; None: none), after which the program's own words rule."""
+    head = (f"spindle taken as turning clockwise at {rpm:g} rpm from the program's start "
+            "(--spindle-rpm / spindle_rpm)")
+    if spindle_line is None:
+        return f"{head}; the program has no spindle command"
+    records = table.columns()
+    feeds = np.flatnonzero(np.isin(records[:, 0], _FEEDS))
+    first_feed = int(records[feeds[0], 5]) if len(feeds) else None
+    if first_feed is not None and spindle_line <= first_feed:
+        return (f"{head}, but the program sets the spindle itself at line {spindle_line}, "
+                f"before its first feed move (line {first_feed}): the option only covered "
+                f"the moves before line {spindle_line}")
+    return f"{head}; the program has no spindle command before line {spindle_line}"
+
+
 def overspeed_warning(program: Program, rated_rpm: float) -> str | None:
     """The warning naming the S words that ask the spindle for more than its rated speed
     ``rated_rpm`` (``spindle.rated_speed_rpm``, the top of its range) and the moves that
@@ -137,6 +169,8 @@ def overspeed_warning(program: Program, rated_rpm: float) -> str | None:
     index = np.flatnonzero(over)
     # the S words after which a move runs too fast, by speed
     bounds = [first for _line, _value, first in program.speed_words[1:]] + [len(rpm)]
+    # no S word at all (a Program built by hand, a spindle_rpm run): no range to zip
+    bounds = bounds[:len(program.speed_words)]
     at: dict[float, list[int]] = {}
     for (line, value, first), stop in zip(program.speed_words, bounds, strict=True):
         if over[first:stop].any():

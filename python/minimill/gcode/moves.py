@@ -266,6 +266,7 @@ class TableProgram(Program):
         events: list[Event] | None = None,
         tools: dict[int, Tool] | None = None,
         speed_words: list[tuple[int, float, int]] | None = None,
+        notes: list[str] | None = None,
         *,
         table: MoveTable | None = None,
     ) -> None:
@@ -273,6 +274,7 @@ class TableProgram(Program):
             self, [] if moves is None else moves, [] if messages is None else messages, source,
             [] if warnings is None else warnings, [] if events is None else events,
             {} if tools is None else tools, [] if speed_words is None else speed_words,
+            [] if notes is None else notes,
         )
         self._table: MoveTable | None = table
 

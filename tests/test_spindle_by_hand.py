@@ -84,12 +84,14 @@ def test_the_slot_cuts_with_it_and_crashes_without_it(tmp_path: Path) -> None:
     assert row["removed_volume_mm3"] > 0.0 and row["min_spindle_rpm"] == pytest.approx(12000.0)
 
 
-def test_above_the_rated_speed_it_is_warned_about_as_an_s_word() -> None:
+def test_above_the_rated_speed_it_is_warned_about_under_the_options_name() -> None:
     from minimill.gcode.spindle import overspeed_warning
 
     # the default spindle's rated speed is 24 000 rpm: 30 000 is past it from the first move
     warning = overspeed_warning(parse_gcode(SLOT, spindle_rpm=30000), 24000.0)
-    assert warning is not None and "S30000 (line 2)" in warning
+    # No S word sets it: the warning names the option's speed, not an S word on line 2.
+    assert warning is not None and "30000 rpm set by no S word (--spindle-rpm" in warning
+    assert "S30000" not in warning and "(lower the speed," in warning
 
 
 @pytest.mark.parametrize("bad", ["0", "-5", "nan", "inf"])

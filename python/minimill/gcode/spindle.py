@@ -175,13 +175,18 @@ def overspeed_warning(program: Program, rated_rpm: float) -> str | None:
     for (line, value, first), stop in zip(program.speed_words, bounds, strict=True):
         if over[first:stop].any():
             at.setdefault(value, []).append(line)
-    for k in index:  # a speed no S word set (a Program built by hand): its first move
+    worded = set(at)
+    for k in index:  # a speed no S word set (spindle_rpm, a Program built by hand): its first move
         at.setdefault(float(rpm[k]), [int(columns.line[k])])
     words = []
     for speed, s_lines in sorted(at.items()):
         more = f" and {len(s_lines) - _SHOWN} more" if len(s_lines) > _SHOWN else ""
         shown = ", ".join(map(str, s_lines[:_SHOWN]))
-        words.append(f"S{speed:g} (line{'s' if len(s_lines) > 1 else ''} {shown}{more})")
+        if speed in worded:
+            words.append(f"S{speed:g} (line{'s' if len(s_lines) > 1 else ''} {shown}{more})")
+        else:  # no S word to name: the hand-started spindle's speed, from its first move on
+            words.append(f"{speed:g} rpm set by no S word (--spindle-rpm / spindle_rpm), "
+                         f"from line {shown}")
     speeds = sorted(at)
     lines = columns.line[index]
     feeds = int(np.isin(columns.code[index], _FEEDS).sum())
@@ -200,7 +205,8 @@ def overspeed_warning(program: Program, rated_rpm: float) -> str | None:
             f"{'runs' if len(index) == 1 else 'run'} faster than the spindle turns. They are "
             "simulated at the programmed speed; a spindle held to its "
             f"{rated_rpm:g} rpm cuts them with chips up to {thicker} "
-            "(lower the S word, or give the machine's spindle in the machine file)")
+            f"(lower {'the S word' if set(at) <= worded else 'the speed'}, or give the "
+            "machine's spindle in the machine file)")
 
 
 def _count(n: int, noun: str) -> str:

@@ -114,3 +114,10 @@ def test_the_cli_reports_it_in_the_notes(tmp_path: Path) -> None:
     report = json.loads(r.stdout)
     assert not [f for f in report["faults"] if f["kind"] == "spindle_off_in_cut"]
     assert [n for n in report["notes"] if NOTE in n]
+
+
+def test_one_stopped_feed_move_is_counted_in_the_singular() -> None:
+    """M5 before a single feed move: "on 1 feed move", not "1 feed moves"."""
+    program = parse_gcode("G21 G90\nS10000 M3\nG1 X5 F300\nM5\nG1 X6\nM2\n")
+    (warned,) = [w for w in program.warnings if w.startswith("the spindle is stopped on")]
+    assert warned.startswith("the spindle is stopped on 1 feed move: line 5 (1 move; M5 at ")

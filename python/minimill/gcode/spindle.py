@@ -95,8 +95,8 @@ def stopped_feed_warning(table: MoveTable, stops: SpindleStops) -> str | None:
         moves = "1 move" if count == 1 else f"{count} moves"
         parts.append(f"{lines} ({moves}; {stops.cause(int(index[first]))})")
     more = f" and {len(starts) - _SHOWN} more runs" if len(starts) > _SHOWN else ""
-    return (f"{STOPPED_FEED_WARNING} {len(index)} feed moves: {'; '.join(parts)}{more}; "
-            "a cut there crashes the tool into the stock")
+    return (f"{STOPPED_FEED_WARNING} {_count(len(index), 'feed move')}: "
+            f"{'; '.join(parts)}{more}; a cut there crashes the tool into the stock")
 
 
 def reverse_warning(table: MoveTable, m4_lines: list[int]) -> str | None:

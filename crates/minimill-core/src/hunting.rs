@@ -8,14 +8,15 @@
 //! side. The current saw-tooths across the band while the sled does not move
 //! (docs/tuning.md, "Hunting at standstill", derives the swing and the period).
 //!
-//! [`hunts`] finds it over every hold of one axis (a run of samples whose setpoint stays
-//! still for at least [`Criteria::min_hold_s`]): a current that swings periodically, by far
-//! more than its noise, for at least [`Criteria::min_cycles`] cycles, while the encoder
-//! reads at most [`Criteria::max_counts`] counts. It is one pass over the recording and a
-//! few over each long hold, O(n) in the samples: `minimill.hunting` names what it finds
-//! in the report's notes. (In numpy the same analysis cost ≈ 47 ms on a six-minute
-//! raster's 62 holds, ≈ 4 % of the whole run, mostly numpy's per-call overhead on
-//! 6000-sample slices; here it is a pass over the samples.)
+//! [`hunts`] finds it over every hold of each axis asked (a run of samples whose setpoint
+//! stays still for at least [`Criteria::min_hold_s`]): a current that swings periodically,
+//! by far more than its noise, for at least [`Criteria::min_cycles`] cycles, while the
+//! encoder reads at most [`Criteria::max_counts`] counts. It is one pass over the recorded
+//! setpoints and a few over each long hold, O(n) in the samples: `minimill.hunting` names
+//! what it finds in the report's notes. On the six-minute raster pocket's 367 000 samples
+//! it takes ≈ 25 ms against numpy's ≈ 54 ms side by side, most of it reading the
+//! recording's strided columns from memory (Z holds, and hunts, through the whole job);
+//! BENCHMARKS.md, "The servo-hunting analysis in the core".
 //!
 //! The statistics are numpy's, so the figures are those of the analysis as written in
 //! numpy (the test suite keeps that version as its reference): percentiles with linear

@@ -492,8 +492,10 @@ def test_a_position_or_time_that_is_not_finite_is_no_standstill(what: str, bad: 
         return
     found = hunts(sig, 0, Q)
     if what == "t" and bad == 1e300:
-        # A finite but absurd instant splits the periods: not a periodic swing any more.
-        assert all(math.isfinite(h.period_s) and h.period_s < 10 for h in found)
+        # A finite but absurd instant spoils the two periods around it, which fall out of the
+        # median's 30 %: the other cycles still read the saw-tooth's 0.7 s.
+        (h,) = found
+        assert h.period_s == pytest.approx(0.7, abs=0.002) and h.cycles >= 10
         return
     assert found == []
 

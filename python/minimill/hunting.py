@@ -14,8 +14,9 @@ measurements.
 
 :func:`hunts` finds it per axis over every hold (setpoint still): a current that swings
 periodically, by far more than its noise, for at least :data:`MIN_CYCLES` cycles while the
-encoder reads at most :data:`MAX_COUNTS` counts. The analysis runs in the core, a pass over
-the samples (in numpy it cost ≈ 47 ms on a six-minute raster's 62 holds, ≈ 4 % of the run).
+encoder reads at most :data:`MAX_COUNTS` counts. The analysis runs in the core
+(``minimill_core::hunting``: ≈ 25 ms on the six-minute raster pocket's recording, where this
+module's numpy version took ≈ 50 ms; BENCHMARKS.md, session 26).
 
 :func:`hunting_notes` names it in the report's ``notes``, not its ``warnings``: the position
 stays within those few counts (a fraction of a micrometre), so the part is not affected and
@@ -93,9 +94,10 @@ def hunts(signals: dict[str, Any], axis: int, resolution_m: float,
     """
     if axis < 0:  # numpy's indexing from the end, as a column index would take it
         shape = np.shape(signals.get("commanded", ()))
-        axis += shape[1] if len(shape) == 2 else 1
-        if axis < 0:
-            raise ValueError(f"axis: the signals have no axis {axis - (shape[1:] or (1,))[0]}")
+        width = shape[1] if len(shape) == 2 else 1
+        if axis < -width:
+            raise ValueError(f"axis: the signals have no axis {axis}")
+        axis += width
     return _hunts(signals, [(axis, resolution_m)], min_hold_s).get(axis, [])
 
 
@@ -115,8 +117,8 @@ def _hunts(signals: dict[str, Any], axes: list[tuple[int, float]],
         return {}
 
     def rows(key: str) -> np.ndarray:
-        # One axis's (n,) signal as a column; (n, 3) as recorded. Any other shape goes to
-        # the core as it is, which names it (a reshape would read it wrongly, not refuse it).
+        # One axis's (n,) signal as a column; (n, k) as recorded, whose rows the core checks
+        # against t (a reshape would read a wrong shape wrongly instead of refusing it).
         a = np.ascontiguousarray(signals[key], dtype=float)
         if a.ndim == 1:
             return a.reshape(-1, 1)
@@ -158,7 +160,7 @@ def expected_swing_a(axis: dict[str, Any]) -> tuple[float, str]:
     return 2.0 * f["motor_breakaway_nm"] / kt, "friction.motor_breakaway_nm"
 
 
-def _text(a: str, found: list[Hunt], ax: dict[str, Any]) -> str:
+def _text(a: str, found: list[Hunt], ax: dict[str, Any], count_m: float) -> str:
     """The note of axis ``a``'s hunts: the longest one's figures, the mechanism in a line
     (docs/tuning.md derives it), the position's bound and the keys that change it."""
     w = max(found, key=lambda h: h.cycles)
@@ -166,7 +168,7 @@ def _text(a: str, found: list[Hunt], ax: dict[str, Any]) -> str:
     # The encoder's window over all the axis's hunts: reading n counts puts the position
     # within n counts' width.
     counts = max(h.counts for h in found)
-    window_um = counts * ax["screw"]["lead_m"] / ax["encoder"]["counts_per_rev"] * 1e6
+    window_um = counts * count_m * 1e6
     if w.lines[0] <= 0:  # signals without source lines
         lines = ""
     elif w.lines[0] == w.lines[1]:
@@ -212,7 +214,8 @@ def hunting_notes(signals: dict[str, Any] | None, machine: Machine) -> list[str]
     if not signals or signals.get("t") is None:
         return []
     dicts = {a: machine._axis(a) for a in AXES}  # read only
-    axes = [(k, d["screw"]["lead_m"] / d["encoder"]["counts_per_rev"])
+    # One encoder count as the core derives it for the drives (lead / counts per rev).
+    axes = [(k, _core.design.derived(d, axis_name=a)["count_m"])
             for k, (a, d) in enumerate(dicts.items()) if d["controller"]["type"] == "cascade"]
     found = _hunts(signals, axes)
-    return [_text(AXES[k], found[k], dicts[AXES[k]]) for k, _ in axes if k in found]
+    return [_text(AXES[k], found[k], dicts[AXES[k]], q) for k, q in axes if k in found]

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import bisect
 import math
+import numbers
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -129,7 +130,7 @@ def check_hand_rpm(rpm: object) -> float:
     It is checked as an S word is (a number, not negative) and, being a turning spindle's
     speed, finite and above 0; one above the machine's rated speed is simulated as an S word
     there is, with the job's `overspeed_warning`."""
-    if isinstance(rpm, bool) or not isinstance(rpm, (int, float)):
+    if isinstance(rpm, bool) or not isinstance(rpm, numbers.Real):
         raise ValueError(f"spindle_rpm must be a number of rpm, got {rpm!r}")
     if not math.isfinite(rpm) or rpm <= 0.0:
         raise ValueError(f"spindle_rpm must be a finite speed above 0 rpm (the speed of a "

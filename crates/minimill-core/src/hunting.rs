@@ -101,7 +101,8 @@ pub struct Hunt {
 /// [`Criteria::min_hold_s`]. One pass over the setpoints finds every axis's holds (their
 /// columns share the cache lines: the recording is read once, not once per axis); then
 /// each long hold is analysed from its own samples. A hold whose current is not finite
-/// throughout, or whose time, encoder or position is not over its cycles, is not analysed.
+/// throughout, or whose time, encoder or position is not finite over its cycles, is not
+/// analysed.
 ///
 /// Every array holds at least `t.len()` rows and each axis's column is below its `width`
 /// (the binding checks both; an index beyond them panics).

@@ -24,7 +24,7 @@ import pytest
 from minimill import Machine
 from minimill import optimize as opt
 from minimill.job import run_job
-from minimill.line_lobes import line_cut, nominal_run
+from minimill.line_lobes import line_cut
 
 TEETH = 4
 FN, ZETA, K = 2000.0, 0.02, 5.863e6  # a soft tool mode: wide lobes within the spindle's range
@@ -100,14 +100,14 @@ def test_a_slot_at_twice_the_critical_depth_is_told_the_depth_and_a_speed(tmp_pa
 def test_a_pass_s_immersion_and_direction_are_read_from_its_force(case: str, a_e: float,
                                                                  tmp_path: Path) -> None:
     """A pass a_e mm wide (a/D 0.25, 0.6) with the stock on its left (up milling, M3) or
-    right (down milling), placed by the stock's edge at Y0 / Y50, read from the rigid re-run
-    as optimize reads it (within 0.02 of a_e/D)."""
+    right (down milling), placed by the stock's edge at Y0 / Y50, read from the job's
+    engagement arc as optimize reads it (within 0.02 of a_e/D)."""
     m = Machine.preset("rigid")
     y = {"up": -3.0 + a_e, "down": 50.0 + 3.0 - a_e}[case]
     path = tmp_path / "pass.ngc"
     path.write_text(f"G21 G90 G17 G94\nS10000 M3\nG0 X-5 Y{y} Z2\nG1 Z-1 F200\nG1 X65 F450\n"
                     "G0 Z5\nM2\n")
-    cut = line_cut(nominal_run(run_job(path, m)), 5)
+    cut = line_cut(run_job(path, m), 5)
     assert cut is not None
     assert cut.milling == case
     assert cut.radial_immersion == pytest.approx(a_e / 6.0, abs=0.02)

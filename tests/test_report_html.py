@@ -128,6 +128,35 @@ def test_the_cuts_sit_where_the_program_puts_them_on_the_lobes(slot: tuple[Any, 
     assert "rpm apart" in fig["layout"]["title"]["text"]
 
 
+def test_the_lobes_are_those_of_the_cut_the_job_cut_longest(tmp_path: Path) -> None:
+    """A side pass with the stock on the feed's left (up milling under M3) 1.5 mm into the
+    Ø6 mm tool, a/D 0.25 (its engagement arc, tests/test_engagement_arc.py), then a shorter
+    full slot: the diagram is the pass's cut, whose critical depths are the
+    semi-discretization's at a/D 0.25 up milling (not the slot's), and the slot's line is
+    marked apart."""
+    from minimill import chatter
+    from minimill.job import run_job
+
+    prog = tmp_path / "pass_then_slot.ngc"
+    prog.write_text("G21 G90 G17 G94\nS10000 M3\nG0 X5 Y-1.5 Z2\nG1 Z-0.2 F200\n"
+                    "G1 X60 F450\nG0 Z2\nG0 X5 Y25\nG1 Z-0.2 F200\nG1 X20 F450\nG0 Z5\nM2\n")
+    out = tmp_path / "out"
+    run_job(prog, Machine.default()).save(out, plots=False, html=False)
+    run = run_folder.load(out)
+    fig = report_html.lobes_figure(run)
+    assert fig is not None
+    title = fig["layout"]["title"]["text"]
+    assert "a/D 0.25, up milling, the job's longest cut" in title, title
+    pass_marks, slot_marks = fig["data"][1], fig["data"][2]
+    assert [t.split(":")[0] for t in pass_marks["text"]] == ["line 5"]
+    assert [t.split(":")[0] for t in slot_marks["text"]] == ["line 9"]
+    cfg = chatter.LobeConfig.from_machine(run.machine, "x", 0.25, "up")
+    grid = fig["data"][0]["x"]
+    for i in (20, 70):
+        want = chatter.critical_depth(cfg.modal, cfg.cut, grid[i], steps=20, modal_y=cfg.modal_y)
+        assert fig["data"][0]["y"][i] == pytest.approx(want * 1e3, rel=2e-3)
+
+
 def test_no_lobes_below_the_slowest_speed_the_diagram_resolves(slot: tuple[Any, Path]) -> None:
     """At 20 intervals per mode period and at most 4000 per tooth period, the default tool's
     mode f_n (2 teeth) is resolved down to 1.05·60·20·f_n/(2·4000) rpm (1732 rpm at 11 kHz);
@@ -480,7 +509,10 @@ def test_a_drilling_only_job_draws_no_lobes(tmp_path: Path) -> None:
     out = tmp_path / "drill_run"
     run_job(p, Machine.default()).save(out, plots=False)
     run = run_folder.load(out)
-    assert max(run.scene["line_depth_m"]) > 2e-3  # the holes were drilled 3 mm deep
+    # The holes were drilled 3 mm deep (π·3²·3 mm³ each, less the cone's point), and no
+    # tooth cut with a feed in XY: no axial depth of a side cut (the engagement arc's).
+    assert run.report["cutting"]["removed_volume_mm3"] > 100.0
+    assert max(run.scene["line_depth_m"]) == 0.0
     assert report_html.lobes_figure(run) is None
     both = drill.replace("G0 Z10\n", "G0 Z2\nS23400\nG0 X-5 Y40\nG1 Z-0.3 F300\nG1 X30 F900\n"
                          "G0 Z10\n")

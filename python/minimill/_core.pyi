@@ -124,7 +124,7 @@ class ChatterDict(TypedDict):
     chatter_frequency_hz: float | None
     level_m: float
     feed_per_tooth_m: float
-    window_s: float  # every window's length, s (2^k samples >= chatter_window_s, 16..65536)
+    window_s: float  # every window's length, s (ceil(chatter_window_s * f_s) samples)
 
 class LinesDict(TypedDict):
     """The per-line cutting table as columns, one entry per source line cut (SI)."""
@@ -148,6 +148,11 @@ class LinesDict(TypedDict):
     drilling_time_s: list[float]
     thrust_impulse_ns: list[float]
     min_rpm: list[float]
+    # the widest arc a tooth cut on the line (0, 0, 0 where none cut with an XY feed):
+    # immersion angles from the feed's left normal (M3; right for M4), rad; deepest b, m
+    entry_angle_rad: list[float]
+    exit_angle_rad: list[float]
+    axial_depth_m: list[float]
 
 class CuttingDict(TypedDict):
     """The cutting summary (peaks per axis x, y, z)."""

@@ -43,6 +43,9 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("drilling_time_s", "s"),
     ("mean_thrust_n", "N"),
     ("min_spindle_rpm", "rpm"),
+    ("axial_depth_mm", "mm"),
+    ("entry_angle_deg", "°"),
+    ("exit_angle_deg", "°"),
 )
 
 
@@ -353,9 +356,15 @@ def _base_rows(lines: dict[str, Any], source_lines: list[str]
     mean_thrust = [j / t if t > 0 else 0.0
                    for j, t in zip(lines["thrust_impulse_ns"], drill_t, strict=True)]
     r = _rounded
+    # The engagement arc (core's `EngagedArc`); run folders of earlier versions lack it.
+    n_rows = len(lines["line"])
+    depth_mm = r([v * 1e3 for v in lines.get("axial_depth_m", [0.0] * n_rows)])
+    # (to 1e-4°: an arc's end at 0 or π comes out of acos within rounding of it)
+    entry_deg = r([round(math.degrees(v), 4) for v in lines.get("entry_angle_rad", [0.0] * n_rows)])
+    exit_deg = r([round(math.degrees(v), 4) for v in lines.get("exit_angle_rad", [0.0] * n_rows)])
     for (line, time_s, cut_s, fz_mm, chip_max_um, chip_mean_um, mrr_mm3_s, removed_mm3, fx, fy,
          fz, torque, power, mean_power_w, energy_j, chatter, judged, rms_um, drill_s, thrust_n,
-         rpm) in zip(
+         rpm, depth, entry, exit_) in zip(
             lines["line"], r(lines["time_s"]), r(cut_t),
             r([v * 1e3 for v in lines["feed_per_tooth_m"]]),
             r([v * 1e6 for v in lines["max_chip_m"]]), r([v * 1e6 for v in lines["mean_chip_m"]]),
@@ -363,7 +372,7 @@ def _base_rows(lines: dict[str, Any], source_lines: list[str]
             r(lines["peak_force_z_n"]), r(lines["peak_torque_nm"]), r(lines["peak_power_w"]),
             r(mean_power), r(energy), lines["chatter"], judged_col,
             r([v * 1e6 for v in lines["chatter_rms_m"]]), r(drill_t), r(mean_thrust),
-            r(lines["min_rpm"]), strict=True):
+            r(lines["min_rpm"]), depth_mm, entry_deg, exit_deg, strict=True):
         line = int(line)
         judged = bool(judged)
         flags.append((bool(chatter), judged))
@@ -393,5 +402,10 @@ def _base_rows(lines: dict[str, Any], source_lines: list[str]
             "mean_thrust_n": thrust_n,
             # The lowest loaded spindle speed while cutting (spindle.speed_drop_*).
             "min_spindle_rpm": rpm,
+            # The widest arc a tooth cut (immersion angles from the feed's left normal,
+            # M3) and its deepest axial engagement: the line's lobe case (`arc_cut`).
+            "axial_depth_mm": depth,
+            "entry_angle_deg": entry,
+            "exit_angle_deg": exit_,
         })
     return rows, flags

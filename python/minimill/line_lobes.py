@@ -8,22 +8,23 @@ simulation of the job and the lobes (`minimill.chatter`, the semi-discretization
 the critical depth at the line's speed and the speeds, within the spindle's range, at which
 the line's depth is below the lobe.
 
-The line's lobe case:
+The line's lobe case, from the job's per-line table (`minimill.cutting_table`, the core's
+engagement arc: `cutting::lines::EngagedArc`):
 
 - spindle speed: the line's programmed S (its moves' ``spindle_rpm``);
-- axial depth: the stock's top face less the lowest tool tip while the tool cut on the line
-  (:func:`line_depths`, the depth the report's lobe figure places the line at);
+- axial depth: the deepest axial engagement of a cutting tooth on the line (the table's
+  ``axial_depth_mm``, read from the stock's height map where the tooth cut: a second
+  layer's depth is its own, not the depth below the stock's top);
 - tool: the tool in the spindle on the line (`minimill.cutters.own_entry`: a table tool's
   diameter, teeth, stick-out and its beam-scaled mode, or the machine's tool);
-- radial immersion and milling direction: the entry and exit angles whose mean force,
-  Altintas' averaged forces (Manufacturing Automation, eq. 2.30, with the edge terms; the
-  force law the job's cutting process reproduces, ``tests/test_cutting.py``), is nearest the
-  mean cutting force recorded on the line, in the frame of its feed (x along the feed, y its
-  left normal for M3: up milling has the stock on the left, down milling on the right;
-  mirrored for M4). The force is read from the job simulated again with a rigid tool
-  (:func:`nominal_run`): a chattering tool leaves the cut for part of each vibration, which
-  biases the mean (a chattering slot read as 73 % down milling), while the rigid tool cuts
-  the path and the stock the program means. The depth is the rigid run's too.
+- radial immersion and milling direction: from the widest arc of immersion angles a tooth
+  cut on the line (the table's ``entry_angle_deg``, ``exit_angle_deg``, Altintas' φ in the
+  commanded feed's frame), :func:`arc_cut`. The extremes of the arc, not a mean: a
+  chattering tool leaves the cut for part of each vibration, mostly where the chip is thin,
+  which biases any mean (the mean force of a chattering slot read as 73 % down milling,
+  session 30), while every angle of the arc is still cut on some revolution. So the job is
+  read as it ran, without a second simulation with a rigid tool (until session 31 the arc
+  was fitted to the mean force of such a re-run).
 """
 
 from __future__ import annotations
@@ -63,80 +64,46 @@ class LineCut:
 
 
 def line_depths(result: JobResult, numbers: np.ndarray) -> np.ndarray:
-    """Axial depth of cut per line: the stock's top face less the lowest tool tip on the
-    line while the tool cut (recorded force non-zero), m; 0 where it did not cut."""
-    s = result.signals
-    force = s.get("cutting_force")
-    if force is None or len(force) == 0:
-        return np.zeros(len(numbers))
-    # the stock's top face in machine coordinates: its work-coordinate face plus G54
-    from minimill.workpiece import stock_work_mm
-
-    z_top = (float(stock_work_mm(result.machine, result.program)[1][2])
-             + result.machine.work_offset_mm[2]) * 1e-3
-    cutting = np.linalg.norm(np.asarray(force), axis=1) > 0.0
-    line = np.asarray(s["line"])
-    z = np.asarray(s["actual"])[:, 2]
-    out = np.zeros(len(numbers))
-    for i, n in enumerate(numbers):
-        sel = cutting & (line == n)
-        if sel.any():
-            out[i] = max(0.0, z_top - float(z[sel].min()))
-    return out
+    """Axial depth of cut per line (the per-line table's ``axial_depth_mm``: the deepest
+    axial engagement of a tooth that cut with the feed in XY), m; 0 where none did."""
+    depth = {int(r["line"]): float(r.get("axial_depth_mm") or 0.0) * 1e-3
+             for r in result.lines.rows}
+    return np.array([depth.get(int(n), 0.0) for n in numbers], dtype=float)
 
 
-def mean_force(kt: float, kr: float, kte: float, kre: float, teeth: int, depth_m: float,
-               fz_m: float, phi_st: float, phi_ex: float) -> tuple[float, float]:
-    """Altintas' averaged milling forces (Manufacturing Automation, eq. 2.30) on the tool,
-    N: along the feed and its left normal, φ clockwise from the normal, M3."""
-    def fx(p: float) -> float:
-        return (teeth * depth_m * fz_m / (8 * math.pi) * (kt * math.cos(2 * p)
-                                                           - kr * (2 * p - math.sin(2 * p)))
-                + teeth * depth_m / (2 * math.pi) * (-kte * math.sin(p) + kre * math.cos(p)))
-
-    def fy(p: float) -> float:
-        return (teeth * depth_m * fz_m / (8 * math.pi) * (kt * (2 * p - math.sin(2 * p))
-                                                           + kr * math.cos(2 * p))
-                + teeth * depth_m / (2 * math.pi) * (-kte * math.cos(p) - kre * math.sin(p)))
-
-    return fx(phi_ex) - fx(phi_st), fy(phi_ex) - fy(phi_st)
+#: How far beyond the minimum chip's angle an arc's end still counts as at its limit (0 or
+#: π), rad: the chip there is the feed's plus the regeneration's, and the table's angles are
+#: within half a sample step (0.4° for the default tool at S10000, 2° for the rigid one's).
+END_TOLERANCE_RAD = math.radians(3.0)
 
 
-def engagement(material: dict[str, Any], teeth: int, depth_m: float, fz_m: float,
-               force: tuple[float, float]) -> tuple[float, str]:
-    """``(radial immersion a/D, "up" | "down")`` whose :func:`mean_force` is nearest
-    ``force`` (along the feed, along its left normal; N): up milling ``[0, arccos(1 − 2a)]``,
-    down milling ``[π − arccos(1 − 2a), π]``, a/D on a 1 % grid."""
-    best = (math.inf, 1.0, "down")
-    scale = max(math.hypot(*force), 1e-12)
-    for a in np.linspace(0.01, 1.0, 100):
-        ang = math.acos(1.0 - 2.0 * a)
-        for milling, (st, ex) in (("up", (0.0, ang)), ("down", (math.pi - ang, math.pi))):
-            fx, fy = mean_force(material["kt_n_per_m2"], material["kr_n_per_m2"],
-                                material["edge_kte_n_per_m"], material["edge_kre_n_per_m"],
-                                teeth, depth_m, fz_m, st, ex)
-            err = math.hypot(fx - force[0], fy - force[1]) / scale
-            if err < best[0] - 1e-12:
-                best = (err, float(a), milling)
-    return best[1], best[2]
+def arc_cut(entry_rad: float, exit_rad: float, min_chip_m: float = 0.0,
+            feed_per_tooth_m: float = 0.0) -> tuple[float, str]:
+    """``(radial immersion a/D, "up" | "down")`` of a cut whose teeth cut from ``entry_rad``
+    to ``exit_rad`` (Altintas' φ: up milling ``[0, arccos(1 − 2a)]``, down milling
+    ``[π − arccos(1 − 2a), π]``, a slot ``[0, π]``).
 
-
-def nominal_run(result: JobResult) -> JobResult:
-    """The job of ``result`` simulated again with a rigid tool (``axes.x|y.compliance.model:
-    none``): the cut the program means, without the vibration."""
-    from minimill.job import run_job
-
-    # Every servo tick recorded: at the default 1 kHz a 333 Hz tooth passing is sampled at
-    # three phases, and the mean of its force (the engagement's evidence) is off by 3x.
-    rigid = result.machine.with_values({"axes.x.compliance.model": "none",
-                                        "axes.y.compliance.model": "none",
-                                        "recording.rate_hz": result.machine.servo_rate_hz})
-    return run_job(result.program, rigid)
+    A tooth's chip is about ``f_z sin φ``, so below the minimum chip ``h_min`` it does not
+    cut: an end at the stock's free side (up milling's entry, down milling's exit) lies at
+    ``arcsin(h_min/f_z)`` from 0 or π, not at it. An end within that (and
+    :data:`END_TOLERANCE_RAD`) of its limit is taken at the limit; the other end is where
+    the material is, and gives a/D: ``(1 − cos φ_ex)/2`` in up milling, ``(1 + cos φ_st)/2``
+    in down milling. Both at their limits: a slot (a/D 1, "down"). Neither (a tool inside a
+    wider face, a corner): the end nearer its limit decides the direction."""
+    ratio = min_chip_m / feed_per_tooth_m if feed_per_tooth_m > 0 else 0.0
+    slack = (math.asin(ratio) if ratio < 1.0 else 0.5 * math.pi) + END_TOLERANCE_RAD
+    entry_gap, exit_gap = entry_rad, math.pi - exit_rad
+    at_entry, at_exit = entry_gap <= slack, exit_gap <= slack
+    if at_entry and at_exit:
+        return 1.0, "down"
+    up = at_entry or (not at_exit and entry_gap <= exit_gap)
+    a = (1.0 - math.cos(exit_rad)) / 2.0 if up else (1.0 + math.cos(entry_rad)) / 2.0
+    return min(1.0, max(0.01, round(a, 3))), "up" if up else "down"
 
 
 def line_cut(result: JobResult, line: int) -> LineCut | None:
-    """Line ``line`` of a simulated job (:func:`nominal_run`'s) as a lobe case (None: it did
-    not cut there)."""
+    """Line ``line`` of a simulated job as a lobe case (None: no tooth cut there with the
+    feed in XY, or at a stopped spindle)."""
     from minimill import cutters
 
     program, machine = result.program, result.machine
@@ -144,50 +111,17 @@ def line_cut(result: JobResult, line: int) -> LineCut | None:
     rpm = speeds[(np.asarray(program.columns().line) == line) & (speeds != 0.0)].tolist()
     if not rpm:
         return None
-    depth = float(line_depths(result, np.array([line]))[0])
-    if depth <= 0.0:
+    row = next((r for r in result.lines.rows if int(r["line"]) == line), None)
+    if row is None or not row.get("axial_depth_mm") or not row["feed_per_tooth_mm"]:
         return None
     number = cutters.tool_at_lines(program).get(line, 0)
     entry = cutters.own_entry(program, number)
-    section = cutters.section(machine, entry)
-    s = result.signals
-    on_line = np.asarray(s["line"]) == line
-    cutting = np.flatnonzero(on_line & (np.linalg.norm(np.asarray(s["cutting_force"]),
-                                                       axis=1) > 0.0))
-    # From the first to the last sample a tooth cut, the instants no tooth cuts included: the
-    # averaged force is the mean over whole tooth periods (at a/D 0.25 most of one is air).
-    sel = np.zeros(len(on_line), dtype=bool)
-    if len(cutting):
-        sel[cutting[0]:cutting[-1] + 1] = True
-        sel &= on_line
-    rows = {int(r["line"]): r for r in result.lines.rows}
-    row = rows.get(line)
-    if not sel.any() or row is None or not row["feed_per_tooth_mm"]:
-        return None
-    t = np.asarray(s["t"], dtype=float)
-    # Less a tool diameter of feed at either end of the span, where the tool enters or
-    # leaves the stock and its engagement ramps (where anything is left).
-    ramp = float(section["diameter_m"]) / (float(row["feed_per_tooth_mm"]) * 1e-3
-                                          * int(section["teeth"]) * abs(rpm[-1]) / 60.0)
-    inner = sel & (t >= t[cutting[0]] + ramp) & (t <= t[cutting[-1]] - ramp)
-    if inner.sum() >= 20:
-        sel = inner
-    # The feed direction of each sample: its commanded velocity in XY.
-    cmd = np.asarray(s["commanded"], dtype=float)[:, :2]
-    v = np.gradient(cmd, t, axis=0)[sel] if len(t) > 1 else np.zeros((int(sel.sum()), 2))
-    speed = np.linalg.norm(v, axis=1)
-    moving = speed > 0.0
-    if not moving.any():
-        return None
-    u = v[moving] / speed[moving, None]
-    left = np.column_stack([-u[:, 1], u[:, 0]])
-    if rpm[-1] < 0:  # M4 turns the other way: the cut is the mirror image
-        left = -left
-    f = np.asarray(s["cutting_force"], dtype=float)[sel][moving, :2]
-    force = (float(np.mean(np.sum(f * u, axis=1))), float(np.mean(np.sum(f * left, axis=1))))
-    immersion, milling = engagement(machine.section("material"), int(section["teeth"]), depth,
-                                    float(row["feed_per_tooth_mm"]) * 1e-3, force)
-    return LineCut(line, abs(rpm[-1]), depth, immersion, milling, entry)
+    immersion, milling = arc_cut(math.radians(row["entry_angle_deg"]),
+                                 math.radians(row["exit_angle_deg"]),
+                                 float(machine.section("cutting")["min_chip_thickness_m"]),
+                                 float(row["feed_per_tooth_mm"]) * 1e-3)
+    return LineCut(line, abs(rpm[-1]), float(row["axial_depth_mm"]) * 1e-3, immersion,
+                   milling, entry)
 
 
 @dataclass(frozen=True)

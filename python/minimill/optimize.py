@@ -925,16 +925,13 @@ def _chatter_way_out(base: JobResult, lines: list[int], cache: dict[Any, Any]
     """The reason for lines that chatter at every feed, with the lobes' numbers where they
     can be had (`minimill.line_lobes.way_out`: the critical depth at the line's speed and the
     spindle speeds at which its depth is below the lobe) and their ``--json`` form. Of a run
-    of lines, the deepest; the job simulated once more with a rigid tool, for the lines' cut
-    as the program means it, and one lobe diagram per lobe case (both kept in ``cache``)."""
+    of lines, the deepest; each line's cut read from the job as it ran (its engagement arc,
+    `minimill.line_lobes.line_cut`), one lobe diagram per lobe case (kept in ``cache``)."""
     from minimill import line_lobes
 
     plain_reason = ("chatter at every feed: the axial depth is beyond the stability lobe at "
                     "this spindle speed")
-    if "nominal" not in cache:
-        cache["nominal"] = line_lobes.nominal_run(base)
-    nominal = cache["nominal"]
-    cuts = [c for ln in lines if (c := line_lobes.line_cut(nominal, ln)) is not None]
+    cuts = [c for ln in lines if (c := line_lobes.line_cut(base, ln)) is not None]
     if not cuts:
         return plain_reason, None
     try:

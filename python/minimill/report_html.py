@@ -300,11 +300,39 @@ def signals_figure(run: Run) -> dict[str, Any]:
 FIGURE_REL_TOL = 1e-3
 
 
+def figure_cut(run: Run, numbers: np.ndarray) -> tuple[float, str, np.ndarray]:
+    """The lobe case the report's diagram draws for the cutting lines ``numbers``: the cut
+    (a/D to 0.05, up/down) on which the job cut longest, each line's read from its
+    engagement arc (`minimill.line_lobes.arc_cut`), and which lines are that cut. A run
+    folder without the arc (an earlier version's): a full slot, every line."""
+    from minimill.line_lobes import arc_cut
+
+    rows = run.cutting_lines()
+    min_chip = float(run.machine.section("cutting")["min_chip_thickness_m"]) if run.machine else 0.0
+    keys: list[tuple[float, str] | None] = []
+    time_of: dict[tuple[float, str], float] = {}
+    for n in numbers:
+        r = rows.get(int(n)) or {}
+        st, ex, fz = r.get("entry_angle_deg"), r.get("exit_angle_deg"), r.get("feed_per_tooth_mm")
+        if st is None or ex is None or fz is None or ex <= st:
+            keys.append(None)
+            continue
+        a, milling = arc_cut(math.radians(st), math.radians(ex), min_chip, fz * 1e-3)
+        key = (max(0.05, round(a * 20) / 20), milling)
+        keys.append(key)
+        time_of[key] = time_of.get(key, 0.0) + float(r.get("cutting_time_s") or 0.0)
+    if not time_of:
+        return 1.0, "down", np.ones(len(numbers), dtype=bool)
+    best = max(time_of, key=lambda k: (time_of[k], k[0]))
+    return best[0], best[1], np.array([k == best for k in keys], dtype=bool)
+
+
 def lobes_figure(run: Run) -> dict[str, Any] | None:
-    """The tool's lobe diagram (full immersion; the machine's tool mode where the job
-    simulates it: on X the 1-DOF model, on Y or on X and Y the 2-DOF one) with the job's
-    cutting lines at their spindle speed and axial depth, over speeds the spindle can run;
-    None when there is nothing to show."""
+    """The tool's lobe diagram (the machine's tool mode where the job simulates it: on X the
+    1-DOF model, on Y or on X and Y the 2-DOF one; the cut the job cut longest,
+    :func:`figure_cut`) with the job's cutting lines at their spindle speed and axial depth,
+    those of another cut marked apart, over speeds the spindle can run; None when there is
+    nothing to show."""
     if run.machine is None or "line_depth_m" not in run.scene:
         return None
     depth = np.asarray(run.scene["line_depth_m"]) * 1e3
@@ -320,8 +348,9 @@ def lobes_figure(run: Run) -> dict[str, Any] | None:
         return None
     from minimill import chatter
 
+    immersion, milling, same = figure_cut(run, np.asarray(run.scene["line_number"])[cut])
     try:
-        cfg = chatter.LobeConfig.from_machine(run.machine, "x", 1.0, "down")
+        cfg = chatter.LobeConfig.from_machine(run.machine, "x", immersion, milling)
     except ValueError:
         return None  # no tool mode configured: no lobes to draw
     lo, hi = float(rpm[cut].min()), float(rpm[cut].max())
@@ -379,6 +408,7 @@ def lobes_figure(run: Run) -> dict[str, Any] | None:
     crit = [None if d is None else float(f"{d:.4g}") for d in diagram["critical_depth_mm"]]
     texts = run.line_texts()
     numbers = run.scene["line_number"][cut]
+    case = "full immersion" if immersion >= 1.0 else f"a/D {immersion:.2f}, {milling} milling"
     model = run.machine.axis_dict("x")["compliance"]["model"]
     simulated = "modal" in (model, run.machine.axis_dict("y")["compliance"]["model"])
     # The job's tool bends where the machine carries the mode: the diagram of that model.
@@ -395,17 +425,26 @@ def lobes_figure(run: Run) -> dict[str, Any] | None:
     note += "" if simulated else (
         f"<br><sub>axes.x.compliance.model is {model}: this tool mode is not simulated in the "
         "job, the diagram says where the cuts would sit if it were</sub>")
+    def marks(sel: np.ndarray, name: str, color: str) -> dict[str, Any]:
+        return {"type": "scatter", "mode": "markers", "name": name,
+                "x": _round(rpm[cut][sel]), "y": _round(depth[cut][sel]),
+                "text": [f"line {int(n)}: {html.escape(texts.get(int(n), ''))}"
+                         for n in numbers[sel]],
+                "marker": {"size": 9, "color": color, "symbol": "x"},
+                "hovertemplate": "%{text}<br>%{x:.0f} rpm, %{y:.3f} mm<extra></extra>"}
+
+    others = [] if same.all() else [marks(~same, "cuts of another immersion (other lobes)",
+                                          "#999")]
+    if others:
+        note += ("<br><sub>grey: lines of another radial immersion or direction (their "
+                 "engagement arc, lines.csv), whose lobes lie elsewhere</sub>")
     return {"data": [
         {"type": "scatter", "mode": "lines", "name": "critical depth (stable below)",
          "x": _round(grid), "y": crit, "line": {"color": "#444"}, "fill": "tozeroy",
          "fillcolor": "rgba(44,160,44,0.12)"},
-        {"type": "scatter", "mode": "markers", "name": "the job's cutting lines",
-         "x": _round(rpm[cut]), "y": _round(depth[cut]),
-         "text": [f"line {int(n)}: {html.escape(texts.get(int(n), ''))}" for n in numbers],
-         "marker": {"size": 9, "color": "#d62728", "symbol": "x"},
-         "hovertemplate": "%{text}<br>%{x:.0f} rpm, %{y:.3f} mm<extra></extra>"}],
-        "layout": _layout(title={"text": "stability lobes of the tool (full immersion, "
-                                         f"down-milling, {modes}) and the job's cuts" + note},
+        marks(same, f"the job's cuts at {case}", "#d62728"), *others],
+        "layout": _layout(title={"text": f"stability lobes of the tool ({case}, the job's "
+                                         f"longest cut; {modes}) and the job's cuts" + note},
                           height=420, xaxis={"title": {"text": "spindle speed rpm"}},
                           yaxis={"title": {"text": "axial depth mm"}, "rangemode": "tozero"})}
 

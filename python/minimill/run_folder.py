@@ -53,7 +53,8 @@ SCENE_SHAPES: dict[str, tuple[Any, ...]] = {
     "line_number": ("m",), "line_text": ("m",), "line_rpm": ("m",), "line_depth_m": ("m",),
 }
 #: The cutting engineer's per-line table (minimill.cutting_table), the columns the page shows.
-CUT_COLUMNS = ("max_chip_um", "mrr_mm3_per_s", "peak_power_w", "chatter")
+CUT_COLUMNS = ("max_chip_um", "mrr_mm3_per_s", "peak_power_w", "chatter", "cutting_time_s",
+               "feed_per_tooth_mm", "entry_angle_deg", "exit_angle_deg")
 CUT_SHAPES: dict[str, tuple[Any, ...]] = {"cut_line": ("c",), **{f"cut_{k}": ("c",) for k in CUT_COLUMNS}}
 STOCK_SHAPES: dict[str, tuple[Any, ...]] = {
     "stock_top_m": ("ny", "nx"), "stock_origin_m": (2,), "stock_cell_m": (2,),
@@ -91,6 +92,9 @@ class Run:
             return {}
 
         def value(k: str, i: int) -> float | None:
+            # (a folder of an earlier version lacks the later columns: None)
+            if f"cut_{k}" not in self.scene:
+                return None
             v = float(self.scene[f"cut_{k}"][i])
             return None if v < 0 else v
         return {int(n): {k: value(k, i) for k in CUT_COLUMNS}

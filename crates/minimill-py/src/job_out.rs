@@ -143,6 +143,12 @@ pub struct LinesDict {
     drilling_time_s: Vec<f64>,
     thrust_impulse_ns: Vec<f64>,
     min_rpm: Vec<f64>,
+    /// The widest arc a tooth cut on the line (`cutting::lines::EngagedArc`): its
+    /// entry and exit immersion angles, rad, and its deepest axial engagement, m
+    /// (all 0 where no tooth cut with the feed in XY).
+    entry_angle_rad: Vec<f64>,
+    exit_angle_rad: Vec<f64>,
+    axial_depth_m: Vec<f64>,
 }
 
 /// The stock's height map: `top_m` (ny, nx) float32, m.
@@ -261,6 +267,9 @@ impl From<&[LineStats]> for LinesDict {
             drilling_time_s: col(|r| r.drilling_time_s),
             thrust_impulse_ns: col(|r| r.thrust_impulse_ns),
             min_rpm: col(|r| r.min_rpm),
+            entry_angle_rad: col(|r| r.arc.entry_angle_rad()),
+            exit_angle_rad: col(|r| r.arc.exit_angle_rad()),
+            axial_depth_m: col(|r| r.arc.depth_m),
         }
     }
 }

@@ -15,7 +15,9 @@
 //!   ticks and the energy `Σ P Ts`;
 //! - feed per tooth `f_z = |v_ref| / (N |rpm|/60)` (the commanded feed over
 //!   the tooth-passing frequency), averaged over the cutting ticks;
-//! - removed volume: what the height map lost during the line's ticks.
+//! - removed volume: what the height map lost during the line's ticks;
+//! - the engagement arc ([`EngagedArc`]): the widest arc of immersion angles
+//!   over which a tooth cut on the line, and the deepest axial engagement.
 //!
 //! The chatter column comes from the detector's windows ([`super::monitor`],
 //! [`LineWindow`]): the largest non-harmonic RMS of a window centred on the line
@@ -74,6 +76,8 @@ pub struct LineStats {
     pub thrust_impulse_ns: f64,
     /// Lowest |spindle speed| while cutting, rpm (the loaded speed, [`super::spindle`]; 0: no cut).
     pub min_rpm: f64,
+    /// The widest arc a tooth cut on the line, and its deepest engagement.
+    pub arc: EngagedArc,
 }
 
 impl LineStats {
@@ -118,6 +122,107 @@ pub struct TickFigures {
     pub thrust_n: f64,
     /// |Spindle speed| of the tick, rpm.
     pub rpm: f64,
+    /// The arc the teeth cut in the tick ([`EngagedArc`]).
+    pub arc: EngagedArc,
+}
+
+/// The widest arc of immersion angles over which a tooth cut, and the deepest
+/// axial engagement there: what makes a line a lobe case (its radial immersion
+/// and milling direction, `minimill.line_lobes`) without a second simulation.
+///
+/// # The angle
+/// Altintas' immersion angle `φ` of a tooth (Manufacturing Automation, §2.2),
+/// in the frame of the *commanded* feed `u` (the program's cut, not the tool's
+/// vibration): for M3, measured clockwise from the feed's left normal `v`, so a
+/// tooth whose radial direction is `n` has `cos φ = n·v` and `sin φ = n·u`; M4
+/// turns the other way, and its `φ` is measured from `−v` (the mirror image).
+/// A tooth only cuts where its chip `h ≈ f_z sin φ` is positive, so `φ ∈ [0, π]`
+/// and `cos φ` falls monotonically over it: the arc's entry `φ_st` is the
+/// largest `cos φ` of a cutting tooth, its exit `φ_ex` the smallest. Up milling
+/// enters at `φ_st = 0` and leaves at `φ_ex = arccos(1 − 2a/D)`, down milling
+/// enters at `π − arccos(1 − 2a/D)` and leaves at `π`, a slot spans `[0, π]`.
+///
+/// # Why the extremes, not a mean
+/// A chattering tool leaves the cut for part of each vibration, mostly where the
+/// chip is thin, so a mean over the cutting teeth (or of their force) is biased
+/// toward the thick-chip side (a chattering slot's mean force read as 73 % down
+/// milling, session 30). The extremes are not: every angle of the arc is cut
+/// on some revolution. What they include is the line's widest moment (a corner
+/// at its start, the vibration's reach into the wall, ≈ amplitude/R in
+/// `cos φ`), which errs on the side of the larger immersion, the less stable
+/// lobe case.
+///
+/// # Resolution
+/// The teeth are evaluated at the sub-steps, `Δθ` of spindle angle apart, and at
+/// the split mini-steps that locate each tooth's entry and exit in a flexible
+/// tool (`EVENT_SPLIT` per sub-step, `Δθ/4`; a tooth's entry and exit are where
+/// the set of cutting teeth changes, so the arc's ends are always split there). A
+/// tooth's last cutting sample lies up to one step `s` (`Δθ` or `Δθ/4`) inside the
+/// arc's true end, uniformly where the speed puts the samples at other angles each
+/// turn, and at the same angles every turn where it does not (a rigid tool at
+/// S10000 on a 5 kHz servo with 3 sub-steps a tick: 4° steps). So the angles are
+/// reported half a step outward, `φ_st − s/2` and `φ_ex + s/2` (within `[0, π]`):
+/// within `s/2` of the true end either way. The largest step of the ticks is kept.
+///
+/// # Storage
+/// Kept as `1 + max cos φ` and `1 − min cos φ`, both in `[0, 2]` and both
+/// maxima, so the empty arc is all zeros (`Default`) and merging is three `max`.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EngagedArc {
+    /// `1 + cos φ_st` (0: no tooth cut).
+    pub entry_reach: f64,
+    /// `1 − cos φ_ex`.
+    pub exit_reach: f64,
+    /// Deepest axial engagement `b` of a cutting tooth, m (0: none).
+    pub depth_m: f64,
+    /// Largest angle step `s` between the samples of the arc's ends, rad (see
+    /// "Resolution"; set per tick by the cutting process).
+    pub step_rad: f64,
+}
+
+impl EngagedArc {
+    /// A cutting tooth at `cos φ`, engaged over `b` (m).
+    #[inline(always)]
+    pub fn add_tooth(&mut self, cos_phi: f64, b: f64) {
+        self.entry_reach = self.entry_reach.max(1.0 + cos_phi);
+        self.exit_reach = self.exit_reach.max(1.0 - cos_phi);
+        self.depth_m = self.depth_m.max(b);
+    }
+
+    /// The union of two arcs (the widest of both).
+    #[inline(always)]
+    pub fn merge(&mut self, o: &EngagedArc) {
+        self.entry_reach = self.entry_reach.max(o.entry_reach);
+        self.exit_reach = self.exit_reach.max(o.exit_reach);
+        self.depth_m = self.depth_m.max(o.depth_m);
+        self.step_rad = self.step_rad.max(o.step_rad);
+    }
+
+    /// Whether a tooth cut.
+    pub fn is_empty(&self) -> bool {
+        self.depth_m <= 0.0
+    }
+
+    /// Entry angle `φ_st`, rad in `[0, π]`, half a step before the first cutting
+    /// sample ("Resolution"; 0 for an empty arc).
+    pub fn entry_angle_rad(&self) -> f64 {
+        if self.is_empty() {
+            0.0
+        } else {
+            ((self.entry_reach - 1.0).clamp(-1.0, 1.0).acos() - 0.5 * self.step_rad).max(0.0)
+        }
+    }
+
+    /// Exit angle `φ_ex`, rad in `[0, π]`, half a step past the last cutting sample
+    /// ("Resolution"; 0 for an empty arc).
+    pub fn exit_angle_rad(&self) -> f64 {
+        if self.is_empty() {
+            0.0
+        } else {
+            ((1.0 - self.exit_reach).clamp(-1.0, 1.0).acos() + 0.5 * self.step_rad)
+                .min(std::f64::consts::PI)
+        }
+    }
 }
 
 impl TickFigures {
@@ -229,6 +334,7 @@ impl LineTable {
         if s.min_rpm == 0.0 || f.rpm < s.min_rpm {
             s.min_rpm = f.rpm;
         }
+        s.arc.merge(&f.arc);
         if f.drilling {
             s.drilling_time_s += ts;
             s.thrust_impulse_ns += f.thrust_n * ts;
@@ -277,6 +383,44 @@ mod tests {
         }
     }
 
+    /// An up-milling arc `[0, φ_ex]` (a/D 0.25: `φ_ex = arccos(0.5) = 60°`) sampled by
+    /// teeth every `step` from an offset, over two ticks: the reported ends lie within
+    /// half a step of the closed form's, and the empty arc reads 0.
+    #[test]
+    fn an_arc_sampled_every_step_reads_its_ends_within_half_a_step() {
+        use std::f64::consts::PI;
+        let phi_ex = (1.0f64 - 2.0 * 0.25).acos();
+        assert!((phi_ex - PI / 3.0).abs() < 1e-15);
+        for (step, offset) in [(4f64.to_radians(), 0.3), (0.75f64.to_radians(), 0.9)] {
+            let mut line = EngagedArc::default();
+            assert!(line.is_empty());
+            assert_eq!((line.entry_angle_rad(), line.exit_angle_rad()), (0.0, 0.0));
+            for tick in 0..2 {
+                let mut arc = EngagedArc::default();
+                let mut phi = (offset + tick as f64 * 0.37) * step;
+                while phi <= phi_ex {
+                    arc.add_tooth(phi.cos(), 1e-3);
+                    phi += step;
+                }
+                arc.step_rad = step;
+                line.merge(&arc);
+            }
+            assert!(line.entry_angle_rad() <= 0.5 * step, "{step}");
+            assert!(
+                (line.exit_angle_rad() - phi_ex).abs() <= 0.5 * step,
+                "{step}"
+            );
+            assert_eq!(line.depth_m, 1e-3);
+        }
+        // A slot's ends clamp to [0, π].
+        let mut slot = EngagedArc::default();
+        slot.add_tooth(1.0, 2e-3);
+        slot.add_tooth(-1.0, 1e-3);
+        slot.step_rad = 0.1;
+        assert_eq!((slot.entry_angle_rad(), slot.exit_angle_rad()), (0.0, PI));
+        assert_eq!(slot.depth_m, 2e-3);
+    }
+
     #[test]
     fn centred_windows_decide_and_spanning_ones_fill_in() {
         let mut t = LineTable::default();
@@ -312,6 +456,7 @@ mod tests {
             drilling: true,
             thrust_n: 50.0,
             rpm: 9000.0,
+            arc: EngagedArc::default(),
         };
         for _ in 0..10 {
             t.add(7, 2e-4, &f);

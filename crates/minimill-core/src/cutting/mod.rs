@@ -82,7 +82,7 @@ use crate::params::{ComplianceModel, ComplianceParams};
 use engagement::Engagement;
 use force::{cutting_speed, process_damping_force, tangential_force, tooth_force, Material};
 use free::FreeModes;
-use lines::{LineTable, TickFigures};
+use lines::{EngagedArc, LineTable, TickFigures};
 use mode::ToolMode;
 use monitor::{ChatterReport, Monitor, MonitorParams};
 use monitor_feed::{FeedCell, MonitorFeed};
@@ -1044,6 +1044,11 @@ impl CuttingProcess {
         } else {
             [0.0, 0.0]
         };
+        // The immersion angle's `φ = 0` ([`EngagedArc`]): the commanded feed's left
+        // normal for M3 (`sense` −1), its right for M4. Without a feed in XY (a
+        // plunge, a dwell) there is no such angle, and the tick's teeth join no arc.
+        let frame = [-sense * normal[0], -sense * normal[1]];
+        let has_frame = normal != [0.0, 0.0];
         // When every stencil reaches past the tick's sub-steps, the samples they
         // read are all in the line already: read them for the whole tick at once,
         // in one pass along the line (off the sub-steps' path; the teeth read them
@@ -1093,7 +1098,7 @@ impl CuttingProcess {
         };
         let (mut f0, mut cut0, mut m0, mut mask0) = if near_teeth {
             let v0 = self.deflection_velocity();
-            let e = self.teeth(&p, dir.dir, &old0, sense, pd, v0, advance);
+            let e = self.teeth(&p, dir.dir, &old0, sense, pd, v0, advance, frame);
             (e.f, e.cut, e.torque, e.mask)
         } else {
             ([0.0; 3], false, 0.0, 0)
@@ -1259,11 +1264,14 @@ impl CuttingProcess {
                 [[0.0; 2]; REGEN_PERIODS]
             };
             let (mut f1, cut1, mut m1, mask1) = if near_teeth {
-                let e = self.teeth(&p1, dir.dir, &old1, sense, pd, vp, advance);
+                let e = self.teeth(&p1, dir.dir, &old1, sense, pd, vp, advance, frame);
                 if e.cut {
                     fig.max_chip_m = fig.max_chip_m.max(e.h_max);
                     fig.chip_sum_m += e.h_sum;
                     fig.chip_count += e.n_cut as u64;
+                    if has_frame {
+                        fig.arc.merge(&e.arc);
+                    }
                 }
                 (e.f, e.cut, e.torque, e.mask)
             } else {
@@ -1286,9 +1294,13 @@ impl CuttingProcess {
                     sense,
                     pd,
                     advance,
+                    frame,
                     old: &old1,
                 };
-                let (fe, me, f_mean, m_mean) = self.split(&step, f0, m0);
+                let (fe, me, f_mean, m_mean, arc) = self.split(&step, f0, m0);
+                if has_frame {
+                    fig.arc.merge(&arc);
+                }
                 (f1, m1) = (fe, me);
                 m_sum += m_mean;
                 for i in 0..3 {
@@ -1417,6 +1429,16 @@ impl CuttingProcess {
             fig.power_w = fig.torque_nm * rpm.abs() * 2.0 * PI / 60.0;
             fig.rpm = rpm.abs();
         }
+        if !fig.arc.is_empty() {
+            // The arc's ends are sampled every sub-step, and every mini-step where a
+            // flexible tool's split locates them ([`EngagedArc`], "Resolution").
+            let step = if flexible {
+                dtheta / EVENT_SPLIT as f64
+            } else {
+                dtheta
+            };
+            fig.arc.step_rad = step.abs();
+        }
         self.torque_nm = fig.torque_nm;
         self.lines.add(line, self.ts, &fig);
         self.force
@@ -1434,14 +1456,16 @@ impl CuttingProcess {
     /// back (until the line reaches that far back, in a job's first tooth periods, at
     /// the sub-step end's lag, as [`CuttingProcess::teeth`] without a stencil): the last
     /// mini-step's are the sub-step end's (`step.old`), the others' stencils are kept
-    /// ([`Stencils`]). The chip statistics stay the sub-step end's.
+    /// ([`Stencils`]). The chip statistics stay the sub-step end's; the engagement
+    /// arc is every mini-step's (they locate the teeth's entries and exits, the arc's
+    /// ends: [`EngagedArc`]).
     ///
     /// Out of the tick's loop, so not compiled with it for AVX2 (the job's tick loop,
     /// `examples/cut_ticks`): it is compiled for AVX2 itself where the CPU has it (the
     /// same operations on the same numbers, no FMA: the same bits; its floors, the
     /// probes' conversions in one instruction each).
     #[inline(never)]
-    fn split(&mut self, step: &Substep, f0: [f64; 3], m0: f64) -> ([f64; 3], f64, [f64; 3], f64) {
+    fn split(&mut self, step: &Substep, f0: [f64; 3], m0: f64) -> SplitOut {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2, checked just above.
@@ -1453,23 +1477,13 @@ impl CuttingProcess {
     /// [`CuttingProcess::split`] compiled for AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn split_avx2(
-        &mut self,
-        step: &Substep,
-        f0: [f64; 3],
-        m0: f64,
-    ) -> ([f64; 3], f64, [f64; 3], f64) {
+    unsafe fn split_avx2(&mut self, step: &Substep, f0: [f64; 3], m0: f64) -> SplitOut {
         self.split_in(step, f0, m0)
     }
 
     /// [`CuttingProcess::split`]'s body.
     #[inline(always)]
-    fn split_in(
-        &mut self,
-        step: &Substep,
-        f0: [f64; 3],
-        m0: f64,
-    ) -> ([f64; 3], f64, [f64; 3], f64) {
+    fn split_in(&mut self, step: &Substep, f0: [f64; 3], m0: f64) -> SplitOut {
         let n = EVENT_SPLIT;
         let h = 1.0 / n as f64;
         let mut z = [nalgebra::Vector2::zeros(); 3];
@@ -1480,6 +1494,7 @@ impl CuttingProcess {
         }
         let (mut f, mut torque) = (f0, m0);
         let (mut f_mean, mut m_mean) = ([0.0; 3], 0.0);
+        let mut arc = EngagedArc::default();
         for i in 1..=n {
             let tau = step.tau + i as f64 * h * self.delta;
             let (mut q, mut v) = ([0.0; 3], [0.0; 2]);
@@ -1518,7 +1533,17 @@ impl CuttingProcess {
                 }
                 old
             };
-            let e = self.teeth(&p, (c, s), &old, step.sense, step.pd, v, step.advance);
+            let e = self.teeth(
+                &p,
+                (c, s),
+                &old,
+                step.sense,
+                step.pd,
+                v,
+                step.advance,
+                step.frame,
+            );
+            arc.merge(&e.arc);
             for a in 0..3 {
                 if let Some(m) = &self.fine[a] {
                     z[a] = m.advance(&z[a], f[a], e.f[a]);
@@ -1533,7 +1558,7 @@ impl CuttingProcess {
                 m.z = zi;
             }
         }
-        (f, torque, f_mean, m_mean)
+        (f, torque, f_mean, m_mean, arc)
     }
 
     /// The fault `tool_overload`: the lateral force `f` (N) at `t` on `line`
@@ -1720,6 +1745,7 @@ impl CuttingProcess {
             0.0,
             [0.0; 2],
             None,
+            [0.0; 2],
         )
     }
 
@@ -1760,6 +1786,8 @@ impl CuttingProcess {
     /// one to `REGEN_PERIODS` tooth periods ago at `old` ([`CuttingProcess::delays`]).
     /// `pd = C/V_c` and `vel` (the tool mode's velocity in X, Y) add each cutting
     /// tooth's process damping ([`process_damping_force`]; `pd = 0`: none).
+    /// `frame` is the direction `φ = 0` of the immersion angle ([`EngagedArc`]):
+    /// each counted tooth's `cos φ = n·frame` joins the returned arc.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn teeth(
@@ -1771,6 +1799,7 @@ impl CuttingProcess {
         pd: f64,
         vel: [f64; 2],
         advance: Option<[f64; 2]>,
+        frame: [f64; 2],
     ) -> Teeth {
         let dj: [[f64; 2]; REGEN_PERIODS] =
             std::array::from_fn(|j| [p[0] - old[j][0], p[1] - old[j][1]]);
@@ -1809,6 +1838,7 @@ impl CuttingProcess {
                         e.h_max = e.h_max.max(h);
                         e.h_sum += h;
                         e.n_cut += 1;
+                        e.arc.add_tooth(c * frame[0] + s * frame[1], b);
                     }
                     e.cut = true;
                     e.mask |= 1u64 << j;
@@ -2084,6 +2114,11 @@ impl SampleGroup {
 /// position (m) and velocity (m/s) at the tick's start, the sub-step's start `tau`
 /// (s into the tick), the spindle's turn per sub-step, the tooth period in
 /// sub-steps, the sense of rotation, process damping's `C/V_c` and the held advance.
+/// What [`CuttingProcess::split`] returns: the force and torque at the sub-step's
+/// end, its share of the tick's mean force and torque, and the arc its mini-steps'
+/// teeth cut.
+type SplitOut = ([f64; 3], f64, [f64; 3], f64, EngagedArc);
+
 struct Substep<'a> {
     sled: &'a [f64; 3],
     sled_vel: &'a [f64; 3],
@@ -2093,6 +2128,8 @@ struct Substep<'a> {
     sense: f64,
     pd: f64,
     advance: Option<[f64; 2]>,
+    /// The immersion angle's `φ = 0` ([`EngagedArc`]).
+    frame: [f64; 2],
     /// The delays at the sub-step's end ([`CuttingProcess::delays_at`]).
     old: &'a [[f64; 2]; REGEN_PERIODS],
 }
@@ -2167,6 +2204,9 @@ struct Teeth {
     /// Which teeth feel a force (bit `j` for tooth `j`): a change from one
     /// sub-step end to the next is a tooth entering or leaving the cut.
     mask: u64,
+    /// The arc of the teeth counted in `n_cut`, in the `frame` given to
+    /// [`CuttingProcess::teeth`].
+    arc: EngagedArc,
 }
 
 /// `θ` in `[0, 2π)`: `θ.rem_euclid(2π)` to the bit, without the `fmod` call for

@@ -296,6 +296,118 @@ def _never_started(report: dict[str, Any]) -> None:
                              "put S<rpm> M3 at the program's start")
 
 
+#: Moves this far apart (mm) or this far from collinear (1 − |cos|) are one straight path.
+_SAME_POINT_MM = 1e-6
+_COLLINEAR = 1e-9
+
+
+def _retraces_own_hole(program: Program, index: int) -> float | None:
+    """For a straight move at a stopped spindle, the depth of the hole it backs out of (mm):
+    the length of the straight path, fed or traversed at a turning spindle just before it,
+    that it retraces over its whole length (G86's rapid out of its bore; ``G1 Z-5`` ``M5``
+    ``G0 Z5``). ``None`` when it does not (it leaves that path, goes past where the turning
+    tool came in, or more moves follow at the stopped spindle, which might reach new stock).
+    """
+    moves = program.moves
+    out = moves[index]
+    if out.kind not in ("rapid", "feed") or out.spindle_rpm != 0.0:
+        return None
+    if _stopped_run_continues(moves, index):
+        return None
+    d_out = np.subtract(out.end, out.start)
+    length = float(np.linalg.norm(d_out))
+    if length == 0.0:
+        return None
+    back = -d_out / length
+    covered, depth, at = 0.0, None, np.asarray(out.start)
+    for m in reversed(moves[:index]):
+        if m.kind == "dwell":
+            continue
+        d_in = np.subtract(m.end, m.start)
+        n = float(np.linalg.norm(d_in))
+        if (m.kind not in ("rapid", "feed") or m.spindle_rpm == 0.0 or n == 0.0
+                or np.abs(np.subtract(m.end, at)).max() > _SAME_POINT_MM
+                or float(d_in @ back) / n < 1.0 - _COLLINEAR):
+            break
+        if depth is None:
+            if m.kind != "feed":
+                return None  # the hole is what the tool fed down
+            depth = n
+        covered += n
+        at = np.asarray(m.start)
+        if covered >= length - _SAME_POINT_MM:
+            return depth
+    return None
+
+
+def _stopped_run_continues(moves: list[Any], index: int) -> bool:
+    """Whether a move other than a dwell follows ``moves[index]`` before the spindle turns."""
+    for m in moves[index + 1:]:
+        if m.spindle_rpm != 0.0:
+            return False
+        if m.kind != "dwell":
+            return True
+    return False
+
+
+def _spring_back_in_own_hole(report: dict[str, Any], program: Program, motion: Any,
+                             signals: dict[str, np.ndarray]) -> None:
+    """Read the ``spindle_off_in_cut`` faults of a tool backing out of its own hole as the
+    spring-back they are, a note rather than a crash.
+
+    The simulation stops the spindle at once. Where it stops at the bottom of a hole with
+    no dwell (G86 P0, or ``M5`` right after the plunge), the tool is still pushing on the
+    floor with the drilling thrust, which vanishes with the spindle; the Z drive, holding
+    against it, springs the tool into the floor (12.6 µm for the Ø6 mm tool at S3000 F100 on
+    the default machine, 125 N of thrust) and the core sees a stopped tool remove stock. A real spindle coasts down for a second or
+    more while the tool lifts off, and a stopped one would only press the floor. The fault
+    is read so only when the stopped move retraces the straight path the turning tool came
+    in by and nothing else moves before the spindle turns again, so the only new stock it
+    could meet is the floor under it: a stopped tool moved anywhere else (a G0 into the
+    stock, a retract sideways or past the hole's top) keeps the fault.
+    """
+    rate = 1.0 / float(motion.limits.servo_rate_hz)
+    t, actual = signals["t"], signals["actual"]
+    kept: list[dict[str, Any]] = []
+    for f in report["faults"]:
+        index = None
+        if f["kind"] == "spindle_off_in_cut" and f.get("time_s") is not None:
+            k = min(max(0, round(f["time_s"] / rate)), motion.n_samples - 1)
+            index = int(motion.sample(k, k + 1).move_index[0])
+        depth = None if index is None else _retraces_own_hole(program, index)
+        if depth is None:
+            kept.append(f)
+            continue
+        assert index is not None
+        bottom, out = program.moves[index].start, program.moves[index]
+        down = -np.subtract(out.end, out.start) / np.linalg.norm(np.subtract(out.end, out.start))
+        # How far past the hole's bottom the recorded tool went while it backed out.
+        seg = np.flatnonzero(np.asarray(motion.geometry.move_index) == index)
+        t_end = np.asarray(motion.profiles.t_end, dtype=np.float64)
+        seen = (t >= (t_end[seg[0] - 1] if seg[0] > 0 else 0.0)) & (t <= t_end[seg[-1]])
+        past = ((actual[seen] * 1e3 - np.asarray(bottom)) @ down).max(initial=0.0) * 1e3
+        report.setdefault("notes", []).append(
+            f"line {f['line']}: the spindle stopped at the bottom of a {depth:g} mm feed with no "
+            "dwell, the tool still pushing on the floor, and the Z drive sprang it "
+            f"{past:.1f} µm into the floor as the thrust let go (t = {f['time_s']:.4f} s): "
+            "the simulation stops a spindle at once, where a real one coasts down while the tool "
+            "lifts off, and the tool backed out of its own hole, so this is not a "
+            "spindle_off_in_cut crash; a short dwell at the bottom (G86 P0.05 was enough for the "
+            "Ø6 mm tool at S3000 F100 on the default machine) lets the tool cut the floor clean "
+            "before the spindle stops")
+    if len(kept) == len(report["faults"]):
+        return
+    report["faults"] = kept
+    cut = report.get("cutting") or {}
+    if cut.get("removed_stopped_mm3") and not any(
+            f["kind"] == "spindle_off_in_cut" for f in kept):
+        # That volume is the floor the spring-back took, not a crash's path.
+        cut["removed_stopped_mm3"] = 0.0
+    from minimill.verdict import verdict_of
+
+    report["verdict"] = verdict_of(report["faults"], report["warnings"])
+
+
 def _unbook_the_wait(raw: dict[str, Any], last_line: int | None, rate_hz: float) -> None:
     """Take the settle timeout's idle tail off the last line's time in the per-line table.
 
@@ -489,6 +601,8 @@ def run_job(
     report = build_report(raw, motion, program, machine, lines, hunting=hunting)
     if rpm_range is None:
         _never_started(report)
+    else:
+        _spring_back_in_own_hole(report, program, motion, signals)
     _placement_keys(report, program, machine)
     more = workpiece.stock_warnings(program, machine) + cutters.warnings(program, machine)
     if report["stable"] is False:

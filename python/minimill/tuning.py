@@ -66,12 +66,6 @@ GAINS = {"pid": ("kp", "ki", "kd", "derivative_filter_hz"), "cascade": ("kp_pos"
 #: Lower bounds of the search (the logarithm needs > 0).
 _FLOOR = {"kp": 1.0, "ki": 1e-3, "kd": 1e-3, "derivative_filter_hz": 1.0,
           "kp_pos": 1e-3, "kv": 1e-3, "kiv": 1e-3}
-#: The current counts as limited from this fraction of ``current_limit_a`` (the cascade's
-#: current follows its clamped reference within the current loop's lag; the PID's amplifier
-#: lands it on the limit).
-_CURRENT_LIMITED = 0.98
-
-
 def count_kick(controller: dict[str, Any], count_m: float, rate_hz: float) -> tuple[float, float]:
     """The command one encoder count (``count_m`` of travel) of error kicks at once: the
     voltage, and for the cascade the current reference (NaN for the PID). PID:
@@ -332,12 +326,8 @@ class Bench:
         moving = np.arange(len(pos)) >= self.settle
         if not np.all(np.isfinite(fe)):
             fe = np.nan_to_num(fe, nan=1.0, posinf=1.0, neginf=-1.0)
-        saturated = bool(np.any(r["saturated"][moving]))
+        saturated = drive_saturated(r, moving)
         volts, amps = count_kick(k, count, self.rate)
-        # Either law's drive limits its current (the cascade its reference, the PID's
-        # amplifier its bridge): a candidate held at the limit saturates as at the supply.
-        limit = k["current_limit_a"]
-        saturated = saturated or bool(np.any(np.abs(r["current"][moving]) >= _CURRENT_LIMITED * limit))
         return Evaluation(
             gains=dict(gains), phase_margin_deg=float(pm), gain_margin_db=float(gm), stable=stable,
             overshoot_pct=float(overshoot), max_following_error_m=float(np.max(np.abs(fe))),
@@ -361,6 +351,17 @@ class Bench:
         _, noise, limit = e.noise(t)
         pen += 400.0 * max(0.0, noise - limit) / limit  # 200 per volt over the PID's 2 V
         return e.max_following_error_m * 1e6 + pen
+
+
+def drive_saturated(run: Any, ticks: np.ndarray) -> bool:
+    """Whether the drive held the law back on any of ``ticks`` of a ``_core.closed_loop``
+    run: the command past the supply (``saturated``) or cut by the current limit
+    (``current_limited``: the cascade's clamped current reference, the PID's amplifier
+    window that keeps the next tick's current within ``current_limit_a``). The core's flags
+    of each tick, not the current's closeness to the limit: a current at 99 % of it that the
+    limit never touched is a loop still acting linearly, and a candidate held at the limit
+    is one whether or not the lagging current has reached it yet."""
+    return bool(np.any(run["saturated"][ticks]) or np.any(run["current_limited"][ticks]))
 
 
 def _reference_move(machine: Machine, axis: str, move_mm: float, feed: float

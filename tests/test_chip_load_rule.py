@@ -87,3 +87,52 @@ def test_the_per_line_warning_holds_a_10_mm_tool_to_127_um(tmp_path: Path) -> No
         assert bool(chip) == warned, report["warnings"]
         if warned:
             assert f"recommended {REF_AL_M * 10 / 6 * 1e3:.4g} mm/tooth" in chip[0], chip[0]
+
+
+def test_a_file_setting_the_materials_own_value_keeps_it(tmp_path: Path) -> None:
+    """Which chip load follows is what the machine's sources set, not its value: a file
+    that writes the default's 76 µm on its Ø6 mm tool, exactly the aluminium reference, keeps
+    76 µm on a Ø10 mm tool and in titanium (it once became 127 and 24 µm: read as unset);
+    the same file without the key follows, to 76 × 10/6 µm and ISCAR's 24 µm."""
+    own = tmp_path / "own.yaml"
+    own.write_text(f"extends: default\ntool: {{chip_load_max_m: {REF_AL_M!r}}}\n")
+    unset = tmp_path / "unset.yaml"
+    unset.write_text("extends: default\ntool: {teeth: 2}\n")
+    for path, d10, ti in ((own, REF_AL_M, REF_AL_M),
+                          (unset, REF_AL_M * 10.0 / 6.0, REF_TI_M)):
+        m = Machine.from_yaml(path)
+        assert m.section("tool")["chip_load_max_m"] == pytest.approx(REF_AL_M, rel=1e-12)
+        assert m.with_values({"tool.diameter_m": 0.010}).section("tool")[
+            "chip_load_max_m"] == pytest.approx(d10, rel=1e-12), path.name
+        assert m.with_material("ti6al4v").section("tool")["chip_load_max_m"] == pytest.approx(
+            ti, rel=1e-12), path.name
+        # a file extending it inherits what it set (a Ø10 mm tool of its own)
+        child = tmp_path / f"child_{path.name}"
+        child.write_text(f"extends: {path.name}\ntool: {{diameter_m: 0.010}}\n")
+        assert Machine.from_yaml(child).section("tool")["chip_load_max_m"] == pytest.approx(
+            d10, rel=1e-12), child.name
+    # set by key path (a sweep's or the API's change) to the same number: it stands too
+    keyed = Machine.default().with_values({"tool.chip_load_max_m": REF_AL_M})
+    assert keyed.with_material("ti6al4v").section("tool")["chip_load_max_m"] == REF_AL_M
+    assert keyed.with_values({"tool.diameter_m": 0.010}).section("tool")[
+        "chip_load_max_m"] == REF_AL_M
+
+
+def test_the_written_machine_keeps_what_was_set_and_what_follows(tmp_path: Path) -> None:
+    """``to_yaml`` (a run folder's machine.yaml, ``config --default``) writes a chip load no
+    source set as a comment: read back, the whole file follows its tool and material as the
+    machine did (127 µm on Ø10 mm); one that was set is written as a value and stands."""
+    import yaml
+
+    d = Machine.default()
+    text = d.to_yaml()
+    (line,) = [ln for ln in text.splitlines() if "chip_load_max_m:" in ln]
+    assert line.lstrip().startswith("# chip_load_max_m:") and "not set" in line
+    back = Machine.from_dict(yaml.safe_load(text))
+    assert back == d
+    assert back.with_values({"tool.diameter_m": 0.010}).section("tool")[
+        "chip_load_max_m"] == pytest.approx(REF_AL_M * 10.0 / 6.0, rel=1e-12)
+    kept = Machine.from_dict(yaml.safe_load(
+        d.with_values({"tool.chip_load_max_m": REF_AL_M}).to_yaml()))
+    assert kept.with_values({"tool.diameter_m": 0.010}).section("tool")[
+        "chip_load_max_m"] == REF_AL_M

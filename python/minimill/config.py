@@ -22,7 +22,7 @@ import dataclasses
 import functools
 import math
 import os
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -1107,9 +1107,11 @@ def material_chip_load_max_m(cfg: Mapping[str, Any]) -> float:
 
 def _tool_follows_material(cfg: Mapping[str, Any]) -> bool:
     """Whether configuration ``cfg``'s ``tool.chip_load_max_m`` is a material's on its tool
-    (a preset's reference ∝ D: what :func:`material_chip_load_max_m` gives it), not a value
-    a machine file set itself. (A file that sets exactly its material's value is read as
-    following it: the two are the same number on that tool.)"""
+    (a preset's reference ∝ D: what :func:`material_chip_load_max_m` gives it), read from
+    its value: only for a bare configuration, whose sources are not known (``Machine(cfg)``
+    of a ``to_dict()``, as a sweep's workers get it). A machine read from its files or
+    changed by key path knows which keys were set (:data:`CHIP_LOAD`); a file that sets
+    exactly its material's value is indistinguishable from one that left it unset here."""
     tool = cfg["tool"]
     now = float(tool["chip_load_max_m"])
     return any(math.isclose(now, _material_chip_load(tool, p), rel_tol=1e-9)
@@ -1127,13 +1129,13 @@ def _speed_follows_material(tool: Mapping[str, Any]) -> bool:
 
 
 def preset_changes(preset: MaterialPreset, cfg: Mapping[str, Any]) -> dict[str, float]:
-    """The values that make configuration ``cfg`` cut ``preset``: all of ``preset.values``,
-    and ``tool.chip_load_max_m`` where the tool keeps a material's range (aluminium feeds
-    must not pass unwarned in titanium; a range the machine set itself stays), and
-    ``tool.cutting_speed_max_m_per_s`` likewise (aluminium speeds burn a tool in titanium)."""
+    """The values that make configuration ``cfg`` cut ``preset``: all of ``preset.values``
+    and ``tool.cutting_speed_max_m_per_s`` where the tool keeps a material's (aluminium
+    speeds burn a tool in titanium; a speed the machine set itself stays). The tool's chip
+    load is not among them: :meth:`Machine.with_values` derives it from the new material
+    wherever the machine's sources do not set it (aluminium feeds must not pass unwarned in
+    titanium; a range the machine set itself stays)."""
     out = dict(preset.values)
-    if _tool_follows_material(cfg):
-        out["tool.chip_load_max_m"] = _material_chip_load(cfg["tool"], preset)
     if _speed_follows_material(cfg["tool"]):
         out["tool.cutting_speed_max_m_per_s"] = preset.cutting_speed_max_m_per_s
     return out
@@ -1157,19 +1159,41 @@ def preset_notes(preset: MaterialPreset | None, cfg: Mapping[str, Any]) -> dict[
     return notes
 
 
-def _chip_load_by_material(out: dict[str, Any], given: Mapping[str, Any],
-                           base: Mapping[str, Any] | None) -> None:
+def _chip_load_by_material(out: dict[str, Any], sets_it: bool, base: Mapping[str, Any] | None,
+                           base_given: frozenset[str] | None) -> None:
     """``tool.chip_load_max_m`` by the one rule: where the file does not set it itself, its
     material's reference ∝ D (:func:`material_chip_load_max_m`: a Ø10 mm tool in the default
     7075 gets 76 × 10/6 = 127 µm, as ``--material al7075-t6`` gives it); a value the file
-    sets stands, and so does one a base machine (``extends:``) set for its own tool (a base
-    value that is its material's on its tool follows this file's tool and material)."""
-    own = given.get("tool")
-    if isinstance(own, Mapping) and "chip_load_max_m" in own:
+    sets (``sets_it``) stands, whatever it is, and so does one a base machine (``extends:``)
+    or its own bases set; one none of them set follows this file's tool and material.
+    ``base_given``: the keys the base's sources set (``None``: not known, read from the
+    base's value, :func:`_tool_follows_material`)."""
+    if sets_it:
         return
-    if base is not None and not _tool_follows_material(base):
+    if base is not None and (CHIP_LOAD in base_given if base_given is not None
+                             else not _tool_follows_material(base)):
         return
     out["tool"]["chip_load_max_m"] = material_chip_load_max_m(out)
+
+
+#: The key path of the tool's largest chip load, the one key that follows others (the tool's
+#: diameter and the material) wherever no source of the machine sets it.
+CHIP_LOAD = "tool.chip_load_max_m"
+
+
+def given_paths(given: Any, prefix: str = "") -> frozenset[str]:
+    """The key paths a machine mapping (a file's, or ``with_values``' changes as
+    ``{path: value}``) sets itself: ``tool.chip_load_max_m`` for ``tool: {chip_load_max_m:
+    ..}``; the leaves of nested sections, the sections' own names for anything else."""
+    if not isinstance(given, Mapping):
+        return frozenset()
+    out: set[str] = set()
+    for key, value in given.items():
+        path = f"{prefix}{key}"
+        out.add(path)
+        if isinstance(value, Mapping):
+            out |= given_paths(value, f"{path}.")
+    return frozenset(out)
 
 
 def _apply_preset_extras(out: dict[str, Any], given: Mapping[str, Any],
@@ -1461,8 +1485,11 @@ def _every_axis(axes_given: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def validate(given: Mapping[str, Any], base: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Validate a configuration mapping; with ``base``, missing keys come from it.
+def validate(given: Mapping[str, Any], base: dict[str, Any] | None = None,
+             base_given: frozenset[str] | None = None) -> dict[str, Any]:
+    """Validate a configuration mapping; with ``base``, missing keys come from it
+    (``base_given``: the key paths the base's own sources set, ``Machine``'s record; None
+    when not known).
 
     Returns a new, complete, normalised configuration dict.
     """
@@ -1473,10 +1500,10 @@ def validate(given: Mapping[str, Any], base: dict[str, Any] | None = None) -> di
         starred = _starred_keys(given["axes"])
         given = {**given, "axes": _every_axis(given["axes"])}
         try:
-            return _validate(given, base)
+            return _validate(given, base, base_given)
         except ConfigError as e:
             raise _as_starred(e, starred) from None
-    return _validate(given, base)
+    return _validate(given, base, base_given)
 
 
 def _starred_keys(axes_given: Mapping[str, Any]) -> set[str]:
@@ -1505,10 +1532,18 @@ def _as_starred(e: ConfigError, starred: set[str]) -> ConfigError:
     return ConfigError(star, e.message.replace(e.path, star), e.source)
 
 
-def _validate(given: Mapping[str, Any], base: dict[str, Any] | None) -> dict[str, Any]:
+def _validate(given: Mapping[str, Any], base: dict[str, Any] | None,
+              base_given: frozenset[str] | None = None) -> dict[str, Any]:
     """:func:`validate` once ``axes.*`` is spread over the axes."""
+    own_tool = given.get("tool")
+    sets_chip_load = isinstance(own_tool, Mapping) and "chip_load_max_m" in own_tool
     if base is None:
         given = _with_added_later(given)
+        if isinstance(own_tool, Mapping) and not sets_chip_load:
+            # A whole file may leave the chip load out (`to_yaml` does where it follows the
+            # material): the schema's value holds the place, the material's replaces it below.
+            given = {**given, "tool": {**own_tool, "chip_load_max_m":
+                                       _schema_material(CHIP_LOAD).default}}
     top = [*MACHINE_SCHEMA, "tools", "axes", "unchecked"]
     for key in given:
         if key not in top:
@@ -1530,7 +1565,7 @@ def _validate(given: Mapping[str, Any], base: dict[str, Any] | None) -> dict[str
             raise ConfigError(section, _WHOLE_FILE_HINT)
     if preset is not None:
         _apply_preset_extras(out, given, preset)
-    _chip_load_by_material(out, given, base)
+    _chip_load_by_material(out, sets_chip_load, base, base_given)
     out["tools"] = _merge_tools(given.get("tools"), base["tools"] if base else None)
     axes_given = given.get("axes")
     if axes_given is None:
@@ -1646,21 +1681,31 @@ def _fmt(v: Any) -> str:
 
 def _dump_section(lines: list[str], indent: str, values: dict[str, Any],
                   schema: dict[str, Param], prefix: str = "",
-                  notes: Mapping[str, str] | None = None) -> None:
+                  notes: Mapping[str, str] | None = None,
+                  derived: Collection[str] = ()) -> None:
     width = max(len(k) for k in schema) + 2
     for key, p in schema.items():
         unit = f"[{p.unit}] " if p.unit else ""
         doc = (notes or {}).get(f"{prefix}{key}", p.doc)
+        if f"{prefix}{key}" in derived:
+            # Left unset, it follows the others (the chip load: the material ∝ D); a value
+            # written here would be read as the file's own and stand.
+            lines.append(f"{indent}# {(key + ':').ljust(width)} {_fmt(values[key]):<12} # "
+                         f"{unit}(not set, so it follows the tool and material; a value given "
+                         f"here stands) {doc}")
+            continue
         lines.append(f"{indent}{(key + ':').ljust(width)} {_fmt(values[key]):<12} # {unit}{doc}")
 
 
 def dump_yaml(cfg: dict[str, Any], header: str | None = None,
-              notes: Mapping[str, str] | None = None) -> str:
+              notes: Mapping[str, str] | None = None, derived: Collection[str] = ()) -> str:
     """Commented YAML of a complete configuration (unit and reason on every value).
 
     ``notes``: key path → the comment to print instead of the schema's reason, for values
     that no longer come from it (``minimill tune``'s gains: the default's derivation beside
-    a tuned number would mislead whoever reads the file as documentation)."""
+    a tuned number would mislead whoever reads the file as documentation). ``derived``: key
+    paths written as comments (:data:`CHIP_LOAD` where no source set it: read back, it is
+    derived again)."""
     lines: list[str] = []
     if header:
         lines += [f"# {h}" if h else "#" for h in header.splitlines()]
@@ -1678,7 +1723,7 @@ def dump_yaml(cfg: dict[str, Any], header: str | None = None,
                          + ", ".join(MATERIAL_PRESETS) + ")")
         else:
             lines.append(f"{section}:")
-        _dump_section(lines, "  ", cfg[section], schema, f"{section}.", notes)
+        _dump_section(lines, "  ", cfg[section], schema, f"{section}.", notes, derived)
     tools = cfg.get("tools") or {}
     lines.append("tools:" if tools else "tools: {}  # tool table by number: "
                  "{1: {diameter_m: .., teeth: .., flute_length_m: ..}} (--tool-table replaces it)")
@@ -1731,19 +1776,33 @@ class Machine:
     Build one with :meth:`default`, :meth:`preset`, :meth:`from_yaml` or
     :meth:`from_dict`; read the values with :meth:`to_dict` /
     :meth:`axis_dict`; derive variants with :meth:`with_values`.
+
+    ``given``: the key paths its sources set themselves (the machine file, the files it
+    extends, the changes of :meth:`with_values`; a preset sets none it derives), so that
+    a value that follows others where it is not set (:data:`CHIP_LOAD`) is told from one
+    set to the same number. ``None`` for a bare configuration (``Machine(cfg)``), whose
+    sources are not known: the chip load is then read from its value.
     """
 
-    __slots__ = ("_cfg", "name")
+    __slots__ = ("_cfg", "_given", "name")
 
-    def __init__(self, cfg: dict[str, Any], name: str = "custom") -> None:
+    def __init__(self, cfg: dict[str, Any], name: str = "custom",
+                 given: frozenset[str] | None = None) -> None:
         self._cfg = cfg
         self.name = name
+        self._given = given
+
+    def _sets_chip_load(self) -> bool:
+        """Whether a source of this machine set ``tool.chip_load_max_m`` itself."""
+        if self._given is None:
+            return not _tool_follows_material(self._cfg)
+        return CHIP_LOAD in self._given
 
     # -- construction ------------------------------------------------------
     @classmethod
     def default(cls) -> Machine:
         """The machine a user gets: the seed's motors, a tuned controller."""
-        return cls(_defaults(), "default")
+        return cls(_defaults(), "default", frozenset())
 
     @classmethod
     def preset(cls, name: str) -> Machine:
@@ -1753,7 +1812,7 @@ class Machine:
         if name not in PRESETS:
             raise ConfigError("preset", f"unknown preset {name!r}" + _did_you_mean(name, list(PRESETS))
                               + f"; choose one of {', '.join(PRESETS)}")
-        return cls(PRESETS[name](), name)
+        return cls(PRESETS[name](), name, frozenset())
 
     @classmethod
     def from_dict(cls, given: Mapping[str, Any], source: str | None = None,
@@ -1764,6 +1823,7 @@ class Machine:
         try:
             data = dict(given) if isinstance(given, Mapping) else given
             base = None
+            base_given: frozenset[str] = frozenset()
             name = "custom"
             if isinstance(data, dict) and "extends" in data:
                 parent = data.pop("extends")
@@ -1771,13 +1831,14 @@ class Machine:
                     base_machine = cls._parent_file(parent, source, _chain)
                     stem = os.path.splitext(os.path.basename(parent))[0]
                     base, name = base_machine._cfg, f"{stem}+changes"
+                    base_given = base_machine._given or frozenset()
                 elif not isinstance(parent, str) or parent not in PRESETS:
                     raise ConfigError("extends", f"must be one of {', '.join(PRESETS)} or a "
                                       f"machine file (.yaml), got {parent!r}")
                 else:
                     base = PRESETS[parent]()
                     name = f"{parent}+changes"
-            return cls(validate(data, base), name)
+            return cls(validate(data, base, base_given), name, base_given | given_paths(data))
         except ConfigError as e:
             if source and not e.source:
                 raise ConfigError(e.path, e.message, source) from None
@@ -1834,22 +1895,26 @@ class Machine:
                 node[t[-1]] = value
         out = validate(cfg)
         # The chip load follows the tool and material it was derived from
-        # (_chip_load_by_material): a new diameter or material keeps it theirs, where the
-        # changes do not set it (``cfg`` is the whole machine: validate takes it as given).
-        if "tool.chip_load_max_m" not in changes and _tool_follows_material(self._cfg):
+        # (_chip_load_by_material): a new diameter or material keeps it theirs, where neither
+        # the changes nor the machine's sources set it (``cfg`` is the whole machine: validate
+        # takes it as given).
+        if CHIP_LOAD not in changes and not self._sets_chip_load():
             follows = material_chip_load_max_m(out)
             if not math.isclose(follows, out["tool"]["chip_load_max_m"], rel_tol=1e-12):
                 out["tool"]["chip_load_max_m"] = follows
                 out = validate(out)
-        return Machine(out, self.name + "+changes")
+        given = None if self._given is None else self._given | frozenset(changes)
+        if CHIP_LOAD in changes:
+            given = (given or frozenset()) | {CHIP_LOAD}
+        return Machine(out, self.name + "+changes", given)
 
     def with_material(self, name: str) -> Machine:
         """A copy cutting the work material ``name`` (:data:`MATERIAL_PRESETS`): every key of
         the preset (the milling coefficients and Kienzle's drilling pair) set, this machine's
         own drilling pair included (it is the material asked for that is cut), under this
         machine's name (``--material``, as ``--stock-from-program``, is the job's). The tool's
-        largest chip load becomes the material's where the tool keeps a material's, and stays
-        where the machine set its own (:func:`preset_changes`)."""
+        largest chip load becomes the material's where no source of the machine set it, and
+        stays where one did, even to the number a material gives (:meth:`with_values`)."""
         changed = self.with_values(preset_changes(material_preset(name), self._cfg))
         changed.name = self.name
         return changed
@@ -1880,7 +1945,8 @@ class Machine:
                 gains = {k: gains[k] for k in ("kvff", "kaff") if ad["controller"][k] != 0.0}
             for key, value in gains.items():
                 changes[f"axes.{a}.controller.{key}"] = value
-        return Machine(self.with_values(changes)._cfg, f"{self.name}+designed")
+        designed = self.with_values(changes)
+        return Machine(designed._cfg, f"{self.name}+designed", designed._given)
 
     # -- access ------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
@@ -1952,9 +2018,13 @@ class Machine:
 
     def to_yaml(self, notes: Mapping[str, str] | None = None) -> str:
         """Commented YAML that :meth:`from_yaml` reads back to an equal machine; ``notes``
-        (key path → comment) replace the schema's reasons where a value has another source."""
+        (key path → comment) replace the schema's reasons where a value has another source.
+        A chip load no source set is written as a comment, so that the file read back (a run
+        folder's ``machine.yaml``, ``config --default`` edited) still follows its tool and
+        material, and one set is written as a value, which then stands."""
         return dump_yaml(self._cfg, header=f"minimill machine ({self.name}). SI units; "
-                         "each value: [unit] and where it comes from.", notes=notes)
+                         "each value: [unit] and where it comes from.", notes=notes,
+                         derived=() if self._sets_chip_load() else (CHIP_LOAD,))
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Machine) and self._cfg == other._cfg

@@ -70,6 +70,24 @@ def test_a_program_with_its_end_does_not_warn(text: str) -> None:
     assert _no_end(parse_gcode(text)) == []
 
 
+def test_the_warning_says_what_the_missing_end_means_and_what_to_do() -> None:
+    """The warning every grbl-style program gets, read as its user reads it: the run went to
+    the last line (grbl and router senders need no end), LinuxCNC refuses the file with
+    rs274's own words (NCE_FILE_ENDED_WITH_NO_PERCENT_SIGN_OR_PROGRAM_END) and runs it with
+    M30 or M2 as its last line, and a file cut short looks the same, with what to do then.
+    A last line without its line end is where a cut copy stops: that comes first there."""
+    (whole,) = _no_end(parse_gcode("G21 G90\nG0 X1 Y1\nG1 X2 F100\n"))
+    assert "the simulation ran it to that line" in whole and "grbl" in whole
+    assert "LinuxCNC refuses such a file (\"File ended with no percent sign or program end\")" \
+        in whole
+    assert "add M30 (or M2) as its last line" in whole
+    assert "if line 3 is not where its toolpath ends, export or copy it again" in whole
+    assert whole.index("grbl") < whole.index("cut short")
+    (cut,) = _no_end(parse_gcode("G21 G90\nG0 X1 Y1\nG1 X2 F10"))
+    assert cut.index("cut short") < cut.index("grbl") < cut.index("add M30 (or M2)")
+    assert "export or copy it again and compare it with the original" in cut
+
+
 def test_m30_in_a_subroutine_file_ends_the_program(tmp_path: Path) -> None:
     """LinuxCNC ends the program at an M30 wherever it runs, in a subroutine file too: the
     main program need not have one after the call. A subroutine file has no M2 of its own

@@ -102,16 +102,29 @@ def _quote(line: str, limit: int = 40) -> str:
 def no_end_warning(lines: list[str], ends_with_line_end: bool) -> str | None:
     """The warning of a program that has no M2/M30 and no ``%`` pair (the caller knows it
     ran to its text's end): LinuxCNC refuses it ("File ended with no percent sign or
-    program end"); grbl-style programs often end so, and so does a file cut short."""
+    program end"); grbl-style programs often end so, and so does a file cut short.
+
+    Said for the user who meets it on every grbl program: that the simulation ran it to its
+    last line (so the report covers all of it), what the missing end changes (LinuxCNC will
+    not run the file; grbl and router senders need none), the fix for LinuxCNC, and the one
+    case it is a sign of damage, with what to do. A last line without a line end, where a
+    copy cut short most often stops, puts the damage first."""
     last = next((i for i in range(len(lines) - 1, -1, -1) if lines[i].strip()), None)
     if last is None:
         return None
-    cut = ("" if ends_with_line_end else
-           ", which has no line end, so the file may stop in the middle of a word")
-    return (f"the program has no M2/M30 and no closing '%': it ends at line {last + 1} "
-            f"({_quote(lines[last])}), its last line{cut}; a file cut short by a failed "
-            "export or copy looks like this, so check it is whole (LinuxCNC refuses it: "
-            f"\"{RS274_NO_END}\"); end it with M30 when it is")
+    head = (f"the program has no M2/M30 and no closing '%': it ends at line {last + 1} "
+            f"({_quote(lines[last])}), its last line")
+    ran = ("the simulation ran it to that line, as grbl and most router senders do (they "
+           "need no program end)")
+    linuxcnc = (f"LinuxCNC refuses such a file (\"{RS274_NO_END}\"): to run it there, add "
+                "M30 (or M2) as its last line")
+    if not ends_with_line_end:
+        return (f"{head}, which has no line end, so the file may stop in the middle of a word: "
+                "a file cut short by a failed export or copy stops like this: export or copy it "
+                f"again and compare it with the original; {ran}; {linuxcnc}")
+    return (f"{head}; {ran}; {linuxcnc}. A file cut short by a failed export or copy also "
+            f"looks like this: if line {last + 1} is not where its toolpath ends, export or "
+            "copy it again")
 
 
 def after_end_warning(lines: list[str], stop: int, rest: list[int], in_call: bool = False) -> str:

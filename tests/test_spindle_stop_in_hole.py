@@ -45,7 +45,7 @@ def test_g86_p0_backing_out_of_its_bore_is_a_note_not_a_crash() -> None:
     assert _crashes(res) == [], res.report["faults"]
     assert res.report["verdict"] != "faults"
     (note,) = [n for n in res.report["notes"] if "into the floor" in n]
-    assert note.startswith("line 5: the spindle stopped at the bottom of a 6 mm feed")
+    assert note.startswith("line 5: the spindle stopped at the bottom of a hole the tool")
     assert "not a spindle_off_in_cut crash" in note and "dwell" in note
     # the figure is micrometres of spring-back, far less than a chip's millimetres
     dip_um = float(note.split("sprang it ")[1].split(" µm")[0])

@@ -301,25 +301,24 @@ _SAME_POINT_MM = 1e-6
 _COLLINEAR = 1e-9
 
 
-def _retraces_own_hole(program: Program, index: int) -> float | None:
-    """For a straight move at a stopped spindle, the depth of the hole it backs out of (mm):
-    the length of the straight path, fed or traversed at a turning spindle just before it,
-    that it retraces over its whole length (G86's rapid out of its bore; ``G1 Z-5`` ``M5``
-    ``G0 Z5``). ``None`` when it does not (it leaves that path, goes past where the turning
-    tool came in, or more moves follow at the stopped spindle, which might reach new stock).
-    """
+def _retraces_own_hole(program: Program, index: int) -> bool:
+    """Whether ``program.moves[index]``, a straight move at a stopped spindle, backs out of
+    the hole the tool just fed: over its whole length it retraces the straight path the tool
+    came in by at a turning spindle, a feed first (G86's rapid out of its bore; ``G1 Z-5``
+    ``M5`` ``G0 Z5``), and no other move follows before the spindle turns again (one that
+    might reach new stock in the same stop, whose one fault this is)."""
     moves = program.moves
     out = moves[index]
     if out.kind not in ("rapid", "feed") or out.spindle_rpm != 0.0:
-        return None
+        return False
     if _stopped_run_continues(moves, index):
-        return None
+        return False
     d_out = np.subtract(out.end, out.start)
     length = float(np.linalg.norm(d_out))
     if length == 0.0:
-        return None
+        return False
     back = -d_out / length
-    covered, depth, at = 0.0, None, np.asarray(out.start)
+    covered, at, fed = 0.0, np.asarray(out.start), False
     for m in reversed(moves[:index]):
         if m.kind == "dwell":
             continue
@@ -328,16 +327,15 @@ def _retraces_own_hole(program: Program, index: int) -> float | None:
         if (m.kind not in ("rapid", "feed") or m.spindle_rpm == 0.0 or n == 0.0
                 or np.abs(np.subtract(m.end, at)).max() > _SAME_POINT_MM
                 or float(d_in @ back) / n < 1.0 - _COLLINEAR):
-            break
-        if depth is None:
-            if m.kind != "feed":
-                return None  # the hole is what the tool fed down
-            depth = n
+            return False
+        if not fed and m.kind != "feed":
+            return False  # the hole is what the tool fed down
+        fed = True
         covered += n
         at = np.asarray(m.start)
         if covered >= length - _SAME_POINT_MM:
-            return depth
-    return None
+            return True
+    return False
 
 
 def _stopped_run_continues(moves: list[Any], index: int) -> bool:
@@ -369,32 +367,39 @@ def _spring_back_in_own_hole(report: dict[str, Any], program: Program, motion: A
     rate = 1.0 / float(motion.limits.servo_rate_hz)
     t, actual = signals["t"], signals["actual"]
     kept: list[dict[str, Any]] = []
+    sprang: list[tuple[int, float]] = []  # (line, µm past the bottom) of each read so
     for f in report["faults"]:
         index = None
         if f["kind"] == "spindle_off_in_cut" and f.get("time_s") is not None:
             k = min(max(0, round(f["time_s"] / rate)), motion.n_samples - 1)
             index = int(motion.sample(k, k + 1).move_index[0])
-        depth = None if index is None else _retraces_own_hole(program, index)
-        if depth is None:
+        if index is None or not _retraces_own_hole(program, index):
             kept.append(f)
             continue
-        assert index is not None
-        bottom, out = program.moves[index].start, program.moves[index]
+        out = program.moves[index]
         down = -np.subtract(out.end, out.start) / np.linalg.norm(np.subtract(out.end, out.start))
-        # How far past the hole's bottom the recorded tool went while it backed out.
+        # How far past the hole's bottom (where the move starts) the recorded tool went while
+        # it backed out.
         seg = np.flatnonzero(np.asarray(motion.geometry.move_index) == index)
         t_end = np.asarray(motion.profiles.t_end, dtype=np.float64)
         seen = (t >= (t_end[seg[0] - 1] if seg[0] > 0 else 0.0)) & (t <= t_end[seg[-1]])
-        past = ((actual[seen] * 1e3 - np.asarray(bottom)) @ down).max(initial=0.0) * 1e3
-        report.setdefault("notes", []).append(
-            f"line {f['line']}: the spindle stopped at the bottom of a {depth:g} mm feed with no "
-            "dwell, the tool still pushing on the floor, and the Z drive sprang it "
-            f"{past:.1f} µm into the floor as the thrust let go (t = {f['time_s']:.4f} s): "
-            "the simulation stops a spindle at once, where a real one coasts down while the tool "
-            "lifts off, and the tool backed out of its own hole, so this is not a "
-            "spindle_off_in_cut crash; a short dwell at the bottom (G86 P0.05 was enough for the "
-            "Ø6 mm tool at S3000 F100 on the default machine) lets the tool cut the floor clean "
-            "before the spindle stops")
+        past = ((actual[seen] * 1e3 - np.asarray(out.start)) @ down).max(initial=0.0) * 1e3
+        sprang.append((int(f["line"]), float(past)))
+    if not sprang:
+        return
+    lines = sorted({ln for ln, _ in sprang})
+    shown = ", ".join(map(str, lines[:5])) + (f" and {len(lines) - 5} more" if len(lines) > 5
+                                               else "")
+    lo, hi = min(p for _, p in sprang), max(p for _, p in sprang)
+    depth = f"{hi:.1f} µm" if hi - lo < 0.05 else f"{lo:.1f}-{hi:.1f} µm"
+    report.setdefault("notes", []).append(
+        f"line{'s' if len(lines) > 1 else ''} {shown}: the spindle stopped at the bottom of a "
+        "hole the tool had just fed, with no dwell, the tool still pushing on the floor, and "
+        f"the Z drive sprang it {depth} into the floor as the thrust let go: the simulation "
+        "stops a spindle at once, where a real one coasts down while the tool lifts off, and "
+        "the tool backed out of its own hole, so this is not a spindle_off_in_cut crash; a "
+        "short dwell at the bottom (G86 P0.05 was enough for the Ø6 mm tool at S3000 F100 on "
+        "the default machine) lets the tool cut the floor clean before the spindle stops")
     if len(kept) == len(report["faults"]):
         return
     report["faults"] = kept

@@ -1181,10 +1181,9 @@ def _chip_load_by_material(out: dict[str, Any], sets_it: bool, base: Mapping[str
 CHIP_LOAD = "tool.chip_load_max_m"
 
 
-def given_paths(given: Any, prefix: str = "") -> frozenset[str]:
-    """The key paths a machine mapping (a file's, or ``with_values``' changes as
-    ``{path: value}``) sets itself: ``tool.chip_load_max_m`` for ``tool: {chip_load_max_m:
-    ..}``; the leaves of nested sections, the sections' own names for anything else."""
+def _given_paths(given: Any, prefix: str = "") -> frozenset[str]:
+    """The key paths a machine file's mapping sets itself, sections and keys alike:
+    ``tool`` and ``tool.chip_load_max_m`` for ``tool: {chip_load_max_m: ..}``."""
     if not isinstance(given, Mapping):
         return frozenset()
     out: set[str] = set()
@@ -1192,7 +1191,7 @@ def given_paths(given: Any, prefix: str = "") -> frozenset[str]:
         path = f"{prefix}{key}"
         out.add(path)
         if isinstance(value, Mapping):
-            out |= given_paths(value, f"{path}.")
+            out |= _given_paths(value, f"{path}.")
     return frozenset(out)
 
 
@@ -1838,7 +1837,7 @@ class Machine:
                 else:
                     base = PRESETS[parent]()
                     name = f"{parent}+changes"
-            return cls(validate(data, base, base_given), name, base_given | given_paths(data))
+            return cls(validate(data, base, base_given), name, base_given | _given_paths(data))
         except ConfigError as e:
             if source and not e.source:
                 raise ConfigError(e.path, e.message, source) from None

@@ -357,8 +357,9 @@ def _spring_back_in_own_hole(report: dict[str, Any], program: Program, motion: A
     no dwell (G86 P0, or ``M5`` right after the plunge), the tool is still pushing on the
     floor with the drilling thrust, which vanishes with the spindle; the Z drive, holding
     against it, springs the tool into the floor (12.6 µm for the Ø6 mm tool at S3000 F100 on
-    the default machine, 125 N of thrust) and the core sees a stopped tool remove stock. A real spindle coasts down for a second or
-    more while the tool lifts off, and a stopped one would only press the floor. The fault
+    the default machine, 125 N of thrust) and the core sees a stopped tool remove stock. A
+    real spindle coasts down its drive's ramp while the tool lifts off, and a stopped one
+    would only press on the floor (the core models no contact of a stopped tool). The fault
     is read so only when the stopped move retraces the straight path the turning tool came
     in by and nothing else moves before the spindle turns again, so the only new stock it
     could meet is the floor under it: a stopped tool moved anywhere else (a G0 into the
@@ -400,8 +401,6 @@ def _spring_back_in_own_hole(report: dict[str, Any], program: Program, motion: A
         "the tool backed out of its own hole, so this is not a spindle_off_in_cut crash; a "
         "short dwell at the bottom (G86 P0.05 was enough for the Ø6 mm tool at S3000 F100 on "
         "the default machine) lets the tool cut the floor clean before the spindle stops")
-    if len(kept) == len(report["faults"]):
-        return
     report["faults"] = kept
     cut = report.get("cutting") or {}
     if cut.get("removed_stopped_mm3") and not any(

@@ -296,6 +296,122 @@ def _never_started(report: dict[str, Any]) -> None:
                              "put S<rpm> M3 at the program's start")
 
 
+#: Moves this far apart (mm) or this far from collinear (1 − |cos|) are one straight path.
+_SAME_POINT_MM = 1e-6
+_COLLINEAR = 1e-9
+
+
+def _retraces_own_hole(program: Program, index: int) -> bool:
+    """Whether ``program.moves[index]``, a straight move at a stopped spindle, backs out of
+    the hole the tool just fed: over its whole length it retraces the straight path the tool
+    came in by at a turning spindle, a feed first (G86's rapid out of its bore; ``G1 Z-5``
+    ``M5`` ``G0 Z5``), and no other move follows before the spindle turns again (one that
+    might reach new stock in the same stop, whose one fault this is)."""
+    moves = program.moves
+    out = moves[index]
+    if out.kind not in ("rapid", "feed") or out.spindle_rpm != 0.0:
+        return False
+    if _stopped_run_continues(moves, index):
+        return False
+    d_out = np.subtract(out.end, out.start)
+    length = float(np.linalg.norm(d_out))
+    if length == 0.0:
+        return False
+    back = -d_out / length
+    covered, at, fed = 0.0, np.asarray(out.start), False
+    for m in reversed(moves[:index]):
+        if m.kind == "dwell":
+            continue
+        d_in = np.subtract(m.end, m.start)
+        n = float(np.linalg.norm(d_in))
+        if (m.kind not in ("rapid", "feed") or m.spindle_rpm == 0.0 or n == 0.0
+                or np.abs(np.subtract(m.end, at)).max() > _SAME_POINT_MM
+                or float(d_in @ back) / n < 1.0 - _COLLINEAR):
+            return False
+        if not fed and m.kind != "feed":
+            return False  # the hole is what the tool fed down
+        fed = True
+        covered += n
+        at = np.asarray(m.start)
+        if covered >= length - _SAME_POINT_MM:
+            return True
+    return False
+
+
+def _stopped_run_continues(moves: list[Any], index: int) -> bool:
+    """Whether a move other than a dwell follows ``moves[index]`` before the spindle turns."""
+    for m in moves[index + 1:]:
+        if m.spindle_rpm != 0.0:
+            return False
+        if m.kind != "dwell":
+            return True
+    return False
+
+
+def _spring_back_in_own_hole(report: dict[str, Any], program: Program, motion: Any,
+                             signals: dict[str, np.ndarray]) -> None:
+    """Read the ``spindle_off_in_cut`` faults of a tool backing out of its own hole as the
+    spring-back they are, a note rather than a crash.
+
+    The simulation stops the spindle at once. Where it stops at the bottom of a hole with
+    no dwell (G86 P0, or ``M5`` right after the plunge), the tool is still pushing on the
+    floor with the drilling thrust, which vanishes with the spindle; the Z drive, holding
+    against it, springs the tool into the floor (12.6 µm for the Ø6 mm tool at S3000 F100 on
+    the default machine, 125 N of thrust) and the core sees a stopped tool remove stock. A
+    real spindle coasts down its drive's ramp while the tool lifts off, and a stopped one
+    would only press on the floor (the core models no contact of a stopped tool). The fault
+    is read so only when the stopped move retraces the straight path the turning tool came
+    in by and nothing else moves before the spindle turns again, so the only new stock it
+    could meet is the floor under it: a stopped tool moved anywhere else (a G0 into the
+    stock, a retract sideways or past the hole's top) keeps the fault.
+    """
+    rate = 1.0 / float(motion.limits.servo_rate_hz)
+    t, actual = signals["t"], signals["actual"]
+    kept: list[dict[str, Any]] = []
+    sprang: list[tuple[int, float]] = []  # (line, µm past the bottom) of each read so
+    for f in report["faults"]:
+        index = None
+        if f["kind"] == "spindle_off_in_cut" and f.get("time_s") is not None:
+            k = min(max(0, round(f["time_s"] / rate)), motion.n_samples - 1)
+            index = int(motion.sample(k, k + 1).move_index[0])
+        if index is None or not _retraces_own_hole(program, index):
+            kept.append(f)
+            continue
+        out = program.moves[index]
+        down = -np.subtract(out.end, out.start) / np.linalg.norm(np.subtract(out.end, out.start))
+        # How far past the hole's bottom (where the move starts) the recorded tool went while
+        # it backed out.
+        seg = np.flatnonzero(np.asarray(motion.geometry.move_index) == index)
+        t_end = np.asarray(motion.profiles.t_end, dtype=np.float64)
+        seen = (t >= (t_end[seg[0] - 1] if seg[0] > 0 else 0.0)) & (t <= t_end[seg[-1]])
+        past = ((actual[seen] * 1e3 - np.asarray(out.start)) @ down).max(initial=0.0) * 1e3
+        sprang.append((int(f["line"]), float(past)))
+    if not sprang:
+        return
+    lines = sorted({ln for ln, _ in sprang})
+    shown = ", ".join(map(str, lines[:5])) + (f" and {len(lines) - 5} more" if len(lines) > 5
+                                               else "")
+    lo, hi = min(p for _, p in sprang), max(p for _, p in sprang)
+    depth = f"{hi:.1f} µm" if hi - lo < 0.05 else f"{lo:.1f}-{hi:.1f} µm"
+    report.setdefault("notes", []).append(
+        f"line{'s' if len(lines) > 1 else ''} {shown}: the spindle stopped at the bottom of a "
+        "hole the tool had just fed, with no dwell, the tool still pushing on the floor, and "
+        f"the Z drive sprang it {depth} into the floor as the thrust let go: the simulation "
+        "stops a spindle at once, where a real one coasts down while the tool lifts off, and "
+        "the tool backed out of its own hole, so this is not a spindle_off_in_cut crash; a "
+        "short dwell at the bottom (G86 P0.05 was enough for the Ø6 mm tool at S3000 F100 on "
+        "the default machine) lets the tool cut the floor clean before the spindle stops")
+    report["faults"] = kept
+    cut = report.get("cutting") or {}
+    if cut.get("removed_stopped_mm3") and not any(
+            f["kind"] == "spindle_off_in_cut" for f in kept):
+        # That volume is the floor the spring-back took, not a crash's path.
+        cut["removed_stopped_mm3"] = 0.0
+    from minimill.verdict import verdict_of
+
+    report["verdict"] = verdict_of(report["faults"], report["warnings"])
+
+
 def _unbook_the_wait(raw: dict[str, Any], last_line: int | None, rate_hz: float) -> None:
     """Take the settle timeout's idle tail off the last line's time in the per-line table.
 
@@ -489,6 +605,8 @@ def run_job(
     report = build_report(raw, motion, program, machine, lines, hunting=hunting)
     if rpm_range is None:
         _never_started(report)
+    else:
+        _spring_back_in_own_hole(report, program, motion, signals)
     _placement_keys(report, program, machine)
     more = workpiece.stock_warnings(program, machine) + cutters.warnings(program, machine)
     if report["stable"] is False:

@@ -191,8 +191,8 @@ def test_halcmd_syntax_comments_continuations_and_the_last_setp(tmp_path: Path) 
         setp pid.0.Igain \\
             3
         """))
-    second = _hal(tmp_path, "setp pid.0.Pgain 60   # the later file wins\nsetp pid.0.Dgain 0.5\n"
-                  "pid.1.Pgain = 5\nparport.0.pin-03-out-invert = 1\n", "second.hal")
+    _hal(tmp_path, "setp pid.0.Pgain 60   # the later file wins\nsetp pid.0.Dgain 0.5\n"
+         "pid.1.Pgain = 5\nparport.0.pin-03-out-invert = 1\n", "second.hal")
     m, imp, _ini = _import(tmp_path)
     c = m.axis_dict("x")["controller"]
     assert c["kp"] == pytest.approx(60 * V_S / INCH, rel=1e-8)
@@ -201,11 +201,11 @@ def test_halcmd_syntax_comments_continuations_and_the_last_setp(tmp_path: Path) 
     assert imp.sources["axes.x.controller.kp"].startswith("pid.0.Pgain = 60 (second.hal line 1")
     # a continued setp is counted at its first line
     assert imp.sources["axes.x.controller.ki"].startswith("pid.0.Igain = 3 (first.hal line 9")
-    # halcmd's `NAME = VALUE` form is not read, and said so where it sets a gain (only there)
-    assert m.axis_dict("y")["controller"]["kp"] == pytest.approx(100 * V_S / INCH, rel=1e-8)
-    said = [w for w in imp.warnings if "NAME = VALUE" in w]
-    assert len(said) == 1 and said[0].startswith(f"{second}:3: pid.1.Pgain = ...: halcmd's "
-                                                 "NAME = VALUE form of setp is not read")
+    # halcmd's `NAME = VALUE` is its setp by another spelling (halcmd_parse_cmd: a second
+    # word "=" is do_setp_cmd of the first and third): Y's P is 5, kp = 5·24/0.0254 = 4724.41
+    assert m.axis_dict("y")["controller"]["kp"] == pytest.approx(4724.41, rel=1e-6)
+    assert imp.sources["axes.y.controller.kp"].startswith("pid.1.Pgain = 5 (second.hal line 3")
+    assert not [w for w in imp.warnings if "NAME = VALUE" in w]
 
 
 def test_bad_values_are_warnings_at_line_and_column(tmp_path: Path) -> None:

@@ -9,15 +9,23 @@ HAL reads it (``setp pid.0.Pgain [JOINT_0]P``). So a literal ``setp`` replaces t
 (a note names both), and a ``[SECTION]KEY`` substitution is that INI key's value, its
 comment naming the HAL line that reads it (docs/linuxcnc.md).
 
+The files are those LinuxCNC runs, in its order: every ``[HAL]HALFILE`` (the ``linuxcnc``
+script, before the GUI starts), then every ``[HAL]POSTGUI_HALFILE`` (run by the GUI, AXIS,
+Touchy, Gscreen, GMOCCAPY, QtVCP, once it has made its pins: ``halcmd -i INI -f FILE`` each,
+in the INI's order), so a POSTGUI file's ``setp`` comes last and is the running value.
+``[HAL]HALCMD`` (and gmoccapy's ``POSTGUI_HALCMD``) lines are not read: one that sets a
+parameter read here is a warning.
+
 The files are read as halcmd reads them (src/hal/utils/halcmd_main.c and halcmd.c, LinuxCNC
 2.9): a line ending in ``\\`` goes on with the next (joined as they stand); then ``#``
 outside quotes starts a comment; ``[SECTION]KEY``, ``[SECTION](KEY)``, ``$VAR`` and
 ``$(VAR)`` are substituted (the INI lookup takes a key's first value, as ``iniFind``); the
-words are the whitespace-separated rest. Of the commands only ``setp NAME VALUE``, ``net``
-(its arrows dropped), ``linkps``/``linksp`` and ``loadrt pid``/``at_pid`` (``names=`` or
-``num_chan=``, default three, ``pid.0``..``pid.2``) matter here; ``sets`` is a signal's
-value and is passed over, as is everything else but halcmd's ``NAME = VALUE`` form of setp,
-which is not read either but is warned of where it sets a parameter read here.
+words are the whitespace-separated rest. Of the commands only ``setp NAME VALUE`` and its
+other spelling ``NAME = VALUE`` (halcmd_parse_cmd: a second word ``=`` is ``do_setp_cmd`` of
+the first and third; halcmd(1): "set a parameter or pin"), ``net`` (its arrows dropped),
+``linkps``/``linksp`` and ``loadrt pid``/``at_pid`` (``names=`` or ``num_chan=``, default
+three, ``pid.0``..``pid.2``) matter here; ``sets`` is a signal's value and is passed over, as
+is everything else.
 """
 
 from __future__ import annotations
@@ -94,6 +102,13 @@ class _Setp:
     line: int
     name: str
     value: _Word
+    #: Spelled ``NAME = VALUE`` rather than ``setp NAME VALUE`` (messages quote it as written).
+    assigned: bool = False
+
+    @property
+    def spelled(self) -> str:
+        v = self.value.text
+        return f"{self.name} = {v}" if self.assigned else f"setp {self.name} {v}"
 
 
 @dataclass
@@ -225,66 +240,114 @@ def _pid_names(words: list[_Word]) -> list[str]:
     return [f"pid.{i}" for i in range(count)]
 
 
+#: The commands halcmd_parse_cmd matches by their first word before it tries ``NAME = VALUE``.
+_NAMED_FIRST = {"linkps", "linksp", "linkpp", "net", "unlinkp", "newsig", "delsig", "setp"}
+#: The GUIs LinuxCNC's INI reference names as running POSTGUI_HALFILE (with QtVCP's screens).
+_POSTGUI_GUIS = {"axis", "touchy", "gscreen", "gmoccapy", "qtvcp"}
+
+
+@dataclass
+class _Read:
+    """What the files read so far set up, in halcmd's order."""
+
+    texts: list[str] = field(default_factory=list)
+    pids: list[str] = field(default_factory=list)
+    signals: dict[str, set[str]] = field(default_factory=dict)
+    setps: dict[str, _Setp] = field(default_factory=dict)
+
+
+def _run_file(target: str, text: str, ini: IniFile, read: _Read) -> None:
+    """The commands of HAL file ``target`` (its ``text``) that matter here, added to ``read``
+    as halcmd executes them: a later setp of a pin replaces an earlier one."""
+    commands = _commands(text, ini)
+    read.texts.append("\n".join(" ".join(w.text for w in c) for c in commands))
+    for words in commands:
+        cmd = words[0].text
+        args = [w for w in words[1:] if w.text not in _ARROWS]
+        if cmd == "loadrt" and len(words) > 1 and words[1].text in ("pid", "at_pid"):
+            read.pids += _pid_names(words)
+        elif cmd == "net" and args:
+            read.signals.setdefault(args[0].text, set()).update(w.text for w in args[1:])
+        elif cmd in ("linkps", "linksp") and len(args) == 2:
+            pin, sig = (args[0], args[1]) if cmd == "linkps" else (args[1], args[0])
+            read.signals.setdefault(sig.text, set()).add(pin.text)
+        elif cmd == "setp" and len(args) >= 2:
+            read.setps[args[0].text] = _Setp(target, words[0].line, args[0].text, args[1])
+        elif cmd not in _NAMED_FIRST and len(words) >= 3 and words[1].text == "=":
+            read.setps[cmd] = _Setp(target, words[0].line, cmd, words[2], assigned=True)
+
+
+def _hal_file(ini: IniFile, e: Entry, key: str, hal: Hal) -> tuple[str, str] | None:
+    """The file ``[HAL]key`` entry ``e`` names and its text, or None (with a warning) for one
+    that is not read: a ``LIB:`` or ``.tcl`` file, one not in the INI's folder, one that
+    cannot be read."""
+    name = (_without_comment(e.value).split() or [""])[0]
+    where = f"{ini.loc(e)}: [HAL]{key} = {name}"
+    unseen = "a gain or PWM scale it sets is not seen (the INI's keys are taken)"
+    if name.startswith("LIB:") or name.lower().endswith(".tcl"):
+        what = "a file of LinuxCNC's HAL library" if name.startswith("LIB:") else "a Tcl script"
+        hal.warnings.append(f"{where}: {what}, not read: {unseen}")
+        return None
+    target = os.path.join(os.path.dirname(os.path.abspath(ini.path)), os.path.expanduser(name))
+    if not os.path.exists(target):
+        if key == "HALFILE":
+            # The script's HALLIB_PATH is the INI's folder, then LinuxCNC's HAL library.
+            hal.warnings.append(f"{where}: not in the INI's folder, so LinuxCNC takes it from "
+                                f"its HAL library (or stops), which is not read: {unseen}")
+        else:
+            # The GUI runs halcmd -f NAME in the INI's folder: no library is searched.
+            hal.warnings.append(f"{where}: no such file in the INI's folder (the GUI's halcmd "
+                                f"fails on it and LinuxCNC stops): {unseen}")
+        return None
+    try:
+        return target, _text_of(target)
+    except IniError as err:
+        hal.warnings.append(f"{where}: {err.message}: not read: {unseen}")
+        return None
+
+
 def read_hal(ini: IniFile, joints: dict[int, str]) -> Hal:
-    """The HAL files ``[HAL]HALFILE`` names, in order, relative to the INI's folder, read for
-    the joints ``joints`` (joint number → its INI section: ``JOINT_0``, or the 2.7
-    ``AXIS_0``). ``LIB:`` files (LinuxCNC's own library) and ``.tcl`` files are not read
-    (a warning); a file that cannot be read is a warning too."""
+    """The HAL files ``[HAL]HALFILE`` names, in order, then those ``[HAL]POSTGUI_HALFILE``
+    names (the GUI runs them last), relative to the INI's folder, read for the joints
+    ``joints`` (joint number → its INI section: ``JOINT_0``, or the 2.7 ``AXIS_0``).
+    ``LIB:`` files (LinuxCNC's own library) and ``.tcl`` files are not read (a warning); a
+    file that cannot be read is a warning too."""
     hal = Hal()
-    folder = os.path.dirname(os.path.abspath(ini.path))
-    texts: list[str] = []
-    pids: list[str] = []
-    signals: dict[str, set[str]] = {}
-    setps: dict[str, _Setp] = {}
-    #: halcmd's other form of setp, ``NAME = VALUE``: not read, but not passed over silently.
-    assigned: dict[str, str] = {}
+    read = _Read()
     for e in ini.all("HAL", "HALFILE"):
-        name = (_without_comment(e.value).split() or [""])[0]
-        where = f"{ini.loc(e)}: [HAL]HALFILE = {name}"
-        unseen = "a gain or PWM scale it sets is not seen (the INI's keys are taken)"
-        if not name:
+        if not (_without_comment(e.value).split() or [""])[0]:
             # The linuxcnc script runs HALFILEs until the first empty one.
             hal.warnings.append(f"{ini.loc(e)}: [HAL]HALFILE with no file name: LinuxCNC's "
                                 "script stops at it, so no later HALFILE is read either")
             break
-        if name.startswith("LIB:") or name.lower().endswith(".tcl"):
-            what = "a file of LinuxCNC's HAL library" if name.startswith("LIB:") else "a Tcl script"
-            hal.warnings.append(f"{where}: {what}, not read: {unseen}")
-            continue
-        target = os.path.join(folder, os.path.expanduser(name))
-        if not os.path.exists(target):
-            # The script's HALLIB_PATH is the INI's folder, then LinuxCNC's HAL library.
-            hal.warnings.append(f"{where}: not in the INI's folder, so LinuxCNC takes it from "
-                                f"its HAL library (or stops), which is not read: {unseen}")
-            continue
-        try:
-            text = _text_of(target)
-        except IniError as err:
-            hal.warnings.append(f"{where}: {err.message}: not read: {unseen}")
-            continue
-        commands = _commands(text, ini)
-        texts.append("\n".join(" ".join(w.text for w in c) for c in commands))
-        for words in commands:
-            cmd = words[0].text
-            args = [w for w in words[1:] if w.text not in _ARROWS]
-            if cmd == "loadrt" and len(words) > 1 and words[1].text in ("pid", "at_pid"):
-                pids += _pid_names(words)
-            elif cmd == "net" and args:
-                signals.setdefault(args[0].text, set()).update(w.text for w in args[1:])
-            elif cmd in ("linkps", "linksp") and len(args) == 2:
-                pin, sig = (args[0], args[1]) if cmd == "linkps" else (args[1], args[0])
-                signals.setdefault(sig.text, set()).add(pin.text)
-            elif cmd == "setp" and len(args) >= 2:
-                # halcmd executes the files in order: the last setp is the running value.
-                setps[args[0].text] = _Setp(target, words[0].line, args[0].text, args[1])
-            elif len(words) == 3 and words[1].text == "=":
-                assigned[cmd] = f"{target}:{words[0].line}"
-    hal.outputs = _outputs(texts)
-    _joint_values(ini, joints, pids, signals, setps, hal)
-    for param in sorted(set(assigned) & hal.read_params):
-        hal.warnings.append(f"{assigned[param]}: {param} = ...: halcmd's NAME = VALUE form of "
-                            f"setp is not read by the import; write it as setp {param} VALUE "
-                            "for the import to take it")
+        if (found := _hal_file(ini, e, "HALFILE", hal)) is not None:
+            _run_file(*found, ini, read)
+    postgui = ini.all("HAL", "POSTGUI_HALFILE")
+    gui = ini.raw("DISPLAY", "DISPLAY")
+    display = (_without_comment(gui.value).split() or [""])[0] if gui is not None else ""
+    if postgui and display and display.lower() not in _POSTGUI_GUIS:
+        hal.warnings.append(f"[DISPLAY]DISPLAY = {display} is not one of the GUIs LinuxCNC's "
+                            "INI reference names as running [HAL]POSTGUI_HALFILE (AXIS, Touchy, "
+                            "Gscreen, GMOCCAPY, QtVCP): its files are read as if it did")
+    for e in postgui:
+        if not (_without_comment(e.value).split() or [""])[0]:
+            hal.warnings.append(f"{ini.loc(e)}: [HAL]POSTGUI_HALFILE with no file name: the "
+                                "GUI's halcmd fails on it, so no later one is read either")
+            break
+        if (found := _hal_file(ini, e, "POSTGUI_HALFILE", hal)) is not None:
+            _run_file(*found, ini, read)
+    hal.outputs = _outputs(read.texts)
+    _joint_values(ini, joints, read.pids, read.signals, read.setps, hal)
+    for key in ("HALCMD", "POSTGUI_HALCMD"):
+        for e in ini.all("HAL", key):
+            for words in _commands(e.value, ini):
+                cmd, rest = words[0].text, [w.text for w in words[1:]]
+                name = rest[0] if cmd == "setp" and rest else (
+                    cmd if len(rest) >= 2 and rest[0] == "=" else "")
+                if name in hal.read_params:
+                    hal.warnings.append(f"{ini.loc(e)}: [HAL]{key} = {_without_comment(e.value)}"
+                                        f": a {key} line is not read by the import: write it "
+                                        "in a HAL file for the import to take it")
     return hal
 
 
@@ -332,7 +395,7 @@ def _take(ini: IniFile, section: str, key: str, s: _Setp, hal: Hal) -> None:
     v = s.value
     at = f"{s.file}:{v.line}:{v.col}"
     if v.failed:
-        hal.warnings.append(f"{at}: setp {s.name} {v.text}: {v.failed} (LinuxCNC would not "
+        hal.warnings.append(f"{at}: {s.spelled}: {v.failed} (LinuxCNC would not "
                             f"start: halcmd stops there): not read, [{section}]{key} is taken from the INI")
         return
     text = _without_comment(v.text)
@@ -341,7 +404,7 @@ def _take(ini: IniFile, section: str, key: str, s: _Setp, hal: Hal) -> None:
     except ValueError:
         number = math.nan
     if not math.isfinite(number):
-        hal.warnings.append(f"{at}: setp {s.name} {v.text}: {text!r} is not a number: not "
+        hal.warnings.append(f"{at}: {s.spelled}: {text!r} is not a number: not "
                             f"read, [{section}]{key} is taken from the INI")
         return
     if v.ref is not None:
@@ -353,7 +416,7 @@ def _take(ini: IniFile, section: str, key: str, s: _Setp, hal: Hal) -> None:
     hal.overrides[(section, key)] = SetEntry(section, key, text, s.line, s.file, pin=s.name,
                                              replaces=own)
     if own is not None:
-        hal.notes.append(f"{s.file}:{s.line}: setp {s.name} {text} replaces {own.name} = "
+        hal.notes.append(f"{s.file}:{s.line}: {s.spelled} replaces {own.name} = "
                          f"{_without_comment(own.value)} ({ini.loc(own)}): the running "
                          "machine uses the HAL's value (an INI key counts only where the HAL "
                          f"reads it, as setp {s.name} {own.name})")

@@ -1,0 +1,142 @@
+"""Session 31: halcmd's `NAME = VALUE` and `[HAL]POSTGUI_HALFILE`, read as LinuxCNC runs them.
+
+- halcmd(1) lists `NAME = VALUE` beside `setp` ("set a parameter or pin"), and halcmd.c's
+  halcmd_parse_cmd runs a line whose second word is `=` as `do_setp_cmd(first, third)`: the
+  same setp, so the later of the two spellings, in file order, is the running value.
+- LinuxCNC's INI reference ([HAL] section): HALFILEs are run at start-up in the INI's order,
+  POSTGUI_HALFILE "after the GUI has created its HAL pins" (AXIS, Touchy, Gscreen, GMOCCAPY;
+  the GUIs run every one, `findall("HAL", "POSTGUI_HALFILE")`, with `halcmd -i INI -f FILE` in
+  the INI's folder), and the "Starting LinuxCNC" chapter: "Once the HAL=xxx.hal files are
+  loaded then the GUI is loaded then the POSTGUI=.xxx.hal file is loaded". So a POSTGUI
+  file's setp comes after every HALFILE's and wins, wherever its key stands in the INI.
+
+The machines are written here (hm2-servo's layout, our own gains); every gain is computed by
+hand from the HAL's number with docs/linuxcnc.md's kp = P·V_s/(|OUTPUT_SCALE|·u), V_s = 24 V,
+u = 25.4 mm, OUTPUT_SCALE = 1.
+"""
+
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+
+import pytest
+from minimill.config import Machine
+from minimill.linuxcnc_ini import imported_machine
+from test_linuxcnc_hal import HM2_NETS
+from test_linuxcnc_ini import _hm2, _write
+
+HAL_SECTION = "[HAL]\nHALFILE = first.hal\nHALFILE = second.hal\n"
+
+
+def _ini(tmp_path: Path, hal_section: str, display: str = "axis") -> Path:
+    text = _hm2()
+    assert HAL_SECTION in text
+    gui = f"[DISPLAY]\nDISPLAY = {display}\n\n" if display else ""
+    return _write(tmp_path, text.replace(HAL_SECTION, gui + hal_section))
+
+
+def _file(tmp_path: Path, name: str, text: str) -> Path:
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def test_name_equals_value_is_setp_in_file_order(tmp_path: Path) -> None:
+    """`pid.0.Igain = 2` then `setp pid.0.Igain 3`: the later wins, ki = 3·24/0.0254 =
+    2834.65; `pid.1.Pgain = 7` alone: kp = 7·24/0.0254 = 6614.17; `pid.2.Dgain =
+    [JOINT_2]P` reads the INI key (P = 100: kd = 100·24/0.0254 = 94488.19), named as read by
+    the HAL line; `pid.0.Dgain = 0.5` then `setp pid.0.Dgain 0.2` then `pid.0.Dgain = 0.7`:
+    0.7, kd = 661.42."""
+    _file(tmp_path, "first.hal", HM2_NETS + """\
+        pid.0.Igain = 2
+        pid.1.Pgain = 7
+        pid.2.Dgain = [JOINT_2]P
+        pid.0.Dgain = 0.5
+        """)
+    hal2 = _file(tmp_path, "second.hal", """\
+        setp pid.0.Igain 3
+        setp pid.0.Dgain 0.2
+        pid.0.Dgain   =   0.7   # the spacing is halcmd's business
+        """)
+    ini = _ini(tmp_path, HAL_SECTION)
+    m, imp = imported_machine(ini, Machine.default())
+    x, y, z = (m.axis_dict(a)["controller"] for a in "xyz")
+    assert x["ki"] == pytest.approx(2834.6457, rel=1e-7)
+    assert x["kd"] == pytest.approx(661.41732, rel=1e-7)
+    assert y["kp"] == pytest.approx(6614.1732, rel=1e-7)
+    assert z["kd"] == pytest.approx(94488.189, rel=1e-7)
+    assert imp.sources["axes.x.controller.kd"].startswith("pid.0.Dgain = 0.7 (second.hal line 3")
+    assert imp.sources["axes.y.controller.kp"].startswith("pid.1.Pgain = 7 (first.hal line 8")
+    assert "read by first.hal line 9 as pid.2.Dgain" in imp.sources["axes.z.controller.kd"]
+    # the note quotes the line as it is spelled
+    assert any(n.startswith(f"{hal2}:3: pid.0.Dgain = 0.7 replaces [JOINT_0]D = ")
+               for n in imp.notes), imp.notes
+
+
+def test_a_bad_name_equals_value_is_a_warning_in_its_own_spelling(tmp_path: Path) -> None:
+    """`pid.1.Pgain = l00` (an ell): not a number, a warning at FILE:LINE:COL of the value,
+    quoting the line as written; the INI's P = 100 is taken: kp = 94488.19."""
+    hal = _file(tmp_path, "first.hal", HM2_NETS + "pid.1.Pgain = l00\n")
+    _file(tmp_path, "second.hal", "")
+    m, imp = imported_machine(_ini(tmp_path, HAL_SECTION), Machine.default())
+    assert m.axis_dict("y")["controller"]["kp"] == pytest.approx(94488.189, rel=1e-7)
+    assert any(w.startswith(f"{hal}:7:15: pid.1.Pgain = l00: 'l00' is not a number: not read, "
+                            "[JOINT_1]P is taken from the INI") for w in imp.warnings), imp.warnings
+
+
+def test_postgui_halfile_runs_after_every_halfile(tmp_path: Path) -> None:
+    """The POSTGUI key stands first in [HAL], yet its file runs last: first.hal's
+    `setp pid.0.Pgain 20` and second.hal's `pid.0.Pgain = 30` give way to postgui.hal's
+    `setp pid.0.Pgain 60`: kp = 60·24/0.0254 = 56692.91. Two POSTGUI files run in the INI's
+    order: pid.1.Pgain 9 then 4: kp = 4·24/0.0254 = 3779.53. Z, set by no POSTGUI file,
+    keeps second.hal's P = 50: 47244.09."""
+    _file(tmp_path, "first.hal", HM2_NETS + "setp pid.0.Pgain 20\nsetp pid.2.Pgain 50\n")
+    _file(tmp_path, "second.hal", "pid.0.Pgain = 30\n")
+    post = _file(tmp_path, "postgui.hal", "net a pyvcp.x => b\nsetp pid.0.Pgain 60\n"
+                 "setp pid.1.Pgain 9\n")
+    _file(tmp_path, "custom_postgui.hal", "setp pid.1.Pgain [JOINT_1]PLATE  # 4\n")
+    section = ("[HAL]\nPOSTGUI_HALFILE = postgui.hal\nHALFILE = first.hal\n"
+               "HALFILE = second.hal\nPOSTGUI_HALFILE = custom_postgui.hal\n")
+    ini = _ini(tmp_path, section)
+    ini.write_text(ini.read_text().replace("[JOINT_1]\n", "[JOINT_1]\nPLATE = 4\n", 1))
+    m, imp = imported_machine(ini, Machine.default())
+    x, y, z = (m.axis_dict(a)["controller"] for a in "xyz")
+    assert x["kp"] == pytest.approx(56692.913, rel=1e-7)
+    assert y["kp"] == pytest.approx(3779.5276, rel=1e-7)
+    assert z["kp"] == pytest.approx(47244.094, rel=1e-7)
+    assert imp.sources["axes.x.controller.kp"].startswith("pid.0.Pgain = 60 (postgui.hal line 2")
+    assert "read by custom_postgui.hal line 1 as pid.1.Pgain" in imp.sources["axes.y.controller.kp"]
+    assert not [w for w in imp.warnings if "POSTGUI" in w], imp.warnings
+    assert post.exists()
+
+
+def test_postgui_files_not_read_are_warnings(tmp_path: Path) -> None:
+    """A POSTGUI file missing from the INI's folder (the GUI's halcmd fails: no library is
+    searched), a `LIB:` one and a `.tcl` one are warnings naming the INI line, and the
+    HALFILEs' values stand (P = 20: kp = 18897.64); a GUI LinuxCNC does not name as running
+    POSTGUI files is said; a [HAL]HALCMD setting a gain is not read, and said."""
+    _file(tmp_path, "first.hal", HM2_NETS + "setp pid.0.Pgain 20\n")
+    _file(tmp_path, "second.hal", "")
+    section = ("[HAL]\nHALFILE = first.hal\nHALFILE = second.hal\n"
+               "HALCMD = setp pid.0.Pgain 70\nPOSTGUI_HALFILE = gone.hal\n"
+               "POSTGUI_HALFILE = LIB:postgui_lib.hal\nPOSTGUI_HALFILE = panel.tcl\n")
+    ini = _ini(tmp_path, section, display="tklinuxcnc")
+    m, imp = imported_machine(ini, Machine.default())
+    assert m.axis_dict("x")["controller"]["kp"] == pytest.approx(18897.638, rel=1e-7)
+    text = ini.read_text().splitlines()
+
+    def at(line: str) -> str:
+        return f"{ini}:{text.index(line) + 1}"
+
+    w = imp.warnings
+    assert any(s.startswith(f"{at('POSTGUI_HALFILE = gone.hal')}: [HAL]POSTGUI_HALFILE = "
+                            "gone.hal: no such file in the INI's folder") for s in w), w
+    assert any(s.startswith(f"{at('POSTGUI_HALFILE = LIB:postgui_lib.hal')}: [HAL]POSTGUI_HALFILE"
+                            " = LIB:postgui_lib.hal: a file of LinuxCNC's HAL library, not read")
+               for s in w), w
+    assert any(s.startswith(f"{at('POSTGUI_HALFILE = panel.tcl')}: [HAL]POSTGUI_HALFILE = "
+                            "panel.tcl: a Tcl script, not read") for s in w), w
+    assert any(s.startswith("[DISPLAY]DISPLAY = tklinuxcnc is not one of the GUIs") for s in w), w
+    assert any(s.startswith(f"{at('HALCMD = setp pid.0.Pgain 70')}: [HAL]HALCMD = setp "
+                            "pid.0.Pgain 70: a HALCMD line is not read") for s in w), w

@@ -221,11 +221,17 @@ def test_a_tool_the_program_sizes_with_g10_l1_is_not_called_ignored() -> None:
     assert not [w for w in program.warnings if w.startswith("no tool table")]
     [row] = cutters.report_rows(program, Machine.default())
     assert row["simulated_as"] == "T1 (Ø6 mm)"
-    for change in (("Z0.0 R3.0", "Z0.0"), ("M06  ; manual toolchange", "; no M6")):
-        changed = parse_gcode(LAGUN_STYLE.replace(*change))
-        assert [w for w in changed.warnings if w.startswith("no tool table")] == [
-            "no tool table: T1 (line 3) ignored; every cut uses the machine's tool (give "
-            "--tool-table FILE or tools: in the machine file)"]
+    changed = parse_gcode(LAGUN_STYLE.replace("Z0.0 R3.0", "Z0.0"))
+    assert [w for w in changed.warnings if w.startswith("no tool table")] == [
+        "no tool table: T1 (line 3) ignored; every cut uses the machine's tool (give "
+        "--tool-table FILE or tools: in the machine file)"]
+    # with no M6 a table would not load T1 either (session 31): the warning says so
+    unloaded = parse_gcode(LAGUN_STYLE.replace("M06  ; manual toolchange", "; no M6"))
+    assert [w for w in unloaded.warnings if w.startswith("no tool table")] == [
+        "no tool table: T1 (line 3) selected but never loaded: the program has no M6, so the "
+        "spindle keeps tool 0, as in LinuxCNC, and every cut uses the machine's tool, with a "
+        "tool table too (put M6 after the T word, or make the machine's tool the one the "
+        "operator puts in)"]
     two = parse_gcode(LAGUN_STYLE.replace("G54\n", "G54\nT2 M6\nG0 X1\nT1 M6\n"))
     [warning] = [w for w in two.warnings if w.startswith("no tool table")]
     assert warning.startswith("no tool table: T2 (line 6) ignored; their cuts use the "

@@ -31,7 +31,8 @@ _BY_HAND = {"camotics_tpl": "CAMotics TPL", "camotics_g10l2": "CAMotics CAM",
             "fusion_fanuc": "Fusion 360 Fanuc post", "fusion_grbl": "Fusion 360 grbl post", "fusion_linuxcnc": "Fusion 360 LinuxCNC post",
             "fusion_mpcnc": "Fusion 360 MPCNC post", "vcarve": "VCarve Mach3 post",
             "vectric_carvera": "Vectric Carvera post", "norn93_gcode": "norn93/gcode generator",
-            "millmaster": "MillMaster Pro (Mastercam header)", "drl2gcode": "drl2gcode.py"}
+            "millmaster": "MillMaster Pro (Mastercam header)", "drl2gcode": "drl2gcode.py",
+            "pcbgcode": "pcb-gcode (Eagle ULP)"}
 
 
 def generator(name: str) -> str:

@@ -3,7 +3,9 @@
 A CAM post that knows its tools names them in comments: Fusion 360's posts list every tool
 of the program in the header, ``(T1 D=6. CR=0. - ZMIN=-3. - FLAT END MILL)``, in the
 program's units; Carbide Create writes the APT statement ``(TOOL/MILL,6.00, 0.00, 0.00,
-0.00)`` (diameter, corner radius, …) before each ``M6 Tn`` that loads it. Without a tool
+0.00)`` (diameter, corner radius, …) before each ``M6 Tn`` that loads it; pcb-gcode (Eagle's
+ULP) heads a drill file with its rack, ``( T01 | 0.800mm 0.0315in | 0.0000in | 0.0000in |
+0 )``, each drill's size in mm and in inches. Without a tool
 table (``--tool-table``, the machine file's ``tools:``) the interpreter accepts every T word
 and every tool would cut as the machine's own; a declared diameter is what the program was
 made for, so the job cuts with it (``minimill.cutters``: teeth, flutes and stick-out stay the
@@ -30,6 +32,10 @@ _FUSION = re.compile(r"\(\s*T(\d+)\s+D\s*=\s*" + _NUM + r"(?:\s+CR\s*=\s*" + _NU
 #: ``T`` word of the next ``M6`` line.
 _APT = re.compile(r"\(\s*TOOL\s*/\s*MILL\s*,\s*" + _NUM + r"(?:\s*,\s*" + _NUM
                   + r"(?:\s*,\s*" + _NUM + r"(?:\s*,\s*" + _NUM + r")?)?)?", re.IGNORECASE)
+#: pcb-gcode's drill rack: ``( T01 | 0.800mm 0.0315in | 0.0000in | 0.0000in | 0 )`` (tool,
+#: size in mm and in inches, the sizes it stands for, the hole count); the mm size is taken.
+_PCB_GCODE = re.compile(r"\(\s*T(\d+)\s*\|\s*" + _NUM + r"\s*mm\s+" + _NUM + r"\s*in\s*\|",
+                        re.IGNORECASE)
 #: Fusion's ``TAPER=45DEG`` on a tool other than a drill: a V-bit or an engraver.
 _TAPER = re.compile(r"\bTAPER\s*=\s*" + _NUM, re.IGNORECASE)
 _T_WORD = re.compile(r"(?<![A-Z])T\s*(\d+)", re.IGNORECASE)
@@ -38,10 +44,11 @@ _COMMENT = re.compile(r"\([^)]*\)|;.*$")
 
 
 def declared_tools(text: str, default_units: str = "mm") -> dict[int, tuple[Tool, int]]:
-    """Tool number → (its entry, the line that declares it), from Fusion's header list (its
-    first :data:`HEADER_LINES` lines) and Carbide Create's ``TOOL/MILL`` statements (each
-    for the T of the next ``M6`` line, anywhere). The first declaration of a number wins.
-    Diameters in mm (the program's units: its first G20/G21, else ``default_units``); a
+    """Tool number → (its entry, the line that declares it), from Fusion's header list and
+    pcb-gcode's drill rack (the first :data:`HEADER_LINES` lines) and Carbide Create's
+    ``TOOL/MILL`` statements (each for the T of the next ``M6`` line, anywhere). The first
+    declaration of a number wins. Diameters in mm (Fusion's and the APT's in the program's
+    units: its first G20/G21, else ``default_units``; pcb-gcode's rack gives mm itself); a
     diameter of 0 or less is not a declaration, nor is a tapered tool (an APT taper angle, a
     Fusion ``TAPER=`` on anything but a drill): a V-bit's D is its tip, 0.03 mm, which the
     cutting model's straight end mill would take for its whole cutter; such a tool stays
@@ -50,8 +57,9 @@ def declared_tools(text: str, default_units: str = "mm") -> dict[int, tuple[Tool
     scale = 25.4 if program_units(lines, default_units) == "inch" else 1.0
     out: dict[int, tuple[Tool, int]] = {}
 
-    def add(number: int, d: str, cr: str | None, kind: str | None, line: int) -> None:
-        diameter = float(d) * scale
+    def add(number: int, d: str, cr: str | None, kind: str | None, line: int,
+            in_mm: bool = False) -> None:
+        diameter = float(d) * (1.0 if in_mm else scale)
         if number <= 0 or diameter <= 0.0 or number in out:
             return
         corner = float(cr) * scale if cr is not None else None
@@ -65,6 +73,8 @@ def declared_tools(text: str, default_units: str = "mm") -> dict[int, tuple[Tool
             if taper and float(taper.group(1)) != 0.0 and "drill" not in (m.group(4) or "").lower():
                 continue
             add(int(m.group(1)), m.group(2), m.group(3), m.group(4), number)
+        elif (rack := _PCB_GCODE.search(line)) is not None:
+            add(int(rack.group(1)), rack.group(2), None, "drill", number, in_mm=True)
     pending: tuple[str, str | None, int] | None = None
     # (one search of the whole text first: a program without the statement, the usual
     # case, is not read line by line; a 180 000-line relief would take ~0.2 s)

@@ -186,6 +186,8 @@ class ToolTable:
             return self._never_changed()
         shown = ", ".join(f"T{t} (line {line})" for line, t in named[:6])
         more = f" and {len(named) - 6} more" if len(named) > 6 else ""
+        if not self.changed:
+            return [self._never_loaded_without_table(shown + more, {t for _, t in named})]
         if own or header:
             said = []
             if own:
@@ -198,6 +200,22 @@ class ToolTable:
                     f"({'; '.join(said)}; give --tool-table FILE or tools: in the machine file)"]
         return [f"no tool table: {shown}{more} ignored; every cut uses the machine's tool "
                 "(give --tool-table FILE or tools: in the machine file)"]
+
+    def _never_loaded_without_table(self, shown: str, numbers: set[int]) -> str:
+        """The warning about T words read without a table in a program with no M6 (nor
+        M61): a table would not change the cutter (LinuxCNC keeps tool 0 in the spindle,
+        `_never_changed`), so the advice is the M6, not a table; a tool the program's
+        comments declare for such a T word is named, as it is not the one that cuts (Fusion
+        360's grbl post lists ``(T1 D=1.4 ...)`` and writes ``T1`` alone)."""
+        declared = ", ".join(f"T{t} Ø{e.diameter_mm:.4g} mm (line {line})"
+                             for t, (e, line) in sorted(self.declared.items()) if t in numbers)
+        one = len([t for t in self.declared if t in numbers]) == 1
+        theirs = (f"; the comments' {declared} cut{'s' if one else ''} only once an M6 loads "
+                  f"{'it' if one else 'them'}" if declared else "")
+        return (f"no tool table: {shown} selected but never loaded: the program has no M6, "
+                "so the spindle keeps tool 0, as in LinuxCNC, and every cut uses the machine's "
+                f"tool, with a tool table too{theirs} (put M6 after the T word, or make the "
+                "machine's tool the one the operator puts in)")
 
     def declared_used(self) -> dict[int, tuple[Tool, int]]:
         """The declared tools the program loads (a T word it selected, then an M6), which the

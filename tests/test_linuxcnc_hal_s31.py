@@ -140,3 +140,48 @@ def test_postgui_files_not_read_are_warnings(tmp_path: Path) -> None:
     assert any(s.startswith("[DISPLAY]DISPLAY = tklinuxcnc is not one of the GUIs") for s in w), w
     assert any(s.startswith(f"{at('HALCMD = setp pid.0.Pgain 70')}: [HAL]HALCMD = setp "
                             "pid.0.Pgain 70: a HALCMD line is not read") for s in w), w
+
+
+#: A stepgen machine (the 7i96s/7i95 layout of pncconf's stepper configs), each joint's
+#: position fed back from the step generator (`open`) or from an encoder (`closed`).
+STEPGEN_NETS = {
+    "open": "".join(f"net j{n}-fb <= hm2_7i96s.0.stepgen.0{n}.position-fb\n"
+                    f"net j{n}-fb => joint.{n}.motor-pos-fb\n"
+                    f"net j{n}-cmd joint.{n}.motor-pos-cmd => hm2_7i96s.0.stepgen.0{n}.position-cmd\n"
+                    for n in range(3)),
+    "closed": "loadrt pid num_chan=3\n" + "".join(
+        f"net j{n}-fb <= hm2_7i96s.0.encoder.0{n}.position\n"
+        f"net j{n}-fb => joint.{n}.motor-pos-fb => pid.{n}.feedback\n"
+        f"net j{n}-cmd joint.{n}.motor-pos-cmd => pid.{n}.command\n"
+        f"net j{n}-vel pid.{n}.output => hm2_7i96s.0.stepgen.0{n}.velocity-cmd\n"
+        for n in range(3)),
+}
+
+
+@pytest.mark.parametrize("loop", ["open", "closed"])
+def test_a_step_generators_own_following_error_is_not_a_servos(tmp_path: Path,
+                                                               loop: str) -> None:
+    """LinuxCNC's following error is motor-pos-cmd − motor-pos-fb (motion(9)). Fed back from
+    the step generator's own count (`stepgen.00.position-fb`, open loop) it is the stepgen's
+    lag of a step or two, and stepper configurations set FERROR to match (0.005 mm on one
+    read in the session-31 trial); on the base machine's servo that limit faulted every
+    move. Open loop: FERROR and MIN_FERROR are not imported (a note names the pin), the
+    base machine's limits stand. Closed by an encoder (bf20's layout): they are the
+    encoder's following error and are imported, 0.010 in = 0.254 mm, 0.002 in = 0.0508 mm."""
+    _file(tmp_path, "first.hal", STEPGEN_NETS[loop])
+    _file(tmp_path, "second.hal", "")
+    m, imp = imported_machine(_ini(tmp_path, HAL_SECTION), Machine.default())
+    base = Machine.default()
+    for n, axis in enumerate("xyz"):
+        limits = m.axis_dict(axis)["limits"]
+        if loop == "open":
+            assert limits["ferror_m"] == base.axis_dict(axis)["limits"]["ferror_m"]
+            assert limits["min_ferror_m"] == base.axis_dict(axis)["limits"]["min_ferror_m"]
+            assert any(note.startswith(f"[JOINT_{n}]FERROR and MIN_FERROR not imported: "
+                                       f"hm2_7i96s.0.stepgen.0{n}.position-fb feeds "
+                                       f"joint.{n}.motor-pos-fb") for note in imp.notes)
+        else:
+            assert limits["ferror_m"] == pytest.approx(0.000254, rel=1e-12)
+            assert limits["min_ferror_m"] == pytest.approx(0.0000508, rel=1e-12)
+            assert not [note for note in imp.notes if "not imported: hm2" in note]
+    assert any("drive a step generator" in w for w in imp.warnings)

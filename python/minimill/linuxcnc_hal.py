@@ -123,6 +123,10 @@ class Hal:
     notes: list[str] = field(default_factory=list)
     #: The HAL parameters that stand for a joint's INI keys (``pid.0.Pgain``...).
     read_params: set[str] = field(default_factory=set)
+    #: Joint number → the step generator pin that feeds its ``motor-pos-fb``
+    #: (``hm2_7i95.0.stepgen.00.position-fb``): an open loop, whose following error is the
+    #: step generator's count against its command, not a servo's lag.
+    stepgen_feedback: dict[int, str] = field(default_factory=dict)
 
 
 def _logical_lines(text: str) -> list[list[tuple[int, str]]]:
@@ -338,6 +342,12 @@ def read_hal(ini: IniFile, joints: dict[int, str]) -> Hal:
             _run_file(*found, ini, read)
     hal.outputs = _outputs(read.texts)
     _joint_values(ini, joints, read.pids, read.signals, read.setps, hal)
+    layout = "joint" if any(s.startswith("JOINT_") for s in joints.values()) else "axis"
+    for n in joints:
+        fed = sorted(p for p in _on_signal_with(f"{layout}.{n}.motor-pos-fb", read.signals)
+                     if "stepgen" in p)
+        if fed:
+            hal.stepgen_feedback[n] = fed[0]
     for key in ("HALCMD", "POSTGUI_HALCMD"):
         for e in ini.all("HAL", key):
             for words in _commands(e.value, ini):

@@ -518,10 +518,23 @@ def import_ini(path: str | os.PathLike[str], base: Machine, amplifier: str = "pw
                      + "; the motor, screw and sled are the base machine's too")
     steppers = []
     for j in joints:
-        _frame(ini, imp, j, unit)
+        kind = _drive_kind(ini, j, hal)
+        fed = read.stepgen_feedback.get(int(j.joint.rpartition("_")[2]))
+        _frame(ini, imp, j, unit, ferror=not (kind == "stepper" and fed))
+        if kind == "stepper" and fed:
+            # LinuxCNC's following error is motor-pos-cmd − motor-pos-fb: fed back from the
+            # step generator's own count it is a few steps of stepgen lag (a 0.005 mm FERROR
+            # holds there), far below what the base machine's servo lags by.
+            pin = ("joint" if j.joint.startswith("JOINT_") else "axis") + \
+                f".{j.joint.rpartition('_')[2]}.motor-pos-fb"
+            imp.notes.append(f"[{j.joint}]FERROR and MIN_FERROR not imported: {fed} feeds "
+                             f"{pin}, so LinuxCNC's "
+                             "following error there is the step generator's count against its "
+                             "command (an open loop), not a servo's lag; "
+                             f"axes.{j.axis}.limits.ferror_m and min_ferror_m stay the base "
+                             "machine's")
         lead = float(base.axis_dict(j.axis)["screw"]["lead_m"])
         _encoder(ini, imp, j, unit, lead)
-        kind = _drive_kind(ini, j, hal)
         if kind == "stepper":
             steppers.append(j)
             continue
@@ -540,8 +553,9 @@ def import_ini(path: str | os.PathLike[str], base: Machine, amplifier: str = "pw
             f"{src}: {', '.join(f'[{j.joint}]' for j in steppers)} drive a step generator "
             "(STEPGEN_*/STEP_SCALE keys, or a stepgen in the HAL file): not a servo drive, so "
             "their PID (if any) commands a step rate, not a voltage; only the frame, limits, "
-            "following-error limits and servo rate were imported, the drive (motor, encoder, "
-            "controller) stays the base machine's servo")
+            "following-error limits (where an encoder, not the step generator, feeds the "
+            "joint back) and servo rate were imported, the drive (motor, encoder, controller) "
+            "stays the base machine's servo")
     if hal == "unknown":
         imp.notes.append("no [HAL]HALFILE beside the INI names a pwmgen, DAC or stepgen: the "
                          "gains were converted for --amplifier pwm, a voltage-mode PWM bridge")
@@ -575,8 +589,9 @@ def _both(ini: IniFile, j: _Joint, key: str) -> list[tuple[float, Entry]]:
     return out
 
 
-def _frame(ini: IniFile, imp: Imported, j: _Joint, u: float) -> None:
-    """Travel, home, velocity, acceleration and following-error limits of one axis."""
+def _frame(ini: IniFile, imp: Imported, j: _Joint, u: float, ferror: bool = True) -> None:
+    """Travel, home, velocity, acceleration and (``ferror``) following-error limits of one
+    axis."""
     a = j.axis
     for key, path, pick, what in (
             ("MIN_LIMIT", "sled.min_limit_m", max, "soft limit"),
@@ -600,6 +615,15 @@ def _frame(ini: IniFile, imp: Imported, j: _Joint, u: float) -> None:
         imp.set(f"axes.{a}.sled.home_m", 0.0, f"[{j.joint}]HOME absent: LinuxCNC's default 0")
     else:
         imp.set(f"axes.{a}.sled.home_m", home[0] * u, f"{_where(home[1])} × {u:g} m", home[1])
+    if not ferror:
+        return
+    _ferror(ini, imp, j, u)
+
+
+def _ferror(ini: IniFile, imp: Imported, j: _Joint, u: float) -> None:
+    """The following-error limits of one axis: FERROR and MIN_FERROR (LinuxCNC's defaults,
+    inijoint.cc: FERROR 1 unit, MIN_FERROR = FERROR)."""
+    a = j.axis
     ferror = ini.number(j.joint, "FERROR")
     if ferror is None:
         ferror_v, ferror_src, ferror_e = 1.0, f"[{j.joint}]FERROR absent: LinuxCNC's default 1 unit", None

@@ -331,7 +331,16 @@ class Imported:
                 raise IniError(self.path, 0, f"{e.path}: {e.message}") from None
             # A plausibility bound's guess at a unit typed wrong ("probably a length in mm
             # typed as m") is about a file typed in SI; here the importer converted the value.
-            message = re.sub(r"; probably [^(]*", "", e.message)
+            message = re.sub(r";\s*probably [^(]*", " ", e.message).strip()
+            if e.path.endswith(("sled.min_limit_m", "sled.max_limit_m")):
+                # `unchecked:` is a machine file's key: no use to an INI's reader. A soft
+                # limit metres out is LinuxCNC's way of having none (DCS-M4's ±8000 mm).
+                message = re.sub(r"\s*\(a value meant so goes under `unchecked: [^)]*\)", "",
+                                 message)
+                message += (": LinuxCNC takes a soft limit this far (it is none: the travel "
+                            "ends at the limit switches), the simulation needs the travel; "
+                            f"write the machine's own travel in [{entry.section}]MIN_LIMIT and "
+                            "MAX_LIMIT (of a copy of the INI) and import that")
             raise IniError(entry.file or self.path, entry.line,
                            f"{entry.name} = {_without_comment(entry.value)} gives {e.path}: "
                            f"{message}") from None

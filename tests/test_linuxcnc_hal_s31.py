@@ -114,8 +114,8 @@ def test_postgui_halfile_runs_after_every_halfile(tmp_path: Path) -> None:
 def test_postgui_files_not_read_are_warnings(tmp_path: Path) -> None:
     """A POSTGUI file missing from the INI's folder (the GUI's halcmd fails: no library is
     searched), a `LIB:` one and a `.tcl` one are warnings naming the INI line, and the
-    HALFILEs' values stand (P = 20: kp = 18897.64); a GUI LinuxCNC does not name as running
-    POSTGUI files is said; a [HAL]HALCMD setting a gain is not read, and said."""
+    HALFILEs' values stand (P = 20: kp = 18897.64); a GUI not known to run POSTGUI files
+    is noted; a [HAL]HALCMD setting a gain is not read, and said."""
     _file(tmp_path, "first.hal", HM2_NETS + "setp pid.0.Pgain 20\n")
     _file(tmp_path, "second.hal", "")
     section = ("[HAL]\nHALFILE = first.hal\nHALFILE = second.hal\n"
@@ -137,7 +137,8 @@ def test_postgui_files_not_read_are_warnings(tmp_path: Path) -> None:
                for s in w), w
     assert any(s.startswith(f"{at('POSTGUI_HALFILE = panel.tcl')}: [HAL]POSTGUI_HALFILE = "
                             "panel.tcl: a Tcl script, not read") for s in w), w
-    assert any(s.startswith("[DISPLAY]DISPLAY = tklinuxcnc is not one of the GUIs") for s in w), w
+    assert any(s.startswith("[DISPLAY]DISPLAY = tklinuxcnc is not one of the GUIs known to run")
+               for s in imp.notes), imp.notes
     assert any(s.startswith(f"{at('HALCMD = setp pid.0.Pgain 70')}: [HAL]HALCMD = setp "
                             "pid.0.Pgain 70: a HALCMD line is not read") for s in w), w
 

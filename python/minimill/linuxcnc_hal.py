@@ -246,8 +246,10 @@ def _pid_names(words: list[_Word]) -> list[str]:
 
 #: The commands halcmd_parse_cmd matches by their first word before it tries ``NAME = VALUE``.
 _NAMED_FIRST = {"linkps", "linksp", "linkpp", "net", "unlinkp", "newsig", "delsig", "setp"}
-#: The GUIs LinuxCNC's INI reference names as running POSTGUI_HALFILE (with QtVCP's screens).
-_POSTGUI_GUIS = {"axis", "touchy", "gscreen", "gmoccapy", "qtvcp"}
+#: The GUIs known to run POSTGUI_HALFILE: those LinuxCNC's INI reference names, QtVCP's
+#: screens, and QtPyVCP's (probe_basic) and FlexGUI, which run every one as AXIS does.
+_POSTGUI_GUIS = {"axis", "touchy", "gscreen", "gmoccapy", "qtvcp", "qtpyvcp", "probe_basic",
+                 "flexgui"}
 
 
 @dataclass
@@ -329,10 +331,11 @@ def read_hal(ini: IniFile, joints: dict[int, str]) -> Hal:
     postgui = ini.all("HAL", "POSTGUI_HALFILE")
     gui = ini.raw("DISPLAY", "DISPLAY")
     display = (_without_comment(gui.value).split() or [""])[0] if gui is not None else ""
-    if postgui and display and display.lower() not in _POSTGUI_GUIS:
-        hal.warnings.append(f"[DISPLAY]DISPLAY = {display} is not one of the GUIs LinuxCNC's "
-                            "INI reference names as running [HAL]POSTGUI_HALFILE (AXIS, Touchy, "
-                            "Gscreen, GMOCCAPY, QtVCP): its files are read as if it did")
+    if postgui and display and os.path.basename(display).lower() not in _POSTGUI_GUIS:
+        # (a note: a GUI not listed may well run them, as QtPyVCP's do)
+        hal.notes.append(f"[DISPLAY]DISPLAY = {display} is not one of the GUIs known to run "
+                         "[HAL]POSTGUI_HALFILE (AXIS, Touchy, Gscreen, GMOCCAPY, QtVCP, "
+                         "QtPyVCP, FlexGUI): its files are read as if it did")
     for e in postgui:
         if not (_without_comment(e.value).split() or [""])[0]:
             hal.warnings.append(f"{ini.loc(e)}: [HAL]POSTGUI_HALFILE with no file name: the "

@@ -186,3 +186,30 @@ def test_a_step_generators_own_following_error_is_not_a_servos(tmp_path: Path,
             assert limits["min_ferror_m"] == pytest.approx(0.0000508, rel=1e-12)
             assert not [note for note in imp.notes if "not imported: hm2" in note]
     assert any("drive a step generator" in w for w in imp.warnings)
+
+
+def test_halcmds_source_runs_the_file_in_its_place(tmp_path: Path) -> None:
+    """halcmd's `source FILE` (halcmd(1); do_source_cmd opens the name as given, in halcmd's
+    folder, the INI's) runs FILE's commands where it stands: evgeniident/Linuxcnc_DCS_-M4's
+    7i77.0.hal sources its axis files, which hold every setp of the gains, and the import
+    read none of them. Here hal/first.hal sources hal/axes/x.hal (`setp pid.0.Pgain 40`,
+    then `source` of hal/axes/y.hal: `pid.1.Pgain = 8`), then sets pid.0.Igain itself; a
+    later `setp pid.0.Pgain 45` in first.hal wins over the sourced 40: kp = 45·24/0.0254 =
+    42519.69; Y: kp = 8·24/0.0254 = 7559.06. A missing source file is a warning at its line."""
+    (tmp_path / "hal" / "axes").mkdir(parents=True)
+    first = _file(tmp_path, "hal/first.hal", HM2_NETS + "source hal/axes/x.hal\n"
+                  "setp pid.0.Igain 1.5\nsetp pid.0.Pgain 45\nsource hal/axes/none.hal\n")
+    _file(tmp_path, "hal/axes/x.hal", "setp pid.0.Pgain 40\nsetp pid.2.Pgain 12\n"
+          "source hal/axes/y.hal\n")
+    _file(tmp_path, "hal/axes/y.hal", "pid.1.Pgain = 8\n")
+    ini = _ini(tmp_path, "[HAL]\nHALFILE = hal/first.hal\n")
+    m, imp = imported_machine(ini, Machine.default())
+    x, y, z = (m.axis_dict(a)["controller"] for a in "xyz")
+    assert x["kp"] == pytest.approx(42519.685, rel=1e-7)
+    assert x["ki"] == pytest.approx(1417.3228, rel=1e-7)
+    assert y["kp"] == pytest.approx(7559.0551, rel=1e-7)
+    assert z["kp"] == pytest.approx(11338.583, rel=1e-7)
+    assert imp.sources["axes.y.controller.kp"].startswith("pid.1.Pgain = 8 (y.hal line 1")
+    assert imp.sources["axes.z.controller.kp"].startswith("pid.2.Pgain = 12 (x.hal line 2")
+    assert any(w.startswith(f"{first}:10: source hal/axes/none.hal: no such file in the INI's "
+                            "folder") for w in imp.warnings), imp.warnings

@@ -20,7 +20,8 @@ The files are read as halcmd reads them (src/hal/utils/halcmd_main.c and halcmd.
 2.9): a line ending in ``\\`` goes on with the next (joined as they stand); then ``#``
 outside quotes starts a comment; ``[SECTION]KEY``, ``[SECTION](KEY)``, ``$VAR`` and
 ``$(VAR)`` are substituted (the INI lookup takes a key's first value, as ``iniFind``); the
-words are the whitespace-separated rest. Of the commands only ``setp NAME VALUE`` and its
+words are the whitespace-separated rest; ``source FILE`` runs FILE's commands in its place.
+Of the commands only ``setp NAME VALUE`` and its
 other spelling ``NAME = VALUE`` (halcmd_parse_cmd: a second word ``=`` is ``do_setp_cmd`` of
 the first and third; halcmd(1): "set a parameter or pin"), ``net`` (its arrows dropped),
 ``linkps``/``linksp`` and ``loadrt pid``/``at_pid`` (``names=`` or ``num_chan=``, default
@@ -262,15 +263,24 @@ class _Read:
     setps: dict[str, _Setp] = field(default_factory=dict)
 
 
-def _run_file(target: str, text: str, ini: IniFile, read: _Read) -> None:
+#: How deep ``source`` commands may nest here (a file sourcing itself would never end).
+_SOURCE_DEPTH = 8
+
+
+def _run_file(target: str, text: str, ini: IniFile, read: _Read, hal: Hal,
+              depth: int = 0) -> None:
     """The commands of HAL file ``target`` (its ``text``) that matter here, added to ``read``
-    as halcmd executes them: a later setp of a pin replaces an earlier one."""
+    as halcmd executes them: a later setp of a pin replaces an earlier one. ``source FILE``
+    runs FILE's commands there and then (halcmd_commands.c's do_source_cmd: ``fopen`` of the
+    name as given, so relative to halcmd's folder, the INI's)."""
     commands = _commands(text, ini)
     read.texts.append("\n".join(" ".join(w.text for w in c) for c in commands))
     for words in commands:
         cmd = words[0].text
         args = [w for w in words[1:] if w.text not in _ARROWS]
-        if cmd == "loadrt" and len(words) > 1 and words[1].text in ("pid", "at_pid"):
+        if cmd == "source" and len(words) >= 2:
+            _source(target, words, ini, read, hal, depth)
+        elif cmd == "loadrt" and len(words) > 1 and words[1].text in ("pid", "at_pid"):
             read.pids += _pid_names(words)
         elif cmd == "net" and args:
             read.signals.setdefault(args[0].text, set()).update(w.text for w in args[1:])
@@ -281,6 +291,29 @@ def _run_file(target: str, text: str, ini: IniFile, read: _Read) -> None:
             read.setps[args[0].text] = _Setp(target, words[0].line, args[0].text, args[1])
         elif cmd not in _NAMED_FIRST and len(words) >= 3 and words[1].text == "=":
             read.setps[cmd] = _Setp(target, words[0].line, cmd, words[2], assigned=True)
+
+
+def _source(target: str, words: list[_Word], ini: IniFile, read: _Read, hal: Hal,
+            depth: int) -> None:
+    """halcmd's ``source FILE`` on line ``words`` of ``target``: FILE read in its place, or
+    a warning where it cannot be (halcmd fails there, and LinuxCNC stops)."""
+    name = words[1].text
+    at = f"{target}:{words[0].line}: source {name}"
+    unseen = "a gain or PWM scale it sets is not seen (the INI's keys are taken)"
+    path = os.path.join(os.path.dirname(os.path.abspath(ini.path)), os.path.expanduser(name))
+    if depth >= _SOURCE_DEPTH:
+        hal.warnings.append(f"{at}: sources nested {depth} deep, not read: {unseen}")
+        return
+    if not os.path.isfile(path):
+        hal.warnings.append(f"{at}: no such file in the INI's folder (halcmd fails there and "
+                            f"LinuxCNC stops): {unseen}")
+        return
+    try:
+        text = _text_of(path)
+    except IniError as err:
+        hal.warnings.append(f"{at}: {err.message}: not read: {unseen}")
+        return
+    _run_file(path, text, ini, read, hal, depth + 1)
 
 
 def _hal_file(ini: IniFile, e: Entry, key: str, hal: Hal) -> tuple[str, str] | None:
@@ -327,7 +360,7 @@ def read_hal(ini: IniFile, joints: dict[int, str]) -> Hal:
                                 "script stops at it, so no later HALFILE is read either")
             break
         if (found := _hal_file(ini, e, "HALFILE", hal)) is not None:
-            _run_file(*found, ini, read)
+            _run_file(*found, ini, read, hal)
     postgui = ini.all("HAL", "POSTGUI_HALFILE")
     gui = ini.raw("DISPLAY", "DISPLAY")
     display = (_without_comment(gui.value).split() or [""])[0] if gui is not None else ""
@@ -342,7 +375,7 @@ def read_hal(ini: IniFile, joints: dict[int, str]) -> Hal:
                                 "GUI's halcmd fails on it, so no later one is read either")
             break
         if (found := _hal_file(ini, e, "POSTGUI_HALFILE", hal)) is not None:
-            _run_file(*found, ini, read)
+            _run_file(*found, ini, read, hal)
     hal.outputs = _outputs(read.texts)
     _joint_values(ini, joints, read.pids, read.signals, read.setps, hal)
     layout = "joint" if any(s.startswith("JOINT_") for s in joints.values()) else "axis"

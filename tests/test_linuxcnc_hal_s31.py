@@ -36,6 +36,13 @@ def _ini(tmp_path: Path, hal_section: str, display: str = "axis") -> Path:
     return _write(tmp_path, text.replace(HAL_SECTION, gui + hal_section))
 
 
+def _gains(m: Machine, expected: dict[str, float]) -> None:
+    """Each ``axis.gain`` of ``expected`` (``x.kp``: axes.x.controller.kp), to 1e-7."""
+    for path, value in expected.items():
+        axis, gain = path.split(".")
+        assert m.axis_dict(axis)["controller"][gain] == pytest.approx(value, rel=1e-7), path
+
+
 def _file(tmp_path: Path, name: str, text: str) -> Path:
     path = tmp_path / name
     path.write_text(textwrap.dedent(text))
@@ -61,11 +68,7 @@ def test_name_equals_value_is_setp_in_file_order(tmp_path: Path) -> None:
         """)
     ini = _ini(tmp_path, HAL_SECTION)
     m, imp = imported_machine(ini, Machine.default())
-    x, y, z = (m.axis_dict(a)["controller"] for a in "xyz")
-    assert x["ki"] == pytest.approx(2834.6457, rel=1e-7)
-    assert x["kd"] == pytest.approx(661.41732, rel=1e-7)
-    assert y["kp"] == pytest.approx(6614.1732, rel=1e-7)
-    assert z["kd"] == pytest.approx(94488.189, rel=1e-7)
+    _gains(m, {"x.ki": 2834.6457, "x.kd": 661.41732, "y.kp": 6614.1732, "z.kd": 94488.189})
     assert imp.sources["axes.x.controller.kd"].startswith("pid.0.Dgain = 0.7 (second.hal line 3")
     assert imp.sources["axes.y.controller.kp"].startswith("pid.1.Pgain = 7 (first.hal line 8")
     assert "read by first.hal line 9 as pid.2.Dgain" in imp.sources["axes.z.controller.kd"]
@@ -101,10 +104,7 @@ def test_postgui_halfile_runs_after_every_halfile(tmp_path: Path) -> None:
     ini = _ini(tmp_path, section)
     ini.write_text(ini.read_text().replace("[JOINT_1]\n", "[JOINT_1]\nPLATE = 4\n", 1))
     m, imp = imported_machine(ini, Machine.default())
-    x, y, z = (m.axis_dict(a)["controller"] for a in "xyz")
-    assert x["kp"] == pytest.approx(56692.913, rel=1e-7)
-    assert y["kp"] == pytest.approx(3779.5276, rel=1e-7)
-    assert z["kp"] == pytest.approx(47244.094, rel=1e-7)
+    _gains(m, {"x.kp": 56692.913, "y.kp": 3779.5276, "z.kp": 47244.094})
     assert imp.sources["axes.x.controller.kp"].startswith("pid.0.Pgain = 60 (postgui.hal line 2")
     assert "read by custom_postgui.hal line 1 as pid.1.Pgain" in imp.sources["axes.y.controller.kp"]
     assert not [w for w in imp.warnings if "POSTGUI" in w], imp.warnings
@@ -204,11 +204,7 @@ def test_halcmds_source_runs_the_file_in_its_place(tmp_path: Path) -> None:
     _file(tmp_path, "hal/axes/y.hal", "pid.1.Pgain = 8\n")
     ini = _ini(tmp_path, "[HAL]\nHALFILE = hal/first.hal\n")
     m, imp = imported_machine(ini, Machine.default())
-    x, y, z = (m.axis_dict(a)["controller"] for a in "xyz")
-    assert x["kp"] == pytest.approx(42519.685, rel=1e-7)
-    assert x["ki"] == pytest.approx(1417.3228, rel=1e-7)
-    assert y["kp"] == pytest.approx(7559.0551, rel=1e-7)
-    assert z["kp"] == pytest.approx(11338.583, rel=1e-7)
+    _gains(m, {"x.kp": 42519.685, "x.ki": 1417.3228, "y.kp": 7559.0551, "z.kp": 11338.583})
     assert imp.sources["axes.y.controller.kp"].startswith("pid.1.Pgain = 8 (y.hal line 1")
     assert imp.sources["axes.z.controller.kp"].startswith("pid.2.Pgain = 12 (x.hal line 2")
     assert any(w.startswith(f"{first}:10: source hal/axes/none.hal: no such file in the INI's "

@@ -345,6 +345,18 @@ def _hal_file(ini: IniFile, e: Entry, key: str, hal: Hal) -> tuple[str, str] | N
         return None
 
 
+def _run_files(ini: IniFile, key: str, stops: str, read: _Read, hal: Hal) -> None:
+    """Every file ``[HAL]key`` names, in the INI's order, up to an empty one (which
+    ``stops`` LinuxCNC: a warning)."""
+    for e in ini.all("HAL", key):
+        if not (_without_comment(e.value).split() or [""])[0]:
+            hal.warnings.append(f"{ini.loc(e)}: [HAL]{key} with no file name: {stops}, so no "
+                                f"later {key} is read either")
+            return
+        if (found := _hal_file(ini, e, key, hal)) is not None:
+            _run_file(*found, ini, read, hal)
+
+
 def read_hal(ini: IniFile, joints: dict[int, str]) -> Hal:
     """The HAL files ``[HAL]HALFILE`` names, in order, then those ``[HAL]POSTGUI_HALFILE``
     names (the GUI runs them last), relative to the INI's folder, read for the joints
@@ -353,14 +365,9 @@ def read_hal(ini: IniFile, joints: dict[int, str]) -> Hal:
     file that cannot be read is a warning too."""
     hal = Hal()
     read = _Read()
-    for e in ini.all("HAL", "HALFILE"):
-        if not (_without_comment(e.value).split() or [""])[0]:
-            # The linuxcnc script runs HALFILEs until the first empty one.
-            hal.warnings.append(f"{ini.loc(e)}: [HAL]HALFILE with no file name: LinuxCNC's "
-                                "script stops at it, so no later HALFILE is read either")
-            break
-        if (found := _hal_file(ini, e, "HALFILE", hal)) is not None:
-            _run_file(*found, ini, read, hal)
+    # The linuxcnc script runs HALFILEs until the first empty one; the GUI's halcmd fails on
+    # an empty POSTGUI_HALFILE, and it stops there too.
+    _run_files(ini, "HALFILE", "LinuxCNC's script stops at it", read, hal)
     postgui = ini.all("HAL", "POSTGUI_HALFILE")
     gui = ini.raw("DISPLAY", "DISPLAY")
     display = (_without_comment(gui.value).split() or [""])[0] if gui is not None else ""
@@ -369,13 +376,7 @@ def read_hal(ini: IniFile, joints: dict[int, str]) -> Hal:
         hal.notes.append(f"[DISPLAY]DISPLAY = {display} is not one of the GUIs known to run "
                          "[HAL]POSTGUI_HALFILE (AXIS, Touchy, Gscreen, GMOCCAPY, QtVCP, "
                          "QtPyVCP, FlexGUI): its files are read as if it did")
-    for e in postgui:
-        if not (_without_comment(e.value).split() or [""])[0]:
-            hal.warnings.append(f"{ini.loc(e)}: [HAL]POSTGUI_HALFILE with no file name: the "
-                                "GUI's halcmd fails on it, so no later one is read either")
-            break
-        if (found := _hal_file(ini, e, "POSTGUI_HALFILE", hal)) is not None:
-            _run_file(*found, ini, read, hal)
+    _run_files(ini, "POSTGUI_HALFILE", "the GUI's halcmd fails on it", read, hal)
     hal.outputs = _outputs(read.texts)
     _joint_values(ini, joints, read.pids, read.signals, read.setps, hal)
     layout = "joint" if any(s.startswith("JOINT_") for s in joints.values()) else "axis"

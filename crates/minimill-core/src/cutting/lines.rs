@@ -17,7 +17,8 @@
 //!   the tooth-passing frequency), averaged over the cutting ticks;
 //! - removed volume: what the height map lost during the line's ticks;
 //! - the engagement arc ([`EngagedArc`]): the widest arc of immersion angles
-//!   over which a tooth cut on the line, and the deepest axial engagement.
+//!   over which a tooth cut on the line, and the deepest axial engagement (at
+//!   the ticks' starts).
 //!
 //! The chatter column comes from the detector's windows ([`super::monitor`],
 //! [`LineWindow`]): the largest non-harmonic RMS of a window centred on the line
@@ -136,9 +137,9 @@ pub struct TickFigures {
 /// vibration): for M3, measured clockwise from the feed's left normal `v`, so a
 /// tooth whose radial direction is `n` has `cos φ = n·v` and `sin φ = n·u`; M4
 /// turns the other way, and its `φ` is measured from `−v` (the mirror image).
-/// A tooth only cuts where its chip `h ≈ f_z sin φ` is positive, so `φ ∈ [0, π]`
-/// and `cos φ` falls monotonically over it: the arc's entry `φ_st` is the
-/// largest `cos φ` of a cutting tooth, its exit `φ_ex` the smallest. Up milling
+/// A tooth only cuts where its chip `h ≈ f_z sin φ` is positive, so `φ ∈ [0, π]`:
+/// the arc's entry `φ_st` is the least `φ` of a cutting tooth, its exit `φ_ex` the
+/// greatest (reported within `[0, π]`). Up milling
 /// enters at `φ_st = 0` and leaves at `φ_ex = arccos(1 − 2a/D)`, down milling
 /// enters at `π − arccos(1 − 2a/D)` and leaves at `π`, a slot spans `[0, π]`.
 ///
@@ -153,26 +154,40 @@ pub struct TickFigures {
 /// lobe case.
 ///
 /// # Resolution
-/// The teeth are evaluated at the sub-steps, `Δθ` of spindle angle apart, and at
-/// the split mini-steps that locate each tooth's entry and exit in a flexible
-/// tool (`EVENT_SPLIT` per sub-step, `Δθ/4`; a tooth's entry and exit are where
-/// the set of cutting teeth changes, so the arc's ends are always split there). A
-/// tooth's last cutting sample lies up to one step `s` (`Δθ` or `Δθ/4`) inside the
-/// arc's true end, uniformly where the speed puts the samples at other angles each
-/// turn, and at the same angles every turn where it does not (a rigid tool at
-/// S10000 on a 5 kHz servo with 3 sub-steps a tick: 4° steps). So the angles are
-/// reported half a step outward, `φ_st − s/2` and `φ_ex + s/2` (within `[0, π]`):
-/// within `s/2` of the true end either way. The largest step of the ticks is kept.
+/// The teeth are evaluated at the sub-steps, `Δθ` of spindle angle apart. A
+/// tooth's last cutting sample lies up to one step inside the arc's true end,
+/// uniformly where the speed puts the samples at other angles each turn, and at the
+/// same angles every turn where it does not (the rigid tool at S10000 on a 5 kHz
+/// servo with 3 sub-steps a tick: 4° steps; the default tool's 16: 0.75°). So the
+/// angles are reported half a step outward, `φ_st − Δθ/2` and `φ_ex + Δθ/2` (within
+/// `[0, π]`): within `Δθ/2` of the true end either way. The largest step of the
+/// line's ticks is kept.
 ///
 /// # Storage
-/// Kept as `1 + max cos φ` and `1 − min cos φ`, both in `[0, 2]` and both
-/// maxima, so the empty arc is all zeros (`Default`) and merging is three `max`.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+/// Each tooth turns one way, so its `φ` grows from its first sample in the cut to
+/// its last; only those samples are folded ([`super::CuttingProcess`]'s `arc_of`: where
+/// the set of cutting teeth changes, and where the frame or the line changes), so the
+/// teeth spend nothing on it at the other sub-steps. The
+/// angle is kept signed, so that a tooth cutting a little past 0 or π (a following
+/// error or the vibration tilts the chip's direction off the commanded feed's) keeps
+/// its extremes at those samples, as the pseudo-angle
+///
+/// ```text
+/// p(φ) = 1 − cos φ  (sin φ ≥ 0, φ ∈ [0, π]),   cos φ − 1  (φ ∈ [−π/2, 0)),
+///        3 + cos φ  (φ ∈ (π, 3π/2)),
+/// ```
+///
+/// which grows with `φ` over `(−π/2, 3π/2)` (the branch cut behind the tool, where no
+/// tooth cuts) and needs no `atan2`. Samples more than
+/// [`super::ARC_BEHIND_RAD`] past 0 or π are left out: a tooth cutting behind the tool
+/// (a vibrating tool touching the wall of its own hole or slot behind it, as it leaves
+/// a plunge) is no part of the cut's arc.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EngagedArc {
-    /// `1 + cos φ_st` (0: no tooth cut).
-    pub entry_reach: f64,
-    /// `1 − cos φ_ex`.
-    pub exit_reach: f64,
+    /// Least pseudo-angle `p(φ)` of a sample in the cut (`+∞`: none).
+    pub lo: f64,
+    /// Greatest `p(φ)` (`−∞`: none).
+    pub hi: f64,
     /// Deepest axial engagement `b` of a cutting tooth, m (0: none).
     pub depth_m: f64,
     /// Largest angle step `s` between the samples of the arc's ends, rad (see
@@ -180,27 +195,66 @@ pub struct EngagedArc {
     pub step_rad: f64,
 }
 
+impl Default for EngagedArc {
+    fn default() -> Self {
+        EngagedArc {
+            lo: f64::INFINITY,
+            hi: f64::NEG_INFINITY,
+            depth_m: 0.0,
+            step_rad: 0.0,
+        }
+    }
+}
+
+/// `p(φ)` of [`EngagedArc`] from `cos φ`, `sin φ`.
+#[inline(always)]
+fn pseudo_angle(cos_phi: f64, sin_phi: f64) -> f64 {
+    if sin_phi >= 0.0 {
+        1.0 - cos_phi
+    } else if cos_phi >= 0.0 {
+        cos_phi - 1.0
+    } else {
+        3.0 + cos_phi
+    }
+}
+
+/// `φ` of a pseudo-angle `p ∈ [−1, 3]`.
+fn angle_of(p: f64) -> f64 {
+    if p < 0.0 {
+        -(p + 1.0).clamp(-1.0, 1.0).acos()
+    } else if p <= 2.0 {
+        (1.0 - p).acos()
+    } else {
+        2.0 * std::f64::consts::PI - (p - 3.0).clamp(-1.0, 1.0).acos()
+    }
+}
+
 impl EngagedArc {
-    /// A cutting tooth at `cos φ`, engaged over `b` (m).
+    /// A sample of a tooth in the cut in the direction `(cos φ, sin φ)`: folded where
+    /// `φ` lies within [`super::ARC_BEHIND_RAD`] of `[0, π]`.
     #[inline(always)]
-    pub fn add_tooth(&mut self, cos_phi: f64, b: f64) {
-        self.entry_reach = self.entry_reach.max(1.0 + cos_phi);
-        self.exit_reach = self.exit_reach.max(1.0 - cos_phi);
-        self.depth_m = self.depth_m.max(b);
+    pub fn add_direction(&mut self, cos_phi: f64, sin_phi: f64) {
+        let p = pseudo_angle(cos_phi, sin_phi);
+        // p(−δ) = cos δ − 1, p(π + δ) = 3 − cos δ
+        let margin = 1.0 - super::ARC_BEHIND_RAD.cos();
+        if (-margin..=2.0 + margin).contains(&p) {
+            self.lo = self.lo.min(p);
+            self.hi = self.hi.max(p);
+        }
     }
 
     /// The union of two arcs (the widest of both).
     #[inline(always)]
     pub fn merge(&mut self, o: &EngagedArc) {
-        self.entry_reach = self.entry_reach.max(o.entry_reach);
-        self.exit_reach = self.exit_reach.max(o.exit_reach);
+        self.lo = self.lo.min(o.lo);
+        self.hi = self.hi.max(o.hi);
         self.depth_m = self.depth_m.max(o.depth_m);
         self.step_rad = self.step_rad.max(o.step_rad);
     }
 
-    /// Whether a tooth cut.
+    /// Whether no sample was folded (no tooth cut with a feed in XY).
     pub fn is_empty(&self) -> bool {
-        self.depth_m <= 0.0
+        self.lo > self.hi
     }
 
     /// Entry angle `φ_st`, rad in `[0, π]`, half a step before the first cutting
@@ -209,7 +263,7 @@ impl EngagedArc {
         if self.is_empty() {
             0.0
         } else {
-            ((self.entry_reach - 1.0).clamp(-1.0, 1.0).acos() - 0.5 * self.step_rad).max(0.0)
+            (angle_of(self.lo) - 0.5 * self.step_rad).clamp(0.0, std::f64::consts::PI)
         }
     }
 
@@ -219,8 +273,7 @@ impl EngagedArc {
         if self.is_empty() {
             0.0
         } else {
-            ((1.0 - self.exit_reach).clamp(-1.0, 1.0).acos() + 0.5 * self.step_rad)
-                .min(std::f64::consts::PI)
+            (angle_of(self.hi) + 0.5 * self.step_rad).clamp(0.0, std::f64::consts::PI)
         }
     }
 }
@@ -307,6 +360,13 @@ impl LineTable {
                 ..Default::default()
             },
         );
+    }
+
+    /// Join `arc` to `line`'s engagement arc (a tick's end, known at the next tick).
+    #[inline(never)]
+    pub fn add_arc(&mut self, line: i32, arc: &EngagedArc) {
+        let r = self.row(line);
+        self.rows[r].arc.merge(arc);
     }
 
     /// Add one tick of `ts` seconds on `line`.
@@ -399,9 +459,10 @@ mod tests {
                 let mut arc = EngagedArc::default();
                 let mut phi = (offset + tick as f64 * 0.37) * step;
                 while phi <= phi_ex {
-                    arc.add_tooth(phi.cos(), 1e-3);
+                    arc.add_direction(phi.cos(), phi.sin());
                     phi += step;
                 }
+                arc.depth_m = 1e-3;
                 arc.step_rad = step;
                 line.merge(&arc);
             }
@@ -412,13 +473,29 @@ mod tests {
             );
             assert_eq!(line.depth_m, 1e-3);
         }
-        // A slot's ends clamp to [0, π].
+        let mut empty = EngagedArc::default();
+        empty.merge(&EngagedArc::default());
+        assert!(empty.is_empty());
+        // The pseudo-angle's inverse over the arc and past its ends; a tooth behind the
+        // tool (−80°, 260°) is left out.
+        for deg in [-4.0f64, -1.0, 0.0, 30.0, 90.0, 150.0, 180.0, 184.0] {
+            let phi = deg.to_radians();
+            assert!(
+                (angle_of(pseudo_angle(phi.cos(), phi.sin())) - phi).abs() < 1e-7,
+                "{deg}"
+            );
+        }
+        let mut behind = EngagedArc::default();
+        for deg in [-80.0f64, 260.0] {
+            behind.add_direction(deg.to_radians().cos(), deg.to_radians().sin());
+        }
+        assert!(behind.is_empty());
+        // A slot's ends, cut a little past 0 and π, clamp to [0, π].
         let mut slot = EngagedArc::default();
-        slot.add_tooth(1.0, 2e-3);
-        slot.add_tooth(-1.0, 1e-3);
+        slot.add_direction((-0.01f64).cos(), (-0.01f64).sin());
+        slot.add_direction((PI + 0.01).cos(), (PI + 0.01).sin());
         slot.step_rad = 0.1;
         assert_eq!((slot.entry_angle_rad(), slot.exit_angle_rad()), (0.0, PI));
-        assert_eq!(slot.depth_m, 2e-3);
     }
 
     #[test]

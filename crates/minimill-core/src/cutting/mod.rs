@@ -113,6 +113,13 @@ pub const SUBSTEPS_PER_MODE_PERIOD: f64 = 7.2;
 /// Mini-steps of a sub-step in which a tooth enters or leaves the cut (see
 /// [`substeps`], "Entries and exits").
 pub const EVENT_SPLIT: usize = 4;
+/// How far past 0 or π a cutting tooth's immersion angle still joins the line's
+/// engagement arc ([`EngagedArc`]), rad: 5°. A steady cut's chip direction is tilted
+/// off the commanded feed's by its following error and vibration (the default tool's
+/// chattering passes: ≈ 1°); beyond, a tooth cuts behind the tool (a vibrating tool
+/// leaving a plunge touches its hole's wall there: seen at −80° in
+/// `tests/test_engagement_arc.py`'s passes), which is no part of the cut's arc.
+pub const ARC_BEHIND_RAD: f64 = 5.0 * PI / 180.0;
 /// Sub-steps after such a one that the modes step with the ramp instead of the
 /// cubic (whose four samples would straddle the force's jump).
 pub const RAMP_AFTER_EVENT: usize = 2;
@@ -475,6 +482,8 @@ pub struct CuttingProcess {
     free_ticks: u64,
     /// Tooth pitch rotation (cos Δ, sin Δ).
     pitch: (f64, f64),
+    /// The last tick's end for the engagement arc ([`ArcEnd`]).
+    arc_end: ArcEnd,
     /// Tool points queued for removal (a quarter cell apart), oldest first:
     /// the map is lowered at the oldest, `LAG_CELLS` cells behind the tool.
     pending: [[f64; 3]; LAG_SLOTS],
@@ -729,6 +738,7 @@ impl CuttingProcess {
             quiet_ticks: 0,
             free_ticks: 0,
             pitch: (pitch.cos(), pitch.sin()),
+            arc_end: ArcEnd::default(),
             pending: [start; LAG_SLOTS],
             pending_len: 1,
             pending_head: 0,
@@ -1047,7 +1057,14 @@ impl CuttingProcess {
         // The immersion angle's `φ = 0` ([`EngagedArc`]): the commanded feed's left
         // normal for M3 (`sense` −1), its right for M4. Without a feed in XY (a
         // plunge, a dwell) there is no such angle, and the tick's teeth join no arc.
-        let frame = [-sense * normal[0], -sense * normal[1]];
+        // With the feed `u = (normal₁, −normal₀)` beside it: `cos φ = n·frame[..2]`,
+        // `sin φ = n·frame[2..]` (the tooth ahead of the tool has `sin φ > 0` either way).
+        let frame = [
+            -sense * normal[0],
+            -sense * normal[1],
+            normal[1],
+            -normal[0],
+        ];
         let has_frame = normal != [0.0, 0.0];
         // When every stencil reaches past the tick's sub-steps, the samples they
         // read are all in the line already: read them for the whole tick at once,
@@ -1096,13 +1113,30 @@ impl CuttingProcess {
             }
             None => drilling::EndCut::default(),
         };
-        let (mut f0, mut cut0, mut m0, mut mask0) = if near_teeth {
+        // (`depth`: the arc's deepest engagement, sampled once a tick, here)
+        let (mut f0, mut cut0, mut m0, mut mask0, mut deep0, depth) = if near_teeth {
             let v0 = self.deflection_velocity();
-            let e = self.teeth(&p, dir.dir, &old0, sense, pd, v0, advance, frame);
-            (e.f, e.cut, e.torque, e.mask)
+            let e = self.teeth(&p, dir.dir, &old0, sense, pd, v0, advance);
+            (e.f, e.cut, e.torque, e.mask, e.deep, e.b_max)
         } else {
-            ([0.0; 3], false, 0.0, 0)
+            ([0.0; 3], false, 0.0, 0, 0, 0.0)
         };
+        // The engagement arc ([`EngagedArc`]): each tooth turns one way, so under one
+        // frame its angle's extremes are its first and last samples in the cut, where
+        // the set of deep teeth changes (both sides of the change, below, or the split's
+        // mini-steps that locate it), and where the frame or the line changes: there the
+        // last tick's end (this tick's start) joins the last tick's line, and this
+        // line's first sample is its first sub-step's end (`arc_first`). (A straight
+        // line keeps its frame from tick to tick: nothing to do there.)
+        let mut arc_first = false;
+        if frame != self.arc_end.frame || line != self.arc_end.line {
+            let end = self.arc_end;
+            if end.deep != 0 {
+                let arc = self.arc_of(end.deep, end.dir, end.frame);
+                self.lines.add_arc(end.line, &arc);
+            }
+            arc_first = has_frame;
+        }
         // The first sub-step's Heun predictor (the force at the tick's start held);
         // each sub-step's corrector gives the next one's ([`ToolMode::step_cubic`]).
         // Only a modal axis's is ever set: a rigid axis's stays 0.
@@ -1246,6 +1280,7 @@ impl CuttingProcess {
             let qp = [zp[0][0], zp[1][0], zp[2][0]];
             let vp = [zp[0][1], zp[1][1]];
             let phase1 = wrap_angle(self.phase + dtheta);
+            let dir0 = dir.dir;
             dir = dir.next();
             let p1 = point(tau + delta, &qp);
             // The predicted point is the newest sample until the corrected one replaces
@@ -1263,19 +1298,26 @@ impl CuttingProcess {
             } else {
                 [[0.0; 2]; REGEN_PERIODS]
             };
-            let (mut f1, cut1, mut m1, mask1) = if near_teeth {
-                let e = self.teeth(&p1, dir.dir, &old1, sense, pd, vp, advance, frame);
+            let (mut f1, cut1, mut m1, mask1, deep1) = if near_teeth {
+                let e = self.teeth(&p1, dir.dir, &old1, sense, pd, vp, advance);
                 if e.cut {
                     fig.max_chip_m = fig.max_chip_m.max(e.h_max);
                     fig.chip_sum_m += e.h_sum;
                     fig.chip_count += e.n_cut as u64;
-                    if has_frame {
-                        fig.arc.merge(&e.arc);
-                    }
                 }
-                (e.f, e.cut, e.torque, e.mask)
+                // (the deep teeth change with the teeth in the cut, `mask`, which the
+                // split below tests anyway)
+                if has_frame && (arc_first || (e.mask != mask0 && e.deep != deep0)) {
+                    // (at a line's first sub-step, its start is the last line's end)
+                    if !arc_first {
+                        fig.arc.merge(&self.arc_of(deep0, dir0, frame));
+                    }
+                    fig.arc.merge(&self.arc_of(e.deep, dir.dir, frame));
+                }
+                arc_first = false;
+                (e.f, e.cut, e.torque, e.mask, e.deep)
             } else {
-                ([0.0; 3], false, 0.0, 0)
+                ([0.0; 3], false, 0.0, 0, 0)
             };
             if mask1 != mask0 && flexible {
                 // A tooth entered or left the cut within the sub-step: its
@@ -1294,13 +1336,9 @@ impl CuttingProcess {
                     sense,
                     pd,
                     advance,
-                    frame,
                     old: &old1,
                 };
-                let (fe, me, f_mean, m_mean, arc) = self.split(&step, f0, m0);
-                if has_frame {
-                    fig.arc.merge(&arc);
-                }
+                let (fe, me, f_mean, m_mean) = self.split(&step, f0, m0);
                 (f1, m1) = (fe, me);
                 m_sum += m_mean;
                 for i in 0..3 {
@@ -1367,8 +1405,18 @@ impl CuttingProcess {
             cut0 = cut1;
             m0 = m1;
             mask0 = mask1;
+            deep0 = deep1;
         }
         self.force_history = f_hist;
+        if has_frame {
+            fig.arc.depth_m = fig.arc.depth_m.max(depth);
+        }
+        self.arc_end = ArcEnd {
+            deep: if has_frame { deep0 } else { 0 },
+            dir: dir.dir,
+            frame,
+            line,
+        };
         // A mode rung down to nothing is set at rest ([`ToolMode::come_to_rest`]): at
         // the tick's end, in free and full ticks alike (the same state either way).
         for m in self.modes.iter_mut().flatten() {
@@ -1429,16 +1477,8 @@ impl CuttingProcess {
             fig.power_w = fig.torque_nm * rpm.abs() * 2.0 * PI / 60.0;
             fig.rpm = rpm.abs();
         }
-        if !fig.arc.is_empty() {
-            // The arc's ends are sampled every sub-step, and every mini-step where a
-            // flexible tool's split locates them ([`EngagedArc`], "Resolution").
-            let step = if flexible {
-                dtheta / EVENT_SPLIT as f64
-            } else {
-                dtheta
-            };
-            fig.arc.step_rad = step.abs();
-        }
+        // The arc's ends are sampled every sub-step ([`EngagedArc`], "Resolution").
+        fig.arc.step_rad = dtheta.abs();
         self.torque_nm = fig.torque_nm;
         self.lines.add(line, self.ts, &fig);
         self.force
@@ -1456,9 +1496,8 @@ impl CuttingProcess {
     /// back (until the line reaches that far back, in a job's first tooth periods, at
     /// the sub-step end's lag, as [`CuttingProcess::teeth`] without a stencil): the last
     /// mini-step's are the sub-step end's (`step.old`), the others' stencils are kept
-    /// ([`Stencils`]). The chip statistics stay the sub-step end's; the engagement
-    /// arc is every mini-step's (they locate the teeth's entries and exits, the arc's
-    /// ends: [`EngagedArc`]).
+    /// ([`Stencils`]). The chip statistics and the engagement arc stay the sub-step
+    /// end's.
     ///
     /// Out of the tick's loop, so not compiled with it for AVX2 (the job's tick loop,
     /// `examples/cut_ticks`): it is compiled for AVX2 itself where the CPU has it (the
@@ -1494,7 +1533,6 @@ impl CuttingProcess {
         }
         let (mut f, mut torque) = (f0, m0);
         let (mut f_mean, mut m_mean) = ([0.0; 3], 0.0);
-        let mut arc = EngagedArc::default();
         for i in 1..=n {
             let tau = step.tau + i as f64 * h * self.delta;
             let (mut q, mut v) = ([0.0; 3], [0.0; 2]);
@@ -1533,17 +1571,7 @@ impl CuttingProcess {
                 }
                 old
             };
-            let e = self.teeth(
-                &p,
-                (c, s),
-                &old,
-                step.sense,
-                step.pd,
-                v,
-                step.advance,
-                step.frame,
-            );
-            arc.merge(&e.arc);
+            let e = self.teeth(&p, (c, s), &old, step.sense, step.pd, v, step.advance);
             for a in 0..3 {
                 if let Some(m) = &self.fine[a] {
                     z[a] = m.advance(&z[a], f[a], e.f[a]);
@@ -1558,7 +1586,7 @@ impl CuttingProcess {
                 m.z = zi;
             }
         }
-        (f, torque, f_mean, m_mean, arc)
+        (f, torque, f_mean, m_mean)
     }
 
     /// The fault `tool_overload`: the lateral force `f` (N) at `t` on `line`
@@ -1745,8 +1773,28 @@ impl CuttingProcess {
             0.0,
             [0.0; 2],
             None,
-            [0.0; 2],
         )
+    }
+
+    /// The arc of the teeth `deep` (bit `j` for tooth `j`) with tooth 0 in the
+    /// direction `dir`, their immersion angles from `frame` ([`EngagedArc`]; its depth
+    /// left 0, the caller's). Only where the set of such teeth changes (a tooth's entry
+    /// or exit: the arc's ends) and where the frame or the line changes: the teeth spend
+    /// nothing on it at the other sub-steps.
+    #[inline(never)]
+    fn arc_of(&self, deep: u64, dir: (f64, f64), frame: [f64; 4]) -> EngagedArc {
+        let (cp, sp) = self.pitch;
+        let (mut c, mut s) = dir;
+        let mut arc = EngagedArc::default();
+        for j in 0..self.p.tool.teeth {
+            if deep & (1u64 << j) != 0 {
+                arc.add_direction(c * frame[0] + s * frame[1], c * frame[2] + s * frame[3]);
+            }
+            let c2 = c * cp - s * sp;
+            s = s * cp + c * sp;
+            c = c2;
+        }
+        arc
     }
 
     /// The tool point's XY `lag·j` sub-steps ago, `j = 1..=REGEN_PERIODS`, from the
@@ -1786,8 +1834,6 @@ impl CuttingProcess {
     /// one to `REGEN_PERIODS` tooth periods ago at `old` ([`CuttingProcess::delays`]).
     /// `pd = C/V_c` and `vel` (the tool mode's velocity in X, Y) add each cutting
     /// tooth's process damping ([`process_damping_force`]; `pd = 0`: none).
-    /// `frame` is the direction `φ = 0` of the immersion angle ([`EngagedArc`]):
-    /// each counted tooth's `cos φ = n·frame` joins the returned arc.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn teeth(
@@ -1799,7 +1845,6 @@ impl CuttingProcess {
         pd: f64,
         vel: [f64; 2],
         advance: Option<[f64; 2]>,
-        frame: [f64; 2],
     ) -> Teeth {
         let dj: [[f64; 2]; REGEN_PERIODS] =
             std::array::from_fn(|j| [p[0] - old[j][0], p[1] - old[j][1]]);
@@ -1838,7 +1883,8 @@ impl CuttingProcess {
                         e.h_max = e.h_max.max(h);
                         e.h_sum += h;
                         e.n_cut += 1;
-                        e.arc.add_tooth(c * frame[0] + s * frame[1], b);
+                        e.deep |= 1u64 << j;
+                        e.b_max = e.b_max.max(b);
                     }
                     e.cut = true;
                     e.mask |= 1u64 << j;
@@ -2114,10 +2160,19 @@ impl SampleGroup {
 /// position (m) and velocity (m/s) at the tick's start, the sub-step's start `tau`
 /// (s into the tick), the spindle's turn per sub-step, the tooth period in
 /// sub-steps, the sense of rotation, process damping's `C/V_c` and the held advance.
+/// The end of the last tick, for the engagement arc ([`EngagedArc`]): its deep teeth
+/// (`0`: none, or no frame), tooth 0's direction, the frame and the line.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct ArcEnd {
+    deep: u64,
+    dir: (f64, f64),
+    frame: [f64; 4],
+    line: i32,
+}
+
 /// What [`CuttingProcess::split`] returns: the force and torque at the sub-step's
-/// end, its share of the tick's mean force and torque, and the arc its mini-steps'
-/// teeth cut.
-type SplitOut = ([f64; 3], f64, [f64; 3], f64, EngagedArc);
+/// end, and its share of the tick's mean force and torque.
+type SplitOut = ([f64; 3], f64, [f64; 3], f64);
 
 struct Substep<'a> {
     sled: &'a [f64; 3],
@@ -2128,8 +2183,6 @@ struct Substep<'a> {
     sense: f64,
     pd: f64,
     advance: Option<[f64; 2]>,
-    /// The immersion angle's `φ = 0` ([`EngagedArc`]).
-    frame: [f64; 2],
     /// The delays at the sub-step's end ([`CuttingProcess::delays_at`]).
     old: &'a [[f64; 2]; REGEN_PERIODS],
 }
@@ -2204,9 +2257,11 @@ struct Teeth {
     /// Which teeth feel a force (bit `j` for tooth `j`): a change from one
     /// sub-step end to the next is a tooth entering or leaving the cut.
     mask: u64,
-    /// The arc of the teeth counted in `n_cut`, in the `frame` given to
-    /// [`CuttingProcess::teeth`].
-    arc: EngagedArc,
+    /// The teeth counted in `n_cut` (bit `j` for tooth `j`: engaged deeper than a
+    /// floor's skim), and their deepest engagement `b`, m: the engagement arc's
+    /// ([`CuttingProcess::arc_of`]).
+    deep: u64,
+    b_max: f64,
 }
 
 /// `θ` in `[0, 2π)`: `θ.rem_euclid(2π)` to the bit, without the `fmod` call for

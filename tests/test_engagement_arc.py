@@ -12,9 +12,10 @@ chip ``h_min`` until ``arcsin(h_min/f_z)``, where the tooth starts (or stops) cu
 axial depth is the pass's programmed depth.
 
 The table's angles are within half a sample step of the true ends (the core's doc): 2° for
-the rigid tool's 3 sub-steps a tick at S10000 (4° steps), 0.1° for the default tool's split
-mini-steps. The default tool chatters at 1 mm (its vibration reaches ≈ 1° further into the
-wall there); the arc's ends are still the material's.
+the rigid tool's 3 sub-steps a tick at S10000 (4° steps), 0.375° for the default tool's 16
+(0.75°). The default tool chatters at 1 mm (its vibration reaches ≈ 1° further into the wall
+there); the arc's ends are still the material's, and the teeth that touch the plunge hole's
+wall behind the tool as the pass leaves it (at −80°) are no part of the arc.
 """
 
 from __future__ import annotations
@@ -63,7 +64,7 @@ def test_a_pass_s_arc_and_depth_are_the_closed_form_s(preset: str, case: str, a_
     m = Machine.preset(preset)
     result = run_job(pass_program(tmp_path, case, a_e, spin), m)
     row = {r["line"]: r for r in result.lines.rows}[5]
-    half_step = 2.0 if preset == "rigid" else 0.1
+    half_step = 2.0 if preset == "rigid" else 0.375
     # the vibration's reach into the wall: the chattering default tool's (≈ 1°)
     reach = 0.0 if preset == "rigid" else 1.2
     st, ex = closed_form(case, a_e)

@@ -596,26 +596,38 @@ def bode_cmd(
     typer.echo(f"  closed loop:    {'stable' if i['stable'] else 'UNSTABLE'}"
                + ("" if bad is None else f": the {bad['loop']} loop, a closed-loop pole at "
                   f"|z| = {bad['pole_abs']:.3g}"))
-    # The PID has one loop; the cascade each of its loops (each broken at its own input).
+    # The PID has one loop; the cascade each of its loops (each broken at its own input,
+    # inner to outer). An unstable loop has no margins, and neither has a loop around it
+    # (the outer loops and the actuator's, whose break sees the unstable pole inside; the
+    # PID's own margins read -47 deg / +20 dB at kp 1e6): none is printed as if it meant
+    # something, nor the bandwidth of an unstable closed loop. The inner loops keep theirs.
+    unstable = not i["stable"]
     loops = {"": i} if i["controller"] == "pid" else i["loops"]
-    for name, lm in loops.items():
+    order = list(loops)
+    worst = (order.index(bad["loop"]) if bad is not None and bad["loop"] in loops
+             else 0 if unstable and i["controller"] == "pid" else None)
+    for k, (name, lm) in enumerate(loops.items()):
         pm, gm = lm["phase_margin_deg"], lm["gain_margin_db"]
         pm_txt = "inf" if pm is None else f"{pm:.1f} deg at {lm['gain_crossover_hz']:.1f} Hz"
         gm_txt = "inf" if gm is None else f"{gm:.1f} dB at {lm['phase_crossover_hz']:.1f} Hz"
-        if bad is not None and name == bad["loop"]:
-            typer.echo(f"  {name + ' loop:':<15} UNSTABLE (margins of an unstable loop mean nothing)")
+        label = f"{(name + ' loop') if name else 'margins'}:"
+        if k == worst:
+            typer.echo(f"  {label:<15} UNSTABLE (margins of an unstable loop mean nothing)")
+            continue
+        if unstable and (worst is None or k > worst):
+            typer.echo(f"  {label:<15} not judged: it closes around the unstable loop")
             continue
         if not name:
             typer.echo(f"  phase margin:   {pm_txt}")
             typer.echo(f"  gain margin:    {gm_txt}")
         else:
-            typer.echo(f"  {name + ' loop:':<15} phase margin {pm_txt}, gain margin {gm_txt}")
+            typer.echo(f"  {label:<15} phase margin {pm_txt}, gain margin {gm_txt}")
     if bad is not None:
         from minimill.linear import unstable_loop_text
 
         typer.echo("  " + _named(unstable_loop_text(axis, i["controller"], bad["loop"],
                                                     bad["pole_abs"]), machine))
-    if i["tracking_bandwidth_hz"] is not None:
+    if i["tracking_bandwidth_hz"] is not None and not unstable:
         typer.echo(f"  bandwidth:      {i['tracking_bandwidth_hz']:.1f} Hz (-3 dB, reference to sled)")
     for md in i["modes"]:
         typer.echo(f"  {md['name'] + ' mode:':<15} {md['frequency_hz']:.1f} Hz, damping {md['damping']:.3f}")

@@ -26,7 +26,7 @@ from pathlib import Path
 import pytest
 from minimill import Machine
 from minimill.job import run_job
-from minimill.line_lobes import arc_cut, line_cut
+from minimill.line_lobes import arc_cut, line_cut, wall_resolution_rad
 
 D_MM = 6.0
 RPM = 10000
@@ -78,10 +78,12 @@ def test_a_pass_s_arc_and_depth_are_the_closed_form_s(preset: str, case: str, a_
         assert ex - half_step <= row["exit_angle_deg"] <= ex + half_step + reach
     if case == "down":
         assert st - half_step - reach <= row["entry_angle_deg"] <= st + half_step
-    # A free side's end (both of a slot's): no later than the minimum chip's angle (and its
-    # sampling: the rigid tool's 4° grid at S10000 puts its first cutting sample at 10°),
-    # never beyond 0 or 180°.
-    late = free + (6.0 if preset == "rigid" else half_step)
+    # A free side's end (both of a slot's): no later than the minimum chip's angle or the
+    # height map's resolution at the wall the tool cuts, arccos(1 − c/R) (10.5° for 50 µm
+    # cells on the Ø6 mm tool), and half a step; never beyond 0 or 180°.
+    wall = math.degrees(wall_resolution_rad(m.section("stock")["cell_m"], D_MM / 2 * 1e-3))
+    assert 10.0 < wall < 11.0
+    late = max(free, wall) + half_step
     if case in ("up", "slot"):
         assert 0.0 <= row["entry_angle_deg"] <= late
     if case in ("down", "slot"):
@@ -118,6 +120,10 @@ def test_arc_cut_calls_both_ends_at_their_limits_a_slot() -> None:
     free = math.asin(10e-6 / 25e-6)
     assert arc_cut(free, math.pi - free, 10e-6, 25e-6) == (1.0, "down")
     assert arc_cut(0.0, math.pi) == (1.0, "down")
+    # The rigid tool's slot ends at 8° and 172°: within the height map's resolution at the
+    # wall (10.5° for 50 µm cells on the Ø6 mm tool), both at their limits.
+    assert arc_cut(math.radians(8.0), math.radians(172.0), 1e-6, 22.5e-6,
+                   wall_resolution_rad(5e-5, 3e-3)) == (1.0, "down")
     # A tool inside a wider face (20°-150°): the nearer end (the entry, 20° from up
     # milling's 0) decides, a/D from the other; mirrored, down milling.
     a, milling = arc_cut(math.radians(20.0), math.radians(150.0))

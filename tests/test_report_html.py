@@ -157,6 +157,24 @@ def test_the_lobes_are_those_of_the_cut_the_job_cut_longest(tmp_path: Path) -> N
         assert fig["data"][0]["y"][i] == pytest.approx(want * 1e3, rel=2e-3)
 
 
+def test_a_folder_of_an_earlier_version_still_draws_its_lobes(slot: tuple[Any, Path],
+                                                              tmp_path: Path) -> None:
+    """A run folder written before session 31 has no engagement arc in its per-line table
+    (scene.npz without cut_entry_angle_deg and the three beside it): it loads, and the lobe
+    diagram draws a full slot, as it did then."""
+    _, out = slot
+    old = tmp_path / "old"
+    shutil.copytree(out, old)
+    with np.load(old / "scene.npz", allow_pickle=True) as z:
+        kept = {k: z[k] for k in z.files if k not in run_folder.CUT_LATER}
+    assert len(kept) < len(np.load(old / "scene.npz", allow_pickle=True).files)
+    np.savez_compressed(old / "scene.npz", **kept)
+    run = run_folder.load(old)
+    assert all(v["entry_angle_deg"] is None for v in run.cutting_lines().values())
+    fig = report_html.lobes_figure(run)
+    assert fig is not None and "full immersion" in fig["layout"]["title"]["text"]
+
+
 def test_no_lobes_below_the_slowest_speed_the_diagram_resolves(slot: tuple[Any, Path]) -> None:
     """At 20 intervals per mode period and at most 4000 per tooth period, the default tool's
     mode f_n (2 teeth) is resolved down to 1.05·60·20·f_n/(2·4000) rpm (1732 rpm at 11 kHz);

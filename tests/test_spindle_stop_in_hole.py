@@ -75,3 +75,13 @@ def test_a_stopped_tool_moved_through_uncut_stock_still_crashes(text: str,
     assert res.report["verdict"] == "faults"
     assert not [n for n in res.report["notes"] if "into the floor" in n]
     assert res.report["cutting"]["removed_stopped_mm3"] > 0.0
+
+
+def test_a_stopped_tool_dragged_back_along_its_slot_is_not_read_as_a_spring_back() -> None:
+    """The spring-back reading is a hole's (a retrace along Z): a slot fed along X, the
+    spindle stopped, the tool dragged back along the slot it cut, rubs its walls with a
+    stopped tool; whatever the core's check finds there stays its fault, never the note."""
+    res = _run("G21 G90 G17 G94\nS3000 M3\nG0 X-5 Y25 Z1\nG1 Z-1 F100\nG1 X20 F300\nM5\n"
+               "G1 X-5 F300\nM30\n")
+    assert not [n for n in res.report.get("notes", []) if "into the floor" in n]
+    assert [f["line"] for f in _crashes(res)] in ([], [7])

@@ -348,8 +348,14 @@ def _stopped_run_continues(moves: list[Any], index: int) -> bool:
     return False
 
 
+#: The most a stopped tool may sink past its hole's bottom and still be read as the Z drive's
+#: spring-back, µm: twice the 49 µm the sample G86 cycle sank (S800 F120, the default
+#: machine); deeper is a drive that lets go, not a spring-back, and stays a fault.
+SPRING_BACK_MAX_UM = 100.0
+
+
 def _spring_back_in_own_hole(report: dict[str, Any], program: Program, motion: Any,
-                             signals: dict[str, np.ndarray]) -> None:
+                             signals: dict[str, np.ndarray], machine: Machine) -> None:
     """Read the ``spindle_off_in_cut`` faults of a tool backing out of its own hole as the
     spring-back they are, a note rather than a crash.
 
@@ -363,7 +369,11 @@ def _spring_back_in_own_hole(report: dict[str, Any], program: Program, motion: A
     is read so only when the stopped move retraces the straight path the turning tool came
     in by and nothing else moves before the spindle turns again, so the only new stock it
     could meet is the floor under it: a stopped tool moved anywhere else (a G0 into the
-    stock, a retract sideways or past the hole's top) keeps the fault.
+    stock, a retract sideways or past the hole's top) keeps the fault. Bounded besides: the
+    retrace is along Z (a hole's, not a slot's), the tool sank at most
+    :data:`SPRING_BACK_MAX_UM` past the bottom, and the stock the stopped tool took is at
+    most the floor's disk that deep (π R² times the depth, the largest tool's R, twice over
+    for the map's cells); else the fault stands.
     """
     rate = 1.0 / float(motion.limits.servo_rate_hz)
     t, actual = signals["t"], signals["actual"]
@@ -379,14 +389,27 @@ def _spring_back_in_own_hole(report: dict[str, Any], program: Program, motion: A
             continue
         out = program.moves[index]
         down = -np.subtract(out.end, out.start) / np.linalg.norm(np.subtract(out.end, out.start))
+        if abs(float(down[2])) < 0.999:  # a slot's retrace, not a hole's
+            kept.append(f)
+            continue
         # How far past the hole's bottom (where the move starts) the recorded tool went while
         # it backed out.
         seg = np.flatnonzero(np.asarray(motion.geometry.move_index) == index)
         t_end = np.asarray(motion.profiles.t_end, dtype=np.float64)
         seen = (t >= (t_end[seg[0] - 1] if seg[0] > 0 else 0.0)) & (t <= t_end[seg[-1]])
         past = ((actual[seen] * 1e3 - np.asarray(out.start)) @ down).max(initial=0.0) * 1e3
+        if past > SPRING_BACK_MAX_UM:
+            kept.append(f)
+            continue
         sprang.append((int(f["line"]), float(past)))
     if not sprang:
+        return
+    # The stock the stopped tool took: at most the floor's disk of the deepest spring-back.
+    radius_mm = 0.5 * max([float(machine.section("tool")["diameter_m"]) * 1e3]
+                          + [float(d) for tl in program.tools.values()
+                             if (d := tl.diameter_mm) is not None])
+    took = float((report.get("cutting") or {}).get("removed_stopped_mm3") or 0.0)
+    if took > 2.0 * math.pi * radius_mm ** 2 * max(p for _, p in sprang) * 1e-3:
         return
     lines = sorted({ln for ln, _ in sprang})
     shown = ", ".join(map(str, lines[:5])) + (f" and {len(lines) - 5} more" if len(lines) > 5
@@ -606,7 +629,7 @@ def run_job(
     if rpm_range is None:
         _never_started(report)
     else:
-        _spring_back_in_own_hole(report, program, motion, signals)
+        _spring_back_in_own_hole(report, program, motion, signals, machine)
     _placement_keys(report, program, machine)
     more = workpiece.stock_warnings(program, machine) + cutters.warnings(program, machine)
     if report["stable"] is False:

@@ -77,8 +77,17 @@ def line_depths(result: JobResult, numbers: np.ndarray) -> np.ndarray:
 END_TOLERANCE_RAD = math.radians(3.0)
 
 
+def wall_resolution_rad(cell_m: float, radius_m: float) -> float:
+    """The angle from the free side's limit (0 or π) within which the height map cannot
+    tell the stock from the wall the tool itself is cutting, rad: the probe there lies
+    within a cell of that wall until ``R (1 − cos φ) ≥ c``, ``arccos(1 − c/R)`` (10.5° for
+    the default 50 µm cells and the Ø6 mm tool: the rigid tool's up milling reads its
+    entry at 8° on a 4° grid at S10000)."""
+    return math.acos(max(-1.0, 1.0 - cell_m / radius_m)) if radius_m > 0 else 0.0
+
+
 def arc_cut(entry_rad: float, exit_rad: float, min_chip_m: float = 0.0,
-            feed_per_tooth_m: float = 0.0) -> tuple[float, str]:
+            feed_per_tooth_m: float = 0.0, wall_rad: float = 0.0) -> tuple[float, str]:
     """``(radial immersion a/D, "up" | "down")`` of a cut whose teeth cut from ``entry_rad``
     to ``exit_rad`` (Altintas' φ: up milling ``[0, arccos(1 − 2a)]``, down milling
     ``[π − arccos(1 − 2a), π]``, a slot ``[0, π]``).
@@ -86,12 +95,13 @@ def arc_cut(entry_rad: float, exit_rad: float, min_chip_m: float = 0.0,
     A tooth's chip is about ``f_z sin φ``, so below the minimum chip ``h_min`` it does not
     cut: an end at the stock's free side (up milling's entry, down milling's exit) lies at
     ``arcsin(h_min/f_z)`` from 0 or π, not at it. An end within that (and
-    :data:`END_TOLERANCE_RAD`) of its limit is taken at the limit; the other end is where
+    :data:`END_TOLERANCE_RAD`, and of the height map's resolution at the wall, ``wall_rad``,
+    :func:`wall_resolution_rad`) of its limit is taken at the limit; the other end is where
     the material is, and gives a/D: ``(1 − cos φ_ex)/2`` in up milling, ``(1 + cos φ_st)/2``
     in down milling. Both at their limits: a slot (a/D 1, "down"). Neither (a tool inside a
     wider face, a corner): the end nearer its limit decides the direction."""
     ratio = min_chip_m / feed_per_tooth_m if feed_per_tooth_m > 0 else 0.0
-    slack = (math.asin(ratio) if ratio < 1.0 else 0.5 * math.pi) + END_TOLERANCE_RAD
+    slack = max(math.asin(ratio) if ratio < 1.0 else 0.5 * math.pi, wall_rad) + END_TOLERANCE_RAD
     entry_gap, exit_gap = entry_rad, math.pi - exit_rad
     at_entry, at_exit = entry_gap <= slack, exit_gap <= slack
     if at_entry and at_exit:
@@ -116,10 +126,12 @@ def line_cut(result: JobResult, line: int) -> LineCut | None:
         return None
     number = cutters.tool_at_lines(program).get(line, 0)
     entry = cutters.own_entry(program, number)
+    wall = wall_resolution_rad(float(machine.section("stock")["cell_m"]),
+                               0.5 * float(cutters.section(machine, entry)["diameter_m"]))
     immersion, milling = arc_cut(math.radians(row["entry_angle_deg"]),
                                  math.radians(row["exit_angle_deg"]),
                                  float(machine.section("cutting")["min_chip_thickness_m"]),
-                                 float(row["feed_per_tooth_mm"]) * 1e-3)
+                                 float(row["feed_per_tooth_mm"]) * 1e-3, wall)
     return LineCut(line, abs(rpm[-1]), float(row["axial_depth_mm"]) * 1e-3, immersion,
                    milling, entry)
 

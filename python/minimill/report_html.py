@@ -324,7 +324,8 @@ def figure_cut(run: Run, numbers: np.ndarray) -> tuple[float, str, np.ndarray]:
     if not time_of:
         return 1.0, "down", np.ones(len(numbers), dtype=bool)
     best = max(time_of, key=lambda k: (time_of[k], k[0]))
-    return best[0], best[1], np.array([k == best for k in keys], dtype=bool)
+    # (a line without an arc, a ramp's or a plunge's, is drawn with the main case)
+    return best[0], best[1], np.array([k == best or k is None for k in keys], dtype=bool)
 
 
 def lobes_figure(run: Run) -> dict[str, Any] | None:

@@ -56,6 +56,10 @@ SCENE_SHAPES: dict[str, tuple[Any, ...]] = {
 CUT_COLUMNS = ("max_chip_um", "mrr_mm3_per_s", "peak_power_w", "chatter", "cutting_time_s",
                "feed_per_tooth_mm", "entry_angle_deg", "exit_angle_deg")
 CUT_SHAPES: dict[str, tuple[Any, ...]] = {"cut_line": ("c",), **{f"cut_{k}": ("c",) for k in CUT_COLUMNS}}
+#: The columns a folder of a version before session 31 lacks (its table is still read: the
+#: lobe diagram then draws a full slot, `report_html.figure_cut`).
+CUT_LATER = frozenset({"cut_cutting_time_s", "cut_feed_per_tooth_mm", "cut_entry_angle_deg",
+                       "cut_exit_angle_deg"})
 STOCK_SHAPES: dict[str, tuple[Any, ...]] = {
     "stock_top_m": ("ny", "nx"), "stock_origin_m": (2,), "stock_cell_m": (2,),
 }
@@ -269,7 +273,8 @@ def load(folder: str | Path) -> Run:
     scene: dict[str, np.ndarray] = {}
     if (folder / "scene.npz").exists():
         scene = _arrays(folder / "scene.npz", SCENE_SHAPES, {**STOCK_SHAPES, **CUT_SHAPES}, {})
-        if any(k in scene for k in CUT_SHAPES) and not all(k in scene for k in CUT_SHAPES):
+        if (any(k in scene for k in CUT_SHAPES)
+                and not all(k in scene for k in CUT_SHAPES if k not in CUT_LATER)):
             raise RunFolderError(f"{folder / 'scene.npz'}: a per-line cutting table missing columns")
         if "stock_top_m" in scene and not all(k in scene for k in STOCK_SHAPES):
             raise RunFolderError(f"{folder / 'scene.npz'}: a height map without its grid")

@@ -269,7 +269,7 @@ impl From<&[LineStats]> for LinesDict {
             min_rpm: col(|r| r.min_rpm),
             entry_angle_rad: col(|r| r.arc.entry_angle_rad()),
             exit_angle_rad: col(|r| r.arc.exit_angle_rad()),
-            axial_depth_m: col(|r| r.arc.depth_m),
+            axial_depth_m: col(|r| r.arc.axial_depth_m()),
         }
     }
 }

@@ -181,7 +181,10 @@ pub struct TickFigures {
 /// tooth cuts) and needs no `atan2`. Samples more than
 /// [`super::ARC_BEHIND_RAD`] past 0 or π are left out: a tooth cutting behind the tool
 /// (a vibrating tool touching the wall of its own hole or slot behind it, as it leaves
-/// a plunge) is no part of the cut's arc.
+/// a plunge) is no part of the cut's arc. (A tooth whose run in the cut starts behind
+/// the tool and goes on into the arc is folded at neither end of that run: its entry
+/// into the arc is read from the other teeth, at most a tooth pitch later, on a line
+/// that is shorter than a turn.)
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EngagedArc {
     /// Least pseudo-angle `p(φ)` of a sample in the cut (`+∞`: none).
@@ -255,6 +258,16 @@ impl EngagedArc {
     /// Whether no sample was folded (no tooth cut with a feed in XY).
     pub fn is_empty(&self) -> bool {
         self.lo > self.hi
+    }
+
+    /// The arc's deepest engagement, m: 0 for an empty arc (a tooth that cut without a
+    /// feed in XY, or only behind the tool, makes no lobe case).
+    pub fn axial_depth_m(&self) -> f64 {
+        if self.is_empty() {
+            0.0
+        } else {
+            self.depth_m
+        }
     }
 
     /// Entry angle `φ_st`, rad in `[0, π]`, half a step before the first cutting

@@ -1113,8 +1113,9 @@ impl CuttingProcess {
             }
             None => drilling::EndCut::default(),
         };
-        // (`depth`: the arc's deepest engagement, sampled once a tick, here)
-        let (mut f0, mut cut0, mut m0, mut mask0, mut deep0, depth) = if near_teeth {
+        // (`depth`: the arc's deepest engagement, at the tick's start and every sub-step's
+        // end)
+        let (mut f0, mut cut0, mut m0, mut mask0, mut deep0, mut depth) = if near_teeth {
             let v0 = self.deflection_velocity();
             let e = self.teeth(&p, dir.dir, &old0, sense, pd, v0, advance);
             (e.f, e.cut, e.torque, e.mask, e.deep, e.b_max)
@@ -1123,11 +1124,12 @@ impl CuttingProcess {
         };
         // The engagement arc ([`EngagedArc`]): each tooth turns one way, so under one
         // frame its angle's extremes are its first and last samples in the cut, where
-        // the set of deep teeth changes (both sides of the change, below, or the split's
-        // mini-steps that locate it), and where the frame or the line changes: there the
-        // last tick's end (this tick's start) joins the last tick's line, and this
-        // line's first sample is its first sub-step's end (`arc_first`). (A straight
-        // line keeps its frame from tick to tick: nothing to do there.)
+        // the set of deep teeth changes (both sides of the change: below, and between
+        // the last tick's end and this tick's start, evaluated again at the corrected
+        // point), and where the frame or the line changes: there the last tick's end
+        // (this tick's start) joins the last tick's line, and this line's first sample
+        // is its first sub-step's end (`arc_first`). (A straight line keeps its frame
+        // from tick to tick: nothing to do there.)
         let mut arc_first = false;
         if frame != self.arc_end.frame || line != self.arc_end.line {
             let end = self.arc_end;
@@ -1136,6 +1138,12 @@ impl CuttingProcess {
                 self.lines.add_arc(end.line, &arc);
             }
             arc_first = has_frame;
+        } else if has_frame && deep0 != self.arc_end.deep {
+            // The same line and frame, but the tick's start (evaluated again at the
+            // corrected point) changed the set of deep teeth: both sides of the change.
+            let end = self.arc_end;
+            fig.arc.merge(&self.arc_of(end.deep, end.dir, frame));
+            fig.arc.merge(&self.arc_of(deep0, dir.dir, frame));
         }
         // The first sub-step's Heun predictor (the force at the tick's start held);
         // each sub-step's corrector gives the next one's ([`ToolMode::step_cubic`]).
@@ -1304,10 +1312,11 @@ impl CuttingProcess {
                     fig.max_chip_m = fig.max_chip_m.max(e.h_max);
                     fig.chip_sum_m += e.h_sum;
                     fig.chip_count += e.n_cut as u64;
+                    depth = depth.max(e.b_max);
                 }
-                // (the deep teeth change with the teeth in the cut, `mask`, which the
-                // split below tests anyway)
-                if has_frame && (arc_first || (e.mask != mask0 && e.deep != deep0)) {
+                // (the deep teeth change where a tooth moves between a floor's skim and
+                // the wall too, with the teeth in the cut, `mask`, unchanged)
+                if has_frame && (arc_first || e.deep != deep0) {
                     // (at a line's first sub-step, its start is the last line's end)
                     if !arc_first {
                         fig.arc.merge(&self.arc_of(deep0, dir0, frame));

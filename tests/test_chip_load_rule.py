@@ -13,7 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from minimill import Machine
+from minimill import Machine, run_job
 from minimill.cutters import chip_load_max_m, section
 from minimill.optimize import tool_limits
 from minimill.program import Tool
@@ -136,3 +136,26 @@ def test_the_written_machine_keeps_what_was_set_and_what_follows(tmp_path: Path)
         d.with_values({"tool.chip_load_max_m": REF_AL_M}).to_yaml()))
     assert kept.with_values({"tool.diameter_m": 0.010}).section("tool")[
         "chip_load_max_m"] == REF_AL_M
+
+
+def test_a_file_s_aluminium_chip_load_in_titanium_is_warned_of(tmp_path: Path) -> None:
+    """A machine file that sets exactly the default aluminium's 76 µm (what `config --default`
+    wrote as a value before session 31) keeps it in titanium (above); the job's report says
+    so, with titanium's own reference (ISCAR's 24 µm on Ø6 mm) and what to do. A value of
+    no material's, and a chip load no source set, are not warned of."""
+    prog = tmp_path / "p.nc"
+    prog.write_text("G21 G90 G17 G94\nS8000 M3\nG0 X-5 Y25 Z1\nG1 Z-0.2 F200\nG1 X20 F300\n"
+                    "G0 Z5\nM2\n")
+    own = tmp_path / "own.yaml"
+    own.write_text(f"extends: default\ntool: {{chip_load_max_m: {REF_AL_M!r}}}\n")
+    m = Machine.from_yaml(own).with_material("ti6al4v")
+    warning = m.chip_load_warning()
+    assert warning is not None
+    assert f"{REF_AL_M * 1e6:.3g} µm" in warning and f"{REF_TI_M * 1e6:.3g} µm" in warning
+    assert "ti6al4v" in warning and "remove the key" in warning
+    assert warning in run_job(prog, m).report["warnings"]
+    assert Machine.from_yaml(own).chip_load_warning() is None  # its own material's value
+    other = tmp_path / "other.yaml"
+    other.write_text("extends: default\ntool: {chip_load_max_m: 5.0e-05}\n")
+    assert Machine.from_yaml(other).with_material("ti6al4v").chip_load_warning() is None
+    assert Machine.default().with_material("ti6al4v").chip_load_warning() is None

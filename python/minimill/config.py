@@ -1923,6 +1923,28 @@ class Machine:
         """The work material's name (:func:`material_name`): a preset's, or ``custom``."""
         return material_name(self._cfg)
 
+    def chip_load_warning(self) -> str | None:
+        """A warning where a source set ``tool.chip_load_max_m`` to exactly another
+        material's reference on this tool (a machine file written by an earlier
+        ``config --default``, which wrote the default's 76 µm as a value, then cut in
+        titanium): the set value stands (:meth:`with_values`), and the job's chip-load
+        warnings judge the cut by it, so say so and what follows instead. None where no
+        source set it, or it is this material's, or no preset's."""
+        if not self._sets_chip_load():
+            return None
+        tool = self._cfg["tool"]
+        now, own = float(tool["chip_load_max_m"]), material_chip_load_max_m(self._cfg)
+        if math.isclose(now, own, rel_tol=1e-9):
+            return None
+        for name, preset in MATERIAL_PRESETS.items():
+            if math.isclose(now, _material_chip_load(tool, preset), rel_tol=1e-9):
+                return (f"tool.chip_load_max_m is {now * 1e6:.3g} µm, set by the machine's "
+                        f"file: {name}'s reference for this tool, but the job cuts "
+                        f"{self.material}, whose reference is {own * 1e6:.3g} µm; the set value "
+                        "stands and the chip-load warnings judge the cut by it (remove the key "
+                        "from the machine file to follow the material)")
+        return None
+
     def with_designed_gains(self, axes: str = "xyz") -> Machine:
         """A copy whose controller gains on ``axes`` follow their own plant: the default
         machine's design rule (:func:`design_gains`: current pole, velocity crossover,

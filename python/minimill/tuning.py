@@ -66,6 +66,8 @@ GAINS = {"pid": ("kp", "ki", "kd", "derivative_filter_hz"), "cascade": ("kp_pos"
 #: Lower bounds of the search (the logarithm needs > 0).
 _FLOOR = {"kp": 1.0, "ki": 1e-3, "kd": 1e-3, "derivative_filter_hz": 1.0,
           "kp_pos": 1e-3, "kv": 1e-3, "kiv": 1e-3}
+
+
 def count_kick(controller: dict[str, Any], count_m: float, rate_hz: float) -> tuple[float, float]:
     """The command one encoder count (``count_m`` of travel) of error kicks at once: the
     voltage, and for the cascade the current reference (NaN for the PID). PID:

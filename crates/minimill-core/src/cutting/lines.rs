@@ -17,8 +17,8 @@
 //!   the tooth-passing frequency), averaged over the cutting ticks;
 //! - removed volume: what the height map lost during the line's ticks;
 //! - the engagement arc ([`EngagedArc`]): the widest arc of immersion angles
-//!   over which a tooth cut on the line, and the deepest axial engagement (at
-//!   the ticks' starts).
+//!   over which a tooth cut on the line, and the deepest axial engagement of
+//!   a cutting tooth.
 //!
 //! The chatter column comes from the detector's windows ([`super::monitor`],
 //! [`LineWindow`]): the largest non-harmonic RMS of a window centred on the line

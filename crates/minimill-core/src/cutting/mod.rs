@@ -2165,10 +2165,6 @@ impl SampleGroup {
     }
 }
 
-/// What [`CuttingProcess::split`] needs of the tick and the sub-step: the sleds'
-/// position (m) and velocity (m/s) at the tick's start, the sub-step's start `tau`
-/// (s into the tick), the spindle's turn per sub-step, the tooth period in
-/// sub-steps, the sense of rotation, process damping's `C/V_c` and the held advance.
 /// The end of the last tick, for the engagement arc ([`EngagedArc`]): its deep teeth
 /// (`0`: none, or no frame), tooth 0's direction, the frame and the line.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -2183,6 +2179,10 @@ struct ArcEnd {
 /// end, and its share of the tick's mean force and torque.
 type SplitOut = ([f64; 3], f64, [f64; 3], f64);
 
+/// What [`CuttingProcess::split`] needs of the tick and the sub-step: the sleds'
+/// position (m) and velocity (m/s) at the tick's start, the sub-step's start `tau`
+/// (s into the tick), the spindle's turn per sub-step, the tooth period in
+/// sub-steps, the sense of rotation, process damping's `C/V_c` and the held advance.
 struct Substep<'a> {
     sled: &'a [f64; 3],
     sled_vel: &'a [f64; 3],

@@ -300,6 +300,9 @@ def simulate_cmd(
         result = run_job(job, m, progress=progress, gcode_options=options,
                          max_hours=max_hours,
                          notice=lambda w: typer.echo(f"warning: {w}", err=True))
+    # A chattering job's note: what the lobes say of its main chattering line (speeds at
+    # which that cut is stable, the depth that is at its own; a lobe diagram, 0.5-1 s).
+    result.advise_chatter()
     # The run folder first: what is printed after it (into a closed pipe, say) cannot lose it.
     written = None
     if target is not None:

@@ -83,6 +83,35 @@ class JobResult(Result):
     def stable(self) -> bool:
         return bool(self.report["stable"])
 
+    def advise_chatter(self) -> str | None:
+        """When the job chattered, what the lobes say of it: the critical depth of its main
+        chattering line's cut (the one that cut longest) at its speed, the spindle speeds at which that cut is stable and
+        the depth that is at its own (:func:`minimill.line_lobes.chatter_advice`). The text is
+        added to the report's ``notes`` and its numbers as ``report["chatter"]["advice"]``
+        (the ``--json`` form of docs/optimize.md, "Chatter at every feed", with ``line`` and
+        ``chattering_lines``); returns the text, or None (no chatter, or no line the lobes can
+        be drawn for). It costs a lobe diagram and a few semi-discretizations (≈ 0.5–1 s):
+        `minimill simulate` asks for it, :func:`run_job` does not (a sweep's or the
+        optimiser's runs need no advice). Asked again, it returns the first answer."""
+        chatter = self.report.get("chatter")
+        if not chatter or not chatter.get("detected"):
+            return None
+        if "advice" in chatter:
+            return chatter["advice"]["text"] if chatter["advice"] else None
+        from minimill.line_lobes import chatter_advice
+
+        found = chatter_advice(self)
+        if found is None:
+            chatter["advice"] = None
+            return None
+        way, lines = found
+        text = way.advice_text(lines, started=way.cut.line == chatter.get("start_line"))
+        chatter["advice"] = {**_rounded_advice(way.to_dict()), "line": way.cut.line,
+                             "chattering_lines": lines, "text": text}
+        # first of the notes: they follow the warnings, this one the chatter warning's
+        self.report.setdefault("notes", []).insert(0, text)
+        return text
+
     def to_dict(self) -> dict[str, Any]:
         """The JSON report (:attr:`report`) as plain data; the signals are in
         :meth:`save`'s ``signals.npz``."""
@@ -128,6 +157,18 @@ class JobResult(Result):
         with atomic_dir(out) as tmp:
             names = [p.name for p in run_folder.write(self, tmp, plots, html)]
         return [out / n for n in names]
+
+
+def _rounded_advice(d: Any, key: str = "") -> Any:
+    """`WayOut.to_dict`'s numbers as the report gives its own: speeds to 0.1 rpm, depths to
+    0.1 µm, the immersion to 0.001 (the lobes' grid is finer than any of them means)."""
+    if isinstance(d, dict):
+        return {k: _rounded_advice(v, k) for k, v in d.items()}
+    if isinstance(d, list):
+        return [_rounded_advice(v, key) for v in d]
+    if isinstance(d, float):
+        return round(d, 4 if key.endswith("_mm") else 3 if key == "radial_immersion" else 1)
+    return d
 
 
 def cutting_config(machine: Machine, program: Program | None = None) -> dict[str, Any]:

@@ -43,11 +43,23 @@ if TYPE_CHECKING:
 #: The lowest spindle speed searched, as a fraction of ``spindle.rated_speed_rpm``: a
 #: desktop VFD spindle's usual lowest, 100 of its 400 Hz (the machine file has no key for it).
 LOWEST_SPEED_FRACTION = 0.25
-#: A speed is advised where its critical depth is at least this much over the line's depth:
-#: the lobes are linear; the job's cut (edge force, tool leaving the cut) is not quite.
-MARGIN = 1.1
+#: A speed is advised where its critical depth is at least this much over the line's depth,
+#: and a depth at most the critical one over it: the lobes are linear, the job's cut (edge
+#: force, minimum chip, tool leaving the cut) is not quite. 1.25 is the job-vs-lobes agreement
+#: the tests hold on the default tool (no chatter below 0.8× the critical depth, chatter above
+#: 1.25×: `cutting/tests.rs`, `job_cutting_chatter_agrees_with_the_lobes_on_the_default_tool`);
+#: inside that band the edge force decides (`chatter.nc`'s slot at S22600, critical 0.31 mm,
+#: chatters at 0.855× and not at 0.8×). Until session 33 it was 1.1, whose depth chattered.
+MARGIN = 1.25
 #: Speeds of the zero-order diagram the bands are searched on, over the spindle's range.
 ZOA_SPEEDS = 4000
+#: Distinct lobe cases (tool, speed, immersion, direction, depth) of a chattering job's
+#: longest chattering lines that `chatter_advice` weighs: a critical depth each, 0.07-0.3 s
+#: of the default tool's 2-DOF semi-discretization.
+ADVICE_CASES = 3
+#: The longest chattering lines read for those cases (a job of many alike lines repeats one
+#: case; `line_cut` costs ≈ 2 ms a line on a 700-line program).
+ADVICE_LINES = 20
 
 
 @dataclass(frozen=True)
@@ -196,6 +208,96 @@ class WayOut:
                 f"mm deep at {s}")
 
 
+    def advice_text(self, chattering: int, started: bool = False) -> str:
+        """The note `minimill simulate` prints (:meth:`minimill.JobResult.advise_chatter`):
+        what the lobes say of the job's chattering line, ``chattering`` the number of lines
+        that chattered, ``started``: the chatter started on this line. A cut the lobes put
+        below its lobe is said to be so, with no speed advised."""
+        c = self.cut
+        s = f"S{c.rpm:.0f}"
+        count = f"{chattering} lines" if chattering > 1 else "1 line"
+        where_from = ", where it started" if started else ""
+        head = (f"chatter ({count}): line {c.line}'s cut{where_from}, {c.depth_m * 1e3:.3g} mm "
+                f"deep, {_cut_text(c)} at {s}, is")
+        lobes = (f"its stability lobe ({self.model}, {self.material}), whose critical depth "
+                 f"there is {self.critical_depth_m * 1e3:.3g} mm")
+        if self.critical_depth_m > c.depth_m:
+            return (f"{head} below {lobes}: its chatter is one the linear lobes leave out (once "
+                    "started, a vibration whose teeth leave the cut can go on below the lobe; "
+                    "the edge force's entry step; docs/cutting.md), so no speed is advised")
+        lo, hi = self.spindle_rpm
+        if self.stable:
+            ranges = " or ".join(f"from S{a:.0f} to S{b:.0f} (S{best:.0f}: {d * 1e3:.3g} mm)"
+                                 for (a, b, best), d in zip(self.stable[:2],
+                                                            self.stable_depth_m[:2],
+                                                            strict=True))
+            speeds = f"it is stable {ranges}"
+        else:
+            speeds = (f"no speed from S{lo:.0f} to S{hi:.0f} puts the lobe {MARGIN:g}× above "
+                      f"{c.depth_m * 1e3:.3g} mm (its highest: {self.deepest[0] * 1e3:.3g} mm "
+                      f"at S{self.deepest[1]:.0f})")
+        # The command that draws it, for the machine's own tool (a tool the program declares
+        # in its comments is not one `minimill lobes --tool` can find).
+        draw = ("" if c.tool is not None else
+                f" (`minimill lobes --immersion {c.radial_immersion:g} --milling {c.milling}` "
+                "on this machine draws the diagram)")
+        return (f"{head} beyond {lobes}; {speeds}; or cut it at most "
+                f"{self.critical_depth_m / MARGIN * 1e3:.3g} mm deep at {s}{draw}")
+
+
+def chatter_advice(result: JobResult, diagrams: dict[tuple[Any, ...], Any] | None = None
+                   ) -> tuple[WayOut, int] | None:
+    """What the lobes say of a job that chattered: :func:`way_out` of its main chattering
+    line, and how many lines chattered; None when no line chattered, or none is a lobe case
+    (:func:`line_cut`), or the machine has no tool mode to draw lobes of.
+
+    The chattering lines are the per-line table's (``chatter`` true). The helical lines whose
+    axial depth the height map overstates (`minimill.verdict.helix_depth_lines`: it reads the
+    bore's whole depth on a turn past the first) are left out: their depth is not the cut's.
+    The candidates are the line the chatter started on (report ``chatter.start_line``: the
+    cut that set it off), then the lines that chattered longest, the job's main chattering
+    cuts (not the deepest: that is often an entry, a plunge ramp or a helix's first turn into
+    a pocket's floor, whose depth no speed holds, and its advice would say nothing of the
+    passes). Of the first :data:`ADVICE_CASES` distinct lobe cases the first the lobes put
+    beyond its lobe is advised on; where they put all below (a chatter they leave out: once
+    started, a vibration whose teeth leave the cut can go on below the lobe; the edge force's
+    entry step), the first is, and the text says so. The text names the line and its cut;
+    another line's cut (its own depth and immersion) may need more."""
+    from minimill.verdict import helix_depth_lines
+
+    rows = result.lines.rows
+    chattering = [r for r in rows if r.get("chatter")]
+    if not chattering:
+        return None
+    overstated = {line for line, _, _ in helix_depth_lines(rows, result.program)}
+    chattering.sort(key=lambda r: -float(r["cutting_time_s"]))
+    start = (result.report.get("chatter") or {}).get("start_line")
+    # distinct lobe cases: the line the chatter started on, then the longest lines
+    cases: dict[tuple[Any, ...], LineCut] = {}
+    for ln in [start] + [int(r["line"]) for r in chattering[:ADVICE_LINES]]:
+        if ln is None or ln in overstated:
+            continue
+        c = line_cut(result, ln)
+        if c is None:
+            continue
+        key = (None if c.tool is None else c.tool.number, c.rpm, c.radial_immersion, c.milling,
+               round(c.depth_m, 6))
+        if key not in cases:
+            cases[key] = c
+            if len(cases) == ADVICE_CASES:
+                break
+    if not cases:
+        return None
+    try:
+        # The first the lobes put beyond its lobe (the chatter they explain), else the longest.
+        cut = next((c for c in cases.values() if critical_depth_of(result.machine, c)
+                    < c.depth_m), next(iter(cases.values())))
+        found = way_out(result.machine, cut, diagrams)
+    except ValueError:  # no tool mode the lobes can be drawn of
+        return None
+    return found, len(chattering)
+
+
 def _cut_text(c: LineCut) -> str:
     """``a slot`` or ``a/D 0.25 up milling``: the line's cut in words."""
     # (a slot's two directions are the same cut)
@@ -222,6 +324,32 @@ def _edge(rpm: np.ndarray, depth: np.ndarray, out: int, inside: int, level: floa
     return float(rpm[out] + (rpm[inside] - rpm[out]) * (level - d0) / (d1 - d0))
 
 
+def critical_depth_of(machine: Machine, cut: LineCut) -> float:
+    """The semi-discretization's critical depth of the line's cut at its speed, m, on the
+    machine's tool mode as the job simulates it (`LobeConfig.from_machine`; ``ValueError``:
+    no tool mode to draw lobes of). Kept per case: `chatter_advice` and :func:`way_out` ask
+    for the same one."""
+    key = (id(machine), None if cut.tool is None else cut.tool.number, cut.rpm,
+           cut.radial_immersion, cut.milling)
+    hit = _CRITICAL.get(key)
+    if hit is not None and hit[0] is machine:
+        return hit[1]
+    from minimill import chatter
+
+    cfg = chatter.LobeConfig.from_machine(machine, "x", tool=cut.tool).with_cut(
+        radial_immersion=cut.radial_immersion, milling=cut.milling)
+    depth = chatter.critical_depth(cfg.modal, cfg.cut, cut.rpm, modal_y=cfg.modal_y,
+                                   rel_tol=1e-4)
+    if len(_CRITICAL) > 64:
+        _CRITICAL.clear()
+    _CRITICAL[key] = (machine, depth)
+    return depth
+
+
+#: critical_depth_of's answers, keyed by the machine's identity (held, so it is not reused).
+_CRITICAL: dict[tuple[Any, ...], tuple[Any, float]] = {}
+
+
 def way_out(machine: Machine, cut: LineCut,
             diagrams: dict[tuple[Any, ...], Any] | None = None) -> WayOut:
     """The critical depth at the line's speed and the speed ranges within the spindle's
@@ -240,8 +368,7 @@ def way_out(machine: Machine, cut: LineCut,
     sd_min = 1.05 * 60.0 * 20 * f_n / (cfg.cut.teeth * 4000)
     lo = max(LOWEST_SPEED_FRACTION * top, sd_min)
     hi = max(top, lo)
-    here = chatter.critical_depth(cfg.modal, cfg.cut, cut.rpm, modal_y=cfg.modal_y,
-                                  rel_tol=1e-4)
+    here = critical_depth_of(machine, cut)
     # The bands are searched on the zero-order lobes (Altintas & Budak; the core's
     # chatter::zoa, `minimill frf`'s), of the same modes and cut: analytic, so a dense grid
     # over the whole spindle range costs milliseconds where the semi-discretization of 400

@@ -49,7 +49,7 @@ _CUTTING: dict[str, Any] = {
     "substeps_per_tick": NUM,
 }
 
-_CHATTER = {
+_CHATTER: dict[str, Any] = {
     "detected": BOOL, "start_time_s": NUM_OR_NULL, "start_line": INT_OR_NULL,
     "start_line_source": STR_OR_NULL, "vibration_amplitude_um": NUM_OR_NULL,
     "nonharmonic_rms_um": NUM_OR_NULL, "dominant_frequency_hz": NUM_OR_NULL,
@@ -84,6 +84,17 @@ class OneOf:
 
 
 _TOOL["source"] = OneOf("table", "declared", "machine")
+
+# What the lobes say of the main chattering line (JobResult.advise_chatter, which
+# `minimill simulate` calls; absent from run_job's report; null: none could be drawn).
+_CHATTER["advice"] = Optional_({
+    "line": "int", "chattering_lines": "int", "text": STR,
+    "rpm": NUM, "axial_depth_mm": NUM, "radial_immersion": NUM, "milling": OneOf("up", "down"),
+    "tool": INT_OR_NULL, "model": STR, "material": STR, "critical_depth_mm": NUM,
+    "max_depth_mm": NUM, "suggested_rpm": NUM_OR_NULL,
+    "stable_rpm": ListOf({"from": NUM, "to": NUM, "best": NUM, "critical_depth_mm": NUM}),
+    "spindle_rpm": ListOf(NUM), "deepest_stable": {"rpm": NUM, "depth_mm": NUM},
+})
 
 # The ten worst rows of the per-line table (minimill.cutting_table).
 # ``chatter`` and ``chatter_rms_um`` are None on a line no detector window looked at.
@@ -165,7 +176,7 @@ ADDED_LATER = frozenset({"drives_contour_error_um", "drives_worst_line",
                          "rapid_contour_error_um", "rapid_worst_line",
                          "rapid_worst_line_source", "notes", "tools.stick_out_mm",
                          "tools.stick_out_from", "tools.stick_out_own", "material",
-                         "tools.source"})
+                         "tools.source", "chatter.advice"})
 
 
 def check(obj: Any, schema: Any = SCHEMA, path: str = "") -> None:

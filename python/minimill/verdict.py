@@ -339,7 +339,7 @@ HELIX_DEPTH_RATIO = 1.5
 def helix_depth_warning(rows: list[dict[str, Any]], program: Program) -> str | None:
     """The warning naming the helical lines (a G2/G3 in XY whose Z changes, on a second or
     later turn around its circle) whose cut read an axial depth past `HELIX_DEPTH_RATIO`
-    times the helix's pitch (its Z a turn), or None.
+    times the helix's pitch (its Z a turn), or None (the lines: :func:`helix_depth_lines`).
 
     Each turn of a helix cuts the layer the last turn left, one pitch deep. The height map is
     2.5-D: it keeps the bore's wall uncut above the last turn, and the engagement probe, just
@@ -348,6 +348,22 @@ def helix_depth_warning(rows: list[dict[str, Any]], program: Program) -> str | N
     chatter are then upper bounds (a rigid Ø6 mm tool in a Ø9 mm helix of 0.5 mm pitch: the
     lateral peak force reads 38 N on the second turn and 163 N at 4 mm, where a layer one
     pitch deep takes 19.5 N on every turn, docs/cutting.md "Helical entries")."""
+    named = helix_depth_lines(rows, program)
+    if not named:
+        return None
+    more = f" and {len(named) - _SHOWN} more" if len(named) > _SHOWN else ""
+    shown = ", ".join(f"{line} ({b:.3g} mm deep at a {pitch:.3g} mm pitch)"
+                      for line, b, pitch in named[:_SHOWN])
+    return (f"helical lines read deeper than their pitch: {shown}{more}. The 2.5-D height map "
+            "keeps the bore's wall above the last turn, and the teeth at the tool's sides read "
+            "it as engaged over the bore's whole depth: these lines' forces, power and chatter "
+            "are upper bounds (docs/cutting.md, \"Helical entries\")")
+
+
+def helix_depth_lines(rows: list[dict[str, Any]], program: Program
+                      ) -> list[tuple[int, float, float]]:
+    """The helical lines of :func:`helix_depth_warning`, each as (line, axial depth read mm,
+    pitch mm), in the program's order."""
     depth = {r["line"]: float(r.get("axial_depth_mm") or 0.0) for r in rows}
     named: list[tuple[int, float, float]] = []
     seen: set[int] = set()
@@ -375,15 +391,7 @@ def helix_depth_warning(rows: list[dict[str, Any]], program: Program) -> str | N
         if b > HELIX_DEPTH_RATIO * pitch:
             seen.add(line)
             named.append((line, b, pitch))
-    if not named:
-        return None
-    more = f" and {len(named) - _SHOWN} more" if len(named) > _SHOWN else ""
-    shown = ", ".join(f"{line} ({b:.3g} mm deep at a {pitch:.3g} mm pitch)"
-                      for line, b, pitch in named[:_SHOWN])
-    return (f"helical lines read deeper than their pitch: {shown}{more}. The 2.5-D height map "
-            "keeps the bore's wall above the last turn, and the teeth at the tool's sides read "
-            "it as engaged over the bore's whole depth: these lines' forces, power and chatter "
-            "are upper bounds (docs/cutting.md, \"Helical entries\")")
+    return named
 
 
 def _xy_arcs(program: Program) -> list[tuple[str, Any, Any, Any, int, int]]:

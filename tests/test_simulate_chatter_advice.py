@@ -88,7 +88,13 @@ def test_run_job_leaves_it_to_the_caller_and_a_quiet_job_gets_none() -> None:
     assert result.report["notes"].count(text) == 1
     assert result.advise_chatter() == text  # asked again: the same, noted once
     assert result.report["notes"].count(text) == 1
-    report_schema.check(result.to_dict())
+    report = result.to_dict()
+    report_schema.check(report)
+    # every key of the schema's advice section is in the advised report, and no other
+    from test_verdict import flat_keys
+
+    assert ({k for k in flat_keys(report) if k.startswith("chatter.advice.")}
+            == {k for k in report_schema.keys() if k.startswith("chatter.advice.")})
 
     quiet = run_job(SAMPLES / "chatter_stable.nc")
     assert not quiet.report["chatter"]["detected"]

@@ -341,21 +341,28 @@ def test_huge_figures_keep_the_table_in_80_columns(slot_report: dict[str, Any]) 
 
 def test_schema_keys_are_the_reports_keys(slot_report: dict[str, Any]) -> None:
     """Every key build_report writes is in the schema (so --fail-on can name it), and
-    every schema key is in a real report. A new report key goes into report_schema.SCHEMA."""
-    def flat(d: Any, prefix: str = "") -> set[str]:
-        out: set[str] = set()
-        for k, v in d.items():
-            p = f"{prefix}{k}"
-            if prefix == "axes.":
-                p = "axes.*"
-            if isinstance(v, dict):
-                out |= flat(v, p + ".")
-            else:
-                out.add(p)
-        return out
-
-    assert flat(slot_report) == set(report_schema.keys())
+    every schema key is in a real report. A new report key goes into report_schema.SCHEMA.
+    (``chatter.advice`` is written by ``JobResult.advise_chatter``, not by build_report: its
+    keys are held to a chattering job's advised report in
+    tests/test_simulate_chatter_advice.py, with :func:`flat_keys`.)"""
+    advice = {k for k in report_schema.keys() if k.startswith("chatter.advice.")}
+    assert advice
+    assert flat_keys(slot_report) == set(report_schema.keys()) - advice
     report_schema.check(slot_report)
+
+
+def flat_keys(d: Any, prefix: str = "") -> set[str]:
+    """A report's dotted key paths as `report_schema.keys` names them (``axes.*.KEY``)."""
+    out: set[str] = set()
+    for k, v in d.items():
+        p = f"{prefix}{k}"
+        if prefix == "axes.":
+            p = "axes.*"
+        if isinstance(v, dict):
+            out |= flat_keys(v, p + ".")
+        else:
+            out.add(p)
+    return out
 
 
 def test_a_short_saturation_is_given_as_its_time_never_zero_percent() -> None:

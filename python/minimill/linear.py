@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -631,10 +632,38 @@ def unstable_loop_text(axis: str, law: str, loop: str, pole_abs: float,
             f"|z| = {pole_abs:.4g} > 1); " + fix)
 
 
+def open_loop_text(axis: str, controller: Mapping[str, Any]) -> str | None:
+    """The sentence for an axis whose controller closes no loop on the position (a PID with
+    kp = ki = kd = 0, a cascade with kp_pos = 0: a LinuxCNC INI under commissioning holds
+    ``P = I = D = 0``), else None. Its closed-loop poles are the plant's, the position's at
+    ``|z| = 1``, which :meth:`AxisModel.unstable_loop` does not count: nothing brings the
+    axis back, so it holds no position (the Z head falls under its weight)."""
+    k = controller
+    if str(k.get("type", "pid")) == "cascade":
+        if float(k["kp_pos"]) != 0.0:
+            return None
+        gains = f"axes.{axis}.controller.kp_pos = 0"
+        fix = "`minimill config --design MACHINE.yaml` designs the cascade's gains for this plant"
+    else:
+        if any(float(k[g]) != 0.0 for g in ("kp", "ki", "kd")):
+            return None
+        gains = f"axes.{axis}.controller.kp = ki = kd = 0"
+        fix = f"`minimill tune --machine MACHINE.yaml --axis {axis}` tunes the PID for this plant"
+    return (f"axis {axis}: the controller closes no position loop ({gains}): nothing brings "
+            "the axis back to its setpoint, so it holds no position (any load moves it, the "
+            "Z head's weight most; linear model: the open plant's pole at |z| = 1); give "
+            f"the gains, or {fix} (docs/tuning.md)")
+
+
 def loop_warnings(machine: Machine, axes: str = "xyz", designed: bool = False) -> list[str]:
-    """One :func:`unstable_loop_text` per axis whose loops are not all stable."""
+    """One :func:`unstable_loop_text` per axis whose loops are not all stable, or
+    :func:`open_loop_text` where its controller closes no position loop."""
     out = []
     for a in axes:
+        opened = open_loop_text(a, machine.axis_dict(a)["controller"])
+        if opened is not None:
+            out.append(opened)
+            continue
         model = AxisModel.of(machine, a)
         bad = model.unstable_loop()
         if bad is not None:

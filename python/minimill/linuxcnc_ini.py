@@ -123,6 +123,11 @@ class IniFile:
     #: from :func:`minimill.linuxcnc_hal.read_hal`): what the running machine uses, so a
     #: lookup takes them before the INI's own.
     overrides: dict[tuple[str, str], Entry] = field(default_factory=dict)
+    #: PathPilot's base INI this one overlays (``[INI_CONFIG]BASE_INI_FILE``): its path and
+    #: the entry that names it; None for a plain LinuxCNC INI.
+    base: tuple[str, Entry] | None = None
+    #: ``#INCLUDE`` lines of that base that name no readable file: (file, line, problem).
+    base_problems: list[tuple[str, int, str]] = field(default_factory=list)
 
     def get(self, section: str, key: str) -> Entry | None:
         """``key`` of ``section`` as the running machine has it: the HAL's
@@ -247,8 +252,62 @@ def _expanded_lines(src: str, ini: IniFile) -> list[tuple[str, int, str]]:
 def read_ini(path: str | os.PathLike[str]) -> IniFile:
     """Read ``path`` as LinuxCNC's INI reader does (module docstring). An unreadable file,
     a line that is neither a comment, a section nor ``KEY = value``, or a key before any
-    section is an :class:`IniError` at its line."""
-    src = os.fspath(path)
+    section is an :class:`IniError` at its line.
+
+    A PathPilot (Tormach) machine file names the file it overlays in ``[INI_CONFIG]
+    BASE_INI_FILE``: PathPilot's ``makeini.py`` writes LinuxCNC's INI from that base with
+    every ``[SECTION]KEY`` of this one set in it (replaced, or added), so that is what is
+    read (`_onto_base`)."""
+    ini = _read_one(os.fspath(path))
+    base = ini.raw("INI_CONFIG", "BASE_INI_FILE")
+    return ini if base is None else _onto_base(ini, base)
+
+
+def _onto_base(ini: IniFile, base_entry: Entry) -> IniFile:
+    """``ini``'s keys set in the file its ``[INI_CONFIG]BASE_INI_FILE`` names (relative to
+    its folder), as PathPilot's makeini.py merges them: each key of ``ini`` (but
+    ``[INI_CONFIG]``'s) replaces the base's, or is added to its section, or its section is
+    added. Each entry keeps the file it stands in (``Entry.file``: the base's path)."""
+    name = _without_comment(base_entry.value)
+    target = os.path.join(os.path.dirname(os.path.abspath(ini.path)), name)
+    if not name or os.path.abspath(target) == os.path.abspath(ini.path):
+        raise ini.error(base_entry, "INI_CONFIG", "BASE_INI_FILE", f" = {name!r}: names no "
+                        "other file (PathPilot's base INI, which this one overlays)")
+    try:
+        base = _read_one(target)
+    except IniError as unread:
+        raise ini.error(base_entry, "INI_CONFIG", "BASE_INI_FILE", f" = {name}: PathPilot's "
+                        f"base INI, which this one overlays: {unread.message}") from None
+    merged = IniFile(ini.path)
+    for section, entries in base.sections.items():
+        merged.sections[section] = [
+            Entry(e.section, e.key, e.value, e.line, e.file or target) for e in entries]
+        merged.header_lines[section] = base.header_lines[section]
+        merged.header_files[section] = base.header_files.get(section, target)
+    for section, entries in ini.sections.items():
+        if section == "INI_CONFIG":
+            continue
+        if section not in merged.sections:
+            merged.sections[section] = []
+            merged.header_lines[section] = ini.header_lines[section]
+            if section in ini.header_files:
+                merged.header_files[section] = ini.header_files[section]
+        into = merged.sections[section]
+        for e in entries:
+            at = next((i for i, old in enumerate(into) if old.key == e.key), None)
+            into[:] = [old for old in into if old.key != e.key]
+            into.insert(len(into) if at is None else at, e)
+    merged.skipped = list(ini.skipped)
+    merged.skipped_included = (list(ini.skipped_included) + [(target, n) for n in base.skipped]
+                               + list(base.skipped_included))
+    merged.include_problems = list(ini.include_problems)
+    merged.base_problems = [(target, n, problem) for n, problem in base.include_problems]
+    merged.base = (target, base_entry)
+    return merged
+
+
+def _read_one(src: str) -> IniFile:
+    """One INI file (its ``#INCLUDE`` lines expanded), as LinuxCNC reads it."""
     ini = IniFile(src)
     current: str | None = None
     pending, pending_line = "", 0
@@ -484,6 +543,14 @@ def import_ini(path: str | os.PathLike[str], base: Machine, amplifier: str = "pw
     for line, problem in ini.include_problems:
         imp.warnings.append(f"{src}:{line}: {problem}: passed over, as LinuxCNC's linuxcnc "
                             "script does (it says so and starts without it)")
+    for file, line, problem in ini.base_problems:
+        imp.warnings.append(f"{file}:{line}: {problem}: passed over, as LinuxCNC's linuxcnc "
+                            "script does (it says so and starts without it)")
+    if ini.base is not None:
+        target, entry = ini.base
+        imp.notes.append(f"{entry.name} = {_without_comment(entry.value)} ({entry.line_text}): "
+                         f"a PathPilot machine file; read as PathPilot's makeini.py writes "
+                         f"LinuxCNC's INI: {target} with this file's keys set in it")
     for where in [f"{src}:{n}" for n in ini.skipped] + [f"{f}:{n}" for f, n in ini.skipped_included]:
         imp.warnings.append(f"{where}: neither a comment, a [SECTION] nor KEY = value: "
                             "passed over, as LinuxCNC 2.9's reader does (2.10's refuses it)")

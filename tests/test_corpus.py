@@ -92,7 +92,8 @@ def test_against_live_rs274(program: Path) -> None:
 #: Accepted programs that do not run with --fit today: file -> what is missing, whose.
 NOT_YET_FIT: dict[str, str] = {}
 #: Accepted programs that no work offset can place, and must say so: file -> the reason.
-UNPLACEABLE = {"camotics_g10l2_g55.nc": "sets its own work offsets"}
+UNPLACEABLE = {"camotics_g10l2_g55.nc": "sets its own work offsets",
+               "dxf2gcode_plasma_g92.ngc": "sets its own zero with G92"}
 
 
 def _accepted() -> list[pytest.param]:  # type: ignore[valid-type]

@@ -55,6 +55,11 @@ _G10_L2 = re.compile(r"G0*10(?![\d.]).*L0*20?(?![\d.])|L0*20?(?![\d.]).*G0*10(?!
 _ANY_L2 = re.compile(r"[lL][\s0]*2")
 #: The words that make a move stay in machine coordinates.
 _MACHINE_WORDS = re.compile(r"G0*(53|28|30)(?![\d])")
+#: A G92 block (not G92.1/.2/.3) once comments and blanks are gone: it sets the program's
+#: coordinates at the tool's position, a machine position where nothing moved it before.
+_G92_WORD = re.compile(r"G0*92(?![\d.])")
+#: The same in a raw text (blanks allowed inside a word), to skip the scan where there is none.
+_ANY_G92 = re.compile(r"[gG][\s0]*9\s*2")
 #: A G55..G59.3 word once comments and blanks are gone: a coordinate system other than G54.
 _SYSTEM_WORDS = re.compile(r"G0*(5[5-8]|59(\.[123])?)(?![\d.])")
 #: The same in a raw text (blanks allowed inside a word), to skip the scan where there is none.
@@ -135,6 +140,10 @@ class Extents:
     #: lines, where it selects any (a G55 move stays at G55's offset whatever G54's)
     system_lines: tuple[tuple[int, str], ...] = ()
     system_machine_lines: tuple[int, ...] = ()
+    #: the program's G92 lines (with their text, comments dropped) and its G53/G28/G30
+    #: lines, where it has any G92 (its coordinates then count from the tool's position)
+    g92_lines: tuple[tuple[int, str], ...] = ()
+    g92_machine_lines: tuple[int, ...] = ()
 
     def machine(self, offset_mm: Any) -> tuple[np.ndarray, np.ndarray]:
         """Machine-coordinate extents at work offset ``offset_mm``: the floating
@@ -206,13 +215,46 @@ def program_extents(text: str | bytes, parse: Any, options: Mapping[str, Any]) -
         if not np.all(np.isnan(fixed[:, ax])):
             fixed_lines[ax] = line[int(np.nanargmin(fixed[:, ax]))], line[int(np.nanargmax(
                 fixed[:, ax]))]
-    cut_lo = np.where(cutting[:, None], work_lo, np.nan)
-    cut_hi = np.where(cutting[:, None], work_hi, np.nan)
+    # A cut's XY box is what it sweeps, from its start (the previous move's end) to its end:
+    # a slot's G1 X65 from X-5 cuts X-5..65, not X65 alone (the line's end point, which
+    # bounds the whole program only because the previous move's end is in it too). Its
+    # start floats where the previous move's end did (the first move starts at the home:
+    # fixed). In Z a line's ends stay the box: a plunge from the clearance height cuts only
+    # at the depth it reaches.
+    start_floats = np.vstack([np.zeros((1, 3), dtype=bool), floats[:-1]])
+    start_floats[:, 2] = False
+    swept = (is_arc[:, None] | start_floats) & floats
+    cut_lo = np.where(cutting[:, None], np.where(swept, lo, work_lo), np.nan)
+    cut_hi = np.where(cutting[:, None], np.where(swept, hi, work_hi), np.nan)
     offset_lines, machine_lines = _offset_and_machine_lines(text)
     system_lines, system_machine_lines = _system_lines(text) if fixed_lines.any() else ((), ())
+    g92_lines, g92_machine_lines = _g92_lines(text) if fixed_lines.any() else ((), ())
     return Extents(nanmin(work_lo), nanmax(work_hi), nanmin(fixed), nanmax(fixed),
                    nanmin(cut_lo), nanmax(cut_hi), lines, fixed_lines, offset_lines,
-                   machine_lines, system_lines, system_machine_lines)
+                   machine_lines, system_lines, system_machine_lines, g92_lines,
+                   g92_machine_lines)
+
+
+def _g92_lines(text: str | bytes) -> tuple[tuple[tuple[int, str], ...], tuple[int, ...]]:
+    """The lines (1-based) that hold a G92 (each with its words, comments dropped), and
+    those that move in machine coordinates (G53, G28, G30); both empty where the program
+    has no G92. A G92 before any move on its axes (dxf2gcode's and svg2gcode's ``G92 X0
+    Y0`` header) makes the tool's position there, the machine's home, the program's zero:
+    what follows stays where it is in machine coordinates whatever the work offset."""
+    if isinstance(text, bytes):
+        text = text.decode("utf-8", "replace")
+    if not _ANY_G92.search(text):
+        return (), ()
+    g92: list[tuple[int, str]] = []
+    machine: list[int] = []
+    for number, raw in enumerate(source_lines(text), 1):
+        bare = _COMMENT.sub("", raw).strip()
+        words = "".join(bare.split()).upper()
+        if _G92_WORD.search(words):
+            g92.append((number, " ".join(bare.split())))
+        if _MACHINE_WORDS.search(words):
+            machine.append(number)
+    return tuple(g92), tuple(machine)
 
 
 def _system_lines(text: str | bytes) -> tuple[tuple[tuple[int, str], ...], tuple[int, ...]]:
@@ -359,6 +401,18 @@ def _check_fixed(ext: Extents, frame: Frame) -> None:
                     f"outside the travel {frame.travel_text(i)} mm; select G54 instead, or set "
                     f"{word}'s offset in the program (G10 L2 P{_system_number(word)} X.. Y.. Z..)",
                     line)
+            g92 = [(n, t) for n, t in ext.g92_lines if line is not None and n < line]
+            if g92 and line is not None and line not in ext.g92_machine_lines:
+                first, words = g92[-1]
+                raise PlacementError(
+                    f"the program sets its own zero with G92 (line {first}: {words}): from "
+                    "there its coordinates count from the tool's position at that line, a machine "
+                    "position (the home, where no move came before it), as in LinuxCNC, whatever "
+                    f"--fit or --work-offset say: they reach {a.upper()} {lo:g}..{hi:g} mm "
+                    f"(line {line}) in machine coordinates, outside the travel "
+                    f"{frame.travel_text(i)} mm; on the machine the operator jogs to the part's "
+                    "zero before the program runs; to simulate that, delete the G92 word and "
+                    "place the program with --fit or --work-offset", line)
             raise PlacementError(
                 f"the program's machine-coordinate moves (G53, G28/G30) reach {a.upper()} "
                 f"{lo:g}..{hi:g} mm" + (f" (line {line})" if line else "") + ", outside the "

@@ -33,7 +33,8 @@ _BY_HAND = {"camotics_tpl": "CAMotics TPL", "camotics_g10l2": "CAMotics CAM",
             "vectric_carvera": "Vectric Carvera post", "norn93_gcode": "norn93/gcode generator",
             "millmaster": "MillMaster Pro (Mastercam header)", "drl2gcode": "drl2gcode.py",
             "pcbgcode": "pcb-gcode (Eagle ULP)", "sender_dwell": "gSender example (dwell first)",
-            "voxelizer": "Voxelizer 2", "fusion_haas": "Fusion 360 Haas Desktop Mill post"}
+            "voxelizer": "Voxelizer 2", "fusion_haas": "Fusion 360 Haas Desktop Mill post",
+            "dxf2gcode_plasma": "dxf2gcode LinuxCNC plasma post"}
 
 
 def generator(name: str) -> str:

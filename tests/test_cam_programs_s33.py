@@ -1,0 +1,188 @@
+"""What the session-33 trial's public programs and machines exposed (tests/corpus/SOURCES.md,
+"Session 33 trial").
+
+The programs are written here in the format of the generator that exposed the finding
+(``dxf2gcode_plasma_g92.ngc``: rs274's canonical calls committed next to it, with the G54
+offset of its ``.var`` file, and compared move for move by ``test_corpus.py``), the INI files
+in the layouts of the configurations read (hm2-servo's, tests/test_linuxcnc_ini.py; PathPilot's
+base-and-overlay pair); the expectations are rs274's output and figures read off the files.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+from minimill.cli import app
+from minimill.config import Machine
+from minimill.gcode import parse_gcode_file
+from minimill.linuxcnc_ini import IniError, imported_machine
+from test_gcode_conformance import oracle
+from test_linuxcnc_ini import INCH, _hm2, _line_of, _write
+from typer.testing import CliRunner
+
+CORPUS = Path(__file__).resolve().parent / "corpus"
+SLOT = Path(__file__).resolve().parent.parent / "gcode_samples" / "slot.nc"
+runner = CliRunner()
+
+
+def _cli(*args: str):  # type: ignore[no-untyped-def]
+    return runner.invoke(app, list(args))
+
+
+# -- dxf2gcode's plasma post: G92 X0 Y0 before any move ----------------------------------------
+
+
+def test_a_g92_zero_before_any_move_pins_the_program_and_the_refusal_names_it() -> None:
+    """dxf2gcode's "G-CODE for LinuxCNC" plasma post (mschuldt/cinva_ram's) opens with
+    ``G92 X0 Y0``: the tool's position there, the machine's home, becomes the program's zero.
+    rs274, started with a G54 offset of X1 Y0.5 in (the .var file), answers with the G92 offset
+    that cancels it (its committed output: SET_G92_OFFSET(-25.4000, -12.7000, ...)), so the
+    moves are the program's own numbers in machine coordinates: the kerf lead-in at X-0.6 lies
+    below the travel's 0 whatever the work offset. --fit refused it naming "machine-coordinate
+    moves (G53, G28/G30)" the program has none of; it names the G92 line and the way out, and
+    the same program without its G92 word is placed."""
+    program = CORPUS / "dxf2gcode_plasma_g92.ngc"
+    canon = program.with_suffix(".canon").read_text()
+    assert "SET_G5X_OFFSET(1, 25.4000, 12.7000, -25.4000" in canon
+    assert "SET_G92_OFFSET(-25.4000, -12.7000, 0.0000" in canon
+    theirs = oracle.canon_moves(canon)
+    ours = parse_gcode_file(program, work_offset_mm=oracle.work_offset_mm(program))
+    assert len(ours.moves) == len(theirs.moves)
+    text = program.read_text().splitlines()
+    for mine, rs274 in zip(ours.moves, theirs.moves, strict=True):
+        assert mine.end == pytest.approx(rs274.end, abs=1e-4)
+        if mine.kind != "dwell":
+            # X and Y as written on the line (dxf2gcode pads them: "X  -0.600"), modal ones
+            # aside: the G54 offset of 25.4, 12.7 mm is gone
+            words = dict(re.findall(r"([XY])\s*(-?[\d.]+)", text[mine.line - 1]))
+            for i, axis in enumerate("XY"):
+                if axis in words:
+                    assert mine.end[i] == pytest.approx(float(words[axis]), abs=1e-9)
+    r = _cli("simulate", str(program), "--fit")
+    assert r.exit_code == 2 and "Traceback" not in r.output, r.output
+    message = " ".join(r.output.split())
+    g92 = text.index("G92 X0 Y0") + 1
+    assert g92 == 9
+    assert f"sets its own zero with G92 (line {g92}: G92 X0 Y0)" in message, message
+    assert "X -0.6..40.6 mm" in message and "delete the G92 word" in message
+    assert "G53" not in message
+
+
+def test_without_its_g92_the_plasma_program_is_placed(tmp_path: Path) -> None:
+    program = tmp_path / "no_g92.ngc"
+    program.write_text((CORPUS / "dxf2gcode_plasma_g92.ngc").read_text()
+                       .replace("G92 X0 Y0\n", "\n"))
+    r = _cli("gcode", str(program), "--fit", "--extents")
+    assert r.exit_code == 0, r.output
+
+
+# -- --fit's cutting box: what the feed moves sweep -------------------------------------------
+
+
+def test_the_slots_cut_is_placed_over_the_stock_from_its_start() -> None:
+    """slot.nc cuts with one line, ``G1 X65`` from the rapid's X-5 at Y20 (its own text): the
+    cutting box is X-5..65, Y20, Z-0.3. --fit's extents gave X65..65 (the line's end alone),
+    and every --fit run of the sample warned that 0 % of the cuts' XY box lay over the
+    X0..60 Y0..50 stock, naming --stock-from-program: the slot runs over the whole block."""
+    lines = SLOT.read_text().splitlines()
+    assert "G0 X-5 Y20" in lines and "G1 X65 F2100" in lines and "G0 Z-0.3" in lines
+    r = _cli("gcode", str(SLOT), "--fit", "--extents")
+    assert r.exit_code == 0, r.output
+    rows = {row.split()[0]: row.split() for row in r.output.splitlines()
+            if row[:1] in "XYZ" and ".." in row}
+    assert rows["X"][-3:] == ["-5.000", "..", "65.000"], rows
+    assert rows["Y"][-3:] == ["20.000", "..", "20.000"], rows
+    assert rows["Z"][-3:] == ["-0.300", "..", "-0.300"], rows
+    r = _cli("simulate", str(SLOT), "--fit")
+    assert r.exit_code == 0, r.output
+    assert "of the cuts' XY box lies over the stock" not in r.output
+
+
+# -- a LinuxCNC INI under commissioning: P = I = D = 0 -----------------------------------------
+
+
+def _zero_gains(text: str) -> str:
+    text = re.sub(r"(?m)^P =.*$", "P = 0", text)
+    text = re.sub(r"(?m)^I =.*$", "I = 0", text)
+    return re.sub(r"(?m)^D =.*$", "D = 0", text)
+
+
+def test_an_ini_whose_pid_gains_are_all_zero_is_no_closed_loop(tmp_path: Path) -> None:
+    """agant172/mazak-vqc20-linuxcnc-retrofit's INI, a retrofit under commissioning, holds
+    ``P = 0``, ``I = 0``, ``D = 0`` on every joint: pid(9)'s output is P·e + I·∫e + D·ė, zero
+    whatever the error, so nothing holds the axes (minimill's run of slot.nc on it: Z fell
+    463 mm to its hard stop, "servo loops NOT stable"). The import said "loops stable" and
+    `config --check` "ok": the open plant's poles (the position's at |z| = 1) pass the
+    stability test. Both name the open loop now and exit 1."""
+    ini = _write(tmp_path, _zero_gains(_hm2()))
+    assert ini.read_text().count("P = 0\n") == 3
+    machine, _ = imported_machine(ini, Machine.default())
+    for a in "xyz":
+        c = machine.axis_dict(a)["controller"]
+        assert (c["type"], c["kp"], c["ki"], c["kd"]) == ("pid", 0.0, 0.0, 0.0)
+    r = _cli("config", "--from-linuxcnc", str(ini))
+    assert r.exit_code == 1, r.output
+    assert "loops stable" not in r.output
+    for a in "xyz":
+        assert (f"axis {a}: the controller closes no position loop (axes.{a}.controller.kp = "
+                "ki = kd = 0)") in " ".join(r.output.split())
+    saved = tmp_path / "mill.yaml"
+    saved.write_text(machine.to_yaml())
+    r = _cli("config", "--check", str(saved))
+    assert r.exit_code == 1 and "closes no position loop" in r.output, r.output
+
+
+def test_one_nonzero_gain_closes_the_loop(tmp_path: Path) -> None:
+    """P alone (I = D = 0) is a closed loop: no open-loop sentence for it; a joint without it
+    is named alone."""
+    text = _zero_gains(_hm2()).replace("P = 0\n", "P = 100\n", 2)
+    _write(tmp_path, text)
+    r = _cli("config", "--from-linuxcnc", str(tmp_path / "mill.ini"))
+    said = " ".join(r.output.split())
+    assert "axis z: the controller closes no position loop" in said
+    assert "axis x: the controller closes" not in said and "axis y: the controller" not in said
+
+
+# -- PathPilot: a machine file overlaying a base INI ---------------------------------------------
+
+
+def _pathpilot(tmp_path: Path, base_name: str = "mill_base.ini") -> Path:
+    """PathPilot's pair (jbarillaro-vt/tormach-pcnc1100's tormach_1100-2_specific.ini on
+    tormach_mill_base.ini): the base a whole INI, the machine file only what differs."""
+    _write(tmp_path, _hm2(), "mill_base.ini")
+    return _write(tmp_path, "\n# These items make the base INI into a 1100-2\n\n"
+                  f"[INI_CONFIG]\nBASE_INI_FILE = {base_name}\n\n[EMC]\nMACHINE = 1100-2\n\n"
+                  "[AXIS_X]\nMAX_VELOCITY = 0.5\n\n[JOINT_0]\nMAX_VELOCITY = 0.5\n"
+                  "MAX_ACCELERATION = 2.0\n", "mill_1100-2_specific.ini")
+
+
+def test_a_pathpilot_machine_file_is_read_on_its_base(tmp_path: Path) -> None:
+    """The machine file has no [TRAJ]: the import refused it ("[TRAJ]LINEAR_UNITS is missing
+    ... LinuxCNC refuses to start without it too"), while PathPilot's makeini.py gives LinuxCNC
+    the base with the machine file's keys set in it. Read so: the base's inch unit and Y
+    joint, the machine file's X velocity and acceleration (0.5 in/s, 2 in/s²; the base's 1.0
+    and 4.0), each named at its own file's line."""
+    specific = _pathpilot(tmp_path)
+    machine, imp = imported_machine(specific, Machine.default())
+    x, y = machine.axis_dict("x")["limits"], machine.axis_dict("y")["limits"]
+    assert x["max_velocity_m_per_s"] == pytest.approx(0.5 * INCH)
+    assert x["max_acceleration_m_per_s2"] == pytest.approx(2.0 * INCH)
+    assert y["max_velocity_m_per_s"] == pytest.approx(1.0 * INCH)
+    assert y["max_acceleration_m_per_s2"] == pytest.approx(4.0 * INCH)
+    base = tmp_path / "mill_base.ini"
+    assert machine.axis_dict("y")["sled"]["max_limit_m"] == pytest.approx(10.0 * INCH)
+    line = _line_of(specific, "MAX_ACCELERATION = 2.0")
+    assert f"(line {line})" in imp.sources["axes.x.limits.max_acceleration_m_per_s2"]
+    assert "mill_base.ini line" in imp.sources["axes.y.limits.max_acceleration_m_per_s2"]
+    assert any("[INI_CONFIG]BASE_INI_FILE = mill_base.ini" in n and str(base) in n
+               for n in imp.notes), imp.notes
+
+
+def test_a_missing_pathpilot_base_is_named_at_its_line(tmp_path: Path) -> None:
+    specific = _pathpilot(tmp_path, "gone_base.ini")
+    with pytest.raises(IniError) as caught:
+        imported_machine(specific, Machine.default())
+    assert caught.value.line == _line_of(specific, "BASE_INI_FILE")
+    assert "[INI_CONFIG]BASE_INI_FILE = gone_base.ini: PathPilot's base INI" in str(caught.value)

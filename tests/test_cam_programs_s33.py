@@ -10,6 +10,7 @@ base-and-overlay pair); the expectations are rs274's output and figures read off
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -186,3 +187,58 @@ def test_a_missing_pathpilot_base_is_named_at_its_line(tmp_path: Path) -> None:
         imported_machine(specific, Machine.default())
     assert caught.value.line == _line_of(specific, "BASE_INI_FILE")
     assert "[INI_CONFIG]BASE_INI_FILE = gone_base.ini: PathPilot's base INI" in str(caught.value)
+
+
+# -- Voxelizer 2's material block: the stock it milled in --------------------------------------
+
+
+def test_voxelizers_material_block_is_the_stock_it_declares() -> None:
+    """Voxelizer 2 writes the material in its ``;; { "info": [...] }`` block:
+    ``material_size_x/_y/_z`` (mm), pushed to the bed's front left corner (``"material_gravity_x":
+    "Left"``, ``"Front"``: the program's zero), its top at Z0 (the public input-voxelizer.gcode
+    cuts 2 and 3 mm down from Z0 into its 8.1 mm). The job sized the stock from the cuts, the
+    block left unread; it is the declared stock now: X0..60 Y0..50 Z-6..0 from the header's
+    own numbers in voxelizer_two_tools.gcode."""
+    program = CORPUS / "voxelizer_two_tools.gcode"
+    text = program.read_text()
+    size = {a: float(v) for a, v in re.findall(r'"material_size_([xyz])": ([\d.]+)', text)}
+    assert size == {"x": 60.0, "y": 50.0, "z": 6.0}
+    declared = parse_gcode_file(program).declared_stock
+    assert declared is not None
+    assert declared.lo_mm == (0.0, 0.0, -size["z"]) and declared.hi_mm == (size["x"], size["y"], 0.0)
+    lines = text.splitlines()
+    assert [lines[n - 1].split('"')[1] for n in declared.lines] == [
+        "material_size_x", "material_size_y", "material_size_z"]
+    r = _cli("simulate", str(program), "--fit", "--stock-from-program", "--json")
+    report = json.loads(r.stdout)
+    assert report["stock_mm"] == {"x_min": 0.0, "x_max": 60.0, "y_min": 0.0, "y_max": 50.0,
+                                  "z_min": -6.0, "z_max": 0.0}
+
+
+_VOXELIZER_RIGHT = """; Generated with Voxelizer 2
+;; { "info": [
+;;         { "toolhead": "CNC" },
+;;         { "material_gravity_x": "Right" },
+;;         { "material_gravity_y": "Front" },
+;;         { "material_size_x": 100.0 },
+;;         { "material_size_y": 80.0 },
+;;         { "material_size_z": 5.0 }
+;;     ] }
+; Tool shape: Cylindrical
+; Tool diameter: 3.000000
+G1 X10.000 Y10.000 Z5.000 F6000.000
+G1 X10.000 Y10.000 Z-1.000 F600.000
+G1 X30.000 Y10.000 Z-1.000 F600.000
+M2
+"""
+
+
+def test_a_voxelizer_material_pushed_elsewhere_is_not_taken_at_the_zero() -> None:
+    """``"material_gravity_x": "Right"``: the block's corner is not at the program's zero and
+    the header does not say where it is: a warning naming the line, no declared stock."""
+    from minimill.gcode import parse_gcode
+
+    parsed = parse_gcode(_VOXELIZER_RIGHT)
+    assert parsed.declared_stock is None
+    said = [w for w in parsed.warnings if "material_gravity_x" in w]
+    assert said and said[0].startswith("line 4: ") and '"Right"' in said[0], parsed.warnings

@@ -221,7 +221,7 @@ _UNITS_HELP = ("Units of a program with no G20/G21 before its first move: mm or 
                "(default: the machine's gcode.default_units, mm).")
 _STOCK_HELP = ("Take the stock block from the program (the machine's stock: from_program): "
                "the block its header declares (Carbide Create's stockMin/stockMax, an APT "
-               "STOCK/BLOCK), else the box of its cuts grown by the tool radius and stock.margin_m, from "
+               "STOCK/BLOCK, Voxelizer 2's material_size), else the box of its cuts grown by the tool radius and stock.margin_m, from "
                "program Z0 down, instead of the machine file's block (the default: X0..60 Y0..50 "
                "Z-20..0 mm from the program zero, which a program with its origin at the top "
                "left or the centre misses).")

@@ -699,7 +699,8 @@ MACHINE_SCHEMA: dict[str, dict[str, Param]] = {
         "z_max_m": Param(0.0, "m", "top face of the block (program Z0)"),
         "from_program": Param(False, "", "true (or `stock: from_program`): take the block from "
                               "the program instead of the faces above: the one its header declares "
-                              "(Carbide Create's stockMin/stockMax, an APT STOCK/BLOCK), else the "
+                              "(Carbide Create's stockMin/stockMax, an APT STOCK/BLOCK, Voxelizer "
+                              "2's material_size), else the "
                               "box of its cutting moves grown by the tool radius and margin_m, from "
                               "program Z0 down to the deepest cut less margin_m"),
         "margin_m": Param(0.002, "m", "from_program: stock left around the cuts (2 mm: the tool "

@@ -116,7 +116,7 @@ def stock_work_mm(machine: Any, program: Program | None = None) -> tuple[np.ndar
 
     The machine's ``stock`` faces; with ``stock.from_program`` (and a program), the block
     the program's header declares (``Program.declared_stock``: Carbide Create's
-    stockMin/stockMax, an APT STOCK/BLOCK), else the box of the program's cutting moves that reach below program Z0, each
+    stockMin/stockMax, an APT STOCK/BLOCK, Voxelizer 2's material_size), else the box of the program's cutting moves that reach below program Z0, each
     grown by its cutter's radius and ``stock.margin_m`` in X and Y, from Z0 down
     to the deepest cut less the margin. The moves are in machine coordinates:
     the work offset comes off, and each cutter's length (the tip is that far

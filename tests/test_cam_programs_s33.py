@@ -242,3 +242,47 @@ def test_a_voxelizer_material_pushed_elsewhere_is_not_taken_at_the_zero() -> Non
     assert parsed.declared_stock is None
     said = [w for w in parsed.warnings if "material_gravity_x" in w]
     assert said and said[0].startswith("line 4: ") and '"Right"' in said[0], parsed.warnings
+
+
+# -- a hand-written Haas program's prose tool list ----------------------------------------------
+
+
+def test_a_prose_tool_list_gives_the_tools_their_diameters_teeth_and_flutes() -> None:
+    """donpayne/cnc's Haas programs list their tools in prose, ``(Tools: T04 1/2" Endmill,
+    Square, 3 Flute, 1.75" LOC, 4" Offset H#)``; not read, every cut was the machine's Ø6 mm
+    tool's. haas_prose_tools.nc (that form, rs274's moves: test_corpus.py) declares T1 1/2"
+    with 3 flutes and 1" of cut, T2 1/8" with 2 flutes and .375": 12.7 mm, 3, 25.4 mm and
+    3.175 mm, 2, 9.525 mm, from the header's own words; the report's tool rows say so."""
+    program = CORPUS / "haas_prose_tools.nc"
+    lines = program.read_text().splitlines()
+    assert lines[7] == '(Tools: T01 1/2" Endmill, Square, 3 Flute, 1" LOC, 3" Offset H#);'
+    assert lines[8] == '(Tools: T02 1/8" Endmill, Square, 2 Flute, .375" LOC, 2" Offset H#);'
+    parsed = parse_gcode_file(program)
+    got = {n: (t.diameter_mm, t.teeth, t.flute_length_mm, t.comment) for n, t in parsed.tools.items()}
+    assert got[1] == pytest.approx((0.5 * 25.4, 3, 1.0 * 25.4, "endmill"))
+    assert got[2] == pytest.approx((0.125 * 25.4, 2, 0.375 * 25.4, "endmill"))
+    r = _cli("simulate", str(program), "--fit", "--stock-from-program", "--json")
+    rows = {row["number"]: row for row in json.loads(r.stdout)["tools"]}
+    assert rows[1]["diameter_mm"] == pytest.approx(12.7) and rows[1]["teeth"] == 3
+    assert rows[2]["diameter_mm"] == pytest.approx(3.175) and rows[2]["teeth"] == 2
+
+
+@pytest.mark.parametrize(("prose", "expected"), [
+    ('(Tools: T02 2" Facemill, 4 Flute, 1.5" LOC, 2" Offset H#)', (50.8, 4, 38.1)),
+    ('(Tools: T03 1-1/2" Endmill, 4 Flute)', (38.1, 4, None)),
+    ("(Tools: T04 6mm Endmill, 2 Flute, 15mm LOC)", (6.0, 2, 15.0)),
+    ("(Tools: T05 .25 Drill)", (6.35, None, None)),  # no unit: the program's (G20 below)
+])
+def test_prose_tool_forms(prose: str, expected: tuple) -> None:  # type: ignore[type-arg]
+    from minimill.gcode import parse_gcode
+
+    parsed = parse_gcode(f"{prose}\nG20\nG0 X0 Y0 Z0.1\nM2\n")
+    (_number, tool), = parsed.tools.items()
+    assert (tool.diameter_mm, tool.teeth, tool.flute_length_mm) == pytest.approx(expected)
+
+
+def test_a_prose_list_without_a_size_declares_nothing() -> None:
+    """donpayne/cnc's gauge programs say ``(Tools: T02);``: no diameter, no tool."""
+    from minimill.gcode import parse_gcode
+
+    assert parse_gcode("(Tools: T02);\nG21\nG0 X0 Y0\nM2\n").tools == {}

@@ -34,7 +34,8 @@ _BY_HAND = {"camotics_tpl": "CAMotics TPL", "camotics_g10l2": "CAMotics CAM",
             "millmaster": "MillMaster Pro (Mastercam header)", "drl2gcode": "drl2gcode.py",
             "pcbgcode": "pcb-gcode (Eagle ULP)", "sender_dwell": "gSender example (dwell first)",
             "voxelizer": "Voxelizer 2", "fusion_haas": "Fusion 360 Haas Desktop Mill post",
-            "dxf2gcode_plasma": "dxf2gcode LinuxCNC plasma post"}
+            "dxf2gcode_plasma": "dxf2gcode LinuxCNC plasma post",
+            "haas_prose": "hand-written Haas (prose tool list)"}
 
 
 def generator(name: str) -> str:

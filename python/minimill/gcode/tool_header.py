@@ -11,6 +11,13 @@ and every tool would cut as the machine's own; a declared diameter is what the p
 made for, so the job cuts with it (``minimill.cutters``: teeth, flutes and stick-out stay the
 machine tool's, and the report says so).
 
+A hand-written program's header may list its tools in prose, as a Haas training program
+does (donpayne/cnc, ``turners_cube_o3001.cnc``): ``(Tools: T04 1/2" Endmill, Square, 3 Flute,
+1.75" LOC, 4" Offset H#)``: the number, the diameter with its unit (``"`` inches, ``mm``;
+none: the program's units; ``1/2`` a fraction), the kind, ``N Flute`` the teeth and ``L LOC``
+the length of cut (the flute length). The ``Offset H#`` length is the holder's gauge length
+the operator measures, not a stick-out: not read.
+
 Voxelizer 2 (ZMorph's CAM) writes no T word at all: its header says ``; Generated with
 Voxelizer 2``, and each operation opens with ``; Operation: Contour``, ``; Tool shape:
 Cylindrical``, ``; Tool diameter: 2.000000``. The diameter is in the moves' units: Voxelizer
@@ -53,6 +60,14 @@ _APT = re.compile(r"\(\s*TOOL\s*/\s*MILL\s*,\s*" + _NUM + r"(?:\s*,\s*" + _NUM
 #: size in mm and in inches, the sizes it stands for, the hole count); the mm size is taken.
 _PCB_GCODE = re.compile(r"\(\s*T(\d+)\s*\|\s*" + _NUM + r"\s*mm\s+" + _NUM + r"\s*in\s*\|",
                         re.IGNORECASE)
+#: A number of the prose list: ``1.5``, ``.375``, ``1/2``, ``1-1/2`` (a whole and a fraction).
+_PROSE_NUM = r"(\d+\s*-\s*\d+\s*/\s*\d+|\d+\s*/\s*\d+|\d+\.?\d*|\.\d+)"
+_PROSE_UNIT = r'\s*("|in\b|inch\b|mm\b)?'
+#: A prose tool list: ``(Tools: T02 2" Facemill, 4 Flute, 1.5" LOC, 2" Offset H#)``.
+_PROSE = re.compile(r"\(\s*Tools?\s*:\s*T\s*(\d+)\s+" + _PROSE_NUM + _PROSE_UNIT
+                    + r"\s*([^)]*)\)", re.IGNORECASE)
+_PROSE_FLUTES = re.compile(r"(?<![\d.])(\d+)\s*Flutes?\b", re.IGNORECASE)
+_PROSE_LOC = re.compile(_PROSE_NUM + _PROSE_UNIT + r"\s*LOC\b", re.IGNORECASE)
 #: Fusion's ``TAPER=45DEG`` on a tool other than a drill: a V-bit or an engraver.
 _TAPER = re.compile(r"\bTAPER\s*=\s*" + _NUM, re.IGNORECASE)
 #: Voxelizer 2's file header and its operations' tool lines.
@@ -79,6 +94,21 @@ def _first_lines(text: str, count: int) -> list[str]:
         if end < 0:
             return text.splitlines()[:count]
     return text[:end + 1].splitlines()[:count]
+
+
+def _prose_mm(number: str, unit: str | None, scale: float) -> float:
+    """A prose list's length in mm: ``1-1/2``, ``1/2``, ``1.5`` with its unit (``"``, ``in``,
+    ``inch``, ``mm``; none: the program's units, ``scale`` mm a unit)."""
+    text = "".join(number.split())
+    whole, _, frac = text.rpartition("-") if "/" in text else ("", "", text)
+    if "/" in frac:
+        top, _, bottom = frac.partition("/")
+        value = float(whole or 0) + float(top) / float(bottom) if float(bottom) else 0.0
+    else:
+        value = float(frac)
+    if unit is None:
+        return value * scale
+    return value * (1.0 if unit.lower() == "mm" else 25.4)
 
 
 def declared_tools(text: str, default_units: str = "mm") -> dict[int, tuple[Tool, int]]:
@@ -113,6 +143,21 @@ def declared_tools(text: str, default_units: str = "mm") -> dict[int, tuple[Tool
             add(int(m.group(1)), m.group(2), m.group(3), m.group(4), number)
         elif (rack := _PCB_GCODE.search(line)) is not None:
             add(int(rack.group(1)), rack.group(2), None, "drill", number, in_mm=True)
+        elif (prose := _PROSE.search(line)) is not None:
+            tool = int(prose.group(1))
+            diameter = _prose_mm(prose.group(2), prose.group(3), scale)
+            if tool <= 0 or diameter <= 0.0 or tool in out:
+                continue
+            rest = prose.group(4)
+            kind = rest.split(",", 1)[0].strip().lower()
+            flutes = _PROSE_FLUTES.search(rest)
+            loc = _PROSE_LOC.search(rest)
+            length = _prose_mm(loc.group(1), loc.group(2), scale) if loc else None
+            out[tool] = (Tool(tool, diameter_mm=diameter,
+                              teeth=int(flutes.group(1)) if flutes and int(flutes.group(1)) > 0
+                              else None,
+                              flute_length_mm=length if length and length > 0.0 else None,
+                              comment=kind), number)
     pending: tuple[str, str | None, int] | None = None
     # (one search of the whole text first: a program without the statement, the usual
     # case, is not read line by line; a 180 000-line relief would take ~0.2 s)

@@ -146,6 +146,27 @@ def test_one_nonzero_gain_closes_the_loop(tmp_path: Path) -> None:
     assert "axis x: the controller closes" not in said and "axis y: the controller" not in said
 
 
+def test_a_cascade_without_a_position_gain_is_named_and_designed(tmp_path: Path) -> None:
+    """The cascade's form of the same: kp_pos = 0 leaves the velocity loop holding a speed and
+    nothing holding the position. `--check` names it and exits 1; `--design`, which it names,
+    gives the axis its position gain (the default's rule, ω_v/3 = 209.44 1/s at 100 Hz) and
+    the designed file checks."""
+    machine = tmp_path / "kp0.yaml"
+    machine.write_text("extends: default\naxes:\n  x:\n    controller: {kp_pos: 0.0}\n")
+    r = _cli("config", "--check", str(machine))
+    assert r.exit_code == 1, r.output
+    said = " ".join(r.output.split())
+    assert "axis x: the controller closes no position loop (axes.x.controller.kp_pos = 0)" in said
+    assert f"`minimill config --design {machine}`" in said and "axis y:" not in said
+    r = _cli("config", "--design", str(machine))
+    assert r.exit_code == 0, r.output
+    designed = tmp_path / "designed.yaml"
+    designed.write_text(r.stdout)
+    assert Machine.from_yaml(designed).axis_dict("x")["controller"]["kp_pos"] == pytest.approx(
+        2 * 3.141592653589793 * 100 / 3, rel=1e-4)
+    assert _cli("config", "--check", str(designed)).exit_code == 0
+
+
 # -- PathPilot: a machine file overlaying a base INI ---------------------------------------------
 
 

@@ -24,6 +24,7 @@ import pytest
 from minimill import Machine
 from minimill import optimize as opt
 from minimill.job import run_job
+from minimill import line_lobes
 from minimill.line_lobes import line_cut
 
 TEETH = 4
@@ -87,7 +88,7 @@ def test_a_slot_at_twice_the_critical_depth_is_told_the_depth_and_a_speed(tmp_pa
     first = way["stable_rpm"][0]
     assert first["from"] <= suggested <= first["to"]
     assert f"stable from S{first['from']:.0f} to S{first['to']:.0f}" in bad["reason"]
-    assert first["critical_depth_mm"] > 1.1 * depth_mm
+    assert first["critical_depth_mm"] > line_lobes.MARGIN * depth_mm
 
     # The line as written chatters; at the suggested speed (the same chip a tooth) it does not.
     assert run_job(slot(tmp_path, rpm, depth_mm), m).report["chatter"]["detected"]

@@ -1,11 +1,13 @@
 """`minimill simulate` tells a chattering job what the lobes say: the speeds and the depth at
-which its deepest chattering line's cut is stable (`JobResult.advise_chatter`,
+which its main chattering cut is stable (`JobResult.advise_chatter`,
 `minimill.line_lobes.chatter_advice`).
 
 The check is the job itself, a model apart from the lobes (the time-domain cutting process with
 its edge force, minimum chip and teeth leaving the cut, against the linear semi-discretization):
 the default machine's chatter sample, re-run at each advised speed with the same chip per tooth
 and at the advised depth at its own speed, does not chatter, where the sample as written does.
+In up milling the job chatters below the lobes' advice, and the note says so instead of
+advising: a side pass re-run at the lobes' depth still chatters.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import json
 import re
 from pathlib import Path
 
-from minimill import report_schema
+from minimill import line_lobes, report_schema
 from minimill.cli import app
 from minimill.job import run_job
 from typer.testing import CliRunner
@@ -49,6 +51,7 @@ def test_the_advised_speeds_and_depth_do_not_chatter(tmp_path: Path) -> None:
     assert chatter["detected"], chatter
     advice = chatter["advice"]
     assert advice is not None
+    assert advice["basis"] == "lobes"
     # the slot of line 11, 0.4 mm at S22600, read from the job as it ran
     assert (advice["line"], advice["rpm"], advice["radial_immersion"]) == (11, 22600.0, 1.0)
     assert abs(advice["axial_depth_mm"] - 0.4) < 0.01
@@ -100,3 +103,52 @@ def test_run_job_leaves_it_to_the_caller_and_a_quiet_job_gets_none() -> None:
     assert not quiet.report["chatter"]["detected"]
     assert quiet.advise_chatter() is None
     assert "advice" not in quiet.report["chatter"]
+
+
+def _side_pass(tmp_path: Path, depth_mm: float) -> Path:
+    """A quarter-diameter (1.5 mm) up-milling pass at S22600, 0.05 mm a tooth: the stock on
+    the tool's +Y side, fed along +X with M3."""
+    path = tmp_path / f"up_{depth_mm:.4f}.nc"
+    path.write_text("G21 G90 G17 G94 G54\nS22600 M3\nG0 Z5\nG0 X-5 Y-1.5\n"
+                    f"G0 Z-{depth_mm:.4f}\nG1 X65 F2260\nG0 Z5\nM5\nM2\n")
+    return path
+
+
+def test_up_milling_is_not_advised_from_the_lobes(tmp_path: Path) -> None:
+    """2 mm of a/D 0.25 up milling is beyond its lobe (≈ 1.5 mm): the note names the cut and
+    its critical depth, advises no speed or depth, and its numbers say the same; the reason,
+    checked here: the pass at the lobes' depth (critical / 1.25) still chatters in the job."""
+    report = _simulate_json(_side_pass(tmp_path, 2.0))
+    report_schema.check(report)
+    advice = report["chatter"]["advice"]
+    assert advice is not None
+    assert (advice["milling"], advice["basis"]) == ("up", "up_milling")
+    assert abs(advice["radial_immersion"] - 0.25) < 0.03
+    assert advice["critical_depth_mm"] < advice["axial_depth_mm"]
+    assert (advice["max_depth_mm"], advice["stable_rpm"], advice["suggested_rpm"]) == (None, [],
+                                                                                       None)
+    assert "no speed or depth is advised" in advice["text"]
+    assert "climb (down) milling" in advice["text"]
+    lobes_depth = advice["critical_depth_mm"] / line_lobes.MARGIN
+    assert run_job(_side_pass(tmp_path, lobes_depth)).report["chatter"]["detected"]
+
+
+def test_the_critical_depth_is_kept_per_tool_not_per_tool_number() -> None:
+    """Two programs' T1, Ø6 and Ø4 mm, on one machine: each its own critical depth (the cache
+    of `critical_depth_of` once keyed by the tool's number gave the second the first's)."""
+    from minimill import Machine, chatter
+    from minimill.line_lobes import LineCut, critical_depth_of
+    from minimill.program import Tool
+
+    m = Machine.default()
+    depths = []
+    for d_mm in (6.0, 4.0):
+        tool = Tool(number=1, length_mm=0.0, diameter_mm=d_mm)
+        cut = LineCut(1, 22600.0, 1e-3, 1.0, "down", tool)
+        cfg = chatter.LobeConfig.from_machine(m, "x", tool=tool).with_cut(radial_immersion=1.0,
+                                                                          milling="down")
+        alone = chatter.critical_depth(cfg.modal, cfg.cut, 22600.0, modal_y=cfg.modal_y,
+                                       rel_tol=1e-4)
+        depths.append(critical_depth_of(m, cut))
+        assert depths[-1] == alone
+    assert depths[0] != depths[1]

@@ -302,7 +302,10 @@ def simulate_cmd(
                          notice=lambda w: typer.echo(f"warning: {w}", err=True))
     # A chattering job's note: what the lobes say of its main chattering line (speeds at
     # which that cut is stable, the depth that is at its own; a lobe diagram, 0.5-1 s).
-    result.advise_chatter()
+    try:
+        result.advise_chatter()
+    except Exception as e:  # noqa: BLE001 (an optional note must not cost the run its folder)
+        typer.echo(f"warning: the lobes' chatter advice could not be made: {e}", err=True)
     # The run folder first: what is printed after it (into a closed pipe, say) cannot lose it.
     written = None
     if target is not None:

@@ -21,10 +21,14 @@ if TYPE_CHECKING:
 
 
 def flatten(report: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    """The report's scalar figures by dotted key (lists by their length: ``faults.count``)."""
+    """The report's scalar figures by dotted key (lists by their length: ``faults.count``).
+    The chatter advice's prose (``chatter.advice.text``) is left out, as the notes' are: its
+    numbers are beside it."""
     out: dict[str, Any] = {}
     for k, v in report.items():
         key = f"{prefix}{k}"
+        if key == "chatter.advice.text":
+            continue
         if isinstance(v, dict):
             out.update(flatten(v, key + "."))
         elif isinstance(v, list):

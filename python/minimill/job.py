@@ -85,7 +85,7 @@ class JobResult(Result):
 
     def advise_chatter(self) -> str | None:
         """When the job chattered, what the lobes say of it: the critical depth of its main
-        chattering line's cut (the one that cut longest) at its speed, the spindle speeds at which that cut is stable and
+        chattering cut (the lobe case its lines cut longest) at its speed, the spindle speeds at which that cut is stable and
         the depth that is at its own (:func:`minimill.line_lobes.chatter_advice`). The text is
         added to the report's ``notes`` and its numbers as ``report["chatter"]["advice"]``
         (the ``--json`` form of docs/optimize.md, "Chatter at every feed", with ``line`` and
@@ -106,7 +106,11 @@ class JobResult(Result):
             return None
         way, lines = found
         text = way.advice_text(lines, started=way.cut.line == chatter.get("start_line"))
-        chatter["advice"] = {**_rounded_advice(way.to_dict()), "line": way.cut.line,
+        numbers = way.to_dict()
+        if way.basis != "lobes":
+            # what the text does not advise, the numbers do not either
+            numbers.update(max_depth_mm=None, stable_rpm=[], suggested_rpm=None)
+        chatter["advice"] = {**_rounded_advice(numbers), "line": way.cut.line,
                              "chattering_lines": lines, "text": text}
         # first of the notes: they follow the warnings, this one the chatter warning's
         self.report.setdefault("notes", []).insert(0, text)

@@ -30,7 +30,7 @@ engagement arc: `cutting::lines::EngagedArc`):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -45,21 +45,27 @@ if TYPE_CHECKING:
 LOWEST_SPEED_FRACTION = 0.25
 #: A speed is advised where its critical depth is at least this much over the line's depth,
 #: and a depth at most the critical one over it: the lobes are linear, the job's cut (edge
-#: force, minimum chip, tool leaving the cut) is not quite. 1.25 is the job-vs-lobes agreement
-#: the tests hold on the default tool (no chatter below 0.8× the critical depth, chatter above
-#: 1.25×: `cutting/tests.rs`, `job_cutting_chatter_agrees_with_the_lobes_on_the_default_tool`);
-#: inside that band the edge force decides (`chatter.nc`'s slot at S22600, critical 0.31 mm,
-#: chatters at 0.855× and not at 0.8×). Until session 33 it was 1.1, whose depth chattered.
+#: force, minimum chip, tool leaving the cut) is not quite. Measured with the default
+#: material's edge force on the default tool (session 33): a slot chatters from 0.855× its
+#: critical depth, not at 0.8× (`chatter.nc` at S22600, 0.31 mm:
+#: tests/test_simulate_chatter_advice.py); down milling is quieter than its lobe (a/D 0.25 at
+#: 1.35× does not chatter). Up milling is not covered: :data:`UP_MILLING_ONSET`. Until
+#: session 33 it was 1.1, whose depth chattered.
 MARGIN = 1.25
+#: Where an up-milling pass starts to chatter in the job, as a fraction of its linear critical
+#: depth: the default tool's a/D 0.25 up-milling pass at S22600 (critical 1.54 mm) chatters at
+#: 0.95 mm and not at 0.9 mm (session 33's review); without the edge force (K_TE = K_RE =
+#: K_AE = 0) it does not chatter at 1.23 mm. The tooth's edge force steps on at its entry at
+#: φ = 0, where the vibration moves the entry, so up milling's regeneration is stronger than
+#: the lobes' shear-only model: their speeds and depths are not advised there
+#: (:attr:`WayOut.basis`).
+UP_MILLING_ONSET = 0.62
 #: Speeds of the zero-order diagram the bands are searched on, over the spindle's range.
 ZOA_SPEEDS = 4000
-#: Distinct lobe cases (tool, speed, immersion, direction, depth) of a chattering job's
-#: longest chattering lines that `chatter_advice` weighs: a critical depth each, 0.07-0.3 s
-#: of the default tool's 2-DOF semi-discretization.
+#: Lobe cases (tool, speed, direction, a quarter of the diameter) of a chattering job that
+#: `chatter_advice` weighs, those that chattered longest first: a critical depth each,
+#: 0.07–0.3 s of the default tool's 2-DOF semi-discretization.
 ADVICE_CASES = 3
-#: The longest chattering lines read for those cases (a job of many alike lines repeats one
-#: case; `line_cut` costs ≈ 2 ms a line on a 700-line program).
-ADVICE_LINES = 20
 
 
 @dataclass(frozen=True)
@@ -126,29 +132,47 @@ def arc_cut(entry_rad: float, exit_rad: float, min_chip_m: float = 0.0,
 def line_cut(result: JobResult, line: int) -> LineCut | None:
     """Line ``line`` of a simulated job as a lobe case (None: no tooth cut there with the
     feed in XY, or at a stopped spindle)."""
+    return line_cuts(result, [line]).get(line)
+
+
+def line_cuts(result: JobResult, lines: list[int]) -> dict[int, LineCut]:
+    """:func:`line_cut` of each of ``lines`` (those that are a lobe case), the program's
+    columns read once for all of them."""
     from minimill import cutters
 
     program, machine = result.program, result.machine
     speeds = np.asarray(program.state_column("spindle_rpm"), dtype=float)
-    rpm = speeds[(np.asarray(program.columns().line) == line) & (speeds != 0.0)].tolist()
-    if not rpm:
-        return None
-    row = next((r for r in result.lines.rows if int(r["line"]) == line), None)
-    if row is None or not row.get("axial_depth_mm") or not row["feed_per_tooth_mm"]:
-        return None
-    number = cutters.tool_at_lines(program).get(line, 0)
-    entry = cutters.own_entry(program, number)
-    wall = wall_resolution_rad(float(machine.section("stock")["cell_m"]),
-                               0.5 * float(cutters.section(machine, entry)["diameter_m"]))
-    immersion, milling = arc_cut(math.radians(row["entry_angle_deg"]),
-                                 math.radians(row["exit_angle_deg"]),
-                                 float(machine.section("cutting")["min_chip_thickness_m"]),
-                                 float(row["feed_per_tooth_mm"]) * 1e-3, wall)
-    return LineCut(line, abs(rpm[-1]), float(row["axial_depth_mm"]) * 1e-3, immersion,
-                   milling, entry)
+    move_line = np.asarray(program.columns().line)
+    # the line's last turning move's speed (a line's moves in order)
+    turning = speeds != 0.0
+    last_rpm: dict[int, float] = dict(zip(move_line[turning].tolist(),
+                                          np.abs(speeds[turning]).tolist(), strict=True))
+    wanted = set(lines)
+    rows = {int(r["line"]): r for r in result.lines.rows if int(r["line"]) in wanted}
+    tools = cutters.tool_at_lines(program)
+    cell = float(machine.section("stock")["cell_m"])
+    min_chip = float(machine.section("cutting")["min_chip_thickness_m"])
+    radius: dict[int, float] = {}
+    out: dict[int, LineCut] = {}
+    for line in lines:
+        row = rows.get(line)
+        if (line not in last_rpm or row is None or not row.get("axial_depth_mm")
+                or not row["feed_per_tooth_mm"]):
+            continue
+        number = tools.get(line, 0)
+        entry = cutters.own_entry(program, number)
+        if number not in radius:
+            radius[number] = 0.5 * float(cutters.section(machine, entry)["diameter_m"])
+        immersion, milling = arc_cut(math.radians(row["entry_angle_deg"]),
+                                     math.radians(row["exit_angle_deg"]), min_chip,
+                                     float(row["feed_per_tooth_mm"]) * 1e-3,
+                                     wall_resolution_rad(cell, radius[number]))
+        out[line] = LineCut(line, last_rpm[line], float(row["axial_depth_mm"]) * 1e-3,
+                            immersion, milling, entry)
+    return out
 
 
-@dataclass(frozen=True)
+@dataclass
 class WayOut:
     """What the lobes say of a chattering line (:func:`way_out`); depths m, speeds rpm."""
 
@@ -164,8 +188,25 @@ class WayOut:
     #: critical depth at each range's best speed
     stable_depth_m: list[float]
     spindle_rpm: tuple[float, float]
-    #: the deepest stable cut over the range, and its speed (where no range holds the depth)
+    #: the deepest stable cut found over the range (the zero-order diagram's highest, the
+    #: line's own speed, each band's best, by the semi-discretization), and its speed
     deepest: tuple[float, float]
+    #: the job's other chattering cuts beyond their lobes, each with its critical depth, m
+    #: (`chatter_advice`; the simulate note names them)
+    others: list[tuple[LineCut, float]] = field(default_factory=list)
+
+    @property
+    def basis(self) -> str:
+        """What the lobes can advise: ``"lobes"`` (the cut is beyond its lobe: their speeds and
+        depth), ``"below_lobe"`` (they put it below: its chatter is one they leave out),
+        ``"up_milling"`` (beyond, in up milling, where the job chatters below them:
+        :data:`UP_MILLING_ONSET`)."""
+        c = self.cut
+        if self.critical_depth_m > c.depth_m:
+            return "below_lobe"
+        if c.milling == "up" and c.radial_immersion < 0.995:
+            return "up_milling"
+        return "lobes"
 
     def to_dict(self) -> dict[str, Any]:
         """The ``--json`` form (docs/optimize.md, "Chatter at every feed")."""
@@ -183,6 +224,7 @@ class WayOut:
             "suggested_rpm": self.stable[0][2] if self.stable else None,
             "spindle_rpm": list(self.spindle_rpm),
             "deepest_stable": {"rpm": self.deepest[1], "depth_mm": self.deepest[0] * 1e3},
+            "basis": self.basis,
         }
 
     def text(self) -> str:
@@ -201,18 +243,22 @@ class WayOut:
                                                             strict=True))
             where = f"stable {ranges}"
         else:
-            where = (f"no speed from S{lo:.0f} to S{hi:.0f} keeps {c.depth_m * 1e3:.3g} mm "
-                     f"below the lobe (the deepest: {self.deepest[0] * 1e3:.3g} mm at "
-                     f"S{self.deepest[1]:.0f})")
-        return (f"{head}; {where}; or cut at most {self.critical_depth_m / MARGIN * 1e3:.3g} "
-                f"mm deep at {s}")
+            where = (f"no speed from S{lo:.0f} to S{hi:.0f} puts the lobe {MARGIN:g}× above "
+                     f"{c.depth_m * 1e3:.3g} mm (the highest found: "
+                     f"{self.deepest[0] * 1e3:.3g} mm at S{self.deepest[1]:.0f})")
+        tail = (f"{'or ' if self.stable else ''}cut at most "
+                f"{self.critical_depth_m / MARGIN * 1e3:.3g} mm deep at {s}")
+        if self.basis == "up_milling":
+            tail += (f" (in up milling the job chatters below these lobes, from ≈ "
+                     f"{UP_MILLING_ONSET:g}× the critical depth: climb milling is the way out)")
+        return f"{head}; {where}; {tail}"
 
 
     def advice_text(self, chattering: int, started: bool = False) -> str:
         """The note `minimill simulate` prints (:meth:`minimill.JobResult.advise_chatter`):
-        what the lobes say of the job's chattering line, ``chattering`` the number of lines
-        that chattered, ``started``: the chatter started on this line. A cut the lobes put
-        below its lobe is said to be so, with no speed advised."""
+        what the lobes say of the job's chattering cut, ``chattering`` the number of lines
+        that chattered, ``started``: the chatter started on this line. Speeds and a depth only
+        where :attr:`basis` is ``"lobes"``."""
         c = self.cut
         s = f"S{c.rpm:.0f}"
         count = f"{chattering} lines" if chattering > 1 else "1 line"
@@ -221,48 +267,58 @@ class WayOut:
                 f"deep, {_cut_text(c)} at {s}, is")
         lobes = (f"its stability lobe ({self.model}, {self.material}), whose critical depth "
                  f"there is {self.critical_depth_m * 1e3:.3g} mm")
-        if self.critical_depth_m > c.depth_m:
+        if self.basis == "below_lobe":
             return (f"{head} below {lobes}: its chatter is one the linear lobes leave out (once "
                     "started, a vibration whose teeth leave the cut can go on below the lobe; "
                     "the edge force's entry step; docs/cutting.md), so no speed is advised")
+        if self.basis == "up_milling":
+            return (f"{head} beyond {lobes}; in up milling the job chatters below these linear "
+                    f"lobes (from ≈ {UP_MILLING_ONSET:g}× the critical depth on the default "
+                    "tool: the edge force steps on at each tooth's entry, where the vibration "
+                    "moves it), so no speed or depth is advised from them: climb (down) milling "
+                    "the pass is the way out, or a much shallower cut (docs/cutting.md)")
         lo, hi = self.spindle_rpm
         if self.stable:
             ranges = " or ".join(f"from S{a:.0f} to S{b:.0f} (S{best:.0f}: {d * 1e3:.3g} mm)"
                                  for (a, b, best), d in zip(self.stable[:2],
                                                             self.stable_depth_m[:2],
                                                             strict=True))
-            speeds = f"it is stable {ranges}"
+            speeds = f"it is stable {ranges}; or cut it"
         else:
             speeds = (f"no speed from S{lo:.0f} to S{hi:.0f} puts the lobe {MARGIN:g}× above "
-                      f"{c.depth_m * 1e3:.3g} mm (its highest: {self.deepest[0] * 1e3:.3g} mm "
-                      f"at S{self.deepest[1]:.0f})")
-        # The command that draws it, for the machine's own tool (a tool the program declares
-        # in its comments is not one `minimill lobes --tool` can find).
-        draw = ("" if c.tool is not None else
-                f" (`minimill lobes --immersion {c.radial_immersion:g} --milling {c.milling}` "
-                "on this machine draws the diagram)")
-        return (f"{head} beyond {lobes}; {speeds}; or cut it at most "
-                f"{self.critical_depth_m / MARGIN * 1e3:.3g} mm deep at {s}{draw}")
+                      f"{c.depth_m * 1e3:.3g} mm (the highest found: "
+                      f"{self.deepest[0] * 1e3:.3g} mm at S{self.deepest[1]:.0f}); cut it")
+        others = "".join(
+            f"; line {o.line}'s cut, {o.depth_m * 1e3:.3g} mm deep, {_cut_text(o)} at "
+            f"S{o.rpm:.0f}, is beyond its lobe too (critical {d * 1e3:.3g} mm"
+            + (f": at most {d / MARGIN * 1e3:.3g} mm deep there)" if o.milling != "up"
+               or o.radial_immersion >= 0.995 else ", up milling: climb milling it)")
+            for o, d in self.others)
+        return (f"{head} beyond {lobes}; {speeds} at most "
+                f"{self.critical_depth_m / MARGIN * 1e3:.3g} mm deep at {s}{others} "
+                f"(`minimill lobes --immersion {c.radial_immersion:g} --milling {c.milling}` "
+                "with this machine's --machine or --preset, and --tool for a table tool, "
+                "draws the diagram)")
 
 
 def chatter_advice(result: JobResult, diagrams: dict[tuple[Any, ...], Any] | None = None
                    ) -> tuple[WayOut, int] | None:
     """What the lobes say of a job that chattered: :func:`way_out` of its main chattering
-    line, and how many lines chattered; None when no line chattered, or none is a lobe case
+    cut, and how many lines chattered; None when no line chattered, or none is a lobe case
     (:func:`line_cut`), or the machine has no tool mode to draw lobes of.
 
-    The chattering lines are the per-line table's (``chatter`` true). The helical lines whose
-    axial depth the height map overstates (`minimill.verdict.helix_depth_lines`: it reads the
-    bore's whole depth on a turn past the first) are left out: their depth is not the cut's.
-    The candidates are the line the chatter started on (report ``chatter.start_line``: the
-    cut that set it off), then the lines that chattered longest, the job's main chattering
-    cuts (not the deepest: that is often an entry, a plunge ramp or a helix's first turn into
-    a pocket's floor, whose depth no speed holds, and its advice would say nothing of the
-    passes). Of the first :data:`ADVICE_CASES` distinct lobe cases the first the lobes put
-    beyond its lobe is advised on; where they put all below (a chatter they leave out: once
-    started, a vibration whose teeth leave the cut can go on below the lobe; the edge force's
-    entry step), the first is, and the text says so. The text names the line and its cut;
-    another line's cut (its own depth and immersion) may need more."""
+    The chattering lines are the per-line table's (``chatter`` true), less the helical lines
+    whose axial depth the height map overstates (`minimill.verdict.helix_depth_lines`: it
+    reads the bore's whole depth on a turn past the first). They are grouped by lobe case
+    (:func:`_case_key`: tool, speed, direction, a quarter of the diameter), each case
+    standing for its
+    widest line, then its deepest (the least critical depth), and ranked by the time its
+    lines cut: a pocket's passes outweigh its entries (a ramp, a helix's first turn into the
+    floor), which are deep for a moment. Of the first :data:`ADVICE_CASES` cases the first
+    the lobes put beyond its lobe is advised on, and the others beyond theirs are named with
+    their critical depth (:attr:`WayOut.others`); where the lobes put all below (a chatter
+    they leave out: once started, a vibration whose teeth leave the cut can go on below the
+    lobe; the edge force's entry step), the first is, and the text says so."""
     from minimill.verdict import helix_depth_lines
 
     rows = result.lines.rows
@@ -270,32 +326,36 @@ def chatter_advice(result: JobResult, diagrams: dict[tuple[Any, ...], Any] | Non
     if not chattering:
         return None
     overstated = {line for line, _, _ in helix_depth_lines(rows, result.program)}
-    chattering.sort(key=lambda r: -float(r["cutting_time_s"]))
-    start = (result.report.get("chatter") or {}).get("start_line")
-    # distinct lobe cases: the line the chatter started on, then the longest lines
-    cases: dict[tuple[Any, ...], LineCut] = {}
-    for ln in [start] + [int(r["line"]) for r in chattering[:ADVICE_LINES]]:
-        if ln is None or ln in overstated:
-            continue
-        c = line_cut(result, ln)
-        if c is None:
-            continue
-        key = (None if c.tool is None else c.tool.number, c.rpm, c.radial_immersion, c.milling,
-               round(c.depth_m, 6))
-        if key not in cases:
-            cases[key] = c
-            if len(cases) == ADVICE_CASES:
-                break
+    cuts = line_cuts(result, [int(r["line"]) for r in chattering
+                              if int(r["line"]) not in overstated])
+    time_s = {int(r["line"]): float(r["cutting_time_s"]) for r in chattering}
+    cases: dict[tuple[Any, ...], tuple[float, LineCut]] = {}
+    for line, c in cuts.items():
+        key = _case_key(c)
+        t, worst = cases.get(key, (0.0, c))
+        # the widest cut of the case, then the deepest (its critical depth is the least)
+        cases[key] = (t + time_s[line], max(worst, c, key=lambda x: (round(x.radial_immersion,
+                                                                            3), x.depth_m)))
     if not cases:
         return None
+    ranked = [c for _, c in sorted(cases.values(), key=lambda tc: -tc[0])][:ADVICE_CASES]
     try:
         # The first the lobes put beyond its lobe (the chatter they explain), else the longest.
-        cut = next((c for c in cases.values() if critical_depth_of(result.machine, c)
-                    < c.depth_m), next(iter(cases.values())))
+        beyond = [c for c in ranked if critical_depth_of(result.machine, c) < c.depth_m]
+        cut = beyond[0] if beyond else ranked[0]
         found = way_out(result.machine, cut, diagrams)
+        found.others = [(c, critical_depth_of(result.machine, c)) for c in beyond[1:]]
     except ValueError:  # no tool mode the lobes can be drawn of
         return None
     return found, len(chattering)
+
+
+def _case_key(c: LineCut) -> tuple[Any, ...]:
+    """A chattering line's lobe case for :func:`chatter_advice`: its tool, speed, direction,
+    and its immersion's quarter of the diameter (a slot apart): a pocket's passes of
+    0.26–0.45 of the diameter are one case, their widest standing for them."""
+    slot = c.radial_immersion >= 0.995
+    return (c.tool, c.rpm, c.milling, 4 if slot else min(3, int(c.radial_immersion * 4)))
 
 
 def _cut_text(c: LineCut) -> str:
@@ -329,8 +389,7 @@ def critical_depth_of(machine: Machine, cut: LineCut) -> float:
     machine's tool mode as the job simulates it (`LobeConfig.from_machine`; ``ValueError``:
     no tool mode to draw lobes of). Kept per case: `chatter_advice` and :func:`way_out` ask
     for the same one."""
-    key = (id(machine), None if cut.tool is None else cut.tool.number, cut.rpm,
-           cut.radial_immersion, cut.milling)
+    key = (id(machine), cut.tool, cut.rpm, cut.radial_immersion, cut.milling)
     hit = _CRITICAL.get(key)
     if hit is not None and hit[0] is machine:
         return hit[1]
@@ -375,7 +434,7 @@ def way_out(machine: Machine, cut: LineCut,
     # speeds of the default tool's 2-DOF cut took a minute. Every number given is then the
     # semi-discretization's (the line's speed, each advised speed), and a band whose middle
     # it does not confirm is dropped (the zero order misses a small immersion's flip lobes).
-    key = (None if cut.tool is None else cut.tool.number, cut.radial_immersion, cut.milling)
+    key = (cut.tool, cut.radial_immersion, cut.milling)
     diagram = None if diagrams is None else diagrams.get(key)
     if diagram is None:
         from minimill.frf import zoa_lobes
@@ -417,6 +476,9 @@ def way_out(machine: Machine, cut: LineCut,
         if len(kept) == 2:
             break
     k = int(np.argmax(depth))
-    deepest = (chatter.critical_depth(cfg.modal, cfg.cut, float(rpm[k]), modal_y=cfg.modal_y,
-                                      rel_tol=1e-4), float(rpm[k]))
+    # the zero-order diagram's highest, checked; the line's own speed and the bands' best are
+    # semi-discretizations already (the zero order can miss a higher lobe elsewhere)
+    deepest = max([(chatter.critical_depth(cfg.modal, cfg.cut, float(rpm[k]),
+                                           modal_y=cfg.modal_y, rel_tol=1e-4), float(rpm[k])),
+                   (here, cut.rpm)] + [(d, r[2]) for r, d in zip(kept, depths, strict=True)])
     return WayOut(cut, model, cfg.material, here, kept, depths, (lo, hi), deepest)

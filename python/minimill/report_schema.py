@@ -91,7 +91,8 @@ _CHATTER["advice"] = Optional_({
     "line": "int", "chattering_lines": "int", "text": STR,
     "rpm": NUM, "axial_depth_mm": NUM, "radial_immersion": NUM, "milling": OneOf("up", "down"),
     "tool": INT_OR_NULL, "model": STR, "material": STR, "critical_depth_mm": NUM,
-    "max_depth_mm": NUM, "suggested_rpm": NUM_OR_NULL,
+    "max_depth_mm": NUM_OR_NULL, "suggested_rpm": NUM_OR_NULL,
+    "basis": OneOf("lobes", "below_lobe", "up_milling"),
     "stable_rpm": ListOf({"from": NUM, "to": NUM, "best": NUM, "critical_depth_mm": NUM}),
     "spindle_rpm": ListOf(NUM), "deepest_stable": {"rpm": NUM, "depth_mm": NUM},
 })

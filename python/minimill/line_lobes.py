@@ -235,17 +235,7 @@ class WayOut:
                 f"the stability lobe at {s}, whose critical depth is "
                 f"{self.critical_depth_m * 1e3:.3g} mm ({self.model}, {_cut_text(c)}, "
                 f"{self.material})")
-        lo, hi = self.spindle_rpm
-        if self.stable:
-            ranges = " or ".join(f"from S{a:.0f} to S{b:.0f} (S{best:.0f}: {d * 1e3:.3g} mm)"
-                                 for (a, b, best), d in zip(self.stable[:2],
-                                                            self.stable_depth_m[:2],
-                                                            strict=True))
-            where = f"stable {ranges}"
-        else:
-            where = (f"no speed from S{lo:.0f} to S{hi:.0f} puts the lobe {MARGIN:g}× above "
-                     f"{c.depth_m * 1e3:.3g} mm (the highest found: "
-                     f"{self.deepest[0] * 1e3:.3g} mm at S{self.deepest[1]:.0f})")
+        where = f"stable {self._speeds()}" if self.stable else self._speeds()
         tail = (f"{'or ' if self.stable else ''}cut at most "
                 f"{self.critical_depth_m / MARGIN * 1e3:.3g} mm deep at {s}")
         if self.basis == "up_milling":
@@ -253,6 +243,18 @@ class WayOut:
                      f"{UP_MILLING_ONSET:g}× the critical depth: climb milling is the way out)")
         return f"{head}; {where}; {tail}"
 
+
+    def _speeds(self) -> str:
+        """The stable speed bands (at most two), or that none holds the depth and the highest
+        lobe found: the part `text` and `advice_text` share."""
+        if self.stable:
+            return " or ".join(f"from S{a:.0f} to S{b:.0f} (S{best:.0f}: {d * 1e3:.3g} mm)"
+                               for (a, b, best), d in zip(self.stable[:2],
+                                                          self.stable_depth_m[:2], strict=True))
+        lo, hi = self.spindle_rpm
+        return (f"no speed from S{lo:.0f} to S{hi:.0f} puts the lobe {MARGIN:g}× above "
+                f"{self.cut.depth_m * 1e3:.3g} mm (the highest found: "
+                f"{self.deepest[0] * 1e3:.3g} mm at S{self.deepest[1]:.0f})")
 
     def advice_text(self, chattering: int, started: bool = False) -> str:
         """The note `minimill simulate` prints (:meth:`minimill.JobResult.advise_chatter`):
@@ -277,17 +279,8 @@ class WayOut:
                     "tool: the edge force steps on at each tooth's entry, where the vibration "
                     "moves it), so no speed or depth is advised from them: climb (down) milling "
                     "the pass is the way out, or a much shallower cut (docs/cutting.md)")
-        lo, hi = self.spindle_rpm
-        if self.stable:
-            ranges = " or ".join(f"from S{a:.0f} to S{b:.0f} (S{best:.0f}: {d * 1e3:.3g} mm)"
-                                 for (a, b, best), d in zip(self.stable[:2],
-                                                            self.stable_depth_m[:2],
-                                                            strict=True))
-            speeds = f"it is stable {ranges}; or cut it"
-        else:
-            speeds = (f"no speed from S{lo:.0f} to S{hi:.0f} puts the lobe {MARGIN:g}× above "
-                      f"{c.depth_m * 1e3:.3g} mm (the highest found: "
-                      f"{self.deepest[0] * 1e3:.3g} mm at S{self.deepest[1]:.0f}); cut it")
+        speeds = (f"it is stable {self._speeds()}; or cut it" if self.stable
+                  else f"{self._speeds()}; cut it")
         others = "".join(
             f"; line {o.line}'s cut, {o.depth_m * 1e3:.3g} mm deep, {_cut_text(o)} at "
             f"S{o.rpm:.0f}, is beyond its lobe too (critical {d * 1e3:.3g} mm"

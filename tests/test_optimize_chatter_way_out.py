@@ -21,10 +21,9 @@ import math
 from pathlib import Path
 
 import pytest
-from minimill import Machine
+from minimill import Machine, line_lobes
 from minimill import optimize as opt
 from minimill.job import run_job
-from minimill import line_lobes
 from minimill.line_lobes import line_cut
 
 TEETH = 4

@@ -152,3 +152,39 @@ def test_the_critical_depth_is_kept_per_tool_not_per_tool_number() -> None:
         depths.append(critical_depth_of(m, cut))
         assert depths[-1] == alone
     assert depths[0] != depths[1]
+
+
+def test_the_longest_case_is_advised_and_the_others_named(tmp_path: Path) -> None:
+    """A program of three cuts at S22600: a long 0.4 mm slot, a short 0.6 mm slot (the same
+    case, deeper) and a shorter 3.5 mm quarter-diameter down-milling pass (another case, twice
+    its ≈ 1.6 mm lobe; down milling is quieter than its lobe, 1.35× does not chatter). The slots' case cut longest: it is advised on, named by its longest
+    line with the case's deepest depth, and the pass is named as another case with its own
+    critical depth (the lobes', asked here apart) and the depth that is stable there."""
+    from minimill import Machine, chatter
+
+    path = tmp_path / "three.nc"
+    path.write_text("G21 G90 G17 G94 G54\nS22600 M3\nG0 Z5\nG0 X-5 Y20\nG0 Z-0.4\n"
+                    "G1 X65 F2260\n"          # line 6: the long slot
+                    "G0 Z5\nG0 X-5 Y30\nG0 Z-0.6\n"
+                    "G1 X15 F2260\n"          # line 10: a short deeper slot
+                    "G0 Z5\nG0 X-5 Y51.5\nG0 Z-3.5\n"
+                    "G1 X45 F2260\n"          # line 14: a/D 0.25 down milling (stock at -Y)
+                    "G0 Z5\nM5\nM2\n")
+    report = _simulate_json(path)
+    report_schema.check(report)
+    advice = report["chatter"]["advice"]
+    assert advice is not None, report["chatter"]
+    assert (advice["line"], advice["radial_immersion"], advice["basis"]) == (6, 1.0, "lobes")
+    assert abs(advice["axial_depth_mm"] - 0.6) < 0.01  # the case's deepest
+    assert "line 6's cut and 1 more of its kind" in advice["text"]
+    [other] = advice["others"]
+    assert (other["line"], other["milling"], other["basis"]) == (14, "down", "lobes")
+    assert abs(other["radial_immersion"] - 0.25) < 0.03
+    cfg = chatter.LobeConfig.from_machine(Machine.default(), "x").with_cut(
+        radial_immersion=other["radial_immersion"], milling="down")
+    alone = chatter.critical_depth(cfg.modal, cfg.cut, 22600.0, modal_y=cfg.modal_y,
+                                   rel_tol=1e-4) * 1e3
+    assert abs(other["critical_depth_mm"] - alone) <= 1e-3 * alone
+    assert other["critical_depth_mm"] < other["axial_depth_mm"]
+    assert abs(other["max_depth_mm"] - other["critical_depth_mm"] / line_lobes.MARGIN) < 1e-3
+    assert f"line 14's cut, {other['axial_depth_mm']:.3g} mm deep" in advice["text"]

@@ -105,12 +105,9 @@ class JobResult(Result):
             chatter["advice"] = None
             return None
         way, lines = found
-        text = way.advice_text(lines, started=way.cut.line == chatter.get("start_line"))
-        numbers = way.to_dict()
-        if way.basis != "lobes":
-            # what the text does not advise, the numbers do not either
-            numbers.update(max_depth_mm=None, stable_rpm=[], suggested_rpm=None)
-        chatter["advice"] = {**_rounded_advice(numbers), "line": way.cut.line,
+        text = way.advice_text(lines, started=chatter.get("start_line"))
+        # (what the text does not advise, the numbers do not either: WayOut.to_dict)
+        chatter["advice"] = {**_rounded_advice(way.to_dict()), "line": way.cut.line,
                              "chattering_lines": lines, "text": text}
         # first of the notes: they follow the warnings, this one the chatter warning's
         self.report.setdefault("notes", []).insert(0, text)

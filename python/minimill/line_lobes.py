@@ -191,9 +191,13 @@ class WayOut:
     #: the deepest stable cut found over the range (the zero-order diagram's highest, the
     #: line's own speed, each band's best, by the semi-discretization), and its speed
     deepest: tuple[float, float]
-    #: the job's other chattering cuts beyond their lobes, each with its critical depth, m
+    #: the job's other chattering cases beyond their lobes, each with its critical depth, m
     #: (`chatter_advice`; the simulate note names them)
     others: list[tuple[LineCut, float]] = field(default_factory=list)
+    #: how many more chattering lines the cut's case holds (`chatter_advice`: ``cut`` is the
+    #: case's longest line with its deepest depth and widest immersion), and its lines
+    alike: int = 0
+    case_lines: frozenset[int] = frozenset()
 
     @property
     def basis(self) -> str:
@@ -201,48 +205,55 @@ class WayOut:
         depth), ``"below_lobe"`` (they put it below: its chatter is one they leave out),
         ``"up_milling"`` (beyond, in up milling, where the job chatters below them:
         :data:`UP_MILLING_ONSET`)."""
-        c = self.cut
-        if self.critical_depth_m > c.depth_m:
-            return "below_lobe"
-        if c.milling == "up" and c.radial_immersion < 0.995:
-            return "up_milling"
-        return "lobes"
+        return _basis(self.cut, self.critical_depth_m)
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``--json`` form (docs/optimize.md, "Chatter at every feed")."""
+        """The ``--json`` form (docs/optimize.md, "Chatter at every feed"). Where the lobes
+        advise nothing (:attr:`basis` not ``"lobes"``) the speeds and depths they would give are
+        null (``max_depth_mm``, ``suggested_rpm``, ``deepest_stable``) or empty
+        (``stable_rpm``): in up milling those chatter too."""
         c = self.cut
+        advised = self.basis == "lobes"
         return {
             "rpm": c.rpm, "axial_depth_mm": c.depth_m * 1e3,
             "radial_immersion": c.radial_immersion, "milling": c.milling,
             "tool": None if c.tool is None else c.tool.number,
             "model": self.model, "material": self.material,
             "critical_depth_mm": self.critical_depth_m * 1e3,
-            "max_depth_mm": self.critical_depth_m / MARGIN * 1e3,
+            "max_depth_mm": self.critical_depth_m / MARGIN * 1e3 if advised else None,
             "stable_rpm": [{"from": lo, "to": hi, "best": best, "critical_depth_mm": d * 1e3}
                            for (lo, hi, best), d in zip(self.stable, self.stable_depth_m,
-                                                        strict=True)],
-            "suggested_rpm": self.stable[0][2] if self.stable else None,
+                                                        strict=True)] if advised else [],
+            "suggested_rpm": self.stable[0][2] if self.stable and advised else None,
             "spindle_rpm": list(self.spindle_rpm),
-            "deepest_stable": {"rpm": self.deepest[1], "depth_mm": self.deepest[0] * 1e3},
+            "deepest_stable": ({"rpm": self.deepest[1], "depth_mm": self.deepest[0] * 1e3}
+                               if advised else None),
             "basis": self.basis,
+            "others": [{"line": o.line, "rpm": o.rpm, "axial_depth_mm": o.depth_m * 1e3,
+                        "radial_immersion": o.radial_immersion, "milling": o.milling,
+                        "critical_depth_mm": d * 1e3, "basis": _basis(o, d),
+                        "max_depth_mm": d / MARGIN * 1e3 if _basis(o, d) == "lobes" else None}
+                       for o, d in self.others],
         }
 
     def text(self) -> str:
         """The reason `minimill optimize` prints for the line."""
         c = self.cut
         s = f"S{c.rpm:.0f}"
+        crit = f"{self.critical_depth_m * 1e3:.3g} mm ({self.model}, {_cut_text(c)}, {self.material})"
+        if self.basis == "below_lobe":
+            return (f"chatter at every feed: the lobes put the axial depth {c.depth_m * 1e3:.3g} "
+                    f"mm below the stability lobe at {s}, whose critical depth is {crit}: a "
+                    "chatter they leave out (docs/cutting.md, \"What the lobes advise a "
+                    "chattering job\"), so no speed is advised")
         head = (f"chatter at every feed: the axial depth {c.depth_m * 1e3:.3g} mm is beyond "
-                f"the stability lobe at {s}, whose critical depth is "
-                f"{self.critical_depth_m * 1e3:.3g} mm ({self.model}, {_cut_text(c)}, "
-                f"{self.material})")
+                f"the stability lobe at {s}, whose critical depth is {crit}")
+        if self.basis == "up_milling":
+            return f"{head}; {_UP_MILLING}"
         where = f"stable {self._speeds()}" if self.stable else self._speeds()
         tail = (f"{'or ' if self.stable else ''}cut at most "
                 f"{self.critical_depth_m / MARGIN * 1e3:.3g} mm deep at {s}")
-        if self.basis == "up_milling":
-            tail += (f" (in up milling the job chatters below these lobes, from ≈ "
-                     f"{UP_MILLING_ONSET:g}× the critical depth: climb milling is the way out)")
         return f"{head}; {where}; {tail}"
-
 
     def _speeds(self) -> str:
         """The stable speed bands (at most two), or that none holds the depth and the highest
@@ -256,62 +267,86 @@ class WayOut:
                 f"{self.cut.depth_m * 1e3:.3g} mm (the highest found: "
                 f"{self.deepest[0] * 1e3:.3g} mm at S{self.deepest[1]:.0f})")
 
-    def advice_text(self, chattering: int, started: bool = False) -> str:
+    def advice_text(self, chattering: int, started: int | None = None) -> str:
         """The note `minimill simulate` prints (:meth:`minimill.JobResult.advise_chatter`):
-        what the lobes say of the job's chattering cut, ``chattering`` the number of lines
-        that chattered, ``started``: the chatter started on this line. Speeds and a depth only
-        where :attr:`basis` is ``"lobes"``."""
+        what the lobes say of the job's chattering cut (its case), ``chattering`` the number
+        of lines that chattered, ``started`` the line the chatter started on; then the other
+        cases beyond their lobes. Speeds and a depth only where :attr:`basis` is
+        ``"lobes"``."""
         c = self.cut
         s = f"S{c.rpm:.0f}"
         count = f"{chattering} lines" if chattering > 1 else "1 line"
-        where_from = ", where it started" if started else ""
-        head = (f"chatter ({count}): line {c.line}'s cut{where_from}, {c.depth_m * 1e3:.3g} mm "
-                f"deep, {_cut_text(c)} at {s}, is")
-        lobes = (f"its stability lobe ({self.model}, {self.material}), whose critical depth "
-                 f"there is {self.critical_depth_m * 1e3:.3g} mm")
+        began = started in self.case_lines
+        alike = (f" and {self.alike} more of its kind"
+                 f"{' (the chatter started on one of them)' if began else ''}, up to"
+                 if self.alike else f"{', where it started' if began else ''},")
+        head = (f"chatter ({count}): line {c.line}'s cut{alike} {c.depth_m * 1e3:.3g} mm deep, "
+                f"{_cut_text(c)} at {s},")
+        verb = "are" if self.alike else "is"
+        lobes = (f"{'their' if self.alike else 'its'} stability lobe ({self.model}, "
+                 f"{self.material}), whose critical depth there is "
+                 f"{self.critical_depth_m * 1e3:.3g} mm")
+        others = "".join(f"; {_other_text(o, d)}" for o, d in self.others)
         if self.basis == "below_lobe":
-            return (f"{head} below {lobes}: its chatter is one the linear lobes leave out (once "
+            return (f"{head} {verb} below {lobes}: a chatter the linear lobes leave out (once "
                     "started, a vibration whose teeth leave the cut can go on below the lobe; "
-                    "the edge force's entry step; docs/cutting.md), so no speed is advised")
+                    f"the edge force's entry step; docs/cutting.md), so no speed is advised"
+                    f"{others}")
         if self.basis == "up_milling":
-            return (f"{head} beyond {lobes}; in up milling the job chatters below these linear "
-                    f"lobes (from ≈ {UP_MILLING_ONSET:g}× the critical depth on the default "
-                    "tool: the edge force steps on at each tooth's entry, where the vibration "
-                    "moves it), so no speed or depth is advised from them: climb (down) milling "
-                    "the pass is the way out, or a much shallower cut (docs/cutting.md)")
-        speeds = (f"it is stable {self._speeds()}; or cut it" if self.stable
-                  else f"{self._speeds()}; cut it")
-        others = "".join(
-            f"; line {o.line}'s cut, {o.depth_m * 1e3:.3g} mm deep, {_cut_text(o)} at "
-            f"S{o.rpm:.0f}, is beyond its lobe too (critical {d * 1e3:.3g} mm"
-            + (f": at most {d / MARGIN * 1e3:.3g} mm deep there)" if o.milling != "up"
-               or o.radial_immersion >= 0.995 else ", up milling: climb milling it)")
-            for o, d in self.others)
-        return (f"{head} beyond {lobes}; {speeds} at most "
-                f"{self.critical_depth_m / MARGIN * 1e3:.3g} mm deep at {s}{others} "
-                f"(`minimill lobes --immersion {c.radial_immersion:g} --milling {c.milling}` "
-                "with this machine's --machine or --preset, and --tool for a table tool, "
-                "draws the diagram)")
+            return f"{head} {verb} beyond {lobes}; {_UP_MILLING}{others}"
+        speeds = (f"stable {self._speeds()}; or cut at most" if self.stable
+                  else f"{self._speeds()}; cut at most")
+        return (f"{head} {verb} beyond {lobes}; {speeds} "
+                f"{self.critical_depth_m / MARGIN * 1e3:.3g} mm deep at {s} (the diagram: "
+                f"`minimill lobes --immersion {c.radial_immersion:g} --milling {c.milling}` with "
+                f"this machine's --machine or --preset, and --tool for a table tool){others}")
+
+
+#: What an up-milling cut beyond its lobe is told instead of speeds and a depth.
+_UP_MILLING = (f"in up milling the job chatters below these linear lobes (from ≈ "
+               f"{UP_MILLING_ONSET:g}× the critical depth on the default tool: the edge force "
+               "steps on at each tooth's entry, where the vibration moves it), so no speed or "
+               "depth is advised from them: climb (down) milling the pass is the way out, or a "
+               "much shallower cut (docs/cutting.md)")
+
+
+def _basis(c: LineCut, critical_m: float) -> str:
+    """:attr:`WayOut.basis` of a cut whose critical depth is ``critical_m``."""
+    if critical_m > c.depth_m:
+        return "below_lobe"
+    if c.milling == "up" and c.radial_immersion < 0.995:
+        return "up_milling"
+    return "lobes"
+
+
+def _other_text(o: LineCut, critical_m: float) -> str:
+    """Another chattering case beyond its lobe, in the simulate note."""
+    head = (f"line {o.line}'s cut, {o.depth_m * 1e3:.3g} mm deep, {_cut_text(o)} at "
+            f"S{o.rpm:.0f}, is beyond its lobe too (critical {critical_m * 1e3:.3g} mm")
+    if _basis(o, critical_m) == "up_milling":
+        return f"{head}; in up milling: climb mill it)"
+    return f"{head}: at most {critical_m / MARGIN * 1e3:.3g} mm deep there)"
 
 
 def chatter_advice(result: JobResult, diagrams: dict[tuple[Any, ...], Any] | None = None
                    ) -> tuple[WayOut, int] | None:
     """What the lobes say of a job that chattered: :func:`way_out` of its main chattering
-    cut, and how many lines chattered; None when no line chattered, or none is a lobe case
+    case, and how many lines chattered; None when no line chattered, or none is a lobe case
     (:func:`line_cut`), or the machine has no tool mode to draw lobes of.
 
     The chattering lines are the per-line table's (``chatter`` true), less the helical lines
     whose axial depth the height map overstates (`minimill.verdict.helix_depth_lines`: it
     reads the bore's whole depth on a turn past the first). They are grouped by lobe case
-    (:func:`_case_key`: tool, speed, direction, a quarter of the diameter), each case
-    standing for its
-    widest line, then its deepest (the least critical depth), and ranked by the time its
-    lines cut: a pocket's passes outweigh its entries (a ramp, a helix's first turn into the
-    floor), which are deep for a moment. Of the first :data:`ADVICE_CASES` cases the first
-    the lobes put beyond its lobe is advised on, and the others beyond theirs are named with
-    their critical depth (:attr:`WayOut.others`); where the lobes put all below (a chatter
-    they leave out: once started, a vibration whose teeth leave the cut can go on below the
-    lobe; the edge force's entry step), the first is, and the text says so."""
+    (:func:`_case_key`: tool, speed, direction, a quarter of the diameter) and the cases
+    ranked by the time their lines cut: a pocket's passes outweigh its entries (a ramp, a
+    helix's first turn into the floor), which are deep for a moment. A case is advised as its
+    longest line, named, with the case's deepest depth and widest immersion (the least
+    critical depth, and the bands that hold its every line). Of the first
+    :data:`ADVICE_CASES` cases the first the lobes put beyond its lobe and can advise (not
+    up milling) is advised on, else the first beyond, else the first; the others beyond
+    theirs are named with their critical depth (:attr:`WayOut.others`)."""
+    from dataclasses import replace
+
     from minimill.verdict import helix_depth_lines
 
     rows = result.lines.rows
@@ -322,31 +357,38 @@ def chatter_advice(result: JobResult, diagrams: dict[tuple[Any, ...], Any] | Non
     cuts = line_cuts(result, [int(r["line"]) for r in chattering
                               if int(r["line"]) not in overstated])
     time_s = {int(r["line"]): float(r["cutting_time_s"]) for r in chattering}
-    cases: dict[tuple[Any, ...], tuple[float, LineCut]] = {}
-    for line, c in cuts.items():
-        key = _case_key(c)
-        t, worst = cases.get(key, (0.0, c))
-        # the widest cut of the case, then the deepest (its critical depth is the least)
-        cases[key] = (t + time_s[line], max(worst, c, key=lambda x: (round(x.radial_immersion,
-                                                                            3), x.depth_m)))
+    cases: dict[tuple[Any, ...], list[LineCut]] = {}
+    for c in cuts.values():
+        cases.setdefault(_case_key(c), []).append(c)
     if not cases:
         return None
-    ranked = [c for _, c in sorted(cases.values(), key=lambda tc: -tc[0])][:ADVICE_CASES]
+
+    def case_cut(members: list[LineCut]) -> LineCut:
+        longest = max(members, key=lambda x: time_s[x.line])
+        return replace(longest, depth_m=max(x.depth_m for x in members),
+                       radial_immersion=max(x.radial_immersion for x in members))
+    ranked = sorted(cases.values(), key=lambda m: -sum(time_s[x.line] for x in m))
+    ranked = ranked[:ADVICE_CASES]
     try:
-        # The first the lobes put beyond its lobe (the chatter they explain), else the longest.
-        beyond = [c for c in ranked if critical_depth_of(result.machine, c) < c.depth_m]
-        cut = beyond[0] if beyond else ranked[0]
-        found = way_out(result.machine, cut, diagrams)
-        found.others = [(c, critical_depth_of(result.machine, c)) for c in beyond[1:]]
+        crit = [critical_depth_of(result.machine, case_cut(m)) for m in ranked]
+        bases = [_basis(case_cut(m), d) for m, d in zip(ranked, crit, strict=True)]
+        k = next((i for i, b in enumerate(bases) if b == "lobes"),
+                 next((i for i, b in enumerate(bases) if b != "below_lobe"), 0))
+        found = way_out(result.machine, case_cut(ranked[k]), diagrams)
     except ValueError:  # no tool mode the lobes can be drawn of
         return None
+    found.others = [(case_cut(m), d) for i, (m, d, b) in enumerate(zip(ranked, crit, bases,
+                                                                       strict=True))
+                    if i != k and b != "below_lobe"]
+    found.alike = len(ranked[k]) - 1
+    found.case_lines = frozenset(x.line for x in ranked[k])
     return found, len(chattering)
 
 
 def _case_key(c: LineCut) -> tuple[Any, ...]:
     """A chattering line's lobe case for :func:`chatter_advice`: its tool, speed, direction,
     and its immersion's quarter of the diameter (a slot apart): a pocket's passes of
-    0.26–0.45 of the diameter are one case, their widest standing for them."""
+    0.26–0.45 of the diameter are one case."""
     slot = c.radial_immersion >= 0.995
     return (c.tool, c.rpm, c.milling, 4 if slot else min(3, int(c.radial_immersion * 4)))
 

@@ -94,7 +94,11 @@ _CHATTER["advice"] = Optional_({
     "max_depth_mm": NUM_OR_NULL, "suggested_rpm": NUM_OR_NULL,
     "basis": OneOf("lobes", "below_lobe", "up_milling"),
     "stable_rpm": ListOf({"from": NUM, "to": NUM, "best": NUM, "critical_depth_mm": NUM}),
-    "spindle_rpm": ListOf(NUM), "deepest_stable": {"rpm": NUM, "depth_mm": NUM},
+    "spindle_rpm": ListOf(NUM), "deepest_stable": Optional_({"rpm": NUM, "depth_mm": NUM}),
+    "others": ListOf({"line": "int", "rpm": NUM, "axial_depth_mm": NUM,
+                      "radial_immersion": NUM, "milling": OneOf("up", "down"),
+                      "critical_depth_mm": NUM, "max_depth_mm": NUM_OR_NULL,
+                      "basis": OneOf("lobes", "up_milling")}),
 })
 
 # The ten worst rows of the per-line table (minimill.cutting_table).

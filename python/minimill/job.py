@@ -85,12 +85,14 @@ class JobResult(Result):
 
     def advise_chatter(self) -> str | None:
         """When the job chattered, what the lobes say of it: the critical depth of its main
-        chattering cut (the lobe case its lines cut longest) at its speed, the spindle speeds at which that cut is stable and
-        the depth that is at its own (:func:`minimill.line_lobes.chatter_advice`). The text is
-        added to the report's ``notes`` and its numbers as ``report["chatter"]["advice"]``
-        (the ``--json`` form of docs/optimize.md, "Chatter at every feed", with ``line`` and
-        ``chattering_lines``); returns the text, or None (no chatter, or no line the lobes can
-        be drawn for). It costs a lobe diagram and a few semi-discretizations (≈ 0.5–1 s):
+        chattering cut (the lobe case its lines cut longest) at its speed, the spindle speeds
+        at which that cut is stable and the depth that is at its own, then its other cases
+        beyond their lobes (:func:`minimill.line_lobes.chatter_advice`). The text is added
+        first to the report's ``notes`` and its numbers as ``report["chatter"]["advice"]``
+        (the ``--json`` form of docs/optimize.md, "Chatter at every feed", with ``line``,
+        ``chattering_lines``, ``text``; docs/cutting.md); returns the text, or None (no
+        chatter, or no line the lobes can be drawn for). It costs a lobe diagram and a few
+        semi-discretizations (≈ 0.5–1.5 s):
         `minimill simulate` asks for it, :func:`run_job` does not (a sweep's or the
         optimiser's runs need no advice). Asked again, it returns the first answer."""
         chatter = self.report.get("chatter")

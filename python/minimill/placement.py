@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -241,39 +241,39 @@ def _g92_lines(text: str | bytes) -> tuple[tuple[tuple[int, str], ...], tuple[in
     has no G92. A G92 before any move on its axes (dxf2gcode's and svg2gcode's ``G92 X0
     Y0`` header) makes the tool's position there, the machine's home, the program's zero:
     what follows stays where it is in machine coordinates whatever the work offset."""
-    if isinstance(text, bytes):
-        text = text.decode("utf-8", "replace")
-    if not _ANY_G92.search(text):
-        return (), ()
-    g92: list[tuple[int, str]] = []
-    machine: list[int] = []
-    for number, raw in enumerate(source_lines(text), 1):
-        bare = _COMMENT.sub("", raw).strip()
-        words = "".join(bare.split()).upper()
-        if _G92_WORD.search(words):
-            g92.append((number, " ".join(bare.split())))
-        if _MACHINE_WORDS.search(words):
-            machine.append(number)
-    return tuple(g92), tuple(machine)
+    return _word_lines(text, _ANY_G92, lambda bare, words: " ".join(bare.split())
+                       if _G92_WORD.search(words) else None)
 
 
 def _system_lines(text: str | bytes) -> tuple[tuple[tuple[int, str], ...], tuple[int, ...]]:
     """The lines (1-based) that select a coordinate system other than G54 (G55..G59.3),
     each with its word, and the lines that move in machine coordinates (G53, G28, G30);
     both empty where the program selects none of G55..G59.3."""
+    return _word_lines(text, _ANY_SYSTEM, lambda bare, words: f"G{m.group(1)}"
+                       if (m := _SYSTEM_WORDS.search(words)) is not None else None)
+
+
+def _word_lines(text: str | bytes, quick: re.Pattern[str],
+                pick: Callable[[str, str], str | None]
+                ) -> tuple[tuple[tuple[int, str], ...], tuple[int, ...]]:
+    """The lines (1-based) for which ``pick(bare, words)`` names something (``bare`` the line
+    without comments, ``words`` that without blanks, upper case), each with it, and the lines
+    that move in machine coordinates (G53, G28, G30); both empty where ``quick`` finds nothing
+    in the raw text (most programs: the scan skipped)."""
     if isinstance(text, bytes):
         text = text.decode("utf-8", "replace")
-    if not _ANY_SYSTEM.search(text):
+    if not quick.search(text):
         return (), ()
-    systems: list[tuple[int, str]] = []
+    found: list[tuple[int, str]] = []
     machine: list[int] = []
     for number, raw in enumerate(source_lines(text), 1):
-        words = "".join(_COMMENT.sub("", raw).split()).upper()
-        if (m := _SYSTEM_WORDS.search(words)) is not None:
-            systems.append((number, f"G{m.group(1)}"))
+        bare = _COMMENT.sub("", raw).strip()
+        words = "".join(bare.split()).upper()
+        if (what := pick(bare, words)) is not None:
+            found.append((number, what))
         if _MACHINE_WORDS.search(words):
             machine.append(number)
-    return tuple(systems), tuple(machine)
+    return tuple(found), tuple(machine)
 
 
 def _offset_and_machine_lines(text: str | bytes) -> tuple[tuple[int, ...], tuple[int, ...]]:

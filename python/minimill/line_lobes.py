@@ -53,13 +53,14 @@ LOWEST_SPEED_FRACTION = 0.25
 #: session 33 it was 1.1, whose depth chattered.
 MARGIN = 1.25
 #: Where an up-milling pass starts to chatter in the job, as a fraction of its linear critical
-#: depth: the default tool's a/D 0.25 up-milling pass at S22600 (critical 1.54 mm) chatters at
-#: 0.95 mm and not at 0.9 mm (session 33's review); without the edge force (K_TE = K_RE =
-#: K_AE = 0) it does not chatter at 1.23 mm. The tooth's edge force steps on at its entry at
-#: φ = 0, where the vibration moves the entry, so up milling's regeneration is stronger than
-#: the lobes' shear-only model: their speeds and depths are not advised there
+#: depth, roughly: the default tool's a/D 0.25 up-milling pass (0.05 mm a tooth) chatters from
+#: 0.4–0.5× at S10000 (critical 2.26 mm), 0.5–0.6× at S16000 (1.73 mm) and S20000 (1.78 mm),
+#: 0.58–0.62× at S22600 (1.54 mm; session 33, the lead and the review); without the edge force
+#: (K_TE = K_RE = K_AE = 0) it does not chatter at 0.8× at S22600. The tooth's edge force steps
+#: on at its entry at φ = 0, where the vibration moves the entry, so up milling's regeneration
+#: is stronger than the lobes' shear-only model: their speeds and depths are not advised there
 #: (:attr:`WayOut.basis`).
-UP_MILLING_ONSET = 0.62
+UP_MILLING_ONSET = 0.5
 #: Speeds of the zero-order diagram the bands are searched on, over the spindle's range.
 ZOA_SPEEDS = 4000
 #: Lobe cases (tool, speed, direction, a quarter of the diameter) of a chattering job that
@@ -304,7 +305,8 @@ class WayOut:
 
 #: What an up-milling cut beyond its lobe is told instead of speeds and a depth.
 _UP_MILLING = (f"in up milling the job chatters below these linear lobes (from ≈ "
-               f"{UP_MILLING_ONSET:g}× the critical depth on the default tool: the edge force "
+               f"{UP_MILLING_ONSET:g}× the critical depth on the default tool, 0.4–0.62× over "
+               "S10000–S22600: the edge force "
                "steps on at each tooth's entry, where the vibration moves it), so no speed or "
                "depth is advised from them: climb (down) milling the pass is the way out, or a "
                "much shallower cut (docs/cutting.md)")

@@ -133,14 +133,16 @@ def test_up_milling_is_not_advised_from_the_lobes(tmp_path: Path) -> None:
     assert run_job(_side_pass(tmp_path, lobes_depth)).report["chatter"]["detected"]
 
 
-def test_the_critical_depth_is_kept_per_tool_not_per_tool_number() -> None:
-    """Two programs' T1, Ø6 and Ø4 mm, on one machine: each its own critical depth (the cache
-    of `critical_depth_of` once keyed by the tool's number gave the second the first's)."""
+def test_each_tool_gets_its_own_lobes_under_one_diagram_cache() -> None:
+    """Two programs' T1, Ø6 and Ø4 mm, on one machine, through one `way_out` diagram cache:
+    each gets its own critical depth, the lobes' of its own tool (a cache keyed by the tool's
+    number once gave the Ø4 the Ø6's 0.310 mm, its own being 0.064 mm)."""
     from minimill import Machine, chatter
-    from minimill.line_lobes import LineCut, critical_depth_of
+    from minimill.line_lobes import LineCut, way_out
     from minimill.program import Tool
 
     m = Machine.default()
+    diagrams: dict = {}
     depths = []
     for d_mm in (6.0, 4.0):
         tool = Tool(number=1, length_mm=0.0, diameter_mm=d_mm)
@@ -149,9 +151,11 @@ def test_the_critical_depth_is_kept_per_tool_not_per_tool_number() -> None:
                                                                           milling="down")
         alone = chatter.critical_depth(cfg.modal, cfg.cut, 22600.0, modal_y=cfg.modal_y,
                                        rel_tol=1e-4)
-        depths.append(critical_depth_of(m, cut))
-        assert depths[-1] == alone
-    assert depths[0] != depths[1]
+        shared = way_out(m, cut, diagrams)
+        assert shared.critical_depth_m == alone
+        assert shared.stable == way_out(m, cut).stable  # its own diagram, not the other's
+        depths.append(alone)
+    assert depths[1] < 0.5 * depths[0]
 
 
 def test_the_longest_case_is_advised_and_the_others_named(tmp_path: Path) -> None:

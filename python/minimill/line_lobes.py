@@ -30,7 +30,7 @@ engagement arc: `cutting::lines::EngagedArc`):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -173,7 +173,7 @@ def line_cuts(result: JobResult, lines: list[int]) -> dict[int, LineCut]:
     return out
 
 
-@dataclass
+@dataclass(frozen=True)
 class WayOut:
     """What the lobes say of a chattering line (:func:`way_out`); depths m, speeds rpm."""
 
@@ -194,7 +194,7 @@ class WayOut:
     deepest: tuple[float, float]
     #: the job's other chattering cases beyond their lobes, each with its critical depth, m
     #: (`chatter_advice`; the simulate note names them)
-    others: list[tuple[LineCut, float]] = field(default_factory=list)
+    others: tuple[tuple[LineCut, float], ...] = ()
     #: how many more chattering lines the cut's case holds (`chatter_advice`: ``cut`` is the
     #: case's longest line with its deepest depth and widest immersion), and its lines
     alike: int = 0
@@ -347,8 +347,6 @@ def chatter_advice(result: JobResult, diagrams: dict[tuple[Any, ...], Any] | Non
     :data:`ADVICE_CASES` cases the first the lobes put beyond its lobe and can advise (not
     up milling) is advised on, else the first beyond, else the first; the others beyond
     theirs are named with their critical depth (:attr:`WayOut.others`)."""
-    from dataclasses import replace
-
     from minimill.verdict import helix_depth_lines
 
     rows = result.lines.rows
@@ -371,20 +369,19 @@ def chatter_advice(result: JobResult, diagrams: dict[tuple[Any, ...], Any] | Non
                        radial_immersion=max(x.radial_immersion for x in members))
     ranked = sorted(cases.values(), key=lambda m: -sum(time_s[x.line] for x in m))
     ranked = ranked[:ADVICE_CASES]
+    stand = [case_cut(m) for m in ranked]
     try:
-        crit = [critical_depth_of(result.machine, case_cut(m)) for m in ranked]
-        bases = [_basis(case_cut(m), d) for m, d in zip(ranked, crit, strict=True)]
+        crit = [critical_depth_of(result.machine, c) for c in stand]
+        bases = [_basis(c, d) for c, d in zip(stand, crit, strict=True)]
         k = next((i for i, b in enumerate(bases) if b == "lobes"),
                  next((i for i, b in enumerate(bases) if b != "below_lobe"), 0))
-        found = way_out(result.machine, case_cut(ranked[k]), diagrams)
+        found = way_out(result.machine, stand[k], diagrams, critical_m=crit[k])
     except ValueError:  # no tool mode the lobes can be drawn of
         return None
-    found.others = [(case_cut(m), d) for i, (m, d, b) in enumerate(zip(ranked, crit, bases,
-                                                                       strict=True))
-                    if i != k and b != "below_lobe"]
-    found.alike = len(ranked[k]) - 1
-    found.case_lines = frozenset(x.line for x in ranked[k])
-    return found, len(chattering)
+    others = tuple((c, d) for i, (c, d, b) in enumerate(zip(stand, crit, bases, strict=True))
+                   if i != k and b != "below_lobe")
+    return replace(found, others=others, alike=len(ranked[k]) - 1,
+                   case_lines=frozenset(x.line for x in ranked[k])), len(chattering)
 
 
 def _case_key(c: LineCut) -> tuple[Any, ...]:
@@ -423,35 +420,25 @@ def _edge(rpm: np.ndarray, depth: np.ndarray, out: int, inside: int, level: floa
 
 def critical_depth_of(machine: Machine, cut: LineCut) -> float:
     """The semi-discretization's critical depth of the line's cut at its speed, m, on the
-    machine's tool mode as the job simulates it (`LobeConfig.from_machine`; ``ValueError``:
-    no tool mode to draw lobes of). Kept per case: `chatter_advice` and :func:`way_out` ask
-    for the same one."""
-    key = (id(machine), cut.tool, cut.rpm, cut.radial_immersion, cut.milling)
-    hit = _CRITICAL.get(key)
-    if hit is not None and hit[0] is machine:
-        return hit[1]
+    machine's tool mode as the job simulates it (`LobeConfig.from_machine`, the cut's own tool;
+    ``ValueError``: no tool mode to draw lobes of)."""
     from minimill import chatter
 
     cfg = chatter.LobeConfig.from_machine(machine, "x", tool=cut.tool).with_cut(
         radial_immersion=cut.radial_immersion, milling=cut.milling)
-    depth = chatter.critical_depth(cfg.modal, cfg.cut, cut.rpm, modal_y=cfg.modal_y,
-                                   rel_tol=1e-4)
-    if len(_CRITICAL) > 64:
-        _CRITICAL.clear()
-    _CRITICAL[key] = (machine, depth)
-    return depth
-
-
-#: critical_depth_of's answers, keyed by the machine's identity (held, so it is not reused).
-_CRITICAL: dict[tuple[Any, ...], tuple[Any, float]] = {}
+    return chatter.critical_depth(cfg.modal, cfg.cut, cut.rpm, modal_y=cfg.modal_y,
+                                  rel_tol=1e-4)
 
 
 def way_out(machine: Machine, cut: LineCut,
-            diagrams: dict[tuple[Any, ...], Any] | None = None) -> WayOut:
+            diagrams: dict[tuple[Any, ...], Any] | None = None,
+            critical_m: float | None = None) -> WayOut:
     """The critical depth at the line's speed and the speed ranges within the spindle's
     (:data:`LOWEST_SPEED_FRACTION` of ``spindle.rated_speed_rpm`` to it) where the line's
     depth is below the lobe, nearest first (``ValueError``: no tool mode to draw lobes of).
-    ``diagrams`` keeps each lobe case's diagram for the next line of the same case."""
+    ``diagrams`` keeps each lobe case's diagram for the next line of the same case;
+    ``critical_m``: the cut's critical depth at its speed where the caller has it already
+    (:func:`critical_depth_of`)."""
     from minimill import chatter
 
     cfg = chatter.LobeConfig.from_machine(machine, "x", tool=cut.tool).with_cut(
@@ -464,7 +451,7 @@ def way_out(machine: Machine, cut: LineCut,
     sd_min = 1.05 * 60.0 * 20 * f_n / (cfg.cut.teeth * 4000)
     lo = max(LOWEST_SPEED_FRACTION * top, sd_min)
     hi = max(top, lo)
-    here = critical_depth_of(machine, cut)
+    here = critical_depth_of(machine, cut) if critical_m is None else critical_m
     # The bands are searched on the zero-order lobes (Altintas & Budak; the core's
     # chatter::zoa, `minimill frf`'s), of the same modes and cut: analytic, so a dense grid
     # over the whole spindle range costs milliseconds where the semi-discretization of 400

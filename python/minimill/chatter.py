@@ -112,7 +112,13 @@ class CutParams:
 
     ``process_damping_n_per_m`` is the flank's process damping ``C`` (N/m; 0: none): each
     cutting tooth feels ``−C b v_n / V_c`` along its chip normal, ``V_c = π D n / 60`` with
-    the cutter diameter ``diameter_m`` (needed when ``C > 0``; docs/cutting.md)."""
+    the cutter diameter ``diameter_m`` (needed when ``C > 0``; docs/cutting.md).
+
+    ``edge_kte_n_per_m``, ``edge_kre_n_per_m`` are eq. (12)'s edge coefficients K_TE, K_RE
+    (N/m) and ``feed_per_tooth_m`` the feed per tooth f_z (m): with both, the lobes carry the
+    edge force's pulse where a tooth's chip is zero (up milling's entry, down milling's exit),
+    whose length the vibration moves, ``½ b K_E / f_z`` a pass (the core's
+    ``chatter::engagement::arc_end_jumps``); a feed of 0 leaves it out, the classical lobes."""
 
     teeth: int
     kt_n_per_m2: float
@@ -121,6 +127,9 @@ class CutParams:
     milling: Milling = "down"
     process_damping_n_per_m: float = 0.0
     diameter_m: float = 0.0
+    edge_kte_n_per_m: float = 0.0
+    edge_kre_n_per_m: float = 0.0
+    feed_per_tooth_m: float = 0.0
 
     def __post_init__(self) -> None:
         if isinstance(self.teeth, bool) or not isinstance(
@@ -151,6 +160,14 @@ class CutParams:
             raise ValueError(f"diameter_m: must be > 0 with process_damping_n_per_m = {c:g} "
                              f"(it sets the cutting speed), got {d}")
         object.__setattr__(self, "diameter_m", d)
+        for name in ("edge_kte_n_per_m", "edge_kre_n_per_m", "feed_per_tooth_m"):
+            object.__setattr__(self, name, _finite(name, getattr(self, name), non_negative=True))
+
+    @property
+    def has_edge_force(self) -> bool:
+        """Whether the lobes carry the edge force's end-of-cut pulse: an edge coefficient and
+        a feed per tooth (docs/cutting.md, "The edge force in the lobes")."""
+        return (self.edge_kte_n_per_m > 0 or self.edge_kre_n_per_m > 0) and self.feed_per_tooth_m > 0
 
     @classmethod
     def benchmark(
@@ -674,14 +691,19 @@ class LobeConfig:
                 f"K_R {self.cut.kr_n_per_m2 * 1e-6:g} N/mm²")
 
     def with_cut(self, radial_immersion: float | None = None,
-                 milling: str | None = None) -> LobeConfig:
-        """A copy with the cut's radial immersion and/or milling direction replaced (``None``:
-        kept); a bad value is :class:`CutParams`' ``ValueError`` naming the parameter."""
+                 milling: str | None = None,
+                 feed_per_tooth_m: float | None = None) -> LobeConfig:
+        """A copy with the cut's radial immersion, milling direction and/or feed per tooth
+        replaced (``None``: kept); a bad value is :class:`CutParams`' ``ValueError`` naming the
+        parameter. A feed turns on the edge force's end-of-cut pulse where the material has
+        edge coefficients (:attr:`CutParams.has_edge_force`)."""
         changes: dict[str, Any] = {}
         if radial_immersion is not None:
             changes["radial_immersion"] = radial_immersion
         if milling is not None:
             changes["milling"] = milling
+        if feed_per_tooth_m is not None:
+            changes["feed_per_tooth_m"] = feed_per_tooth_m
         return replace(self, cut=replace(self.cut, **changes)) if changes else self
 
     def with_material(self, name: str) -> LobeConfig:
@@ -814,7 +836,10 @@ class LobeConfig:
             "cut": {"radial_immersion": radial_immersion, "milling": milling},
             "mode": mode(flexible[0] if flexible else axis),
         })
-        named = replace(cfg, material=machine.material,
+        # The material's edge coefficients, for a feed per tooth to turn on (`with_cut`).
+        edges = replace(cfg.cut, edge_kte_n_per_m=float(d["material"]["edge_kte_n_per_m"]),
+                        edge_kre_n_per_m=float(d["material"]["edge_kre_n_per_m"]))
+        named = replace(cfg, cut=edges, material=machine.material,
                         tool="" if tool is None else _tool_text(machine, tool, section))
         if "y" not in flexible:
             return named

@@ -1033,6 +1033,12 @@ def lobes_cmd(
     milling: str | None = typer.Option(None, "--milling", help="down or up (default down "
                                        "with --machine/--preset; over a --config file's "
                                        "cut.milling)."),
+    feed_per_tooth: float | None = typer.Option(None, "--feed-per-tooth", metavar="MM",
+                                                help="Feed per tooth f_z, mm: with the "
+                                                "material's edge coefficients, the lobes carry "
+                                                "the edge force's end-of-cut pulse (docs/"
+                                                "cutting.md, \"The edge force in the lobes\"; "
+                                                "default: left out)."),
 ) -> None:
     """Stability lobes (critical axial depth over spindle speed) of the configured tool mode.
 
@@ -1086,10 +1092,12 @@ def lobes_cmd(
             _fail(f"{config}:{e.line}:{e.col}: error: {e.detail}")
         _fail(f"error: {e}")
     try:
-        cfg = cfg.with_cut(radial_immersion=immersion, milling=milling)
+        fz = None if feed_per_tooth is None else feed_per_tooth * 1e-3
+        cfg = cfg.with_cut(radial_immersion=immersion, milling=milling, feed_per_tooth_m=fz)
     except ValueError as e:
         key, _, rest = str(e).partition(": ")
-        _fail(f"error: --{'immersion' if key == 'radial_immersion' else key}: {rest}")
+        option = {"radial_immersion": "immersion", "feed_per_tooth_m": "feed-per-tooth"}
+        _fail(f"error: --{option.get(key, key)}: {rest}")
     try:
         grid = chatter.parse_rpm_range(rpm or "5000:25000:200")
     except ValueError as e:
@@ -1128,6 +1136,13 @@ def lobes_cmd(
     if cfg.tool:
         typer.echo(f"tool {cfg.tool}")
     typer.echo(cfg.material_text())
+    if c.has_edge_force:
+        typer.echo(f"edge force at {c.feed_per_tooth_m * 1e3:g} mm a tooth: K_TE "
+                   f"{c.edge_kte_n_per_m * 1e-3:g}, K_RE {c.edge_kre_n_per_m * 1e-3:g} N/mm, its "
+                   "pulse where the chip is zero in the lobes")
+    elif c.edge_kte_n_per_m > 0 or c.edge_kre_n_per_m > 0:
+        typer.echo("edge force left out: give --feed-per-tooth for its end-of-cut pulse "
+                   "(docs/cutting.md, \"The edge force in the lobes\")")
     typer.echo(f"lowest critical depth {lo_depth * 1e3:.3f} mm at {lo_rpm:.0f} rpm; "
                f"{data['crossing'].count('flip')} of {len(grid)} speeds lose stability by a flip")
     typer.echo("     rpm   depth mm  crossing  chatter Hz")

@@ -188,6 +188,122 @@ pub fn magnitude_scale(cut: &CutParams) -> f64 {
     sum * h * cut.teeth as f64 / (2.0 * PI)
 }
 
+/// One end of a tooth's cut where the chip is zero, and its edge-force jump.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArcEndJump {
+    /// Where in the tooth period a tooth passes that end, rad (`0 <= ψ < Δ`).
+    pub psi: f64,
+    /// `½ e(φ₀) n(φ₀)ᵀ / (f_z |cos φ₀|)`, N/m² per unit depth (row-major
+    /// `[xx, xy, yx, yy]`): over the pass the teeth's force changes by the
+    /// impulse `(b/Ω) J Δ` (N·s) for an advance `Δ = u(t) − u(t − τ)` of the tool.
+    pub matrix: [f64; 4],
+}
+
+/// The describing-function gain of the edge force's end-of-cut pulse (see
+/// [`arc_end_jumps`]): the end of the cut can only move inwards, so half of a
+/// vibration's advance moves it.
+pub const ARC_END_GAIN: f64 = 0.5;
+
+/// The edge force's jumps at the ends of the cut where the chip is zero.
+///
+/// # Derivation
+/// A tooth cuts while its chip is positive and, while it cuts, feels the edge
+/// force `b e(φ)` of eq. (12) (`F_T = K_Te b`, `F_R = K_Re b`, read off
+/// [`tooth_force`] of [`CutParams::edge_material`] at a unit chip). With the
+/// tool advanced by `Δ_k = u(t) − u(t − kτ)` since the tooth `k` periods
+/// earlier, that tooth left the surface `h_k(φ) = k f_z sin φ + n(φ)·Δ_k`
+/// away (eq. 13, `n = (sin φ, cos φ)`), and the chip is the least of them
+/// (the job's height map holds every earlier tooth's surface). At an end `φ₀`
+/// of the cut where `sin φ₀ = 0` — up milling's entry at 0, down milling's
+/// exit at π, both in a slot — `h_k ≈ k f_z |cos φ₀| s + n·Δ_k` for the angle
+/// `s` into the cut, so the cut starts at `s = max_k(−n·Δ_k / (k f_z |cos φ₀|))`,
+/// and the edge force acts `s / Ω` seconds less. The teeth long ago
+/// (`k → ∞`, `Δ_k` bounded) make that `max(0, ·)`: the nominal path has swept
+/// everything outside the cut, so the vibration can delay the end but never
+/// advance it. To first order the last tooth's surface decides
+/// (`−n·Δ₁/f_z` is the largest of the terms for a vibration near a tooth
+/// period's half wave, the chatter lobes' phase), and the force of the pass
+/// changes by the impulse
+///
+/// ```text
+/// ΔI = (b / Ω) · e(φ₀) · min(0, n(φ₀)·Δ₁) / (f_z |cos φ₀|),
+/// ```
+///
+/// a half-wave rectifier of the advance. A sinusoid `X cos θ` through it has
+/// the fundamental `X/2 · cos θ` (and a mean that only shifts the static
+/// force), so the linear model carries the pulse with the describing-function
+/// gain [`ARC_END_GAIN`] `= 1/2`: `ΔI = (b/Ω) J Δ₁`,
+/// `J = ½ e nᵀ / (f_z |cos φ₀|)`, a Dirac pulse of `A(t)` (the shearing force
+/// is zero there with the chip and adds nothing first-order). A flip's
+/// alternating advance (`±X` at the teeth) through the rectifier is
+/// `0, −X, 0, −X`: its alternating part is again `X/2`.
+///
+/// The other end of a partial cut lies on the stock's wall, not on an earlier
+/// tooth's surface: it moves with the tool's deflection, not with `Δ`, by
+/// `u/(R sin φ)`, and carries `b (K h + K_e)`: against the pulse above a factor
+/// `≈ f_z/R` smaller (0.01 for 0.03 mm on a Ø6 mm tool), left out, as the
+/// classical lobes leave out the shear's jump there. Empty without an edge
+/// force ([`CutParams::has_edge_force`]).
+pub fn arc_end_jumps(cut: &CutParams) -> Vec<ArcEndJump> {
+    if !cut.has_edge_force() {
+        return Vec::new();
+    }
+    let (en, ex) = cut.engagement_angles();
+    let delta = pitch(cut);
+    let edge = cut.edge_material();
+    let mut out: Vec<ArcEndJump> = Vec::new();
+    for phi0 in [en, ex] {
+        let slope = phi0.cos().abs();
+        if phi0.sin().abs() > 1e-9 || slope < 0.5 {
+            continue; // the wall's end: the chip is not zero there
+        }
+        let theta = 0.5 * PI - phi0;
+        let (s, c) = theta.sin_cos();
+        let n = [
+            chip_thickness([1.0, 0.0], c, s),
+            chip_thickness([0.0, 1.0], c, s),
+        ];
+        let e = tooth_force(&edge, 1.0, 1.0, c, s, -1.0, false);
+        let k = ARC_END_GAIN / (cut.feed_per_tooth_m * slope);
+        let matrix = [
+            e[0] * n[0] * k,
+            e[0] * n[1] * k,
+            e[1] * n[0] * k,
+            e[1] * n[1] * k,
+        ];
+        let mut psi = phi0.rem_euclid(delta);
+        if psi > delta * (1.0 - 1e-12) {
+            psi = 0.0;
+        }
+        match out
+            .iter_mut()
+            .find(|j| (j.psi - psi).abs() <= 1e-12 * delta)
+        {
+            Some(j) => {
+                for (a, b) in j.matrix.iter_mut().zip(matrix) {
+                    *a += b;
+                }
+            }
+            None => out.push(ArcEndJump { psi, matrix }),
+        }
+    }
+    out
+}
+
+/// The jumps' mean over a tooth period, `Σ J / Δ` (N/m², row-major): what the
+/// zero-order solution adds to `A₀` (a pulse `(b/Ω) J Δ` once a tooth period
+/// `τ = Δ/Ω` is the mean force `b (J/Δ) Δ`).
+pub fn arc_end_mean(cut: &CutParams) -> [f64; 4] {
+    let delta = pitch(cut);
+    let mut sum = [0.0; 4];
+    for j in arc_end_jumps(cut) {
+        for (a, b) in sum.iter_mut().zip(j.matrix) {
+            *a += b / delta;
+        }
+    }
+    sum
+}
+
 /// A piece of the tooth period between two consecutive entry/exit events.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Segment {
@@ -305,6 +421,89 @@ mod tests {
         // N K_r / 4 for any N in a full-immersion cut (eq. of Altintas–Budak).
         let cut = CutParams::benchmark(1.0, Milling::Up);
         assert!((average_factor(&cut) - 1e8).abs() < 1e-3);
+    }
+
+    /// The jump against the job's own force law integrated over a tooth pass:
+    /// one tooth of a cut with only the edge terms, its chip the least of the
+    /// surfaces every tooth before it left, `k f_z sin φ + n·Δ` with the tool
+    /// advanced by `Δ` since all of them (eq. 13, [`chip_thickness`]; the wall's
+    /// end of a partial cut held where the stock is), the force of
+    /// [`tooth_force`] wherever the chip is positive, summed by the midpoint rule
+    /// on a fine angle grid. An advance into the chip moves no end (the older
+    /// surfaces hold it), one out of it delays the end by `n·Δ/f_z`; the central
+    /// difference `∂I/∂Δ` is the mean of the two sides, the jump's `J / Ω` per
+    /// unit depth with its gain ½, at the zero-chip ends of up milling, down
+    /// milling and a slot.
+    #[test]
+    fn arc_end_jump_is_the_edge_force_impulse_of_the_moved_end() {
+        let (kte, kre, fz, omega) = (27.7e3, 26.6e3, 4e-5, 2000.0);
+        for (a, milling) in [
+            (0.25, Milling::Up),
+            (0.25, Milling::Down),
+            (1.0, Milling::Down),
+            (0.5, Milling::Up),
+        ] {
+            let cut = CutParams::new(2, 767e6, 168.8e6, a, milling)
+                .and_then(|c| c.with_edge_force(kte, kre, fz))
+                .unwrap();
+            let jumps = arc_end_jumps(&cut);
+            // Two teeth: both ends of a slot fall at ψ = 0 and add up there.
+            assert_eq!(jumps.len(), 1, "{a} {milling:?}");
+            assert_eq!(jumps[0].psi, 0.0);
+            let (en, ex) = cut.engagement_angles();
+            let edge = cut.edge_material();
+            // One tooth's impulse per unit depth over its pass, the tool advanced by d.
+            let impulse = |d: [f64; 2]| {
+                let (lo, hi, m) = (en - 0.1, ex + 0.1, 200_000);
+                let step = (hi - lo) / m as f64;
+                let mut sum = [0.0; 2];
+                for i in 0..m {
+                    let phi = lo + (i as f64 + 0.5) * step;
+                    let wall = a < 1.0
+                        && ((milling == Milling::Up && phi > ex)
+                            || (milling == Milling::Down && phi < en));
+                    if wall {
+                        continue;
+                    }
+                    let theta = 0.5 * PI - phi;
+                    let (s, c) = theta.sin_cos();
+                    // k f_z sin φ is least for the last tooth where sin φ > 0 and
+                    // for the oldest where sin φ < 0: k = 1 and k → ∞ (10⁹) bound it.
+                    let h = [1.0, 2.0, 1e9]
+                        .map(|k| chip_thickness([k * fz + d[0], d[1]], c, s))
+                        .into_iter()
+                        .fold(f64::INFINITY, f64::min);
+                    let f = tooth_force(&edge, 1.0, h, c, s, -1.0, false);
+                    sum[0] += f[0] * step / omega;
+                    sum[1] += f[1] * step / omega;
+                }
+                sum
+            };
+            let eps = 1e-7; // 0.25 % of the feed: 400 grid cells of the end's move
+            let scale = jumps[0].matrix.iter().fold(0.0f64, |m, v| m.max(v.abs())) / omega;
+            for col in 0..2 {
+                let (mut dp, mut dm) = ([0.0; 2], [0.0; 2]);
+                dp[col] = eps;
+                dm[col] = -eps;
+                let (ip, im) = (impulse(dp), impulse(dm));
+                for row in 0..2 {
+                    let num = (ip[row] - im[row]) / (2.0 * eps);
+                    let want = jumps[0].matrix[2 * row + col] / omega;
+                    assert!(
+                        (num - want).abs() < 2e-2 * scale,
+                        "{a} {milling:?} [{row}{col}]: {num} vs {want} (scale {scale})"
+                    );
+                }
+            }
+        }
+        // No edge force, no jump; the mean is the jumps' sum over the pitch.
+        let plain = CutParams::new(2, 767e6, 168.8e6, 0.25, Milling::Up).unwrap();
+        assert!(arc_end_jumps(&plain).is_empty());
+        let cut = plain.with_edge_force(kte, kre, fz).unwrap();
+        let (j, m) = (arc_end_jumps(&cut)[0].matrix, arc_end_mean(&cut));
+        for i in 0..4 {
+            assert!((m[i] - j[i] / PI).abs() <= 1e-12 * j[i].abs());
+        }
     }
 
     #[test]

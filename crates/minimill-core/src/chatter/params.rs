@@ -151,6 +151,17 @@ pub struct CutParams {
     /// process damping (needed only when `process_damping_n_per_m > 0`; 0: unset).
     #[serde(default)]
     pub diameter_m: f64,
+    /// Tangential edge coefficient `K_Te` of eq. (12)'s edge terms, N/m (0, the
+    /// default: none). See [`CutParams::with_edge_force`].
+    #[serde(default)]
+    pub edge_kte_n_per_m: f64,
+    /// Radial edge coefficient `K_Re`, N/m (0: none).
+    #[serde(default)]
+    pub edge_kre_n_per_m: f64,
+    /// Feed per tooth `f_z`, m: sets how far the vibration moves a tooth's end of
+    /// cut at zero chip (0, the default: the edge terms left out).
+    #[serde(default)]
+    pub feed_per_tooth_m: f64,
 }
 
 impl CutParams {
@@ -183,6 +194,9 @@ impl CutParams {
             milling,
             process_damping_n_per_m: 0.0,
             diameter_m: 0.0,
+            edge_kte_n_per_m: 0.0,
+            edge_kre_n_per_m: 0.0,
+            feed_per_tooth_m: 0.0,
         })
     }
 
@@ -216,6 +230,46 @@ impl CutParams {
         })
     }
 
+    /// The same cut with eq. (12)'s edge terms `K_Te b`, `K_Re b` (N/m) at the
+    /// feed per tooth `feed_per_tooth_m` (m), all finite and `>= 0`. A feed of 0
+    /// leaves the term out (the classical lobes, which do not depend on the feed).
+    ///
+    /// # Why the lobes need the feed
+    /// The edge force does not grow with the chip, so it drops out of the
+    /// linearised force inside the cut. It acts at the end of the cut where the
+    /// chip is zero (φ = 0 in up milling, φ = π in down milling, both in a
+    /// slot): the tooth cuts while `h = f_z sin φ + n·Δ > 0`, so the vibration's
+    /// advance over a tooth period `Δ` moves that end by `n·Δ / (f_z |cos φ|)`
+    /// and the edge force `b e(φ)` acts that much longer. Over a tooth pass this
+    /// is the impulse `(b / (f_z Ω)) e nᵀ Δ`, of which half acts (the end can
+    /// only move inwards: [`super::engagement::arc_end_jumps`]), of the order of
+    /// the shear term's `K_T b Δ τ` when `K_Te / f_z` is of the order of `K_T`:
+    /// the default aluminium's 27.7 N/mm over 0.04 mm is 0.9 of its 767 N/mm².
+    /// The wall's end of the cut (the stock's edge) moves with the vibration
+    /// itself, not with `Δ`, and carries a force `∝ f_z`: `f_z / R` smaller,
+    /// left out.
+    pub fn with_edge_force(
+        self,
+        edge_kte_n_per_m: f64,
+        edge_kre_n_per_m: f64,
+        feed_per_tooth_m: f64,
+    ) -> Result<Self, ChatterError> {
+        let kte = check_non_negative("edge_kte_n_per_m", edge_kte_n_per_m)?;
+        let kre = check_non_negative("edge_kre_n_per_m", edge_kre_n_per_m)?;
+        let fz = check_non_negative("feed_per_tooth_m", feed_per_tooth_m)?;
+        Ok(Self {
+            edge_kte_n_per_m: kte,
+            edge_kre_n_per_m: kre,
+            feed_per_tooth_m: fz,
+            ..self
+        })
+    }
+
+    /// `true` when the edge force's end-of-cut term is on (an edge coefficient and a feed).
+    pub fn has_edge_force(&self) -> bool {
+        (self.edge_kte_n_per_m > 0.0 || self.edge_kre_n_per_m > 0.0) && self.feed_per_tooth_m > 0.0
+    }
+
     /// `C / V_c` at `rpm` (N·s/m²), the gain of the process damping
     /// ([`crate::cutting::force::process_damping_force`]); 0 without it.
     pub fn process_damping_gain(&self, rpm: f64) -> f64 {
@@ -236,7 +290,12 @@ impl CutParams {
             self.radial_immersion,
             self.milling,
         )?
-        .with_process_damping(self.process_damping_n_per_m, self.diameter_m)
+        .with_process_damping(self.process_damping_n_per_m, self.diameter_m)?
+        .with_edge_force(
+            self.edge_kte_n_per_m,
+            self.edge_kre_n_per_m,
+            self.feed_per_tooth_m,
+        )
     }
 
     /// The benchmark cut: two teeth, K_t = 6e8 N/m², K_n = 2e8 N/m².
@@ -249,6 +308,9 @@ impl CutParams {
             milling,
             process_damping_n_per_m: 0.0,
             diameter_m: 0.0,
+            edge_kte_n_per_m: 0.0,
+            edge_kre_n_per_m: 0.0,
+            feed_per_tooth_m: 0.0,
         }
     }
 
@@ -280,8 +342,9 @@ impl CutParams {
     }
 
     /// The eq. (12) coefficients as the job's cutting process holds them
-    /// (shearing terms only: the lobes are linear in the chip), with the
-    /// process damping.
+    /// (shearing terms only: inside the cut the lobes are linear in the chip;
+    /// the edge terms act at the cut's end, [`CutParams::edge_material`]), with
+    /// the process damping.
     pub fn material(&self) -> Material {
         Material {
             kt_n_per_m2: self.kt_n_per_m2,
@@ -291,6 +354,21 @@ impl CutParams {
             edge_kre_n_per_m: 0.0,
             edge_kae_n_per_m: 0.0,
             process_damping_n_per_m: self.process_damping_n_per_m,
+        }
+    }
+
+    /// The edge terms alone as the job's material (`K_Te`, `K_Re`; every
+    /// shearing coefficient 0): `tooth_force` of it at a unit chip and depth is
+    /// the edge force `e(φ)` per unit depth.
+    pub fn edge_material(&self) -> Material {
+        Material {
+            kt_n_per_m2: 0.0,
+            kr_n_per_m2: 0.0,
+            ka_n_per_m2: 0.0,
+            edge_kte_n_per_m: self.edge_kte_n_per_m,
+            edge_kre_n_per_m: self.edge_kre_n_per_m,
+            edge_kae_n_per_m: 0.0,
+            process_damping_n_per_m: 0.0,
         }
     }
 }

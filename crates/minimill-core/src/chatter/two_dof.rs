@@ -51,7 +51,7 @@
 use nalgebra::DMatrix;
 use std::f64::consts::PI;
 
-use super::engagement::{mean_damping_matrix, mean_over_teeth4};
+use super::engagement::{arc_end_jumps, mean_damping_matrix, mean_over_teeth4};
 use super::params::{invalid, ChatterError, CutParams, ModalParams};
 use super::semi_discretization::{PeriodGrid, PeriodMap, SdModel};
 use crate::cutting::force::tooth_force;
@@ -155,6 +155,9 @@ struct IntervalMap2 {
 pub struct Monodromy2 {
     d: usize,
     maps: Vec<IntervalMap2>,
+    /// The edge force's jumps ([`arc_end_jumps`]): after interval `i`, the
+    /// velocities change by `K (u_{i+1} − u_{i+1−n})`, `K = b M⁻¹ J / Ω`.
+    jumps: Vec<(usize, [[f64; 2]; 2])>,
 }
 
 impl Monodromy2 {
@@ -207,7 +210,33 @@ impl Monodromy2 {
                 map
             })
             .collect();
-        Self { d, maps }
+        let n = grid.len();
+        let jumps = arc_end_jumps(cut)
+            .iter()
+            .map(|j| {
+                // The grid point at ψ: the end of the interval that ends there
+                // (ψ = 0 is the period's end, by periodicity).
+                let at = if j.psi == 0.0 {
+                    n - 1
+                } else {
+                    (0..n)
+                        .min_by(|&a, &b| {
+                            let ea = (grid.start[a] + grid.dt[a] * grid.omega - j.psi).abs();
+                            let eb = (grid.start[b] + grid.dt[b] * grid.omega - j.psi).abs();
+                            ea.partial_cmp(&eb).unwrap()
+                        })
+                        .unwrap_or(n - 1)
+                };
+                let mut k = [[0.0; 2]; 2];
+                for (r, (ar, mr)) in flex.iter().enumerate() {
+                    for (c, (ac, _)) in flex.iter().enumerate() {
+                        k[r][c] = depth_m * j.matrix[2 * ar + ac] / (grid.omega * mr.mass_kg);
+                    }
+                }
+                (at, k)
+            })
+            .collect();
+        Self { d, maps, jumps }
     }
 }
 
@@ -240,6 +269,15 @@ impl PeriodMap for Monodromy2 {
                     acc += m.w0[r][k] * prev(i, k) + m.w1[r][k] * prev(i + 1, k);
                 }
                 *y1r = acc;
+            }
+            for (at, k) in &self.jumps {
+                if *at == i {
+                    for r in 0..d {
+                        for c in 0..d {
+                            y1[d + r] += k[r][c] * (y1[c] - prev(i + 1, c));
+                        }
+                    }
+                }
             }
             y = y1;
         }

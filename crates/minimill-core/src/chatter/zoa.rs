@@ -43,7 +43,7 @@
 use nalgebra::Complex;
 use std::f64::consts::PI;
 
-use super::engagement::pitch;
+use super::engagement::{arc_end_mean, pitch};
 use super::params::{check_rpm, invalid, ChatterError, CutParams};
 use super::two_dof::mean_matrix;
 
@@ -173,7 +173,12 @@ pub fn zoa_lobes(cut: &CutParams, frf: &Receptance, rpm: &[f64]) -> Result<ZoaLo
         check_rpm(r)?;
     }
     let n_teeth = cut.teeth as f64;
-    let a0 = mean_matrix(&cut, 0.0, pitch(&cut));
+    // With the edge force, its end-of-cut pulses' mean too (engagement::arc_end_mean).
+    let edges = arc_end_mean(&cut);
+    let mut a0 = mean_matrix(&cut, 0.0, pitch(&cut));
+    for (a, e) in a0.iter_mut().zip(edges) {
+        *a += e;
+    }
     // Per frequency, the two eigenvalues' (depth, phase), paired with the previous
     // frequency's by the nearer eigenvalue so that a branch is one curve.
     let mut points: Vec<[Option<(f64, f64)>; 2]> = Vec::with_capacity(frf.h.len());

@@ -526,6 +526,36 @@ fn job_cutting_chatter_agrees_with_the_lobes_with_process_damping() {
     lobes_agreement(&tool, [true, false], 767e6, 168.8e6, &x_alone, 2e4);
 }
 
+/// The default material's edge force (K_TE 27.7, K_RE 26.6 N/mm; config.py) on the
+/// default tool in X and Y, 0.05 mm a tooth: the job's edge force steps on and off
+/// where the chip is zero, so the vibration moves how long it acts, and the lobes
+/// hold that as the end-of-cut pulse of [`crate::chatter::engagement::arc_end_jumps`]
+/// (up milling's critical depth 0.58–0.61× the shear-only one at these speeds, the
+/// slot's 0.81×). The job below 0.8× and above 1.25× of those lobes, up milling at
+/// three speeds and a slot. Measured and not asserted (session 34, depths 0.3–2×):
+/// the job's onset is 0.89–1.0×, 1.05–1.16×, 1.06–1.18× and 0.98–1.11× of these
+/// lobes (of the shear-only ones 0.51–0.58×, 0.64–0.71×, 0.64–0.72×, 0.80–0.91×);
+/// down milling at a/D 0.25 is quieter than either (1.3–1.9× of these); and the
+/// flip lobes the pulse opens near S21400 and S22800 (0.73 and 0.77 mm) do not
+/// chatter in the job up to 1.06 mm (docs/cutting.md, "The edge force in the lobes").
+#[test]
+fn job_cutting_chatter_agrees_with_the_lobes_with_the_edge_force() {
+    use crate::chatter::Milling;
+    let tool = default_tool_mode();
+    let material = Material {
+        edge_kte_n_per_m: 27.7e3,
+        edge_kre_n_per_m: 26.6e3,
+        ..shear_only(767e6, 168.8e6)
+    };
+    let cases = [
+        (0.25, Milling::Up, 10_000.0, "hopf"),
+        (0.25, Milling::Up, 20_000.0, "hopf"),
+        (0.25, Milling::Up, 21_200.0, "hopf"),
+        (1.0, Milling::Down, 21_200.0, "hopf"),
+    ];
+    lobes_agreement_of(&tool, [true, true], material, &cases, Some(5e-5));
+}
+
 /// Straight cuts along +X at 0.8× and 1.25× the semi-discretization's
 /// critical depth for each `(a/D, milling, rpm, crossing)`, the mode on the
 /// axes `[x, y]` (X alone: the 1-DOF lobes; else the 2-DOF ones), process
@@ -549,23 +579,45 @@ fn lobes_agreement(
     cases: &[(f64, crate::chatter::Milling, f64, &str)],
     c_pd: f64,
 ) {
+    let material = Material {
+        process_damping_n_per_m: c_pd,
+        ..shear_only(kt, kr)
+    };
+    lobes_agreement_of(modal, axes, material, cases, None);
+}
+
+/// [`lobes_agreement`] on any `material` (its edge terms, if any, in the lobes
+/// too), at the feed per tooth `feed` (None: 0.1 mm, less where the run would
+/// leave the block).
+fn lobes_agreement_of(
+    modal: &crate::chatter::ModalParams,
+    axes: [bool; 2],
+    material: Material,
+    cases: &[(f64, crate::chatter::Milling, f64, &str)],
+    feed: Option<f64>,
+) {
     use crate::chatter::{critical_depth, CutParams, Milling, SdOptions, ToolModes};
+    let (kt, kr, c_pd) = (
+        material.kt_n_per_m2,
+        material.kr_n_per_m2,
+        material.process_damping_n_per_m,
+    );
     let mode = modal_compliance(modal);
     let rigid = rigid();
-    let mut p = params(
-        2,
-        Material {
-            process_damping_n_per_m: c_pd,
-            ..shear_only(kt, kr)
-        },
-        40,
-    );
+    let mut p = params(2, material, 40);
     p.stock.max_m[0] = 0.1;
     p.stock.min_m[2] = -0.01;
     let r = p.tool.radius();
     for &(a_d, milling, rpm, kind) in cases {
+        // 0.1 mm per tooth, less where the 1.2 s run would leave the 0.1 m block
+        // (the shear's linear stability does not depend on the feed; the edge
+        // force's end-of-cut term does, as 1/f_z).
+        let fz = feed.unwrap_or(1e-4f64.min(0.09 / (1.2 * 2.0 * rpm / 60.0)));
         let cut = CutParams::new(2, kt, kr, a_d, milling)
             .and_then(|c| c.with_process_damping(c_pd, p.tool.diameter_m))
+            .and_then(|c| {
+                c.with_edge_force(material.edge_kte_n_per_m, material.edge_kre_n_per_m, fz)
+            })
             .unwrap();
         let crit = if axes == [true, false] {
             critical_depth(modal, &cut, rpm, &SdOptions::default()).unwrap()
@@ -585,9 +637,6 @@ fn lobes_agreement(
             (_, Milling::Up) => p.stock.min_m[1] - r + a_e,
             (_, Milling::Down) => p.stock.max_m[1] + r - a_e,
         };
-        // 0.1 mm per tooth, less where the 1.2 s run would leave the 0.1 m block
-        // (the linear stability does not depend on the feed).
-        let fz = 1e-4f64.min(0.09 / (1.2 * 2.0 * rpm / 60.0));
         let v = fz * 2.0 * rpm / 60.0;
         let run = |b: f64| {
             let n = (1.2 * SERVO) as usize;

@@ -1,0 +1,130 @@
+"""The edge force's end-of-cut pulse in the lobes (docs/cutting.md, "The edge force in the
+lobes"; the core's ``chatter::engagement::arc_end_jumps``).
+
+Where a tooth's chip is zero (up milling's entry at φ = 0, down milling's exit at φ = π, both
+in a slot) the vibration's advance Δ over a tooth period moves the end of the cut inwards by
+``n·Δ / f_z`` and the edge force ``b K_E`` acts that much shorter: half of it in the linear
+lobes (a half-wave rectifier's fundamental). Checked here against closed forms written from
+that statement and against the other method's form of the same term (the zero-order solution
+carries its mean, the semi-discretization a Dirac pulse); the core checks it against the job.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from minimill import Machine, chatter, frf
+from test_frf import receptance
+
+KTE, KRE, FZ = 27.7e3, 26.6e3, 5e-5  # the default aluminium's edge terms (config.py), 0.05 mm
+
+
+def _slot(**edges: float) -> chatter.CutParams:
+    return chatter.CutParams(2, 6e8, 2e8, 1.0, "down", **edges)
+
+
+def test_a_slot_in_y_has_tlustys_minimum_with_the_pulse_in_the_mean() -> None:
+    """One mode in Y, slotting: the zero-order minimum is b = 2kζ(1 + ζ)/(−A₀,yy) with
+    A₀,yy = −N (K_R/4 + K_RE/(2π f_z)): the shear's −N K_R/4 and, at each tooth's two ends
+    (φ = 0: e_y = −K_RE, n_y = 1; φ = π: e_y = K_RE, n_y = −1), the pulse ½ e_y n_y / f_z
+    = −K_RE / (2 f_z) once a tooth pitch 2π/N."""
+    f = np.linspace(600.0, 1400.0, 80001)
+    mode = (922.0, 0.011, 0.03993 * (2 * math.pi * 922.0) ** 2)
+    m = frf.MeasuredFrf(f, receptance(f, [mode]))
+    k, zeta = mode[2], mode[1]
+    speeds = np.arange(5000.0, 25000.0, 5.0)
+    for fz in (5e-5, 2e-5):
+        cut = _slot(edge_kte_n_per_m=KTE, edge_kre_n_per_m=KRE, feed_per_tooth_m=fz)
+        _, b_min = frf.zoa_lobes(cut, speeds, frf_y=m).minimum()
+        a_yy = cut.teeth * (cut.kr_n_per_m2 / 4 + KRE / (2 * math.pi * fz))
+        assert b_min == pytest.approx(2 * k * zeta * (1 + zeta) / a_yy, rel=1e-3)
+    # without a feed the term is off: the shear-only closed form
+    plain = _slot(edge_kte_n_per_m=KTE, edge_kre_n_per_m=KRE)
+    assert not plain.has_edge_force
+    _, b_min = frf.zoa_lobes(plain, speeds, frf_y=m).minimum()
+    assert b_min == pytest.approx(2 * k * zeta * (1 + zeta) / (plain.teeth * plain.kr_n_per_m2 / 4),
+                                  rel=1e-3)
+
+
+def test_the_zero_order_mean_and_the_semi_discretizations_pulse_agree() -> None:
+    """The benchmark mode in X and Y, slotting, with the edge terms at 0.05 mm a tooth: the
+    zero-order lobes (the pulse's mean in A₀) within 4 % of the semi-discretization (the pulse
+    a velocity jump at the grid point where the teeth pass φ = 0 and π), as without it
+    (test_frf), and both below the shear-only lobes."""
+    cut = _slot(edge_kte_n_per_m=KTE, edge_kre_n_per_m=KRE, feed_per_tooth_m=FZ)
+    mode = chatter.ModalParams.benchmark()
+    f = np.linspace(500.0, 1500.0, 40001)
+    m = frf.MeasuredFrf(f, receptance(f, [(mode.natural_freq_hz, mode.damping_ratio,
+                                          mode.stiffness_n_per_m)]))
+    speeds = np.array([5000.0, 8000.0, 12000.0])
+    z = frf.zoa_lobes(cut, speeds, frf_x=m, frf_y=m)
+    sd = chatter.lobes(mode, cut, speeds, modal_y=mode)
+    np.testing.assert_allclose(z.depth_m, sd.depth_m, rtol=0.04)
+    np.testing.assert_allclose(z.chatter_freq_hz, sd.chatter_freq_hz, rtol=0.01)
+    shear = chatter.lobes(mode, _slot(), speeds, modal_y=mode)
+    assert np.all(sd.depth_m < 0.95 * shear.depth_m)
+
+
+def test_one_mode_in_x_feels_no_pulse() -> None:
+    """The 1-DOF X model: at φ = 0 and π the chip normal is along Y, so an advance in X moves
+    no end of the cut and the lobes are the shear-only ones exactly."""
+    mode = chatter.ModalParams.benchmark()
+    for a, milling in ((0.25, "up"), (1.0, "down"), (0.25, "down")):
+        plain = chatter.CutParams(2, 6e8, 2e8, a, milling)
+        edged = chatter.CutParams(2, 6e8, 2e8, a, milling, edge_kte_n_per_m=KTE,
+                                  edge_kre_n_per_m=KRE, feed_per_tooth_m=FZ)
+        for rpm in (9000.0, 16000.0):
+            assert chatter.critical_depth(mode, edged, rpm) == pytest.approx(
+                chatter.critical_depth(mode, plain, rpm), rel=1e-9)
+
+
+def test_the_machines_lobes_take_its_edge_terms_and_a_feed() -> None:
+    """`LobeConfig.from_machine` carries the material's K_TE, K_RE; a feed turns the pulse on:
+    the default tool's a/D 0.25 up-milling pass at S21200 falls from 1.71 to about 1.04 mm
+    (the job chatters from 1.10–1.23 mm: the core's
+    job_cutting_chatter_agrees_with_the_lobes_with_the_edge_force)."""
+    cfg = chatter.LobeConfig.from_machine(Machine.default(), "x").with_cut(
+        radial_immersion=0.25, milling="up")
+    assert (cfg.cut.edge_kte_n_per_m, cfg.cut.edge_kre_n_per_m) == (KTE, KRE)
+    assert not cfg.cut.has_edge_force
+    shear = chatter.critical_depth(cfg.modal, cfg.cut, 21200.0, modal_y=cfg.modal_y)
+    on = cfg.with_cut(feed_per_tooth_m=FZ)
+    edged = chatter.critical_depth(on.modal, on.cut, 21200.0, modal_y=on.modal_y)
+    assert shear == pytest.approx(1.711e-3, rel=0.01)
+    assert edged == pytest.approx(1.039e-3, rel=0.01)
+
+
+@pytest.mark.parametrize("field", ["edge_kte_n_per_m", "edge_kre_n_per_m", "feed_per_tooth_m"])
+def test_a_bad_edge_value_is_named(field: str) -> None:
+    for bad in (-1.0, float("nan")):
+        with pytest.raises(ValueError, match=f"^{field}: "):
+            chatter.CutParams(2, 6e8, 2e8, 1.0, "down", **{field: bad})
+
+
+def test_the_lobes_command_takes_a_feed_per_tooth() -> None:
+    """`minimill lobes --feed-per-tooth MM` draws the lobes with the pulse and says so; without
+    it the output says the edge force is left out; a bad value is exit 2 naming the option."""
+    base = [sys.executable, "-m", "minimill.cli", "lobes", "--preset", "default",
+            "--immersion", "0.25", "--milling", "up", "--rpm", "21000:21400:200"]
+    on = subprocess.run([*base, "--feed-per-tooth", "0.05", "--json"], capture_output=True,
+                        text=True)
+    assert on.returncode == 0, on.stderr
+    data = json.loads(on.stdout)
+    cfg = chatter.LobeConfig.from_machine(Machine.default(), "x").with_cut(
+        radial_immersion=0.25, milling="up", feed_per_tooth_m=FZ)
+    want = chatter.critical_depth(cfg.modal, cfg.cut, 21200.0, modal_y=cfg.modal_y)
+    assert data["model"]["cut"]["feed_per_tooth_m"] == FZ
+    got = data["critical_depth_mm"][data["rpm"].index(21200.0)] * 1e-3
+    assert got == pytest.approx(want, rel=0.01)
+    text = subprocess.run([*base, "--feed-per-tooth", "0.05"], capture_output=True, text=True)
+    assert text.returncode == 0 and "edge force at 0.05 mm a tooth" in text.stdout
+    off = subprocess.run(base, capture_output=True, text=True)
+    assert off.returncode == 0 and "edge force left out" in off.stdout
+    bad = subprocess.run([*base, "--feed-per-tooth", "-0.05"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr
+    assert "--feed-per-tooth: must be >= 0" in bad.stderr

@@ -16,6 +16,7 @@ import json
 import re
 from pathlib import Path
 
+import pytest
 from minimill import line_lobes, report_schema
 from minimill.cli import app
 from minimill.job import run_job
@@ -45,6 +46,11 @@ def _variant(tmp_path: Path, name: str, rpm: float | None = None,
 
 
 def test_the_advised_speeds_and_depth_do_not_chatter(tmp_path: Path) -> None:
+    """chatter.nc's 0.4 mm slot at S22600 is beyond its lobe (with the edge force's pulse at
+    its 0.05 mm a tooth: 0.253 mm) and no speed of the spindle holds it with the margin (the
+    highest slot lobe is about 0.4 mm); at 0.3 mm two bands do. The job re-run as advised, at
+    each band's speed and at the advised depth, does not chatter; at 1.1× the critical depth
+    it does (the job's slot starts at 0.98–1.11× of these lobes)."""
     report = _simulate_json(SAMPLES / "chatter.nc")
     report_schema.check(report)
     chatter = report["chatter"]
@@ -55,11 +61,19 @@ def test_the_advised_speeds_and_depth_do_not_chatter(tmp_path: Path) -> None:
     # the slot of line 11, 0.4 mm at S22600, read from the job as it ran
     assert (advice["line"], advice["rpm"], advice["radial_immersion"]) == (11, 22600.0, 1.0)
     assert abs(advice["axial_depth_mm"] - 0.4) < 0.01
-    # beyond its lobe (the sample's header: a valley of 0.31 mm there), and told so
     assert advice["critical_depth_mm"] < advice["axial_depth_mm"]
     assert advice["max_depth_mm"] < advice["critical_depth_mm"]
     assert advice["text"] in report["notes"]
     assert f"critical depth there is {advice['critical_depth_mm']:.3g} mm" in advice["text"]
+    assert "--feed-per-tooth 0.05" in advice["text"]
+    assert advice["stable_rpm"] == [] and advice["suggested_rpm"] is None
+    assert "no speed from S6000 to S24000 puts the lobe 1.25× above" in advice["text"]
+    assert advice["deepest_stable"]["depth_mm"] < 1.25 * advice["axial_depth_mm"]
+
+    thinner = _simulate_json(_variant(tmp_path, "thinner", depth_mm=0.3))
+    report_schema.check(thinner)
+    advice = thinner["chatter"]["advice"]
+    assert advice is not None and advice["basis"] == "lobes"
     bands = advice["stable_rpm"]
     assert bands and advice["suggested_rpm"] == bands[0]["best"]
     lo, hi = advice["spindle_rpm"]
@@ -68,18 +82,18 @@ def test_the_advised_speeds_and_depth_do_not_chatter(tmp_path: Path) -> None:
     assert len(printed) == len(bands)
     for band, (a, b) in zip(bands, printed, strict=True):
         assert lo <= band["from"] <= band["best"] <= band["to"] <= hi
+        assert band["critical_depth_mm"] >= 1.25 * advice["axial_depth_mm"]
         # (the JSON's speeds are to 0.1 rpm, the text's to 1 rpm)
         assert abs(band["from"] - a) <= 0.6 and abs(band["to"] - b) <= 0.6
 
     # The job, re-run as advised: at each band's speed, and at the advised depth.
     for k, band in enumerate(bands):
-        again = run_job(_variant(tmp_path, f"speed{k}", rpm=band["best"])).report["chatter"]
-        assert not again["detected"], (band, again)
+        again = run_job(_variant(tmp_path, f"speed{k}", rpm=band["best"], depth_mm=0.3))
+        assert not again.report["chatter"]["detected"], (band, again.report["chatter"])
     shallower = run_job(_variant(tmp_path, "depth", depth_mm=advice["max_depth_mm"]))
     assert not shallower.report["chatter"]["detected"], shallower.report["chatter"]
-    # (the advice's depth is the tests' 0.8× bound: at 0.9× the sample still chatters)
-    between = run_job(_variant(tmp_path, "between", depth_mm=0.9 * advice["critical_depth_mm"]))
-    assert between.report["chatter"]["detected"]
+    beyond = run_job(_variant(tmp_path, "beyond", depth_mm=1.1 * advice["critical_depth_mm"]))
+    assert beyond.report["chatter"]["detected"]
 
 
 def test_run_job_leaves_it_to_the_caller_and_a_quiet_job_gets_none() -> None:
@@ -114,23 +128,29 @@ def _side_pass(tmp_path: Path, depth_mm: float) -> Path:
     return path
 
 
-def test_up_milling_is_not_advised_from_the_lobes(tmp_path: Path) -> None:
-    """2 mm of a/D 0.25 up milling is beyond its lobe (≈ 1.5 mm): the note names the cut and
-    its critical depth, advises no speed or depth, and its numbers say the same; the reason,
-    checked here: the pass at the lobes' depth (critical / 1.25) still chatters in the job."""
+def test_up_milling_is_advised_from_the_lobes_with_the_edge_force(tmp_path: Path) -> None:
+    """2 mm of a/D 0.25 up milling at 0.05 mm a tooth is beyond its lobe: with the edge
+    force's end-of-cut pulse the lobes put the critical depth at about 1.0 mm, and the depth
+    they advise (critical ÷ 1.25) does not chatter in the job. The pulse is what makes that
+    advice hold: the depth the shear-only lobes would advise (their 1.69 mm ÷ 1.25) chatters
+    (until session 34 such a pass was told no speed or depth)."""
+    from minimill import Machine, chatter
+
     report = _simulate_json(_side_pass(tmp_path, 2.0))
     report_schema.check(report)
     advice = report["chatter"]["advice"]
     assert advice is not None
-    assert (advice["milling"], advice["basis"]) == ("up", "up_milling")
+    assert (advice["milling"], advice["basis"]) == ("up", "lobes")
     assert abs(advice["radial_immersion"] - 0.25) < 0.03
-    assert advice["critical_depth_mm"] < advice["axial_depth_mm"]
-    assert (advice["max_depth_mm"], advice["stable_rpm"], advice["suggested_rpm"]) == (None, [],
-                                                                                       None)
-    assert "no speed or depth is advised" in advice["text"]
-    assert "climb (down) milling" in advice["text"]
-    lobes_depth = advice["critical_depth_mm"] / line_lobes.MARGIN
-    assert run_job(_side_pass(tmp_path, lobes_depth)).report["chatter"]["detected"]
+    assert 0.7 < advice["critical_depth_mm"] < 1.3
+    assert advice["max_depth_mm"] == pytest.approx(advice["critical_depth_mm"] / 1.25, rel=1e-3)
+    assert "--feed-per-tooth 0.05" in advice["text"]
+    assert not run_job(_side_pass(tmp_path, advice["max_depth_mm"])).report["chatter"]["detected"]
+    cfg = chatter.LobeConfig.from_machine(Machine.default(), "x").with_cut(
+        radial_immersion=advice["radial_immersion"], milling="up")
+    shear_only = chatter.critical_depth(cfg.modal, cfg.cut, 22600.0, modal_y=cfg.modal_y)
+    assert shear_only > 1.4 * advice["critical_depth_mm"] * 1e-3
+    assert run_job(_side_pass(tmp_path, shear_only * 1e3 / 1.25)).report["chatter"]["detected"]
 
 
 def test_each_tool_gets_its_own_lobes_under_one_diagram_cache() -> None:
@@ -161,9 +181,10 @@ def test_each_tool_gets_its_own_lobes_under_one_diagram_cache() -> None:
 def test_the_longest_case_is_advised_and_the_others_named(tmp_path: Path) -> None:
     """A program of three cuts at S22600: a long 0.4 mm slot, a short 0.6 mm slot (the same
     case, deeper) and a shorter 3.5 mm quarter-diameter down-milling pass (another case, twice
-    its ≈ 1.6 mm lobe; down milling is quieter than its lobe, 1.35× does not chatter). The slots' case cut longest: it is advised on, named by its longest
-    line with the case's deepest depth, and the pass is named as another case with its own
-    critical depth (the lobes', asked here apart) and the depth that is stable there."""
+    its ≈ 1.5 mm lobe; down milling is quieter than its lobe, from 1.3–1.9×). The slots' case
+    cut longest: it is advised on, named by its longest line with the case's deepest depth, and
+    the pass is named as another case with its own critical depth (the lobes' at its 0.05 mm a
+    tooth, asked here apart) and the depth that is stable there."""
     from minimill import Machine, chatter
 
     path = tmp_path / "three.nc"
@@ -185,7 +206,9 @@ def test_the_longest_case_is_advised_and_the_others_named(tmp_path: Path) -> Non
     assert (other["line"], other["milling"], other["basis"]) == (14, "down", "lobes")
     assert abs(other["radial_immersion"] - 0.25) < 0.03
     cfg = chatter.LobeConfig.from_machine(Machine.default(), "x").with_cut(
-        radial_immersion=other["radial_immersion"], milling="down")
+        radial_immersion=other["radial_immersion"], milling="down",
+        feed_per_tooth_m=other["feed_per_tooth_mm"] * 1e-3)
+    assert 0.045 < other["feed_per_tooth_mm"] <= 0.0501  # the line's mean: F2260 at S22600, less its ramps
     alone = chatter.critical_depth(cfg.modal, cfg.cut, 22600.0, modal_y=cfg.modal_y,
                                    rel_tol=1e-4) * 1e3
     assert abs(other["critical_depth_mm"] - alone) <= 1e-3 * alone

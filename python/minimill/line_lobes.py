@@ -1,8 +1,10 @@
 """A job line's stability lobes: the cut it is (its lobe case) and the way out of its chatter.
 
 A line that chatters at every feed (``minimill optimize``) chatters because its axial depth
-is beyond the lobe at its spindle speed; the feed does not move the lobe. What a process
-engineer can change is the depth or the speed, so the line's lobe case is read from the
+is beyond the lobe at its spindle speed. The feed moves the lobe only through the edge
+force's end-of-cut pulse (docs/cutting.md, "The edge force in the lobes"), and slowly: as
+``1/f_z`` in a term of the order of the shear's. What a process engineer can change is the
+depth or the speed, so the line's lobe case is read from the
 simulation of the job and the lobes (`minimill.chatter`, the semi-discretization of
 ``minimill lobes``, of the same tool, material and mode: `LobeConfig.from_machine`) give
 the critical depth at the line's speed and the speeds, within the spindle's range, at which
@@ -17,6 +19,9 @@ engagement arc: `cutting::lines::EngagedArc`):
   layer's depth is its own, not the depth below the stock's top);
 - tool: the tool in the spindle on the line (`minimill.cutters.own_entry`: a table tool's
   diameter, teeth, stick-out and its beam-scaled mode, or the machine's tool);
+- feed per tooth: the line's (the table's ``feed_per_tooth_mm``); with the material's edge
+  coefficients it puts the edge force's end-of-cut pulse in the lobes
+  (`minimill.chatter.CutParams.has_edge_force`);
 - radial immersion and milling direction: from the widest arc of immersion angles a tooth
   cut on the line (the table's ``entry_angle_deg``, ``exit_angle_deg``, Altintas' φ in the
   commanded feed's frame), :func:`arc_cut`. The extremes of the arc, not a mean: a
@@ -44,23 +49,14 @@ if TYPE_CHECKING:
 #: desktop VFD spindle's usual lowest, 100 of its 400 Hz (the machine file has no key for it).
 LOWEST_SPEED_FRACTION = 0.25
 #: A speed is advised where its critical depth is at least this much over the line's depth,
-#: and a depth at most the critical one over it: the lobes are linear, the job's cut (edge
-#: force, minimum chip, tool leaving the cut) is not quite. Measured with the default
-#: material's edge force on the default tool (session 33): a slot chatters from 0.855× its
-#: critical depth, not at 0.8× (`chatter.nc` at S22600, 0.31 mm:
-#: tests/test_simulate_chatter_advice.py); down milling is quieter than its lobe (a/D 0.25 at
-#: 1.35× does not chatter). Up milling is not covered: :data:`UP_MILLING_ONSET`. Until
-#: session 33 it was 1.1, whose depth chattered.
+#: and a depth at most the critical one over it: the lobes are linear, the job's cut (minimum
+#: chip, tool leaving the cut, the entry located to a quarter sub-step) is not quite. With the
+#: edge force's end-of-cut pulse in the lobes (session 34) the default tool's job starts to
+#: chatter at 0.89–1.18× their critical depth in a/D 0.25 up milling at S10000–S21200 and at
+#: 0.98–1.11× in a slot at S21200 (the core's
+#: ``job_cutting_chatter_agrees_with_the_lobes_with_the_edge_force``); down milling at a/D
+#: 0.25 is quieter than its lobe (from 1.3–1.9×). Until session 33 it was 1.1.
 MARGIN = 1.25
-#: Where an up-milling pass starts to chatter in the job, as a fraction of its linear critical
-#: depth, roughly: the default tool's a/D 0.25 up-milling pass (0.05 mm a tooth) chatters from
-#: 0.4–0.5× at S10000 (critical 2.26 mm), 0.5–0.6× at S16000 (1.73 mm) and S20000 (1.78 mm),
-#: 0.58–0.62× at S22600 (1.54 mm; session 33, the lead and the review); without the edge force
-#: (K_TE = K_RE = K_AE = 0) it does not chatter at 0.8× at S22600. The tooth's edge force steps
-#: on at its entry at φ = 0, where the vibration moves the entry, so up milling's regeneration
-#: is stronger than the lobes' shear-only model: their speeds and depths are not advised there
-#: (:attr:`WayOut.basis`).
-UP_MILLING_ONSET = 0.5
 #: Speeds of the zero-order diagram the bands are searched on, over the spindle's range.
 ZOA_SPEEDS = 4000
 #: Lobe cases (tool, speed, direction, a quarter of the diameter) of a chattering job that
@@ -72,7 +68,8 @@ ADVICE_CASES = 3
 @dataclass(frozen=True)
 class LineCut:
     """A job line as a lobe case (see the module doc); ``tool`` its table entry (None: the
-    machine's tool)."""
+    machine's tool); ``feed_per_tooth_m`` its feed per tooth (0: the lobes without the edge
+    force's pulse)."""
 
     line: int
     rpm: float
@@ -80,6 +77,7 @@ class LineCut:
     radial_immersion: float
     milling: str
     tool: Tool | None
+    feed_per_tooth_m: float = 0.0
 
 
 def line_depths(result: JobResult, numbers: np.ndarray) -> np.ndarray:
@@ -169,7 +167,7 @@ def line_cuts(result: JobResult, lines: list[int]) -> dict[int, LineCut]:
                                      float(row["feed_per_tooth_mm"]) * 1e-3,
                                      wall_resolution_rad(cell, radius[number]))
         out[line] = LineCut(line, last_rpm[line], float(row["axial_depth_mm"]) * 1e-3,
-                            immersion, milling, entry)
+                            immersion, milling, entry, float(row["feed_per_tooth_mm"]) * 1e-3)
     return out
 
 
@@ -203,21 +201,20 @@ class WayOut:
     @property
     def basis(self) -> str:
         """What the lobes can advise: ``"lobes"`` (the cut is beyond its lobe: their speeds and
-        depth), ``"below_lobe"`` (they put it below: its chatter is one they leave out),
-        ``"up_milling"`` (beyond, in up milling, where the job chatters below them:
-        :data:`UP_MILLING_ONSET`)."""
+        depth), ``"below_lobe"`` (they put it below: its chatter is one they leave out)."""
         return _basis(self.cut, self.critical_depth_m)
 
     def to_dict(self) -> dict[str, Any]:
         """The ``--json`` form (docs/optimize.md, "Chatter at every feed"). Where the lobes
         advise nothing (:attr:`basis` not ``"lobes"``) the speeds and depths they would give are
         null (``max_depth_mm``, ``suggested_rpm``, ``deepest_stable``) or empty
-        (``stable_rpm``): in up milling those chatter too."""
+        (``stable_rpm``)."""
         c = self.cut
         advised = self.basis == "lobes"
         return {
             "rpm": c.rpm, "axial_depth_mm": c.depth_m * 1e3,
             "radial_immersion": c.radial_immersion, "milling": c.milling,
+            "feed_per_tooth_mm": c.feed_per_tooth_m * 1e3,
             "tool": None if c.tool is None else c.tool.number,
             "model": self.model, "material": self.material,
             "critical_depth_mm": self.critical_depth_m * 1e3,
@@ -232,6 +229,7 @@ class WayOut:
             "basis": self.basis,
             "others": [{"line": o.line, "rpm": o.rpm, "axial_depth_mm": o.depth_m * 1e3,
                         "radial_immersion": o.radial_immersion, "milling": o.milling,
+                        "feed_per_tooth_mm": o.feed_per_tooth_m * 1e3,
                         "critical_depth_mm": d * 1e3, "basis": _basis(o, d),
                         "max_depth_mm": d / MARGIN * 1e3 if _basis(o, d) == "lobes" else None}
                        for o, d in self.others],
@@ -249,8 +247,6 @@ class WayOut:
                     "chattering job\"), so no speed is advised")
         head = (f"chatter at every feed: the axial depth {c.depth_m * 1e3:.3g} mm is beyond "
                 f"the stability lobe at {s}, whose critical depth is {crit}")
-        if self.basis == "up_milling":
-            return f"{head}; {_UP_MILLING}"
         where = f"stable {self._speeds()}" if self.stable else self._speeds()
         tail = (f"{'or ' if self.stable else ''}cut at most "
                 f"{self.critical_depth_m / MARGIN * 1e3:.3g} mm deep at {s}")
@@ -291,42 +287,27 @@ class WayOut:
         if self.basis == "below_lobe":
             return (f"{head} {verb} below {lobes}: a chatter the linear lobes leave out (once "
                     "started, a vibration whose teeth leave the cut can go on below the lobe; "
-                    f"the edge force's entry step; docs/cutting.md), so no speed is advised"
+                    "docs/cutting.md), so no speed is advised"
                     f"{others}")
-        if self.basis == "up_milling":
-            return f"{head} {verb} beyond {lobes}; {_UP_MILLING}{others}"
         speeds = (f"stable {self._speeds()}; or cut at most" if self.stable
                   else f"{self._speeds()}; cut at most")
         return (f"{head} {verb} beyond {lobes}; {speeds} "
                 f"{self.critical_depth_m / MARGIN * 1e3:.3g} mm deep at {s} (the diagram: "
-                f"`minimill lobes --immersion {c.radial_immersion:g} --milling {c.milling}` with "
+                f"`minimill lobes --immersion {c.radial_immersion:g} --milling {c.milling}"
+                + (f" --feed-per-tooth {c.feed_per_tooth_m * 1e3:.3g}" if c.feed_per_tooth_m > 0
+                   else "") + "` with "
                 f"this machine's --machine or --preset, and --tool for a table tool){others}")
-
-
-#: What an up-milling cut beyond its lobe is told instead of speeds and a depth.
-_UP_MILLING = (f"in up milling the job chatters below these linear lobes (from ≈ "
-               f"{UP_MILLING_ONSET:g}× the critical depth on the default tool, 0.4–0.62× over "
-               "S10000–S22600: the edge force "
-               "steps on at each tooth's entry, where the vibration moves it), so no speed or "
-               "depth is advised from them: climb (down) milling the pass is the way out, or a "
-               "much shallower cut (docs/cutting.md)")
 
 
 def _basis(c: LineCut, critical_m: float) -> str:
     """:attr:`WayOut.basis` of a cut whose critical depth is ``critical_m``."""
-    if critical_m > c.depth_m:
-        return "below_lobe"
-    if c.milling == "up" and c.radial_immersion < 0.995:
-        return "up_milling"
-    return "lobes"
+    return "below_lobe" if critical_m > c.depth_m else "lobes"
 
 
 def _other_text(o: LineCut, critical_m: float) -> str:
     """Another chattering case beyond its lobe, in the simulate note."""
     head = (f"line {o.line}'s cut, {o.depth_m * 1e3:.3g} mm deep, {_cut_text(o)} at "
             f"S{o.rpm:.0f}, is beyond its lobe too (critical {critical_m * 1e3:.3g} mm")
-    if _basis(o, critical_m) == "up_milling":
-        return f"{head}; in up milling: climb mill it)"
     return f"{head}: at most {critical_m / MARGIN * 1e3:.3g} mm deep there)"
 
 
@@ -342,11 +323,11 @@ def chatter_advice(result: JobResult, diagrams: dict[tuple[Any, ...], Any] | Non
     (:func:`_case_key`: tool, speed, direction, a quarter of the diameter) and the cases
     ranked by the time their lines cut: a pocket's passes outweigh its entries (a ramp, a
     helix's first turn into the floor), which are deep for a moment. A case is advised as its
-    longest line, named, with the case's deepest depth and widest immersion (the least
-    critical depth, and the bands that hold its every line). Of the first
-    :data:`ADVICE_CASES` cases the first the lobes put beyond its lobe and can advise (not
-    up milling) is advised on, else the first beyond, else the first; the others beyond
-    theirs are named with their critical depth (:attr:`WayOut.others`)."""
+    longest line, named, with the case's deepest depth, widest immersion and least feed per
+    tooth (the least critical depth, and the bands that hold its every line). Of the first
+    :data:`ADVICE_CASES` cases the first the lobes put beyond its lobe is advised on, else
+    the first; the others beyond theirs are named with their critical depth
+    (:attr:`WayOut.others`)."""
     from minimill.verdict import helix_depth_lines
 
     rows = result.lines.rows
@@ -366,15 +347,15 @@ def chatter_advice(result: JobResult, diagrams: dict[tuple[Any, ...], Any] | Non
     def case_cut(members: list[LineCut]) -> LineCut:
         longest = max(members, key=lambda x: time_s[x.line])
         return replace(longest, depth_m=max(x.depth_m for x in members),
-                       radial_immersion=max(x.radial_immersion for x in members))
+                       radial_immersion=max(x.radial_immersion for x in members),
+                       feed_per_tooth_m=min(x.feed_per_tooth_m for x in members))
     ranked = sorted(cases.values(), key=lambda m: -sum(time_s[x.line] for x in m))
     ranked = ranked[:ADVICE_CASES]
     stand = [case_cut(m) for m in ranked]
     try:
         crit = [critical_depth_of(result.machine, c) for c in stand]
         bases = [_basis(c, d) for c, d in zip(stand, crit, strict=True)]
-        k = next((i for i, b in enumerate(bases) if b == "lobes"),
-                 next((i for i, b in enumerate(bases) if b != "below_lobe"), 0))
+        k = next((i for i, b in enumerate(bases) if b == "lobes"), 0)
         found = way_out(result.machine, stand[k], diagrams, critical_m=crit[k])
     except ValueError:  # no tool mode the lobes can be drawn of
         return None
@@ -425,7 +406,8 @@ def critical_depth_of(machine: Machine, cut: LineCut) -> float:
     from minimill import chatter
 
     cfg = chatter.LobeConfig.from_machine(machine, "x", tool=cut.tool).with_cut(
-        radial_immersion=cut.radial_immersion, milling=cut.milling)
+        radial_immersion=cut.radial_immersion, milling=cut.milling,
+        feed_per_tooth_m=cut.feed_per_tooth_m)
     return chatter.critical_depth(cfg.modal, cfg.cut, cut.rpm, modal_y=cfg.modal_y,
                                   rel_tol=1e-4)
 
@@ -442,7 +424,8 @@ def way_out(machine: Machine, cut: LineCut,
     from minimill import chatter
 
     cfg = chatter.LobeConfig.from_machine(machine, "x", tool=cut.tool).with_cut(
-        radial_immersion=cut.radial_immersion, milling=cut.milling)
+        radial_immersion=cut.radial_immersion, milling=cut.milling,
+        feed_per_tooth_m=cut.feed_per_tooth_m)
     model = {"x": "1-DOF X mode", "y": "2-DOF, Y mode", "xy": "2-DOF, X and Y modes"}[cfg.axes]
     top = float(machine.section("spindle")["rated_speed_rpm"])
     f_n = max(m.natural_freq_hz for m in cfg.modes)
@@ -458,7 +441,7 @@ def way_out(machine: Machine, cut: LineCut,
     # speeds of the default tool's 2-DOF cut took a minute. Every number given is then the
     # semi-discretization's (the line's speed, each advised speed), and a band whose middle
     # it does not confirm is dropped (the zero order misses a small immersion's flip lobes).
-    key = (cut.tool, cut.radial_immersion, cut.milling)
+    key = (cut.tool, cut.radial_immersion, cut.milling, cut.feed_per_tooth_m)
     diagram = None if diagrams is None else diagrams.get(key)
     if diagram is None:
         from minimill.frf import zoa_lobes

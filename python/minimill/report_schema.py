@@ -90,15 +90,15 @@ _TOOL["source"] = OneOf("table", "declared", "machine")
 _CHATTER["advice"] = Optional_({
     "line": "int", "chattering_lines": "int", "text": STR,
     "rpm": NUM, "axial_depth_mm": NUM, "radial_immersion": NUM, "milling": OneOf("up", "down"),
-    "tool": INT_OR_NULL, "model": STR, "material": STR, "critical_depth_mm": NUM,
+    "feed_per_tooth_mm": NUM, "tool": INT_OR_NULL, "model": STR, "material": STR, "critical_depth_mm": NUM,
     "max_depth_mm": NUM_OR_NULL, "suggested_rpm": NUM_OR_NULL,
-    "basis": OneOf("lobes", "below_lobe", "up_milling"),
+    "basis": OneOf("lobes", "below_lobe"),
     "stable_rpm": ListOf({"from": NUM, "to": NUM, "best": NUM, "critical_depth_mm": NUM}),
     "spindle_rpm": ListOf(NUM), "deepest_stable": Optional_({"rpm": NUM, "depth_mm": NUM}),
     "others": ListOf({"line": "int", "rpm": NUM, "axial_depth_mm": NUM,
                       "radial_immersion": NUM, "milling": OneOf("up", "down"),
-                      "critical_depth_mm": NUM, "max_depth_mm": NUM_OR_NULL,
-                      "basis": OneOf("lobes", "up_milling")}),
+                      "feed_per_tooth_mm": NUM, "critical_depth_mm": NUM, "max_depth_mm": NUM_OR_NULL,
+                      "basis": OneOf("lobes")}),
 })
 
 # The ten worst rows of the per-line table (minimill.cutting_table).

@@ -532,7 +532,7 @@ fn job_cutting_chatter_agrees_with_the_lobes_with_process_damping() {
 /// hold that as the end-of-cut pulse of [`crate::chatter::engagement::arc_end_jumps`]
 /// (up milling's critical depth 0.58–0.61× the shear-only one at these speeds, the
 /// slot's 0.81×). The job below 0.8× and above 1.25× of those lobes, up milling at
-/// three speeds and a slot. Measured and not asserted (session 34, depths 0.3–2×):
+/// three speeds and a slot, and two of them at 0.02 mm a tooth. Measured and not asserted (session 34, depths 0.3–2×):
 /// the job's onset is 0.89–1.0×, 1.05–1.16×, 1.06–1.18× and 0.98–1.11× of these
 /// lobes (of the shear-only ones 0.51–0.58×, 0.64–0.71×, 0.64–0.72×, 0.80–0.91×);
 /// down milling at a/D 0.25 is quieter than either (1.3–1.9× of these); and the
@@ -554,6 +554,13 @@ fn job_cutting_chatter_agrees_with_the_lobes_with_the_edge_force() {
         (1.0, Milling::Down, 21_200.0, "hopf"),
     ];
     lobes_agreement_of(&tool, [true, true], material, &cases, Some(5e-5));
+    // A finishing feed, 0.02 mm a tooth: the pulse 2.5× stronger (as 1/f_z), the lobes
+    // 0.974 mm (0.43× the shear-only 2.264 mm) and 0.219 mm (0.69× of 0.316 mm).
+    let thin = [
+        (0.25, Milling::Up, 10_000.0, "hopf"),
+        (1.0, Milling::Down, 21_200.0, "hopf"),
+    ];
+    lobes_agreement_of(&tool, [true, true], material, &thin, Some(2e-5));
 }
 
 /// Straight cuts along +X at 0.8× and 1.25× the semi-discretization's

@@ -108,19 +108,27 @@ def test_the_zero_order_minimum_is_tlustys_closed_form() -> None:
                                   rel=1e-3)
 
 
-def test_the_zero_order_lobes_agree_with_the_semi_discretization() -> None:
-    """The benchmark mode in X and Y, slotting: within 4 % of the semi-discretization of
-    the same modes at speeds across three lobes, the chatter frequency within 1 %."""
-    cut = chatter.CutParams.benchmark()
+def zero_order_against_the_semi_discretization(cut: chatter.CutParams,
+                                                speeds: np.ndarray) -> chatter.LobeDiagram:
+    """The benchmark mode in X and Y under ``cut``: the zero-order lobes of its receptance
+    within 4 % of the semi-discretization at ``speeds``, the chatter frequency within 1 %;
+    returns the semi-discretization's."""
     mode = chatter.ModalParams.benchmark()
     f = np.linspace(500.0, 1500.0, 40001)
     m = frf.MeasuredFrf(f, receptance(f, [(mode.natural_freq_hz, mode.damping_ratio,
                                           mode.stiffness_n_per_m)]))
-    speeds = np.array([5000.0, 8000.0, 12000.0])
     z = frf.zoa_lobes(cut, speeds, frf_x=m, frf_y=m)
     sd = chatter.lobes(mode, cut, speeds, modal_y=mode)
     np.testing.assert_allclose(z.depth_m, sd.depth_m, rtol=0.04)
     np.testing.assert_allclose(z.chatter_freq_hz, sd.chatter_freq_hz, rtol=0.01)
+    return sd
+
+
+def test_the_zero_order_lobes_agree_with_the_semi_discretization() -> None:
+    """The benchmark mode in X and Y, slotting: within 4 % of the semi-discretization of
+    the same modes at speeds across three lobes, the chatter frequency within 1 %."""
+    zero_order_against_the_semi_discretization(chatter.CutParams.benchmark(),
+                                               np.array([5000.0, 8000.0, 12000.0]))
 
 
 def test_the_tap_test_becomes_the_machines_tool(tmp_path: Path) -> None:

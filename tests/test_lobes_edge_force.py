@@ -19,7 +19,7 @@ import sys
 import numpy as np
 import pytest
 from minimill import Machine, chatter, frf
-from test_frf import receptance
+from test_frf import receptance, zero_order_against_the_semi_discretization
 
 KTE, KRE, FZ = 27.7e3, 26.6e3, 5e-5  # the default aluminium's edge terms (config.py), 0.05 mm
 
@@ -58,14 +58,8 @@ def test_the_zero_order_mean_and_the_semi_discretizations_pulse_agree() -> None:
     (test_frf), and both below the shear-only lobes."""
     cut = _slot(edge_kte_n_per_m=KTE, edge_kre_n_per_m=KRE, feed_per_tooth_m=FZ)
     mode = chatter.ModalParams.benchmark()
-    f = np.linspace(500.0, 1500.0, 40001)
-    m = frf.MeasuredFrf(f, receptance(f, [(mode.natural_freq_hz, mode.damping_ratio,
-                                          mode.stiffness_n_per_m)]))
     speeds = np.array([5000.0, 8000.0, 12000.0])
-    z = frf.zoa_lobes(cut, speeds, frf_x=m, frf_y=m)
-    sd = chatter.lobes(mode, cut, speeds, modal_y=mode)
-    np.testing.assert_allclose(z.depth_m, sd.depth_m, rtol=0.04)
-    np.testing.assert_allclose(z.chatter_freq_hz, sd.chatter_freq_hz, rtol=0.01)
+    sd = zero_order_against_the_semi_discretization(cut, speeds)
     shear = chatter.lobes(mode, _slot(), speeds, modal_y=mode)
     assert np.all(sd.depth_m < 0.95 * shear.depth_m)
 

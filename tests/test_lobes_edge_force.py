@@ -15,6 +15,7 @@ import json
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -65,16 +66,25 @@ def test_the_zero_order_mean_and_the_semi_discretizations_pulse_agree() -> None:
 
 
 def test_one_mode_in_x_feels_no_pulse() -> None:
-    """The 1-DOF X model: at φ = 0 and π the chip normal is along Y, so an advance in X moves
-    no end of the cut and the lobes are the shear-only ones exactly."""
+    """A mode in X alone: at φ = 0 and π the chip normal is along Y, so an advance in X moves
+    no end of the cut. The zero order on the X receptance alone (which adds the pulse's mean
+    to A₀, whose xx entry must then be 0) gives the shear-only lobes exactly, up and down
+    milling and a slot."""
     mode = chatter.ModalParams.benchmark()
+    f = np.linspace(500.0, 1500.0, 20001)
+    m = frf.MeasuredFrf(f, receptance(f, [(mode.natural_freq_hz, mode.damping_ratio,
+                                          mode.stiffness_n_per_m)]))
+    speeds = np.array([9000.0, 16000.0])
     for a, milling in ((0.25, "up"), (1.0, "down"), (0.25, "down")):
         plain = chatter.CutParams(2, 6e8, 2e8, a, milling)
         edged = chatter.CutParams(2, 6e8, 2e8, a, milling, edge_kte_n_per_m=KTE,
                                   edge_kre_n_per_m=KRE, feed_per_tooth_m=FZ)
-        for rpm in (9000.0, 16000.0):
-            assert chatter.critical_depth(mode, edged, rpm) == pytest.approx(
-                chatter.critical_depth(mode, plain, rpm), rel=1e-9)
+        np.testing.assert_allclose(frf.zoa_lobes(edged, speeds, frf_x=m).depth_m,
+                                   frf.zoa_lobes(plain, speeds, frf_x=m).depth_m, rtol=1e-12)
+        # and with a Y mode the pulse is there (lowering or, in down milling, raising a lobe)
+        with_y = frf.zoa_lobes(edged, speeds, frf_x=m, frf_y=m).depth_m
+        assert np.all(np.abs(with_y / frf.zoa_lobes(plain, speeds, frf_x=m, frf_y=m).depth_m
+                             - 1) > 0.02)
 
 
 def test_the_machines_lobes_take_its_edge_terms_and_a_feed() -> None:
@@ -121,4 +131,33 @@ def test_the_lobes_command_takes_a_feed_per_tooth() -> None:
     assert off.returncode == 0 and "edge force left out" in off.stdout
     bad = subprocess.run([*base, "--feed-per-tooth", "-0.05"], capture_output=True, text=True)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
-    assert "--feed-per-tooth: must be >= 0" in bad.stderr
+    assert "--feed-per-tooth: must be finite and >= 0, got -0.05" in bad.stderr
+
+
+def test_a_lobe_study_file_and_a_material_preset_carry_the_edge_terms(tmp_path: Path) -> None:
+    """A lobe-study file gives the edge terms and the feed by key; `--material NAME` takes the
+    preset's edge coefficients with its K_T and K_R; an unknown or bad key is an error naming
+    its path."""
+    study = tmp_path / "edge.yaml"
+    study.write_text("material: {edge_kte_n_per_m: 27700, edge_kre_n_per_m: 26600}\n"
+                     "cut: {feed_per_tooth_m: 5.0e-5}\n")
+    cfg = chatter.LobeConfig.from_yaml(study)
+    assert (cfg.cut.edge_kte_n_per_m, cfg.cut.edge_kre_n_per_m, cfg.cut.feed_per_tooth_m) == (
+        KTE, KRE, FZ)
+    assert cfg.cut.has_edge_force
+    preset = chatter.LobeConfig.default().with_material("al7075-t6")
+    assert (preset.cut.edge_kte_n_per_m, preset.cut.edge_kre_n_per_m) == (KTE, KRE)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("cut: {feed_per_tooth: 5.0e-5}\n")
+    with pytest.raises(chatter.LobeConfigError, match=r"cut\.feed_per_tooth: unknown key"):
+        chatter.LobeConfig.from_yaml(bad)
+    neg = tmp_path / "neg.yaml"
+    neg.write_text("cut: {feed_per_tooth_m: -1}\n")
+    with pytest.raises(chatter.LobeConfigError, match=r"cut\.feed_per_tooth_m: must be >= 0"):
+        chatter.LobeConfig.from_yaml(neg)
+    out = subprocess.run([sys.executable, "-m", "minimill.cli", "lobes", "--config", str(study),
+                          "--rpm", "10000:10000:1", "--verify", "0"], capture_output=True,
+                         text=True)
+    assert out.returncode == 0 and "edge force at 0.05 mm a tooth" in out.stdout
+    # the 1-DOF X model of the file: the pulse does nothing there, and the line says so
+    assert "none on a mode in X alone" in out.stdout

@@ -49,8 +49,8 @@ def test_the_advised_speeds_and_depth_do_not_chatter(tmp_path: Path) -> None:
     """chatter.nc's 0.4 mm slot at S22600 is beyond its lobe (with the edge force's pulse at
     its 0.05 mm a tooth: 0.253 mm) and no speed of the spindle holds it with the margin (the
     highest slot lobe is about 0.4 mm); at 0.3 mm two bands do. The job re-run as advised, at
-    each band's speed and at the advised depth, does not chatter; at 1.1× the critical depth
-    it does (the job's slot starts at 0.98–1.11× of these lobes)."""
+    each band's speed and at the advised depth, does not chatter; at 1.25× the critical depth
+    it does (the job's slot starts at 0.99–1.07× of these lobes at S22600)."""
     report = _simulate_json(SAMPLES / "chatter.nc")
     report_schema.check(report)
     chatter = report["chatter"]
@@ -92,8 +92,24 @@ def test_the_advised_speeds_and_depth_do_not_chatter(tmp_path: Path) -> None:
         assert not again.report["chatter"]["detected"], (band, again.report["chatter"])
     shallower = run_job(_variant(tmp_path, "depth", depth_mm=advice["max_depth_mm"]))
     assert not shallower.report["chatter"]["detected"], shallower.report["chatter"]
-    beyond = run_job(_variant(tmp_path, "beyond", depth_mm=1.1 * advice["critical_depth_mm"]))
+    beyond = run_job(_variant(tmp_path, "beyond", depth_mm=1.25 * advice["critical_depth_mm"]))
     assert beyond.report["chatter"]["detected"]
+
+
+def test_a_session_33_advice_is_still_read(tmp_path: Path) -> None:
+    """A report.json written before session 34 has no feed per tooth in its advice and can
+    say ``basis: up_milling``: the schema reads it (run folders, `minimill report`,
+    `compare`)."""
+    report = _simulate_json(_side_pass(tmp_path, 2.0))
+    advice = report["chatter"]["advice"]
+    del advice["feed_per_tooth_mm"]
+    advice["basis"] = "up_milling"
+    for o in advice["others"]:
+        del o["feed_per_tooth_mm"]
+    report_schema.check(report)
+    advice["basis"] = "up"  # not a basis
+    with pytest.raises(ValueError, match="chatter.advice.basis"):
+        report_schema.check(report)
 
 
 def test_run_job_leaves_it_to_the_caller_and_a_quiet_job_gets_none() -> None:

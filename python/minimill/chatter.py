@@ -590,8 +590,9 @@ def parse_rpm_range(text: str) -> NDArray[np.float64]:
 #: machine file may carry the same four sections; other top-level keys are ignored.
 DEFAULT_CONFIG: dict[str, dict[str, Any]] = {
     "tool": {"teeth": 2, "diameter_m": 0.01905},
-    "material": {"kt_n_per_m2": 6e8, "kr_n_per_m2": 2e8, "process_damping_n_per_m": 0.0},
-    "cut": {"radial_immersion": 1.0, "milling": "down"},
+    "material": {"kt_n_per_m2": 6e8, "kr_n_per_m2": 2e8, "process_damping_n_per_m": 0.0,
+                 "edge_kte_n_per_m": 0.0, "edge_kre_n_per_m": 0.0},
+    "cut": {"radial_immersion": 1.0, "milling": "down", "feed_per_tooth_m": 0.0},
     "mode": {"mass_kg": 0.03993, "natural_freq_hz": 922.0, "damping_ratio": 0.011},
 }
 
@@ -605,9 +606,13 @@ material:
   kt_n_per_m2: 6.0e+8       # tangential cutting coefficient K_t, N/m^2 (eq. 12)
   kr_n_per_m2: 2.0e+8       # radial cutting coefficient K_r, N/m^2 (eq. 12)
   process_damping_n_per_m: 0.0  # flank process damping C, N/m (0: none; docs/cutting.md)
+  edge_kte_n_per_m: 0.0     # tangential edge coefficient K_te, N/m (eq. 12's edge terms)
+  edge_kre_n_per_m: 0.0     # radial edge coefficient K_re, N/m
 cut:
   radial_immersion: 1.0     # a/D in (0, 1]
   milling: down             # down (climb) or up (conventional)
+  feed_per_tooth_m: 0.0     # f_z, m: with an edge coefficient, the edge force's end-of-cut
+                            # pulse in the lobes (0: left out; docs/cutting.md)
 mode:
   mass_kg: 0.03993          # modal mass, kg
   natural_freq_hz: 922.0    # natural frequency, Hz
@@ -638,7 +643,7 @@ class LobeConfigError(ValueError):
 
 
 def _preset_coefficients(name: Any) -> dict[str, float]:
-    """K_T and K_R of work-material preset ``name`` (:data:`minimill.config.MATERIAL_PRESETS`);
+    """K_T, K_R, K_TE and K_RE of work-material preset ``name`` (:data:`minimill.config.MATERIAL_PRESETS`);
     an unknown name is a :class:`LobeConfigError` on ``material`` that lists the names."""
     from minimill.config import ConfigError, material_preset
 
@@ -646,8 +651,8 @@ def _preset_coefficients(name: Any) -> dict[str, float]:
         preset = material_preset(name)
     except ConfigError as e:
         raise LobeConfigError(f"material: {e.message}") from None
-    return {"kt_n_per_m2": preset.values["material.kt_n_per_m2"],
-            "kr_n_per_m2": preset.values["material.kr_n_per_m2"]}
+    return {k: preset.values[f"material.{k}"]
+            for k in ("kt_n_per_m2", "kr_n_per_m2", "edge_kte_n_per_m", "edge_kre_n_per_m")}
 
 
 def _material_of(given: Any) -> tuple[Any, str]:
@@ -707,10 +712,10 @@ class LobeConfig:
         return replace(self, cut=replace(self.cut, **changes)) if changes else self
 
     def with_material(self, name: str) -> LobeConfig:
-        """A copy cutting work-material preset ``name`` (``--material``): its K_T and K_R,
-        the rest (process damping included) this study's."""
+        """A copy cutting work-material preset ``name`` (``--material``): its K_T, K_R and
+        edge coefficients, the rest (process damping, the feed) this study's."""
         k = _preset_coefficients(name)
-        cut = replace(self.cut, kt_n_per_m2=k["kt_n_per_m2"], kr_n_per_m2=k["kr_n_per_m2"])
+        cut = replace(self.cut, **k)
         return replace(self, cut=cut, material=name)
 
     def mode_text(self) -> str:
@@ -772,6 +777,9 @@ class LobeConfig:
             "kt_n_per_m2": "material.kt_n_per_m2",
             "kr_n_per_m2": "material.kr_n_per_m2",
             "process_damping_n_per_m": "material.process_damping_n_per_m",
+            "edge_kte_n_per_m": "material.edge_kte_n_per_m",
+            "edge_kre_n_per_m": "material.edge_kre_n_per_m",
+            "feed_per_tooth_m": "cut.feed_per_tooth_m",
             "radial_immersion": "cut.radial_immersion",
             "milling": "cut.milling",
             "mass_kg": "mode.mass_kg",
@@ -787,6 +795,7 @@ class LobeConfig:
                 teeth=merged["tool"]["teeth"],
                 milling=merged["cut"]["milling"],
                 radial_immersion=merged["cut"]["radial_immersion"],
+                feed_per_tooth_m=merged["cut"]["feed_per_tooth_m"],
                 diameter_m=diameter,
                 **merged["material"],
             )

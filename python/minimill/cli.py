@@ -1096,8 +1096,9 @@ def lobes_cmd(
         cfg = cfg.with_cut(radial_immersion=immersion, milling=milling, feed_per_tooth_m=fz)
     except ValueError as e:
         key, _, rest = str(e).partition(": ")
-        option = {"radial_immersion": "immersion", "feed_per_tooth_m": "feed-per-tooth"}
-        _fail(f"error: --{option.get(key, key)}: {rest}")
+        if key == "feed_per_tooth_m":  # the option is in mm
+            _fail(f"error: --feed-per-tooth: must be finite and >= 0, got {feed_per_tooth:g}")
+        _fail(f"error: --{'immersion' if key == 'radial_immersion' else key}: {rest}")
     try:
         grid = chatter.parse_rpm_range(rpm or "5000:25000:200")
     except ValueError as e:
@@ -1139,10 +1140,16 @@ def lobes_cmd(
     if c.has_edge_force:
         typer.echo(f"edge force at {c.feed_per_tooth_m * 1e3:g} mm a tooth: K_TE "
                    f"{c.edge_kte_n_per_m * 1e-3:g}, K_RE {c.edge_kre_n_per_m * 1e-3:g} N/mm, its "
-                   "pulse where the chip is zero in the lobes")
+                   "pulse where the chip is zero in the lobes"
+                   + (" (none on a mode in X alone: the chip's normal there is along Y)"
+                      if cfg.axes == "x" else ""))
     elif c.edge_kte_n_per_m > 0 or c.edge_kre_n_per_m > 0:
         typer.echo("edge force left out: give --feed-per-tooth for its end-of-cut pulse "
                    "(docs/cutting.md, \"The edge force in the lobes\")")
+    elif c.feed_per_tooth_m > 0:
+        typer.echo("--feed-per-tooth changes nothing here: the material has no edge "
+                   "coefficients (a machine's or --material's have; in a lobe-study file: "
+                   "material.edge_kte_n_per_m, edge_kre_n_per_m)")
     typer.echo(f"lowest critical depth {lo_depth * 1e3:.3f} mm at {lo_rpm:.0f} rpm; "
                f"{data['crossing'].count('flip')} of {len(grid)} speeds lose stability by a flip")
     typer.echo("     rpm   depth mm  crossing  chatter Hz")

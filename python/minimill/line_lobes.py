@@ -59,6 +59,11 @@ LOWEST_SPEED_FRACTION = 0.25
 MARGIN = 1.25
 #: Speeds of the zero-order diagram the bands are searched on, over the spindle's range.
 ZOA_SPEEDS = 4000
+#: Half-width (rpm) and speeds of the semi-discretization's search about the zero-order
+#: diagram's highest (`way_out`): the zero order places a crest up to ≈ 130 rpm off with the
+#: edge force's pulse; 11 speeds 50 rpm apart, ≈ 0.9 s on the default tool's 2-DOF cut.
+CREST_SEARCH_RPM = 250.0
+CREST_STEPS = 11
 #: Lobe cases (tool, speed, direction, a quarter of the diameter) of a chattering job that
 #: `chatter_advice` weighs, those that chattered longest first: a critical depth each,
 #: 0.07–0.3 s of the default tool's 2-DOF semi-discretization.
@@ -323,8 +328,9 @@ def chatter_advice(result: JobResult, diagrams: dict[tuple[Any, ...], Any] | Non
     (:func:`_case_key`: tool, speed, direction, a quarter of the diameter) and the cases
     ranked by the time their lines cut: a pocket's passes outweigh its entries (a ramp, a
     helix's first turn into the floor), which are deep for a moment. A case is advised as its
-    longest line, named, with the case's deepest depth, widest immersion and least feed per
-    tooth (the least critical depth, and the bands that hold its every line). Of the first
+    longest line, named, with the case's deepest depth and widest immersion (the least
+    critical depth, and the bands that hold its every line) and its feed per tooth weighted
+    by cutting time. Of the first
     :data:`ADVICE_CASES` cases the first the lobes put beyond its lobe is advised on, else
     the first; the others beyond theirs are named with their critical depth
     (:attr:`WayOut.others`)."""
@@ -346,9 +352,14 @@ def chatter_advice(result: JobResult, diagrams: dict[tuple[Any, ...], Any] | Non
 
     def case_cut(members: list[LineCut]) -> LineCut:
         longest = max(members, key=lambda x: time_s[x.line])
+        # the feed: the members' mean weighted by their cutting time (a short ramp's slow
+        # feed would otherwise set the whole case's 1/f_z pulse)
+        time = sum(time_s[x.line] for x in members)
+        feed = (sum(x.feed_per_tooth_m * time_s[x.line] for x in members) / time if time > 0
+                else longest.feed_per_tooth_m)
         return replace(longest, depth_m=max(x.depth_m for x in members),
                        radial_immersion=max(x.radial_immersion for x in members),
-                       feed_per_tooth_m=min(x.feed_per_tooth_m for x in members))
+                       feed_per_tooth_m=feed)
     ranked = sorted(cases.values(), key=lambda m: -sum(time_s[x.line] for x in m))
     ranked = ranked[:ADVICE_CASES]
     stand = [case_cut(m) for m in ranked]
@@ -482,10 +493,58 @@ def way_out(machine: Machine, cut: LineCut,
             depths.append(d)
         if len(kept) == 2:
             break
-    k = int(np.argmax(depth))
-    # the zero-order diagram's highest, checked; the line's own speed and the bands' best are
-    # semi-discretizations already (the zero order can miss a higher lobe elsewhere)
-    deepest = max([(chatter.critical_depth(cfg.modal, cfg.cut, float(rpm[k]),
-                                           modal_y=cfg.modal_y, rel_tol=1e-4), float(rpm[k])),
-                   (here, cut.rpm)] + [(d, r[2]) for r, d in zip(kept, depths, strict=True)])
+    # The zero-order diagram's highest, searched again by the semi-discretization within
+    # CREST_SEARCH_RPM of it: the zero order keeps only the pulse's mean, whose harmonics are
+    # as large (the default tool's slot at 0.05 mm a tooth: its crest at S23532, 0.397 mm,
+    # where the semi-discretization's is at S23407, 0.496 mm). A band there that the zero
+    # order missed is taken from that search. The line's own speed and the bands' best are
+    # semi-discretizations already.
+    near, sd = _crest_search(cfg, rpm, depth, lo, hi, diagrams, key)
+    if not kept:
+        band = _band_around_best(near, sd, level)
+        if band is not None:
+            kept.append(band[0])
+            depths.append(band[1])
+    deepest = max([(float(d), float(r)) for r, d in zip(near, sd, strict=True)]
+                  + [(here, cut.rpm)] + [(d, r[2]) for r, d in zip(kept, depths, strict=True)])
     return WayOut(cut, model, cfg.material, here, kept, depths, (lo, hi), deepest)
+
+
+def _crest_search(cfg: Any, rpm: np.ndarray, depth: np.ndarray, lo: float, hi: float,
+                  diagrams: dict[tuple[Any, ...], Any] | None, key: tuple[Any, ...]
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """The semi-discretization's critical depths (m) at :data:`CREST_STEPS` speeds within
+    :data:`CREST_SEARCH_RPM` of the zero-order diagram's highest (clipped to ``lo..hi``), kept
+    in ``diagrams`` beside the diagram."""
+    from minimill import chatter
+
+    crest_key = (*key, "crest")
+    cached = None if diagrams is None else diagrams.get(crest_key)
+    if cached is not None:
+        return cached
+    top = float(rpm[int(np.argmax(depth))])
+    near = np.unique(np.clip(np.linspace(top - CREST_SEARCH_RPM, top + CREST_SEARCH_RPM,
+                                         CREST_STEPS), lo, hi))
+    scan = chatter.lobes(cfg.modal, cfg.cut, near, modal_y=cfg.modal_y, rel_tol=1e-4)
+    found = (near, np.where(np.isfinite(scan.depth_m), scan.depth_m, 0.0))
+    if diagrams is not None:
+        diagrams[crest_key] = found
+    return found
+
+
+def _band_around_best(near: np.ndarray, sd: np.ndarray, level: float
+                      ) -> tuple[tuple[float, float, float], float] | None:
+    """The speed band of the crest search where the critical depth passes ``level``, around
+    its highest point: ``((from, to, best), critical depth at best)``; None if none does."""
+    j = int(np.argmax(sd))
+    if sd[j] <= level:
+        return None
+    i0, i1 = j, j
+    while i0 > 0 and sd[i0 - 1] > level:
+        i0 -= 1
+    while i1 + 1 < len(near) and sd[i1 + 1] > level:
+        i1 += 1
+    mid = 0.5 * (near[i0] + near[i1])
+    best = i0 + int(np.argmin(np.abs(near[i0:i1 + 1] - mid)))
+    return ((_edge(near, sd, i0 - 1, i0, level), _edge(near, sd, i1 + 1, i1, level),
+             float(near[best])), float(sd[best]))

@@ -92,13 +92,14 @@ _CHATTER["advice"] = Optional_({
     "rpm": NUM, "axial_depth_mm": NUM, "radial_immersion": NUM, "milling": OneOf("up", "down"),
     "feed_per_tooth_mm": NUM, "tool": INT_OR_NULL, "model": STR, "material": STR, "critical_depth_mm": NUM,
     "max_depth_mm": NUM_OR_NULL, "suggested_rpm": NUM_OR_NULL,
-    "basis": OneOf("lobes", "below_lobe"),
+    # ("up_milling": session 33's, where the shear-only lobes advised nothing; still read)
+    "basis": OneOf("lobes", "below_lobe", "up_milling"),
     "stable_rpm": ListOf({"from": NUM, "to": NUM, "best": NUM, "critical_depth_mm": NUM}),
     "spindle_rpm": ListOf(NUM), "deepest_stable": Optional_({"rpm": NUM, "depth_mm": NUM}),
     "others": ListOf({"line": "int", "rpm": NUM, "axial_depth_mm": NUM,
                       "radial_immersion": NUM, "milling": OneOf("up", "down"),
                       "feed_per_tooth_mm": NUM, "critical_depth_mm": NUM, "max_depth_mm": NUM_OR_NULL,
-                      "basis": OneOf("lobes")}),
+                      "basis": OneOf("lobes", "up_milling")}),
 })
 
 # The ten worst rows of the per-line table (minimill.cutting_table).
@@ -181,7 +182,8 @@ ADDED_LATER = frozenset({"drives_contour_error_um", "drives_worst_line",
                          "rapid_contour_error_um", "rapid_worst_line",
                          "rapid_worst_line_source", "notes", "tools.stick_out_mm",
                          "tools.stick_out_from", "tools.stick_out_own", "material",
-                         "tools.source", "chatter.advice"})
+                         "tools.source", "chatter.advice", "chatter.advice.feed_per_tooth_mm",
+                         "chatter.advice.others.feed_per_tooth_mm"})
 
 
 def check(obj: Any, schema: Any = SCHEMA, path: str = "") -> None:

@@ -213,7 +213,8 @@ pub const ARC_END_GAIN: f64 = 0.5;
 /// tool advanced by `Δ_k = u(t) − u(t − kτ)` since the tooth `k` periods
 /// earlier, that tooth left the surface `h_k(φ) = k f_z sin φ + n(φ)·Δ_k`
 /// away (eq. 13, `n = (sin φ, cos φ)`), and the chip is the least of them
-/// (the job's height map holds every earlier tooth's surface). At an end `φ₀`
+/// (the model's, with all of them; the job keeps four tooth periods, `REGEN_PERIODS`,
+/// and its height map). At an end `φ₀`
 /// of the cut where `sin φ₀ = 0` — up milling's entry at 0, down milling's
 /// exit at π, both in a slot — `h_k ≈ k f_z |cos φ₀| s + n·Δ_k` for the angle
 /// `s` into the cut, so the cut starts at `s = max_k(−n·Δ_k / (k f_z |cos φ₀|))`,
@@ -222,8 +223,8 @@ pub const ARC_END_GAIN: f64 = 0.5;
 /// everything outside the cut, so the vibration can delay the end but never
 /// advance it. To first order the last tooth's surface decides
 /// (`−n·Δ₁/f_z` is the largest of the terms for a vibration near a tooth
-/// period's half wave, the chatter lobes' phase), and the force of the pass
-/// changes by the impulse
+/// period's half wave, the chatter lobes' phase: there `Δ₂ ≈ 0`, exactly so
+/// for a flip), and the force of the pass changes by the impulse
 ///
 /// ```text
 /// ΔI = (b / Ω) · e(φ₀) · min(0, n(φ₀)·Δ₁) / (f_z |cos φ₀|),
@@ -240,9 +241,11 @@ pub const ARC_END_GAIN: f64 = 0.5;
 ///
 /// The other end of a partial cut lies on the stock's wall, not on an earlier
 /// tooth's surface: it moves with the tool's deflection, not with `Δ`, by
-/// `u/(R sin φ)`, and carries `b (K h + K_e)`: against the pulse above a factor
-/// `≈ f_z/R` smaller (0.01 for 0.03 mm on a Ø6 mm tool), left out, as the
-/// classical lobes leave out the shear's jump there. Empty without an edge
+/// `u/(R sin φ)`, and carries `b (K h + K_e)`. Against the pulse above that is
+/// `≈ (f_z/R)(K f_z/K_E + 1/sin φ_wall)` (about 0.04 at a/D 0.25 and 0.05 mm a
+/// tooth on a Ø6 mm tool, unbounded as a/D → 1, where the lobes therefore jump
+/// from one zero-chip end to a slot's two), left out, as the classical lobes
+/// leave out the shear's jump there. Empty without an edge
 /// force ([`CutParams::has_edge_force`]).
 pub fn arc_end_jumps(cut: &CutParams) -> Vec<ArcEndJump> {
     if !cut.has_edge_force() {
@@ -271,8 +274,9 @@ pub fn arc_end_jumps(cut: &CutParams) -> Vec<ArcEndJump> {
             e[1] * n[0] * k,
             e[1] * n[1] * k,
         ];
+        // (as `segments` rounds its breakpoints: within 1e-12 Δ of either end is ψ = 0)
         let mut psi = phi0.rem_euclid(delta);
-        if psi > delta * (1.0 - 1e-12) {
+        if psi <= 1e-12 * delta || psi >= delta * (1.0 - 1e-12) {
             psi = 0.0;
         }
         match out
@@ -433,7 +437,11 @@ mod tests {
     /// surfaces hold it), one out of it delays the end by `n·Δ/f_z`; the central
     /// difference `∂I/∂Δ` is the mean of the two sides, the jump's `J / Ω` per
     /// unit depth with its gain ½, at the zero-chip ends of up milling, down
-    /// milling and a slot.
+    /// milling and a slot. This checks the jump's arithmetic (the `1/(f_z |cos φ₀|)`,
+    /// the sign, which ends count, a slot's two ends adding at ψ = 0) on the
+    /// rectifier's model: infinite memory and a static advance. The gain itself
+    /// rests on the job (`cutting::tests`, the edge-force agreement), whose chip
+    /// keeps four periods.
     #[test]
     fn arc_end_jump_is_the_edge_force_impulse_of_the_moved_end() {
         let (kte, kre, fz, omega) = (27.7e3, 26.6e3, 4e-5, 2000.0);
@@ -495,6 +503,17 @@ mod tests {
                     );
                 }
             }
+        }
+        // Six or twelve teeth in down milling: π mod 2π/N rounds to either side of 0,
+        // and either is the period's start.
+        for teeth in [3, 6, 12] {
+            let cut = CutParams::new(teeth, 767e6, 168.8e6, 0.25, Milling::Down)
+                .and_then(|c| c.with_edge_force(kte, kre, fz))
+                .unwrap();
+            let j = arc_end_jumps(&cut);
+            let want = if teeth == 3 { PI / 3.0 } else { 0.0 };
+            assert_eq!(j.len(), 1);
+            assert!((j[0].psi - want).abs() < 1e-12, "{teeth}: {}", j[0].psi);
         }
         // No edge force, no jump; the mean is the jumps' sum over the pitch.
         let plain = CutParams::new(2, 767e6, 168.8e6, 0.25, Milling::Up).unwrap();

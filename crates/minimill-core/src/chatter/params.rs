@@ -246,8 +246,8 @@ impl CutParams {
     /// the shear term's `K_T b Δ τ` when `K_Te / f_z` is of the order of `K_T`:
     /// the default aluminium's 27.7 N/mm over 0.04 mm is 0.9 of its 767 N/mm².
     /// The wall's end of the cut (the stock's edge) moves with the vibration
-    /// itself, not with `Δ`, and carries a force `∝ f_z`: `f_z / R` smaller,
-    /// left out.
+    /// itself, not with `Δ`: left out (about 0.04 of the pulse at a/D 0.25 and
+    /// 0.05 mm a tooth; see `arc_end_jumps`).
     pub fn with_edge_force(
         self,
         edge_kte_n_per_m: f64,

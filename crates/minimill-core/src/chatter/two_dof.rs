@@ -219,11 +219,13 @@ impl Monodromy2 {
                 let at = if j.psi == 0.0 {
                     n - 1
                 } else {
+                    // (ψ ∈ (0, Δ): a breakpoint of the grid, the end of the interval
+                    // before it; ψ = 0 needs no wrap-around, handled above)
                     (0..n)
                         .min_by(|&a, &b| {
                             let ea = (grid.start[a] + grid.dt[a] * grid.omega - j.psi).abs();
                             let eb = (grid.start[b] + grid.dt[b] * grid.omega - j.psi).abs();
-                            ea.partial_cmp(&eb).unwrap()
+                            ea.total_cmp(&eb)
                         })
                         .unwrap_or(n - 1)
                 };

@@ -561,6 +561,11 @@ fn job_cutting_chatter_agrees_with_the_lobes_with_the_edge_force() {
         (1.0, Milling::Down, 21_200.0, "hopf"),
     ];
     lobes_agreement_of(&tool, [true, true], material, &thin, Some(2e-5));
+    let down = [
+        (0.5, Milling::Down, 21_200.0, "hopf"),
+        (0.75, Milling::Down, 21_200.0, "hopf"),
+    ];
+    lobes_agreement_of(&tool, [true, true], material, &down, Some(5e-5));
 }
 
 /// Straight cuts along +X at 0.8× and 1.25× the semi-discretization's

@@ -715,7 +715,9 @@ class LobeConfig:
         """A copy cutting work-material preset ``name`` (``--material``): its K_T, K_R and
         edge coefficients, the rest (process damping, the feed) this study's."""
         k = _preset_coefficients(name)
-        cut = replace(self.cut, **k)
+        cut = replace(self.cut, kt_n_per_m2=k["kt_n_per_m2"], kr_n_per_m2=k["kr_n_per_m2"],
+                      edge_kte_n_per_m=k["edge_kte_n_per_m"],
+                      edge_kre_n_per_m=k["edge_kre_n_per_m"])
         return replace(self, cut=cut, material=name)
 
     def mode_text(self) -> str:

@@ -452,7 +452,13 @@ def way_out(machine: Machine, cut: LineCut,
     # speeds of the default tool's 2-DOF cut took a minute. Every number given is then the
     # semi-discretization's (the line's speed, each advised speed), and a band whose middle
     # it does not confirm is dropped (the zero order misses a small immersion's flip lobes).
-    key = (cut.tool, cut.radial_immersion, cut.milling, cut.feed_per_tooth_m)
+    # (the feed in 2 % bins: a program's lines at one F and S differ by 1–2 % of mean feed
+    # per tooth, their ramps; in a diagram of the zero order and the crest search that moves
+    # band edges and the crest by well under 1 %, so such lines share one. Each critical depth
+    # given, the line's own and every band's best, is still of the line's own feed.)
+    fz = cut.feed_per_tooth_m
+    key = (cut.tool, cut.radial_immersion, cut.milling,
+           round(math.log(fz) / math.log(1.02)) if fz > 0 else None)
     diagram = None if diagrams is None else diagrams.get(key)
     if diagram is None:
         from minimill.frf import zoa_lobes

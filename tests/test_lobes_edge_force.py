@@ -161,3 +161,80 @@ def test_a_lobe_study_file_and_a_material_preset_carry_the_edge_terms(tmp_path: 
     assert out.returncode == 0 and "edge force at 0.05 mm a tooth" in out.stdout
     # the 1-DOF X model of the file: the pulse does nothing there, and the line says so
     assert "none on a mode in X alone" in out.stdout
+
+
+def _time_domain_advance_rms(cfg: chatter.LobeConfig, rpm: float, depth_m: float,
+                             periods: int = 300, steps: int = 1500) -> float:
+    """The cut integrated in time straight from its equations, independent of the core: the
+    tool's mode in X and Y (``m ü + c u̇ + k u = F``, symplectic Euler, ``steps`` a tooth
+    period), two straight teeth (M3, feed +X, Altintas' φ), the chip the least of the four
+    earlier teeth's surfaces, ``min_k(k f_z sin φ + n·(u(t) − u(t − kτ)))`` with
+    ``n = (sin φ, cos φ)``, material only at ``0 ≤ φ ≤ φ_ex`` (swept long ago before φ = 0,
+    the stock's wall after φ_ex), and eq. (12) with its edge terms where the chip is positive:
+    ``F = −F_T (cos φ, −sin φ) − F_R (sin φ, cos φ)``. Returns the RMS of the advance
+    ``|u(t) − u(t − τ)|`` over the last fifth of the run, m: 0 for a forced, τ-periodic
+    motion; it grows where the cut is unstable."""
+    mode, cut = cfg.modal, cfg.cut
+    assert mode is not None and cfg.modal_y == mode
+    m = mode.mass_kg
+    wn = 2 * math.pi * mode.natural_freq_hz
+    k_s, c = m * wn * wn, 2 * mode.damping_ratio * m * wn
+    fz, b = cut.feed_per_tooth_m, depth_m
+    om = 2 * math.pi * rpm / 60
+    tau = 60 / (cut.teeth * rpm)
+    dt = tau / steps
+    phi_ex = math.acos(1 - 2 * cut.radial_immersion)
+    memory = 4
+    hist = memory * steps + 1
+    hx, hy = [0.0] * hist, [0.0] * hist
+    x, y, vx, vy = 1e-7, 0.0, 0.0, 0.0
+    total = periods * steps
+    tail_from = total - total // 5
+    acc, count = 0.0, 0
+    for i in range(total):
+        idx = i % hist
+        hx[idx], hy[idx] = x, y
+        fx = fy = 0.0
+        for j in range(cut.teeth):
+            phi = (om * i * dt + 2 * math.pi * j / cut.teeth) % (2 * math.pi)
+            if phi > phi_ex:
+                continue
+            s, co = math.sin(phi), math.cos(phi)
+            h = min((kk * fz * s + s * (x - hx[(idx - kk * steps) % hist])
+                     + co * (y - hy[(idx - kk * steps) % hist])) for kk in range(1, memory + 1))
+            if h <= 0:
+                continue
+            ft = b * (cut.kt_n_per_m2 * h + cut.edge_kte_n_per_m)
+            fr = b * (cut.kr_n_per_m2 * h + cut.edge_kre_n_per_m)
+            fx += -ft * co - fr * s
+            fy += ft * s - fr * co
+        vx += dt * (fx - c * vx - k_s * x) / m
+        vy += dt * (fy - c * vy - k_s * y) / m
+        x += dt * vx
+        y += dt * vy
+        if i >= tail_from:
+            p = (idx - steps) % hist
+            acc += (x - hx[p]) ** 2 + (y - hy[p]) ** 2
+            count += 1
+    return math.sqrt(acc / count)
+
+
+def test_the_pulse_lobes_against_a_time_domain_integration_of_the_cut() -> None:
+    """The default tool's a/D 0.25 up-milling pass at 0.05 mm a tooth, integrated in time from
+    its equations (`_time_domain_advance_rms`), against the semi-discretization with the pulse:
+    - at S21200 (a Hopf lobe, 1.04 mm) quiet at 0.9× and chattering at 1.1×, tens of µm;
+    - at S21400 (a flip lobe the pulse opens, 0.73 mm) quiet at 0.9×, and at 1.25× a
+      period-doubling that saturates at a few µm. That is below the job's detector's level
+      (f_z/8 = 6.25 µm), so the job reports no chatter there (docs/cutting.md, "Flip lobes").
+    """
+    cfg = chatter.LobeConfig.from_machine(Machine.default(), "x").with_cut(
+        radial_immersion=0.25, milling="up", feed_per_tooth_m=FZ)
+    hopf = chatter.critical_point(cfg.modal, cfg.cut, 21200.0, modal_y=cfg.modal_y)
+    assert hopf.crossing == "hopf"
+    assert _time_domain_advance_rms(cfg, 21200.0, 0.9 * hopf.depth_m) < 1e-6
+    assert _time_domain_advance_rms(cfg, 21200.0, 1.1 * hopf.depth_m) > 20e-6
+    flip = chatter.critical_point(cfg.modal, cfg.cut, 21400.0, modal_y=cfg.modal_y)
+    assert flip.crossing == "flip" and flip.depth_m < 0.8 * hopf.depth_m
+    assert _time_domain_advance_rms(cfg, 21400.0, 0.9 * flip.depth_m) < 0.5e-6
+    bounded = _time_domain_advance_rms(cfg, 21400.0, 1.25 * flip.depth_m)
+    assert 1e-6 < bounded < 6.25e-6

@@ -536,8 +536,9 @@ fn job_cutting_chatter_agrees_with_the_lobes_with_process_damping() {
 /// the job's onset is 0.89–1.0×, 1.05–1.16×, 1.06–1.18× and 0.98–1.11× of these
 /// lobes (of the shear-only ones 0.51–0.58×, 0.64–0.71×, 0.64–0.72×, 0.80–0.91×);
 /// down milling at a/D 0.25 is quieter than either (1.3–1.9× of these); and the
-/// flip lobes the pulse opens near S21400 and S22800 (0.73 and 0.77 mm) do not
-/// chatter in the job up to 1.06 mm (docs/cutting.md, "The edge force in the lobes").
+/// flip lobes the pulse opens near S21400 and S22800 (0.73 and 0.77 mm) ring in the
+/// job and in an independent time-domain integration at a few µm, below the
+/// detector's level, up to 1.06 mm (docs/cutting.md, "The edge force in the lobes").
 #[test]
 fn job_cutting_chatter_agrees_with_the_lobes_with_the_edge_force() {
     use crate::chatter::Milling;

@@ -472,21 +472,7 @@ def way_out(machine: Machine, cut: LineCut,
             diagrams[key] = diagram
     rpm, depth = diagram.rpm, np.where(np.isfinite(diagram.depth_m), diagram.depth_m, 0.0)
     level = cut.depth_m * MARGIN
-    ok = depth > level
-    ranges: list[tuple[float, float, float]] = []
-    i = 0
-    while i < len(rpm):
-        if not ok[i]:
-            i += 1
-            continue
-        j = i
-        while j + 1 < len(rpm) and ok[j + 1]:
-            j += 1
-        mid = 0.5 * (rpm[i] + rpm[j])
-        best = i + int(np.argmin(np.abs(rpm[i:j + 1] - mid)))
-        ranges.append((_edge(rpm, depth, i - 1, i, level), _edge(rpm, depth, j + 1, j, level),
-                       float(rpm[best])))
-        i = j + 1
+    ranges = [band for band, _ in _bands(rpm, depth, level)]
     # nearest the line's speed first (its distance to the range)
     ranges.sort(key=lambda r: 0.0 if r[0] <= cut.rpm <= r[1] else min(abs(r[0] - cut.rpm),
                                                                        abs(r[1] - cut.rpm)))
@@ -538,19 +524,36 @@ def _crest_search(cfg: Any, rpm: np.ndarray, depth: np.ndarray, lo: float, hi: f
     return found
 
 
+def _bands(rpm: np.ndarray, depth: np.ndarray, level: float
+           ) -> list[tuple[tuple[float, float, float], int]]:
+    """The speed bands of a diagram where the critical depth passes ``level``: each
+    ``((from, to, best), index of best)``, ``best`` the grid speed nearest the band's middle
+    (a lobe's crest is a cusp with steep flanks: the middle is the farthest from both
+    edges), the edges interpolated (:func:`_edge`)."""
+    ok = depth > level
+    out: list[tuple[tuple[float, float, float], int]] = []
+    i = 0
+    while i < len(rpm):
+        if not ok[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < len(rpm) and ok[j + 1]:
+            j += 1
+        mid = 0.5 * (rpm[i] + rpm[j])
+        best = i + int(np.argmin(np.abs(rpm[i:j + 1] - mid)))
+        out.append(((_edge(rpm, depth, i - 1, i, level), _edge(rpm, depth, j + 1, j, level),
+                     float(rpm[best])), best))
+        i = j + 1
+    return out
+
+
 def _band_around_best(near: np.ndarray, sd: np.ndarray, level: float
                       ) -> tuple[tuple[float, float, float], float] | None:
-    """The speed band of the crest search where the critical depth passes ``level``, around
-    its highest point: ``((from, to, best), critical depth at best)``; None if none does."""
-    j = int(np.argmax(sd))
-    if sd[j] <= level:
-        return None
-    i0, i1 = j, j
-    while i0 > 0 and sd[i0 - 1] > level:
-        i0 -= 1
-    while i1 + 1 < len(near) and sd[i1 + 1] > level:
-        i1 += 1
-    mid = 0.5 * (near[i0] + near[i1])
-    best = i0 + int(np.argmin(np.abs(near[i0:i1 + 1] - mid)))
-    return ((_edge(near, sd, i0 - 1, i0, level), _edge(near, sd, i1 + 1, i1, level),
-             float(near[best])), float(sd[best]))
+    """The band of the crest search (:func:`_bands`) that holds its highest point:
+    ``((from, to, best), critical depth at best)``; None if no depth passes ``level``."""
+    top = int(np.argmax(sd))
+    for band, best in _bands(near, sd, level):
+        if band[0] <= near[top] <= band[1]:
+            return band, float(sd[best])
+    return None

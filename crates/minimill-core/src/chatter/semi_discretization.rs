@@ -82,6 +82,18 @@ pub const MAX_INTERVALS: usize = 4000;
 /// Largest Krylov space of [`arnoldi_dominant`] (vectors).
 pub const KRYLOV_MAX: usize = 480;
 
+/// How far the dominant Ritz value's modulus may move between two sizes of the
+/// Krylov space once its residual has converged ([`arnoldi_dominant`]): 1e-7.
+///
+/// The depth search compares `|μ|` with 1, and near the boundary `|μ|` grows with
+/// the depth at a slope of order one per relative depth (from `e^{−ζω_n τ}` at zero
+/// depth to 1 at the critical one), so a modulus good to 1e-7 places the critical
+/// depth to about 1e-7 of itself, below every `rel_tol` the tool asks (1e-6 by
+/// default). A well-conditioned multiplier with a residual of `1e-10 |θ|` is good to
+/// about that and settles far below 1e-7; a nearly defective one (two real
+/// multipliers meeting) jitters by ≈ 1e-8 from rounding alone and settles only here.
+pub const MODULUS_SETTLED: f64 = 1e-7;
+
 /// Default resolution: sub-intervals over the cutting part of a tooth period,
 /// and at the same time per vibration period of the mode (see [`PeriodGrid::new`]).
 pub const DEFAULT_STEPS: usize = 40;
@@ -316,7 +328,7 @@ impl PeriodMap for Monodromy {
 /// h_{k+1,k} |y_k|` (`y` the unit eigenvector of the Hessenberg matrix for θ)
 /// is below `1e-10·max(|θ|, 1e-3)` — then θ is an exact multiplier of a matrix
 /// within that distance of `Ψ` — and its modulus has changed by less than
-/// 1e-9 since the previous size. It is exact when the space reaches the
+/// [`MODULUS_SETTLED`] since the previous size. It is exact when the space reaches the
 /// dimension `n + 2`. Gram–Schmidt is done twice (stable).
 ///
 /// Why the residual: a stiff tool's mode at a high lobe number (the default
@@ -327,6 +339,20 @@ impl PeriodMap for Monodromy {
 /// hundreds of vectors (a dense Schur form at every check) and the Schur
 /// iteration sometimes failed to converge. A Schur form that fails at an
 /// intermediate size is skipped (the space grows on); only the last is an error.
+///
+/// Why the modulus settles to 1e-7 and not finer: where two real multipliers
+/// meet (the edge of a flip lobe, where a complex pair has just split on the
+/// negative axis; the edge force's pulse at a low feed per tooth puts such cuts in
+/// the job's range) the multiplier is nearly defective, and a perturbation `ε` of
+/// `Ψ` moves it by `√ε`. Rounding alone (`ε ≈ 1e-16`) then moves the Ritz modulus by
+/// ≈ 1e-8 from size to size, with residuals of 1e-22 to 1e-31: the default tool's
+/// slot at S9374 and 0.0073 mm a tooth (steps 20, 1408 states) never settled to
+/// 1e-9 and ran to the cap at every depth of its search (5 s a critical depth,
+/// against 0.1 s at its neighbours); see `MODULUS_SETTLED`. There the modulus is
+/// known to no better than about 1e-6 by any method: the dense eigensolve of the
+/// same `Ψ` differs from the Arnoldi one by 0.5–3e-6 (steps 6–10, S9374 and S9939),
+/// while the 480 vectors of the 1e-9 rule and the 18 of this one agree to 5e-8
+/// (`two_dof`'s test `a_nearly_defective_multiplier_is_found_to_its_conditioning_in_a_small_space`).
 ///
 /// Bounded work: the space stops at [`KRYLOV_MAX`] vectors, and past 96 the
 /// convergence is checked at sizes growing by a quarter (each check is a dense
@@ -345,9 +371,18 @@ impl PeriodMap for Monodromy {
 /// `rel_tol`. Above a few hundred rpm the iteration converges before the cap
 /// and none of this applies.
 pub fn arnoldi_dominant<P: PeriodMap + ?Sized>(op: &P) -> Result<Complex<f64>, ChatterError> {
+    arnoldi_sized(op, MODULUS_SETTLED).map(|(mu, _)| mu)
+}
+
+/// [`arnoldi_dominant`] with the modulus asked to settle to `settled`, and the size
+/// of the Krylov space it ended at (the dimension where it solved `Ψ` densely).
+pub(crate) fn arnoldi_sized<P: PeriodMap + ?Sized>(
+    op: &P,
+    settled: f64,
+) -> Result<(Complex<f64>, usize), ChatterError> {
     let d = op.dim();
     if d <= 48 {
-        return dominant_eigenvalue(op.dense());
+        return dominant_eigenvalue(op.dense()).map(|mu| (mu, d));
     }
     let kmax = d.min(KRYLOV_MAX);
     let mut next_check = 12;
@@ -379,13 +414,14 @@ pub fn arnoldi_dominant<P: PeriodMap + ?Sized>(op: &P) -> Result<Complex<f64>, C
         let breakdown = h <= 1e-13 * hess.view((0, 0), (size, size)).norm();
         if breakdown || size == d {
             // The space is invariant (or the whole space): its eigenvalues are Ψ's.
-            return dominant_eigenvalue(hess.view((0, 0), (size, size)).into_owned());
+            return dominant_eigenvalue(hess.view((0, 0), (size, size)).into_owned())
+                .map(|mu| (mu, size));
         }
         if size == kmax {
             let hk = hess.view((0, 0), (size, size)).into_owned();
             let theta = dominant_eigenvalue(hk.clone())?;
             if ritz_residual(&hk, theta, h) < 1e-6 * theta.norm().max(1e-3) {
-                return Ok(theta);
+                return Ok((theta, size));
             }
             return Err(invalid(
                 "rpm",
@@ -406,15 +442,15 @@ pub fn arnoldi_dominant<P: PeriodMap + ?Sized>(op: &P) -> Result<Complex<f64>, C
             if let Ok(theta) = dominant_eigenvalue(hk.clone()) {
                 best = theta;
                 let tol = 1e-10 * theta.norm().max(1e-3);
-                if (theta.norm() - last).abs() < 1e-9 && ritz_residual(&hk, theta, h) < tol {
-                    return Ok(best);
+                if (theta.norm() - last).abs() < settled && ritz_residual(&hk, theta, h) < tol {
+                    return Ok((best, size));
                 }
                 last = theta.norm();
             }
         }
         basis.push(w.iter().map(|v| v / h).collect());
     }
-    Ok(best)
+    Ok((best, kmax))
 }
 
 /// Arnoldi residual `h_{k+1,k} |y_k|` of the Ritz value `theta` of the
@@ -458,7 +494,8 @@ pub fn monodromy(modal: &ModalParams, grid: &PeriodGrid, depth_m: f64) -> DMatri
 ///
 /// The QR iteration is asked for 1e-14 first; a few monodromy matrices (badly scaled,
 /// near-defective ones at high speed and low immersion) stall there, so it retries at
-/// 1e-12 and 1e-10: the bisection on the depth needs `|μ|` against 1 only to ~1e-9.
+/// 1e-12 and 1e-10: the bisection on the depth needs `|μ|` against 1 only to ~1e-7
+/// ([`MODULUS_SETTLED`]).
 pub fn dominant_eigenvalue(psi: DMatrix<f64>) -> Result<Complex<f64>, ChatterError> {
     // nalgebra's Schur iteration does not end on a matrix holding ∞ or NaN (a
     // depth of kilometres overflows the monodromy; the binding fuzz hung on

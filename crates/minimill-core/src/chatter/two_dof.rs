@@ -333,6 +333,7 @@ impl SdModel for ToolModes {
 mod tests {
     use super::*;
     use crate::chatter::params::Milling;
+    use crate::chatter::semi_discretization::MODULUS_SETTLED;
     use crate::chatter::{critical_depth, engagement::mean_factor, SdOptions};
     use nalgebra::Complex;
 
@@ -452,6 +453,71 @@ mod tests {
                 (got - want).abs() < 3e-3 * want,
                 "{rpm}: {got} vs exact {want}"
             );
+        }
+    }
+
+    /// Where a flip lobe's real multipliers meet (the default tool, 10.96 kHz, ζ 0.02,
+    /// in a slot of Al7075 at S9939 with the edge force's pulse at 0.0073 mm a tooth:
+    /// FreeCAD's feed, docs/cutting.md) the dominant multiplier is ill-conditioned: a
+    /// perturbation of `Ψ` at the level of rounding moves it by orders of magnitude more
+    /// (`√ε` for a pair about to meet). Its modulus is then known to no better than that
+    /// spread by any floating-point method, and the Arnoldi iteration, which asked it to
+    /// settle to 1e-9 before session 35, ran to hundreds of vectors (5 s a critical depth
+    /// at steps 20) chasing rounding. Checked here: the spread (the dense eigensolve of `Ψ`
+    /// against that of `Ψ` with each entry perturbed by up to 1e-13 of itself: 4–10e-7,
+    /// a condition of about ten million), the Arnoldi modulus
+    /// within that spread of the dense one (measured 0.5–1.1e-6 apart: about one spread),
+    /// and found in a small space (18 vectors; the 1e-9 rule took 390 at steps 6).
+    #[test]
+    fn a_nearly_defective_multiplier_is_found_to_its_conditioning_in_a_small_space() {
+        use crate::chatter::semi_discretization::{arnoldi_sized, dominant_eigenvalue};
+
+        let m = ModalParams::new(0.001237, 10957.1, 0.02).unwrap();
+        let modes = ToolModes::new(Some(m), Some(m)).unwrap();
+        let mut cut = CutParams::benchmark(1.0, Milling::Down);
+        cut.kt_n_per_m2 = 767e6;
+        cut.kr_n_per_m2 = 168.8e6;
+        cut.diameter_m = 0.006;
+        let cut = cut.with_edge_force(27.7e3, 26.6e3, 0.0073e-3).unwrap();
+        let rpm = 9939.0;
+        let steps = 6;
+        let grid = PeriodGrid::new(&m, &cut, rpm, steps).unwrap();
+        let crit = critical_depth(
+            &modes,
+            &cut,
+            rpm,
+            &SdOptions {
+                steps,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(crit.crossing, crate::chatter::Crossing::Flip);
+        for f in [0.995, 1.0, 1.02] {
+            let op = Monodromy2::new(&modes, &cut, &grid, f * crit.depth_m);
+            let psi = op.dense();
+            let dense = dominant_eigenvalue(psi.clone()).unwrap().norm();
+            // A deterministic pseudo-random perturbation of every entry by up to 1e-13 of
+            // itself (a few hundred times its rounding).
+            let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+            let bumped = psi.map(|v| {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                v * (1.0 + 2e-13 * ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5))
+            });
+            let spread = (dominant_eigenvalue(bumped).unwrap().norm() - dense).abs();
+            let (mu, size) = arnoldi_sized(&op, MODULUS_SETTLED).unwrap();
+            assert!(
+                spread > 1e-8,
+                "{f}: the multiplier is well conditioned here ({spread:e})"
+            );
+            assert!(
+                (mu.norm() - dense).abs() < 10.0 * spread,
+                "{f}: Arnoldi {} against dense {dense} (spread {spread:e})",
+                mu.norm()
+            );
+            assert!(size <= 30, "{f}: {size} vectors");
         }
     }
 }

@@ -132,8 +132,10 @@ def test_the_lobes_are_those_of_the_cut_the_job_cut_longest(tmp_path: Path) -> N
     """A side pass with the stock on the feed's left (up milling under M3) 1.5 mm into the
     Ø6 mm tool, a/D 0.25 (its engagement arc, tests/test_engagement_arc.py), then a shorter
     full slot: the diagram is the pass's cut, whose critical depths are the
-    semi-discretization's at a/D 0.25 up milling (not the slot's), and the slot's line is
-    marked apart."""
+    semi-discretization's at a/D 0.25 up milling (not the slot's) with the edge force's pulse
+    at the programmed feed per tooth, F/(N·S) = 450/(2·10000) = 0.0225 mm (the lobes the
+    chatter advice reads, tests/test_lobes_edge_force.py), and the slot's line is marked
+    apart."""
     from minimill import chatter
     from minimill.job import run_job
 
@@ -146,15 +148,75 @@ def test_the_lobes_are_those_of_the_cut_the_job_cut_longest(tmp_path: Path) -> N
     fig = report_html.lobes_figure(run)
     assert fig is not None
     title = fig["layout"]["title"]["text"]
-    assert "a/D 0.25, up milling, the job's longest cut" in title, title
+    assert ("a/D 0.25, up milling, 0.0225 mm a tooth with the edge force, the job's longest cut"
+            in title), title
+    assert title.startswith("stability lobes of the tool ("), title
     pass_marks, slot_marks = fig["data"][1], fig["data"][2]
     assert [t.split(":")[0] for t in pass_marks["text"]] == ["line 5"]
     assert [t.split(":")[0] for t in slot_marks["text"]] == ["line 9"]
-    cfg = chatter.LobeConfig.from_machine(run.machine, "x", 0.25, "up")
+    cfg = chatter.LobeConfig.from_machine(run.machine, "x", 0.25, "up").with_cut(
+        feed_per_tooth_m=450.0 / (2 * 10000.0) * 1e-3)
+    assert cfg.cut.has_edge_force
     grid = fig["data"][0]["x"]
     for i in (20, 70):
         want = chatter.critical_depth(cfg.modal, cfg.cut, grid[i], steps=20, modal_y=cfg.modal_y)
         assert fig["data"][0]["y"][i] == pytest.approx(want * 1e3, rel=2e-3)
+
+
+def test_the_lobes_are_those_of_the_tool_the_job_cut_with(tmp_path: Path) -> None:
+    """A slot cut with a table tool (FreeCAD's Ø5 mm two-flute end mill with its 30 mm
+    flutes, tests/corpus/freecad_tools.yaml) after a shorter one with the machine's Ø6 mm
+    tool: the diagram is T1's, the Ø5 mm beam's mode at the stick-out the job cut it at
+    (`LobeConfig.from_machine(tool=)`, the machine tool's mode scaled as a beam:
+    tests/test_tool_stick_out.py), at its lines' feed per tooth with the edge force, so it
+    gives the critical depth the chatter advice gives for those lines
+    (`line_lobes.critical_depth_of`); the Ø6 mm tool's lobes lie many times higher. Until
+    session 35 the figure drew the machine's tool at every job."""
+    from minimill import chatter
+    from minimill.job import run_job
+    from minimill.line_lobes import critical_depth_of, line_cut
+    from minimill.program import Tool
+
+    machine_file = tmp_path / "tools.yaml"
+    machine_file.write_text("extends: default\ntools:\n"
+                            "  1: {diameter_m: 0.005, teeth: 2, flute_length_m: 0.030}\n")
+    machine = Machine.from_yaml(machine_file)
+    prog = tmp_path / "two_tools.ngc"
+    prog.write_text("G21 G90 G17 G94\nS10000 M3\nG0 X5 Y10 Z2\nG1 Z-0.02 F200\n"
+                    "G1 X15 F400\nG0 Z5\nT1 M6\nS10000 M3\nG0 X5 Y30 Z2\nG1 Z-0.02 F200\n"
+                    "G1 X45 F400\nG0 Z5\nM2\n")
+    result = run_job(prog, machine)
+    out = tmp_path / "out"
+    result.save(out, plots=False, html=False)
+    fig = report_html.lobes_figure(run_folder.load(out))
+    assert fig is not None
+    title = fig["layout"]["title"]["text"]
+    # the slot line's feed per tooth: its table's, within 2 % of F/(N·S) = 400/(2·10000) mm
+    feed = run_folder.load(out).cutting_lines()[11]["feed_per_tooth_mm"]
+    assert feed == pytest.approx(400.0 / (2 * 10000.0), rel=0.02)
+    assert title.startswith(f"stability lobes of T1, Ø5 mm (full immersion, {feed:.3g} mm a "
+                            "tooth with the edge force"), title
+    assert [t.split(":")[0] for t in fig["data"][1]["text"]] == ["line 11"]
+    assert [t.split(":")[0] for t in fig["data"][2]["text"]] == ["line 5"]
+    t1 = Tool(1, diameter_mm=5.0, teeth=2, flute_length_mm=30.0)
+    cfg = chatter.LobeConfig.from_machine(machine, "x", 1.0, "down", tool=t1).with_cut(
+        feed_per_tooth_m=feed * 1e-3)
+    own = chatter.LobeConfig.from_machine(machine, "x", 1.0, "down").with_cut(
+        feed_per_tooth_m=feed * 1e-3)
+    grid = fig["data"][0]["x"]
+    for i in (20, 70):
+        want = chatter.critical_depth(cfg.modal, cfg.cut, grid[i], steps=20, modal_y=cfg.modal_y)
+        assert fig["data"][0]["y"][i] == pytest.approx(want * 1e3, rel=5e-3)
+        six = chatter.critical_depth(own.modal, own.cut, grid[i], steps=20, modal_y=own.modal_y)
+        assert six > 3 * want
+    # the advice's critical depth of the T1 slot at its S10000 lies on the drawn curve
+    cut = line_cut(result, 11)
+    assert cut is not None and cut.tool is not None and cut.tool.number == 1
+    advice = critical_depth_of(machine, cut) * 1e3
+    k = int(np.argmin(np.abs(np.asarray(grid) - 10000.0)))
+    assert abs(grid[k] - 10000.0) < 60
+    drawn = chatter.critical_depth(cfg.modal, cfg.cut, 10000.0, steps=20, modal_y=cfg.modal_y)
+    assert advice == pytest.approx(drawn * 1e3, rel=0.02)
 
 
 def test_a_folder_of_an_earlier_version_still_draws_its_lobes(slot: tuple[Any, Path],
@@ -229,7 +291,13 @@ def test_a_machine_with_the_mode_on_y_alone_draws_that_modes_lobes(
     assert fig is not None
     title = fig["layout"]["title"]["text"]
     assert "Y tool mode, X rigid" in title and "not simulated" not in title
-    cfg = chatter.LobeConfig.from_machine(machine, "x", 1.0, "down")
+    # The lobes with the edge force's pulse at the slot line's feed per tooth: its table's,
+    # within 2 % of the programmed F/(N·S) = 2100/(2·23400) mm (the line's ramps lower it).
+    feed = run_folder.load(out).cutting_lines()[10]["feed_per_tooth_mm"]
+    assert feed == pytest.approx(2100.0 / (2 * 23400.0), rel=0.02)
+    assert f"{feed:.3g} mm a tooth with the edge force" in title, title
+    cfg = chatter.LobeConfig.from_machine(machine, "x", 1.0, "down").with_cut(
+        feed_per_tooth_m=feed * 1e-3)
     assert cfg.modal is None and cfg.modal_y is not None
     grid = np.linspace(0.5 * 23400.0, 24000.0, 100)  # the figure's speeds (rounded in it)
     assert fig["data"][0]["x"] == pytest.approx(grid, abs=0.5)

@@ -25,6 +25,7 @@ from __future__ import annotations
 import html
 import json
 import math
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -40,6 +41,7 @@ from minimill.report import (
 )
 
 if TYPE_CHECKING:
+    from minimill.program import Tool
     from minimill.run_folder import Run
 
 #: Points per signal trace at most (2 per bucket: its min and max).
@@ -300,17 +302,40 @@ def signals_figure(run: Run) -> dict[str, Any]:
 FIGURE_REL_TOL = 1e-3
 
 
-def figure_cut(run: Run, numbers: np.ndarray) -> tuple[float, str, np.ndarray]:
+@dataclass(frozen=True)
+class FigureCut:
+    """The lobe case of the report's diagram (:func:`figure_cut`): the cut the job cut
+    longest, as `minimill.line_lobes` reads a line's (its engagement arc, its tool, its feed
+    per tooth, so the diagram is the lobes the chatter advice gives); ``same`` marks the
+    cutting lines of that case."""
+
+    radial_immersion: float
+    milling: str
+    #: the tool the lines cut with (None: the machine's tool), and its number (0 for it)
+    tool: Tool | None
+    tool_number: int
+    #: the lines' feed per tooth, m, weighted by their cutting time (0: none known, the
+    #: lobes without the edge force's pulse)
+    feed_per_tooth_m: float
+    same: np.ndarray
+
+
+def figure_cut(run: Run, numbers: np.ndarray) -> FigureCut:
     """The lobe case the report's diagram draws for the cutting lines ``numbers``: the cut
-    (a/D to 0.05, up/down) on which the job cut longest, each line's read from its
-    engagement arc (`minimill.line_lobes.arc_cut`), and which lines are that cut. A run
-    folder without the arc (an earlier version's): a full slot, every line."""
+    (a/D to 0.05, up/down, the tool) on which the job cut longest, each line's read from its
+    engagement arc (`minimill.line_lobes.arc_cut`) and its tool from the report's operations,
+    the case's feed per tooth its lines' weighted by cutting time (as
+    `minimill.line_lobes.chatter_advice` weighs a case's), and which lines are that cut. A run
+    folder without the arc (an earlier version's): a full slot, every line, the machine's
+    tool."""
     from minimill.line_lobes import arc_cut
 
     rows = run.cutting_lines()
     min_chip = float(run.machine.section("cutting")["min_chip_thickness_m"]) if run.machine else 0.0
-    keys: list[tuple[float, str] | None] = []
-    time_of: dict[tuple[float, str], float] = {}
+    tool_of = _tool_at_lines(run)
+    keys: list[tuple[float, str, int] | None] = []
+    time_of: dict[tuple[float, str, int], float] = {}
+    feed_time: dict[tuple[float, str, int], float] = {}
     for n in numbers:
         r = rows.get(int(n)) or {}
         st, ex, fz = r.get("entry_angle_deg"), r.get("exit_angle_deg"), r.get("feed_per_tooth_mm")
@@ -318,21 +343,54 @@ def figure_cut(run: Run, numbers: np.ndarray) -> tuple[float, str, np.ndarray]:
             keys.append(None)
             continue
         a, milling = arc_cut(math.radians(st), math.radians(ex), min_chip, fz * 1e-3)
-        key = (max(0.05, round(a * 20) / 20), milling)
+        key = (max(0.05, round(a * 20) / 20), milling, tool_of(int(n)))
         keys.append(key)
-        time_of[key] = time_of.get(key, 0.0) + float(r.get("cutting_time_s") or 0.0)
+        t = float(r.get("cutting_time_s") or 0.0)
+        time_of[key] = time_of.get(key, 0.0) + t
+        feed_time[key] = feed_time.get(key, 0.0) + fz * 1e-3 * t
     if not time_of:
-        return 1.0, "down", np.ones(len(numbers), dtype=bool)
+        return FigureCut(1.0, "down", None, 0, 0.0, np.ones(len(numbers), dtype=bool))
     best = max(time_of, key=lambda k: (time_of[k], k[0]))
+    feed = feed_time[best] / time_of[best] if time_of[best] > 0 else 0.0
     # (a line without an arc, a ramp's or a plunge's, is drawn with the main case)
-    return best[0], best[1], np.array([k == best or k is None for k in keys], dtype=bool)
+    return FigureCut(best[0], best[1], _report_tool(run, best[2]), best[2], feed,
+                     np.array([k == best or k is None for k in keys], dtype=bool))
+
+
+def _tool_at_lines(run: Run) -> Any:
+    """The tool number a source line cut with, from the report's operations (a tool's lines
+    between its tool changes; 0, the machine's tool, outside every operation or in a report
+    without them)."""
+    ops = [(int(op["first_line"]), int(op["last_line"]), int(op.get("tool") or 0))
+           for op in (run.report.get("cutting") or {}).get("operations") or []
+           if op.get("kind") != "drilling"]
+
+    def tool_of(line: int) -> int:
+        return next((t for a, b, t in ops if a <= line <= b), 0)
+    return tool_of
+
+
+def _report_tool(run: Run, number: int) -> Tool | None:
+    """The table entry tool ``number`` cut as, from the report's ``tools`` (its diameter,
+    teeth, flutes, and the stick-out it cut at); None where it cut as the machine's tool (no
+    entry with a diameter), as `minimill.cutters.own_entry` decides for the job."""
+    from minimill.program import Tool
+
+    row = next((t for t in run.report.get("tools") or [] if t.get("number") == number), None)
+    if number == 0 or row is None or not row.get("diameter_mm"):
+        return None
+    return Tool(number, diameter_mm=float(row["diameter_mm"]), teeth=row.get("teeth"),
+                flute_length_mm=row.get("flute_length_mm"),
+                corner_radius_mm=row.get("corner_radius_mm"),
+                stick_out_mm=row.get("stick_out_mm"))
 
 
 def lobes_figure(run: Run) -> dict[str, Any] | None:
     """The tool's lobe diagram (the machine's tool mode where the job simulates it: on X the
-    1-DOF model, on Y or on X and Y the 2-DOF one; the cut the job cut longest,
-    :func:`figure_cut`) with the job's cutting lines at their spindle speed and axial depth,
-    those of another cut marked apart, over speeds the spindle can run; None when there is
+    1-DOF model, on Y or on X and Y the 2-DOF one; the cut the job cut longest, with the tool
+    it cut with and at its feed per tooth, :func:`figure_cut`, the lobes the chatter advice
+    reads) with the job's cutting lines at their spindle speed and axial depth, those of
+    another cut or tool marked apart, over speeds the spindle can run; None when there is
     nothing to show."""
     if run.machine is None or "line_depth_m" not in run.scene:
         return None
@@ -349,9 +407,12 @@ def lobes_figure(run: Run) -> dict[str, Any] | None:
         return None
     from minimill import chatter
 
-    immersion, milling, same = figure_cut(run, np.asarray(run.scene["line_number"])[cut])
+    fc = figure_cut(run, np.asarray(run.scene["line_number"])[cut])
+    immersion, milling, same = fc.radial_immersion, fc.milling, fc.same
     try:
-        cfg = chatter.LobeConfig.from_machine(run.machine, "x", immersion, milling)
+        cfg = chatter.LobeConfig.from_machine(run.machine, "x", immersion, milling,
+                                              tool=fc.tool).with_cut(
+            feed_per_tooth_m=fc.feed_per_tooth_m)
     except ValueError:
         return None  # no tool mode configured: no lobes to draw
     lo, hi = float(rpm[cut].min()), float(rpm[cut].max())
@@ -410,6 +471,14 @@ def lobes_figure(run: Run) -> dict[str, Any] | None:
     texts = run.line_texts()
     numbers = run.scene["line_number"][cut]
     case = "full immersion" if immersion >= 1.0 else f"a/D {immersion:.2f}, {milling} milling"
+    if cfg.cut.has_edge_force:
+        case += f", {fc.feed_per_tooth_m * 1e3:.3g} mm a tooth with the edge force"
+    row = next((t for t in run.report.get("tools") or [] if t.get("number") == fc.tool_number),
+               None)
+    tool_name = (f"T{fc.tool_number}" + (f", Ø{fc.tool.diameter_mm:g} mm" if fc.tool else "")
+                 if fc.tool_number else "the tool")
+    if row is not None and fc.tool is None and fc.tool_number:
+        tool_name += f", cut as {row.get('simulated_as')}"
     model = run.machine.axis_dict("x")["compliance"]["model"]
     simulated = "modal" in (model, run.machine.axis_dict("y")["compliance"]["model"])
     # The job's tool bends where the machine carries the mode: the diagram of that model.
@@ -437,14 +506,14 @@ def lobes_figure(run: Run) -> dict[str, Any] | None:
     others = [] if same.all() else [marks(~same, "cuts of another immersion (other lobes)",
                                           "#999")]
     if others:
-        note += ("<br><sub>grey: lines of another radial immersion or direction (their "
-                 "engagement arc, lines.csv), whose lobes lie elsewhere</sub>")
+        note += ("<br><sub>grey: lines of another radial immersion, direction (their "
+                 "engagement arc, lines.csv) or tool, whose lobes lie elsewhere</sub>")
     return {"data": [
         {"type": "scatter", "mode": "lines", "name": "critical depth (stable below)",
          "x": _round(grid), "y": crit, "line": {"color": "#444"}, "fill": "tozeroy",
          "fillcolor": "rgba(44,160,44,0.12)"},
         marks(same, f"the job's cuts at {case}", "#d62728"), *others],
-        "layout": _layout(title={"text": f"stability lobes of the tool ({case}, the job's "
+        "layout": _layout(title={"text": f"stability lobes of {html.escape(tool_name)} ({case}, the job's "
                                          f"longest cut; {modes}) and the job's cuts" + note},
                           height=420, xaxis={"title": {"text": "spindle speed rpm"}},
                           yaxis={"title": {"text": "axial depth mm"}, "rangemode": "tozero"})}

@@ -12,8 +12,10 @@
 //! `material.process_damping_n_per_m` (`-` or absent: the machine's).
 //!
 //! The parameters are the machine file's, read where they live (Python's `minimill.config`
-//! holds the defaults with their units and sources): the file named by `MINIMILL_MACHINE`, or
-//! else what `minimill config --default` prints (run it with the venv active). Only what makes
+//! holds the defaults with their units and sources): the file named by `MINIMILL_MACHINE` (every
+//! key the core reads set), or else the default machine as Python resolves it (run it with the
+//! venv active; `minimill config --default` leaves the keys that follow others, such as
+//! `tool.chip_load_max_m`, commented out, and the core needs their values). Only what makes
 //! the experiment differ from a job is set here: the straight pass through its own block, no
 //! axial force (the lobes are planar), the cutter alone (no end cutting, no speed droop), the
 //! mode on `AXES`, the chip and edge options above.
@@ -26,16 +28,23 @@ use minimill_core::tree::{from_node, Node, Value};
 
 const SERVO: f64 = 5000.0;
 
-/// The machine file's text: `MINIMILL_MACHINE`, or `minimill config --default`.
+/// The machine file's text: `MINIMILL_MACHINE`, or the default machine resolved by Python
+/// (`Machine.default().to_dict()` as block YAML: every value, the derived ones included).
 fn machine_text() -> String {
     if let Ok(path) = std::env::var("MINIMILL_MACHINE") {
         return std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
     }
-    let out = std::process::Command::new("minimill")
-        .args(["config", "--default"])
+    let script = "import yaml; from minimill import Machine; \
+                  print(yaml.safe_dump(Machine.default().to_dict(), sort_keys=False))";
+    let out = std::process::Command::new("python")
+        .args(["-c", script])
         .output()
-        .expect("`minimill config --default` (activate the venv, or set MINIMILL_MACHINE)");
-    assert!(out.status.success(), "minimill config --default failed");
+        .expect("python with minimill (activate the venv, or set MINIMILL_MACHINE)");
+    assert!(
+        out.status.success(),
+        "the default machine from Python: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8(out.stdout).expect("UTF-8")
 }
 

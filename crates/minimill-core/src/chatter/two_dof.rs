@@ -467,7 +467,8 @@ mod tests {
     /// against that of `Ψ` with each entry perturbed by up to 1e-13 of itself: 4–10e-7,
     /// a condition of about ten million), the Arnoldi modulus
     /// within that spread of the dense one (measured 0.5–1.1e-6 apart: about one spread),
-    /// and found in a small space (18 vectors; the 1e-9 rule took 390 at steps 6).
+    /// and found in a small space (18 vectors), where the 1e-9 rule's spaces (hundreds of
+    /// vectors at one depth at least) give the same modulus to 1e-7.
     #[test]
     fn a_nearly_defective_multiplier_is_found_to_its_conditioning_in_a_small_space() {
         use crate::chatter::semi_discretization::{arnoldi_sized, dominant_eigenvalue};
@@ -493,6 +494,7 @@ mod tests {
         )
         .unwrap();
         assert_eq!(crit.crossing, crate::chatter::Crossing::Flip);
+        let mut old_sizes = Vec::new();
         for f in [0.995, 1.0, 1.02] {
             let op = Monodromy2::new(&modes, &cut, &grid, f * crit.depth_m);
             let psi = op.dense();
@@ -518,6 +520,17 @@ mod tests {
                 mu.norm()
             );
             assert!(size <= 30, "{f}: {size} vectors");
+            // the 1e-9 rule's longer spaces buy nothing: the same modulus to the new rule's
+            let (old, old_size) = arnoldi_sized(&op, 1e-9).unwrap();
+            assert!(
+                (old.norm() - mu.norm()).abs() < MODULUS_SETTLED,
+                "{f}: 1e-9 rule {} in {old_size} vectors against {}",
+                old.norm(),
+                mu.norm()
+            );
+            old_sizes.push(old_size);
         }
+        // (and at one depth of the three at least it chased the rounding for hundreds)
+        assert!(old_sizes.iter().any(|&k| k > 300), "{old_sizes:?}");
     }
 }

@@ -148,14 +148,17 @@ def test_the_lobes_are_those_of_the_cut_the_job_cut_longest(tmp_path: Path) -> N
     fig = report_html.lobes_figure(run)
     assert fig is not None
     title = fig["layout"]["title"]["text"]
-    assert ("a/D 0.25, up milling, 0.0225 mm a tooth with the edge force, the job's longest cut"
-            in title), title
+    # the pass's feed per tooth: its table's, within 1 % of F/(N·S) = 450/(2·10000) mm
+    feed = run.cutting_lines()[5]["feed_per_tooth_mm"]
+    assert feed == pytest.approx(450.0 / (2 * 10000.0), rel=0.01)
+    assert (f"a/D 0.25, up milling, {feed:.3g} mm a tooth with the edge force, the job's "
+            "longest cut" in title), title
     assert title.startswith("stability lobes of the tool ("), title
     pass_marks, slot_marks = fig["data"][1], fig["data"][2]
     assert [t.split(":")[0] for t in pass_marks["text"]] == ["line 5"]
     assert [t.split(":")[0] for t in slot_marks["text"]] == ["line 9"]
     cfg = chatter.LobeConfig.from_machine(run.machine, "x", 0.25, "up").with_cut(
-        feed_per_tooth_m=450.0 / (2 * 10000.0) * 1e-3)
+        feed_per_tooth_m=feed * 1e-3)
     assert cfg.cut.has_edge_force
     grid = fig["data"][0]["x"]
     for i in (20, 70):
@@ -209,14 +212,48 @@ def test_the_lobes_are_those_of_the_tool_the_job_cut_with(tmp_path: Path) -> Non
         assert fig["data"][0]["y"][i] == pytest.approx(want * 1e3, rel=5e-3)
         six = chatter.critical_depth(own.modal, own.cut, grid[i], steps=20, modal_y=own.modal_y)
         assert six > 3 * want
-    # the advice's critical depth of the T1 slot at its S10000 lies on the drawn curve
+    # the advice's critical depth of the T1 slot at its S10000 is that of the lobes drawn (the
+    # same tool, cut and feed; the advice's steps 40 against the figure's 20)
     cut = line_cut(result, 11)
     assert cut is not None and cut.tool is not None and cut.tool.number == 1
     advice = critical_depth_of(machine, cut) * 1e3
-    k = int(np.argmin(np.abs(np.asarray(grid) - 10000.0)))
-    assert abs(grid[k] - 10000.0) < 60
     drawn = chatter.critical_depth(cfg.modal, cfg.cut, 10000.0, steps=20, modal_y=cfg.modal_y)
     assert advice == pytest.approx(drawn * 1e3, rel=0.02)
+
+
+def test_a_subroutines_cuts_are_drawn_with_the_tool_that_ran_them(tmp_path: Path) -> None:
+    """An O-word subroutine defined above its calls holds the cuts, run after `T1 M6`: its
+    lines lie before the operation's first line in the program, and are still T1's (the
+    scene's per-line tool, `cutters.tool_at_lines`). A folder of an earlier version, without
+    that array, reads the report's one cutting tool for lines outside its operations."""
+    from minimill.job import run_job
+
+    machine_file = tmp_path / "tools.yaml"
+    machine_file.write_text("extends: default\ntools:\n"
+                            "  1: {diameter_m: 0.005, teeth: 2, flute_length_m: 0.030}\n")
+    prog = tmp_path / "sub_first.ngc"
+    prog.write_text("G21 G90 G17 G94\no100 sub\nG0 X5 Y#1 Z2\nG1 Z-0.02 F200\nG1 X45 F400\n"
+                    "G0 Z5\no100 endsub\nT1 M6\nS10000 M3\nG0 X0 Y0 Z5\no100 call [10]\n"
+                    "o100 call [30]\nG0 X0 Y0 Z10\nM2\n")
+    out = tmp_path / "out"
+    run_job(prog, Machine.from_yaml(machine_file)).save(out, plots=False, html=False)
+    run = run_folder.load(out)
+    ops = run.report["cutting"]["operations"]
+    # (the operation runs from line 10 to line 13: the subroutine's lines 3-6 lie outside)
+    assert [(op["tool"], op["first_line"], op["last_line"]) for op in ops] == [(1, 10, 13)]
+    fig = report_html.lobes_figure(run)
+    assert fig is not None
+    assert fig["layout"]["title"]["text"].startswith("stability lobes of T1, Ø5 mm ("), (
+        fig["layout"]["title"]["text"])
+    assert [t.split(":")[0] for t in fig["data"][1]["text"]] == ["line 5"]
+    assert len(fig["data"]) == 2  # no line marked as another tool's
+    old = tmp_path / "old"
+    shutil.copytree(out, old)
+    with np.load(old / "scene.npz", allow_pickle=True) as z:
+        kept = {k: z[k] for k in z.files if k not in run_folder.SCENE_LATER}
+    np.savez_compressed(old / "scene.npz", **kept)
+    fig = report_html.lobes_figure(run_folder.load(old))
+    assert fig is not None and fig["layout"]["title"]["text"].startswith("stability lobes of T1")
 
 
 def test_a_folder_of_an_earlier_version_still_draws_its_lobes(slot: tuple[Any, Path],

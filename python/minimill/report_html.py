@@ -306,14 +306,16 @@ FIGURE_REL_TOL = 1e-3
 class FigureCut:
     """The lobe case of the report's diagram (:func:`figure_cut`): the cut the job cut
     longest, as `minimill.line_lobes` reads a line's (its engagement arc, its tool, its feed
-    per tooth, so the diagram is the lobes the chatter advice gives); ``same`` marks the
-    cutting lines of that case."""
+    per tooth, so the diagram is the lobes the chatter advice gives where that cut is the one
+    it advises); ``same`` marks the cutting lines of that case."""
 
     radial_immersion: float
     milling: str
-    #: the tool the lines cut with (None: the machine's tool), and its number (0 for it)
+    #: the tool the lines cut with (None: the machine's tool), its number (0 for it) and its
+    #: name in the title
     tool: Tool | None
     tool_number: int
+    tool_name: str
     #: the lines' feed per tooth, m, weighted by their cutting time (0: none known, the
     #: lobes without the edge force's pulse)
     feed_per_tooth_m: float
@@ -323,16 +325,19 @@ class FigureCut:
 def figure_cut(run: Run, numbers: np.ndarray) -> FigureCut:
     """The lobe case the report's diagram draws for the cutting lines ``numbers``: the cut
     (a/D to 0.05, up/down, the tool) on which the job cut longest, each line's read from its
-    engagement arc (`minimill.line_lobes.arc_cut`) and its tool from the report's operations,
-    the case's feed per tooth its lines' weighted by cutting time (as
-    `minimill.line_lobes.chatter_advice` weighs a case's), and which lines are that cut. A run
-    folder without the arc (an earlier version's): a full slot, every line, the machine's
-    tool."""
-    from minimill.line_lobes import arc_cut
+    engagement arc (`minimill.line_lobes.arc_cut`, with the height map's resolution at the
+    wall as the advice reads it) and its tool (:func:`_tool_at_lines`), the case's feed per
+    tooth its lines' weighted by cutting time (as `minimill.line_lobes.chatter_advice` weighs
+    a case's), and which lines are that cut. A run folder without the arc (an earlier
+    version's): a full slot, every line."""
+    from minimill.line_lobes import arc_cut, wall_resolution_rad
 
     rows = run.cutting_lines()
     min_chip = float(run.machine.section("cutting")["min_chip_thickness_m"]) if run.machine else 0.0
+    cell = float(run.machine.section("stock")["cell_m"]) if run.machine else 0.0
     tool_of = _tool_at_lines(run)
+    entries: dict[int, Tool | None] = {}
+    wall: dict[int, float] = {}
     keys: list[tuple[float, str, int] | None] = []
     time_of: dict[tuple[float, str, int], float] = {}
     feed_time: dict[tuple[float, str, int], float] = {}
@@ -342,31 +347,49 @@ def figure_cut(run: Run, numbers: np.ndarray) -> FigureCut:
         if st is None or ex is None or fz is None or ex <= st:
             keys.append(None)
             continue
-        a, milling = arc_cut(math.radians(st), math.radians(ex), min_chip, fz * 1e-3)
-        key = (max(0.05, round(a * 20) / 20), milling, tool_of(int(n)))
+        number = tool_of(int(n))
+        if number not in entries:
+            entries[number] = _report_tool(run, number)
+            e = entries[number]
+            diameter = (e.diameter_mm * 1e-3 if e is not None and e.diameter_mm else
+                        float(run.machine.section("tool")["diameter_m"]) if run.machine else 0.0)
+            wall[number] = wall_resolution_rad(cell, 0.5 * diameter) if cell > 0 else 0.0
+        a, milling = arc_cut(math.radians(st), math.radians(ex), min_chip, fz * 1e-3,
+                             wall[number])
+        key = (max(0.05, round(a * 20) / 20), milling, number)
         keys.append(key)
         t = float(r.get("cutting_time_s") or 0.0)
         time_of[key] = time_of.get(key, 0.0) + t
         feed_time[key] = feed_time.get(key, 0.0) + fz * 1e-3 * t
     if not time_of:
-        return FigureCut(1.0, "down", None, 0, 0.0, np.ones(len(numbers), dtype=bool))
+        return FigureCut(1.0, "down", None, 0, "the tool", 0.0,
+                         np.ones(len(numbers), dtype=bool))
     best = max(time_of, key=lambda k: (time_of[k], k[0]))
     feed = feed_time[best] / time_of[best] if time_of[best] > 0 else 0.0
-    # (a line without an arc, a ramp's or a plunge's, is drawn with the main case)
-    return FigureCut(best[0], best[1], _report_tool(run, best[2]), best[2], feed,
+    tool = entries[best[2]]
+    # (a line without an arc, a ramp's or a plunge's of any tool, is drawn with the main case)
+    return FigureCut(best[0], best[1], tool, best[2], _tool_name(run, best[2], tool), feed,
                      np.array([k == best or k is None for k in keys], dtype=bool))
 
 
 def _tool_at_lines(run: Run) -> Any:
-    """The tool number a source line cut with, from the report's operations (a tool's lines
-    between its tool changes; 0, the machine's tool, outside every operation or in a report
-    without them)."""
+    """The tool number a source line cut with: the scene's ``line_tool``
+    (`minimill.cutters.tool_at_lines`); in a folder of an earlier version, the report's
+    operations (a tool's lines between its tool changes, in the order they ran: a subroutine
+    defined above its calls falls outside its operation's range), and outside them the
+    report's one cutting tool if it has only one, else 0 (the machine's tool)."""
+    if "line_tool" in run.scene:
+        by_line = dict(zip(np.asarray(run.scene["line_number"]).tolist(),
+                           np.asarray(run.scene["line_tool"]).tolist(), strict=True))
+        return lambda line: int(by_line.get(line, 0))
     ops = [(int(op["first_line"]), int(op["last_line"]), int(op.get("tool") or 0))
            for op in (run.report.get("cutting") or {}).get("operations") or []
            if op.get("kind") != "drilling"]
+    tools = run.report.get("tools") or []
+    only = int(tools[0].get("number") or 0) if len(tools) == 1 else 0
 
     def tool_of(line: int) -> int:
-        return next((t for a, b, t in ops if a <= line <= b), 0)
+        return next((t for a, b, t in ops if a <= line <= b), only)
     return tool_of
 
 
@@ -376,13 +399,32 @@ def _report_tool(run: Run, number: int) -> Tool | None:
     entry with a diameter), as `minimill.cutters.own_entry` decides for the job."""
     from minimill.program import Tool
 
-    row = next((t for t in run.report.get("tools") or [] if t.get("number") == number), None)
+    row = _tool_row(run, number)
     if number == 0 or row is None or not row.get("diameter_mm"):
         return None
+    # (the stick-out the job cut it at: its own, the machine tool's lent to it, or its flutes
+    # plus the machine tool's shank, `cutters.stick_out_from`; given as its own here, the
+    # section `cutters.section` builds is the job's either way)
     return Tool(number, diameter_mm=float(row["diameter_mm"]), teeth=row.get("teeth"),
                 flute_length_mm=row.get("flute_length_mm"),
                 corner_radius_mm=row.get("corner_radius_mm"),
                 stick_out_mm=row.get("stick_out_mm"))
+
+
+def _tool_row(run: Run, number: int) -> dict[str, Any] | None:
+    """The report's ``tools`` row of tool ``number`` (None: none)."""
+    return next((t for t in run.report.get("tools") or [] if t.get("number") == number), None)
+
+
+def _tool_name(run: Run, number: int, tool: Tool | None) -> str:
+    """The diagram title's name of tool ``number``: ``T1, Ø5 mm``, a table tool without a
+    diameter as the tool it cut as, or ``the tool`` (the machine's)."""
+    if not number:
+        return "the tool"
+    if tool is not None:
+        return f"T{number}, Ø{tool.diameter_mm:g} mm"
+    row = _tool_row(run, number)
+    return f"T{number}, cut as {row.get('simulated_as')}" if row is not None else f"T{number}"
 
 
 def lobes_figure(run: Run) -> dict[str, Any] | None:
@@ -473,12 +515,6 @@ def lobes_figure(run: Run) -> dict[str, Any] | None:
     case = "full immersion" if immersion >= 1.0 else f"a/D {immersion:.2f}, {milling} milling"
     if cfg.cut.has_edge_force:
         case += f", {fc.feed_per_tooth_m * 1e3:.3g} mm a tooth with the edge force"
-    row = next((t for t in run.report.get("tools") or [] if t.get("number") == fc.tool_number),
-               None)
-    tool_name = (f"T{fc.tool_number}" + (f", Ø{fc.tool.diameter_mm:g} mm" if fc.tool else "")
-                 if fc.tool_number else "the tool")
-    if row is not None and fc.tool is None and fc.tool_number:
-        tool_name += f", cut as {row.get('simulated_as')}"
     model = run.machine.axis_dict("x")["compliance"]["model"]
     simulated = "modal" in (model, run.machine.axis_dict("y")["compliance"]["model"])
     # The job's tool bends where the machine carries the mode: the diagram of that model.
@@ -503,7 +539,7 @@ def lobes_figure(run: Run) -> dict[str, Any] | None:
                 "marker": {"size": 9, "color": color, "symbol": "x"},
                 "hovertemplate": "%{text}<br>%{x:.0f} rpm, %{y:.3f} mm<extra></extra>"}
 
-    others = [] if same.all() else [marks(~same, "cuts of another immersion (other lobes)",
+    others = [] if same.all() else [marks(~same, "cuts of another immersion or tool (other lobes)",
                                           "#999")]
     if others:
         note += ("<br><sub>grey: lines of another radial immersion, direction (their "
@@ -513,7 +549,7 @@ def lobes_figure(run: Run) -> dict[str, Any] | None:
          "x": _round(grid), "y": crit, "line": {"color": "#444"}, "fill": "tozeroy",
          "fillcolor": "rgba(44,160,44,0.12)"},
         marks(same, f"the job's cuts at {case}", "#d62728"), *others],
-        "layout": _layout(title={"text": f"stability lobes of {html.escape(tool_name)} ({case}, the job's "
+        "layout": _layout(title={"text": f"stability lobes of {html.escape(fc.tool_name)} ({case}, the job's "
                                          f"longest cut; {modes}) and the job's cuts" + note},
                           height=420, xaxis={"title": {"text": "spindle speed rpm"}},
                           yaxis={"title": {"text": "axial depth mm"}, "rangemode": "tozero"})}

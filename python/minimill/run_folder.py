@@ -6,8 +6,8 @@ A run folder holds:
 - ``signals.npz``: the recorded signals (:data:`minimill.job.SIGNALS`, SI units);
 - ``scene.npz``: what the views need beyond the signals: the source text of the
   lines the recording passes (``line_number``, ``line_text``), each line's
-  spindle speed and axial depth of cut (``line_rpm``, ``line_depth_m``) and, with
-  cutting, the stock's final height map (``stock_top_m`` (ny, nx), ``stock_origin_m``,
+  spindle speed and axial depth of cut (``line_rpm``, ``line_depth_m``), the tool in the
+  spindle (``line_tool``, since session 35) and, with cutting, the stock's final height map (``stock_top_m`` (ny, nx), ``stock_origin_m``,
   ``stock_cell_m``; block-minimum decimated to at most :data:`STOCK_CELLS` a side);
 - ``machine.yaml``: the machine it ran on;
 - the PNG plots and ``report.html``.
@@ -60,6 +60,9 @@ CUT_SHAPES: dict[str, tuple[Any, ...]] = {"cut_line": ("c",), **{f"cut_{k}": ("c
 #: lobe diagram then draws a full slot, `report_html.figure_cut`).
 CUT_LATER = frozenset({"cut_cutting_time_s", "cut_feed_per_tooth_mm", "cut_entry_angle_deg",
                        "cut_exit_angle_deg"})
+#: Scene arrays a folder of an earlier version lacks: each line's tool number (session 35;
+#: without it the lobe diagram reads the tools from the report, `report_html.figure_cut`).
+SCENE_LATER: dict[str, tuple[Any, ...]] = {"line_tool": ("m",)}
 STOCK_SHAPES: dict[str, tuple[Any, ...]] = {
     "stock_top_m": ("ny", "nx"), "stock_origin_m": (2,), "stock_cell_m": (2,),
 }
@@ -145,6 +148,10 @@ def scene_of(result: JobResult) -> dict[str, np.ndarray]:
         "line_rpm": np.array([rpm_of.get(int(n), 0.0) for n in numbers], dtype=np.float64),
         "line_depth_m": np.zeros(len(numbers)),
     }
+    from minimill.cutters import tool_at_lines
+
+    tool_of = tool_at_lines(result.program)
+    scene["line_tool"] = np.array([tool_of.get(int(n), 0) for n in numbers], dtype=np.int32)
     table = getattr(result, "lines", None)
     rows = table.rows if table is not None else []
     if rows:
@@ -272,7 +279,8 @@ def load(folder: str | Path) -> Run:
         raise RunFolderError(f"{folder / 'signals.npz'}: t: times are not increasing")
     scene: dict[str, np.ndarray] = {}
     if (folder / "scene.npz").exists():
-        scene = _arrays(folder / "scene.npz", SCENE_SHAPES, {**STOCK_SHAPES, **CUT_SHAPES}, {})
+        scene = _arrays(folder / "scene.npz", SCENE_SHAPES,
+                        {**SCENE_LATER, **STOCK_SHAPES, **CUT_SHAPES}, {})
         if (any(k in scene for k in CUT_SHAPES)
                 and not all(k in scene for k in CUT_SHAPES if k not in CUT_LATER)):
             raise RunFolderError(f"{folder / 'scene.npz'}: a per-line cutting table missing columns")

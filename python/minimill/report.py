@@ -201,6 +201,9 @@ def build_report(raw: dict[str, Any], trajectory: Any, program: Program, machine
                       helix_depth_warning(table.rows, program)):
             if check is not None:
                 warnings.append(check)
+        # A tool overload whose force the tool's own swing made (beyond the flank's contact):
+        # an upper bound, said in the fault.
+        overload_from_vibration(faults, table.rows, program, machine)
         # The per-line figures summed per operation (minimill.operations).
         cutting["operations"] = operations(table.rows, tool_at_lines(program),
                                            cycle_lines(program)).rows
@@ -466,6 +469,70 @@ def chatter_beyond_flank_contact(chatter: dict[str, Any], tool: dict[str, Any]) 
             f"(V_c = {v_c:.2g} m/s), where the flank rubs the surface it cut; real chatter "
             f"saturates near {a_max:.2g} µm there (process damping, outside this model), so the "
             "amplitude, forces, surface error and tool overload beyond it are upper bounds")
+
+
+#: Tooth periods of surface the job's chip is cut from (the core's ``REGEN_PERIODS``): a tooth
+#: that vibrated out of the cut leaves its chip to the next, so without vibration a chip is
+#: at most this many feeds per tooth thick.
+REGEN_PERIODS = 4
+
+
+def overload_from_vibration(faults: list[dict[str, Any]], rows: list[dict[str, Any]],
+                            program: Program, machine: Machine) -> None:
+    """Say where a ``tool_overload`` or ``tool_broken`` fault's force came from the tool's own
+    vibration beyond the flank's contact (:func:`chatter_beyond_flank_contact`'s bound), in
+    its message.
+
+    Without vibration a tooth's chip is at most :data:`REGEN_PERIODS` feeds per tooth (a
+    tooth that left the cut leaves its chip to the next); a thicker one is cut by the tool's
+    swing, whose amplitude is then at least half the excess, ``A ≥ (h − 4 f_z)/2``. At the
+    tool's bending mode ``f`` its tip moves at ``2πfA``; past ``V_c tan γ`` the flank rubs the
+    surface it cut, which damps real chatter there (process damping) and which the force law
+    leaves out. Such a force is an upper bound of a cut that chatters (the lobes' verdict),
+    and so is the break; the fault stays (the cut is beyond what the tool can take steadily),
+    its message says so. A slow spindle's or a rigid tool's fault is left as it is, and so is
+    one on a line whose chip is within a few feeds (the overload of a cut too deep)."""
+    from minimill import cutters
+
+    by_line = {int(r["line"]): r for r in rows}
+    speeds = program.state_column("spindle_rpm")
+    rpm_of: dict[int, float] = {}
+    for n, rpm in zip(program.columns().line, speeds, strict=True):
+        if rpm:
+            rpm_of[int(n)] = abs(float(rpm))
+    for f in faults:
+        if f["kind"] not in ("tool_overload", "tool_broken") or f.get("line") is None:
+            continue
+        row = by_line.get(int(f["line"]))
+        rpm = rpm_of.get(int(f["line"]))
+        if row is None or not rpm:
+            continue
+        h = float(row.get("max_chip_um") or 0.0) * 1e-6
+        fz = float(row.get("feed_per_tooth_mm") or 0.0) * 1e-3
+        if fz <= 0 or h < (REGEN_PERIODS + 2) * fz:
+            continue
+        tool = _tool_on_line(program, machine, f["line"])
+        comp = machine.axis_dict("x")["compliance"]
+        if comp["model"] != "modal":
+            comp = machine.axis_dict("y")["compliance"]
+        if comp["model"] != "modal":
+            continue
+        mode = cutters.scaled_mode(machine, tool, comp)
+        f_n = math.sqrt(mode["stiffness_n_per_m"] / mode["mass_kg"]) / (2 * math.pi)
+        amp = 0.5 * (h - REGEN_PERIODS * fz)
+        v = 2 * math.pi * f_n * amp
+        v_c = math.pi * tool["diameter_m"] * rpm / 60.0
+        limit = v_c * math.tan(math.radians(FLANK_CLEARANCE_DEG))
+        if v <= limit:
+            continue
+        f["message"] += (
+            f"; this force comes from the tool's vibration: the line's thickest chip, "
+            f"{h * 1e6:.4g} µm, is {h / fz:.3g}× its feed per tooth, so on that line the tool swung by at "
+            f"least {amp * 1e6:.3g} µm at its {f_n:.0f} Hz bending mode, its tip at {v:.2g} m/s, "
+            f"beyond V_c·tan {FLANK_CLEARANCE_DEG:g}° = {limit:.2g} m/s (V_c = {v_c:.2g} m/s), "
+            "where the flank rubs the surface it cut and damps real chatter (process damping, "
+            "outside this model): the force and the break are upper bounds of a cut that "
+            "chatters (its lobes: `minimill lobes`, with --tool for a table tool)")
 
 
 def _stick_out_text(row: dict[str, Any]) -> str:

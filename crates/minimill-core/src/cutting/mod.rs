@@ -1656,7 +1656,8 @@ impl CuttingProcess {
             message: format!(
                 "lateral cutting force {} N reached the {} N that breaks the Ø{} mm \
                  tool at {} mm stick-out (bending stress 32FL/(π(0.8D)³) = rupture strength {} \
-                 GPa): the tool breaks, and cuts nothing after t = {t:.4} s",
+                 GPa): the tool breaks, and cuts nothing after t = {t:.4} s (a tool put in \
+                 the spindle later does)",
                 sig3(f),
                 sig3(limit),
                 self.p.tool.diameter_m * 1e3,

@@ -12,10 +12,11 @@
 //! `material.process_damping_n_per_m` (`-` or absent: the machine's).
 //!
 //! The parameters are the machine file's, read where they live (Python's `minimill.config`
-//! holds the defaults with their units and sources): the file named by `MINIMILL_MACHINE` (every
-//! key the core reads set), or else the default machine as Python resolves it (run it with the
-//! venv active; `minimill config --default` leaves the keys that follow others, such as
-//! `tool.chip_load_max_m`, commented out, and the core needs their values). Only what makes
+//! holds the defaults with their units and sources): the machine file named by
+//! `MINIMILL_MACHINE`, or else the default machine, either as Python resolves it (run it with
+//! the venv active; a file as `minimill config --default` writes it leaves the keys that follow
+//! others, such as `tool.chip_load_max_m`, commented out, and the core needs their values).
+//! Only what makes
 //! the experiment differ from a job is set here: the straight pass through its own block, no
 //! axial force (the lobes are planar), the cutter alone (no end cutting, no speed droop), the
 //! mode on `AXES`, the chip and edge options above.
@@ -28,18 +29,17 @@ use minimill_core::tree::{from_node, Node, Value};
 
 const SERVO: f64 = 5000.0;
 
-/// The machine file's text: `MINIMILL_MACHINE`, or the default machine resolved by Python
-/// (`Machine.default().to_dict()` as block YAML: every value, the derived ones included).
+/// The machine as Python resolves it (`to_dict()` as block YAML: every value, the derived
+/// ones included): the file `MINIMILL_MACHINE` names (`extends:` and all), or the default.
 fn machine_text() -> String {
-    if let Ok(path) = std::env::var("MINIMILL_MACHINE") {
-        return std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    }
-    let script = "import yaml; from minimill import Machine; \
-                  print(yaml.safe_dump(Machine.default().to_dict(), sort_keys=False))";
+    let path = std::env::var("MINIMILL_MACHINE").unwrap_or_default();
+    let script = "import sys, yaml; from minimill import Machine; \
+                  m = Machine.from_yaml(sys.argv[1]) if sys.argv[1] else Machine.default(); \
+                  print(yaml.safe_dump(m.to_dict(), sort_keys=False))";
     let out = std::process::Command::new("python")
-        .args(["-c", script])
+        .args(["-c", script, &path])
         .output()
-        .expect("python with minimill (activate the venv, or set MINIMILL_MACHINE)");
+        .expect("python with minimill installed (activate the venv)");
     assert!(
         out.status.success(),
         "the default machine from Python: {}",

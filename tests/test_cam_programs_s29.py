@@ -234,8 +234,9 @@ def test_a_tool_the_program_sizes_with_g10_l1_is_not_called_ignored() -> None:
         "operator puts in)"]
     two = parse_gcode(LAGUN_STYLE.replace("G54\n", "G54\nT2 M6\nG0 X1\nT1 M6\n"))
     [warning] = [w for w in two.warnings if w.startswith("no tool table")]
-    assert warning.startswith("no tool table: T2 (line 6) ignored; their cuts use the "
-                              "machine's tool (T1 cut with the diameter the program's G10 L1")
+    assert warning.startswith("no tool table: T2 (line 6) ignored: its cuts use the "
+                              "machine's tool, while T1 cuts with the diameter the program's "
+                              "G10 L1")
 
 
 def test_mach3s_m47_is_refused_saying_what_it_is() -> None:

@@ -156,8 +156,10 @@ def test_a_tapered_tool_with_no_t_word_is_named() -> None:
     ``(TOOL/MILL,0.0250,0,10.0000,30.0)`` (tip 0.025 mm, 30° taper), no T word, no M6. The
     tapered tool is not declared (the straight end mill model would take its tip for the
     cutter), so the machine's Ø6 mm end mill cut the V-carving (the public one broke it) and
-    nothing said so; a warning names the V-bit and its line. A program with a T word is not
-    warned here: its no-table warning names the T word already."""
+    nothing said so; a warning names the V-bit and its line. A program with a T word has the
+    no-table warning name the T word, and (since session 35: Carbide Create's ``M6T390``
+    after its 45° V-bit's statement read as just another ignored tool) a warning that the
+    V-bit its comments declare is cut as the machine's end mill."""
     text = ("%\n(TOOL/MILL,0.1,0.05,0.000,0)\nM3 S15000\nG21\nG90\nG0X0.000Y0.000Z5.000\n"
             "(TOOL/MILL,0.0250,0,10.0000,30.0)\nG0X10.000Y10.000\nG1Z-1.000F300.0\n"
             "G1X20.000Y12.000Z-1.500F600.0\nG0Z5.000\nM5\nM30\n%\n")
@@ -168,7 +170,10 @@ def test_a_tapered_tool_with_no_t_word_is_named() -> None:
                         "(TOOL/MILL Ø0.025 mm at the tip, 30° taper, line 7), and it has no T "
                         "word: every cut uses the machine's tool")
     with_t = parse_gcode(text.replace("30.0)\n", "30.0)\nT1 M6\n"))
-    assert not [w for w in with_t.warnings if "tapered" in w]
+    [w] = [w for w in with_t.warnings if "tapered" in w]
+    assert w.startswith("the program's comments declare a tapered tool, a V-bit or an engraver "
+                        "(TOOL/MILL Ø0.025 mm at the tip, 30° taper, line 7): the cuts of the T "
+                        "word that loads it use the machine's tool, a straight end mill"), w
     assert any(w.startswith("no tool table: T1 (line 8) ignored") for w in with_t.warnings), \
         with_t.warnings
 

@@ -67,7 +67,7 @@ def test_the_job_cuts_with_the_declared_tools_and_says_so() -> None:
     # T3 is declared nowhere: the warning names it alone; T1 and T2 as cut with their own.
     (warning,) = [w for w in p.warnings if w.startswith("no tool table")]
     assert "T3 (line 19)" in warning and "T1 (" not in warning
-    assert "T1, T2 with the one its comments declare" in warning
+    assert "T1, T2 cut with the diameter the program's comments declare" in warning
 
 
 def test_carbide_creates_apt_tool_before_its_m6() -> None:

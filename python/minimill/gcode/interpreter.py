@@ -465,6 +465,15 @@ class Interpreter:
                 "straight end mill, as the cutting model has no tapered cutter, so the forces "
                 "and faults are that end mill's, not the V-bit's (set the machine file's tool: "
                 "to the end mill to judge, or read the moves alone)")
+        elif self.tapered and not operations and self.tools.ignored and not self.tools.given:
+            # T words without a table (Carbide Create's M6T390 after its V-bit's TOOL/MILL): the
+            # no-table warning names the T word; this one says what the comments made it
+            shown = "; ".join(f"{what}, line {line}" for line, what in self.tapered[:3])
+            program.warnings.append(
+                f"the program's comments declare a tapered tool, a V-bit or an engraver "
+                f"({shown}): the cuts of the T word that loads it use the machine's tool, a "
+                "straight end mill, as the cutting model has no tapered cutter, so their forces "
+                "and faults are that end mill's, not the V-bit's")
         program.warnings.extend(self.tools.warnings())
         if self.hand_rpm is not None:
             program.notes.append(hand_start_note(self.table, self.hand_rpm, self._spindle_line))

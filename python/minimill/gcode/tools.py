@@ -191,14 +191,19 @@ class ToolTable:
             return [self._never_loaded_without_table(shown + more, {t for _, t in named})]
         if own or header:
             said = []
+
+            def cut(tools: set[int]) -> str:
+                return f"{', '.join(f'T{t}' for t in sorted(tools))} " + (
+                    "cuts" if len(tools) == 1 else "cut")
             if own:
-                said.append(f"{', '.join(f'T{t}' for t in sorted(own))} cut with the diameter "
-                            "the program's G10 L1 gives them")
+                said.append(f"{cut(own)} with the diameter the program's G10 L1 gives "
+                            + ("it" if len(own) == 1 else "them"))
             if header:
-                said.append(f"{', '.join(f'T{t}' for t in sorted(header))} with the one its "
-                            "comments declare")
-            return [f"no tool table: {shown}{more} ignored; their cuts use the machine's tool "
-                    f"({'; '.join(said)}; give --tool-table FILE or tools: in the machine file)"]
+                said.append(f"{cut(header)} with the diameter the program's comments declare")
+            whose = "its" if len(named) == 1 else "their"
+            return [f"no tool table: {shown}{more} ignored: {whose} cuts use the machine's tool, "
+                    f"while {' and '.join(said)} (give --tool-table FILE or tools: in the "
+                    "machine file)"]
         return [f"no tool table: {shown}{more} ignored; every cut uses the machine's tool "
                 "(give --tool-table FILE or tools: in the machine file)"]
 

@@ -576,11 +576,12 @@ def stock_miss_note(ext: Extents, machine: Any) -> str | None:
         return " ".join(f"{AXES[i].upper()}{lo[i]:.6g}..{hi[i]:.6g}" for i in range(axes))
 
     return (f"--fit placed the program's cuts at {box(ext.cut_min, ext.cut_max, 2)} mm in work "
-            f"coordinates (machine {box(ext.cut_min + w, ext.cut_max + w, 2)}) and the stock "
-            f"with them, at {box(s_lo, s_hi, 3)} mm in work coordinates (machine "
-            f"{box(s_lo + w, s_hi + w, 3)}; the machine's stock.*_m, which moves with the "
-            f"work offset): {100 * share:.0f} % of the cuts' XY box lies over the stock; add "
-            "--stock-from-program to size the stock from the program")
+            f"coordinates (machine {box(ext.cut_min + w, ext.cut_max + w, 2)}), but the stock "
+            f"stays where the machine file puts it in work coordinates, at "
+            f"{box(s_lo, s_hi, 3)} mm (machine {box(s_lo + w, s_hi + w, 3)}; stock.*_m, "
+            f"which move with the work offset): only {100 * share:.0f} % of the cuts' XY box "
+            "lies over the stock, and the rest cuts air; add --stock-from-program to size the "
+            "stock from the program")
 
 
 def explain_soft_limit(source: Any, machine: Any,

@@ -104,8 +104,8 @@ def test_fit_says_where_the_program_and_the_stock_went_when_the_cuts_miss_it(
     note = placed.stock_note
     assert note is not None
     assert "cuts at X-40..-10 Y10..30 mm in work coordinates (machine X40..70 Y45..65)" in note
-    assert ("at X0..60 Y0..50 Z-20..0 mm in work coordinates (machine X80..140 Y35..85 "
-            "Z-77..-57") in note
+    assert ("the stock stays where the machine file puts it in work coordinates, at "
+            "X0..60 Y0..50 Z-20..0 mm (machine X80..140 Y35..85 Z-77..-57") in note
     assert "0 % of the cuts' XY box lies over the stock" in note
     assert "add --stock-from-program" in note
 

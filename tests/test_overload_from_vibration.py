@@ -82,3 +82,35 @@ def test_only_a_chip_the_feed_cannot_make_is_read_as_the_tools_swing(
     faults = [{**_fault(), "line": 5}]
     overload_from_vibration(faults, [{**rows[0], "line": 5}], program, rigid)
     assert "tool's vibration" not in str(faults[0]["message"])
+
+
+def test_simulate_says_what_the_lobes_say_of_the_cut_the_swing_broke_the_tool_in(
+        tmp_path: Path) -> None:
+    """The monitor had no window to judge the chatter in (the tool broke 42 ms into the cut),
+    so no chatter advice; the overload's note gives it instead: the line's cut beyond its
+    lobe, whose critical depth is the semi-discretization's of the Ø3.17 mm beam's mode (the
+    machine tool's scaled, `LobeConfig.from_machine(tool=)`) in a slot at S18000 and the
+    line's feed per tooth (its table's), and the depth the lobes advise is that over 1.25."""
+    from minimill import chatter
+    from minimill.program import Tool
+
+    p = tmp_path / "carbide_light.nc"
+    p.write_text(PROGRAM)
+    r = run_job(p, Machine.default())
+    assert not (r.report.get("chatter") or {}).get("detected")
+    text = r.advise_chatter()
+    assert text is not None and r.report["notes"][0] == text
+    # (the overload comes first, on the same line as the break)
+    assert text.startswith("the tool's overload on line 9 comes from chatter (its force came "
+                           "from the tool's swing"), text
+    row = next(x for x in r.lines.rows if x["line"] == 9)
+    feed = row["feed_per_tooth_mm"] * 1e-3
+    cfg = chatter.LobeConfig.from_machine(Machine.default(), "x", 1.0, "down",
+                                          tool=Tool(102, diameter_mm=3.17)).with_cut(
+        feed_per_tooth_m=feed)
+    want = chatter.critical_depth(cfg.modal, cfg.cut, 18000.0, modal_y=cfg.modal_y,
+                                  rel_tol=1e-4)
+    assert f"whose critical depth there is {want * 1e3:.3g} mm" in text, (text, want)
+    assert f"cut at most {want / 1.25 * 1e3:.3g} mm deep at S18000" in text, text
+    # asked again: the same note, once
+    assert r.advise_chatter() == text and r.report["notes"].count(text) == 1

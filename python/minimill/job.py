@@ -71,6 +71,9 @@ class JobResult(Result):
     #: The stock's final height map (``top_m`` (ny, nx) m, ``origin_m`` [x, y], ``cell_m``
     #: [dx, dy]); None without cutting.
     stock: dict[str, Any] | None = None
+    #: :meth:`_advise_overload`'s answer once asked (a tuple of it), None before
+    _overload_advice: tuple[str | None] | None = field(default=None, init=False, repr=False,
+                                                       compare=False)
 
     @property
     def trajectory(self) -> Any:
@@ -97,7 +100,7 @@ class JobResult(Result):
         optimiser's runs need no advice). Asked again, it returns the first answer."""
         chatter = self.report.get("chatter")
         if not chatter or not chatter.get("detected"):
-            return None
+            return self._advise_overload()
         if "advice" in chatter:
             return chatter["advice"]["text"] if chatter["advice"] else None
         from minimill.line_lobes import chatter_advice
@@ -113,6 +116,39 @@ class JobResult(Result):
                              "chattering_lines": lines, "text": text}
         # first of the notes: they follow the warnings, this one the chatter warning's
         self.report.setdefault("notes", []).insert(0, text)
+        return text
+
+    def _advise_overload(self) -> str | None:
+        """:meth:`advise_chatter` for a job the monitor judged no chatter in but whose tool
+        overloaded or broke by its own swing (`minimill.report.overload_from_vibration`, the
+        tool broken before a monitor window filled): what the lobes say of that line's cut
+        (`minimill.line_lobes.WayOut.overload_text`), first of the report's notes; None where
+        no such fault, no lobe case, or the lobes put the cut below its lobe. Asked again, the
+        first answer."""
+        from minimill.report import FROM_VIBRATION
+
+        if self._overload_advice is not None:
+            return self._overload_advice[0]
+        self._overload_advice = (None,)
+        fault = next((f for f in self.report.get("faults") or []
+                      if f.get("kind") in ("tool_overload", "tool_broken")
+                      and FROM_VIBRATION in str(f.get("message")) and f.get("line")), None)
+        if fault is None:
+            return None
+        from minimill.line_lobes import line_cut, way_out
+
+        cut = line_cut(self, int(fault["line"]))
+        if cut is None:
+            return None
+        try:
+            way = way_out(self.machine, cut)
+        except ValueError:  # no tool mode the lobes can be drawn of
+            return None
+        if way.basis != "lobes":
+            return None
+        text = way.overload_text(str(fault["kind"]))
+        self.report.setdefault("notes", []).insert(0, text)
+        self._overload_advice = (text,)
         return text
 
     def to_dict(self) -> dict[str, Any]:

@@ -294,14 +294,34 @@ class WayOut:
                     "started, a vibration whose teeth leave the cut can go on below the lobe; "
                     "docs/cutting.md), so no speed is advised"
                     f"{others}")
+        return f"{head} {verb} beyond {lobes}; {self._way()}{others}"
+
+    def overload_text(self, kind: str) -> str:
+        """The note `minimill simulate` prints for a tool overload (``kind``: the fault's,
+        ``tool_overload`` or ``tool_broken``) on the cut's line whose force the tool's own
+        swing made (`minimill.report.overload_from_vibration`), where the monitor had no
+        window to judge the chatter in: what the lobes say of that cut (:attr:`basis`
+        ``"lobes"`` only)."""
+        c = self.cut
+        what = "break" if kind == "tool_broken" else "overload"
+        return (f"the tool's {what} on line {c.line} comes from chatter (its force came from "
+                f"the tool's swing, the fault says): the line's cut, {c.depth_m * 1e3:.3g} mm deep, "
+                f"{_cut_text(c)} at S{c.rpm:.0f}, is beyond its stability lobe ({self.model}, "
+                f"{self.material}), whose critical depth there is "
+                f"{self.critical_depth_m * 1e3:.3g} mm; {self._way()}")
+
+    def _way(self) -> str:
+        """The speeds and the depth the lobes advise, and the diagram's command: the part
+        :meth:`advice_text` and :meth:`overload_text` share."""
+        c = self.cut
         speeds = (f"stable {self._speeds()}; or cut at most" if self.stable
                   else f"{self._speeds()}; cut at most")
-        return (f"{head} {verb} beyond {lobes}; {speeds} "
-                f"{self.critical_depth_m / MARGIN * 1e3:.3g} mm deep at {s} (the diagram: "
-                f"`minimill lobes --immersion {c.radial_immersion:g} --milling {c.milling}"
+        return (f"{speeds} {self.critical_depth_m / MARGIN * 1e3:.3g} mm deep at S{c.rpm:.0f} "
+                f"(the diagram: `minimill lobes --immersion {c.radial_immersion:g} --milling "
+                f"{c.milling}"
                 + (f" --feed-per-tooth {c.feed_per_tooth_m * 1e3:.3g}" if c.feed_per_tooth_m > 0
                    else "") + "` with "
-                f"this machine's --machine or --preset, and --tool for a table tool){others}")
+                "this machine's --machine or --preset, and --tool for a table tool)")
 
 
 def _basis(c: LineCut, critical_m: float) -> str:

@@ -475,6 +475,9 @@ def chatter_beyond_flank_contact(chatter: dict[str, Any], tool: dict[str, Any]) 
 #: that vibrated out of the cut leaves its chip to the next, so without vibration a chip is
 #: at most this many feeds per tooth thick.
 REGEN_PERIODS = 4
+#: The words `overload_from_vibration` adds to a fault's message (what
+#: `minimill.JobResult.advise_chatter` looks for).
+FROM_VIBRATION = "this force comes from the tool's vibration"
 
 
 def overload_from_vibration(faults: list[dict[str, Any]], rows: list[dict[str, Any]],
@@ -526,7 +529,7 @@ def overload_from_vibration(faults: list[dict[str, Any]], rows: list[dict[str, A
         if v <= limit:
             continue
         f["message"] += (
-            f"; this force comes from the tool's vibration: the line's thickest chip, "
+            f"; {FROM_VIBRATION}: the line's thickest chip, "
             f"{h * 1e6:.4g} µm, is {h / fz:.3g}× its feed per tooth, so on that line the tool swung by at "
             f"least {amp * 1e6:.3g} µm at its {f_n:.0f} Hz bending mode, its tip at {v:.2g} m/s, "
             f"beyond V_c·tan {FLANK_CLEARANCE_DEG:g}° = {limit:.2g} m/s (V_c = {v_c:.2g} m/s), "

@@ -28,17 +28,21 @@ def test_a_break_by_the_tools_own_swing_says_its_force_is_an_upper_bound(tmp_pat
     p = tmp_path / "carbide_light.nc"
     p.write_text(PROGRAM)
     r = run_job(p, Machine.default())
-    broken = [f for f in r.report["faults"] if f["kind"] == "tool_broken"]
-    assert broken and broken[0]["line"] == 9
-    msg = broken[0]["message"]
-    assert "this force comes from the tool's vibration" in msg, msg
+    faults = [f for f in r.report["faults"] if f["kind"] in ("tool_overload", "tool_broken")]
+    # the overload, then the break, both on line 9: the first says it all, the second a clause
+    assert [(f["kind"], f["line"]) for f in faults] == [("tool_overload", 9), ("tool_broken", 9)]
+    assert faults[1]["message"].endswith("; this force comes from the tool's vibration, as the "
+                                         "line's first fault says: an upper bound")
+    msg = faults[0]["message"]
+    assert "this force comes from the tool's vibration: the line's thickest chip" in msg, msg
     # the steady cut's force is a few newtons: the break's is not the cut's
     mat = Machine.default().section("material")
     steady = mat["kt_n_per_m2"] * 0.2e-3 * 100.0 / (2 * 18000.0) * 1e-3 \
         + mat["edge_kte_n_per_m"] * 0.2e-3
     assert steady < 10.0
-    force = float(msg.split("lateral cutting force ")[1].split(" N")[0])
-    assert force > 10 * steady
+    for f in faults:
+        force = float(f["message"].split("lateral cutting force ")[1].split(" N")[0])
+        assert force > 10 * steady
     # the Ø3.17 mm beam's mode: f_n ∝ d/L² (k ∝ d⁴/L³, m ∝ d²L) at the machine tool's 20 mm
     # stick-out, from the default tool's 10.96 kHz
     comp = Machine.default().axis_dict("x")["compliance"]

@@ -493,8 +493,10 @@ def overload_from_vibration(faults: list[dict[str, Any]], rows: list[dict[str, A
     surface it cut, which damps real chatter there (process damping) and which the force law
     leaves out. Such a force is an upper bound of a cut that chatters (the lobes' verdict),
     and so is the break; the fault stays (the cut is beyond what the tool can take steadily),
-    its message says so. A slow spindle's or a rigid tool's fault is left as it is, and so is
-    one on a line whose chip is within a few feeds (the overload of a cut too deep)."""
+    its message says so (in full once a line: a second fault there, the break after the
+    overload, says it in a clause). A fault on a line without a turning spindle, a rigid
+    tool's, or one on a line whose chip is within a few feeds (the overload of a cut too
+    deep) is left as it is."""
     from minimill import cutters
 
     by_line = {int(r["line"]): r for r in rows}
@@ -503,8 +505,13 @@ def overload_from_vibration(faults: list[dict[str, Any]], rows: list[dict[str, A
     for n, rpm in zip(program.columns().line, speeds, strict=True):
         if rpm:
             rpm_of[int(n)] = abs(float(rpm))
+    said: set[int] = set()
     for f in faults:
         if f["kind"] not in ("tool_overload", "tool_broken") or f.get("line") is None:
+            continue
+        if int(f["line"]) in said:
+            f["message"] += (f"; {FROM_VIBRATION}, as the line's first fault says: an upper "
+                             "bound")
             continue
         row = by_line.get(int(f["line"]))
         rpm = rpm_of.get(int(f["line"]))
@@ -536,6 +543,7 @@ def overload_from_vibration(faults: list[dict[str, Any]], rows: list[dict[str, A
             "where the flank rubs the surface it cut and damps real chatter (process damping, "
             "outside this model): the force and the break are upper bounds of a cut that "
             "chatters (its lobes: `minimill lobes`, with --tool for a table tool)")
+        said.add(int(f["line"]))
 
 
 def _stick_out_text(row: dict[str, Any]) -> str:

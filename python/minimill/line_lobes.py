@@ -83,6 +83,9 @@ class LineCut:
     milling: str
     tool: Tool | None
     feed_per_tooth_m: float = 0.0
+    #: where ``tool``'s entry comes from (`Program.tool_sources`): ``table`` (a tool table, the
+    #: machine file's ``tools:``), ``declared`` (the program's comments or its G10 L1)
+    tool_source: str = "table"
 
 
 def line_depths(result: JobResult, numbers: np.ndarray) -> np.ndarray:
@@ -172,7 +175,8 @@ def line_cuts(result: JobResult, lines: list[int]) -> dict[int, LineCut]:
                                      float(row["feed_per_tooth_mm"]) * 1e-3,
                                      wall_resolution_rad(cell, radius[number]))
         out[line] = LineCut(line, last_rpm[line], float(row["axial_depth_mm"]) * 1e-3,
-                            immersion, milling, entry, float(row["feed_per_tooth_mm"]) * 1e-3)
+                            immersion, milling, entry, float(row["feed_per_tooth_mm"]) * 1e-3,
+                            getattr(program, "tool_sources", {}).get(number, "table"))
     return out
 
 
@@ -316,12 +320,19 @@ class WayOut:
         c = self.cut
         speeds = (f"stable {self._speeds()}; or cut at most" if self.stable
                   else f"{self._speeds()}; cut at most")
+        if c.tool is None:
+            tool = ""
+        elif c.tool_source == "table":
+            tool = f", and --tool {c.tool.number}"
+        else:
+            # (a tool the program's comments declare is in no table `lobes --tool` reads)
+            tool = (f", and --tool {c.tool.number} with T{c.tool.number}'s entry in the machine "
+                    "file's tools:, as the program declares it")
         return (f"{speeds} {self.critical_depth_m / MARGIN * 1e3:.3g} mm deep at S{c.rpm:.0f} "
                 f"(the diagram: `minimill lobes --immersion {c.radial_immersion:g} --milling "
                 f"{c.milling}"
                 + (f" --feed-per-tooth {c.feed_per_tooth_m * 1e3:.3g}" if c.feed_per_tooth_m > 0
-                   else "") + "` with "
-                "this machine's --machine or --preset, and --tool for a table tool)")
+                   else "") + f"` with this machine's --machine or --preset{tool})")
 
 
 def _basis(c: LineCut, critical_m: float) -> str:

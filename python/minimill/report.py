@@ -542,7 +542,7 @@ def overload_from_vibration(faults: list[dict[str, Any]], rows: list[dict[str, A
             f"beyond V_c·tan {FLANK_CLEARANCE_DEG:g}° = {limit:.2g} m/s (V_c = {v_c:.2g} m/s), "
             "where the flank rubs the surface it cut and damps real chatter (process damping, "
             "outside this model): the force and the break are upper bounds of a cut that "
-            "chatters (its lobes: `minimill lobes`, with --tool for a table tool)")
+            "chatters (what its lobes advise: `minimill simulate`'s chatter note)")
         said.add(int(f["line"]))
 
 

@@ -267,3 +267,45 @@ def test_lobe_options_name_themselves_in_one_line_with_status_2(tmp_path: Path) 
         assert r.exit_code == 2, (args, r.output)
         lines = r.stderr.strip().splitlines()
         assert len(lines) == 1 and lines[0].startswith(says), (args, r.stderr)
+
+
+def test_a_tool_the_program_declares_draws_its_own_beams_lobes(tmp_path: Path) -> None:
+    """`--program FILE --tool 2`: tool 2 as the program's comments declare it (Fusion's header,
+    `(T2 D=4. ...)`, as `simulate` reads it without a table): Ø4 mm, with the machine tool's
+    four teeth and 20 mm stick-out, so its mode is 3EI/L³ of that beam and the lobes' minimum
+    the closed-form bottom of the four-tooth slot, as for the same tool from a table above.
+    A tool the program does not declare, or --program without --tool or beside --tool-table,
+    is one line with status 2."""
+    machine = tmp_path / "m.yaml"
+    machine.write_text("extends: default\naxes: {y: {compliance: {model: none}}}\n"
+                       "tool: {teeth: 4}\n")
+    prog = tmp_path / "fusion.nc"
+    prog.write_text("%\n(T1 D=6. CR=0. - ZMIN=-3. - flat end mill)\n"
+                    "(T2 D=4. CR=0. - ZMIN=-3. - flat end mill)\nG21 G90\nT2 M6\nS9000 M3\n"
+                    "G0 X0 Y0 Z5\nG1 Z-1 F200\nG1 X10 F400\nM30\n%\n")
+    k0, c0, m0 = 5863000.0, 3.406, 0.001237
+    d = 0.8 * 4e-3
+    k = 3 * 600e9 * (np.pi * d**4 / 64) / 0.020**3
+    m = m0 * (4 / 6) ** 2
+    zeta = c0 / (2 * np.sqrt(k0 * m0))
+    rpm, b_min = _slot_bottom(k, m, zeta, AL7075_KR, 5)
+    data = _lobes_json(["-m", str(machine), "--program", str(prog), "--tool", "2",
+                        "--rpm", f"{rpm * 0.99:.0f}:{rpm * 1.01:.0f}:10"])
+    assert data["model"]["tool_diameter_m"] == 4e-3
+    assert data["minimum"]["depth_mm"] == pytest.approx(b_min * 1e3, rel=3e-3)
+    assert data["minimum"]["rpm"] == pytest.approx(rpm, rel=3e-3)
+    tbl = tmp_path / "t.tbl"
+    tbl.write_text("T2 P2 D4.0 Z12\n")
+    for args, says in [
+        (["--program", str(prog), "--tool", "7"],
+         f"{prog}: error: --tool 7: the program declares no T7 with a diameter (the tools it "
+         "declares: T1, T2)"),
+        (["--program", str(prog)], "--program: give --tool N"),
+        (["--program", str(prog), "--tool-table", str(tbl), "--tool", "2"],
+         "give --tool-table or --program, not both"),
+        (["--program", str(tmp_path / "none.nc"), "--tool", "2"], "No such file"),
+    ]:
+        r = runner.invoke(app, ["lobes", "--rpm", "10000:10000:1", "--verify", "0", *args])
+        assert r.exit_code == 2, (args, r.output)
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1 and says in lines[0], (args, r.stderr)

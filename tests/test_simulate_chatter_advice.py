@@ -231,3 +231,28 @@ def test_the_longest_case_is_advised_and_the_others_named(tmp_path: Path) -> Non
     assert other["critical_depth_mm"] < other["axial_depth_mm"]
     assert abs(other["max_depth_mm"] - other["critical_depth_mm"] / line_lobes.MARGIN) < 1e-3
     assert f"line 14's cut, {other['axial_depth_mm']:.3g} mm deep" in advice["text"]
+
+
+def test_the_advised_diagram_command_draws_the_advised_lobe(tmp_path: Path) -> None:
+    """A Fusion 360 program whose header declares its Ø4 mm end mill (no tool table): the
+    note's diagram command names it (`--program FILE --tool 2`), and that command, run at the
+    line's speed, gives the critical depth the note gives (the same tool, cut, feed and
+    model; the note's search to 1e-4, the command's to 1e-6)."""
+    prog = tmp_path / "fusion_t2.nc"
+    prog.write_text("%\n(T2 D=4. CR=0. - ZMIN=-1. - flat end mill)\nG21 G90 G17\nT2 M6\n"
+                    "S10000 M3\nG0 X5 Y20 Z5\nG1 Z-0.1 F300\nG1 X55 F800\nG0 Z5\nM30\n%\n")
+    r = CliRunner().invoke(app, ["simulate", str(prog), "--json"])
+    assert r.exit_code in (0, 1), r.output
+    advice = json.loads(r.stdout)["chatter"]["advice"]
+    assert advice is not None and advice["tool"] == 2, advice
+    m = re.search(r"`minimill lobes ([^`]*)` with this machine's --machine or --preset, and "
+                  r"--program (\S+) --tool 2\)", advice["text"])
+    assert m is not None and m.group(2) == str(prog), advice["text"]
+    rpm = advice["rpm"]
+    lobes = CliRunner().invoke(app, ["lobes", *m.group(1).split(), "--program", m.group(2),
+                                     "--tool", "2", "--rpm", f"{rpm:g}:{rpm:g}:1", "--verify",
+                                     "0", "--json"])
+    assert lobes.exit_code == 0, lobes.output
+    data = json.loads(lobes.stdout)
+    assert data["model"]["tool_diameter_m"] == pytest.approx(4e-3)
+    assert data["critical_depth_mm"][0] == pytest.approx(advice["critical_depth_mm"], rel=1e-3)

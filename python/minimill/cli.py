@@ -1024,6 +1024,11 @@ def lobes_cmd(
                                     "--tool-table (without it: of the machine file's tools:) on "
                                     "the machine, as `simulate` cuts with it: its diameter, "
                                     "teeth, stick-out and the machine tool's mode scaled to it."),
+    program: Path | None = typer.Option(None, "--program", metavar="FILE", help="With --tool "
+                                        "N: tool N as the G-code program FILE declares it in "
+                                        "its comments (Fusion's header, Carbide Create's "
+                                        "TOOL/MILL, ...), as `simulate` reads it without a "
+                                        "table."),
     axis: str = typer.Option("x", "--axis", help="x or y: the axis whose compliance values are "
                              "the tool mode when neither X nor Y carries one (compliance.model: "
                              "modal decides)."),
@@ -1063,6 +1068,11 @@ def lobes_cmd(
               "default machine), not of a --config lobe-study file (it describes its own tool)")
     if tool_table is not None and tool is None:
         _fail(f"{tool_table}: error: --tool-table: give --tool N, the tool whose lobes to draw")
+    if program is not None and tool is None:
+        _fail(f"{program}: error: --program: give --tool N, the tool whose lobes to draw")
+    if program is not None and tool_table is not None:
+        _fail("error: give --tool-table or --program, not both (a table decides for itself, as "
+              "in `simulate`)")
     check_out_file(plot, "--plot")
     if axis not in ("x", "y"):  # Z never carries the tool's mode (axes.z.compliance)
         _fail(f"error: --axis: must be x or y, got {axis!r}")
@@ -1072,7 +1082,8 @@ def lobes_cmd(
         if config is None and (machine is not None or preset is not None or material is not None
                                or tool is not None):
             the_machine = load_machine(machine, preset, material)
-            entry = None if tool is None else _table_tool(tool, tool_table, the_machine)
+            entry = (None if tool is None else _program_tool(tool, program, the_machine)
+                     if program else _table_tool(tool, tool_table, the_machine))
             cfg = chatter.LobeConfig.from_machine(the_machine, axis, tool=entry)
             if rpm is None:
                 # No faster than the machine's spindle runs (spindle.rated_speed_rpm, the top
@@ -1338,6 +1349,27 @@ def frf_cmd(
     for target in (plot, fit_plot):
         if target is not None:
             typer.echo(f"wrote {target}")
+
+
+def _program_tool(number: int, program: Path, m: Machine) -> Any:
+    """Entry ``number`` as G-code ``program`` declares it in its comments, as `simulate` reads
+    it without a table (`minimill.gcode.tool_header.declared_tools`, and the program's own
+    G10 L1 entries and Voxelizer operations its parse gives), which must give a diameter. The
+    program is parsed first: an error in it is its line and column."""
+    from minimill.gcode import parse_gcode_file
+    from minimill.gcode.tool_header import declared_tools
+
+    with _user_errors(program):
+        parsed = parse_gcode_file(program, default_units=m.default_units)
+        text = program.read_bytes().decode("utf-8", errors="replace")
+    tools = {n: t for n, (t, _) in declared_tools(text, m.default_units).items()}
+    tools.update(parsed.tools)
+    listed = ", ".join(f"T{n}" for n in sorted(tools)) or "none"
+    entry = tools.get(number)
+    if entry is None or not entry.diameter_mm:
+        _fail(f"{program}: error: --tool {number}: the program declares no T{number} with a "
+              f"diameter (the tools it declares: {listed})")
+    return entry
 
 
 def _table_tool(number: int, tool_table: Path | None, m: Machine) -> Any:

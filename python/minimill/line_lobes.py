@@ -35,6 +35,7 @@ engagement arc: `cutting::lines::EngagedArc`):
 from __future__ import annotations
 
 import math
+import shlex
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
@@ -84,8 +85,10 @@ class LineCut:
     tool: Tool | None
     feed_per_tooth_m: float = 0.0
     #: where ``tool``'s entry comes from (`Program.tool_sources`): ``table`` (a tool table, the
-    #: machine file's ``tools:``), ``declared`` (the program's comments or its G10 L1)
+    #: machine file's ``tools:``), ``declared`` (the program's comments or its G10 L1); and the
+    #: program's file (its ``source``), for the diagram's command
     tool_source: str = "table"
+    program_file: str = ""
 
 
 def line_depths(result: JobResult, numbers: np.ndarray) -> np.ndarray:
@@ -176,7 +179,8 @@ def line_cuts(result: JobResult, lines: list[int]) -> dict[int, LineCut]:
                                      wall_resolution_rad(cell, radius[number]))
         out[line] = LineCut(line, last_rpm[line], float(row["axial_depth_mm"]) * 1e-3,
                             immersion, milling, entry, float(row["feed_per_tooth_mm"]) * 1e-3,
-                            getattr(program, "tool_sources", {}).get(number, "table"))
+                            getattr(program, "tool_sources", {}).get(number, "table"),
+                            str(getattr(program, "source", "") or ""))
     return out
 
 
@@ -324,10 +328,12 @@ class WayOut:
             tool = ""
         elif c.tool_source == "table":
             tool = f", and --tool {c.tool.number}"
+        elif c.program_file and c.program_file != "<string>":
+            # (a tool the program's comments declare: `lobes` reads them from the program)
+            tool = f", and --program {shlex.quote(c.program_file)} --tool {c.tool.number}"
         else:
-            # (a tool the program's comments declare is in no table `lobes --tool` reads)
-            tool = (f", and --tool {c.tool.number} with T{c.tool.number}'s entry in the machine "
-                    "file's tools:, as the program declares it")
+            tool = (f", and --program FILE --tool {c.tool.number}: the program declares "
+                    f"T{c.tool.number}")
         return (f"{speeds} {self.critical_depth_m / MARGIN * 1e3:.3g} mm deep at S{c.rpm:.0f} "
                 f"(the diagram: `minimill lobes --immersion {c.radial_immersion:g} --milling "
                 f"{c.milling}"

@@ -14,7 +14,12 @@ from collections.abc import Mapping, Sequence
 from minimill.gcode.errors import GCodeError
 from minimill.gcode.interpreter import DEFAULT_MAX_ITERATIONS, Interpreter
 from minimill.gcode.stock_header import declared_stock
-from minimill.gcode.tool_header import declared_tools, operation_tools, tapered_tools
+from minimill.gcode.tool_header import (
+    declared_tools,
+    operation_tools,
+    tapered_tools,
+    unread_tool_comments,
+)
 from minimill.gcode.tools import read_tool_table, read_tool_table_file
 from minimill.program import Program, Tool, Vec3
 
@@ -123,6 +128,17 @@ def parse_gcode(
     # The stock the CAM declares in its header (a comment, so nothing the interpreter reads).
     program.declared_stock, unread = declared_stock(text, default_units)
     program.warnings.extend(unread)
+    # A tool the header names in a form no reader takes, in a job no table or read declaration
+    # gives a tool: every cut is the machine's tool's, which the report would not say.
+    if tool_table is None and not program.tools:
+        named = unread_tool_comments(text)
+        if named:
+            shown = "; ".join(f"line {n}: {c}" for n, c in named[:3])
+            program.warnings.append(
+                f"the program's comments name a tool ({shown}) in a form minimill does not "
+                "read: every cut uses the machine's tool (its tool: section), so the forces, "
+                "chip loads and faults are that tool's, not the one the program was made for "
+                "(give the tool in --tool-table FILE or tools: in the machine file)")
     return program
 
 

@@ -248,6 +248,31 @@ def operation_tools(text: str, default_units: str = "mm") -> list[Operation]:
     return out
 
 
+#: A comment that names a tool with a size: a tool word and a diameter (``D =``, ``D=``,
+#: ``diameter``, ``Ø``, ``dia``) with a number, in any order (BlenderCAM/Fabex's ``(Tool: D =
+#: 10.0 mm type END flutes 2)``, a generator's ``(TOOL DIAMETER: 3.0)``).
+_TOOL_WORD = re.compile(r"\b(tool|cutter|end\s*mill|bit|fraise|werkzeug)\b", re.IGNORECASE)
+_SIZE_WORD = re.compile(r"(\bD\s*=\s*|\bdia(?:meter)?\b\s*[:=]?\s*|Ø\s*)[-+]?(\d+\.?\d*|\.\d+)",
+                        re.IGNORECASE)
+
+
+def unread_tool_comments(text: str) -> list[tuple[int, str]]:
+    """(line, comment) of the first :data:`HEADER_LINES` lines' comments that name a tool and
+    a diameter in a form none of this module's readers takes (not Fusion's list, an APT
+    ``TOOL/MILL``, pcb-gcode's rack, Haas prose, FlatCAM's or Voxelizer's header): for the
+    warning of a job cut with the machine's tool while its program named another (session 35:
+    BlenderCAM/Fabex's ``(Tool: D = 10.0 mm type END flutes 2)`` was cut as the Ø6 mm end mill
+    without a word)."""
+    out = []
+    for number, line in enumerate(_first_lines(text, HEADER_LINES), 1):
+        for m in _COMMENT.finditer(line):
+            c = m.group(0)
+            if (_TOOL_WORD.search(c) and _SIZE_WORD.search(c)
+                    and not any(r.search(c) for r in (_FUSION, _APT, _PCB_GCODE, _PROSE))):
+                out.append((number, c.strip()))
+    return out
+
+
 def tapered_tools(text: str, default_units: str = "mm") -> list[tuple[int, str]]:
     """(line, description) of each tapered tool the program's comments declare, which
     :func:`declared_tools` leaves undeclared: an APT ``TOOL/MILL`` with a taper angle

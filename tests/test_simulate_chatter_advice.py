@@ -256,3 +256,21 @@ def test_the_advised_diagram_command_draws_the_advised_lobe(tmp_path: Path) -> N
     data = json.loads(lobes.stdout)
     assert data["model"]["tool_diameter_m"] == pytest.approx(4e-3)
     assert data["critical_depth_mm"][0] == pytest.approx(advice["critical_depth_mm"], rel=1e-3)
+
+
+def test_a_cut_slower_than_the_searched_range_widens_it_to_its_own_speed(tmp_path: Path) -> None:
+    """The speeds searched run from a quarter of the spindle's rated speed (S6000) to it, or
+    from the line's own speed where it runs slower: chatter.nc's slot at S4000 (0.05 mm a
+    tooth kept) 0.8 mm deep, beyond its lobe there, is searched from S4000, and the highest
+    lobe the note names lies in the range it says it searched (session 35's second trial: a
+    job at S3000 was told "no speed from S6000 to S24000 ... (the highest found: 0.578 mm at
+    S3000)")."""
+    data = _simulate_json(_variant(tmp_path, "slow", rpm=4000, depth_mm=0.8))
+    advice = data["chatter"]["advice"]
+    assert advice is not None and advice["rpm"] == 4000.0, advice
+    lo, hi = advice["spindle_rpm"]
+    assert lo == 4000.0 and hi == 24000.0
+    best = advice["deepest_stable"]
+    assert best is None or lo <= best["rpm"] <= hi
+    assert advice["basis"] == "lobes", advice["text"]
+    assert "from S4000 to S24000" in advice["text"] or advice["stable_rpm"], advice["text"]

@@ -464,7 +464,8 @@ def way_out(machine: Machine, cut: LineCut,
             diagrams: dict[tuple[Any, ...], Any] | None = None,
             critical_m: float | None = None) -> WayOut:
     """The critical depth at the line's speed and the speed ranges within the spindle's
-    (:data:`LOWEST_SPEED_FRACTION` of ``spindle.rated_speed_rpm`` to it) where the line's
+    (:data:`LOWEST_SPEED_FRACTION` of ``spindle.rated_speed_rpm``, or the line's own speed
+    where lower, to it) where the line's
     depth is below the lobe, nearest first (``ValueError``: no tool mode to draw lobes of).
     ``diagrams`` keeps each lobe case's diagram for the next line of the same case;
     ``critical_m``: the cut's critical depth at its speed where the caller has it already
@@ -480,7 +481,9 @@ def way_out(machine: Machine, cut: LineCut,
     # the semi-discretization's lowest speed: 20 intervals a mode period while a tooth cuts,
     # at most 4000 a tooth period (as the report's lobe figure)
     sd_min = 1.05 * 60.0 * 20 * f_n / (cfg.cut.teeth * 4000)
-    lo = max(LOWEST_SPEED_FRACTION * top, sd_min)
+    # (down to the line's own speed where it runs slower: the spindle runs what the program
+    # commands, and a band or a highest found there is one the note may name)
+    lo = max(min(LOWEST_SPEED_FRACTION * top, cut.rpm), sd_min)
     hi = max(top, lo)
     here = critical_depth_of(machine, cut) if critical_m is None else critical_m
     # The bands are searched on the zero-order lobes (Altintas & Budak; the core's

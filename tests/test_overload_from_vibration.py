@@ -94,7 +94,7 @@ def test_simulate_says_what_the_lobes_say_of_the_cut_the_swing_broke_the_tool_in
     so no chatter advice; the overload's note gives it instead: the line's cut beyond its
     lobe, whose critical depth is the semi-discretization's of the Ø3.17 mm beam's mode (the
     machine tool's scaled, `LobeConfig.from_machine(tool=)`) in a slot at S18000 and the
-    line's feed per tooth (its table's), and the depth the lobes advise is that over 1.25."""
+    line's programmed feed per tooth, and the depth the lobes advise is that over 1.25."""
     from minimill import chatter
     from minimill.program import Tool
 
@@ -105,10 +105,12 @@ def test_simulate_says_what_the_lobes_say_of_the_cut_the_swing_broke_the_tool_in
     text = r.advise_chatter()
     assert text is not None and r.report["notes"][0] == text
     # (the overload comes first, on the same line as the break)
-    assert text.startswith("the tool's overload on line 9 comes from chatter (its force came "
-                           "from the tool's swing"), text
+    assert text.startswith("the tool's overload on line 9 comes from chatter, which the monitor "
+                           "had no window to judge (its force came from the tool's swing"), text
+    # the cut as programmed: F/(N·S) (the table's mean is lower, the tool broke accelerating)
     row = next(x for x in r.lines.rows if x["line"] == 9)
-    feed = row["feed_per_tooth_mm"] * 1e-3
+    feed = 100.0 / (2 * 18000.0) * 1e-3
+    assert row["feed_per_tooth_mm"] * 1e-3 < feed
     cfg = chatter.LobeConfig.from_machine(Machine.default(), "x", 1.0, "down",
                                           tool=Tool(102, diameter_mm=3.17)).with_cut(
         feed_per_tooth_m=feed)

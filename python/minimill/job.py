@@ -135,11 +135,19 @@ class JobResult(Result):
                       and FROM_VIBRATION in str(f.get("message")) and f.get("line")), None)
         if fault is None:
             return None
-        from minimill.line_lobes import line_cut, way_out
+        from dataclasses import replace
+
+        from minimill import cutters
+        from minimill.line_lobes import line_cut, programmed_feed_per_tooth_m, way_out
 
         cut = line_cut(self, int(fault["line"]))
         if cut is None:
             return None
+        # the lobes of the cut as programmed: the table's feed is the one the tool had until
+        # it broke, in the line's acceleration where it broke early
+        teeth = int(cutters.section(self.machine, cut.tool)["teeth"])
+        cut = replace(cut, feed_per_tooth_m=max(cut.feed_per_tooth_m, programmed_feed_per_tooth_m(
+            self.program, cut.line, teeth)))
         try:
             way = way_out(self.machine, cut)
         except ValueError:  # no tool mode the lobes can be drawn of

@@ -139,6 +139,23 @@ def arc_cut(entry_rad: float, exit_rad: float, min_chip_m: float = 0.0,
     return min(1.0, max(0.01, round(a, 3))), "up" if up else "down"
 
 
+def programmed_feed_per_tooth_m(program: Any, line: int, teeth: int) -> float:
+    """The feed per tooth line ``line`` programs, m: its feed moves' highest F over the teeth
+    and its spindle speed, ``F/(N·n)`` (0: no feed move at a turning spindle). The per-line
+    table's is the feed the tool had while it cut, lower where it cut only while accelerating
+    (a tool broken early in the line)."""
+    from minimill.program import KIND_CODES
+
+    if program.move_count() == 0 or teeth <= 0:
+        return 0.0
+    cols = program.columns()
+    rpms = np.abs(np.asarray(program.state_column("spindle_rpm"), dtype=float))
+    rows = np.flatnonzero((np.asarray(cols.line) == line) & (cols.code != KIND_CODES["rapid"])
+                          & np.isfinite(cols.feed) & (rpms > 0))
+    # F mm/min over N teeth at n rev/min: mm a tooth
+    return float(max((cols.feed[i] / (teeth * rpms[i]) for i in rows), default=0.0)) * 1e-3
+
+
 def line_cut(result: JobResult, line: int) -> LineCut | None:
     """Line ``line`` of a simulated job as a lobe case (None: no tooth cut there with the
     feed in XY, or at a stopped spindle)."""
@@ -312,8 +329,9 @@ class WayOut:
         ``"lobes"`` only)."""
         c = self.cut
         what = "break" if kind == "tool_broken" else "overload"
-        return (f"the tool's {what} on line {c.line} comes from chatter (its force came from "
-                f"the tool's swing, the fault says): the line's cut, {c.depth_m * 1e3:.3g} mm deep, "
+        return (f"the tool's {what} on line {c.line} comes from chatter, which the monitor had "
+                f"no window to judge (its force came from the tool's swing, the fault says): "
+                f"the line's cut, {c.depth_m * 1e3:.3g} mm deep, "
                 f"{_cut_text(c)} at S{c.rpm:.0f}, is beyond its stability lobe ({self.model}, "
                 f"{self.material}), whose critical depth there is "
                 f"{self.critical_depth_m * 1e3:.3g} mm; {self._way()}")

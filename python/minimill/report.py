@@ -498,6 +498,7 @@ def overload_from_vibration(faults: list[dict[str, Any]], rows: list[dict[str, A
     tool's, or one on a line whose chip is within a few feeds (the overload of a cut too
     deep) is left as it is."""
     from minimill import cutters
+    from minimill.line_lobes import programmed_feed_per_tooth_m
 
     by_line = {int(r["line"]): r for r in rows}
     speeds = program.state_column("spindle_rpm")
@@ -517,11 +518,14 @@ def overload_from_vibration(faults: list[dict[str, Any]], rows: list[dict[str, A
         rpm = rpm_of.get(int(f["line"]))
         if row is None or not rpm:
             continue
+        tool = _tool_on_line(program, machine, f["line"])
         h = float(row.get("max_chip_um") or 0.0) * 1e-6
-        fz = float(row.get("feed_per_tooth_mm") or 0.0) * 1e-3
+        # the feed the line programs where the tool cut less (it broke accelerating): the
+        # larger feed bounds the chip more loosely, so the swing is read from no less
+        fz = max(float(row.get("feed_per_tooth_mm") or 0.0) * 1e-3,
+                 programmed_feed_per_tooth_m(program, int(f["line"]), int(tool["teeth"])))
         if fz <= 0 or h < (REGEN_PERIODS + 2) * fz:
             continue
-        tool = _tool_on_line(program, machine, f["line"])
         comp = machine.axis_dict("x")["compliance"]
         if comp["model"] != "modal":
             comp = machine.axis_dict("y")["compliance"]
@@ -537,7 +541,8 @@ def overload_from_vibration(faults: list[dict[str, Any]], rows: list[dict[str, A
             continue
         f["message"] += (
             f"; {FROM_VIBRATION}: the line's thickest chip, "
-            f"{h * 1e6:.4g} µm, is {h / fz:.3g}× its feed per tooth, so on that line the tool swung by at "
+            f"{h * 1e6:.4g} µm, is {h / fz:.3g}× its feed per tooth ({fz * 1e3:.3g} mm), so on "
+            f"that line the tool swung by at "
             f"least {amp * 1e6:.3g} µm at its {f_n:.0f} Hz bending mode, its tip at {v:.2g} m/s, "
             f"beyond V_c·tan {FLANK_CLEARANCE_DEG:g}° = {limit:.2g} m/s (V_c = {v_c:.2g} m/s), "
             "where the flank rubs the surface it cut and damps real chatter (process damping, "

@@ -83,3 +83,20 @@ def test_a_tool_comment_no_reader_takes_is_named_in_a_warning() -> None:
     assert not [w for w in parse_gcode(plain).warnings if "name a tool" in w]
     depth = FABEX.replace("(Tool: D = 10.0 mm  type END flutes 2)", "(Depth D = 2 mm)")
     assert not [w for w in parse_gcode(depth).warnings if "name a tool" in w]
+
+
+def test_a_number_in_exponent_notation_is_named_as_one() -> None:
+    """A DXF-to-G-code script's ``X-9.09e-13`` (blackjetrock/experimental-computer-for-schools'
+    switch plate, line 31): rs274 refuses it too, reading the ``e`` as an E word; the error
+    names the column of the E and says what the text is. An E word after a blank is the
+    plain error."""
+    from minimill.gcode import GCodeError
+
+    with pytest.raises(GCodeError) as e:
+        parse_gcode("G21 G90\nG1 X-9.09e-13 Y1 F100\nM2\n")
+    assert (e.value.line, e.value.col) == (2, 10)
+    assert "read as a number in exponent notation" in e.value.message
+    with pytest.raises(GCodeError) as plain:
+        parse_gcode("G21 G90\nG1 X1 E5 F100\nM2\n")
+    assert (plain.value.line, plain.value.col) == (2, 7)
+    assert "exponent" not in plain.value.message

@@ -1397,7 +1397,17 @@ def _check_word_usage(
     if "L" in words and not (cycle or non_modal == 100 or 66 in m_codes):
         raise LineError("L word with no G10, M66 or canned cycle to use it", block.col("L"))
     if "E" in words and not m_codes & {66, 67, 68}:
-        raise LineError("E word with no M66, M67 or M68 to use it", block.col("E"))
+        col = block.col("E")
+        raw = getattr(block, "raw", "") or ""
+        # a number in exponent notation (a script's X-9.09e-13): G-code has none, and its E
+        # reads as the next word
+        after = raw[col:col + 1]
+        exponent = (1 < col <= len(raw) and raw[col - 2].isdigit()
+                    and (after in ("-", "+") or after.isdigit()))
+        hint = (" (the digits before it and the number after it read as a number in exponent "
+                "notation, as a script prints 1e-13: G-code has none, write it as a decimal)"
+                if exponent else "")
+        raise LineError(f"E word with no M66, M67 or M68 to use it{hint}", col)
     if "H" in words and groups.get(8) != 430:
         raise LineError("H word with no G43 to use it", block.col("H"))
     if "$" in words:

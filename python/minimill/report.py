@@ -497,6 +497,8 @@ def overload_from_vibration(faults: list[dict[str, Any]], rows: list[dict[str, A
     overload, says it in a clause). A fault on a line without a turning spindle, a rigid
     tool's, or one on a line whose chip is within a few feeds (the overload of a cut too
     deep) is left as it is."""
+    if not any(f["kind"] in ("tool_overload", "tool_broken") for f in faults):
+        return  # (the usual job: no column of the program read)
     from minimill import cutters
     from minimill.line_lobes import programmed_feed_per_tooth_m
 

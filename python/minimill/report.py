@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from minimill.config import AXES, Machine
 from minimill.cutters import line_cutters, tool_at_lines
 from minimill.gcode.spindle import overspeed_warning
@@ -503,11 +505,13 @@ def overload_from_vibration(faults: list[dict[str, Any]], rows: list[dict[str, A
     from minimill.line_lobes import programmed_feed_per_tooth_m
 
     by_line = {int(r["line"]): r for r in rows}
-    speeds = program.state_column("spindle_rpm")
-    rpm_of: dict[int, float] = {}
-    for n, rpm in zip(program.columns().line, speeds, strict=True):
-        if rpm:
-            rpm_of[int(n)] = abs(float(rpm))
+    move_line = np.asarray(program.columns().line)
+    speeds = np.abs(np.asarray(program.state_column("spindle_rpm"), dtype=float))
+
+    def rpm_on(line: int) -> float:
+        """The line's last turning move's speed (0: none turns)."""
+        turning = np.flatnonzero((move_line == line) & (speeds > 0))
+        return float(speeds[turning[-1]]) if len(turning) else 0.0
     said: set[int] = set()
     for f in faults:
         if f["kind"] not in ("tool_overload", "tool_broken") or f.get("line") is None:
@@ -517,7 +521,7 @@ def overload_from_vibration(faults: list[dict[str, Any]], rows: list[dict[str, A
                              "bound")
             continue
         row = by_line.get(int(f["line"]))
-        rpm = rpm_of.get(int(f["line"]))
+        rpm = rpm_on(int(f["line"]))
         if row is None or not rpm:
             continue
         tool = _tool_on_line(program, machine, f["line"])

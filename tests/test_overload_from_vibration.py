@@ -35,6 +35,8 @@ def test_a_break_by_the_tools_own_swing_says_its_force_is_an_upper_bound(tmp_pat
                                          "line's first fault says: an upper bound")
     msg = faults[0]["message"]
     assert "this force comes from the tool's vibration: the line's thickest chip" in msg, msg
+    # (an overload without a break of its own claims no break)
+    assert "the force is an upper bound of a cut that chatters" in msg and "break" not in msg
     # the steady cut's force is a few newtons: the break's is not the cut's
     mat = Machine.default().section("material")
     steady = mat["kt_n_per_m2"] * 0.2e-3 * 100.0 / (2 * 18000.0) * 1e-3 \

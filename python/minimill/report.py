@@ -552,8 +552,11 @@ def overload_from_vibration(faults: list[dict[str, Any]], rows: list[dict[str, A
             f"least {amp * 1e6:.3g} µm at its {f_n:.0f} Hz bending mode, its tip at {v:.2g} m/s, "
             f"beyond V_c·tan {FLANK_CLEARANCE_DEG:g}° = {limit:.2g} m/s (V_c = {v_c:.2g} m/s), "
             "where the flank rubs the surface it cut and damps real chatter (process damping, "
-            "outside this model): the force and the break are upper bounds of a cut that "
-            "chatters (what its lobes advise: `minimill simulate`'s chatter note)")
+            "outside this model): "
+            + ("the force and the break are upper bounds" if f["kind"] == "tool_broken"
+               else "the force is an upper bound")
+            + " of a cut that chatters (what its lobes advise: `minimill simulate`'s chatter "
+            "note)")
         said.add(int(f["line"]))
 
 

@@ -549,7 +549,7 @@ def lobes_figure(run: Run) -> dict[str, Any] | None:
          "x": _round(grid), "y": crit, "line": {"color": "#444"}, "fill": "tozeroy",
          "fillcolor": "rgba(44,160,44,0.12)"},
         marks(same, f"the job's cuts at {case}", "#d62728"), *others],
-        "layout": _layout(title={"text": f"stability lobes of {html.escape(fc.tool_name)} ({case}, the job's "
+        "layout": _layout(title={"text": f"stability lobes of {html.escape(fc.tool_name, quote=False)} ({case}, the job's "
                                          f"longest cut; {modes}) and the job's cuts" + note},
                           height=420, xaxis={"title": {"text": "spindle speed rpm"}},
                           yaxis={"title": {"text": "axial depth mm"}, "rangemode": "tozero"})}
